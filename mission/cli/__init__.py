@@ -1,0 +1,44 @@
+"""`mission` console script: one sub-command per module in this package.
+
+Each sub-command module exposes ``add_parser(subparsers)`` (registers its arguments and sets
+``func``). Errors of the ``MissionError`` family become one line on stderr and exit code 2
+(user input) or 1 (a check or run that failed); no tracebacks for user mistakes.
+"""
+
+import argparse
+import importlib
+import sys
+
+from mission.errors import MissionError
+
+# Module names under mission.cli, in the order `mission --help` lists them.
+SUBCOMMANDS = ["sim", "check"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="mission",
+        description="circumnav: bearing-only distributed circumnavigation of a target by "
+        "fixed-wing aircraft with asymmetric turn limits (MAVLink + zenoh).",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in SUBCOMMANDS:
+        importlib.import_module(f"mission.cli.{name}").add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        code = args.func(args)
+    except MissionError as exc:
+        print(f"mission {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"mission {args.command}: interrupted", file=sys.stderr)
+        return 130
+    return int(code or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,38 @@
+"""One exception root for the whole stack; the CLI turns these into one line and an exit code."""
+
+
+class MissionError(Exception):
+    """Root of every error the stack raises on purpose (user mistakes, refused commands, timeouts)."""
+
+
+class ScenarioError(MissionError):
+    """A scenario file failed to load or validate. The message names the file, vehicle and key."""
+
+
+class GraphError(MissionError):
+    """The communication graph cannot be built or breaks Assumption 1."""
+
+
+class InfeasibleError(MissionError):
+    """A requested orbit or manoeuvre is outside a vehicle's turn limits."""
+
+
+class LinkTimeout(MissionError):
+    """A vehicle did not answer within the allowed time."""
+
+
+class LinkLost(MissionError):
+    """A vehicle stopped sending heartbeats."""
+
+
+class CommandRejected(MissionError):
+    """A vehicle answered a command with a result other than ACCEPTED."""
+
+    def __init__(self, command: str, result: int, detail: str = ""):
+        self.command = command
+        self.result = result
+        super().__init__(f"{command} rejected by vehicle (MAV_RESULT {result}){': ' + detail if detail else ''}")
+
+
+class BusError(MissionError):
+    """The zenoh swarm bus could not be opened or used."""

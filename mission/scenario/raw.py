@@ -1,0 +1,61 @@
+"""The scenario file's shape as msgspec Structs: types and unknown keys are checked here.
+
+Cross-field rules (limits signs, roles, ids) live in ``loader.py``; this file is only the schema.
+"""
+
+from typing import Literal
+
+import msgspec
+
+
+class _Strict(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
+    pass
+
+
+class RawOrigin(_Strict, kw_only=True):
+    lat: float
+    lon: float
+    alt: float = 0.0
+
+
+class RawWorld(_Strict, kw_only=True):
+    target: tuple[float, float]
+    origin: RawOrigin
+
+
+class RawGuidance(_Strict, kw_only=True):
+    c1: float | None = None
+    c2: float | None = None
+    graph: Literal["nearest", "nearest-connected"] = "nearest-connected"
+    sensing_range: float | None = None
+    rate_hz: float = 20.0
+
+
+class RawSim(_Strict, kw_only=True):
+    duration: float = 120.0
+    dt: float = 0.01
+
+
+class RawLeaders(_Strict, kw_only=True):
+    beta: float = 1.0
+    alpha: float = 0.6667
+
+
+class RawVehicle(_Strict, kw_only=True):
+    id: int
+    role: Literal["leader", "follower"]
+    position: tuple[float, float]
+    gamma: float | None = None
+    course_deg: float | None = None
+    speed: float
+    turn_rate_limits: tuple[float, float] | None = None
+    bank_limits_deg: tuple[float, float] | None = None
+    orbit_radius: float | None = None
+    orbit_direction: Literal["ccw", "cw", "auto"] | None = None
+    altitude: float = 100.0
+    senses: list[int] | None = None
+    out_neighbour: int | None = None
+
+
+VEHICLE_KEYS = frozenset(RawVehicle.__struct_fields__)
+TOP_LEVEL_KEYS = frozenset({"schema", "name", "world", "guidance", "sim", "leaders", "defaults", "vehicle"})

@@ -1,0 +1,42 @@
+"""Turn-rate <-> bank conversions and asymmetric limits (SPEC §2). Pure numpy, no I/O.
+
+Frames: turn rate ``u = d(gamma)/dt`` in rad/s, positive = left (counter-clockwise).
+Bank ``phi`` in rad, MAVLink sign: positive = right wing down = clockwise turn.
+A coordinated turn at airspeed ``V`` has ``u = -g*tan(phi)/V``.
+"""
+
+import numpy as np
+
+G_MPS2 = 9.80665
+
+
+def turn_rate_from_bank(phi_rad, speed_mps):
+    """Coordinated turn rate (rad/s, + left) for bank ``phi_rad`` (+ right) at ``speed_mps``. Any shape."""
+    return -G_MPS2 * np.tan(phi_rad) / speed_mps
+
+
+def bank_from_turn_rate(u_radps, speed_mps):
+    """Bank (rad, + right) that gives turn rate ``u_radps`` (+ left) at ``speed_mps``. Any shape."""
+    return -np.arctan(u_radps * speed_mps / G_MPS2)
+
+
+def turn_rate_limits_from_bank(bank_left_deg, bank_right_deg, speed_mps):
+    """Turn-rate limits ``(u_min, u_max)`` in rad/s from bank limits in degrees (both positive).
+
+    ``u_max = g*tan(left)/V`` (left turn, positive), ``u_min = -g*tan(right)/V``.
+    """
+    u_max = G_MPS2 * np.tan(np.radians(bank_left_deg)) / speed_mps
+    u_min = -G_MPS2 * np.tan(np.radians(bank_right_deg)) / speed_mps
+    return u_min, u_max
+
+
+def bank_limits_from_turn_rate(u_min_radps, u_max_radps, speed_mps):
+    """Inverse of :func:`turn_rate_limits_from_bank`: ``(bank_left_deg, bank_right_deg)``, both positive."""
+    left = np.degrees(np.arctan(u_max_radps * speed_mps / G_MPS2))
+    right = np.degrees(np.arctan(-u_min_radps * speed_mps / G_MPS2))
+    return left, right
+
+
+def saturate(u, u_min, u_max):
+    """Asymmetric clip of a turn-rate command to ``[u_min, u_max]``. Broadcasts."""
+    return np.minimum(np.maximum(u, u_min), u_max)
