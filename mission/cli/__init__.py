@@ -12,7 +12,7 @@ import sys
 from mission.errors import MissionError
 
 # Module names under mission.cli, in the order `mission --help` lists them.
-SUBCOMMANDS = ["sim", "check"]
+SUBCOMMANDS = ["sim", "check", "bus"]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,32 @@
+"""The zenoh swarm bus: key space, state message, session. Schema: ``mission/bus/SCHEMA.md``."""
+
+from mission.bus.config import DEFAULT_ENDPOINT, BusConfig, router_config, session_config
+from mission.bus.keys import KeySpace
+from mission.bus.message import (
+    MAX_PAYLOAD_BYTES,
+    SCHEMA_VERSION,
+    DropReason,
+    MessageRejected,
+    StateMessage,
+    decode,
+    encode,
+)
+from mission.bus.session import BusStats, Heard, SwarmBus
+
+__all__ = [
+    "DEFAULT_ENDPOINT",
+    "MAX_PAYLOAD_BYTES",
+    "SCHEMA_VERSION",
+    "BusConfig",
+    "BusStats",
+    "DropReason",
+    "Heard",
+    "KeySpace",
+    "MessageRejected",
+    "StateMessage",
+    "SwarmBus",
+    "decode",
+    "encode",
+    "router_config",
+    "session_config",
+]

@@ -1,0 +1,152 @@
+"""The swarm state message (schema 1): one aircraft's state as its neighbours need it.
+
+Wire form: a MessagePack array in the field order below, the schema version first (a msgspec
+array-like tagged struct; the tag *is* the version). See ``SCHEMA.md`` next to this file for the
+table a third party needs. Decoding is strict: anything that is not a well-formed, finite,
+self-consistent schema-1 state raises :class:`MessageRejected` carrying a :class:`DropReason`.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from typing import Literal
+
+import msgspec
+
+from mission.bus.keys import ID_MAX, ID_MIN
+from mission.errors import BusError
+
+SCHEMA_VERSION = 1
+# A schema-1 message is ~110 bytes; anything far larger is not ours and is refused before parsing.
+MAX_PAYLOAD_BYTES = 256
+SEQ_MAX = 2**63 - 1
+HOPS_MAX = ID_MAX  # a path to a leader cannot visit more aircraft than exist
+
+Role = Literal["leader", "follower"]
+
+
+class DropReason(str, enum.Enum):
+    """Why a received sample was dropped (the keys of ``BusStats.dropped``)."""
+
+    OVERSIZED = "oversized"  # payload longer than MAX_PAYLOAD_BYTES
+    MALFORMED = "malformed"  # not MessagePack, or not the schema's shape and types
+    VERSION = "version"  # an array whose first element is a schema version other than ours
+    NON_FINITE = "non_finite"  # NaN or infinity in a float field
+    INVALID = "invalid"  # finite and well-typed but out of range or inconsistent
+    SPOOFED = "spoofed"  # id in the key != id in the payload, or someone else using our own id
+    BAD_KEY = "bad_key"  # key under the swarm prefix that does not name an aircraft id
+    OUT_OF_ORDER = "out_of_order"  # sequence number older than one already accepted from that id
+
+
+class MessageRejected(BusError):
+    """A payload that is not a valid state message; ``reason`` says which rule it broke."""
+
+    def __init__(self, reason: DropReason, detail: str):
+        self.reason = reason
+        super().__init__(f"{reason.value}: {detail}")
+
+
+class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=SCHEMA_VERSION):
+    """One aircraft's state. Local frame ENU (m) about the scenario origin; angles in radians.
+
+    ``time_s`` is the vehicle's (simulated or autopilot) time stamp of the telemetry this state
+    came from, not wall time. ``gamma_rad`` is CCW from east (any finite value; receivers wrap).
+    ``turn_rate_radps`` is d(gamma)/dt, positive = left. ``out_neighbour`` is the aircraft this one
+    steers from (None for a leader or a follower that has none yet); ``hops`` the number of edges
+    to a leader along out-neighbours (0 for a leader, None when there is no path); ``root_leader``
+    the leader at the end of that path (None when there is no path). ``seq`` counts the sender's
+    messages; the bus stamps it on publish.
+    """
+
+    id: int
+    role: Role
+    time_s: float
+    x_m: float
+    y_m: float
+    lat_deg: float
+    lon_deg: float
+    alt_m: float
+    gamma_rad: float
+    speed_mps: float
+    turn_rate_radps: float
+    out_neighbour: int | None
+    hops: int | None
+    root_leader: int | None
+    seq: int = 0
+
+
+_FLOAT_FIELDS = (
+    "time_s", "x_m", "y_m", "lat_deg", "lon_deg", "alt_m", "gamma_rad", "speed_mps", "turn_rate_radps",
+)  # fmt: skip
+
+_encoder = msgspec.msgpack.Encoder()
+_decoder = msgspec.msgpack.Decoder(StateMessage)
+
+
+def _is_id(value: object) -> bool:
+    return isinstance(value, int) and ID_MIN <= value <= ID_MAX
+
+
+def validate(msg: StateMessage) -> StateMessage:
+    """Return ``msg`` if finite, in range and self-consistent; raise MessageRejected otherwise."""
+    for name in _FLOAT_FIELDS:
+        if not math.isfinite(getattr(msg, name)):
+            raise MessageRejected(DropReason.NON_FINITE, f"{name} is {getattr(msg, name)!r}")
+
+    def bad(detail: str) -> MessageRejected:
+        return MessageRejected(DropReason.INVALID, f"aircraft {msg.id!r}: {detail}")
+
+    if not _is_id(msg.id):
+        raise bad(f"id must be in {ID_MIN}..{ID_MAX}")
+    if not -90.0 <= msg.lat_deg <= 90.0 or not -180.0 <= msg.lon_deg <= 180.0:
+        raise bad(f"lat/lon ({msg.lat_deg}, {msg.lon_deg}) out of range")
+    if msg.speed_mps < 0.0 or msg.time_s < 0.0:
+        raise bad("speed_mps and time_s must be >= 0")
+    if not 0 <= msg.seq <= SEQ_MAX:
+        raise bad(f"seq {msg.seq} outside 0..2**63-1")
+    if msg.out_neighbour is not None and (not _is_id(msg.out_neighbour) or msg.out_neighbour == msg.id):
+        raise bad(f"out_neighbour {msg.out_neighbour} must be another aircraft id or None")
+    if msg.root_leader is not None and not _is_id(msg.root_leader):
+        raise bad(f"root_leader {msg.root_leader} must be an aircraft id or None")
+    if msg.hops is not None and not 0 <= msg.hops <= HOPS_MAX:
+        raise bad(f"hops {msg.hops} outside 0..{HOPS_MAX}")
+    if msg.role == "leader":
+        if msg.hops != 0 or msg.root_leader != msg.id or msg.out_neighbour is not None:
+            raise bad("a leader is a sink: hops 0, root_leader its own id, no out_neighbour")
+    else:
+        if msg.hops == 0 or msg.root_leader == msg.id:
+            raise bad("a follower cannot be its own leader (hops 0 / root_leader == id)")
+        if (msg.hops is None) != (msg.root_leader is None):
+            raise bad("hops and root_leader must both be set (path to a leader) or both None")
+        if msg.hops is not None and msg.out_neighbour is None:
+            raise bad("a follower with a path to a leader must name its out_neighbour")
+    return msg
+
+
+def encode(msg: StateMessage) -> bytes:
+    """MessagePack bytes of a valid ``msg``; raises MessageRejected if ``msg`` would be refused."""
+    return _encoder.encode(validate(msg))
+
+
+def decode(payload: bytes) -> StateMessage:
+    """The StateMessage in ``payload``; raises MessageRejected (never anything else) if refused."""
+    if len(payload) > MAX_PAYLOAD_BYTES:
+        raise MessageRejected(DropReason.OVERSIZED, f"{len(payload)} bytes > {MAX_PAYLOAD_BYTES}")
+    try:
+        msg = _decoder.decode(payload)
+    except (msgspec.DecodeError, msgspec.ValidationError) as exc:
+        raise MessageRejected(_classify_failure(payload), str(exc)) from None
+    return validate(msg)
+
+
+def _classify_failure(payload: bytes) -> DropReason:
+    """VERSION if the payload looks like a state message of another schema, else MALFORMED."""
+    try:
+        raw = msgspec.msgpack.decode(payload)
+    except (msgspec.DecodeError, RecursionError):
+        return DropReason.MALFORMED
+    if isinstance(raw, list) and raw and isinstance(raw[0], int) and not isinstance(raw[0], bool):
+        if raw[0] != SCHEMA_VERSION:
+            return DropReason.VERSION
+    return DropReason.MALFORMED

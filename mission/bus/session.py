@@ -1,0 +1,337 @@
+"""SwarmBus: one process's zenoh session on the swarm bus.
+
+Design (why it looks like this):
+- No Python code runs on zenoh's threads. Every subscription is a zenoh ``RingChannel``: zenoh's
+  Rust side drops the oldest sample when a ring is full instead of waiting for Python, so a busy
+  or frozen caller can never stall the session (a slow Python callback would stall all of it).
+  The caller drains the rings in :meth:`SwarmBus.poll` on its own thread, which also runs the
+  presence callbacks. The class is therefore single-threaded: use it from one thread.
+- Two state subscriptions: all states of the swarm (for neighbour selection; a ring large enough
+  for several control periods) and, once chosen, a narrow ``RingChannel(1)`` on one aircraft
+  (:meth:`follow`) so that the out-neighbour's latest state survives any flood on the wide one.
+- Presence is liveliness: each aircraft session holds the token ``.../<id>/alive``; a killed
+  process's token vanishes within milliseconds, a frozen one after the zenoh lease.
+- Every sample is decoded strictly; refused samples are counted by reason and never raise.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections import Counter
+from collections.abc import Callable
+
+import msgspec
+import zenoh
+
+from mission.bus import message as wire
+from mission.bus.config import BusConfig, session_config, zenoh_error_text
+from mission.bus.keys import check_aircraft_id
+from mission.bus.message import DropReason, MessageRejected, StateMessage
+from mission.errors import BusError
+
+PresenceCallback = Callable[[int, bool], None]
+PRESENCE_RING = 4096
+STATE_ENCODING = zenoh.Encoding(f"application/msgpack;circumnav.state.v{wire.SCHEMA_VERSION}")
+
+
+class Heard(msgspec.Struct, frozen=True, gc=False):
+    """A state message and when this process drained it (``time.monotonic()``, s)."""
+
+    msg: StateMessage
+    heard_at_s: float
+
+    def age_s(self, now_s: float | None = None) -> float:
+        return (time.monotonic() if now_s is None else now_s) - self.heard_at_s
+
+
+@dataclasses.dataclass(frozen=True)
+class BusStats:
+    """Counters since open. ``received``: state samples drained; ``accepted``: stored as latest;
+    ``duplicates``: same (id, seq) seen twice (wide + narrow subscription), not an error;
+    ``dropped``: refused samples by DropReason value; ``ring_full``: drains that found a ring full
+    (older samples may have been overwritten by zenoh)."""
+
+    received: int
+    accepted: int
+    duplicates: int
+    dropped: dict[str, int]
+    ring_full: int
+
+    @property
+    def dropped_total(self) -> int:
+        return sum(self.dropped.values())
+
+
+class SwarmBus:
+    """The swarm bus for aircraft ``own_id`` (None: an observer that only listens).
+
+    Use as a context manager, ``with SwarmBus(BusConfig(...), own_id=3) as bus:`` (``open()``
+    returns the bus itself, so ``with SwarmBus(cfg).open() as bus`` works too). The session is
+    closed on exit whatever happens.
+    """
+
+    def __init__(self, config: BusConfig | None = None, own_id: int | None = None, *, check_unique: bool = True):
+        self.config = config or BusConfig()
+        self.keys = self.config.keys
+        self.own_id = None if own_id is None else check_aircraft_id(own_id, "own aircraft id")
+        self._check_unique = check_unique
+        self._session: zenoh.Session | None = None
+        self._publisher: zenoh.Publisher | None = None
+        self._token: zenoh.LivelinessToken | None = None
+        self._wide: zenoh.Subscriber | None = None
+        self._narrow: zenoh.Subscriber | None = None
+        self._narrow_id: int | None = None
+        self._presence_sub: zenoh.Subscriber | None = None
+        self._latest: dict[int, Heard] = {}
+        self._last_seq: dict[int, int] = {}
+        self._alive: set[int] = set()
+        self._presence_callbacks: list[PresenceCallback] = []
+        self._seq = 0
+        self._received = 0
+        self._accepted = 0
+        self._duplicates = 0
+        self._ring_full = 0
+        self._dropped: Counter[str] = Counter()
+
+    # -- lifecycle ------------------------------------------------------------------------------
+
+    def open(self) -> SwarmBus:
+        """Open the zenoh session, subscribe, declare presence. Raises BusError if it cannot."""
+        if self._session is not None:
+            return self
+        conf = session_config(self.config)
+        try:
+            self._session = zenoh.open(conf)
+        except zenoh.ZError as exc:
+            raise BusError(f"cannot join swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
+        try:
+            self._declare()
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def _declare(self) -> None:
+        session = self._session
+        try:
+            self._presence_sub = session.liveliness().declare_subscriber(
+                self.keys.all_alive, zenoh.handlers.RingChannel(PRESENCE_RING), history=True
+            )
+            self._wide = session.declare_subscriber(
+                self.keys.all_states,
+                zenoh.handlers.RingChannel(self.config.state_ring),
+                allowed_origin=zenoh.Locality.REMOTE,
+            )
+            if self.own_id is not None:
+                if self._check_unique and self._id_taken(self.own_id):
+                    raise BusError(
+                        f"aircraft id {self.own_id} is already present on swarm {self.config.swarm!r} "
+                        "(another agent holds its liveliness token)"
+                    )
+                self._publisher = session.declare_publisher(
+                    self.keys.state(self.own_id), encoding=STATE_ENCODING, express=True
+                )
+                self._token = session.liveliness().declare_token(self.keys.alive(self.own_id))
+        except zenoh.ZError as exc:
+            raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
+
+    def _id_taken(self, aircraft_id: int, timeout_s: float = 2.0) -> bool:
+        replies = self._session.liveliness().get(self.keys.alive(aircraft_id), timeout=timeout_s)
+        return any(reply.ok is not None for reply in replies)
+
+    def close(self) -> None:
+        """Undeclare everything and close the session (idempotent)."""
+        session, self._session = self._session, None
+        if session is None:
+            return
+        for entity in (self._token, self._publisher, self._narrow, self._wide, self._presence_sub):
+            if entity is not None:
+                try:
+                    entity.undeclare()
+                except zenoh.ZError:
+                    pass  # the session is closing anyway; close() below releases it
+        self._token = self._publisher = self._narrow = self._wide = self._presence_sub = None
+        session.close()
+
+    def __enter__(self) -> SwarmBus:
+        return self.open()
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    @property
+    def is_open(self) -> bool:
+        return self._session is not None
+
+    def _where(self) -> str:
+        endpoints = ", ".join(self.config.connect) or "(from config)"
+        return f"{self.config.swarm!r} at {endpoints}"
+
+    def _require_open(self) -> zenoh.Session:
+        if self._session is None:
+            raise BusError("swarm bus is not open (use `with SwarmBus(...) as bus:`)")
+        return self._session
+
+    # -- publishing -----------------------------------------------------------------------------
+
+    def publish_state(self, msg: StateMessage) -> int:
+        """Publish this aircraft's state; the bus stamps ``seq``. Returns the seq used.
+
+        Raises BusError if the bus is an observer, ``msg.id`` is not ``own_id``, or ``msg`` is not
+        a valid message (for example a NaN from a bug upstream)."""
+        self._require_open()
+        if self._publisher is None:
+            raise BusError("this swarm bus was opened without an aircraft id; it cannot publish")
+        if msg.id != self.own_id:
+            raise BusError(f"state of aircraft {msg.id} published by aircraft {self.own_id}")
+        self._seq += 1
+        payload = wire.encode(msgspec.structs.replace(msg, seq=self._seq))
+        try:
+            self._publisher.put(payload)
+        except zenoh.ZError as exc:
+            raise BusError(f"publish on swarm bus failed: {zenoh_error_text(exc)}") from None
+        return self._seq
+
+    # -- subscriptions --------------------------------------------------------------------------
+
+    def follow(self, aircraft_id: int | None) -> None:
+        """Subscribe narrowly (latest sample only) to ``aircraft_id``; None stops following."""
+        session = self._require_open()
+        if aircraft_id is not None:
+            check_aircraft_id(aircraft_id, "followed aircraft id")
+        if aircraft_id == self._narrow_id:
+            return
+        if self._narrow is not None:
+            self._drain(self._narrow, time.monotonic())
+            self._narrow.undeclare()
+            self._narrow = None
+        self._narrow_id = aircraft_id
+        if aircraft_id is not None:
+            self._narrow = session.declare_subscriber(
+                self.keys.state(aircraft_id), zenoh.handlers.RingChannel(1), allowed_origin=zenoh.Locality.REMOTE
+            )
+
+    @property
+    def following(self) -> int | None:
+        return self._narrow_id
+
+    def poll(self) -> None:
+        """Drain presence and state rings, update the latest states, run presence callbacks."""
+        self._require_open()
+        self._drain_presence()
+        now = time.monotonic()
+        if self._narrow is not None:
+            self._drain(self._narrow, now)
+        self._drain(self._wide, now, self.config.state_ring)
+
+    def _drain(self, sub: zenoh.Subscriber, now: float, capacity: int = 0) -> None:
+        count = 0
+        while (sample := sub.try_recv()) is not None:
+            count += 1
+            self._ingest(str(sample.key_expr), sample.payload.to_bytes(), now)
+        if capacity and count >= capacity:
+            self._ring_full += 1
+
+    def _ingest(self, key: str, payload: bytes, now: float) -> None:
+        self._received += 1
+        key_id = self.keys.id_of(key, "state")
+        if key_id is None:
+            self._dropped[DropReason.BAD_KEY.value] += 1
+            return
+        try:
+            msg = wire.decode(payload)
+        except MessageRejected as exc:
+            self._dropped[exc.reason.value] += 1
+            return
+        if msg.id != key_id or msg.id == self.own_id:
+            # Own-id samples can only come from another session (subscriptions are remote-only).
+            self._dropped[DropReason.SPOOFED.value] += 1
+            return
+        last = self._last_seq.get(msg.id)
+        if last is not None and msg.seq <= last:
+            if msg.seq == last:
+                self._duplicates += 1
+            else:
+                self._dropped[DropReason.OUT_OF_ORDER.value] += 1
+            return
+        self._last_seq[msg.id] = msg.seq
+        self._latest[msg.id] = Heard(msg, now)
+        self._accepted += 1
+
+    def _drain_presence(self) -> None:
+        events: list[tuple[int, bool]] = []
+        count = 0
+        while (sample := self._presence_sub.try_recv()) is not None:
+            count += 1
+            aircraft_id = self.keys.id_of(str(sample.key_expr), "alive")
+            if aircraft_id is not None:
+                events.append((aircraft_id, sample.kind == zenoh.SampleKind.PUT))
+        if count >= PRESENCE_RING:
+            events = self._resync_presence()
+        for aircraft_id, alive in events:
+            self._set_presence(aircraft_id, alive)
+
+    def _resync_presence(self) -> list[tuple[int, bool]]:
+        """After a presence ring overflow: the true alive set, as events against the current one."""
+        now_alive = set()
+        for reply in self._session.liveliness().get(self.keys.all_alive, timeout=2.0):
+            if reply.ok is not None and (aircraft_id := self.keys.id_of(str(reply.ok.key_expr), "alive")):
+                now_alive.add(aircraft_id)
+        return [(i, False) for i in self._alive - now_alive] + [(i, True) for i in now_alive - self._alive]
+
+    def _set_presence(self, aircraft_id: int, alive: bool) -> None:
+        if alive == (aircraft_id in self._alive):
+            return
+        if alive:
+            self._alive.add(aircraft_id)
+        else:
+            self._alive.discard(aircraft_id)
+            # A vanished aircraft's last state is no longer news; a restarted one starts its seq at 1.
+            self._latest.pop(aircraft_id, None)
+            self._last_seq.pop(aircraft_id, None)
+        for callback in list(self._presence_callbacks):
+            callback(aircraft_id, alive)
+
+    # -- queries --------------------------------------------------------------------------------
+
+    def on_presence(self, callback: PresenceCallback) -> None:
+        """Call ``callback(aircraft_id, alive)`` on each presence change, from :meth:`poll` (the
+        caller's thread). It is called at once with ``alive=True`` for every aircraft known alive."""
+        self._presence_callbacks.append(callback)
+        for aircraft_id in sorted(self._alive):
+            callback(aircraft_id, True)
+
+    def alive_ids(self) -> frozenset[int]:
+        """Ids whose liveliness token is present (this aircraft's own included). Polls first."""
+        self.poll()
+        return frozenset(self._alive)
+
+    def latest(self, aircraft_id: int) -> Heard | None:
+        """The latest valid state of ``aircraft_id`` heard so far, or None. Does not poll."""
+        return self._latest.get(aircraft_id)
+
+    def latest_all(self) -> dict[int, Heard]:
+        """Latest valid state of every other aircraft heard so far (a copy). Does not poll."""
+        return dict(self._latest)
+
+    def wait_until(self, predicate: Callable[[SwarmBus], bool], timeout_s: float, period_s: float = 0.005) -> bool:
+        """Poll until ``predicate(self)`` is true (True) or ``timeout_s`` passes (False)."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            self.poll()
+            if predicate(self):
+                return True
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(period_s)
+
+    @property
+    def stats(self) -> BusStats:
+        return BusStats(
+            received=self._received,
+            accepted=self._accepted,
+            duplicates=self._duplicates,
+            dropped=dict(self._dropped),
+            ring_full=self._ring_full,
+        )

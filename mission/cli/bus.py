@@ -1,0 +1,72 @@
+"""`mission bus`: a zenoh router in this process (no zenohd needed), the hub aircraft connect to."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+import threading
+from pathlib import Path
+
+import zenoh
+
+from mission.bus.config import DEFAULT_ENDPOINT, router_config, zenoh_error_text
+from mission.errors import BusError, MissionError
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "bus",
+        help="run a zenoh router for the swarm bus in this process",
+        description="Run a zenoh router (mode router) that aircraft sessions connect to in client mode. "
+        "Security (TLS, user/password, access control) comes from --zenoh-config. Stops on SIGINT/SIGTERM.",
+    )
+    parser.add_argument(
+        "--listen",
+        metavar="ENDPOINT",
+        action="append",
+        default=[],
+        help=f"zenoh endpoint to listen on, repeatable (default: the config file's, else {DEFAULT_ENDPOINT}; "
+        "use tcp/0.0.0.0:7447 to serve other machines)",
+    )
+    parser.add_argument("--zenoh-config", metavar="FILE", type=Path, help="zenoh json5 configuration file")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    conf = router_config(tuple(args.listen), args.zenoh_config)
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        try:
+            session = zenoh.open(conf)
+        except zenoh.ZError as exc:
+            raise BusError(f"cannot start router: {zenoh_error_text(exc)}") from None
+        with session:
+            listening = ", ".join(json.loads(conf.get_json("listen/endpoints")))
+            print(f"mission bus: zenoh router {session.zid()} listening on {listening}", flush=True)
+            # wait() with a timeout keeps the main thread responsive to signals on every platform.
+            while not stop.wait(0.5):
+                pass
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m mission.cli.bus [ARGS]`: the same command without importing the other sub-commands
+    (tests and `mission swarm` start the router this way)."""
+    parser = argparse.ArgumentParser(prog="mission")
+    add_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["bus", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return args.func(args)
+    except MissionError as exc:
+        print(f"mission bus: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
