@@ -11,7 +11,8 @@ from mission.bus.message import (
     decode,
     encode,
 )
-from mission.bus.session import BusStats, Heard, SwarmBus
+from mission.bus.inbox import BusStats, Heard, Inbox
+from mission.bus.session import SwarmBus
 
 __all__ = [
     "DEFAULT_ENDPOINT",
@@ -21,6 +22,7 @@ __all__ = [
     "BusStats",
     "DropReason",
     "Heard",
+    "Inbox",
     "KeySpace",
     "MessageRejected",
     "StateMessage",

@@ -11,14 +11,13 @@ Design (why it looks like this):
   (:meth:`follow`) so that the out-neighbour's latest state survives any flood on the wide one.
 - Presence is liveliness: each aircraft session holds the token ``.../<id>/alive``; a killed
   process's token vanishes within milliseconds, a frozen one after the zenoh lease.
-- Every sample is decoded strictly; refused samples are counted by reason and never raise.
+- Every sample goes through an :class:`~mission.bus.inbox.Inbox`: decoded strictly, refused
+  samples counted by reason, never raised.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import time
-from collections import Counter
 from collections.abc import Callable
 
 import msgspec
@@ -26,41 +25,14 @@ import zenoh
 
 from mission.bus import message as wire
 from mission.bus.config import BusConfig, session_config, zenoh_error_text
+from mission.bus.inbox import BusStats, Heard, Inbox
 from mission.bus.keys import check_aircraft_id
-from mission.bus.message import DropReason, MessageRejected, StateMessage
+from mission.bus.message import StateMessage
 from mission.errors import BusError
 
 PresenceCallback = Callable[[int, bool], None]
 PRESENCE_RING = 4096
 STATE_ENCODING = zenoh.Encoding(f"application/msgpack;circumnav.state.v{wire.SCHEMA_VERSION}")
-
-
-class Heard(msgspec.Struct, frozen=True, gc=False):
-    """A state message and when this process drained it (``time.monotonic()``, s)."""
-
-    msg: StateMessage
-    heard_at_s: float
-
-    def age_s(self, now_s: float | None = None) -> float:
-        return (time.monotonic() if now_s is None else now_s) - self.heard_at_s
-
-
-@dataclasses.dataclass(frozen=True)
-class BusStats:
-    """Counters since open. ``received``: state samples drained; ``accepted``: stored as latest;
-    ``duplicates``: same (id, seq) seen twice (wide + narrow subscription), not an error;
-    ``dropped``: refused samples by DropReason value; ``ring_full``: drains that found a ring full
-    (older samples may have been overwritten by zenoh)."""
-
-    received: int
-    accepted: int
-    duplicates: int
-    dropped: dict[str, int]
-    ring_full: int
-
-    @property
-    def dropped_total(self) -> int:
-        return sum(self.dropped.values())
 
 
 class SwarmBus:
@@ -83,16 +55,10 @@ class SwarmBus:
         self._narrow: zenoh.Subscriber | None = None
         self._narrow_id: int | None = None
         self._presence_sub: zenoh.Subscriber | None = None
-        self._latest: dict[int, Heard] = {}
-        self._last_seq: dict[int, int] = {}
+        self._inbox = Inbox(self.keys, self.own_id)
         self._alive: set[int] = set()
         self._presence_callbacks: list[PresenceCallback] = []
         self._seq = 0
-        self._received = 0
-        self._accepted = 0
-        self._duplicates = 0
-        self._ring_full = 0
-        self._dropped: Counter[str] = Counter()
 
     # -- lifecycle ------------------------------------------------------------------------------
 
@@ -229,35 +195,9 @@ class SwarmBus:
         count = 0
         while (sample := sub.try_recv()) is not None:
             count += 1
-            self._ingest(str(sample.key_expr), sample.payload.to_bytes(), now)
+            self._inbox.ingest(str(sample.key_expr), sample.payload.to_bytes(), now)
         if capacity and count >= capacity:
-            self._ring_full += 1
-
-    def _ingest(self, key: str, payload: bytes, now: float) -> None:
-        self._received += 1
-        key_id = self.keys.id_of(key, "state")
-        if key_id is None:
-            self._dropped[DropReason.BAD_KEY.value] += 1
-            return
-        try:
-            msg = wire.decode(payload)
-        except MessageRejected as exc:
-            self._dropped[exc.reason.value] += 1
-            return
-        if msg.id != key_id or msg.id == self.own_id:
-            # Own-id samples can only come from another session (subscriptions are remote-only).
-            self._dropped[DropReason.SPOOFED.value] += 1
-            return
-        last = self._last_seq.get(msg.id)
-        if last is not None and msg.seq <= last:
-            if msg.seq == last:
-                self._duplicates += 1
-            else:
-                self._dropped[DropReason.OUT_OF_ORDER.value] += 1
-            return
-        self._last_seq[msg.id] = msg.seq
-        self._latest[msg.id] = Heard(msg, now)
-        self._accepted += 1
+            self._inbox.ring_full += 1
 
     def _drain_presence(self) -> None:
         events: list[tuple[int, bool]] = []
@@ -287,9 +227,7 @@ class SwarmBus:
             self._alive.add(aircraft_id)
         else:
             self._alive.discard(aircraft_id)
-            # A vanished aircraft's last state is no longer news; a restarted one starts its seq at 1.
-            self._latest.pop(aircraft_id, None)
-            self._last_seq.pop(aircraft_id, None)
+            self._inbox.forget(aircraft_id)
         for callback in list(self._presence_callbacks):
             callback(aircraft_id, alive)
 
@@ -309,11 +247,11 @@ class SwarmBus:
 
     def latest(self, aircraft_id: int) -> Heard | None:
         """The latest valid state of ``aircraft_id`` heard so far, or None. Does not poll."""
-        return self._latest.get(aircraft_id)
+        return self._inbox.latest.get(aircraft_id)
 
     def latest_all(self) -> dict[int, Heard]:
         """Latest valid state of every other aircraft heard so far (a copy). Does not poll."""
-        return dict(self._latest)
+        return dict(self._inbox.latest)
 
     def wait_until(self, predicate: Callable[[SwarmBus], bool], timeout_s: float, period_s: float = 0.005) -> bool:
         """Poll until ``predicate(self)`` is true (True) or ``timeout_s`` passes (False)."""
@@ -328,10 +266,4 @@ class SwarmBus:
 
     @property
     def stats(self) -> BusStats:
-        return BusStats(
-            received=self._received,
-            accepted=self._accepted,
-            duplicates=self._duplicates,
-            dropped=dict(self._dropped),
-            ring_full=self._ring_full,
-        )
+        return self._inbox.stats()

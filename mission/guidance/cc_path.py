@@ -1,0 +1,108 @@
+"""Lemma 1 circle-circle (CC) path onto an orbit about the target, and orbit-direction choice.
+
+The second circle of the paper's CC path is the orbit itself (centre = target, radius R,
+direction s = +1 CCW / -1 CW). The first circle starts at the vehicle's oriented point and is
+tangent to the orbit with matching direction of travel. Writing its signed radius rho
+(rho > 0: left/CCW turn, centre at p + rho*n, n the left normal of the heading), tangency with
+matching direction requires |o_A - T| = |rho - s*R|, which is linear in rho:
+
+    rho = (R^2 - |d|^2) / (2 (d.n + s R)),   d = p - T.
+
+So the CC path is unique for a given (R, s) — the position of B on the orbit does not matter,
+as SPEC §3 found. We work with the curvature kappa = 1/rho, which stays finite when the first
+arc degenerates into a straight line (d.n = -sR).
+"""
+
+import numpy as np
+
+from mission.guidance.angles import wrap
+
+# Below this fraction of R^2 the start point is on the orbit circle itself: the CC arc
+# degenerates (radius -> 0 unless already tangent) and the curvature is clamped instead of
+# dividing by ~zero; the leader law hands over to orbit hold there anyway.
+_DEGENERATE_FRACTION = 1e-9
+
+
+def cc_curvature(x, y, gamma, target_x, target_y, radius, direction):
+    """Signed curvature (1/m, + left) of the CC path's first arc from (x, y, gamma).
+
+    ``direction`` is +1 for a CCW orbit, -1 for CW. Elementwise.
+    """
+    dx = x - target_x
+    dy = y - target_y
+    d_dot_n = -dx * np.sin(gamma) + dy * np.cos(gamma)
+    num = 2.0 * (d_dot_n + direction * radius)
+    den = radius * radius - (dx * dx + dy * dy)
+    floor = _DEGENERATE_FRACTION * radius * radius
+    den_safe = np.copysign(np.maximum(np.abs(den), floor), den)
+    return num / den_safe
+
+
+def cc_arc_turn_rate(x, y, gamma, speed, target_x, target_y, radius, direction):
+    """Turn rate (rad/s, + left) that flies the CC path's first arc at ``speed``."""
+    return speed * cc_curvature(x, y, gamma, target_x, target_y, radius, direction)
+
+
+def orbit_turn_rate(speed, radius, direction):
+    """Steady orbit turn rate omega = s*v/R (rad/s, + left)."""
+    return direction * speed / radius
+
+
+def cc_path(x, y, gamma, target_x, target_y, radius, direction):
+    """Full CC geometry for one or many start points.
+
+    Returns a dict of arrays: ``curvature`` (1/m), ``centre_x``/``centre_y`` of the first arc
+    (nan when it is a straight line), ``tangent_x``/``tangent_y`` and ``tangent_heading`` where
+    the path joins the orbit, and ``arc_angle`` (rad, >= 0, turned on the first arc; for a
+    straight first leg, the length divided by R is not meaningful, so it is nan).
+    """
+    kappa = cc_curvature(x, y, gamma, target_x, target_y, radius, direction)
+    straight = np.abs(kappa) < 1e-12
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rho = np.where(straight, np.nan, 1.0 / np.where(straight, 1.0, kappa))
+    nx, ny = -np.sin(gamma), np.cos(gamma)
+    cx, cy = x + rho * nx, y + rho * ny
+    # Tangent point: on the line through both centres, at distance R from the target.
+    ux, uy = cx - target_x, cy - target_y
+    sep = rho - direction * radius  # signed: o_A - T = sep * n_tangent
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ntx, nty = ux / sep, uy / sep
+    tx = target_x - direction * radius * ntx
+    ty = target_y - direction * radius * nty
+    tangent_heading = np.arctan2(-ntx, nty)  # n = (-sin h, cos h)  =>  h = atan2(-n_x, n_y)
+    turn_sign = np.sign(kappa)
+    arc = np.mod(turn_sign * (tangent_heading - gamma), 2.0 * np.pi)
+    # Straight first leg: join where the line meets the orbit tangentially.
+    with np.errstate(invalid="ignore"):
+        arc = np.where(straight, np.nan, arc)
+    return {
+        "curvature": kappa,
+        "centre_x": cx,
+        "centre_y": cy,
+        "tangent_x": tx,
+        "tangent_y": ty,
+        "tangent_heading": wrap(tangent_heading),
+        "arc_angle": arc,
+    }
+
+
+def direction_feasibility(x, y, gamma, speed, target_x, target_y, radius, u_min, u_max, margin=0.0):
+    """For CCW (+1) and CW (-1): the arc rate, orbit rate and whether both are inside the limits.
+
+    Scalars in, a dict ``{+1: (arc_rate, orbit_rate, feasible, utilisation), -1: ...}`` out.
+    ``utilisation`` is the largest fraction of the relevant-side limit used (lower is better).
+    ``margin`` shrinks the limits (fraction) so that 'feasible' leaves room for disturbances.
+    """
+    out = {}
+    lo, hi = u_min * (1.0 - margin), u_max * (1.0 - margin)
+    for s in (1.0, -1.0):
+        arc = float(cc_arc_turn_rate(x, y, gamma, speed, target_x, target_y, radius, s))
+        orbit = float(orbit_turn_rate(speed, radius, s))
+        feasible = bool(lo <= arc <= hi and lo < orbit < hi)
+        util = max(_utilisation(arc, u_min, u_max), _utilisation(orbit, u_min, u_max))
+        out[int(s)] = (arc, orbit, feasible, util)
+    return out
+
+
+def _utilisation(u, u_min, u_max):
+    return u / u_max if u >= 0 else u / u_min

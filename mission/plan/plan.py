@@ -1,0 +1,200 @@
+"""Everything decided before flight, from a scenario: who follows whom, which leader each
+vehicle ends up synchronised with, each leader's orbit, expected radii and rates, and gains.
+
+Pure: no I/O. ``build_plan`` never raises for a broken graph (the pre-flight check reports it);
+``require_flyable`` is what ``sim``/``swarm`` call to refuse such a scenario.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mission.errors import GraphError
+from mission.guidance.cc_path import direction_feasibility
+from mission.guidance.graph import (
+    NO_NEIGHBOUR,
+    explain_no_path,
+    hops_to_leader,
+    nearest_connected_graph,
+    nearest_graph,
+    sensing_matrix,
+)
+from mission.guidance.radii import proposition1_radius
+from mission.plan.gains import Edge, suggest_gains
+from mission.scenario.model import Scenario
+
+
+@dataclass(frozen=True)
+class VehiclePlan:
+    id: int
+    role: str
+    out_neighbour: int | None
+    root_leader: int | None
+    hops: int | None
+    omega_root: float | None  # rad/s, + left
+    radius_expected: float | None  # m
+    # leaders only:
+    orbit_radius: float | None = None
+    orbit_direction: int | None = None  # +1 CCW, -1 CW
+    radius_source: str | None = None  # "scenario" | "proposition 1"
+    direction_source: str | None = None  # "scenario" | "auto"
+    arc_rate: float | None = None  # CC first-arc turn rate at t = 0 (rad/s)
+
+
+@dataclass(frozen=True)
+class Plan:
+    scenario: Scenario
+    vehicles: tuple[VehiclePlan, ...]
+    c1: float
+    c2: float
+    gains_source: str  # "scenario" | "certified"
+    can_sense: np.ndarray  # (N, N) bool in scenario order
+    no_path: tuple[tuple[int, str], ...]  # (follower id, reason) for Assumption 1 failures
+
+    def vehicle(self, vehicle_id: int) -> VehiclePlan:
+        for v in self.vehicles:
+            if v.id == vehicle_id:
+                return v
+        raise KeyError(vehicle_id)
+
+    def edges(self) -> list[Edge]:
+        out = []
+        for v in self.vehicles:
+            if v.role == "follower" and v.out_neighbour is not None and v.omega_root is not None:
+                out.append(Edge(v.id, v.out_neighbour, self.scenario.vehicle(v.id).speed_mps,
+                                self.scenario.vehicle(v.out_neighbour).speed_mps, v.omega_root))
+        return out
+
+
+def build_plan(scenario: Scenario) -> Plan:
+    specs = scenario.vehicles
+    ids = [v.id for v in specs]
+    index = {vid: k for k, vid in enumerate(ids)}
+    pos = np.array([v.position_m for v in specs], dtype=float)
+    is_leader = np.array([v.is_leader for v in specs])
+    explicit = [None if v.senses is None else [index[j] for j in v.senses] for v in specs]
+    can_sense = sensing_matrix(pos, scenario.guidance.sensing_range_m, explicit)
+    fixed = np.array([NO_NEIGHBOUR if v.out_neighbour is None else index[v.out_neighbour] for v in specs])
+
+    rule = nearest_graph if scenario.guidance.graph == "nearest" else nearest_connected_graph
+    out = rule(pos, is_leader, can_sense, fixed)
+    hops, root = hops_to_leader(out, is_leader)
+
+    no_path = []
+    for k, v in enumerate(specs):
+        if not v.is_leader and hops[k] < 0:
+            no_path.append((v.id, _why(k, out, is_leader, can_sense, ids)))
+
+    target = scenario.world.target_m
+    radii = _leader_radii(scenario, pos, is_leader, can_sense)
+    directions = _leader_directions(scenario, radii, root, is_leader)
+
+    plans = []
+    for k, v in enumerate(specs):
+        rk = int(root[k])
+        omega = radius_exp = None
+        if rk >= 0:
+            root_spec = specs[rk]
+            s, _, _ = directions[rk]
+            omega = s * root_spec.speed_mps / radii[rk][0]
+            radius_exp = radii[k][0] if v.is_leader else v.speed_mps / abs(omega)
+        common = dict(
+            id=v.id, role=v.role,
+            out_neighbour=None if out[k] < 0 else ids[out[k]],
+            root_leader=None if rk < 0 else ids[rk],
+            hops=None if hops[k] < 0 else int(hops[k]),
+            omega_root=omega, radius_expected=radius_exp,
+        )
+        if v.is_leader:
+            s, dsrc, arc = directions[k]
+            plans.append(VehiclePlan(**common, orbit_radius=radii[k][0], orbit_direction=s,
+                                     radius_source=radii[k][1], direction_source=dsrc, arc_rate=arc))
+        else:
+            plans.append(VehiclePlan(**common))
+
+    draft = Plan(scenario, tuple(plans), 0.0, 0.0, "", can_sense, tuple(no_path))
+    g = scenario.guidance
+    if g.c1 is not None:
+        c1, c2, src = g.c1, g.c2, "scenario"
+    else:
+        suggestion = suggest_gains(draft.edges())
+        c1, c2 = (suggestion[0], suggestion[1]) if suggestion else (1.0, 0.5)
+        src = "certified"
+    return Plan(scenario, tuple(plans), float(c1), float(c2), src, can_sense, tuple(no_path))
+
+
+def require_flyable(plan: Plan) -> None:
+    """Refuse a plan in which some follower has no path to a leader (Assumption 1)."""
+    if plan.no_path:
+        details = "; ".join(f"follower {vid}: {why}" for vid, why in plan.no_path)
+        raise GraphError(
+            f"{plan.scenario.source}: Assumption 1 fails under graph = \"{plan.scenario.guidance.graph}\": "
+            f"{details} (run `mission check`; graph = \"nearest-connected\" avoids this)"
+        )
+
+
+def _why(k, out, is_leader, can_sense, ids) -> str:
+    kind, chain = explain_no_path(k, out, is_leader, can_sense)
+    names = [str(ids[c]) for c in chain]
+    if kind == "cycle":
+        loop = " -> ".join(names + [names[0]])
+        label = "a follower 2-cycle" if len(chain) == 2 else f"a follower {len(chain)}-cycle"
+        return f"its chain ends in {label} {loop} with no leader"
+    if kind == "isolated":
+        return f"follower {names[-1]} senses nobody" if len(chain) > 1 else "senses nobody"
+    return f"follower {names[-1]} senses nobody with a path to a leader"
+
+
+def _leader_radii(scenario, pos, is_leader, can_sense):
+    """Per index: (radius, source) for leaders, (nan, None) for followers."""
+    target = np.asarray(scenario.world.target_m)
+    r0 = np.linalg.norm(pos - target, axis=1)
+    dist = np.linalg.norm(pos[:, None] - pos[None], axis=-1)
+    out = []
+    for k, v in enumerate(scenario.vehicles):
+        if not v.is_leader:
+            out.append((math.nan, None))
+        elif v.orbit_radius_m is not None:
+            out.append((v.orbit_radius_m, "scenario"))
+        else:
+            others = [j for j in np.flatnonzero(is_leader & can_sense[k]) if j != k]
+            r_out = None
+            if others:
+                nearest = min(others, key=lambda j: (dist[k, j], j))
+                r_out = r0[nearest]
+            rule = scenario.leaders
+            out.append((float(proposition1_radius(v.id, r0[k], r_out, rule.beta, rule.alpha)), "proposition 1"))
+    return out
+
+
+def _leader_directions(scenario, radii, root, is_leader):
+    """Per index: (direction +1/-1, source, CC arc rate) for leaders, (0, None, None) otherwise.
+
+    ``auto`` prefers a direction feasible for the leader *and* every follower rooted at it
+    (u_min < omega < u_max, Theorem 3), then one feasible for the leader alone, then the lowest
+    limit utilisation; ``mission check`` reports when nothing is feasible.
+    """
+    tx, ty = scenario.world.target_m
+    out = []
+    for k, v in enumerate(scenario.vehicles):
+        if not is_leader[k]:
+            out.append((0, None, None))
+            continue
+        R = radii[k][0]
+        x, y = v.position_m
+        feas = direction_feasibility(x, y, v.gamma_rad, v.speed_mps, tx, ty, R, *v.turn_rate_limits)
+        if v.orbit_direction in ("ccw", "cw"):
+            s = 1 if v.orbit_direction == "ccw" else -1
+            out.append((s, "scenario", feas[s][0]))
+            continue
+        followers = [scenario.vehicles[j] for j in np.flatnonzero(root == k) if j != k]
+
+        def rank(s):
+            arc, omega, leader_ok, util = feas[s]
+            followers_ok = all(f.turn_rate_limits[0] < omega < f.turn_rate_limits[1] for f in followers)
+            return (not (leader_ok and followers_ok), not leader_ok, util)
+
+        s = min((1, -1), key=rank)
+        out.append((s, "auto", feas[s][0]))
+    return out

@@ -1,0 +1,1 @@
+"""Batch simulator: many vehicles of many independent scenarios integrated at once (RK4)."""

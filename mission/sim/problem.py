@@ -1,0 +1,75 @@
+"""Flatten one or many planned scenarios into per-vehicle arrays for the integrators.
+
+Vehicles of all scenarios are concatenated; neighbour indices point into the flat arrays, so
+scenarios never interact and one kernel serves N = 5 and N = 5 x 1000 alike.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mission.guidance.leader import PHASE_JOIN
+from mission.plan import Plan
+
+
+@dataclass(frozen=True)
+class BatchProblem:
+    x0: np.ndarray  # (N,) m, ENU
+    y0: np.ndarray
+    gamma0: np.ndarray  # rad
+    speed: np.ndarray  # m/s
+    u_min: np.ndarray  # rad/s
+    u_max: np.ndarray
+    c1: np.ndarray
+    c2: np.ndarray
+    neighbour: np.ndarray  # (N,) int64 flat index; leaders point at themselves (unused)
+    is_leader: np.ndarray  # (N,) bool
+    target_x: np.ndarray
+    target_y: np.ndarray
+    orbit_radius: np.ndarray  # leaders' R; 1.0 for followers (unused)
+    orbit_direction: np.ndarray  # leaders' +1/-1; 1.0 for followers (unused)
+    radius_expected: np.ndarray  # for convergence bookkeeping
+    rate_expected: np.ndarray
+    scenario_index: np.ndarray  # (N,) which input plan each vehicle came from
+    ids: np.ndarray  # (N,) vehicle ids
+
+    @property
+    def n(self) -> int:
+        return int(self.x0.shape[0])
+
+    def initial_phase(self) -> np.ndarray:
+        return np.full(self.n, PHASE_JOIN)
+
+
+def problem_from_plans(plans: list[Plan]) -> BatchProblem:
+    cols: dict[str, list] = {k: [] for k in BatchProblem.__dataclass_fields__}
+    offset = 0
+    for s_idx, plan in enumerate(plans):
+        sc = plan.scenario
+        index = {v.id: k for k, v in enumerate(sc.vehicles)}
+        for k, (spec, vp) in enumerate(zip(sc.vehicles, plan.vehicles)):
+            cols["x0"].append(spec.position_m[0])
+            cols["y0"].append(spec.position_m[1])
+            cols["gamma0"].append(spec.gamma_rad)
+            cols["speed"].append(spec.speed_mps)
+            cols["u_min"].append(spec.turn_rate_limits[0])
+            cols["u_max"].append(spec.turn_rate_limits[1])
+            cols["c1"].append(plan.c1)
+            cols["c2"].append(plan.c2)
+            nb = vp.out_neighbour
+            cols["neighbour"].append(offset + (index[nb] if nb is not None else k))
+            cols["is_leader"].append(spec.is_leader)
+            cols["target_x"].append(sc.world.target_m[0])
+            cols["target_y"].append(sc.world.target_m[1])
+            cols["orbit_radius"].append(vp.orbit_radius if spec.is_leader else 1.0)
+            cols["orbit_direction"].append(float(vp.orbit_direction) if spec.is_leader else 1.0)
+            cols["radius_expected"].append(np.nan if vp.radius_expected is None else vp.radius_expected)
+            cols["rate_expected"].append(np.nan if vp.omega_root is None else vp.omega_root)
+            cols["scenario_index"].append(s_idx)
+            cols["ids"].append(spec.id)
+        offset += len(sc.vehicles)
+    ints = {"neighbour", "scenario_index", "ids"}
+    return BatchProblem(**{
+        k: np.asarray(v, dtype=np.int64 if k in ints else (bool if k == "is_leader" else np.float64))
+        for k, v in cols.items()
+    })
