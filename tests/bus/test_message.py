@@ -1,0 +1,132 @@
+import math
+
+import msgspec
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from mission.bus import MAX_PAYLOAD_BYTES, SCHEMA_VERSION, DropReason, MessageRejected, StateMessage, decode, encode
+from tests.bus.helpers import follower, leader
+
+FLOAT_FIELDS = ["time_s", "x_m", "y_m", "lat_deg", "lon_deg", "alt_m", "gamma_rad", "speed_mps", "turn_rate_radps"]
+
+finite = st.floats(allow_nan=False, allow_infinity=False, min_value=-1e7, max_value=1e7)
+ids = st.integers(1, 250)
+
+
+@st.composite
+def valid_messages(draw) -> StateMessage:
+    me = draw(ids)
+    common = dict(
+        time_s=draw(st.floats(0, 1e6)), x_m=draw(finite), y_m=draw(finite), lat_deg=draw(st.floats(-90, 90)),
+        lon_deg=draw(st.floats(-180, 180)), alt_m=draw(finite), gamma_rad=draw(finite),
+        speed_mps=draw(st.floats(0, 400)), turn_rate_radps=draw(finite), seq=draw(st.integers(0, 2**63 - 1)),
+    )  # fmt: skip
+    if draw(st.booleans()):
+        return leader(me, **common)
+    out = draw(ids.filter(lambda i: i != me))
+    if draw(st.booleans()):
+        return follower(me, out=out, hops=draw(st.integers(1, 250)), root=draw(ids.filter(lambda i: i != me)), **common)
+    return follower(me, out=draw(st.none() | st.just(out)), hops=None, root=None, **common)
+
+
+def reason_of(payload: bytes) -> DropReason:
+    with pytest.raises(MessageRejected) as info:
+        decode(payload)
+    return info.value.reason
+
+
+@given(valid_messages())
+def test_round_trip_is_exact_and_small(msg):
+    payload = encode(msg)
+
+    assert decode(payload) == msg
+    assert len(payload) <= MAX_PAYLOAD_BYTES
+
+
+def test_wire_form_is_an_array_with_the_version_first():
+    raw = msgspec.msgpack.decode(encode(follower(2)))
+
+    assert raw[0] == SCHEMA_VERSION
+    assert raw[1:4] == [2, "follower", 12.5]
+    assert len(raw) == 16
+
+
+def test_extra_trailing_fields_are_ignored_for_forward_compatibility():
+    raw = msgspec.msgpack.decode(encode(leader(1))) + ["a future field"]
+
+    assert decode(msgspec.msgpack.encode(raw)) == leader(1)
+
+
+def test_oversized_payload_is_refused_before_parsing():
+    assert reason_of(b"\x00" * (MAX_PAYLOAD_BYTES + 1)) is DropReason.OVERSIZED
+
+
+@pytest.mark.parametrize(
+    "payload",
+    [b"", b"\xc1", b"not msgpack at all", msgspec.msgpack.encode({"id": 1}), msgspec.msgpack.encode([1, "x"]),
+     msgspec.msgpack.encode([1, 2, "pilot"] + [0.0] * 9 + [None, None, None, 1])],
+)  # fmt: skip
+def test_malformed_payloads_are_refused(payload):
+    assert reason_of(payload) is DropReason.MALFORMED
+
+
+def test_other_schema_version_is_refused_as_version():
+    raw = msgspec.msgpack.decode(encode(leader(1)))
+    raw[0] = SCHEMA_VERSION + 1
+
+    assert reason_of(msgspec.msgpack.encode(raw)) is DropReason.VERSION
+
+
+@pytest.mark.parametrize("field", FLOAT_FIELDS)
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+def test_non_finite_floats_are_refused(field, value):
+    raw = msgspec.msgpack.decode(encode(leader(1)))
+    raw[1 + list(StateMessage.__struct_fields__).index(field)] = value
+
+    assert reason_of(msgspec.msgpack.encode(raw)) is DropReason.NON_FINITE
+
+
+@pytest.mark.parametrize(
+    "msg",
+    [
+        leader(1, lat_deg=91.0), leader(1, lon_deg=-181.0), leader(1, speed_mps=-1.0), leader(1, time_s=-0.1),
+        leader(1, seq=-1), leader(1, seq=2**63), leader(1, hops=1), leader(1, root_leader=2),
+        leader(1, out_neighbour=2), follower(2, out=2), follower(2, hops=0), follower(2, root=2),
+        follower(2, hops=None, root=1), follower(2, hops=3, root=None), follower(2, out=None),
+        follower(2, out=251), leader(1, id=0), leader(251, root_leader=251),
+    ],
+)  # fmt: skip
+def test_inconsistent_or_out_of_range_messages_are_refused_both_ways(msg):
+    payload = msgspec.msgpack.encode(msg)  # bypasses encode()'s own check
+
+    assert reason_of(payload) is DropReason.INVALID
+    with pytest.raises(MessageRejected):
+        encode(msg)
+
+
+@given(st.binary(max_size=2 * MAX_PAYLOAD_BYTES))
+def test_random_bytes_never_raise_anything_but_message_rejected(payload):
+    try:
+        decode(payload)
+    except MessageRejected as exc:
+        assert isinstance(exc.reason, DropReason)
+
+
+msgpack_values = st.recursive(
+    st.none() | st.booleans() | st.integers(-(2**64), 2**64 - 1) | st.floats() | st.text(max_size=8) | st.binary(max_size=8),
+    lambda inner: st.lists(inner, max_size=18) | st.dictionaries(st.text(max_size=4), inner, max_size=4),
+    max_leaves=40,
+)
+
+
+@given(msgpack_values)
+def test_random_msgpack_documents_never_raise_anything_but_message_rejected(value):
+    try:
+        payload = msgspec.msgpack.encode(value)
+    except (OverflowError, msgspec.EncodeError):
+        return
+    try:
+        decode(payload)
+    except MessageRejected as exc:
+        assert isinstance(exc.reason, DropReason)
