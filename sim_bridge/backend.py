@@ -1,0 +1,312 @@
+"""JSBSim fixed-wing physics backend (the ``jsbsim`` backend of the vehicle endpoint).
+
+A c172x from the jsbsim wheel, trimmed at the scenario's position, heading, altitude and
+airspeed, flown by our own inner loops (:mod:`sim_bridge.autopilot`): the built-in c172x
+autopilot is left off (its airspeed hold does nothing and its bank is capped at 30°, SPEC §8).
+Physical bank limits, asymmetric for a damaged aileron, are imposed by our autopilot, and the
+damaged side also rolls slower; a clipped aileron alone would not limit steady bank.
+
+Not self-pacing: ``step(dt_s)`` advances simulated time as fast as the CPU allows. The
+endpoint paces to wall clock x time scale (see :class:`sim_bridge.pacing.Pacer`).
+
+Airspeed is true airspeed throughout (commands and telemetry), because the guidance maths
+(``u = g*tan(phi)/V``, radius ``V/|u|``) is about the speed through the air mass.
+"""
+
+import math
+
+from vehicles.backend import BackendState, InitialState
+
+from . import c172x
+from .autopilot import AutopilotState, Gains, Sensors, Targets, autopilot_step
+from .errors import SimulatorError
+from .lateral import BankLimits, LateralGains, LateralState
+from .longitudinal import LongitudinalState
+from .quiet import silence_jsbsim
+
+import jsbsim  # after .quiet, which sets JSBSIM_DEBUG before the first import  # noqa: E402
+
+FT_M = 0.3048
+KT_MPS = 1852.0 / 3600.0
+
+C172X_TAS_RANGE_MPS = c172x.TAS_RANGE_MPS
+
+# Properties read every control tick or telemetry call (JSBSim units; converted in one place).
+_READ = {
+    "phi": "attitude/phi-rad",
+    "theta": "attitude/theta-rad",
+    "psi": "attitude/psi-rad",
+    "p": "velocities/p-rad_sec",
+    "q": "velocities/q-rad_sec",
+    "r": "velocities/r-rad_sec",
+    "psidot": "velocities/psidot-rad_sec",
+    "beta": "aero/beta-rad",
+    "vt_fps": "velocities/vtrue-fps",
+    "vg_fps": "velocities/vg-fps",
+    "vn_fps": "velocities/v-north-fps",
+    "ve_fps": "velocities/v-east-fps",
+    "vd_fps": "velocities/v-down-fps",
+    "h_ft": "position/h-sl-ft",
+    "lat": "position/lat-geod-deg",
+    "lon": "position/long-gc-deg",
+    "throttle": "fcs/throttle-cmd-norm",
+    "elevator_pos": "fcs/elevator-pos-rad",
+    "pitch_trim": "fcs/pitch-trim-cmd-norm",
+}
+_WRITE = {
+    "aileron": "fcs/aileron-cmd-norm",
+    "elevator": "fcs/elevator-cmd-norm",
+    "rudder": "fcs/rudder-cmd-norm",
+    "throttle": "fcs/throttle-cmd-norm",
+}
+
+
+def _wrap_pi(a: float) -> float:
+    """Angle to (-pi, pi]."""
+    a = math.fmod(a + math.pi, 2.0 * math.pi)
+    if a <= 0.0:
+        a += 2.0 * math.pi
+    return a - math.pi
+
+
+def _check_initial(initial: InitialState) -> None:
+    for name in ("lat_deg", "lon_deg", "alt_m", "origin_alt_m", "yaw_rad", "airspeed_mps",
+                 "bank_left_limit_rad", "bank_right_limit_rad"):
+        value = getattr(initial, name)
+        if not math.isfinite(value):
+            raise SimulatorError(f"JSBSim backend: initial {name} must be finite, got {value!r}")
+    if not all(math.isfinite(w) for w in initial.wind_ne_mps) or len(initial.wind_ne_mps) != 2:
+        raise SimulatorError(f"JSBSim backend: wind_ne_mps must be two finite numbers, got {initial.wind_ne_mps!r}")
+    lo, hi = C172X_TAS_RANGE_MPS
+    if not lo <= initial.airspeed_mps <= hi:
+        raise SimulatorError(
+            f"JSBSim backend: airspeed {initial.airspeed_mps:g} m/s is outside the c172x's range "
+            f"{lo:g}..{hi:g} m/s (true airspeed)")
+    if initial.alt_m - initial.origin_alt_m < 20.0:
+        raise SimulatorError(
+            f"JSBSim backend: altitude {initial.alt_m - initial.origin_alt_m:g} m above the origin is too low "
+            "to start airborne (need >= 20 m)")
+    _check_limits(initial.bank_left_limit_rad, initial.bank_right_limit_rad)
+
+
+def _check_limits(left_rad: float, right_rad: float) -> None:
+    for side, v in (("left", left_rad), ("right", right_rad)):
+        if not (math.isfinite(v) and 0.0 < v <= math.radians(60.0)):
+            raise SimulatorError(f"JSBSim backend: bank {side} limit must be in (0, 60] degrees, got {math.degrees(v):g}")
+
+
+class JSBSimBackend:
+    """A trimmed JSBSim c172x behind the :class:`vehicles.backend.PhysicsBackend` protocol.
+
+    Options (keyword): ``aircraft`` ("c172x"), ``jsbsim_rate_hz`` (120), ``control_rate_hz``
+    (40; a divisor of the JSBSim rate), ``damaged_roll_rate_factor`` (0.5: bank slew toward the
+    lower-limit side relative to the healthy side), ``roll_rate_dps`` (20), ``gains``
+    (:class:`sim_bridge.autopilot.Gains`), ``wind_ne_mps`` (overrides ``initial.wind_ne_mps``).
+    """
+
+    def __init__(
+        self,
+        initial: InitialState,
+        *,
+        aircraft: str = "c172x",
+        jsbsim_rate_hz: float = 120.0,
+        control_rate_hz: float = 40.0,
+        damaged_roll_rate_factor: float | None = None,
+        roll_rate_dps: float | None = None,
+        gains: Gains | None = None,
+        wind_ne_mps: tuple[float, float] | None = None,
+        **unknown,
+    ):
+        if unknown:
+            raise SimulatorError(f"JSBSim backend: unknown option(s) {', '.join(sorted(unknown))}")
+        if wind_ne_mps is not None:
+            initial = InitialState(**{**initial.__dict__, "wind_ne_mps": tuple(wind_ne_mps)})
+        _check_initial(initial)
+        ratio = jsbsim_rate_hz / control_rate_hz
+        if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9):
+            raise SimulatorError(
+                f"JSBSim backend: control_rate_hz {control_rate_hz:g} must divide jsbsim_rate_hz {jsbsim_rate_hz:g}")
+        gains = gains or Gains()
+        lat_over = {}
+        if damaged_roll_rate_factor is not None:
+            if not 0.05 <= damaged_roll_rate_factor <= 1.0:
+                raise SimulatorError(f"JSBSim backend: damaged_roll_rate_factor must be in [0.05, 1], got {damaged_roll_rate_factor:g}")
+            lat_over["damaged_roll_rate_factor"] = float(damaged_roll_rate_factor)
+        if roll_rate_dps is not None:
+            if not 1.0 <= roll_rate_dps <= 90.0:
+                raise SimulatorError(f"JSBSim backend: roll_rate_dps must be in [1, 90], got {roll_rate_dps:g}")
+            lat_over["roll_rate_radps"] = math.radians(roll_rate_dps)
+        if lat_over:
+            gains = Gains(LateralGains(**{**gains.lateral.__dict__, **lat_over}), gains.longitudinal)
+        self._gains = gains
+        self._initial = initial
+        self._dt_jsbsim = 1.0 / jsbsim_rate_hz
+        self._steps_per_tick = int(round(ratio))
+        self._dt_control = self._dt_jsbsim * self._steps_per_tick
+        self._limits = BankLimits(initial.bank_left_limit_rad, initial.bank_right_limit_rad)
+        self.log = silence_jsbsim()
+        self._fdm = self._load(aircraft)
+        self._trim()
+        pm = self._fdm.get_property_manager()
+        self._r = {k: pm.get_node(v) for k, v in _READ.items()}
+        self._w = {k: pm.get_node(v) for k, v in _WRITE.items()}
+        self._steps = 0
+        self._targets = Targets(bank_rad=0.0, alt_m=initial.alt_m, tas_mps=initial.airspeed_mps)
+        self._ap = AutopilotState(
+            # Start the integrators at the trimmer's surfaces: the c172x needs ~-0.18 aileron and
+            # ~+0.06 rudder straight and level (prop torque, asymmetric aileron throws).
+            LateralState(aileron_i=self._fdm["fcs/aileron-cmd-norm"], rudder_i=self._fdm["fcs/rudder-cmd-norm"]),
+            LongitudinalState(pitch_trim_rad=self._fdm["attitude/theta-rad"],
+                              throttle_trim=self._fdm["fcs/throttle-cmd-norm"]),
+        )
+
+    # -- set-up -------------------------------------------------------------------------------
+
+    def _load(self, aircraft: str):
+        fdm = jsbsim.FGFDMExec(None)
+        fdm.set_debug_level(0)
+        try:
+            ok = fdm.load_model(aircraft)
+        except jsbsim.BaseError as e:
+            raise SimulatorError(f"JSBSim backend: cannot load aircraft {aircraft!r}: {e}") from e
+        if not ok:
+            raise SimulatorError(f"JSBSim backend: cannot load aircraft {aircraft!r}")
+        fdm.set_dt(self._dt_jsbsim)
+        fdm.disable_output()  # the c172x (via the wheel's output.xml) would write JSBout172B.csv into the cwd
+        return fdm
+
+    def _trim(self) -> None:
+        i, f = self._initial, self._fdm
+        f["ic/lat-geod-deg"] = i.lat_deg
+        f["ic/long-gc-deg"] = i.lon_deg
+        f["ic/h-sl-ft"] = i.alt_m / FT_M
+        f["ic/terrain-elevation-ft"] = i.origin_alt_m / FT_M
+        f["ic/psi-true-rad"] = i.yaw_rad
+        wn, we = i.wind_ne_mps
+        # JSBSim keeps the ground velocity when the IC wind changes, so give it the ground
+        # velocity that makes the air-relative velocity the requested airspeed along the heading.
+        f["ic/vw-mag-fps"] = math.hypot(wn, we) / FT_M
+        f["ic/vw-dir-deg"] = math.degrees(math.atan2(we, wn))
+        f["ic/vn-fps"] = (i.airspeed_mps * math.cos(i.yaw_rad) + wn) / FT_M
+        f["ic/ve-fps"] = (i.airspeed_mps * math.sin(i.yaw_rad) + we) / FT_M
+        f["ic/vd-fps"] = 0.0
+        if not f.run_ic():
+            raise SimulatorError("JSBSim backend: run_ic failed")
+        f["propulsion/set-running"] = -1  # engines must be restarted after an IC or trim fails
+        try:
+            f["simulation/do_simple_trim"] = 1
+        except jsbsim.TrimFailureError as e:
+            raise SimulatorError(
+                f"JSBSim backend: c172x does not trim at {i.airspeed_mps:g} m/s, "
+                f"{i.alt_m:g} m: {e}") from e
+
+    # -- PhysicsBackend -----------------------------------------------------------------------
+
+    @property
+    def time_s(self) -> float:
+        return self._steps * self._dt_jsbsim
+
+    def step(self, dt_s: float) -> None:
+        """Advance simulated time by ``dt_s`` (rounded to whole JSBSim steps; the remainder
+        carries over, so many small steps add up exactly). Not paced to the wall clock."""
+        if not (dt_s >= 0.0 and math.isfinite(dt_s)):
+            raise SimulatorError(f"JSBSim backend: step dt_s must be finite and >= 0, got {dt_s!r}")
+        self._t_target = getattr(self, "_t_target", 0.0) + dt_s
+        end = int(round(self._t_target / self._dt_jsbsim))
+        run = self._fdm.run
+        k = self._steps_per_tick
+        while self._steps < end:
+            if self._steps % k == 0:
+                self._control()
+            run()
+            self._steps += 1
+
+    def _control(self) -> None:
+        r = self._r
+        m = Sensors(
+            phi_rad=r["phi"].get_double_value(),
+            theta_rad=r["theta"].get_double_value(),
+            p_radps=r["p"].get_double_value(),
+            q_radps=r["q"].get_double_value(),
+            beta_rad=r["beta"].get_double_value(),
+            psidot_radps=r["psidot"].get_double_value(),
+            tas_mps=r["vt_fps"].get_double_value() * FT_M,
+            alt_m=r["h_ft"].get_double_value() * FT_M,
+            climb_mps=-r["vd_fps"].get_double_value() * FT_M,
+        )
+        self._ap, out = autopilot_step(self._ap, m, self._targets, self._limits, self._gains, self._dt_control)
+        w = self._w
+        w["aileron"].set_double_value(out.aileron)
+        w["elevator"].set_double_value(
+            c172x.elevator_command(out.elevator, r["pitch_trim"].get_double_value(), r["elevator_pos"].get_double_value()))
+        w["rudder"].set_double_value(out.rudder)
+        w["throttle"].set_double_value(out.throttle)
+
+    def state(self) -> BackendState:
+        r = {k: n.get_double_value() for k, n in self._r.items()}
+        vn, ve, vd = r["vn_fps"] * FT_M, r["ve_fps"] * FT_M, r["vd_fps"] * FT_M
+        return BackendState(
+            time_s=self.time_s,
+            lat_deg=r["lat"],
+            lon_deg=r["lon"],
+            alt_m=r["h_ft"] * FT_M,
+            roll_rad=r["phi"],
+            pitch_rad=r["theta"],
+            yaw_rad=_wrap_pi(r["psi"]),
+            rollspeed_radps=r["p"],
+            pitchspeed_radps=r["q"],
+            yawspeed_radps=r["r"],
+            airspeed_mps=r["vt_fps"] * FT_M,
+            groundspeed_mps=r["vg_fps"] * FT_M,
+            vn_mps=vn,
+            ve_mps=ve,
+            vd_mps=vd,
+            climb_mps=-vd,
+            throttle_pct=100.0 * r["throttle"],
+        )
+
+    def command_bank(self, roll_rad: float) -> None:
+        """Hold this bank (rad, + right), clipped to the physical limits."""
+        if not math.isfinite(roll_rad):
+            raise SimulatorError(f"JSBSim backend: bank command must be finite, got {roll_rad!r}")
+        self._targets = Targets(self._limits.clip(roll_rad), None, self._targets.alt_m, self._targets.tas_mps)
+
+    def command_turn_rate(self, yaw_rate_radps: float) -> None:
+        """Hold this coordinated heading rate (rad/s, + clockwise) within the bank limits."""
+        if not math.isfinite(yaw_rate_radps):
+            raise SimulatorError(f"JSBSim backend: turn-rate command must be finite, got {yaw_rate_radps!r}")
+        self._targets = Targets(0.0, float(yaw_rate_radps), self._targets.alt_m, self._targets.tas_mps)
+
+    def command_airspeed(self, airspeed_mps: float) -> None:
+        """Hold this true airspeed, clipped to the c172x's range :data:`C172X_TAS_RANGE_MPS`."""
+        if not math.isfinite(airspeed_mps):
+            raise SimulatorError(f"JSBSim backend: airspeed command must be finite, got {airspeed_mps!r}")
+        lo, hi = C172X_TAS_RANGE_MPS
+        v = min(max(float(airspeed_mps), lo), hi)
+        t = self._targets
+        self._targets = Targets(t.bank_rad, t.yaw_rate_radps, t.alt_m, v)
+
+    def command_altitude(self, alt_m: float) -> None:
+        """Hold this absolute altitude (m)."""
+        if not math.isfinite(alt_m):
+            raise SimulatorError(f"JSBSim backend: altitude command must be finite, got {alt_m!r}")
+        t = self._targets
+        self._targets = Targets(t.bank_rad, t.yaw_rate_radps, float(alt_m), t.tas_mps)
+
+    def set_bank_limits(self, left_rad: float, right_rad: float) -> None:
+        """Change the physical bank limits (both positive, rad); a held bank is re-clipped."""
+        _check_limits(left_rad, right_rad)
+        self._limits = BankLimits(float(left_rad), float(right_rad))
+        t = self._targets
+        self._targets = Targets(self._limits.clip(t.bank_rad), t.yaw_rate_radps, t.alt_m, t.tas_mps)
+
+    # -- extras (not in the protocol) ---------------------------------------------------------
+
+    @property
+    def bank_limits(self) -> BankLimits:
+        return self._limits
+
+    @property
+    def fdm(self):
+        """The underlying ``jsbsim.FGFDMExec`` (for tests and benchmarks; don't fly it by hand)."""
+        return self._fdm
