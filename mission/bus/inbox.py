@@ -29,8 +29,9 @@ class Heard(msgspec.Struct, frozen=True, gc=False):
 @dataclasses.dataclass(frozen=True)
 class BusStats:
     """Counters since open. ``received``: state samples taken in (= accepted + duplicates +
-    dropped); ``accepted``: stored as latest; ``duplicates``: the same (id, seq) again (wide and
-    narrow subscriptions both deliver the followed aircraft), not an error; ``dropped``: refused
+    dropped); ``accepted``: stored as latest; ``duplicates``: samples already had through another
+    subscription (the wide ring's copies of the followed aircraft, or the same (id, seq) again),
+    not an error; ``dropped``: refused
     samples by DropReason value; ``ring_full``: drains that found a ring full (zenoh may have
     overwritten older samples there)."""
 
@@ -88,6 +89,11 @@ class Inbox:
         self.latest[msg.id] = Heard(msg, now_s)
         self.accepted += 1
         return None
+
+    def skip(self) -> None:
+        """Count a sample not taken in because another subscription already carries it."""
+        self.received += 1
+        self.duplicates += 1
 
     def forget(self, aircraft_id: int) -> None:
         """Drop what is known of an aircraft that left (a restarted one starts its seq again)."""

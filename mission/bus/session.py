@@ -187,15 +187,23 @@ class SwarmBus:
         self._require_open()
         self._drain_presence()
         now = time.monotonic()
+        skip = None
         if self._narrow is not None:
+            # The narrow ring holds the followed aircraft's newest sample; the wide ring's copies
+            # of it are older or the same, so they are skipped rather than decoded.
             self._drain(self._narrow, now)
-        self._drain(self._wide, now, self.config.state_ring)
+            skip = self.keys.state(self._narrow_id)
+        self._drain(self._wide, now, self.config.state_ring, skip)
 
-    def _drain(self, sub: zenoh.Subscriber, now: float, capacity: int = 0) -> None:
+    def _drain(self, sub: zenoh.Subscriber, now: float, capacity: int = 0, skip_key: str | None = None) -> None:
         count = 0
         while (sample := sub.try_recv()) is not None:
             count += 1
-            self._inbox.ingest(str(sample.key_expr), sample.payload.to_bytes(), now)
+            key = str(sample.key_expr)
+            if key == skip_key:
+                self._inbox.skip()
+            else:
+                self._inbox.ingest(key, sample.payload.to_bytes(), now)
         if capacity and count >= capacity:
             self._inbox.ring_full += 1
 

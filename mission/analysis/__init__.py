@@ -1,0 +1,1 @@
+"""Analysis and figures (matplotlib, files): the edge of the stack, never imported by guidance."""

@@ -1,0 +1,72 @@
+"""The summary JSON of SPEC §5, computed from a run; shared by `mission sim` and `mission swarm`."""
+
+import math
+
+import numpy as np
+
+from mission.plan import Plan
+
+
+def _num(value, digits=4):
+    if value is None:
+        return None
+    value = float(value)
+    return None if not math.isfinite(value) else round(value, digits)
+
+
+def vehicle_summary(vp, radius_final, turn_rate_final, converged, t_converged, saturated_s) -> dict:
+    return {
+        "id": vp.id,
+        "role": vp.role,
+        "out_neighbour": vp.out_neighbour,
+        "root_leader": vp.root_leader,
+        "radius_final": _num(radius_final),
+        "radius_expected": _num(vp.radius_expected),
+        "turn_rate_final": _num(turn_rate_final),
+        "turn_rate_expected": _num(vp.omega_root),
+        "converged": bool(converged),
+        "t_converged": _num(t_converged, 2),
+        "saturated_s": _num(saturated_s, 2),
+    }
+
+
+def summarise_batch(plan: Plan, result, offset: int = 0, backend: str = "batch") -> dict:
+    """Summary of scenario ``plan`` whose vehicles sit at ``offset`` in a batch result."""
+    n = len(plan.vehicles)
+    sl = slice(offset, offset + n)
+    conv = result.converged()[sl]
+    tconv = result.t_converged()[sl]
+    vehicles = [
+        vehicle_summary(vp, result.radius[sl][k], result.turn_rate[sl][k], conv[k], tconv[k],
+                        result.saturated_s[sl][k])
+        for k, vp in enumerate(plan.vehicles)
+    ]
+    return {
+        "scenario": plan.scenario.name,
+        "backend": backend,
+        "duration": _num(result.duration_s, 3),
+        "converged": bool(np.all(conv)),
+        "gains": {"c1": plan.c1, "c2": plan.c2, "source": plan.gains_source},
+        "vehicles": vehicles,
+    }
+
+
+def convergence_from_trace(t, radius, turn_rate, radius_expected, rate_expected, band=0.01):
+    """SPEC §5 convergence from sampled traces ``(K,)`` of one vehicle (e.g. a flight log).
+
+    Returns (converged, t_converged or None): in band over the whole last 10% of the run, and
+    the first sample after the last one out of band.
+    """
+    t = np.asarray(t, dtype=float)
+    if t.size == 0 or radius_expected is None or rate_expected is None:
+        return False, None
+    inband = (np.abs(np.asarray(radius) - radius_expected) <= band * radius_expected) & (
+        np.abs(np.asarray(turn_rate) - rate_expected) <= band * abs(rate_expected))
+    out = np.flatnonzero(~inband)
+    t_end = t[-1]
+    t_start = t[0]
+    if out.size == 0:
+        return True, float(t_start)
+    last_out = t[out[-1]]
+    converged = bool(last_out < t_start + 0.9 * (t_end - t_start) and out[-1] + 1 < t.size)
+    return converged, (float(t[out[-1] + 1]) if converged else None)
