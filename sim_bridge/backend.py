@@ -14,6 +14,7 @@ Airspeed is true airspeed throughout (commands and telemetry), because the guida
 """
 
 import math
+import os
 
 from vehicles.backend import BackendState, InitialState
 
@@ -172,7 +173,10 @@ class JSBSimBackend:
         if not ok:
             raise SimulatorError(f"JSBSim backend: cannot load aircraft {aircraft!r}")
         fdm.set_dt(self._dt_jsbsim)
-        fdm.disable_output()  # the c172x (via the wheel's output.xml) would write JSBout172B.csv into the cwd
+        # c172x.xml declares a CSV output (JSBout172B.csv in the cwd): point it at the null
+        # device (disable_output alone still creates the file) and switch output off.
+        fdm.set_output_filename(0, os.devnull)
+        fdm.disable_output()
         return fdm
 
     def _trim(self) -> None:
