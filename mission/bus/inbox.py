@@ -29,9 +29,8 @@ class Heard(msgspec.Struct, frozen=True, gc=False):
 @dataclasses.dataclass(frozen=True)
 class BusStats:
     """Counters since open. ``received``: state samples taken in (= accepted + duplicates +
-    dropped); ``accepted``: stored as latest; ``duplicates``: samples already had through another
-    subscription (the wide ring's copies of the followed aircraft, or the same (id, seq) again),
-    not an error; ``dropped``: refused
+    dropped); ``accepted``: stored as latest; ``duplicates``: the same (id, seq) again, or an
+    older copy of the followed aircraft through the second subscription, not an error; ``dropped``: refused
     samples by DropReason value; ``ring_full``: drains that found a ring full (zenoh may have
     overwritten older samples there)."""
 
@@ -60,15 +59,18 @@ class Inbox:
         self.ring_full = 0
         self.dropped: Counter[str] = Counter()
 
-    def ingest(self, key: str, payload: bytes, now_s: float) -> DropReason | None:
-        """Take in one sample; returns why it was dropped, or None. Never raises on bad input."""
+    def ingest(self, key: str, payload: bytes, now_s: float, echo: bool = False) -> DropReason | None:
+        """Take in one sample; returns why it was dropped, or None. Never raises on bad input.
+
+        ``echo``: the sample came through a second subscription to the same key, so an older seq
+        is an expected copy (a duplicate), not an out-of-order sample."""
         self.received += 1
-        reason = self._check(key, payload, now_s)
+        reason = self._check(key, payload, now_s, echo)
         if reason is not None:
             self.dropped[reason.value] += 1
         return reason
 
-    def _check(self, key: str, payload: bytes, now_s: float) -> DropReason | None:
+    def _check(self, key: str, payload: bytes, now_s: float, echo: bool) -> DropReason | None:
         key_id = self.keys.id_of(key, "state")
         if key_id is None:
             return DropReason.BAD_KEY
@@ -81,7 +83,7 @@ class Inbox:
             return DropReason.SPOOFED
         last = self._last_seq.get(msg.id)
         if last is not None and msg.seq <= last:
-            if msg.seq == last:
+            if msg.seq == last or echo:
                 self.duplicates += 1
                 return None
             return DropReason.OUT_OF_ORDER
@@ -89,11 +91,6 @@ class Inbox:
         self.latest[msg.id] = Heard(msg, now_s)
         self.accepted += 1
         return None
-
-    def skip(self) -> None:
-        """Count a sample not taken in because another subscription already carries it."""
-        self.received += 1
-        self.duplicates += 1
 
     def forget(self, aircraft_id: int) -> None:
         """Drop what is known of an aircraft that left (a restarted one starts its seq again)."""

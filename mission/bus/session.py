@@ -38,15 +38,28 @@ STATE_ENCODING = zenoh.Encoding(f"application/msgpack;circumnav.state.v{wire.SCH
 class SwarmBus:
     """The swarm bus for aircraft ``own_id`` (None: an observer that only listens).
 
+    ``listen_all``: subscribe to every aircraft's state (neighbour selection); False hears only
+    the aircraft given to :meth:`follow` (a fixed out-neighbour). ``check_unique``: refuse to
+    open if another session already holds this id's liveliness token (best effort: two sessions
+    opened at the same instant can both pass).
+
     Use as a context manager, ``with SwarmBus(BusConfig(...), own_id=3) as bus:`` (``open()``
     returns the bus itself, so ``with SwarmBus(cfg).open() as bus`` works too). The session is
     closed on exit whatever happens.
     """
 
-    def __init__(self, config: BusConfig | None = None, own_id: int | None = None, *, check_unique: bool = True):
+    def __init__(
+        self,
+        config: BusConfig | None = None,
+        own_id: int | None = None,
+        *,
+        listen_all: bool = True,
+        check_unique: bool = True,
+    ):
         self.config = config or BusConfig()
         self.keys = self.config.keys
         self.own_id = None if own_id is None else check_aircraft_id(own_id, "own aircraft id")
+        self._listen_all = listen_all
         self._check_unique = check_unique
         self._session: zenoh.Session | None = None
         self._publisher: zenoh.Publisher | None = None
@@ -81,20 +94,23 @@ class SwarmBus:
     def _declare(self) -> None:
         session = self._session
         try:
+            # Before the liveliness subscriber: in zenoh 1.10 a liveliness get issued after a
+            # liveliness subscriber on the same key space (history=True) returns no replies.
+            if self.own_id is not None and self._check_unique and self._id_taken(self.own_id):
+                raise BusError(
+                    f"aircraft id {self.own_id} is already present on swarm {self.config.swarm!r} "
+                    "(another session holds its liveliness token)"
+                )
             self._presence_sub = session.liveliness().declare_subscriber(
                 self.keys.all_alive, zenoh.handlers.RingChannel(PRESENCE_RING), history=True
             )
-            self._wide = session.declare_subscriber(
-                self.keys.all_states,
-                zenoh.handlers.RingChannel(self.config.state_ring),
-                allowed_origin=zenoh.Locality.REMOTE,
-            )
+            if self._listen_all:
+                self._wide = session.declare_subscriber(
+                    self.keys.all_states,
+                    zenoh.handlers.RingChannel(self.config.state_ring),
+                    allowed_origin=zenoh.Locality.REMOTE,
+                )
             if self.own_id is not None:
-                if self._check_unique and self._id_taken(self.own_id):
-                    raise BusError(
-                        f"aircraft id {self.own_id} is already present on swarm {self.config.swarm!r} "
-                        "(another agent holds its liveliness token)"
-                    )
                 self._publisher = session.declare_publisher(
                     self.keys.state(self.own_id), encoding=STATE_ENCODING, express=True
                 )
@@ -187,23 +203,20 @@ class SwarmBus:
         self._require_open()
         self._drain_presence()
         now = time.monotonic()
-        skip = None
+        # Wide ring first, in arrival order, then the narrow ring's newest sample of the followed
+        # aircraft: its copies in the other ring are then the same or older (counted duplicates).
+        echo = None if self._narrow_id is None else self.keys.state(self._narrow_id)
+        if self._wide is not None:
+            self._drain(self._wide, now, self.config.state_ring, echo)
         if self._narrow is not None:
-            # The narrow ring holds the followed aircraft's newest sample; the wide ring's copies
-            # of it are older or the same, so they are skipped rather than decoded.
-            self._drain(self._narrow, now)
-            skip = self.keys.state(self._narrow_id)
-        self._drain(self._wide, now, self.config.state_ring, skip)
+            self._drain(self._narrow, now, 0, echo)
 
-    def _drain(self, sub: zenoh.Subscriber, now: float, capacity: int = 0, skip_key: str | None = None) -> None:
+    def _drain(self, sub: zenoh.Subscriber, now: float, capacity: int = 0, echo_key: str | None = None) -> None:
         count = 0
         while (sample := sub.try_recv()) is not None:
             count += 1
             key = str(sample.key_expr)
-            if key == skip_key:
-                self._inbox.skip()
-            else:
-                self._inbox.ingest(key, sample.payload.to_bytes(), now)
+            self._inbox.ingest(key, sample.payload.to_bytes(), now, echo=key == echo_key)
         if capacity and count >= capacity:
             self._inbox.ring_full += 1
 
@@ -221,11 +234,17 @@ class SwarmBus:
             self._set_presence(aircraft_id, alive)
 
     def _resync_presence(self) -> list[tuple[int, bool]]:
-        """After a presence ring overflow: the true alive set, as events against the current one."""
+        """After a presence ring overflow: the true alive set, as events against the current one.
+
+        The subscriber is re-declared around the query (see the zenoh 1.10 note in _declare)."""
+        self._presence_sub.undeclare()
         now_alive = set()
         for reply in self._session.liveliness().get(self.keys.all_alive, timeout=2.0):
             if reply.ok is not None and (aircraft_id := self.keys.id_of(str(reply.ok.key_expr), "alive")):
                 now_alive.add(aircraft_id)
+        self._presence_sub = self._session.liveliness().declare_subscriber(
+            self.keys.all_alive, zenoh.handlers.RingChannel(PRESENCE_RING), history=True
+        )
         return [(i, False) for i in self._alive - now_alive] + [(i, True) for i in now_alive - self._alive]
 
     def _set_presence(self, aircraft_id: int, alive: bool) -> None:

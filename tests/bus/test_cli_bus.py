@@ -1,0 +1,46 @@
+"""`mission bus` as a process: readiness line, clean stop by signal, one-line errors."""
+
+import signal
+
+import pytest
+
+from mission.bus import BusConfig, SwarmBus
+from tests.bus.helpers import python_cmd, spawn, start_router, stop
+
+pytestmark = pytest.mark.integration
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_router_serves_clients_then_stops_cleanly_on_signal(sig):
+    router = start_router()
+    try:
+        with SwarmBus(BusConfig(swarm="cli", connect=(router.endpoint,)), own_id=1) as bus:
+            assert bus.wait_until(lambda b: 1 in b.alive_ids(), 5.0)
+    finally:
+        code = stop(router.proc, sig)
+    assert code == 0
+
+
+def test_port_in_use_is_one_clear_error_line(router):
+    proc = spawn(python_cmd("mission.cli.bus", "--listen", router.endpoint))
+    _out, err = proc.communicate(timeout=30)
+
+    assert proc.returncode == 2
+    assert err.strip().count("\n") == 0
+    assert "Address already in use" in err and err.startswith("mission bus: error:")
+
+
+def test_bad_config_file_is_one_clear_error_line(tmp_path):
+    bad = tmp_path / "bad.json5"
+    bad.write_text('{mode: "client"}')
+    proc = spawn(python_cmd("mission.cli.bus", "--zenoh-config", str(bad)))
+    _out, err = proc.communicate(timeout=30)
+
+    assert proc.returncode == 2
+    assert err.strip() == f"mission bus: error: zenoh config file {bad}: mode 'client', but `mission bus` is a router"
+
+
+def test_bus_is_registered_as_a_mission_subcommand():
+    import mission.cli
+
+    assert "bus" in mission.cli.SUBCOMMANDS
