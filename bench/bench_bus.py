@@ -1,0 +1,297 @@
+"""Swarm bus benchmark (not a test): latency, throughput, N-session all-to-all at 20 Hz.
+
+    python bench/bench_bus.py [--sizes 2,10,20,35,50] [--duration 5] [--repeats 3]
+
+Every figure is measured through a `mission bus` router subprocess on 127.0.0.1, with each
+session in its own process (as aircraft are). Repeated measurements are reported as medians:
+the machine is shared and noisy.
+
+1. One-way latency publisher -> router -> subscriber, in two processes, stamped with
+   CLOCK_MONOTONIC (system-wide on Linux): raw zenoh bytes (blocking recv) side by side with the
+   SwarmBus path (validate + encode + put, then poll + strict decode).
+2. Messages/s: one SwarmBus publisher flooding, one subscriber draining.
+3. N sessions x 20 Hz all-to-all: delivery ratio (accepted / published by the others) and CPU
+   per session (user + sys time of its process over the run / wall time), plus the router's CPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+import zenoh  # noqa: E402
+
+from mission.bus import BusConfig, StateMessage, SwarmBus  # noqa: E402
+from mission.bus.config import session_config  # noqa: E402
+
+SWARM = "bench"
+
+
+def state(aircraft_id: int, time_s: float) -> StateMessage:
+    return StateMessage(
+        id=aircraft_id, role="leader", time_s=time_s, x_m=20.0, y_m=-3.0, lat_deg=47.39, lon_deg=8.54, alt_m=588.0,
+        gamma_rad=1.2, speed_mps=28.0, turn_rate_radps=1.4, out_neighbour=None, hops=0, root_leader=aircraft_id,
+    )  # fmt: skip
+
+
+def cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def proc_cpu_s(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def pct(values: list[float], q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
+
+
+# -- worker processes (this file re-run with a role) ----------------------------------------------
+
+
+def worker_latency_sub(endpoint: str, mode: str, count: int) -> dict:
+    lat = []
+    if mode == "raw":
+        with zenoh.open(session_config(BusConfig(swarm=SWARM, connect=(endpoint,)))) as session:
+            sub = session.declare_subscriber(f"circumnav/{SWARM}/raw", zenoh.handlers.RingChannel(1))
+            token = session.liveliness().declare_token(f"circumnav/{SWARM}/99/alive")  # "ready"
+            for sample in sub:
+                t_sent = float(sample.payload.to_bytes())
+                if t_sent < 0:
+                    break
+                lat.append(time.monotonic() - t_sent)
+            token.undeclare()
+    else:
+        with SwarmBus(BusConfig(swarm=SWARM, connect=(endpoint,)), own_id=99, listen_all=False) as bus:
+            bus.follow(1)
+            last = 0
+            while True:
+                bus.poll()
+                heard = bus.latest(1)
+                if heard is not None and heard.msg.seq != last:
+                    last = heard.msg.seq
+                    if heard.msg.time_s == 0.0:
+                        break
+                    lat.append(time.monotonic() - heard.msg.time_s)
+    return {"latency_s": lat}
+
+
+def worker_flood_sub(endpoint: str, duration: float) -> dict:
+    with SwarmBus(BusConfig(swarm=SWARM, connect=(endpoint,), state_ring=65536), own_id=99) as bus:
+        first = None
+        while True:
+            bus.poll()
+            heard = bus.latest(1)
+            if heard is not None:
+                first = first or time.monotonic()
+                if heard.msg.time_s == 0.0:
+                    break
+            time.sleep(0.001)
+        stats = bus.stats
+        return {"accepted": stats.accepted, "ring_full": stats.ring_full, "dropped": stats.dropped_total}
+
+
+def worker_mesh(endpoint: str, aircraft_id: int, n: int, duration: float, rate: float) -> dict:
+    period = 1.0 / rate
+    with SwarmBus(BusConfig(swarm=SWARM, connect=(endpoint,)), own_id=aircraft_id) as bus:
+        if not bus.wait_until(lambda b: len(b.alive_ids()) >= n, 120.0, period_s=0.05):
+            return {"error": "not all sessions appeared"}
+        # Peers that saw everyone earlier may already be publishing: count every accepted state.
+        cpu0, t0 = cpu_s(), time.monotonic()
+        published, late = 0, 0
+        next_tick = t0
+        while True:
+            now = time.monotonic()
+            if now >= t0 + duration:
+                break
+            bus.publish_state(state(aircraft_id, now))
+            published += 1
+            bus.poll()
+            next_tick += period
+            slack = next_tick - time.monotonic()
+            if slack > 0:
+                time.sleep(slack)
+            else:
+                late += 1
+        grace_end = time.monotonic() + 2.0  # let the others finish their last messages
+        while time.monotonic() < grace_end:
+            bus.poll()
+            time.sleep(period)
+        return {
+            "id": aircraft_id,
+            "published": published,
+            "accepted": bus.stats.accepted,
+            "dropped": bus.stats.dropped_total,
+            "ring_full": bus.stats.ring_full,
+            "late_ticks": late,
+            "cpu_fraction": (cpu_s() - cpu0) / (time.monotonic() - t0),
+        }
+
+
+# -- orchestration ----------------------------------------------------------------------------------
+
+
+def spawn(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, __file__, *args], stdout=subprocess.PIPE, text=True, cwd=REPO)
+
+
+def result_of(proc: subprocess.Popen, timeout: float) -> dict:
+    out, _ = proc.communicate(timeout=timeout)
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def start_router() -> tuple[subprocess.Popen, str]:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    endpoint = f"tcp/127.0.0.1:{port}"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "mission.cli.bus", "--listen", endpoint], stdout=subprocess.PIPE, text=True, cwd=REPO
+    )
+    if "listening on" not in (proc.stdout.readline() or ""):
+        raise SystemExit("mission bus did not start")
+    return proc, endpoint
+
+
+def wait_alive(bus: SwarmBus, aircraft_id: int, present: bool = True) -> None:
+    if not bus.wait_until(lambda b: (aircraft_id in b.alive_ids()) == present, 60.0):
+        raise SystemExit(f"session {aircraft_id} did not {'appear' if present else 'leave'}")
+
+
+def bench_latency(endpoint: str, count: int, rate: float) -> dict:
+    out = {}
+    with SwarmBus(BusConfig(swarm=SWARM, connect=(endpoint,)), own_id=1) as bus:
+        for mode in ("raw", "bus"):
+            sub = spawn("_latency_sub", endpoint, mode, str(count))
+            wait_alive(bus, 99)
+            time.sleep(0.2)  # subscriber declared before its token; give the router a moment for routes
+            with zenoh.open(session_config(BusConfig(swarm=SWARM, connect=(endpoint,)))) as raw:
+                for _ in range(count):
+                    if mode == "raw":
+                        raw.put(f"circumnav/{SWARM}/raw", repr(time.monotonic()).encode())
+                    else:
+                        bus.publish_state(state(1, time.monotonic()))
+                    time.sleep(1.0 / rate)
+                for _ in range(20):  # the end mark; repeated because a ring may overwrite one
+                    if mode == "raw":
+                        raw.put(f"circumnav/{SWARM}/raw", b"-1")
+                    else:
+                        bus.publish_state(state(1, 0.0))
+                    time.sleep(0.01)
+            lat = result_of(sub, 60)["latency_s"]
+            out[mode] = {"n": len(lat), "p50_us": 1e6 * pct(lat, 0.5), "p99_us": 1e6 * pct(lat, 0.99)}
+            wait_alive(bus, 99, present=False)
+    return out
+
+
+def bench_flood(endpoint: str, duration: float) -> dict:
+    with SwarmBus(BusConfig(swarm=SWARM, connect=(endpoint,)), own_id=1) as bus:
+        sub = spawn("_flood_sub", endpoint, str(duration))
+        wait_alive(bus, 99)
+        time.sleep(0.2)
+        sent, t0 = 0, time.monotonic()
+        while time.monotonic() - t0 < duration:
+            bus.publish_state(state(1, 1.0 + sent))
+            sent += 1
+        elapsed = time.monotonic() - t0
+        for _ in range(20):
+            bus.publish_state(state(1, 0.0))
+            time.sleep(0.01)
+        got = result_of(sub, 60)
+    return {"published_per_s": sent / elapsed, "delivered_ratio": (got["accepted"] - 1) / sent, **got}
+
+
+def bench_mesh(endpoint: str, router_pid: int, n: int, duration: float, rate: float) -> dict:
+    router_cpu0, t0 = proc_cpu_s(router_pid), time.monotonic()
+    workers = [spawn("_mesh", endpoint, str(i), str(n), str(duration), str(rate)) for i in range(1, n + 1)]
+    results = [result_of(w, 300) for w in workers]
+    router_cpu = (proc_cpu_s(router_pid) - router_cpu0) / (time.monotonic() - t0)
+    if any("error" in r for r in results):
+        return {"n": n, "error": [r["error"] for r in results if "error" in r][0]}
+    published = {r["id"]: r["published"] for r in results}
+    expected = sum(sum(published.values()) - published[r["id"]] for r in results)
+    return {
+        "n": n,
+        "delivery_ratio": sum(r["accepted"] for r in results) / expected,
+        "cpu_per_session_median": statistics.median(r["cpu_fraction"] for r in results),
+        "late_tick_fraction": sum(r["late_ticks"] for r in results) / sum(published.values()),
+        "dropped": sum(r["dropped"] for r in results),
+        "router_cpu_fraction": router_cpu,
+    }
+
+
+def main() -> int:
+    if len(sys.argv) > 1 and sys.argv[1].startswith("_"):
+        role, args = sys.argv[1], sys.argv[2:]
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        if role == "_latency_sub":
+            result = worker_latency_sub(args[0], args[1], int(args[2]))
+        elif role == "_flood_sub":
+            result = worker_flood_sub(args[0], float(args[1]))
+        else:
+            result = worker_mesh(args[0], int(args[1]), int(args[2]), float(args[3]), float(args[4]))
+        print(json.dumps(result), flush=True)
+        return 0
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", default="2,10,20,35,50", help="session counts for the all-to-all run")
+    parser.add_argument("--duration", type=float, default=5.0, help="s of publishing per all-to-all run")
+    parser.add_argument("--rate", type=float, default=20.0, help="Hz per session in the all-to-all run")
+    parser.add_argument("--repeats", type=int, default=3, help="repeats of each measurement (medians reported)")
+    parser.add_argument("--latency-count", type=int, default=1000)
+    args = parser.parse_args()
+    sizes = [int(s) for s in args.sizes.split(",")]
+
+    router, endpoint = start_router()
+    try:
+        lat = [bench_latency(endpoint, args.latency_count, 200.0) for _ in range(args.repeats)]
+        print("one-way latency via router (median of repeats):")
+        for mode in ("raw", "bus"):
+            p50 = statistics.median(r[mode]["p50_us"] for r in lat)
+            p99 = statistics.median(r[mode]["p99_us"] for r in lat)
+            print(f"  {mode:>3}: p50 {p50:7.1f} us  p99 {p99:7.1f} us  ({lat[0][mode]['n']} msgs x {args.repeats})")
+        ratio = statistics.median(r["bus"]["p50_us"] / r["raw"]["p50_us"] for r in lat)
+        print(f"  SwarmBus / raw zenoh p50 ratio: {ratio:.2f}")
+
+        flood = [bench_flood(endpoint, 2.0) for _ in range(args.repeats)]
+        print(
+            f"throughput: {statistics.median(f['published_per_s'] for f in flood):,.0f} msgs/s published, "
+            f"delivered ratio {statistics.median(f['delivered_ratio'] for f in flood):.4f} (median of {args.repeats})"
+        )
+
+        print(f"all-to-all at {args.rate:g} Hz, {args.duration:g} s, one process per session:")
+        print("     N  delivered  cpu/session  late ticks  router cpu  dropped")
+        for n in sizes:
+            runs = [bench_mesh(endpoint, router.pid, n, args.duration, args.rate) for _ in range(args.repeats)]
+            runs = [r for r in runs if "error" not in r] or runs
+            if "error" in runs[0]:
+                print(f"  {n:4d}  error: {runs[0]['error']}")
+                continue
+            med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "n"}
+            print(
+                f"  {n:4d}  {100 * med['delivery_ratio']:8.2f}%  {100 * med['cpu_per_session_median']:9.1f}%"
+                f"  {100 * med['late_tick_fraction']:8.2f}%  {100 * med['router_cpu_fraction']:8.1f}%  {med['dropped']:7.0f}"
+            )
+    finally:
+        router.send_signal(signal.SIGTERM)
+        router.wait(10)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
