@@ -1,0 +1,78 @@
+"""The seam between an agent and its vehicle: ``VehicleLink`` and the typed ``VehicleState``.
+
+The MAVLink implementation is :class:`mission.link.mavlink_link.MavlinkVehicleLink`; a test
+double or another autopilot's link implements the same protocol.
+Frames and signs (SPEC §2): ENU metres about the scenario origin, ``gamma`` CCW from east,
+turn rate ``u`` + left, bank ``phi`` + right wing down.
+"""
+
+from dataclasses import dataclass
+from typing import Protocol
+
+
+@dataclass(frozen=True)
+class VehicleInfo:
+    """Who answered ``connect``."""
+
+    system_id: int
+    vehicle_type: int  # MAV_TYPE
+    autopilot: int  # MAV_AUTOPILOT
+    address: str  # where its heartbeats come from
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    """One telemetry sample in the local frame, stamped with the vehicle's (simulated) time."""
+
+    time_s: float  # vehicle time of the position fix (GLOBAL_POSITION_INT.time_boot_ms)
+    position_enu_m: tuple[float, float, float]
+    velocity_enu_mps: tuple[float, float, float]
+    lat_deg: float
+    lon_deg: float
+    alt_m: float  # absolute (AMSL-ish), as the vehicle reports it
+    gamma_rad: float  # heading, CCW from east (pi/2 - yaw)
+    course_rad: float  # ground track, CCW from east
+    bank_rad: float  # + right wing down
+    turn_rate_radps: float  # u = d(gamma)/dt, + left
+    airspeed_mps: float
+    groundspeed_mps: float
+    mode: str  # ArduPlane mode name, or "MODE_<n>" for one we do not know
+    armed: bool
+
+    @property
+    def position_xy_m(self) -> tuple[float, float]:
+        return self.position_enu_m[0], self.position_enu_m[1]
+
+
+class VehicleLink(Protocol):
+    """What an agent needs from its vehicle. Every command blocks until confirmed or raises
+    (``LinkTimeout``, ``CommandRejected``, ``LinkLost``)."""
+
+    system_id: int
+
+    def connect(self, timeout_s: float = 10.0) -> VehicleInfo: ...
+
+    def set_mode(self, mode: str, timeout_s: float = 3.0) -> None: ...
+
+    def arm(self, timeout_s: float = 3.0) -> None: ...
+
+    def set_airspeed(self, speed_mps: float, timeout_s: float = 3.0) -> None: ...
+
+    def set_altitude(self, altitude_m: float, timeout_s: float = 3.0) -> None:
+        """Hold ``altitude_m`` above the home / scenario origin."""
+
+    def send_bank(self, bank_rad: float) -> None:
+        """One bank setpoint (+ right). Call at the control rate; the vehicle loiters 3 s after the last."""
+
+    def send_turn_rate(self, u_radps: float, speed_mps: float | None = None) -> None:
+        """One setpoint as bank ``phi = -atan(u*V/g)`` (u + left)."""
+
+    def state(self) -> VehicleState | None:
+        """Latest telemetry, or None before the first position."""
+
+    def wait_state(self, newer_than_s: float | None = None, timeout_s: float = 1.0) -> VehicleState: ...
+
+    def check(self) -> None:
+        """Raise ``LinkLost`` (no heartbeat for 3 s) or ``DuplicateSystemId`` if either happened."""
+
+    def close(self) -> None: ...

@@ -1,0 +1,457 @@
+"""``VehicleLink`` over MAVLink (pymavlink codec, our sockets), for ArduPlane-like vehicles.
+
+A receive thread keeps the latest telemetry, COMMAND_ACKs, parameters and STATUSTEXTs and
+sends our own 1 Hz HEARTBEAT (a vehicle on ``udpin`` learns our address from it). Commands
+follow the MAVLink command protocol: resend with ``confirmation + 1`` until an ACK or the
+timeout. Link loss is judged on the wall clock (no HEARTBEAT for 3 s), everything else uses
+the vehicle's own time stamps.
+"""
+
+import collections
+import math
+import select
+import threading
+import time
+
+from mission.errors import CommandRejected, LinkLost, LinkTimeout, MissionError
+from mission.link.base import VehicleInfo, VehicleState
+from mission.link.errors import DuplicateSystemId, WrongVehicle
+from mission.link.frames import EnuFrame
+from vehicles.limits import bank_from_turn_rate
+from vehicles.mavlink_io import Channel, new_codec, parse_url
+from vehicles.mavlink_profile import (
+    AUTOPILOT_COMPONENT,
+    BANK_SETPOINT_MASK,
+    COMPANION_COMPONENT,
+    FORCE_DISARM_MAGIC,
+    FULL_ATTITUDE_MASK,
+    HEARTBEAT_TIMEOUT_S,
+    MAV_CMD_GUIDED_CHANGE_ALTITUDE,
+    MAV_CMD_GUIDED_CHANGE_SPEED,
+    MODE_NAMES,
+    MODES,
+    RESULT_NAMES,
+    TURN_RATE_SETPOINT_MASK,
+    mavlink,
+)
+
+M = mavlink
+RESEND_S = 1.0  # command protocol: resend an unanswered command after this long
+DUPLICATE_WINDOW_S = 3.0
+
+
+class MavlinkVehicleLink:
+    """The agent's end of one aircraft's MAVLink link.
+
+    ``url`` in pymavlink form (``udpout:127.0.0.1:14550`` to a vehicle on ``udpin``, or
+    ``udpin:0.0.0.0:14550`` for a vehicle that streams to us). ``origin`` is the scenario's
+    geodetic origin (``Origin`` or ``EnuFrame``): telemetry is delivered in ENU about it.
+    """
+
+    def __init__(
+        self,
+        url: str,
+        system_id: int,
+        origin,
+        *,
+        source_system: int | None = None,
+        source_component: int = COMPANION_COMPONENT,
+        signing_key: bytes | None = None,
+        heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S,
+        full_attitude: bool = False,
+    ):
+        self.url = parse_url(url)
+        self.system_id = int(system_id)
+        self.frame = origin if isinstance(origin, EnuFrame) else EnuFrame.from_origin(origin)
+        self._source = (source_system if source_system is not None else self.system_id, source_component)
+        self._key = signing_key
+        self.heartbeat_timeout_s = heartbeat_timeout_s
+        self._bank_mask = FULL_ATTITUDE_MASK if full_attitude else BANK_SETPOINT_MASK
+        self._channel: Channel | None = None
+        self._send_lock = threading.Lock()
+        self._cond = threading.Condition()
+        self._thread: threading.Thread | None = None
+        self._closed = threading.Event()
+        self._t0 = time.monotonic()
+        # Everything below is written by the receive thread under self._cond.
+        self._heartbeat = None
+        self._heartbeat_wall = -math.inf
+        self._heartbeats = 0
+        self._telemetry_count = 0
+        self._autopilot_sources: dict[tuple, float] = {}
+        self._other_systems: set[int] = set()
+        self._attitude = None
+        self._vfr = None
+        self._state: VehicleState | None = None
+        self._acks: dict[int, object] = {}
+        self._params: dict[str, float] = {}
+        self._param_count: int | None = None
+        self._messages: dict[str, object] = {}
+        self.statustexts: collections.deque = collections.deque(maxlen=100)
+        self.setpoints_sent = 0
+
+    # --- connection -----------------------------------------------------------------------
+    def connect(self, timeout_s: float = 10.0) -> VehicleInfo:
+        """Open the link and wait for the vehicle's heartbeat; check id, type and uniqueness."""
+        if self._channel is None:
+            codec = new_codec(*self._source, key=self._key)
+            self._channel = Channel(self.url, codec, connect_timeout_s=timeout_s)
+            self._thread = threading.Thread(target=self._receive_loop, name=f"link-{self.system_id}", daemon=True)
+            self._thread.start()
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            # The duplicate check needs a little traffic: two heartbeats or a few telemetry frames.
+            ok = self._cond.wait_for(
+                lambda: self._heartbeat is not None and (self._heartbeats >= 2 or self._telemetry_count >= 5),
+                timeout=max(0.0, deadline - time.monotonic()),
+            )
+            heartbeat = self._heartbeat
+            others = sorted(self._other_systems)
+        if heartbeat is None:
+            heard = f" (heard systems {others})" if others else " (heard nothing)"
+            raise LinkTimeout(f"no heartbeat from system {self.system_id} on {self.url} within {timeout_s:g} s{heard}")
+        if heartbeat.type != M.MAV_TYPE_FIXED_WING:
+            raise WrongVehicle(f"system {self.system_id} on {self.url} is MAV_TYPE {heartbeat.type}, not a fixed-wing (1)")
+        if heartbeat.autopilot == M.MAV_AUTOPILOT_INVALID:
+            raise WrongVehicle(f"system {self.system_id} on {self.url} is not an autopilot")
+        if not ok:
+            pass  # one heartbeat and little else: accept, the duplicate check keeps running
+        self.check()
+        address = ":".join(str(p) for p in next(iter(self._autopilot_sources), ("?", "?")))
+        return VehicleInfo(self.system_id, heartbeat.type, heartbeat.autopilot, address)
+
+    def close(self) -> None:
+        self._closed.set()
+        if self._thread is not None:
+            self._thread.join(1.0)
+        if self._channel is not None:
+            self._channel.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    @property
+    def link_lost(self) -> bool:
+        return self._heartbeat is not None and time.monotonic() - self._heartbeat_wall > self.heartbeat_timeout_s
+
+    def check(self) -> None:
+        """Raise ``LinkLost`` or ``DuplicateSystemId`` if the link is no longer trustworthy."""
+        with self._cond:
+            now = time.monotonic()
+            sources = [s for s, t in self._autopilot_sources.items() if now - t < DUPLICATE_WINDOW_S]
+        if len(sources) > 1:
+            where = ", ".join(f"{h}:{p}" for h, p in sorted(sources))
+            raise DuplicateSystemId(f"two autopilots answer as system {self.system_id} on {self.url} (from {where}); refusing both")
+        if self.link_lost:
+            raise LinkLost(f"system {self.system_id}: no heartbeat for {time.monotonic() - self._heartbeat_wall:.1f} s on {self.url}")
+
+    # --- commands -------------------------------------------------------------------------
+    def set_mode(self, mode: str, timeout_s: float = 3.0) -> None:
+        """Switch to an ArduPlane mode by name ("GUIDED") and confirm by ACK."""
+        if isinstance(mode, str):
+            if mode.upper() not in MODES:
+                raise MissionError(f"unknown ArduPlane mode {mode!r} (known: {', '.join(MODES)})")
+            number = MODES[mode.upper()]
+        else:
+            number = int(mode)
+        self.command_long(
+            M.MAV_CMD_DO_SET_MODE, (M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number), f"set_mode({mode})", timeout_s
+        )
+
+    def arm(self, timeout_s: float = 3.0) -> None:
+        self.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, (1,), "arm()", timeout_s)
+
+    def disarm(self, force: bool = False, timeout_s: float = 3.0) -> None:
+        self.command_long(
+            M.MAV_CMD_COMPONENT_ARM_DISARM, (0, FORCE_DISARM_MAGIC if force else 0), "disarm()", timeout_s
+        )
+
+    def set_airspeed(self, speed_mps: float, timeout_s: float = 3.0) -> None:
+        """MAV_CMD_GUIDED_CHANGE_SPEED (43000), airspeed, maximum acceleration. GUIDED only."""
+        self.command_long(
+            MAV_CMD_GUIDED_CHANGE_SPEED, (M.SPEED_TYPE_AIRSPEED, speed_mps, 0), f"set_airspeed({speed_mps:g})", timeout_s
+        )
+
+    def set_altitude(self, altitude_m: float, timeout_s: float = 3.0) -> None:
+        """MAV_CMD_GUIDED_CHANGE_ALTITUDE (43001) as COMMAND_INT, relative to home. GUIDED only."""
+        self.command_int(
+            MAV_CMD_GUIDED_CHANGE_ALTITUDE,
+            M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+            z=float(altitude_m),
+            name=f"set_altitude({altitude_m:g})",
+            timeout_s=timeout_s,
+        )
+
+    def prepare_guided(self, speed_mps: float, altitude_m: float, timeout_s: float = 3.0) -> None:
+        """The agent's start sequence: GUIDED, arm, airspeed, altitude; each confirmed."""
+        self.set_mode("GUIDED", timeout_s)
+        self.arm(timeout_s)
+        self.set_airspeed(speed_mps, timeout_s)
+        self.set_altitude(altitude_m, timeout_s)
+
+    def set_message_interval(self, msgid: int, rate_hz: float, timeout_s: float = 3.0) -> None:
+        interval_us = -1 if rate_hz <= 0 else int(1e6 / rate_hz)
+        self.command_long(M.MAV_CMD_SET_MESSAGE_INTERVAL, (msgid, interval_us), f"set_message_interval({msgid})", timeout_s)
+
+    def request_message(self, msgid: int, timeout_s: float = 3.0):
+        """REQUEST_MESSAGE and return the message that follows the ACK."""
+        name = M.mavlink_map[msgid].msgname if msgid in M.mavlink_map else str(msgid)
+        with self._cond:
+            self._messages.pop(name, None)
+        self.command_long(M.MAV_CMD_REQUEST_MESSAGE, (msgid,), f"request_message({name})", timeout_s)
+        with self._cond:
+            if not self._cond.wait_for(lambda: name in self._messages, timeout=timeout_s):
+                raise LinkTimeout(f"system {self.system_id} acked request_message({name}) but sent none")
+            return self._messages[name]
+
+    def command_long(self, command: int, params=(), name: str | None = None, timeout_s: float = 3.0) -> int:
+        p = [float(v) for v in params] + [0.0] * (7 - len(params))
+
+        def build(confirmation):
+            return M.MAVLink_command_long_message(self.system_id, AUTOPILOT_COMPONENT, command, confirmation, *p)
+
+        return self._command(command, build, name or f"command {command}", timeout_s)
+
+    def command_int(self, command: int, frame: int, params=(), x: int = 0, y: int = 0, z: float = 0.0,
+                    name: str | None = None, timeout_s: float = 3.0) -> int:
+        p = [float(v) for v in params] + [0.0] * (4 - len(params))
+
+        def build(_confirmation):
+            return M.MAVLink_command_int_message(self.system_id, AUTOPILOT_COMPONENT, frame, command, 0, 0, *p, x, y, z)
+
+        return self._command(command, build, name or f"command {command}", timeout_s)
+
+    def _command(self, command: int, build, name: str, timeout_s: float) -> int:
+        if self._channel is None:
+            raise MissionError(f"{name}: link to system {self.system_id} is not connected")
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            self._acks.pop(command, None)
+        confirmation = 0
+        while True:
+            self._send(build(confirmation))
+            resend_at = min(deadline, time.monotonic() + RESEND_S)
+            with self._cond:
+                self._cond.wait_for(lambda: command in self._acks, timeout=max(0.0, resend_at - time.monotonic()))
+                ack = self._acks.pop(command, None)
+            while ack is not None and ack.result == M.MAV_RESULT_IN_PROGRESS:
+                with self._cond:
+                    self._cond.wait_for(lambda: command in self._acks, timeout=max(0.0, deadline - time.monotonic()))
+                    ack = self._acks.pop(command, None)
+            if ack is not None:
+                if ack.result == M.MAV_RESULT_ACCEPTED:
+                    return ack.result
+                raise CommandRejected(name, ack.result, RESULT_NAMES.get(ack.result, "unknown result"))
+            self.check()
+            if time.monotonic() >= deadline:
+                raise LinkTimeout(f"{name}: no COMMAND_ACK from system {self.system_id} within {timeout_s:g} s")
+            confirmation = min(confirmation + 1, 255)
+
+    # --- parameters -----------------------------------------------------------------------
+    def get_param(self, name: str, timeout_s: float = 3.0) -> float:
+        with self._cond:
+            self._params.pop(name, None)
+        self._send(M.MAVLink_param_request_read_message(self.system_id, AUTOPILOT_COMPONENT, name.encode(), -1))
+        return self._wait_param(name, None, timeout_s)
+
+    def set_param(self, name: str, value: float, timeout_s: float = 3.0) -> float:
+        """PARAM_SET; returns the value the vehicle reports back (it may refuse and keep the old)."""
+        with self._cond:
+            self._params.pop(name, None)
+        self._send(M.MAVLink_param_set_message(self.system_id, AUTOPILOT_COMPONENT, name.encode(), float(value), M.MAV_PARAM_TYPE_REAL32))
+        return self._wait_param(name, None, timeout_s)
+
+    def list_params(self, timeout_s: float = 5.0) -> dict[str, float]:
+        with self._cond:
+            self._params.clear()
+            self._param_count = None
+        self._send(M.MAVLink_param_request_list_message(self.system_id, AUTOPILOT_COMPONENT))
+        with self._cond:
+            if not self._cond.wait_for(
+                lambda: self._param_count is not None and len(self._params) >= self._param_count, timeout=timeout_s
+            ):
+                raise LinkTimeout(f"system {self.system_id}: parameter list incomplete after {timeout_s:g} s")
+            return dict(self._params)
+
+    def _wait_param(self, name, _unused, timeout_s) -> float:
+        with self._cond:
+            if not self._cond.wait_for(lambda: name in self._params, timeout=timeout_s):
+                raise LinkTimeout(f"system {self.system_id}: no PARAM_VALUE for {name} within {timeout_s:g} s")
+            return self._params[name]
+
+    # --- setpoints ------------------------------------------------------------------------
+    def send_bank(self, bank_rad: float) -> None:
+        """SET_ATTITUDE_TARGET carrying ``bank_rad`` (+ right) as the roll of q."""
+        half = 0.5 * float(bank_rad)
+        q = [math.cos(half), math.sin(half), 0.0, 0.0]
+        self._send(M.MAVLink_set_attitude_target_message(
+            self._ms(), self.system_id, AUTOPILOT_COMPONENT, self._bank_mask, q, 0.0, 0.0, 0.0, 0.0
+        ))
+        self.setpoints_sent += 1
+
+    def send_turn_rate(self, u_radps: float, speed_mps: float | None = None) -> None:
+        """Turn-rate command (+ left) sent as the coordinated bank ``phi = -atan(u*V/g)``."""
+        if speed_mps is None:
+            state = self._state
+            if state is None:
+                raise MissionError(f"system {self.system_id}: no telemetry yet, give speed_mps")
+            speed_mps = state.airspeed_mps
+        self.send_bank(float(bank_from_turn_rate(u_radps, speed_mps)))
+
+    def send_yaw_rate(self, u_radps: float) -> None:
+        """Body-rate form: attitude ignored, yaw rate = turn rate (sent + clockwise, MAVLink sign)."""
+        self._send(M.MAVLink_set_attitude_target_message(
+            self._ms(), self.system_id, AUTOPILOT_COMPONENT, TURN_RATE_SETPOINT_MASK, [1.0, 0, 0, 0], 0.0, 0.0, -float(u_radps), 0.0
+        ))
+        self.setpoints_sent += 1
+
+    # --- telemetry ------------------------------------------------------------------------
+    def state(self) -> VehicleState | None:
+        return self._state
+
+    def wait_state(self, newer_than_s: float | None = None, timeout_s: float = 1.0) -> VehicleState:
+        """Block until a state stamped later than ``newer_than_s`` (vehicle time) arrives."""
+        with self._cond:
+            ok = self._cond.wait_for(
+                lambda: self._state is not None and (newer_than_s is None or self._state.time_s > newer_than_s)
+                or self._closed.is_set(),
+                timeout=timeout_s,
+            )
+            state = self._state
+        if not ok or state is None:
+            self.check()
+            raise LinkTimeout(f"system {self.system_id}: no telemetry newer than {newer_than_s} within {timeout_s:g} s")
+        return state
+
+    def wait_statustext(self, contains: str, timeout_s: float = 5.0) -> str:
+        """Wait for a STATUSTEXT containing ``contains`` (seen since the link opened)."""
+        with self._cond:
+            found = self._cond.wait_for(
+                lambda: any(contains in t for t in self.statustexts), timeout=timeout_s
+            )
+            if not found:
+                raise LinkTimeout(f"system {self.system_id}: no STATUSTEXT with {contains!r} within {timeout_s:g} s")
+            return next(t for t in self.statustexts if contains in t)
+
+    def wait_heartbeat(self, predicate=lambda hb: True, timeout_s: float = 3.0):
+        """Wait for a heartbeat (newer than now) satisfying ``predicate``."""
+        with self._cond:
+            start = self._heartbeats
+            ok = self._cond.wait_for(
+                lambda: self._heartbeats > start and predicate(self._heartbeat), timeout=timeout_s
+            )
+            if not ok:
+                raise LinkTimeout(f"system {self.system_id}: no matching heartbeat within {timeout_s:g} s")
+            return self._heartbeat
+
+    @property
+    def counters(self) -> dict:
+        return self._channel.counters.as_dict() if self._channel else {}
+
+    # --- internals ------------------------------------------------------------------------
+    def _ms(self) -> int:
+        return int((time.monotonic() - self._t0) * 1000) & 0xFFFFFFFF
+
+    def _send(self, msg) -> None:
+        if self._channel is None:
+            raise MissionError(f"link to system {self.system_id} is not connected")
+        with self._send_lock:
+            self._channel.send(msg)
+
+    def _send_heartbeat(self) -> None:
+        self._send(M.MAVLink_heartbeat_message(M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_AUTOPILOT_INVALID, 0, 0, M.MAV_STATE_ACTIVE, 3))
+
+    def _receive_loop(self) -> None:
+        channel = self._channel
+        next_heartbeat = 0.0
+        while not self._closed.is_set():
+            now = time.monotonic()
+            if now >= next_heartbeat:
+                try:
+                    self._send_heartbeat()
+                except OSError:
+                    pass
+                next_heartbeat = now + 1.0
+            try:
+                ready, _, _ = select.select(channel.sockets(), [], [], 0.1)
+            except (OSError, ValueError):
+                return
+            for sock in ready:
+                for msg, peer in channel.receive(sock):
+                    self._on_message(msg, peer)
+        with self._cond:
+            self._cond.notify_all()
+
+    def _on_message(self, msg, peer) -> None:
+        src = msg.get_srcSystem()
+        if src != self.system_id:
+            self._other_systems.add(src)
+            self._channel.counters.other_system += 1
+            return
+        if msg.get_srcComponent() != AUTOPILOT_COMPONENT:
+            return
+        kind = msg.get_type()
+        with self._cond:
+            self._autopilot_sources[peer] = time.monotonic()
+            if kind == "HEARTBEAT":
+                self._heartbeat = msg
+                self._heartbeat_wall = time.monotonic()
+                self._heartbeats += 1
+            elif kind == "GLOBAL_POSITION_INT":
+                self._telemetry_count += 1
+                self._state = self._make_state(msg)
+            elif kind == "ATTITUDE":
+                self._telemetry_count += 1
+                self._attitude = msg
+            elif kind == "VFR_HUD":
+                self._vfr = msg
+            elif kind == "COMMAND_ACK":
+                if msg.target_system in (0, self._source[0]) and msg.target_component in (0, self._source[1]):
+                    self._acks[msg.command] = msg
+            elif kind == "PARAM_VALUE":
+                name = msg.param_id.split("\0", 1)[0] if isinstance(msg.param_id, str) else msg.param_id.decode().split("\0", 1)[0]
+                self._params[name] = float(msg.param_value)
+                self._param_count = msg.param_count
+            elif kind == "STATUSTEXT":
+                text = msg.text if isinstance(msg.text, str) else msg.text.decode("ascii", "replace")
+                self.statustexts.append(text.split("\0", 1)[0])
+            self._messages[kind] = msg
+            self._cond.notify_all()
+
+    def _make_state(self, pos) -> VehicleState:
+        lat, lon, alt = pos.lat * 1e-7, pos.lon * 1e-7, pos.alt * 1e-3
+        east, north, up = self.frame.to_enu(lat, lon, alt)
+        vn, ve, vd = pos.vx * 0.01, pos.vy * 0.01, pos.vz * 0.01
+        att = self._attitude
+        if att is not None:
+            yaw, roll, pitch = att.yaw, att.roll, att.pitch
+            cos_pitch = max(math.cos(pitch), 1e-3)
+            psi_dot = (att.pitchspeed * math.sin(roll) + att.yawspeed * math.cos(roll)) / cos_pitch
+        else:
+            yaw, roll, psi_dot = math.radians(pos.hdg * 0.01), 0.0, 0.0
+        gamma = math.pi / 2 - yaw
+        gamma = math.atan2(math.sin(gamma), math.cos(gamma))
+        hb = self._heartbeat
+        mode = MODE_NAMES.get(hb.custom_mode, f"MODE_{hb.custom_mode}") if hb is not None else "UNKNOWN"
+        armed = bool(hb is not None and hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
+        groundspeed = math.hypot(vn, ve)
+        airspeed = self._vfr.airspeed if self._vfr is not None else groundspeed
+        return VehicleState(
+            time_s=pos.time_boot_ms * 1e-3,
+            position_enu_m=(float(east), float(north), float(up)),
+            velocity_enu_mps=(ve, vn, -vd),
+            lat_deg=lat,
+            lon_deg=lon,
+            alt_m=alt,
+            gamma_rad=gamma,
+            course_rad=math.atan2(vn, ve) if groundspeed > 0.01 else gamma,
+            bank_rad=roll,
+            turn_rate_radps=-psi_dot,
+            airspeed_mps=float(airspeed),
+            groundspeed_mps=groundspeed,
+            mode=mode,
+            armed=armed,
+        )

@@ -1,0 +1,307 @@
+"""MAVLink transports for both ends: pymavlink's URL forms over our own sockets.
+
+pymavlink supplies only the codec (framing, CRC, signing). Sockets are ours so that every
+datagram keeps its source address (duplicate-system detection, several peers on one port) and
+one ``select`` can serve many links. URL forms: ``udpin:HOST:PORT`` (``udp:`` alias) listens,
+``udpout:HOST:PORT`` sends to a fixed peer, ``tcpin:HOST:PORT`` accepts clients,
+``tcp:HOST:PORT`` connects. Port 0 binds a free port (see ``Channel.local_address``).
+"""
+
+import hashlib
+import socket
+import time
+from dataclasses import dataclass, field
+
+from mission.errors import MissionError
+from vehicles.mavlink_profile import mavlink
+
+PEER_TIMEOUT_S = 10.0  # a udpin peer that has been silent this long is no longer sent to
+SIGNING_EPOCH_UNIX = 1420070400  # MAVLink 2 signing timestamps count 10 us from 2015-01-01
+_MAX_DATAGRAM = 65535
+
+
+class LinkUrlError(MissionError):
+    """A MAVLink endpoint URL is malformed or cannot be opened."""
+
+
+@dataclass(frozen=True)
+class LinkUrl:
+    kind: str  # "udpin" | "udpout" | "tcpin" | "tcp"
+    host: str
+    port: int
+
+    def __str__(self) -> str:
+        return f"{self.kind}:{self.host}:{self.port}"
+
+
+def parse_url(url: str) -> LinkUrl:
+    """Parse ``kind:host:port``; raises ``LinkUrlError`` naming the bad part."""
+    parts = url.strip().split(":")
+    if len(parts) != 3:
+        raise LinkUrlError(f"MAVLink URL {url!r} must look like udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT or tcp:HOST:PORT")
+    kind, host, port_text = parts
+    kind = {"udp": "udpin"}.get(kind, kind)
+    if kind not in ("udpin", "udpout", "tcpin", "tcp"):
+        raise LinkUrlError(f"MAVLink URL {url!r}: unknown kind {parts[0]!r} (udpin, udpout, tcpin, tcp)")
+    try:
+        port = int(port_text)
+    except ValueError:
+        raise LinkUrlError(f"MAVLink URL {url!r}: port {port_text!r} is not a number") from None
+    if not 0 <= port <= 65535 or (port == 0 and kind in ("udpout", "tcp")):
+        raise LinkUrlError(f"MAVLink URL {url!r}: port {port} out of range")
+    return LinkUrl(kind, host or "0.0.0.0", port)
+
+
+def signing_key(text: str) -> bytes:
+    """32-byte MAVLink 2 signing key: 64 hex digits as given, else SHA-256 of the passphrase
+    (MAVProxy's ``signing setup`` convention)."""
+    text = text.strip()
+    if len(text) == 64:
+        try:
+            return bytes.fromhex(text)
+        except ValueError:
+            pass
+    if not text:
+        raise LinkUrlError("signing key must not be empty")
+    return hashlib.sha256(text.encode()).digest()
+
+
+def new_codec(system_id: int, component_id: int, key: bytes | None = None, link_id: int = 0, allow_unsigned=None):
+    """A pymavlink MAVLink 2 codec; with ``key`` it signs everything it sends and rejects
+    unsigned input unless ``allow_unsigned(codec, msgid)`` says otherwise."""
+    codec = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+    codec.robust_parsing = True
+    if key is not None:
+        codec.signing.secret_key = key
+        codec.signing.sign_outgoing = True
+        codec.signing.link_id = link_id
+        codec.signing.timestamp = int((time.time() - SIGNING_EPOCH_UNIX) * 100_000)
+        codec.signing.allow_unsigned_callback = allow_unsigned
+    return codec
+
+
+@dataclass
+class Counters:
+    """What a channel saw that it did not act on; reported, never raised."""
+
+    received: int = 0
+    sent: int = 0
+    bad_crc: int = 0
+    garbage: int = 0  # bad prefix, bad length, truncated datagrams
+    bad_signature: int = 0  # unsigned or wrongly signed while signing is on
+    other_system: int = 0  # addressed to someone else
+    duplicate_system: int = 0  # another autopilot claiming our system id
+    extra: dict = field(default_factory=dict)
+
+    def count(self, name: str, n: int = 1) -> None:
+        if hasattr(self, name) and name != "extra":
+            setattr(self, name, getattr(self, name) + n)
+        else:
+            self.extra[name] = self.extra.get(name, 0) + n
+
+    def as_dict(self) -> dict:
+        out = {k: v for k, v in self.__dict__.items() if k != "extra"}
+        out.update(self.extra)
+        return out
+
+
+class Channel:
+    """One MAVLink link (a URL): its socket(s), its peers, its codec and its counters.
+
+    ``receive`` returns decoded messages as ``(message, peer_address)``; bad frames are
+    counted, never raised. ``send`` packs once and writes to every live peer.
+    """
+
+    def __init__(self, url: str | LinkUrl, codec, *, connect_timeout_s: float = 5.0):
+        self.url = parse_url(url) if isinstance(url, str) else url
+        self.codec = codec
+        self.counters = Counters()
+        self._peers: dict[tuple, float] = {}  # udp peer -> last heard (monotonic)
+        self._streams: dict[socket.socket, tuple] = {}  # tcp connection -> peer address
+        self._parsers: dict[tuple, object] = {}
+        self._listener: socket.socket | None = None
+        self._udp: socket.socket | None = None
+        try:
+            self._open(connect_timeout_s)
+        except OSError as exc:
+            raise LinkUrlError(f"cannot open MAVLink endpoint {self.url}: {exc.strerror or exc}") from exc
+
+    def _open(self, connect_timeout_s: float) -> None:
+        u = self.url
+        if u.kind == "udpin":
+            self._udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self._udp.bind((u.host, u.port))
+        elif u.kind == "udpout":
+            self._udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self._udp.bind(("0.0.0.0" if u.host not in ("127.0.0.1", "localhost") else "127.0.0.1", 0))
+            self._fixed_peer = (socket.gethostbyname(u.host), u.port)
+        elif u.kind == "tcpin":
+            self._listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            self._listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            self._listener.bind((u.host, u.port))
+            self._listener.listen(4)
+            self._listener.setblocking(False)
+        else:  # tcp client
+            conn = socket.create_connection((u.host, u.port), timeout=connect_timeout_s)
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            conn.setblocking(False)
+            self._streams[conn] = conn.getpeername()
+        if self._udp is not None:
+            self._udp.setblocking(False)
+
+    # --- introspection --------------------------------------------------------------------
+    @property
+    def local_address(self) -> tuple[str, int]:
+        sock = self._udp or self._listener or next(iter(self._streams))
+        return sock.getsockname()[:2]
+
+    def describe(self) -> str:
+        host, port = self.local_address
+        if self.url.kind == "udpin":
+            return f"udpin:{host}:{port}"
+        if self.url.kind == "tcpin":
+            return f"tcpin:{host}:{port}"
+        return f"{self.url} (from {host}:{port})"
+
+    def sockets(self) -> list[socket.socket]:
+        out = list(self._streams)
+        if self._udp is not None:
+            out.append(self._udp)
+        if self._listener is not None:
+            out.append(self._listener)
+        return out
+
+    def has_peers(self) -> bool:
+        if self.url.kind == "udpout" or self._streams:
+            return True
+        now = time.monotonic()
+        return any(now - t < PEER_TIMEOUT_S for t in self._peers.values())
+
+    # --- receive --------------------------------------------------------------------------
+    def _parser(self, peer):
+        parser = self._parsers.get(peer)
+        if parser is None:
+            sig = self.codec.signing
+            parser = mavlink.MAVLink(None, self.codec.srcSystem, self.codec.srcComponent)
+            parser.robust_parsing = True
+            if sig.secret_key is not None:
+                parser.signing.secret_key = sig.secret_key
+                parser.signing.timestamp = sig.timestamp
+                parser.signing.allow_unsigned_callback = sig.allow_unsigned_callback
+            self._parsers[peer] = parser
+        return parser
+
+    def receive(self, sock: socket.socket) -> list[tuple[object, tuple]]:
+        """Read what is waiting on ``sock`` (one of ``sockets()``) without blocking."""
+        if sock is self._listener:
+            try:
+                conn, peer = sock.accept()
+            except (BlockingIOError, InterruptedError):
+                return []
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            conn.setblocking(False)
+            self._streams[conn] = peer
+            return []
+        out: list[tuple[object, tuple]] = []
+        if sock is self._udp:
+            for _ in range(256):  # bounded drain
+                try:
+                    data, peer = sock.recvfrom(_MAX_DATAGRAM)
+                except (BlockingIOError, InterruptedError):
+                    break
+                except ConnectionRefusedError:  # ICMP from a udpout peer not listening yet
+                    break
+                if self.url.kind == "udpin":
+                    self._peers[peer] = time.monotonic()
+                self._decode(data, peer, out, datagram=True)
+            return out
+        peer = self._streams.get(sock)
+        try:
+            data = sock.recv(_MAX_DATAGRAM)
+        except (BlockingIOError, InterruptedError):
+            return out
+        except OSError:
+            data = b""
+        if not data:
+            self._close_stream(sock)
+            return out
+        self._decode(data, peer, out, datagram=False)
+        return out
+
+    def _decode(self, data: bytes, peer, out: list, datagram: bool) -> None:
+        parser = self._parser(peer)
+        messages = parser.parse_buffer(data) or []
+        if datagram and parser.buf_len() > 0:
+            # A datagram is a unit: a frame cut short must not swallow the next datagram.
+            parser.buf = bytearray()
+            parser.buf_index = 0
+            parser.expected_length = mavlink.HEADER_LEN_V1 + 2
+            self.counters.garbage += 1
+        for msg in messages:
+            if isinstance(msg, mavlink.MAVLink_bad_data):
+                reason = getattr(msg, "reason", "")
+                if "CRC" in reason:
+                    self.counters.bad_crc += 1
+                elif "signature" in reason:
+                    self.counters.bad_signature += 1
+                else:
+                    self.counters.garbage += 1
+                continue
+            if isinstance(msg, mavlink.MAVLink_unknown):
+                self.counters.count("unknown_message")
+                continue
+            self.counters.received += 1
+            out.append((msg, peer))
+
+    def _close_stream(self, sock) -> None:
+        peer = self._streams.pop(sock, None)
+        self._parsers.pop(peer, None)
+        try:
+            sock.close()
+        except OSError:
+            pass
+
+    # --- send -----------------------------------------------------------------------------
+    def send(self, message, peer: tuple | None = None) -> None:
+        """Pack ``message`` and send it to ``peer`` or to every live peer of this link."""
+        if not self.has_peers():
+            return
+        buf = message.pack(self.codec)
+        self.codec.seq = (self.codec.seq + 1) % 256
+        self.send_bytes(buf, peer)
+
+    def send_bytes(self, buf: bytes, peer: tuple | None = None) -> None:
+        self.counters.sent += 1
+        if self._udp is not None:
+            if self.url.kind == "udpout":
+                targets = [self._fixed_peer]
+            elif peer is not None:
+                targets = [peer]
+            else:
+                now = time.monotonic()
+                targets = [p for p, t in self._peers.items() if now - t < PEER_TIMEOUT_S]
+            for target in targets:
+                try:
+                    self._udp.sendto(buf, target)
+                except (BlockingIOError, ConnectionRefusedError, InterruptedError):
+                    self.counters.count("send_dropped")
+                except OSError:
+                    self.counters.count("send_error")
+            return
+        for conn, addr in list(self._streams.items()):
+            if peer is not None and addr != peer:
+                continue
+            try:
+                conn.sendall(buf)
+            except (BlockingIOError, InterruptedError):
+                self.counters.count("send_dropped")
+            except OSError:
+                self._close_stream(conn)
+
+    def close(self) -> None:
+        for conn in list(self._streams):
+            self._close_stream(conn)
+        for sock in (self._udp, self._listener):
+            if sock is not None:
+                sock.close()
+        self._udp = self._listener = None

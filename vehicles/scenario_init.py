@@ -1,0 +1,32 @@
+"""Initial state of one scenario vehicle for a physics backend (geodetic via pymap3d)."""
+
+import math
+
+import pymap3d
+
+from mission.errors import ScenarioError
+from vehicles.backend import InitialState
+
+
+def initial_state(scenario, vehicle_id: int, wind_ne_mps: tuple[float, float] = (0.0, 0.0)) -> InitialState:
+    """``InitialState`` of vehicle ``vehicle_id``: its ENU start (scenario origin), altitude above
+    the origin, MAVLink yaw ``pi/2 - gamma``, airspeed and physical bank limits."""
+    try:
+        spec = scenario.vehicle(vehicle_id)
+    except KeyError:
+        raise ScenarioError(f"{scenario.source}: no vehicle with id {vehicle_id} (ids: {list(scenario.ids)})") from None
+    origin = scenario.world.origin
+    east, north = spec.position_m
+    lat, lon, alt = pymap3d.enu2geodetic(east, north, spec.altitude_m, origin.lat_deg, origin.lon_deg, origin.alt_m)
+    left_deg, right_deg = spec.bank_limits_deg
+    return InitialState(
+        lat_deg=float(lat),
+        lon_deg=float(lon),
+        alt_m=float(alt),
+        origin_alt_m=float(origin.alt_m),
+        yaw_rad=math.pi / 2 - spec.gamma_rad,
+        airspeed_mps=float(spec.speed_mps),
+        bank_left_limit_rad=math.radians(left_deg),
+        bank_right_limit_rad=math.radians(right_deg),
+        wind_ne_mps=(float(wind_ne_mps[0]), float(wind_ne_mps[1])),
+    )
