@@ -1,17 +1,22 @@
 """The backend's own autopilot: wires the lateral and longitudinal loops into one pure step.
 
+Per-tick values (state, sensors, targets, surfaces) are frozen msgspec Structs rather than
+dataclasses: they are built 24 times per simulated second and a frozen dataclass costs ~10x
+more to construct, which alone took the loops below 0.8 of bare JSBSim speed.
+
 ``autopilot_step(state, sensors, targets, limits, gains, dt) -> (state, surfaces)``: state in,
 state out, so the same code serves the backend, the tests and offline tuning.
 """
 
 from dataclasses import dataclass, field
 
+import msgspec
+
 from .lateral import BankLimits, LateralGains, LateralState, bank_for_yaw_rate, lateral_step
 from .longitudinal import LongitudinalGains, LongitudinalState, longitudinal_step
 
 
-@dataclass(frozen=True)
-class Sensors:
+class Sensors(msgspec.Struct, frozen=True, gc=False):
     """What the loops read each tick (SI, radians, MAVLink body-axis signs)."""
 
     phi_rad: float
@@ -25,8 +30,7 @@ class Sensors:
     climb_mps: float
 
 
-@dataclass(frozen=True)
-class Targets:
+class Targets(msgspec.Struct, frozen=True, gc=False):
     """What the endpoint asked for. Exactly one of ``bank_rad`` / ``yaw_rate_radps`` is used:
     ``yaw_rate_radps`` when it is not None."""
 
@@ -42,14 +46,12 @@ class Gains:
     longitudinal: LongitudinalGains = field(default_factory=LongitudinalGains)
 
 
-@dataclass(frozen=True)
-class AutopilotState:
-    lateral: LateralState = field(default_factory=LateralState)
-    longitudinal: LongitudinalState = field(default_factory=LongitudinalState)
+class AutopilotState(msgspec.Struct, frozen=True, gc=False):
+    lateral: LateralState = msgspec.field(default_factory=LateralState)
+    longitudinal: LongitudinalState = msgspec.field(default_factory=LongitudinalState)
 
 
-@dataclass(frozen=True)
-class Surfaces:
+class Surfaces(msgspec.Struct, frozen=True, gc=False):
     """Normalised JSBSim commands: aileron, elevator, rudder in [-1, 1], throttle in [0, 1]."""
 
     aileron: float

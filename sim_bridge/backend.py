@@ -111,7 +111,7 @@ class JSBSimBackend:
         *,
         aircraft: str = "c172x",
         jsbsim_rate_hz: float = 120.0,
-        control_rate_hz: float = 40.0,
+        control_rate_hz: float = 24.0,
         damaged_roll_rate_factor: float | None = None,
         roll_rate_dps: float | None = None,
         gains: Gains | None = None,
@@ -151,7 +151,13 @@ class JSBSimBackend:
         pm = self._fdm.get_property_manager()
         self._r = {k: pm.get_node(v) for k, v in _READ.items()}
         self._w = {k: pm.get_node(v) for k, v in _WRITE.items()}
+        # Bound accessors for the per-tick path (saves dict and attribute look-ups 24x per sim-s).
+        r, w = self._r, self._w
+        self._tick_get = tuple(r[k].get_double_value for k in (
+            "phi", "theta", "p", "q", "beta", "psidot", "vt_fps", "h_ft", "vd_fps", "pitch_trim", "elevator_pos"))
+        self._tick_set = tuple(w[k].set_double_value for k in ("aileron", "elevator", "rudder", "throttle"))
         self._steps = 0
+        self._t_target = 0.0
         self._targets = Targets(bank_rad=0.0, alt_m=initial.alt_m, tas_mps=initial.airspeed_mps)
         self._ap = AutopilotState(
             # Start the integrators at the trimmer's surfaces: the c172x needs ~-0.18 aileron and
@@ -215,36 +221,26 @@ class JSBSimBackend:
         carries over, so many small steps add up exactly). Not paced to the wall clock."""
         if not (dt_s >= 0.0 and math.isfinite(dt_s)):
             raise SimulatorError(f"JSBSim backend: step dt_s must be finite and >= 0, got {dt_s!r}")
-        self._t_target = getattr(self, "_t_target", 0.0) + dt_s
+        self._t_target += dt_s
         end = int(round(self._t_target / self._dt_jsbsim))
-        run = self._fdm.run
-        k = self._steps_per_tick
-        while self._steps < end:
-            if self._steps % k == 0:
-                self._control()
+        run, control, k = self._fdm.run, self._control, self._steps_per_tick
+        steps = self._steps
+        while steps < end:
+            if steps % k == 0:
+                control()
             run()
-            self._steps += 1
+            steps += 1
+        self._steps = steps
 
     def _control(self) -> None:
-        r = self._r
-        m = Sensors(
-            phi_rad=r["phi"].get_double_value(),
-            theta_rad=r["theta"].get_double_value(),
-            p_radps=r["p"].get_double_value(),
-            q_radps=r["q"].get_double_value(),
-            beta_rad=r["beta"].get_double_value(),
-            psidot_radps=r["psidot"].get_double_value(),
-            tas_mps=r["vt_fps"].get_double_value() * FT_M,
-            alt_m=r["h_ft"].get_double_value() * FT_M,
-            climb_mps=-r["vd_fps"].get_double_value() * FT_M,
-        )
+        phi, theta, p, q, beta, psidot, vt_fps, h_ft, vd_fps, pitch_trim, elevator_pos = (g() for g in self._tick_get)
+        m = Sensors(phi, theta, p, q, beta, psidot, vt_fps * FT_M, h_ft * FT_M, -vd_fps * FT_M)
         self._ap, out = autopilot_step(self._ap, m, self._targets, self._limits, self._gains, self._dt_control)
-        w = self._w
-        w["aileron"].set_double_value(out.aileron)
-        w["elevator"].set_double_value(
-            c172x.elevator_command(out.elevator, r["pitch_trim"].get_double_value(), r["elevator_pos"].get_double_value()))
-        w["rudder"].set_double_value(out.rudder)
-        w["throttle"].set_double_value(out.throttle)
+        set_aileron, set_elevator, set_rudder, set_throttle = self._tick_set
+        set_aileron(out.aileron)
+        set_elevator(c172x.elevator_command(out.elevator, pitch_trim, elevator_pos))
+        set_rudder(out.rudder)
+        set_throttle(out.throttle)
 
     def state(self) -> BackendState:
         r = {k: n.get_double_value() for k, n in self._r.items()}

@@ -8,6 +8,8 @@ and ``fcs/rudder-cmd-norm`` + drives beta +. Radians, seconds.
 import math
 from dataclasses import dataclass
 
+import msgspec
+
 from .control import clip, integrate, slew
 
 G_MPS2 = 9.80665
@@ -52,8 +54,7 @@ class BankLimits:
         return 1 if self.right_rad < self.left_rad else -1
 
 
-@dataclass(frozen=True)
-class LateralState:
+class LateralState(msgspec.Struct, frozen=True, gc=False):
     bank_sp_rad: float = 0.0  # slewed bank setpoint (before turn trim)
     turn_trim_rad: float = 0.0  # integral: bank added so that the turn rate is g*tan(phi)/V
     aileron_i: float = 0.0  # bank-error integral: the aileron a steady turn needs

@@ -7,6 +7,8 @@ Signs: pitch ``theta`` + nose up, ``q`` + nose up, climb + up; on the c172x
 import math
 from dataclasses import dataclass
 
+import msgspec
+
 from .control import clip, integrate
 
 
@@ -29,8 +31,7 @@ class LongitudinalGains:
     airspeed_i_limit: float = 0.6
 
 
-@dataclass(frozen=True)
-class LongitudinalState:
+class LongitudinalState(msgspec.Struct, frozen=True, gc=False):
     pitch_trim_rad: float = 0.0  # pitch at trim (feed-forward for the climb loop)
     throttle_trim: float = 0.5
     climb_i: float = 0.0

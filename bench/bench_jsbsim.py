@@ -1,0 +1,158 @@
+"""JSBSim backend speed: our inner loops vs bare JSBSim, and aircraft flown at real time.
+
+Not a test. Prints medians (2 shared cores are noisy):
+
+1. simulated seconds per wall second for one c172x, bare ``FGFDMExec.run()`` (controls
+   frozen at trim) and ``JSBSimBackend.step()`` with our inner loops and 10 Hz telemetry reads,
+   interleaved in the same run, and their ratio (target >= 0.8);
+2. aggregate throughput of K unpaced aircraft, one process each, and from it how many
+   aircraft this machine flies at real time; then a check that that many *paced* aircraft
+   (a spread of the estimate) really keep up.
+
+    python bench/bench_jsbsim.py [--reps 7] [--sim-s 60] [--paced-s 10]
+"""
+
+import argparse
+import math
+import multiprocessing as mp
+import os
+import statistics
+import time
+
+from vehicles.backend import InitialState
+
+INIT = InitialState(lat_deg=47.397742, lon_deg=8.545594, alt_m=588.0, origin_alt_m=488.0, yaw_rad=0.3,
+                    airspeed_mps=33.0, bank_left_limit_rad=math.radians(35.0), bank_right_limit_rad=math.radians(12.0))
+CHUNK_S = 0.05  # how the endpoint steps the backend (20 Hz)
+TELEMETRY_EVERY = 2  # state() every other chunk: 10 Hz streams
+
+
+def bare_rate(sim_s: float, clock=time.perf_counter) -> float:
+    """Sim-s per wall-s of a trimmed c172x with nothing but run() (same trim as the backend)."""
+    from sim_bridge.backend import JSBSimBackend
+
+    fdm = JSBSimBackend(INIT).fdm  # a trimmed FGFDMExec; we never call the backend's loops
+    n = int(round(sim_s * 120.0))
+    run = fdm.run
+    t0 = clock()
+    for _ in range(n):
+        run()
+    return sim_s / (clock() - t0)
+
+
+def loops_rate(sim_s: float, bank_deg: float = -25.0, clock=time.perf_counter) -> float:
+    """Sim-s per wall-s of JSBSimBackend in a turn, stepped in 50 ms chunks with telemetry reads."""
+    from sim_bridge.backend import JSBSimBackend
+
+    b = JSBSimBackend(INIT)
+    b.command_bank(math.radians(bank_deg))
+    chunks = int(round(sim_s / CHUNK_S))
+    t0 = clock()
+    for i in range(chunks):
+        b.step(CHUNK_S)
+        if i % TELEMETRY_EVERY == 0:
+            b.state()
+    return sim_s / (clock() - t0)
+
+
+def _unpaced_worker(sim_s, start, out):
+    start.wait()
+    out.put(loops_rate(sim_s))
+
+
+def aggregate_rate(k: int, sim_s: float) -> float:
+    """Sum of sim-s per wall-s over k concurrent unpaced aircraft (one process each)."""
+    ctx = mp.get_context("spawn")  # no fork: the parent may hold a JSBSim instance
+    start, out = ctx.Event(), ctx.Queue()
+    procs = [ctx.Process(target=_unpaced_worker, args=(sim_s, start, out)) for _ in range(k)]
+    for p in procs:
+        p.start()
+    time.sleep(0.5 + 0.2 * k)  # let the interpreters import jsbsim before the clock starts
+    start.set()
+    rates = [out.get(timeout=600) for _ in procs]
+    for p in procs:
+        p.join()
+    return sum(rates)
+
+
+def _paced_worker(sim_s, start, out):
+    from sim_bridge.backend import JSBSimBackend
+    from sim_bridge.pacing import Pacer
+
+    b = JSBSimBackend(INIT)
+    b.command_bank(math.radians(-25.0))
+    start.wait()
+    pacer = Pacer(time_scale=1.0)
+    pacer.start(0.0)
+    worst = 0.0
+    for i in range(int(round(sim_s / CHUNK_S))):
+        b.step(CHUNK_S)
+        if i % TELEMETRY_EVERY == 0:
+            b.state()
+        worst = max(worst, pacer.wait_until_due(b.time_s))
+    out.put(worst)
+
+
+def paced_keeps_up(k: int, sim_s: float, max_lag_s: float = 0.1) -> tuple[bool, float]:
+    """Fly k aircraft paced at real time; True if none ever fell more than ``max_lag_s`` behind."""
+    ctx = mp.get_context("spawn")
+    start, out = ctx.Event(), ctx.Queue()
+    procs = [ctx.Process(target=_paced_worker, args=(sim_s, start, out)) for _ in range(k)]
+    for p in procs:
+        p.start()
+    time.sleep(1.0 + 0.15 * k)
+    start.set()
+    lags = [out.get(timeout=600) for _ in procs]
+    for p in procs:
+        p.join()
+    worst = max(lags)
+    return worst <= max_lag_s, worst
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reps", type=int, default=7)
+    ap.add_argument("--sim-s", type=float, default=60.0, help="simulated seconds per single-aircraft rep")
+    ap.add_argument("--paced-s", type=float, default=10.0, help="simulated (= wall) seconds of the paced check")
+    ap.add_argument("--skip-paced", action="store_true")
+    a = ap.parse_args()
+
+    import sim_bridge.quiet  # noqa: F401  (silence before the first FGFDMExec)
+
+    print(f"one c172x, 120 Hz JSBSim, {a.reps} interleaved reps of {a.sim_s:g} s simulated (medians):")
+    # Wall-clock rates are what a user sees; the CPU-time ratio is the fair one on a shared,
+    # noisy machine (another process stealing the core slows one side of a pair, not both).
+    for label, clock in (("wall", time.perf_counter), ("cpu", time.process_time)):
+        bare, loops, ratios = [], [], []
+        for _ in range(a.reps):  # interleaved so both see the same machine load
+            # Same flight condition on both sides (level, from the same trim): JSBSim itself costs
+            # ~6 % more per step in a turn, which is not overhead of our loops.
+            b_, l_ = bare_rate(a.sim_s, clock), loops_rate(a.sim_s, bank_deg=0.0, clock=clock)
+            bare.append(b_)
+            loops.append(l_)
+            ratios.append(l_ / b_)
+        print(f"  [{label:4s}] bare JSBSim run() {statistics.median(bare):6.1f}x, JSBSimBackend (our loops) "
+              f"{statistics.median(loops):6.1f}x, ratio {statistics.median(ratios):.3f} "
+              f"(target >= 0.8; min {min(ratios):.3f}, max {max(ratios):.3f})")
+
+    turning = statistics.median(loops_rate(a.sim_s) for _ in range(3))
+    print(f"  JSBSimBackend in a 25° turn: {turning:6.1f}x real time (wall)")
+
+    cores = os.cpu_count() or 1
+    agg = {}
+    for k in sorted({1, cores, 2 * cores}):
+        agg[k] = statistics.median(aggregate_rate(k, a.sim_s / 2) for _ in range(3))
+        print(f"  {k} unpaced aircraft (one process each): aggregate {agg[k]:7.1f} sim-s per wall-s")
+    estimate = int(max(agg.values()))
+    print(f"estimate: ~{estimate} aircraft at real time on {cores} cores (aggregate throughput)")
+    if a.skip_paced:
+        return
+    # The estimate ignores per-process overheads (memory, scheduler); check it with paced aircraft.
+    k = max(1, int(estimate * 0.5))
+    ok, worst = paced_keeps_up(k, a.paced_s)
+    print(f"paced check: {k} aircraft at 1x for {a.paced_s:g} s: {'kept up' if ok else 'FELL BEHIND'} "
+          f"(worst lag {worst * 1000:.0f} ms)")
+
+
+if __name__ == "__main__":
+    main()
