@@ -27,8 +27,8 @@ def param_specs(n_links: int) -> tuple[ParamSpec, ...]:
     """Every parameter the vehicle has, in PARAM_REQUEST_LIST order."""
     specs = [
         ParamSpec("SYSID_THISMAV", INT16, 1, 250, read_only=True, doc="system id (the aircraft id)"),
-        ParamSpec("ROLL_LIM_LFT_DEG", REAL32, 1, 85, doc="physical bank limit, left (deg)"),
-        ParamSpec("ROLL_LIM_RGT_DEG", REAL32, 1, 85, doc="physical bank limit, right (deg)"),
+        ParamSpec("ROLL_LIM_LFT_DEG", REAL32, 1, 89.5, doc="physical bank limit, left (deg)"),
+        ParamSpec("ROLL_LIM_RGT_DEG", REAL32, 1, 89.5, doc="physical bank limit, right (deg)"),
         ParamSpec("AIRSPEED_CRUISE", REAL32, 0.1, 200, doc="target airspeed (m/s)"),
         ParamSpec("AIRSPEED_MIN", REAL32, 0.1, 200, doc="lowest airspeed GUIDED_CHANGE_SPEED accepts (m/s)"),
         ParamSpec("AIRSPEED_MAX", REAL32, 0.1, 200, doc="highest airspeed GUIDED_CHANGE_SPEED accepts (m/s)"),

@@ -1,0 +1,131 @@
+"""`mission vehicle`: one simulated aircraft behind an ArduPlane-flavoured MAVLink endpoint."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+from pathlib import Path
+
+from mission.errors import MissionError
+
+DEFAULT_PORT_BASE = 14560  # default endpoint: udpin:127.0.0.1:<base + id>
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "vehicle",
+        help="one simulated aircraft behind a MAVLink endpoint (mock or JSBSim)",
+        description="Start one aircraft of SCENARIO at its initial state behind an ArduPlane-flavoured MAVLink "
+        "endpoint (SPEC §6). Prints one line saying where it listens; stops on SIGINT/SIGTERM.",
+    )
+    add_arguments(parser)
+    parser.set_defaults(func=run)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", required=True, type=Path, metavar="S", help="scenario TOML file")
+    parser.add_argument("--id", required=True, type=int, metavar="N", help="vehicle id (also the MAVLink system id)")
+    parser.add_argument("--backend", default="mock", choices=["mock", "jsbsim"], help="physics backend (default mock)")
+    parser.add_argument(
+        "--mavlink",
+        metavar="URL",
+        action="append",
+        default=[],
+        help="MAVLink endpoint, repeatable for several links (e.g. agent and ground station): udpin:HOST:PORT, "
+        "udpout:HOST:PORT (stream to a ground station, e.g. udpout:127.0.0.1:14550), tcpin:HOST:PORT. "
+        f"Port 0 picks a free one. Default udpin:127.0.0.1:{DEFAULT_PORT_BASE}+N",
+    )
+    parser.add_argument("--time-scale", type=float, default=1.0, metavar="K", help="simulated seconds per wall second")
+    parser.add_argument("--signing-key", metavar="KEY", help="MAVLink 2 signing key: 64 hex digits or a passphrase")
+    parser.add_argument("--signing-key-file", type=Path, metavar="FILE", help="read the signing key from FILE")
+    parser.add_argument("--physics-hz", type=float, default=50.0, help="physics rate in simulated Hz (default 50)")
+    parser.add_argument("--roll-rate", type=float, default=90.0, metavar="DEG_S",
+                        help="mock: roll-rate limit in deg/s (default 90; the paper's toy cases need ~1000)")
+    parser.add_argument("--wind", type=float, nargs=2, default=(0.0, 0.0), metavar=("NORTH", "EAST"),
+                        help="steady wind the air mass moves with, m/s north and east")
+    parser.add_argument("--initial-mode", default="FBWA", help="mode at start (default FBWA: wings level)")
+    parser.add_argument("--loiter-radius", type=float, default=60.0, metavar="M", help="WP_LOITER_RAD (default 60 m)")
+
+
+def build_endpoint(args: argparse.Namespace):
+    """The endpoint described by ``args`` (without serving it)."""
+    from mission.scenario import load_scenario
+    from vehicles.backends import make_backend
+    from vehicles.endpoint import VehicleEndpoint
+    from vehicles.mavlink_io import signing_key
+    from vehicles.mavlink_profile import MODES
+    from vehicles.scenario_init import initial_state
+
+    if not args.time_scale > 0:
+        raise MissionError(f"--time-scale must be > 0, got {args.time_scale:g}")
+    if not args.physics_hz > 0:
+        raise MissionError(f"--physics-hz must be > 0, got {args.physics_hz:g}")
+    if args.initial_mode.upper() not in MODES:
+        raise MissionError(f"--initial-mode {args.initial_mode!r}: choose from {', '.join(MODES)}")
+    scenario = load_scenario(args.scenario)
+    initial = initial_state(scenario, args.id, tuple(args.wind))
+    key = None
+    if args.signing_key_file is not None:
+        try:
+            key = signing_key(args.signing_key_file.read_text())
+        except OSError as exc:
+            raise MissionError(f"--signing-key-file {args.signing_key_file}: {exc.strerror}") from None
+    elif args.signing_key:
+        key = signing_key(args.signing_key)
+    opts = {"roll_rate_dps": args.roll_rate} if args.backend == "mock" else {}
+    backend = make_backend(args.backend, initial, **opts)
+    origin = scenario.world.origin
+    urls = args.mavlink or [f"udpin:127.0.0.1:{DEFAULT_PORT_BASE + args.id}"]
+    try:
+        return VehicleEndpoint(
+            backend,
+            system_id=args.id,
+            urls=urls,
+            home=(origin.lat_deg, origin.lon_deg, origin.alt_m),
+            time_scale=args.time_scale,
+            physics_hz=args.physics_hz,
+            signing_key=key,
+            initial_mode=args.initial_mode.upper(),
+            loiter_radius_m=args.loiter_radius,
+        ), scenario
+    except ValueError as exc:
+        raise MissionError(str(exc)) from None
+
+
+def run(args: argparse.Namespace) -> int:
+    endpoint, scenario = build_endpoint(args)
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        signed = ", signed" if endpoint.signing_key else ""
+        print(
+            f"mission vehicle: system {args.id} ({args.backend}, {scenario.name}) on {', '.join(endpoint.addresses)}"
+            f", time scale {args.time_scale:g}{signed}",
+            flush=True,
+        )
+        endpoint.run(stop)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    stats = endpoint.stats()
+    summary = " ".join(f"{k}={v}" for k, v in stats.items() if v and k != "sim_time_s")
+    print(f"mission vehicle: system {args.id} stopped at t={stats['sim_time_s']:.1f} s {summary}", file=sys.stderr, flush=True)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m mission.cli.vehicle ARGS`: the same command without the other sub-commands."""
+    parser = argparse.ArgumentParser(prog="mission vehicle")
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except MissionError as exc:
+        print(f"mission vehicle: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
