@@ -17,7 +17,7 @@ G_MPS2 = 9.80665
 
 @dataclass(frozen=True)
 class LateralGains:
-    """Gains of the lateral loops (c172x at 30–40 m/s; see sim_bridge/README.md for the tuning)."""
+    """Gains of the lateral loops (c172x at 30–40 m/s TAS; see sim_bridge/README.md)."""
 
     roll_rate_radps: float = math.radians(20.0)  # bank setpoint slew, healthy side
     damaged_roll_rate_factor: float = 0.5  # slew factor when rolling toward the lower-limit side
