@@ -1,0 +1,333 @@
+"""The agent's decisions for one aircraft, with no I/O: neighbour bookkeeping and steering.
+
+``AgentCore.step(own, peers)`` is called once per control tick with the aircraft's own
+telemetry (vehicle time stamps, SPEC §9) and the latest state heard from each peer; it returns
+the turn-rate command and everything the flight log and the state message need. All times are
+the aircraft's own vehicle clock: a peer's age is measured from the own-clock moment its newest
+message was first seen, so a 1.5 s stale timeout means 1.5 simulated seconds at any time scale.
+
+What the core uses is what a real aircraft has: its own telemetry, the out-neighbour's heading
+and the bearing to it (from the neighbour's broadcast position), and the target only if it is a
+leader (``AgentParams.target_m`` is None for followers).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from mission.agent.neighbours import (
+    NEAREST,
+    Peer,
+    SenseFn,
+    choose_nearest,
+    choose_nearest_connected,
+)
+from mission.guidance.angles import los_bearing, wrap
+from mission.guidance.follower import follower_demand
+from mission.guidance.leader import PHASE_JOIN, leader_next_phase, leader_turn_rate
+
+G_MPS2 = 9.80665
+
+
+@dataclass(frozen=True)
+class OwnState:
+    """Own telemetry. ENU m, heading CCW from east (rad), turn rate + left (rad/s), vehicle time (s)."""
+
+    time_s: float
+    x_m: float
+    y_m: float
+    gamma_rad: float
+    speed_mps: float
+    turn_rate_radps: float
+
+
+@dataclass(frozen=True)
+class PeerState:
+    """The latest state message heard from a peer (fields as in ``mission.bus.StateMessage``)."""
+
+    id: int
+    role: str
+    time_s: float
+    x_m: float
+    y_m: float
+    gamma_rad: float
+    speed_mps: float
+    turn_rate_radps: float
+    out_neighbour: int | None
+    hops: int | None
+    root_leader: int | None
+    seq: int
+
+
+@dataclass(frozen=True)
+class AgentParams:
+    """Everything fixed for one aircraft's agent. Radians, metres, seconds; ``order`` maps every
+    scenario id to its index (the graph rules' tie-break)."""
+
+    id: int
+    role: str
+    order: Mapping[int, int]
+    graph: str
+    c1: float
+    c2: float
+    u_min: float
+    u_max: float
+    rate_hz: float
+    sense: SenseFn
+    fixed_out: int | None = None
+    target_m: tuple[float, float] | None = None  # leaders only
+    orbit_radius_m: float | None = None  # leaders only
+    orbit_direction: int | None = None  # leaders only, +1 CCW / -1 CW
+    stale_s: float = 1.5
+    formation_timeout_s: float = 3.0
+    order_timeout_s: float = 1.0
+    holddown_s: float = 0.5
+
+    @property
+    def is_leader(self) -> bool:
+        return self.role == "leader"
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.rate_hz
+
+
+def params_from_plan(plan, vehicle_id: int, **overrides) -> AgentParams:
+    """Agent parameters of ``vehicle_id`` from a plan: its own limits, the gains, the graph rule,
+    the sensing model; the target and orbit only for a leader. The plan's graph is *not* used."""
+    from mission.agent.neighbours import sensing_model
+
+    scenario = plan.scenario
+    spec = scenario.vehicle(vehicle_id)
+    vp = plan.vehicle(vehicle_id)
+    leader = spec.is_leader
+    return AgentParams(
+        id=vehicle_id,
+        role=spec.role,
+        order={v.id: k for k, v in enumerate(scenario.vehicles)},
+        graph=scenario.guidance.graph,
+        c1=plan.c1,
+        c2=plan.c2,
+        u_min=spec.turn_rate_limits[0],
+        u_max=spec.turn_rate_limits[1],
+        rate_hz=scenario.guidance.rate_hz,
+        sense=sensing_model(scenario),
+        fixed_out=spec.out_neighbour,
+        target_m=tuple(scenario.world.target_m) if leader else None,
+        orbit_radius_m=vp.orbit_radius if leader else None,
+        orbit_direction=vp.orbit_direction if leader else None,
+        **overrides,
+    )
+
+
+@dataclass(frozen=True)
+class Command:
+    """One control tick's output. ``u_cmd`` saturated turn rate (rad/s, + left), ``bank_rad`` the
+    bank it maps to (+ right wing down), ``events`` the 'why' lines of this tick."""
+
+    time_s: float
+    u_cmd: float
+    u_demand: float
+    bank_rad: float
+    saturated: bool
+    out_neighbour: int | None
+    hops: int | None
+    root_leader: int | None
+    neighbour_time_s: float | None  # the neighbour state's own stamp that this command used
+    neighbour_seq: int | None
+    phase: float | None  # leaders: 0 join, 1 hold
+    events: tuple[str, ...] = ()
+
+
+@dataclass
+class _Seen:
+    seq: int
+    at_s: float  # own vehicle time when this seq was first seen
+
+
+@dataclass
+class _Selection:
+    neighbour: int | None = None
+    dropped_at_s: float = -math.inf
+    waiting_since_s: float | None = None
+    no_path_since_s: float | None = None
+    last_why: str = ""
+
+
+class AgentCore:
+    """Decision logic of one aircraft's agent. One instance per aircraft; call :meth:`step`."""
+
+    def __init__(self, params: AgentParams):
+        self.p = params
+        self._seen: dict[int, _Seen] = {}
+        self._start_s: float | None = None
+        self._formed = params.is_leader
+        self._sel = _Selection()
+        self._phase = PHASE_JOIN
+        self._heard_ever: set[int] = set()
+
+    # -- bookkeeping ----------------------------------------------------------------------------
+
+    @property
+    def out_neighbour(self) -> int | None:
+        return self._sel.neighbour
+
+    def _fresh(self, peers: Mapping[int, PeerState], now_s: float) -> dict[int, PeerState]:
+        fresh = {}
+        for pid, st in peers.items():
+            if pid == self.p.id:
+                continue
+            seen = self._seen.get(pid)
+            if seen is None or st.seq != seen.seq:
+                seen = self._seen[pid] = _Seen(st.seq, now_s)
+            self._heard_ever.add(pid)
+            if now_s - seen.at_s <= self.p.stale_s:
+                fresh[pid] = st
+        for pid in list(self._seen):
+            if pid not in peers:
+                del self._seen[pid]  # left the bus (liveliness lost): forget its clock
+        return fresh
+
+    def _hops_root(self, fresh: Mapping[int, PeerState]) -> tuple[int | None, int | None]:
+        if self.p.is_leader:
+            return 0, self.p.id
+        j = self._sel.neighbour
+        st = fresh.get(j) if j is not None else None
+        if st is None or st.hops is None:
+            return None, None
+        return st.hops + 1, st.root_leader
+
+    # -- neighbour selection --------------------------------------------------------------------
+
+    def _drop(self, now_s: float, why: str, events: list[str]) -> None:
+        events.append(f"dropped out-neighbour {self._sel.neighbour}: {why}")
+        self._sel = _Selection(neighbour=None, dropped_at_s=now_s)
+
+    def _supervise(self, fresh: Mapping[int, PeerState], peers: Mapping[int, PeerState], now_s: float,
+                   events: list[str]) -> None:
+        j = self._sel.neighbour
+        if j is None:
+            return
+        if j not in peers:
+            self._drop(now_s, "it left the bus (liveliness lost)", events)
+            return
+        if j not in fresh:
+            age = now_s - self._seen[j].at_s
+            self._drop(now_s, f"stale: no state for {age:.2f} s (timeout {self.p.stale_s:g} s)", events)
+            return
+        if self.p.graph == NEAREST:
+            return
+        hops, _ = self._hops_root(fresh)
+        if hops is not None and hops > len(self.p.order):
+            self._drop(now_s, f"loop: hops to a leader grew to {hops}", events)
+            return
+        if hops is None:
+            if self._sel.no_path_since_s is None:
+                self._sel.no_path_since_s = now_s
+            elif now_s - self._sel.no_path_since_s > self.p.stale_s:
+                self._drop(now_s, f"it has had no path to a leader for {self.p.stale_s:g} s", events)
+        else:
+            self._sel.no_path_since_s = None
+
+    def _select(self, own: OwnState, fresh: Mapping[int, PeerState], now_s: float, events: list[str]) -> None:
+        if self._sel.neighbour is not None or self.p.is_leader:
+            return
+        if not self._formed:
+            if set(self.p.order) - {self.p.id} <= self._heard_ever:
+                self._formed = True
+                events.append("formation: heard every aircraft of the scenario")
+            elif now_s - self._start_s >= self.p.formation_timeout_s:
+                missing = sorted(set(self.p.order) - {self.p.id} - self._heard_ever)
+                self._formed = True
+                events.append(f"formation: timed out after {self.p.formation_timeout_s:g} s; not heard: {missing}")
+            else:
+                return
+        if now_s - self._sel.dropped_at_s < self.p.holddown_s:
+            return  # let our old in-neighbours see that we have no path before we pick (no loops)
+        me = Peer(self.p.id, self.p.role, own.x_m, own.y_m, None, None)
+        view = {pid: Peer(pid, s.role, s.x_m, s.y_m, s.hops, s.out_neighbour) for pid, s in fresh.items()}
+        if self.p.fixed_out is not None:
+            if self.p.fixed_out in view:
+                self._commit(self.p.fixed_out, "out_neighbour fixed in the scenario", now_s, events)
+            return
+        if self.p.graph == NEAREST:
+            choice = choose_nearest(me, view, self.p.sense, self.p.order)
+        else:
+            if self._sel.waiting_since_s is None:
+                self._sel.waiting_since_s = now_s
+            patient = now_s - self._sel.waiting_since_s < self.p.order_timeout_s
+            choice = choose_nearest_connected(me, view, self.p.sense, self.p.order, wait_for_order=patient)
+            if not patient and choice.neighbour is not None:
+                choice = type(choice)(choice.neighbour, choice.distance_m,
+                                      choice.why + f" (order wait timed out after {self.p.order_timeout_s:g} s)")
+        if choice.neighbour is None:
+            if choice.why != self._sel.last_why:
+                events.append(f"no out-neighbour yet: {choice.why}")
+                self._sel.last_why = choice.why
+            return
+        self._commit(choice.neighbour, choice.why, now_s, events)
+
+    def _commit(self, j: int, why: str, now_s: float, events: list[str]) -> None:
+        events.append(f"out-neighbour {j}: {why}")
+        self._sel = _Selection(neighbour=j)
+
+    # -- steering -------------------------------------------------------------------------------
+
+    def _leader_demand(self, own: OwnState) -> float:
+        p = self.p
+        tx, ty = p.target_m
+        args = (own.x_m, own.y_m, own.gamma_rad, own.speed_mps, tx, ty, p.orbit_radius_m, p.orbit_direction,
+                p.u_min, p.u_max)
+        self._phase = float(leader_next_phase(self._phase, *args))
+        # The leader law saturates itself (its approach phase plans within the limits).
+        return float(leader_turn_rate(self._phase, *args))
+
+    def _follower_demand(self, own: OwnState, nb: PeerState, now_s: float) -> float:
+        # Bring the neighbour's broadcast state to now (own clock) along its current turn: the
+        # bearing a sensor on this aircraft would measure now, not one message period ago.
+        age = max(0.0, now_s - self._seen[nb.id].at_s)
+        gamma_j = nb.gamma_rad + nb.turn_rate_radps * age
+        mid = nb.gamma_rad + 0.5 * nb.turn_rate_radps * age
+        xj = nb.x_m + nb.speed_mps * age * math.cos(mid)
+        yj = nb.y_m + nb.speed_mps * age * math.sin(mid)
+        los = float(los_bearing(own.x_m, own.y_m, xj, yj))
+        return float(follower_demand(own.gamma_rad, gamma_j, los, self.p.c1, self.p.c2))
+
+    def step(self, own: OwnState, peers: Mapping[int, PeerState]) -> Command:
+        """One control tick at own vehicle time ``own.time_s``; ``peers`` = latest state per peer id."""
+        now = own.time_s
+        if self._start_s is None:
+            self._start_s = now
+        events: list[str] = []
+        fresh = self._fresh(peers, now)
+        if not self.p.is_leader:
+            self._supervise(fresh, peers, now, events)
+            self._select(own, fresh, now, events)
+        nb = fresh.get(self._sel.neighbour) if self._sel.neighbour is not None else None
+        phase = None
+        if self.p.is_leader:
+            demand = self._leader_demand(own)
+            phase = self._phase
+        elif nb is not None:
+            demand = self._follower_demand(own, nb, now)
+        else:
+            demand = 0.0  # no neighbour yet: wings level
+        u = min(max(demand, self.p.u_min), self.p.u_max)
+        saturated = u != demand or (self.p.is_leader and (u <= self.p.u_min or u >= self.p.u_max))
+        hops, root = self._hops_root(fresh)
+        return Command(
+            time_s=now,
+            u_cmd=u,
+            u_demand=demand,
+            bank_rad=-math.atan(u * own.speed_mps / G_MPS2),
+            saturated=saturated,
+            out_neighbour=self._sel.neighbour,
+            hops=hops,
+            root_leader=root,
+            neighbour_time_s=None if nb is None else nb.time_s,
+            neighbour_seq=None if nb is None else nb.seq,
+            phase=phase,
+            events=tuple(events),
+        )
