@@ -91,13 +91,25 @@ class MavlinkVehicleLink:
         self.setpoints_sent = 0
 
     # --- connection -----------------------------------------------------------------------
-    def connect(self, timeout_s: float = 10.0) -> VehicleInfo:
-        """Open the link and wait for the vehicle's heartbeat; check id, type and uniqueness."""
+    def open(self, timeout_s: float = 10.0) -> "MavlinkVehicleLink":
+        """Open the socket and start receiving (``connect`` does this if needed)."""
         if self._channel is None:
             codec = new_codec(*self._source, key=self._key)
             self._channel = Channel(self.url, codec, connect_timeout_s=timeout_s)
             self._thread = threading.Thread(target=self._receive_loop, name=f"link-{self.system_id}", daemon=True)
             self._thread.start()
+        return self
+
+    @property
+    def local_address(self) -> tuple[str, int]:
+        """Our socket's address (for a ``udpin`` link opened on port 0)."""
+        if self._channel is None:
+            raise MissionError("link is not open")
+        return self._channel.local_address
+
+    def connect(self, timeout_s: float = 10.0) -> VehicleInfo:
+        """Open the link and wait for the vehicle's heartbeat; check id, type and uniqueness."""
+        self.open(timeout_s)
         deadline = time.monotonic() + timeout_s
         with self._cond:
             # The duplicate check needs a little traffic: two heartbeats or a few telemetry frames.
@@ -109,6 +121,9 @@ class MavlinkVehicleLink:
             others = sorted(self._other_systems)
         if heartbeat is None:
             heard = f" (heard systems {others})" if others else " (heard nothing)"
+            bad = self._channel.counters.bad_signature
+            if bad:
+                heard = f" ({bad} frames failed the signature check: is the signing key right?)"
             raise LinkTimeout(f"no heartbeat from system {self.system_id} on {self.url} within {timeout_s:g} s{heard}")
         if heartbeat.type != M.MAV_TYPE_FIXED_WING:
             raise WrongVehicle(f"system {self.system_id} on {self.url} is MAV_TYPE {heartbeat.type}, not a fixed-wing (1)")
