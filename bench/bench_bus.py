@@ -37,6 +37,7 @@ from mission.bus import BusConfig, StateMessage, SwarmBus  # noqa: E402
 from mission.bus.config import session_config  # noqa: E402
 
 SWARM = "bench"
+SETTLE_S = 1.0
 
 
 def state(aircraft_id: int, time_s: float) -> StateMessage:
@@ -111,7 +112,10 @@ def worker_mesh(endpoint: str, aircraft_id: int, n: int, duration: float, rate: 
     with SwarmBus(BusConfig(swarm=SWARM, connect=(endpoint,)), own_id=aircraft_id) as bus:
         if not bus.wait_until(lambda b: len(b.alive_ids()) >= n, 120.0, period_s=0.05):
             return {"error": "not all sessions appeared"}
-        # Peers that saw everyone earlier may already be publishing: count every accepted state.
+        # Routes to the last sessions to join reach every client a little after their tokens do;
+        # an agent publishes continuously so that does not matter, but it would skew the ratio.
+        bus.wait_until(lambda b: False, SETTLE_S, period_s=period)
+        # Peers that started earlier may already be publishing: count every accepted state.
         cpu0, t0 = cpu_s(), time.monotonic()
         published, late = 0, 0
         next_tick = t0
@@ -231,6 +235,8 @@ def bench_mesh(endpoint: str, router_pid: int, n: int, duration: float, rate: fl
         "cpu_per_session_median": statistics.median(r["cpu_fraction"] for r in results),
         "late_tick_fraction": sum(r["late_ticks"] for r in results) / sum(published.values()),
         "dropped": sum(r["dropped"] for r in results),
+        "ring_full": sum(r["ring_full"] for r in results),
+        "worst_receiver": min(r["accepted"] / (sum(published.values()) - published[r["id"]]) for r in results),
         "router_cpu_fraction": router_cpu,
     }
 

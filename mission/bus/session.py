@@ -111,9 +111,9 @@ class SwarmBus:
                     allowed_origin=zenoh.Locality.REMOTE,
                 )
             if self.own_id is not None:
-                self._publisher = session.declare_publisher(
-                    self.keys.state(self.own_id), encoding=STATE_ENCODING, express=True
-                )
+                # Not express: with express (no batching) the router dropped ~40% of an all-to-all
+                # burst at 50 aircraft x 20 Hz (bench/bench_bus.py); batched, 100%, same latency.
+                self._publisher = session.declare_publisher(self.keys.state(self.own_id), encoding=STATE_ENCODING)
                 self._token = session.liveliness().declare_token(self.keys.alive(self.own_id))
         except zenoh.ZError as exc:
             raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
@@ -185,7 +185,7 @@ class SwarmBus:
         if aircraft_id == self._narrow_id:
             return
         if self._narrow is not None:
-            self._drain(self._narrow, time.monotonic())
+            self._drain(self._narrow, time.monotonic(), 0, self.keys.state(self._narrow_id))
             self._narrow.undeclare()
             self._narrow = None
         self._narrow_id = aircraft_id
