@@ -1,0 +1,114 @@
+"""The agent's I/O loop: vehicle link in and out, swarm bus in and out, logs. Decisions live in
+:mod:`mission.agent.core`; nothing here decides anything.
+
+Timing (SPEC §9): control ticks are multiples of ``1/rate_hz`` on the *vehicle's* clock. The loop
+blocks on the next telemetry sample, runs one tick when the sample's stamp reaches the next tick,
+and counts a tick as missed when it was skipped (no sample in time, or we were too slow) or
+when a newer sample had already arrived before our setpoint went out.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+
+from mission.agent.core import AgentCore, Command, OwnState, PeerState
+from mission.agent.flightlog import FlightLog
+from mission.bus import StateMessage
+from mission.errors import LinkTimeout
+
+GLOBAL_POSITION_INT = 33
+ATTITUDE = 30
+TICK_PHASE = 0.25  # a sample within a quarter period before a tick counts for that tick
+
+
+@dataclass
+class LoopStats:
+    ticks: int = 0
+    missed: int = 0
+    skipped: int = 0
+    late: int = 0
+
+    @property
+    def met_fraction(self) -> float:
+        due = self.ticks + self.skipped
+        return 1.0 if due == 0 else (due - self.missed) / due
+
+
+def peer_state(msg: StateMessage) -> PeerState:
+    return PeerState(msg.id, msg.role, msg.time_s, msg.x_m, msg.y_m, msg.gamma_rad, msg.speed_mps,
+                     msg.turn_rate_radps, msg.out_neighbour, msg.hops, msg.root_leader, msg.seq)
+
+
+class AgentRunner:
+    """Runs one aircraft: ``link`` (a connected, GUIDED ``VehicleLink``), ``bus`` (an open
+    ``SwarmBus`` for this id), ``core``, ``log``. :meth:`run` returns when ``stop`` is set."""
+
+    def __init__(self, core: AgentCore, link, bus, log: FlightLog, speed_mps: float):
+        self.core = core
+        self.link = link
+        self.bus = bus
+        self.log = log
+        self.speed_mps = speed_mps
+        self.stats = LoopStats()
+        self._tick_index: int | None = None
+        self.last_time_s = 0.0
+
+    def _due_tick(self, t: float) -> int:
+        return math.floor(t * self.core.p.rate_hz + TICK_PHASE)
+
+    def run(self, stop: threading.Event, max_wall_s: float = math.inf) -> LoopStats:
+        last_t = None
+        deadline = time.monotonic() + max_wall_s
+        while not stop.is_set() and time.monotonic() < deadline:
+            try:
+                st = self.link.wait_state(newer_than_s=last_t, timeout_s=0.5)
+            except LinkTimeout:
+                self.link.check()  # raises LinkLost if the vehicle is gone
+                continue
+            wake = time.monotonic()
+            last_t = self.last_time_s = st.time_s
+            k = self._due_tick(st.time_s)
+            if self._tick_index is not None and k <= self._tick_index:
+                continue  # a sample between ticks
+            skipped = 0 if self._tick_index is None else k - self._tick_index - 1
+            self._tick_index = k
+            self._tick(st, wake, skipped)
+        return self.stats
+
+    def _tick(self, st, wake: float, skipped: int) -> None:
+        self.bus.poll()
+        peers = {pid: peer_state(h.msg) for pid, h in self.bus.latest_all().items()}
+        x, y, _ = st.position_enu_m
+        own = OwnState(st.time_s, x, y, st.gamma_rad, st.airspeed_mps, st.turn_rate_radps)
+        cmd = self.core.step(own, peers)
+        self.link.send_bank(cmd.bank_rad)
+        sent = time.monotonic()
+        newer = self.link.state()
+        late = newer is not None and newer.time_s > st.time_s
+        self.bus.follow(cmd.out_neighbour)
+        self.bus.publish_state(self._message(st, own, cmd))
+        s = self.stats
+        s.ticks += 1
+        s.skipped += skipped
+        s.late += late
+        s.missed += skipped + late
+        for text in cmd.events:
+            self.log.event(st.time_s, text)
+        self.log.tick({
+            "t": st.time_s, "wall": wake, "sent": sent, "x": x, "y": y, "gamma": st.gamma_rad,
+            "speed": st.airspeed_mps, "u": st.turn_rate_radps, "u_cmd": cmd.u_cmd, "u_dem": cmd.u_demand,
+            "bank": cmd.bank_rad, "sat": cmd.saturated, "out": cmd.out_neighbour, "hops": cmd.hops,
+            "root": cmd.root_leader, "nbr_t": cmd.neighbour_time_s, "nbr_seq": cmd.neighbour_seq,
+            "phase": cmd.phase, "late": late, "skipped": skipped,
+        })
+
+    def _message(self, st, own: OwnState, cmd: Command) -> StateMessage:
+        return StateMessage(
+            id=self.core.p.id, role=self.core.p.role, time_s=st.time_s, x_m=own.x_m, y_m=own.y_m,
+            lat_deg=st.lat_deg, lon_deg=st.lon_deg, alt_m=st.alt_m, gamma_rad=st.gamma_rad,
+            speed_mps=st.airspeed_mps, turn_rate_radps=st.turn_rate_radps,
+            out_neighbour=cmd.out_neighbour, hops=cmd.hops, root_leader=cmd.root_leader,
+        )

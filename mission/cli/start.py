@@ -1,0 +1,129 @@
+"""`mission start`: one aircraft's agent (vehicle link + swarm bus + guidance)."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+from pathlib import Path
+
+from mission.errors import MissionError
+
+DEFAULT_PORT_BASE = 14560  # `mission vehicle` listens on udpin:127.0.0.1:<base + id> by default
+GLOBAL_POSITION_INT = 33
+ATTITUDE = 30
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "start",
+        help="one aircraft's agent: steer a vehicle over MAVLink, cooperate over the swarm bus",
+        description="Connect to the vehicle (GUIDED, arm, speed, altitude), join the swarm bus, choose an "
+        "out-neighbour under the scenario's graph rule from what is heard, and stream bank setpoints at the "
+        "control rate. Writes <log-dir>/aircraft-N.jsonl and .tlog. Stops on SIGINT/SIGTERM.",
+    )
+    add_arguments(parser)
+    parser.set_defaults(func=run)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", required=True, type=Path, metavar="S", help="scenario TOML file")
+    parser.add_argument("--id", required=True, type=int, metavar="N", help="aircraft id (= MAVLink system id)")
+    parser.add_argument("--vehicle", metavar="URL",
+                        help=f"MAVLink URL of the vehicle (default udpout:127.0.0.1:{DEFAULT_PORT_BASE}+N, "
+                        "where `mission vehicle` listens by default)")
+    parser.add_argument("--bus", metavar="ENDPOINT", action="append", default=[],
+                        help="zenoh endpoint to connect to, repeatable (default: the config file's, else "
+                        "tcp/127.0.0.1:7447)")
+    parser.add_argument("--zenoh-config", metavar="FILE", type=Path,
+                        help="zenoh json5 config (TLS, user/password, access control, lease)")
+    parser.add_argument("--swarm", default="default", help="swarm name: the key space circumnav/<swarm>/ (default 'default')")
+    parser.add_argument("--log-dir", type=Path, default=Path("logs"), metavar="DIR",
+                        help="where aircraft-N.jsonl and aircraft-N.tlog go (default ./logs)")
+    parser.add_argument("--stale-timeout", type=float, default=1.5, metavar="S",
+                        help="drop an out-neighbour not heard for S vehicle seconds (default 1.5)")
+    parser.add_argument("--formation-timeout", type=float, default=10.0, metavar="S",
+                        help="choose a neighbour after S vehicle seconds even if not every aircraft of the "
+                        "scenario has been heard (default 10)")
+    parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
+                        help="wall seconds to wait for the vehicle's heartbeat (default 10)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from mission.agent.core import AgentCore, params_from_plan
+    from mission.agent.flightlog import FlightLog, TlogWriter, log_paths
+    from mission.agent.runner import AgentRunner
+    from mission.agent.tlog_link import TloggedVehicleLink
+    from mission.bus import BusConfig, SwarmBus
+    from mission.plan import build_plan, require_flyable
+    from mission.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    if args.id not in scenario.ids:
+        raise MissionError(f"{scenario.source}: no vehicle with id {args.id} (ids: {list(scenario.ids)})")
+    for name in ("stale_timeout", "formation_timeout", "connect_timeout"):
+        if not getattr(args, name) > 0:
+            raise MissionError(f"--{name.replace('_', '-')} must be > 0")
+    plan = build_plan(scenario)
+    require_flyable(plan)
+    params = params_from_plan(plan, args.id, stale_s=args.stale_timeout, formation_timeout_s=args.formation_timeout)
+    spec = scenario.vehicle(args.id)
+    url = args.vehicle or f"udpout:127.0.0.1:{DEFAULT_PORT_BASE + args.id}"
+    bus_config = BusConfig(swarm=args.swarm, connect=tuple(args.bus), zenoh_config=args.zenoh_config)
+
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    jsonl, tlog_path = log_paths(args.log_dir, args.id)
+    tlog = TlogWriter(tlog_path)
+    log = FlightLog(jsonl, {
+        "id": args.id, "role": spec.role, "scenario": scenario.name, "source": scenario.source,
+        "graph": scenario.guidance.graph, "rate_hz": params.rate_hz, "c1": params.c1, "c2": params.c2,
+        "speed": spec.speed_mps, "u_min": params.u_min, "u_max": params.u_max,
+        "orbit_radius": params.orbit_radius_m, "orbit_direction": params.orbit_direction,
+        "vehicle": url, "swarm": args.swarm,
+    })
+    link = TloggedVehicleLink(url, args.id, scenario.world.origin, tlog=tlog)
+    try:
+        info = link.connect(args.connect_timeout)
+        link.prepare_guided(spec.speed_mps, spec.altitude_m)
+        for msgid in (GLOBAL_POSITION_INT, ATTITUDE):
+            link.set_message_interval(msgid, params.rate_hz)
+        log.event(0.0, f"vehicle {info.system_id} at {info.address}: GUIDED, armed, {spec.speed_mps:g} m/s, "
+                  f"{spec.altitude_m:g} m")
+        # Presence (the liveliness token) appears only now: a present agent is flying its vehicle.
+        with SwarmBus(bus_config, own_id=args.id) as bus:
+            print(f"mission start: aircraft {args.id} ({spec.role}) flying {url}, on swarm {args.swarm!r}; "
+                  f"log {jsonl}", flush=True)
+            runner = AgentRunner(AgentCore(params), link, bus, log, spec.speed_mps)
+            stats = runner.run(stop)
+            bus_stats = bus.stats
+        print(f"mission start: aircraft {args.id} stopped: {stats.ticks} ticks, deadlines met "
+              f"{100 * stats.met_fraction:.2f}%, bus dropped {bus_stats.dropped or 0}", file=sys.stderr, flush=True)
+        log.event(runner.last_time_s, "stopped", ticks=stats.ticks, missed=stats.missed, skipped=stats.skipped,
+                  late=stats.late, bus_dropped=bus_stats.dropped)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        link.close()
+        log.close()
+        tlog.close()
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m mission.cli.start ARGS`: the same command without importing the other sub-commands."""
+    parser = argparse.ArgumentParser(prog="mission start")
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except MissionError as exc:
+        print(f"mission start: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

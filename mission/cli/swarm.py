@@ -1,0 +1,97 @@
+"""`mission swarm`: the whole swarm on this machine, then the summary JSON and the figures."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.resources
+import signal
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from mission.errors import MissionError
+
+DEFAULT_TIME_SCALE = 5.0  # the built-in scenario's 600 s then take about two minutes
+
+
+def builtin_scenario_path() -> Path:
+    """The packaged built-in scenario (``mission/scenario/builtin.toml``) as a file path."""
+    return Path(str(importlib.resources.files("mission.scenario").joinpath("builtin.toml")))
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "swarm",
+        help="the whole swarm on this machine: bus, one vehicle and one agent process per aircraft",
+        description="Start a zenoh router, one `mission vehicle` and one `mission start` per aircraft (separate "
+        "processes, ready when each agent's liveliness token appears), fly for DURATION vehicle seconds with a "
+        "live status table on a terminal, stop everything (also on Ctrl-C), then print the summary JSON "
+        "computed from the flight logs and write the figures. With no SCENARIO, flies the built-in one.",
+    )
+    parser.add_argument("scenario", nargs="?", type=Path, help="scenario TOML file (default: built in)")
+    parser.add_argument("--backend", default="mock", choices=["mock", "jsbsim"], help="vehicle physics (default mock)")
+    parser.add_argument("--time-scale", type=float, default=DEFAULT_TIME_SCALE, metavar="K",
+                        help=f"simulated seconds per wall second (default {DEFAULT_TIME_SCALE:g})")
+    parser.add_argument("--duration", type=float, metavar="S",
+                        help="vehicle seconds to fly under agent control (default: the scenario's [sim] duration)")
+    parser.add_argument("--json", metavar="PATH|-", help="write the summary JSON to PATH ('-': stdout; default stdout)")
+    parser.add_argument("--log-dir", type=Path, metavar="DIR", help="flight logs and process stderr (default: a new temp dir)")
+    parser.add_argument("--plot", metavar="DIR", help="write the paper's figures (PNG) into DIR")
+    parser.add_argument("--roll-rate", type=float, metavar="DEG_S",
+                        help="mock vehicles' roll-rate limit (default: the vehicle's; the paper's toy cases need ~1000)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from mission.cli._common import write_json
+    from mission.plan import build_plan, require_flyable
+    from mission.scenario import load_scenario
+    from mission.swarm.run import Swarm, SwarmOptions, status_table
+    from mission.swarm.summary import common_traces, load_tracks, swarm_summary
+
+    path = args.scenario or builtin_scenario_path()
+    scenario = load_scenario(path)
+    if not args.time_scale > 0:
+        raise MissionError(f"--time-scale must be > 0, got {args.time_scale:g}")
+    duration = args.duration if args.duration is not None else scenario.sim.duration_s
+    if not duration > 0:
+        raise MissionError(f"--duration must be > 0, got {duration:g}")
+    plan = build_plan(scenario)
+    require_flyable(plan)
+    if plan.gains_source == "certified":
+        print(f"mission swarm: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
+              file=sys.stderr)
+    log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=f"circumnav-{scenario.name}-"))
+    opts = SwarmOptions(scenario_path=Path(path), backend=args.backend, time_scale=args.time_scale,
+                        duration_s=duration, log_dir=log_dir, roll_rate_dps=args.roll_rate)
+    status = status_table(plan) if sys.stderr.isatty() else None
+    print(f"mission swarm: {scenario.name}: {len(scenario.vehicles)} aircraft, {args.backend} vehicles, "
+          f"time scale {args.time_scale:g}, {duration:g} s; logs in {log_dir}", file=sys.stderr, flush=True)
+    previous = signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    interrupted = False
+    started = time.monotonic()
+    flown = 0.0
+    try:
+        with Swarm(plan, opts) as swarm:
+            print(f"mission swarm: all {len(swarm.ids)} agents on the bus after {time.monotonic() - started:.1f} s",
+                  file=sys.stderr, flush=True)
+            try:
+                flown = swarm.run_for(duration, status=status)
+            except KeyboardInterrupt:
+                interrupted = True
+                flown = swarm.flown_s()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    tracks = load_tracks(log_dir, swarm.ids)
+    summary, flown_plan = swarm_summary(plan, tracks, f"swarm-{args.backend}", flown)
+    if interrupted:
+        summary["interrupted"] = True
+    write_json(summary, args.json or "-")
+    if args.plot:
+        from mission.analysis.plots import write_figures
+
+        t, x, y, u = common_traces(flown_plan, tracks, args.time_scale)
+        paths = write_figures(flown_plan, t, x, y, u, args.plot, title_suffix=f" (swarm, {args.backend})")
+        print(f"figures: {', '.join(str(p) for p in paths)}", file=sys.stderr)
+    return 130 if interrupted else 0

@@ -1,0 +1,105 @@
+"""Child processes of `mission swarm`: spawned (never forked after zenoh opens), each in its own
+session so a terminal Ctrl-C reaches only the orchestrator, which then stops them in order.
+Every child is ended by its own pid."""
+
+from __future__ import annotations
+
+import os
+import re
+import select
+import signal
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from mission.errors import MissionError
+
+
+class SwarmError(MissionError):
+    """The swarm could not be started or a member failed."""
+
+
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@dataclass
+class Child:
+    name: str
+    proc: subprocess.Popen
+    stderr_path: Path
+    first_line: str = ""
+    _stderr: object = field(default=None, repr=False)
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stderr_tail(self, lines: int = 5) -> str:
+        try:
+            text = self.stderr_path.read_text(errors="replace").strip().splitlines()
+        except OSError:
+            return ""
+        return " | ".join(text[-lines:])
+
+
+def spawn(name: str, module: str, args: list[str], log_dir: Path) -> Child:
+    err_path = log_dir / f"{name}.stderr"
+    err = open(err_path, "wb")
+    env = dict(os.environ, PYTHONUNBUFFERED="1", JSBSIM_DEBUG="0")
+    proc = subprocess.Popen([sys.executable, "-m", module, *args], stdout=subprocess.PIPE, stderr=err,
+                            stdin=subprocess.DEVNULL, start_new_session=True, env=env)
+    return Child(name, proc, err_path, _stderr=err)
+
+
+def wait_first_line(child: Child, timeout_s: float, pattern: str | None = None) -> re.Match | str:
+    """The child's first stdout line (its readiness announcement), or SwarmError."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([child.proc.stdout], [], [], 0.1)
+        if ready:
+            line = child.proc.stdout.readline().decode(errors="replace").strip()
+            if line:
+                child.first_line = line
+                if pattern is None:
+                    return line
+                m = re.search(pattern, line)
+                if m is None:
+                    raise SwarmError(f"{child.name}: unexpected first line {line!r}")
+                return m
+        if not child.alive():
+            raise SwarmError(f"{child.name} exited with code {child.proc.returncode}: {child.stderr_tail()}")
+    raise SwarmError(f"{child.name} did not announce itself within {timeout_s:g} s")
+
+
+def stop_children(children: list[Child], sig=signal.SIGTERM, grace_s: float = 5.0) -> None:
+    """Signal each child by pid, wait up to ``grace_s`` for all, then SIGKILL the rest by pid."""
+    for c in children:
+        if c.alive():
+            try:
+                os.kill(c.pid, sig)
+            except ProcessLookupError:
+                pass
+    deadline = time.monotonic() + grace_s
+    for c in children:
+        try:
+            c.proc.wait(max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            try:
+                os.kill(c.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            c.proc.wait(2.0)
+    for c in children:
+        if c.proc.stdout is not None:
+            c.proc.stdout.close()
+        if c._stderr is not None:
+            c._stderr.close()

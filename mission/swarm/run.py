@@ -1,0 +1,196 @@
+"""Run a whole swarm on this machine: router, one vehicle and one agent process per aircraft.
+
+Readiness is announced, never guessed: the router and each vehicle print one line saying where
+they listen; an agent is ready when its liveliness token appears on the bus (it declares it only
+once its vehicle is in GUIDED, armed, at speed). The run lasts ``duration`` *vehicle* seconds,
+measured on the aircraft's own stamps as heard on the bus.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from mission.bus import BusConfig, SwarmBus
+from mission.swarm.procs import Child, SwarmError, free_tcp_port, spawn, stop_children, wait_first_line
+
+STARTUP_TIMEOUT_S = 60.0
+
+
+@dataclass
+class SwarmOptions:
+    scenario_path: Path
+    backend: str = "mock"
+    time_scale: float = 1.0
+    duration_s: float = 120.0
+    log_dir: Path = Path("swarm-logs")
+    roll_rate_dps: float | None = None
+    status: bool = False  # live table on stderr
+    formation_timeout_s: float | None = None
+    extra_agent_args: dict[int, list[str]] = field(default_factory=dict)
+
+
+class Swarm:
+    """Processes of one swarm. Use as a context manager: everything is stopped on exit."""
+
+    def __init__(self, plan, opts: SwarmOptions):
+        self.plan = plan
+        self.opts = opts
+        self.ids = [v.id for v in plan.vehicles]
+        self.swarm_name = f"swarm{time.time_ns() % 10**9}"
+        self.router: Child | None = None
+        self.vehicles: dict[int, Child] = {}
+        self.agents: dict[int, Child] = {}
+        self.vehicle_urls: dict[int, str] = {}
+        self.bus_endpoint = ""
+        self.observer: SwarmBus | None = None
+        self.first_time: dict[int, float] = {}
+
+    # -- start ----------------------------------------------------------------------------------
+
+    def __enter__(self) -> Swarm:
+        try:
+            self.start()
+        except BaseException:
+            self.stop()
+            raise
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def start(self) -> None:
+        o = self.opts
+        o.log_dir.mkdir(parents=True, exist_ok=True)
+        port = free_tcp_port()
+        self.bus_endpoint = f"tcp/127.0.0.1:{port}"
+        self.router = spawn("bus", "mission.cli.bus", ["--listen", self.bus_endpoint], o.log_dir)
+        wait_first_line(self.router, STARTUP_TIMEOUT_S, r"listening on")
+        for i in self.ids:
+            args = ["--scenario", str(o.scenario_path), "--id", str(i), "--backend", o.backend,
+                    "--mavlink", "udpin:127.0.0.1:0", "--time-scale", f"{o.time_scale:g}"]
+            if o.roll_rate_dps is not None and o.backend == "mock":
+                args += ["--roll-rate", f"{o.roll_rate_dps:g}"]
+            self.vehicles[i] = spawn(f"vehicle-{i}", "mission.cli.vehicle", args, o.log_dir)
+        self.observer = SwarmBus(BusConfig(swarm=self.swarm_name, connect=(self.bus_endpoint,))).open()
+        for i, child in self.vehicles.items():
+            m = wait_first_line(child, STARTUP_TIMEOUT_S, r"udpin:([\d.]+):(\d+)")
+            self.vehicle_urls[i] = f"udpout:{m.group(1)}:{m.group(2)}"
+        formation = o.formation_timeout_s if o.formation_timeout_s is not None else 30.0 * max(1.0, o.time_scale)
+        for i in self.ids:
+            args = ["--scenario", str(o.scenario_path), "--id", str(i), "--vehicle", self.vehicle_urls[i],
+                    "--bus", self.bus_endpoint, "--swarm", self.swarm_name, "--log-dir", str(o.log_dir),
+                    "--formation-timeout", f"{formation:g}", *o.extra_agent_args.get(i, [])]
+            self.agents[i] = spawn(f"agent-{i}", "mission.cli.start", args, o.log_dir)
+        self.wait_present(set(self.ids), STARTUP_TIMEOUT_S)
+
+    def wait_present(self, ids: set[int], timeout_s: float) -> None:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if ids <= self.observer.alive_ids():
+                return
+            self.check_children()
+            time.sleep(0.02)
+        missing = sorted(ids - self.observer.alive_ids())
+        raise SwarmError(f"agents {missing} did not join the bus within {timeout_s:g} s")
+
+    def check_children(self, agents: bool = True) -> None:
+        for child in [self.router, *self.vehicles.values(), *(self.agents.values() if agents else ())]:
+            if child is not None and not child.alive():
+                raise SwarmError(f"{child.name} exited with code {child.proc.returncode}: {child.stderr_tail()}")
+
+    # -- run ------------------------------------------------------------------------------------
+
+    def flown_s(self) -> float:
+        """Vehicle seconds flown under agent control by the aircraft that has flown least."""
+        self.observer.poll()
+        worst = math.inf
+        for i in self.ids:
+            h = self.observer.latest(i)
+            if h is None:
+                return 0.0
+            t0 = self.first_time.setdefault(i, h.msg.time_s)
+            worst = min(worst, h.msg.time_s - t0)
+        return worst
+
+    def run_for(self, duration_s: float, status=None, ignore: set[int] = frozenset()) -> float:
+        """Block until every aircraft has flown ``duration_s`` vehicle seconds; returns it."""
+        wall_limit = time.monotonic() + 3.0 * duration_s / self.opts.time_scale + 30.0
+        last_status = 0.0
+        while True:
+            flown = self.flown_s_excluding(ignore)
+            if flown >= duration_s:
+                return flown
+            if time.monotonic() > wall_limit:
+                raise SwarmError(f"the swarm flew only {flown:.1f} of {duration_s:g} s in the time allowed "
+                                 "(overloaded machine? try a lower --time-scale)")
+            for i, child in self.agents.items():
+                if i not in ignore and not child.alive():
+                    raise SwarmError(f"{child.name} exited with code {child.proc.returncode}: {child.stderr_tail()}")
+            if status is not None and time.monotonic() - last_status > 0.5:
+                status(self, flown)
+                last_status = time.monotonic()
+            time.sleep(0.05)
+
+    def flown_s_excluding(self, ignore: set[int]) -> float:
+        if not ignore:
+            return self.flown_s()
+        self.observer.poll()
+        worst = math.inf
+        for i in self.ids:
+            if i in ignore:
+                continue
+            h = self.observer.latest(i)
+            if h is None:
+                return 0.0
+            t0 = self.first_time.setdefault(i, h.msg.time_s)
+            worst = min(worst, h.msg.time_s - t0)
+        return worst
+
+    # -- stop -----------------------------------------------------------------------------------
+
+    def stop(self) -> None:
+        """Agents first (they close their logs), then vehicles, then the router; each by pid."""
+        if self.observer is not None:
+            self.observer.close()
+            self.observer = None
+        stop_children(list(self.agents.values()))
+        stop_children(list(self.vehicles.values()))
+        stop_children([self.router] if self.router is not None else [])
+
+    def pids(self) -> list[int]:
+        return [c.pid for c in [self.router, *self.vehicles.values(), *self.agents.values()] if c is not None]
+
+
+def status_table(plan):
+    """A status printer for :meth:`Swarm.run_for`: one table on stderr, redrawn in place."""
+    tx, ty = plan.scenario.world.target_m
+    omega = {v.id: v.orbit_direction * plan.scenario.vehicle(v.id).speed_mps / v.orbit_radius
+             for v in plan.vehicles if v.role == "leader"}
+    drawn = [0]
+
+    def show(swarm: Swarm, flown: float) -> None:
+        lines = [f"t = {flown:7.1f} s (vehicle time)  swarm {swarm.swarm_name}",
+                 f"{'id':>3} {'role':8} {'out':>4} {'root':>4} {'dist m':>9} {'expect m':>9} {'rate':>8} {'sat':>4}"]
+        for v in plan.vehicles:
+            h = swarm.observer.latest(v.id)
+            if h is None:
+                lines.append(f"{v.id:>3} {v.role:8} {'(not heard)':>20}")
+                continue
+            m = h.msg
+            spec = plan.scenario.vehicle(v.id)
+            w = omega.get(m.root_leader) if m.root_leader is not None else None
+            exp = "-" if w is None else f"{(v.orbit_radius if v.role == 'leader' else spec.speed_mps / abs(w)):9.1f}"
+            lo, hi = spec.turn_rate_limits
+            sat = "yes" if (m.turn_rate_radps <= 0.99 * lo or m.turn_rate_radps >= 0.99 * hi) else ""
+            lines.append(f"{v.id:>3} {v.role:8} {m.out_neighbour or '-':>4} {m.root_leader or '-':>4} "
+                         f"{math.hypot(m.x_m - tx, m.y_m - ty):9.1f} {exp:>9} {m.turn_rate_radps:8.3f} {sat:>4}")
+        out = (f"\x1b[{drawn[0]}F" if drawn[0] else "") + "\n".join(line + "\x1b[K" for line in lines) + "\n"
+        sys.stderr.write(out)
+        sys.stderr.flush()
+        drawn[0] = len(lines)
+
+    return show

@@ -1,0 +1,113 @@
+"""The SPEC §5 summary and the figures' arrays, computed from the agents' flight logs.
+
+Expected values follow the graph the swarm actually flew (read from the logs), not the plan's:
+``omega_root`` is the final root leader's orbit rate ``s*v_L/R_L``, ``radius_expected`` is R for
+a leader and ``v_i/|omega_root|`` for a follower.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+from mission.agent.flightlog import log_paths, read_flight_log
+from mission.sim.summary import convergence_from_trace, vehicle_summary
+
+
+@dataclasses.dataclass
+class Track:
+    """One aircraft's flight log as arrays (vehicle time ``t``, wall ``wall``)."""
+
+    id: int
+    t: np.ndarray
+    wall: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    sat: np.ndarray
+    out: int | None
+    root: int | None
+    events: list[dict]
+    missed: int
+    ticks: int
+
+
+def load_tracks(log_dir: Path, ids) -> dict[int, Track]:
+    tracks = {}
+    for i in ids:
+        path = log_paths(log_dir, i)[0]
+        if not path.exists():
+            continue
+        _header, ticks, events = read_flight_log(path)
+        col = lambda k, d=0.0: np.array([r.get(k, d) if r.get(k) is not None else d for r in ticks], dtype=float)  # noqa: E731
+        last = ticks[-1] if ticks else {}
+        tracks[i] = Track(i, col("t"), col("wall"), col("x"), col("y"), col("u"), col("sat"),
+                          last.get("out"), last.get("root"), events,
+                          int(sum(r.get("skipped", 0) + bool(r.get("late")) for r in ticks)), len(ticks))
+    return tracks
+
+
+def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: float) -> tuple[dict, object]:
+    """(summary dict, plan with the flown graph) for ``tracks``."""
+    tx, ty = plan.scenario.world.target_m
+    flown = []
+    rows = []
+    for vp in plan.vehicles:
+        spec = plan.scenario.vehicle(vp.id)
+        tr = tracks.get(vp.id)
+        if tr is None or tr.t.size == 0:
+            flown.append(vp)
+            rows.append({**vehicle_summary(vp, None, None, False, None, None), "note": "no flight log"})
+            continue
+        root = vp.id if vp.role == "leader" else tr.root
+        omega = None
+        if root is not None:
+            lp = plan.vehicle(root)
+            omega = lp.orbit_direction * plan.scenario.vehicle(root).speed_mps / lp.orbit_radius
+        r_exp = None if omega is None else (vp.orbit_radius if vp.role == "leader" else spec.speed_mps / abs(omega))
+        fv = dataclasses.replace(vp, out_neighbour=None if vp.role == "leader" else tr.out, root_leader=root,
+                                 omega_root=omega, radius_expected=r_exp)
+        flown.append(fv)
+        radius = np.hypot(tr.x - tx, tr.y - ty)
+        conv, t_conv = convergence_from_trace(tr.t - tr.t[0], radius, tr.u, r_exp, omega)
+        dt = np.diff(tr.t, append=tr.t[-1])
+        tail = slice(max(0, tr.t.size - 5), None)
+        row = vehicle_summary(fv, float(np.median(radius[tail])), float(np.median(tr.u[tail])), conv, t_conv,
+                              float(np.sum(dt * (tr.sat > 0))))
+        row["deadlines_met"] = round(1.0 - tr.missed / max(1, tr.ticks), 4)
+        rows.append(row)
+    flown_plan = dataclasses.replace(plan, vehicles=tuple(flown))
+    summary = {
+        "scenario": plan.scenario.name,
+        "backend": backend,
+        "duration": round(float(duration_s), 3),
+        "converged": all(r["converged"] for r in rows),
+        "gains": {"c1": plan.c1, "c2": plan.c2, "source": plan.gains_source},
+        "vehicles": rows,
+    }
+    return summary, flown_plan
+
+
+def common_traces(plan, tracks: dict[int, Track], time_scale: float, samples: int = 2000):
+    """Arrays for :func:`mission.analysis.plots.write_figures`: every log resampled onto one time
+    base (the shared wall clock times the time scale, so offsets between vehicle clocks vanish)."""
+    ids = [v.id for v in plan.vehicles if v.id in tracks and tracks[v.id].t.size > 1]
+    w0 = min(tracks[i].wall[0] for i in ids)
+    w1 = max(tracks[i].wall[-1] for i in ids)
+    grid = np.linspace(w0, w1, samples)
+    n = len(plan.vehicles)
+    x = np.full((samples, n), math.nan)
+    y = np.full((samples, n), math.nan)
+    u = np.full((samples, n), math.nan)
+    for k, v in enumerate(plan.vehicles):
+        tr = tracks.get(v.id)
+        if tr is None or tr.t.size < 2:
+            continue
+        inside = (grid >= tr.wall[0]) & (grid <= tr.wall[-1])
+        x[inside, k] = np.interp(grid[inside], tr.wall, tr.x)
+        y[inside, k] = np.interp(grid[inside], tr.wall, tr.y)
+        u[inside, k] = np.interp(grid[inside], tr.wall, tr.u)
+    return (grid - w0) * time_scale, x, y, u
