@@ -46,6 +46,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--formation-timeout", type=float, default=10.0, metavar="S",
                         help="choose a neighbour after S vehicle seconds even if not every aircraft of the "
                         "scenario has been heard (default 10)")
+    parser.add_argument("--wait-for-swarm", type=float, metavar="S",
+                        help="take control (GUIDED, arm) only once every aircraft of the scenario is on the bus, "
+                        "waiting at most S wall seconds (mission swarm uses this so all start together)")
     parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
                         help="wall seconds to wait for the vehicle's heartbeat (default 10)")
 
@@ -86,13 +89,18 @@ def run(args: argparse.Namespace) -> int:
     link = TloggedVehicleLink(url, args.id, scenario.world.origin, tlog=tlog)
     try:
         info = link.connect(args.connect_timeout)
-        link.prepare_guided(spec.speed_mps, spec.altitude_m)
-        for msgid in (GLOBAL_POSITION_INT, ATTITUDE):
-            link.set_message_interval(msgid, params.rate_hz)
-        log.event(0.0, f"vehicle {info.system_id} at {info.address}: GUIDED, armed, {spec.speed_mps:g} m/s, "
-                  f"{spec.altitude_m:g} m")
-        # Presence (the liveliness token) appears only now: a present agent is flying its vehicle.
+        # Presence (the liveliness token) appears only now: a present agent has its vehicle.
         with SwarmBus(bus_config, own_id=args.id) as bus:
+            if args.wait_for_swarm is not None:
+                everyone = set(scenario.ids)
+                if not bus.wait_until(lambda b: everyone <= b.alive_ids(), args.wait_for_swarm, 0.002):
+                    missing = sorted(everyone - bus.alive_ids())
+                    raise MissionError(f"aircraft {missing} did not join the swarm within {args.wait_for_swarm:g} s")
+            link.prepare_guided(spec.speed_mps, spec.altitude_m)
+            for msgid in (GLOBAL_POSITION_INT, ATTITUDE):
+                link.set_message_interval(msgid, params.rate_hz)
+            log.event(0.0, f"vehicle {info.system_id} at {info.address}: GUIDED, armed, {spec.speed_mps:g} m/s, "
+                      f"{spec.altitude_m:g} m")
             print(f"mission start: aircraft {args.id} ({spec.role}) flying {url}, on swarm {args.swarm!r}; "
                   f"log {jsonl}", flush=True)
             runner = AgentRunner(AgentCore(params), link, bus, log, spec.speed_mps)

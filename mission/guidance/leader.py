@@ -15,7 +15,17 @@ why the hand-over exists.
 
 Hand-over join -> hold when within ``JOIN_BAND`` of R and ``JOIN_HEADING`` of the orbit
 tangent; back to join only if pushed beyond ``REJOIN_BAND`` (hysteresis, no chattering).
-Phases are floats (0 join, 1 hold) so the law stays elementwise and numba-compilable.
+
+Approach: when the CC arc from the current state needs more turn than the limits allow (e.g.
+starting near the target, heading outward, with a tight orbit), re-planning a saturated CC
+path does not converge — each re-plan flips the arc and the leader wanders (a property test
+found this). The leader then flies the vector field, which joins from anywhere within the
+limits, until a CC arc fits again with 10% to spare (hysteresis), and then flies the CC path.
+The same applies when the unique CC path is absurdly long: its first arc can have a radius
+of kilometres for a 150 m orbit (a near-tangent start just outside the orbit); arcs wider
+than ``CC_MAX_RADIUS`` x max(R, distance to target) are not worth flying.
+Phases are floats (0 join, 1 hold, 2 approach) so the law stays elementwise and
+numba-compilable; the vector field serves both hold and approach.
 """
 
 import numpy as np
@@ -25,10 +35,13 @@ from mission.guidance.cc_path import cc_arc_turn_rate
 
 PHASE_JOIN = 0.0
 PHASE_HOLD = 1.0
+PHASE_APPROACH = 2.0
 
 JOIN_BAND = 0.05  # |r - R| / R
 JOIN_HEADING = 0.25  # rad from the orbit tangent
 REJOIN_BAND = 0.5  # |r - R| / R
+ARC_REENTRY = 0.9  # approach -> join once the CC arc needs at most this fraction of the limit
+CC_MAX_RADIUS = 4.0  # widest first arc worth flying, in units of max(R, distance to target)
 
 HOLD_K_CHI = 2.0  # course-error gain, in units of Omega = v/R (1/s per Omega)
 HOLD_K_R = 1.0  # radial-error gain of the vector field (dimensionless)
@@ -43,13 +56,20 @@ def orbit_errors(x, y, gamma, target_x, target_y, radius, direction):
     return r - radius, wrap(gamma - (phi + direction * 0.5 * np.pi))
 
 
-def leader_next_phase(phase, x, y, gamma, target_x, target_y, radius, direction):
-    """Phase after one control step (0 join, 1 hold). Elementwise."""
+def leader_next_phase(phase, x, y, gamma, speed, target_x, target_y, radius, direction, u_min, u_max):
+    """Phase after one control step (0 join, 1 hold, 2 approach). Elementwise."""
     radial, course = orbit_errors(x, y, gamma, target_x, target_y, radius, direction)
     rel = np.abs(radial) / radius
     joined = np.logical_and(rel < JOIN_BAND, np.abs(course) < JOIN_HEADING)
-    keep = np.logical_and(phase >= 0.5, rel < REJOIN_BAND)
-    return np.logical_or(joined, keep) * 1.0
+    in_hold = np.logical_and(phase >= 0.5, phase < 1.5)
+    hold = np.logical_or(joined, np.logical_and(in_hold, rel < REJOIN_BAND)) * 1.0
+    arc = cc_arc_turn_rate(x, y, gamma, speed, target_x, target_y, radius, direction)
+    used = np.maximum(arc / u_max, arc / u_min)  # fraction of the limit on the arc's side
+    threshold = 1.0 - (1.0 - ARC_REENTRY) * (phase >= 1.5)
+    scale = np.maximum(radius, np.hypot(x - target_x, y - target_y))
+    tight_enough = np.abs(arc) * CC_MAX_RADIUS * scale >= speed / threshold
+    arc_fits = np.logical_and(used <= threshold, tight_enough) * 1.0
+    return hold * PHASE_HOLD + (1.0 - hold) * (1.0 - arc_fits) * PHASE_APPROACH
 
 
 def orbit_hold_turn_rate(x, y, gamma, speed, target_x, target_y, radius, direction,
@@ -65,7 +85,10 @@ def orbit_hold_turn_rate(x, y, gamma, speed, target_x, target_y, radius, directi
 
 
 def leader_turn_rate(phase, x, y, gamma, speed, target_x, target_y, radius, direction, u_min, u_max):
-    """Saturated leader command (rad/s, + left) for the current phase. Elementwise."""
+    """Saturated leader command (rad/s, + left) for the current phase. Elementwise.
+
+    Join flies the re-planned CC arc; hold and approach fly the vector field.
+    """
     join = cc_arc_turn_rate(x, y, gamma, speed, target_x, target_y, radius, direction)
     hold = orbit_hold_turn_rate(x, y, gamma, speed, target_x, target_y, radius, direction)
     w = np.minimum(np.maximum(phase, 0.0), 1.0)

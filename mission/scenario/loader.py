@@ -148,13 +148,15 @@ def _convert(obj: Any, struct: type, where: _Where, section: str):
         msg, path = match.group("msg"), (match.group("path") or "")
         unknown = re.match(r"Object contains unknown field `(.+)`", msg)
         missing = re.match(r"Object missing required field `(.+)`", msg)
+        lead = f"{section}: " if section else ""
         if unknown:
             allowed = ", ".join(struct.__struct_fields__)
-            raise where.error(f"{section}: unknown key {unknown.group(1)!r} (allowed: {allowed})") from None
+            raise where.error(f"{lead}unknown key {unknown.group(1)!r} (allowed: {allowed})") from None
         if missing:
-            raise where.error(f"{section}: missing key {missing.group(1)!r}") from None
+            raise where.error(f"{lead}missing key {missing.group(1)!r}") from None
         key = path.lstrip(".").split(".")[0].split("[")[0] if path else "?"
-        raise where.error(f"{section} key {key!r}: {msg[0].lower() + msg[1:]}") from None
+        lead = f"{section} " if section else ""
+        raise where.error(f"{lead}key {key!r}: {msg[0].lower() + msg[1:]}") from None
 
 
 def _refuse_non_finite(obj: Any, where: _Where, path: str = "") -> None:

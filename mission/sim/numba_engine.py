@@ -29,7 +29,8 @@ _wrap = _compile(angles.wrap)
 _follower_demand = _compile(follower.follower_demand, wrap=_wrap)
 _cc_arc = _compile(cc_path.cc_arc_turn_rate, cc_curvature=_compile(cc_path.cc_curvature))
 _hold = _compile(leader.orbit_hold_turn_rate, wrap=_wrap)
-_next_phase = _compile(leader.leader_next_phase, orbit_errors=_compile(leader.orbit_errors, wrap=_wrap))
+_next_phase = _compile(leader.leader_next_phase, orbit_errors=_compile(leader.orbit_errors, wrap=_wrap),
+                       cc_arc_turn_rate=_cc_arc)
 
 
 @numba.njit(inline="always")
@@ -59,7 +60,8 @@ def _integrate(x, y, g, phase, speed, umin, umax, c1, c2, nb, lead, tx, ty, rad,
         t = k * dt
         for i in range(n):
             if lead[i]:
-                phase[i] = _next_phase(phase[i], x[i], y[i], g[i], tx[i], ty[i], rad[i], dirn[i])
+                phase[i] = _next_phase(phase[i], x[i], y[i], g[i], speed[i], tx[i], ty[i], rad[i], dirn[i],
+                                       umin[i], umax[i])
         for i in range(n):
             d = _demand(i, phase, x, y, g, speed, c1, c2, nb, lead, tx, ty, rad, dirn)
             d1[i] = d

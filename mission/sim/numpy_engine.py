@@ -44,8 +44,8 @@ def integrate_numpy(p: BatchProblem, duration_s: float, dt_s: float, trace_every
     lead = p.is_leader
     for k in range(n_steps + 1):
         t = k * dt_s
-        phase = np.where(lead, leader_next_phase(phase, x, y, g, p.target_x, p.target_y,
-                                                 p.orbit_radius, p.orbit_direction), phase)
+        phase = np.where(lead, leader_next_phase(phase, x, y, g, p.speed, p.target_x, p.target_y,
+                                                 p.orbit_radius, p.orbit_direction, p.u_min, p.u_max), phase)
         d = demands(p, phase, x, y, g)
         u = np.minimum(np.maximum(d, p.u_min), p.u_max)
         r = np.hypot(x - p.target_x, y - p.target_y)

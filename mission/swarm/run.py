@@ -74,7 +74,7 @@ class Swarm:
                     "--mavlink", "udpin:127.0.0.1:0", "--time-scale", f"{o.time_scale:g}"]
             if o.roll_rate_dps is not None and o.backend == "mock":
                 args += ["--roll-rate", f"{o.roll_rate_dps:g}"]
-            self.vehicles[i] = spawn(f"vehicle-{i}", "mission.cli.vehicle", args, o.log_dir)
+            self.vehicles[i] = spawn(f"vehicle-{i}", "mission.swarm.vehicle", args, o.log_dir)
         self.observer = SwarmBus(BusConfig(swarm=self.swarm_name, connect=(self.bus_endpoint,))).open()
         for i, child in self.vehicles.items():
             m = wait_first_line(child, STARTUP_TIMEOUT_S, r"udpin:([\d.]+):(\d+)")
@@ -83,7 +83,8 @@ class Swarm:
         for i in self.ids:
             args = ["--scenario", str(o.scenario_path), "--id", str(i), "--vehicle", self.vehicle_urls[i],
                     "--bus", self.bus_endpoint, "--swarm", self.swarm_name, "--log-dir", str(o.log_dir),
-                    "--formation-timeout", f"{formation:g}", *o.extra_agent_args.get(i, [])]
+                    "--formation-timeout", f"{formation:g}",
+                    "--wait-for-swarm", f"{STARTUP_TIMEOUT_S:g}", *o.extra_agent_args.get(i, [])]
             self.agents[i] = spawn(f"agent-{i}", "mission.cli.start", args, o.log_dir)
         self.wait_present(set(self.ids), STARTUP_TIMEOUT_S)
 

@@ -1,0 +1,110 @@
+import numpy as np
+import pytest
+
+from mission.plan import build_plan
+from mission.scenario import load_scenario, scenario_from_dict
+from mission.sim.numba_engine import integrate_numba
+from mission.sim.numpy_engine import integrate_numpy
+from mission.sim.problem import problem_from_plans
+from mission.sim.run import simulate, simulate_many
+from tests.conftest import CONFIG
+
+
+def _summary(name, **kw):
+    plan = build_plan(load_scenario(CONFIG / name))
+    return simulate(plan, kw.get("duration", plan.scenario.sim.duration_s), plan.scenario.sim.dt_s)[0]
+
+
+def test_case1_converges_with_lemma2_radii_and_common_rate():
+    s = _summary("case1.toml")
+    assert s["converged"]
+    by_id = {v["id"]: v for v in s["vehicles"]}
+    omega = by_id[1]["turn_rate_expected"]
+    assert abs(abs(omega) - 28.0 / 20.0) < 1e-9
+    for vid, speed in ((2, 35.0), (3, 50.0), (4, 18.0), (5, 22.0)):
+        v = by_id[vid]
+        assert v["converged"]
+        assert v["radius_final"] == pytest.approx(speed / abs(omega), rel=1e-3)  # |P_i| = (v_i/v_j)|P_j|
+        assert v["turn_rate_final"] == pytest.approx(omega, rel=1e-3)
+
+
+def test_case1_with_paper_gains_reports_not_converged():
+    s = _summary("case1_unstable.toml")
+    assert not s["converged"]
+    bad = {v["id"] for v in s["vehicles"] if not v["converged"]}
+    assert bad == {2, 3}
+
+
+def test_case2_reproduces_two_formations():
+    s = _summary("case2.toml")
+    assert s["converged"]
+    roots = {v["id"]: v["root_leader"] for v in s["vehicles"]}
+    assert roots == {1: 1, 2: 1, 3: 1, 4: 6, 5: 6, 6: 6}
+    by_id = {v["id"]: v for v in s["vehicles"]}
+    assert by_id[6]["radius_final"] == pytest.approx(49.28, abs=0.01)  # Proposition 1
+    assert by_id[4]["turn_rate_final"] == pytest.approx(by_id[6]["turn_rate_final"], rel=1e-3)
+    assert by_id[2]["turn_rate_final"] == pytest.approx(by_id[1]["turn_rate_final"], rel=1e-3)
+
+
+def test_realistic_scenario_converges():
+    assert _summary("realistic.toml")["converged"]
+
+
+def _random_scenarios(n, seed):
+    rng = np.random.default_rng(seed)
+    plans = []
+    for k in range(n):
+        vehicles = [{"id": 1, "role": "leader", "position": [float(c) for c in rng.uniform(-50, 50, 2)],
+                     "gamma": float(rng.uniform(-3, 3)), "speed": 28.0, "orbit_radius": 20.0}]
+        for vid in range(2, 6):
+            vehicles.append({"id": vid, "role": "follower", "position": [float(c) for c in rng.uniform(-50, 50, 2)],
+                             "gamma": float(rng.uniform(-3, 3)), "speed": float(rng.uniform(15, 40))})
+        raw = {"schema": 1, "name": f"mc{k}", "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
+               "guidance": {"c1": 1.0, "c2": 0.9}, "defaults": {"turn_rate_limits": [-8.0, 4.0]},
+               "vehicle": vehicles}
+        plans.append(build_plan(scenario_from_dict(raw, source=f"<mc{k}>")))
+    return plans
+
+
+def test_batch_equals_one_by_one():
+    plans = _random_scenarios(6, seed=3)
+    batch = simulate_many(plans, 20.0, 0.01)
+    single = [simulate(p, 20.0, 0.01)[0] for p in plans]
+    assert batch == single
+
+
+def test_numba_kernel_equals_numpy_reference():
+    plans = _random_scenarios(4, seed=5)
+    problem = problem_from_plans(plans)
+    a = integrate_numba(problem, 10.0, 0.01, trace_every=50)
+    b = integrate_numpy(problem, 10.0, 0.01, trace_every=50)
+    for name in ("x", "y", "gamma", "turn_rate", "last_out_s", "saturated_s", "trace_x", "trace_u"):
+        assert np.allclose(getattr(a, name), getattr(b, name), rtol=1e-9, atol=1e-9), name
+
+
+def test_rk4_is_fourth_order_on_the_closed_loop():
+    plan = _random_scenarios(1, seed=11)[0]
+    problem = problem_from_plans([plan])
+    ref = integrate_numba(problem, 2.0, 0.00125)
+    errs = [np.abs(integrate_numba(problem, 2.0, dt).x - ref.x).max() for dt in (0.02, 0.01)]
+    assert errs[1] < errs[0] / 8  # ~16x for a 4th-order method; 8x leaves room for switching
+
+
+def test_saturation_is_left_in_finite_time():
+    # Follower starts facing away with a huge heading error: it saturates, then must leave it
+    # since u_min < omega < u_max (Theorem 3).
+    raw = {"schema": 1, "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
+           "guidance": {"c1": 2.0, "c2": 0.6},
+           "vehicle": [
+               {"id": 1, "role": "leader", "position": [20.0, 0.0], "gamma": 1.5708, "speed": 20.0,
+                "orbit_radius": 20.0, "orbit_direction": "ccw", "turn_rate_limits": [-2.0, 2.0]},
+               {"id": 2, "role": "follower", "position": [60.0, 0.0], "gamma": -1.5708, "speed": 25.0,
+                "turn_rate_limits": [-1.5, 1.2]}]}
+    plan = build_plan(scenario_from_dict(raw, source="<sat>"))
+    summary, result = simulate(plan, 200.0, 0.01, traces=True)
+    follower = result.trace_u[:, 1]
+    clipped = np.isclose(follower, 1.2) | np.isclose(follower, -1.5)
+    assert clipped[:50].any(), "the test scene should start saturated"
+    assert not clipped[len(clipped) // 2:].any()
+    assert summary["vehicles"][1]["saturated_s"] > 0
+    assert summary["converged"]
