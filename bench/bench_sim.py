@@ -1,0 +1,143 @@
+"""Batch simulator throughput, side by side in one run (not a test).
+
+For N = 10, 1 000 and 10 000 vehicles (stacked 10-vehicle scenarios) it measures vehicle-steps
+per second of the fused numba kernel, the numpy reference engine and a straightforward
+per-vehicle Python loop of the same model (RK4, guidance at every stage), and prints ratios.
+Then a Monte Carlo: 1 000 five-aircraft scenarios x 120 s at dt 0.01 through the kernel, with
+the Python loop's rate on the same scenarios for the ratio.
+
+    python bench/bench_sim.py [--reps 5] [--quick]
+
+Medians over --reps; the machine is shared and noisy, so read the ratios.
+"""
+
+import argparse
+import math
+import statistics
+import time
+
+import numpy as np
+
+from mission.plan import build_plan
+from mission.scenario import scenario_from_dict
+from mission.sim.numba_engine import integrate_numba
+from mission.sim.numpy_engine import integrate_numpy
+from mission.sim.problem import problem_from_plans
+from mission.sim.run import simulate_many
+
+
+def random_plans(n_scenarios, per_scenario, seed=0):
+    rng = np.random.default_rng(seed)
+    plans = []
+    for k in range(n_scenarios):
+        vehicles = [{"id": 1, "role": "leader", "position": [float(c) for c in rng.uniform(-50, 50, 2)],
+                     "gamma": float(rng.uniform(-3, 3)), "speed": 28.0, "orbit_radius": 20.0}]
+        for vid in range(2, per_scenario + 1):
+            vehicles.append({"id": vid, "role": "follower", "position": [float(c) for c in rng.uniform(-50, 50, 2)],
+                             "gamma": float(rng.uniform(-3, 3)), "speed": float(rng.uniform(15, 40))})
+        raw = {"schema": 1, "name": f"mc{k}", "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
+               "guidance": {"c1": 1.0, "c2": 0.9}, "defaults": {"turn_rate_limits": [-8.0, 4.0]},
+               "vehicle": vehicles}
+        plans.append(build_plan(scenario_from_dict(raw, source=f"<mc{k}>")))
+    return plans
+
+
+def python_loop(p, n_steps, dt):
+    """The same model, written the obvious way: a Python loop per vehicle per RK4 stage."""
+    from mission.guidance.leader import CC_MAX_RADIUS  # noqa: F401  (same law; constants only)
+
+    n = p.n
+    x, y, g = list(p.x0), list(p.y0), list(p.gamma0)
+    phase = [0.0] * n
+    sp, lo, hi, c1, c2 = list(p.speed), list(p.u_min), list(p.u_max), list(p.c1), list(p.c2)
+    nb, lead = list(p.neighbour), list(p.is_leader)
+    tx, ty, rad, dirn = list(p.target_x), list(p.target_y), list(p.orbit_radius), list(p.orbit_direction)
+
+    def wrap(a):
+        return a - 2 * math.pi * math.floor((a + math.pi) / (2 * math.pi))
+
+    def demand(i, xs, ys, gs):
+        if lead[i]:
+            dx, dy = xs[i] - tx[i], ys[i] - ty[i]
+            if phase[i] >= 0.5:
+                r, phi = math.hypot(dx, dy), math.atan2(dy, dx)
+                w = dirn[i] * sp[i] / rad[i]
+                chi = phi + dirn[i] * (math.pi / 2 + math.atan((r - rad[i]) / rad[i]))
+                return w + 2.0 * abs(w) * wrap(chi - gs[i])
+            dn = -dx * math.sin(gs[i]) + dy * math.cos(gs[i])
+            den = rad[i] ** 2 - (dx * dx + dy * dy)
+            den = math.copysign(max(abs(den), 1e-9 * rad[i] ** 2), den)
+            return sp[i] * 2 * (dn + dirn[i] * rad[i]) / den
+        j = nb[i]
+        los = math.atan2(ys[j] - ys[i], xs[j] - xs[i])
+        return c1[i] * wrap(gs[j] - gs[i]) + c2[i] * math.sin(wrap(los - gs[i]))
+
+    def rates(xs, ys, gs):
+        out = []
+        for i in range(n):
+            u = min(max(demand(i, xs, ys, gs), lo[i]), hi[i])
+            out.append((sp[i] * math.cos(gs[i]), sp[i] * math.sin(gs[i]), u))
+        return out
+
+    for _ in range(n_steps):
+        for i in range(n):  # phase update (simplified: join -> hold only), once per step
+            if lead[i] and phase[i] < 0.5:
+                r = math.hypot(x[i] - tx[i], y[i] - ty[i])
+                if abs(r - rad[i]) < 0.05 * rad[i]:
+                    phase[i] = 1.0
+        k1 = rates(x, y, g)
+        k2 = rates(*[[s[i] + 0.5 * dt * k1[i][c] for i in range(n)] for c, s in enumerate((x, y, g))])
+        k3 = rates(*[[s[i] + 0.5 * dt * k2[i][c] for i in range(n)] for c, s in enumerate((x, y, g))])
+        k4 = rates(*[[s[i] + dt * k3[i][c] for i in range(n)] for c, s in enumerate((x, y, g))])
+        x, y, g = ([s[i] + dt / 6 * (k1[i][c] + 2 * k2[i][c] + 2 * k3[i][c] + k4[i][c]) for i in range(n)]
+                   for c, s in enumerate((x, y, g)))
+    return x, y, g
+
+
+def rate(fn, n_vehicles, n_steps, reps):
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return n_vehicles * n_steps / statistics.median(times)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--quick", action="store_true", help="fewer steps (smoke run)")
+    args = ap.parse_args()
+    dt = 0.01
+    scale = 0.1 if args.quick else 1.0
+    # warm the numba cache / JIT so compile time is not measured
+    integrate_numba(problem_from_plans(random_plans(1, 5)), 0.05, dt)
+
+    print(f"{'N':>6} {'numba Mvs/s':>12} {'numpy Mvs/s':>12} {'python Mvs/s':>13} {'numba/numpy':>12} {'numba/python':>13}")
+    for n in (10, 1000, 10000):
+        plans = random_plans(max(1, n // 10), 10, seed=n)
+        p = problem_from_plans(plans)
+        steps_fast = max(50, int(scale * 20_000_000 // n)) if n > 10 else int(scale * 12000)
+        steps_np = max(20, int(scale * 2_000_000 // n)) if n > 10 else int(scale * 2000)
+        steps_py = max(2, int(scale * 100_000 // n))
+        r_nb = rate(lambda: integrate_numba(p, steps_fast * dt, dt), n, steps_fast, args.reps)
+        r_np = rate(lambda: integrate_numpy(p, steps_np * dt, dt), n, steps_np, max(1, args.reps // 2))
+        r_py = rate(lambda: python_loop(p, steps_py, dt), n, steps_py, max(1, args.reps // 2))
+        print(f"{n:>6} {r_nb / 1e6:>12.2f} {r_np / 1e6:>12.3f} {r_py / 1e6:>13.4f} {r_nb / r_np:>12.1f} {r_nb / r_py:>13.0f}")
+
+    n_sc = 1000 if not args.quick else 100
+    plans = random_plans(n_sc, 5, seed=42)
+    t0 = time.perf_counter()
+    summaries = simulate_many(plans, 120.0, dt)
+    mc_s = time.perf_counter() - t0
+    conv = sum(s["converged"] for s in summaries)
+    p = problem_from_plans(plans[:20])
+    py_rate = rate(lambda: python_loop(p, 20, dt), p.n, 20, 1)
+    vs = n_sc * 5 * 12000
+    print(f"Monte Carlo: {n_sc} x 5-aircraft scenarios x 120 s (dt {dt}): {mc_s:.2f} s wall "
+          f"({vs / mc_s / 1e6:.1f} M vehicle-steps/s, incl. summaries), {conv}/{n_sc} converged; "
+          f"python loop would take ~{vs / py_rate:.0f} s (ratio {vs / py_rate / mc_s:.0f}x)")
+
+
+if __name__ == "__main__":
+    main()
