@@ -167,6 +167,12 @@ class AgentCore:
         self._sel = _Selection()
         self._phase = PHASE_JOIN
         self._heard_ever: set[int] = set()
+        # First heard positions: the formation snapshot. Vehicles that start together (mission
+        # swarm holds each clock until arming) then all choose from the same positions, the
+        # planner's t = 0 ones, whatever the order in which the agents came up.
+        self._first_xy: dict[int, tuple[float, float]] = {}
+        self._ever_committed = False
+        self._offset: dict[int, float] = {}
 
     # -- bookkeeping ----------------------------------------------------------------------------
 
@@ -182,12 +188,18 @@ class AgentCore:
             seen = self._seen.get(pid)
             if seen is None or st.seq != seen.seq:
                 seen = self._seen[pid] = _Seen(st.seq, now_s)
+                # Peer clock offset (own - peer) plus the least latency seen: constant while both
+                # clocks run at the same rate, so the minimum converges on it.
+                lag = now_s - st.time_s
+                self._offset[pid] = min(self._offset.get(pid, lag), lag)
             self._heard_ever.add(pid)
+            self._first_xy.setdefault(pid, (st.x_m, st.y_m))
             if now_s - seen.at_s <= self.p.stale_s:
                 fresh[pid] = st
         for pid in list(self._seen):
             if pid not in peers:
                 del self._seen[pid]  # left the bus (liveliness lost): forget its clock
+                self._offset.pop(pid, None)
         return fresh
 
     def _hops_root(self, fresh: Mapping[int, PeerState]) -> tuple[int | None, int | None]:
@@ -246,8 +258,11 @@ class AgentCore:
                 return
         if now_s - self._sel.dropped_at_s < self.p.holddown_s:
             return  # let our old in-neighbours see that we have no path before we pick (no loops)
-        me = Peer(self.p.id, self.p.role, own.x_m, own.y_m, None, None)
-        view = {pid: Peer(pid, s.role, s.x_m, s.y_m, s.hops, s.out_neighbour) for pid, s in fresh.items()}
+        snapshot = not self._ever_committed
+        me_xy = self._first_xy[self.p.id] if snapshot else (own.x_m, own.y_m)
+        me = Peer(self.p.id, self.p.role, *me_xy, None, None)
+        view = {pid: Peer(pid, s.role, *(self._first_xy[pid] if snapshot else (s.x_m, s.y_m)), s.hops,
+                          s.out_neighbour) for pid, s in fresh.items()}
         if self.p.fixed_out is not None:
             if self.p.fixed_out in view:
                 self._commit(self.p.fixed_out, "out_neighbour fixed in the scenario", now_s, events)
@@ -270,8 +285,10 @@ class AgentCore:
         self._commit(choice.neighbour, choice.why, now_s, events)
 
     def _commit(self, j: int, why: str, now_s: float, events: list[str]) -> None:
-        events.append(f"out-neighbour {j}: {why}")
+        snapshot = "" if self._ever_committed else " [formation snapshot: first heard positions]"
+        events.append(f"out-neighbour {j}: {why}{snapshot}")
         self._sel = _Selection(neighbour=j)
+        self._ever_committed = True
 
     # -- steering -------------------------------------------------------------------------------
 
@@ -287,7 +304,7 @@ class AgentCore:
     def _follower_demand(self, own: OwnState, nb: PeerState, now_s: float) -> float:
         # Bring the neighbour's broadcast state to now (own clock) along its current turn: the
         # bearing a sensor on this aircraft would measure now, not one message period ago.
-        age = max(0.0, now_s - self._seen[nb.id].at_s)
+        age = max(0.0, now_s - nb.time_s - self._offset.get(nb.id, now_s - nb.time_s))
         gamma_j = nb.gamma_rad + nb.turn_rate_radps * age
         mid = nb.gamma_rad + 0.5 * nb.turn_rate_radps * age
         xj = nb.x_m + nb.speed_mps * age * math.cos(mid)
@@ -300,6 +317,7 @@ class AgentCore:
         now = own.time_s
         if self._start_s is None:
             self._start_s = now
+            self._first_xy[self.p.id] = (own.x_m, own.y_m)
         events: list[str] = []
         fresh = self._fresh(peers, now)
         if not self.p.is_leader:

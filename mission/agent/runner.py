@@ -82,7 +82,9 @@ class AgentRunner:
         self.bus.poll()
         peers = {pid: peer_state(h.msg) for pid, h in self.bus.latest_all().items()}
         x, y, _ = st.position_enu_m
-        own = OwnState(st.time_s, x, y, st.gamma_rad, st.airspeed_mps, st.turn_rate_radps)
+        # Dubins heading = direction of motion: the course from GLOBAL_POSITION_INT velocity is from the
+        # same instant as the position, while ATTITUDE yaw may be a stream period older.
+        own = OwnState(st.time_s, x, y, st.course_rad, st.airspeed_mps, st.turn_rate_radps)
         cmd = self.core.step(own, peers)
         self.link.send_bank(cmd.bank_rad)
         sent = time.monotonic()
@@ -98,7 +100,7 @@ class AgentRunner:
         for text in cmd.events:
             self.log.event(st.time_s, text)
         self.log.tick({
-            "t": st.time_s, "wall": wake, "sent": sent, "x": x, "y": y, "gamma": st.gamma_rad,
+            "t": st.time_s, "wall": wake, "sent": sent, "x": x, "y": y, "gamma": own.gamma_rad,
             "speed": st.airspeed_mps, "u": st.turn_rate_radps, "u_cmd": cmd.u_cmd, "u_dem": cmd.u_demand,
             "bank": cmd.bank_rad, "sat": cmd.saturated, "out": cmd.out_neighbour, "hops": cmd.hops,
             "root": cmd.root_leader, "nbr_t": cmd.neighbour_time_s, "nbr_seq": cmd.neighbour_seq,
@@ -108,7 +110,7 @@ class AgentRunner:
     def _message(self, st, own: OwnState, cmd: Command) -> StateMessage:
         return StateMessage(
             id=self.core.p.id, role=self.core.p.role, time_s=st.time_s, x_m=own.x_m, y_m=own.y_m,
-            lat_deg=st.lat_deg, lon_deg=st.lon_deg, alt_m=st.alt_m, gamma_rad=st.gamma_rad,
+            lat_deg=st.lat_deg, lon_deg=st.lon_deg, alt_m=st.alt_m, gamma_rad=own.gamma_rad,
             speed_mps=st.airspeed_mps, turn_rate_radps=st.turn_rate_radps,
             out_neighbour=cmd.out_neighbour, hops=cmd.hops, root_leader=cmd.root_leader,
         )

@@ -31,7 +31,8 @@ class Track:
     out: int | None
     root: int | None
     events: list[dict]
-    missed: int
+    late: int
+    skipped: int
     ticks: int
 
 
@@ -46,8 +47,20 @@ def load_tracks(log_dir: Path, ids) -> dict[int, Track]:
         last = ticks[-1] if ticks else {}
         tracks[i] = Track(i, col("t"), col("wall"), col("x"), col("y"), col("u"), col("sat"),
                           last.get("out"), last.get("root"), events,
-                          int(sum(r.get("skipped", 0) + bool(r.get("late")) for r in ticks)), len(ticks))
+                          int(sum(bool(r.get("late")) for r in ticks)), int(sum(r.get("skipped", 0) for r in ticks)),
+                          len(ticks))
     return tracks
+
+
+def _smooth(values: np.ndarray, window: int) -> np.ndarray:
+    if window <= 1 or values.size < window:
+        return values
+    kernel = np.ones(window) / window
+    out = np.convolve(values, kernel, mode="same")
+    half = window // 2
+    out[:half] = values[:half]
+    out[-half:] = values[-half:]
+    return out
 
 
 def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: float) -> tuple[dict, object]:
@@ -72,12 +85,17 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
                                  omega_root=omega, radius_expected=r_exp)
         flown.append(fv)
         radius = np.hypot(tr.x - tx, tr.y - ty)
-        conv, t_conv = convergence_from_trace(tr.t - tr.t[0], radius, tr.u, r_exp, omega)
+        # Judged on 1 s moving averages: a 20 Hz loop makes the measured rate ripple tick to tick
+        # by a few % on the paper's 1.4 rad/s orbits; the batch simulator has no such ripple.
+        window = max(1, int(round(1.0 / max(1e-3, float(np.median(np.diff(tr.t))) if tr.t.size > 1 else 1.0))))
+        conv, t_conv = convergence_from_trace(tr.t - tr.t[0], _smooth(radius, window), _smooth(tr.u, window),
+                                              r_exp, omega)
         dt = np.diff(tr.t, append=tr.t[-1])
-        tail = slice(max(0, tr.t.size - 5), None)
-        row = vehicle_summary(fv, float(np.median(radius[tail])), float(np.median(tr.u[tail])), conv, t_conv,
+        tail = slice(max(0, tr.t.size - 20), None)  # the last second at 20 Hz
+        row = vehicle_summary(fv, float(np.mean(radius[tail])), float(np.mean(tr.u[tail])), conv, t_conv,
                               float(np.sum(dt * (tr.sat > 0))))
-        row["deadlines_met"] = round(1.0 - tr.missed / max(1, tr.ticks), 4)
+        row["deadlines_met"] = round(1.0 - tr.late / max(1, tr.ticks), 4)
+        row["telemetry_gaps"] = tr.skipped
         rows.append(row)
     flown_plan = dataclasses.replace(plan, vehicles=tuple(flown))
     summary = {
