@@ -108,3 +108,29 @@ def test_saturation_is_left_in_finite_time():
     assert not clipped[len(clipped) // 2:].any()
     assert summary["vehicles"][1]["saturated_s"] > 0
     assert summary["converged"]
+
+
+def test_closed_loop_is_invariant_under_rotating_the_whole_scene():
+    base = _random_scenarios(1, seed=21)[0].scenario
+    theta = 1.1
+    c, s = np.cos(theta), np.sin(theta)
+
+    def rotated(sc):
+        vehicles = []
+        for v in sc.vehicles:
+            x, y = v.position_m
+            d = {"id": v.id, "role": v.role, "position": [float(c * x - s * y), float(s * x + c * y)],
+                 "gamma": float(v.gamma_rad + theta), "speed": v.speed_mps, "turn_rate_limits": list(v.turn_rate_limits)}
+            if v.is_leader:
+                d["orbit_radius"] = v.orbit_radius_m
+            vehicles.append(d)
+        raw = {"schema": 1, "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
+               "guidance": {"c1": sc.guidance.c1, "c2": sc.guidance.c2}, "vehicle": vehicles}
+        return build_plan(scenario_from_dict(raw, source="<rot>"))
+
+    plan = build_plan(base)
+    a, ra = simulate(plan, 15.0, 0.01)
+    b, rb = simulate(rotated(base), 15.0, 0.01)
+    assert [v["out_neighbour"] for v in a["vehicles"]] == [v["out_neighbour"] for v in b["vehicles"]]
+    assert np.allclose(ra.radius, rb.radius, rtol=1e-6, atol=1e-6)
+    assert np.allclose(ra.turn_rate, rb.turn_rate, rtol=1e-6, atol=1e-6)
