@@ -14,11 +14,29 @@ def follower_errors(gamma_i, gamma_j, los_ij):
     return wrap(gamma_j - gamma_i), wrap(los_ij - gamma_i)
 
 
+def follower_demand_unit(gamma_i, gamma_j, los_cos, los_sin, cos_gamma_i, sin_gamma_i, c1, c2):
+    """The law's core with the bearing as a unit vector ``(cos lambda, sin lambda)``.
+
+    ``sin(e2) = sin(lambda - gamma_i)`` is expanded exactly, so a caller that already has
+    the line-of-sight vector and its own heading's cos/sin (the batch kernel, which needs them
+    for the kinematics anyway) pays no atan2 and no extra sin. A zero vector (i on top of j,
+    bearing undefined) makes the bearing term zero.
+    """
+    return c1 * wrap(gamma_j - gamma_i) + c2 * (los_sin * cos_gamma_i - los_cos * sin_gamma_i)
+
+
 def follower_demand(gamma_i, gamma_j, los_ij, c1, c2):
     """Unsaturated turn-rate demand g(e1, e2) = C1*e1 + C2*sin(e2), rad/s (+ left)."""
-    e1 = wrap(gamma_j - gamma_i)
-    e2 = wrap(los_ij - gamma_i)
-    return c1 * e1 + c2 * np.sin(e2)
+    return follower_demand_unit(gamma_i, gamma_j, np.cos(los_ij), np.sin(los_ij),
+                                np.cos(gamma_i), np.sin(gamma_i), c1, c2)
+
+
+def los_unit(x_i, y_i, x_j, y_j):
+    """Unit line-of-sight vector from i to j; (0, 0) when they coincide."""
+    dx = x_j - x_i
+    dy = y_j - y_i
+    r = np.maximum(np.hypot(dx, dy), 1e-300)
+    return dx / r, dy / r
 
 
 def follower_turn_rate(gamma_i, gamma_j, los_ij, c1, c2, u_min, u_max):

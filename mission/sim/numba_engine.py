@@ -26,7 +26,7 @@ def _compile(fn, **deps):
 
 
 _wrap = _compile(angles.wrap)
-_follower_demand = _compile(follower.follower_demand, wrap=_wrap)
+_follower_demand = _compile(follower.follower_demand_unit, wrap=_wrap)
 _cc_arc = _compile(cc_path.cc_arc_turn_rate, cc_curvature=_compile(cc_path.cc_curvature))
 _hold = _compile(leader.orbit_hold_turn_rate, wrap=_wrap)
 _next_phase = _compile(leader.leader_next_phase, orbit_errors=_compile(leader.orbit_errors, wrap=_wrap),
@@ -34,14 +34,16 @@ _next_phase = _compile(leader.leader_next_phase, orbit_errors=_compile(leader.or
 
 
 @numba.njit(inline="always")
-def _demand(i, phase, x, y, g, speed, c1, c2, nb, lead, tx, ty, rad, dirn):
+def _demand(i, phase, x, y, g, cg, sg, speed, c1, c2, nb, lead, tx, ty, rad, dirn):
     if lead[i]:
         if phase[i] >= 0.5:
             return _hold(x[i], y[i], g[i], speed[i], tx[i], ty[i], rad[i], dirn[i], leader.HOLD_K_CHI, leader.HOLD_K_R)
         return _cc_arc(x[i], y[i], g[i], speed[i], tx[i], ty[i], rad[i], dirn[i])
     j = nb[i]
-    los = np.arctan2(y[j] - y[i], x[j] - x[i])
-    return _follower_demand(g[i], g[j], los, c1[i], c2[i])
+    dx = x[j] - x[i]
+    dy = y[j] - y[i]
+    r = max(np.hypot(dx, dy), 1e-300)  # as follower.los_unit
+    return _follower_demand(g[i], g[j], dx / r, dy / r, cg[i], sg[i], c1[i], c2[i])
 
 
 @numba.njit(cache=True)
@@ -53,6 +55,8 @@ def _integrate(x, y, g, phase, speed, umin, umax, c1, c2, nb, lead, tx, ty, rad,
     xs = np.empty(n)
     ys = np.empty(n)
     gs = np.empty(n)
+    cg = np.empty(n)
+    sg = np.empty(n)
     ax = np.empty(n)
     ay = np.empty(n)
     ag = np.empty(n)
@@ -62,8 +66,10 @@ def _integrate(x, y, g, phase, speed, umin, umax, c1, c2, nb, lead, tx, ty, rad,
             if lead[i]:
                 phase[i] = _next_phase(phase[i], x[i], y[i], g[i], speed[i], tx[i], ty[i], rad[i], dirn[i],
                                        umin[i], umax[i])
+            cg[i] = np.cos(g[i])
+            sg[i] = np.sin(g[i])
         for i in range(n):
-            d = _demand(i, phase, x, y, g, speed, c1, c2, nb, lead, tx, ty, rad, dirn)
+            d = _demand(i, phase, x, y, g, cg, sg, speed, c1, c2, nb, lead, tx, ty, rad, dirn)
             d1[i] = d
             u1[i] = min(max(d, umin[i]), umax[i])
             r = np.hypot(x[i] - tx[i], y[i] - ty[i])
@@ -81,38 +87,38 @@ def _integrate(x, y, g, phase, speed, umin, umax, c1, c2, nb, lead, tx, ty, rad,
                 tr_d[row, i] = d1[i]
         if k == n_steps:
             break
+        # RK4. Stage 1 (k1) is the command just computed; each later stage evaluates the
+        # guidance on the trial state built from the previous stage's rates.
         for i in range(n):
             if u1[i] != d1[i]:
                 sat[i] += dt
-        # RK4: stage 1 rates into the accumulators, stages 2-4 evaluated on trial states.
-        for i in range(n):
-            ax[i] = speed[i] * np.cos(g[i])
-            ay[i] = speed[i] * np.sin(g[i])
+            vx = speed[i] * cg[i]
+            vy = speed[i] * sg[i]
+            ax[i] = vx
+            ay[i] = vy
             ag[i] = u1[i]
+            xs[i] = x[i] + 0.5 * dt * vx
+            ys[i] = y[i] + 0.5 * dt * vy
+            gs[i] = g[i] + 0.5 * dt * u1[i]
         for stage in range(3):
-            h = 0.5 * dt if stage < 2 else dt
-            w = 2.0 if stage < 2 else 1.0
-            if stage == 0:
-                for i in range(n):
-                    xs[i] = x[i] + h * speed[i] * np.cos(g[i])
-                    ys[i] = y[i] + h * speed[i] * np.sin(g[i])
-                    gs[i] = g[i] + h * u1[i]
+            weight = 2.0 if stage < 2 else 1.0
+            h_next = 0.5 * dt if stage == 0 else dt
             for i in range(n):
-                d = _demand(i, phase, xs, ys, gs, speed, c1, c2, nb, lead, tx, ty, rad, dirn)
-                d1[i] = min(max(d, umin[i]), umax[i])  # reuse as this stage's turn rate
+                cg[i] = np.cos(gs[i])
+                sg[i] = np.sin(gs[i])
             for i in range(n):
-                vx = speed[i] * np.cos(gs[i])
-                vy = speed[i] * np.sin(gs[i])
-                ax[i] += w * vx
-                ay[i] += w * vy
-                ag[i] += w * d1[i]
+                d = _demand(i, phase, xs, ys, gs, cg, sg, speed, c1, c2, nb, lead, tx, ty, rad, dirn)
+                d1[i] = min(max(d, umin[i]), umax[i])
+            for i in range(n):
+                vx = speed[i] * cg[i]
+                vy = speed[i] * sg[i]
+                ax[i] += weight * vx
+                ay[i] += weight * vy
+                ag[i] += weight * d1[i]
                 if stage < 2:
-                    hn = 0.5 * dt if stage == 0 else dt
-                    # next trial state from this stage's rates
-                    u1[i] = d1[i]
-                    xs[i] = x[i] + hn * vx
-                    ys[i] = y[i] + hn * vy
-                    gs[i] = g[i] + hn * d1[i]
+                    xs[i] = x[i] + h_next * vx
+                    ys[i] = y[i] + h_next * vy
+                    gs[i] = g[i] + h_next * d1[i]
         for i in range(n):
             x[i] += dt / 6.0 * ax[i]
             y[i] += dt / 6.0 * ay[i]

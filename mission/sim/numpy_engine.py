@@ -7,9 +7,8 @@ updated once per step, at its start.
 
 import numpy as np
 
-from mission.guidance.angles import los_bearing
 from mission.guidance.cc_path import cc_arc_turn_rate
-from mission.guidance.follower import follower_demand
+from mission.guidance.follower import follower_demand_unit, los_unit
 from mission.guidance.leader import leader_next_phase, orbit_hold_turn_rate
 from mission.sim.problem import BatchProblem
 from mission.sim.result import BatchResult
@@ -17,11 +16,13 @@ from mission.sim.result import BatchResult
 BAND = 0.01  # SPEC §5: within 1% of the expected radius and rate
 
 
-def demands(p: BatchProblem, phase, x, y, g):
-    """Unsaturated turn-rate demand of every vehicle (rad/s)."""
+def demands(p: BatchProblem, phase, x, y, g, cg=None, sg=None):
+    """Unsaturated turn-rate demand of every vehicle (rad/s). ``cg``/``sg``: cos/sin of g."""
+    cg = np.cos(g) if cg is None else cg
+    sg = np.sin(g) if sg is None else sg
     j = p.neighbour
-    los = los_bearing(x, y, x[j], y[j])
-    follower = follower_demand(g, g[j], los, p.c1, p.c2)
+    lc, ls = los_unit(x, y, x[j], y[j])
+    follower = follower_demand_unit(g, g[j], lc, ls, cg, sg, p.c1, p.c2)
     join = cc_arc_turn_rate(x, y, g, p.speed, p.target_x, p.target_y, p.orbit_radius, p.orbit_direction)
     hold = orbit_hold_turn_rate(x, y, g, p.speed, p.target_x, p.target_y, p.orbit_radius, p.orbit_direction)
     leader = np.where(phase >= 0.5, hold, join)
@@ -29,8 +30,9 @@ def demands(p: BatchProblem, phase, x, y, g):
 
 
 def _rates(p, phase, x, y, g):
-    u = np.minimum(np.maximum(demands(p, phase, x, y, g), p.u_min), p.u_max)
-    return p.speed * np.cos(g), p.speed * np.sin(g), u
+    cg, sg = np.cos(g), np.sin(g)
+    u = np.minimum(np.maximum(demands(p, phase, x, y, g, cg, sg), p.u_min), p.u_max)
+    return p.speed * cg, p.speed * sg, u
 
 
 def integrate_numpy(p: BatchProblem, duration_s: float, dt_s: float, trace_every: int = 0,
