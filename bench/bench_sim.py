@@ -18,28 +18,11 @@ import time
 
 import numpy as np
 
-from mission.plan import build_plan
-from mission.scenario import scenario_from_dict
 from mission.sim.numba_engine import integrate_numba
 from mission.sim.numpy_engine import integrate_numpy
 from mission.sim.problem import problem_from_plans
+from mission.sim.montecarlo import random_plans
 from mission.sim.run import simulate_many
-
-
-def random_plans(n_scenarios, per_scenario, seed=0):
-    rng = np.random.default_rng(seed)
-    plans = []
-    for k in range(n_scenarios):
-        vehicles = [{"id": 1, "role": "leader", "position": [float(c) for c in rng.uniform(-50, 50, 2)],
-                     "gamma": float(rng.uniform(-3, 3)), "speed": 28.0, "orbit_radius": 20.0}]
-        for vid in range(2, per_scenario + 1):
-            vehicles.append({"id": vid, "role": "follower", "position": [float(c) for c in rng.uniform(-50, 50, 2)],
-                             "gamma": float(rng.uniform(-3, 3)), "speed": float(rng.uniform(15, 40))})
-        raw = {"schema": 1, "name": f"mc{k}", "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
-               "guidance": {"c1": 1.0, "c2": 0.9}, "defaults": {"turn_rate_limits": [-8.0, 4.0]},
-               "vehicle": vehicles}
-        plans.append(build_plan(scenario_from_dict(raw, source=f"<mc{k}>")))
-    return plans
 
 
 def python_loop(p, n_steps, dt):

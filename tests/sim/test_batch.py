@@ -6,6 +6,7 @@ from mission.scenario import load_scenario, scenario_from_dict
 from mission.sim.numba_engine import integrate_numba
 from mission.sim.numpy_engine import integrate_numpy
 from mission.sim.problem import problem_from_plans
+from mission.sim.montecarlo import random_plans
 from mission.sim.run import simulate, simulate_many
 from tests.conftest import CONFIG
 
@@ -51,19 +52,7 @@ def test_realistic_scenario_converges():
 
 
 def _random_scenarios(n, seed):
-    rng = np.random.default_rng(seed)
-    plans = []
-    for k in range(n):
-        vehicles = [{"id": 1, "role": "leader", "position": [float(c) for c in rng.uniform(-50, 50, 2)],
-                     "gamma": float(rng.uniform(-3, 3)), "speed": 28.0, "orbit_radius": 20.0}]
-        for vid in range(2, 6):
-            vehicles.append({"id": vid, "role": "follower", "position": [float(c) for c in rng.uniform(-50, 50, 2)],
-                             "gamma": float(rng.uniform(-3, 3)), "speed": float(rng.uniform(15, 40))})
-        raw = {"schema": 1, "name": f"mc{k}", "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
-               "guidance": {"c1": 1.0, "c2": 0.9}, "defaults": {"turn_rate_limits": [-8.0, 4.0]},
-               "vehicle": vehicles}
-        plans.append(build_plan(scenario_from_dict(raw, source=f"<mc{k}>")))
-    return plans
+    return random_plans(n, 5, seed=seed)
 
 
 def test_batch_equals_one_by_one():
@@ -83,11 +72,19 @@ def test_numba_kernel_equals_numpy_reference():
 
 
 def test_rk4_is_fourth_order_on_the_closed_loop():
-    plan = _random_scenarios(1, seed=11)[0]
-    problem = problem_from_plans([plan])
-    ref = integrate_numba(problem, 2.0, 0.00125)
-    errs = [np.abs(integrate_numba(problem, 2.0, dt).x - ref.x).max() for dt in (0.02, 0.01)]
-    assert errs[1] < errs[0] / 8  # ~16x for a 4th-order method; 8x leaves room for switching
+    # A smooth run (leader on its orbit from t = 0, wide limits): no phase switch or clipping
+    # whose timing depends on dt, so the global error must fall ~16x per halving of dt.
+    raw = {"schema": 1, "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
+           "guidance": {"c1": 1.0, "c2": 0.8}, "defaults": {"turn_rate_limits": [-50.0, 50.0]},
+           "vehicle": [
+               {"id": 1, "role": "leader", "position": [20.0, 0.0], "gamma": 1.5708, "speed": 28.0,
+                "orbit_radius": 20.0, "orbit_direction": "ccw"},
+               {"id": 2, "role": "follower", "position": [40.0, -30.0], "gamma": 2.0, "speed": 35.0},
+               {"id": 3, "role": "follower", "position": [-30.0, 10.0], "gamma": -1.0, "speed": 22.0}]}
+    problem = problem_from_plans([build_plan(scenario_from_dict(raw, source="<rk4>"))])
+    ref = integrate_numba(problem, 3.0, 0.00125)
+    errs = [np.abs(integrate_numba(problem, 3.0, dt).x - ref.x).max() for dt in (0.02, 0.01)]
+    assert errs[1] < errs[0] / 12, errs
 
 
 def test_saturation_is_left_in_finite_time():
