@@ -38,9 +38,11 @@ SETPOINT_TIMEOUT_S = 3.0
 HEARTBEAT_TIMEOUT_S = 3.0
 
 # The telemetry messages a vehicle streams by default and their rates (Hz).
+# ATTITUDE goes first so a receiver that builds its state on GLOBAL_POSITION_INT has the
+# attitude of the same instant.
 DEFAULT_STREAM_HZ: dict[int, float] = {
-    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0,
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 10.0,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0,
     mavlink.MAVLINK_MSG_ID_VFR_HUD: 10.0,
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: 10.0,
     mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,

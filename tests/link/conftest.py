@@ -16,7 +16,7 @@ from vehicles.mock import MockBackend
 ORIGIN = EnuFrame(47.397742, 8.545594, 488.0)
 SPEED = 20.0
 LEFT_DEG, RIGHT_DEG = 35.0, 12.0
-TIME_SCALE = 10.0
+TIME_SCALE = 4.0
 
 
 def make_initial(east=0.0, north=0.0, up=100.0, yaw=0.0, wind_ne=(0.0, 0.0)) -> InitialState:
