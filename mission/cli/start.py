@@ -8,7 +8,7 @@ import sys
 import threading
 from pathlib import Path
 
-from mission.errors import MissionError
+from mission.errors import CommandRejected, MissionError
 
 DEFAULT_PORT_BASE = 14560  # `mission vehicle` listens on udpin:127.0.0.1:<base + id> by default
 GLOBAL_POSITION_INT = 33
@@ -89,6 +89,17 @@ def run(args: argparse.Namespace) -> int:
     link = TloggedVehicleLink(url, args.id, scenario.world.origin, tlog=tlog)
     try:
         info = link.connect(args.connect_timeout)
+        # Everything but arming first, so that with --wait-for-swarm the aircraft start within one
+        # command round trip of each other (a held simulated vehicle starts its clock at arming).
+        link.set_mode("GUIDED")
+        for msgid in (GLOBAL_POSITION_INT, ATTITUDE):
+            link.set_message_interval(msgid, params.rate_hz)
+        try:
+            link.set_airspeed(spec.speed_mps)
+            link.set_altitude(spec.altitude_m)
+            speed_set = True
+        except CommandRejected:
+            speed_set = False  # an autopilot that takes these only when armed: set them after
         # Presence (the liveliness token) appears only now: a present agent has its vehicle.
         with SwarmBus(bus_config, own_id=args.id) as bus:
             if args.wait_for_swarm is not None:
@@ -96,9 +107,10 @@ def run(args: argparse.Namespace) -> int:
                 if not bus.wait_until(lambda b: everyone <= b.alive_ids(), args.wait_for_swarm, 0.002):
                     missing = sorted(everyone - bus.alive_ids())
                     raise MissionError(f"aircraft {missing} did not join the swarm within {args.wait_for_swarm:g} s")
-            link.prepare_guided(spec.speed_mps, spec.altitude_m)
-            for msgid in (GLOBAL_POSITION_INT, ATTITUDE):
-                link.set_message_interval(msgid, params.rate_hz)
+            link.arm()
+            if not speed_set:
+                link.set_airspeed(spec.speed_mps)
+                link.set_altitude(spec.altitude_m)
             log.event(0.0, f"vehicle {info.system_id} at {info.address}: GUIDED, armed, {spec.speed_mps:g} m/s, "
                       f"{spec.altitude_m:g} m")
             print(f"mission start: aircraft {args.id} ({spec.role}) flying {url}, on swarm {args.swarm!r}; "

@@ -1,0 +1,119 @@
+"""Swarm benchmark: end-to-end latency, CPU per agent, largest swarm at 20 Hz with >= 99% deadlines.
+
+For N in a bounded list, flies a generated N-aircraft scenario (realistic units, one leader,
+`nearest-connected`, mock vehicles, real zenoh router, real processes) at time scale 1 for a few
+seconds, then reads the flight logs:
+
+- latency: wall time from aircraft j's telemetry sample (stamp t, taken in by agent j) to the
+  setpoint of its in-neighbour i that used j's state with stamp t (monotonic clock, shared by
+  all processes on one Linux machine); p50 / p99 over every (i, tick);
+- deadlines met: ticks whose setpoint left before the next telemetry sample arrived;
+- CPU per agent and per vehicle: utime + stime from /proc over the flight, as % of one core.
+
+Usage: python bench/bench_swarm.py [--sizes 5 10 20 30 40 50] [--seconds 20] [--repeat 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mission.agent.flightlog import read_flight_log
+from mission.plan import build_plan
+from mission.scenario import load_scenario
+from mission.swarm.run import Swarm, SwarmOptions
+
+CLK = os.sysconf("SC_CLK_TCK")
+
+
+def scenario_text(n: int, seed: int = 1) -> str:
+    rng = np.random.default_rng(seed)
+    lines = ['schema = 1', f'name = "bench{n}"', '[world]', 'target = [0.0, 0.0]',
+             'origin = { lat = 47.397742, lon = 8.545594, alt = 488.0 }',
+             '[guidance]', 'graph = "nearest-connected"', 'rate_hz = 20.0', 'c1 = 0.035', 'c2 = 0.07',
+             '[defaults]', 'bank_limits_deg = [35.0, 25.0]']
+    for k in range(n):
+        r, th = rng.uniform(200, 600), rng.uniform(0, 2 * math.pi)
+        lines += ['[[vehicle]]', f'id = {k + 1}', f'role = "{"leader" if k == 0 else "follower"}"',
+                  f'position = [{r * math.cos(th):.1f}, {r * math.sin(th):.1f}]',
+                  f'course_deg = {rng.uniform(0, 360):.1f}', f'speed = {rng.uniform(25, 35):.1f}',
+                  f'altitude = {100 + 5 * k}']
+        if k == 0:
+            lines += ['orbit_radius = 300.0', 'orbit_direction = "ccw"']
+    return "\n".join(lines) + "\n"
+
+
+def cpu_s(pid: int) -> float:
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return math.nan
+    return (int(fields[11]) + int(fields[12])) / CLK
+
+
+def fly(n: int, seconds: float, work: Path) -> dict:
+    path = work / f"bench{n}.toml"
+    path.write_text(scenario_text(n))
+    plan = build_plan(load_scenario(path))
+    log_dir = work / f"logs{n}"
+    opts = SwarmOptions(scenario_path=path, time_scale=1.0, duration_s=seconds, log_dir=log_dir)
+    with Swarm(plan, opts) as swarm:
+        swarm.run_for(2.0)  # formation done, streams at rate
+        agent0 = {i: cpu_s(c.pid) for i, c in swarm.agents.items()}
+        veh0 = {i: cpu_s(c.pid) for i, c in swarm.vehicles.items()}
+        w0 = time.monotonic()
+        swarm.run_for(seconds)
+        wall = time.monotonic() - w0
+        agent_cpu = [(cpu_s(c.pid) - agent0[i]) / wall for i, c in swarm.agents.items()]
+        veh_cpu = [(cpu_s(c.pid) - veh0[i]) / wall for i, c in swarm.vehicles.items()]
+    logs = {i: read_flight_log(log_dir / f"aircraft-{i}.jsonl")[1] for i in swarm.ids}
+    taken_in = {i: {r["t"]: r["wall"] for r in ticks} for i, ticks in logs.items()}
+    lat, ticks_n, late = [], 0, 0
+    for i, ticks in logs.items():
+        for r in ticks:
+            ticks_n += 1
+            late += bool(r["late"])
+            j, t = r["out"], r["nbr_t"]
+            if j is not None and t is not None and t in taken_in.get(j, {}):
+                lat.append(r["sent"] - taken_in[j][t])
+    lat_ms = np.array(lat) * 1e3
+    return {
+        "n": n, "ticks": ticks_n, "deadlines_met": 1.0 - late / max(1, ticks_n),
+        "latency_p50_ms": float(np.percentile(lat_ms, 50)) if lat else math.nan,
+        "latency_p99_ms": float(np.percentile(lat_ms, 99)) if lat else math.nan,
+        "cpu_agent_pct": 100 * statistics.median(agent_cpu), "cpu_vehicle_pct": 100 * statistics.median(veh_cpu),
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20, 30, 40, 50])
+    ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--repeat", type=int, default=1)
+    args = ap.parse_args(argv)
+    print(f"{'N':>4} {'deadl. met':>10} {'lat p50 ms':>10} {'lat p99 ms':>10} {'CPU/agent':>9} {'CPU/veh':>8}  (cores: {os.cpu_count()})")
+    best = None
+    with tempfile.TemporaryDirectory(prefix="bench-swarm-") as tmp:
+        for n in args.sizes:
+            runs = [fly(n, args.seconds, Path(tmp)) for _ in range(max(1, args.repeat))]
+            med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "n"}
+            print(f"{n:>4} {100 * med['deadlines_met']:9.2f}% {med['latency_p50_ms']:10.2f} {med['latency_p99_ms']:10.2f} "
+                  f"{med['cpu_agent_pct']:8.1f}% {med['cpu_vehicle_pct']:7.1f}%", flush=True)
+            if med["deadlines_met"] >= 0.99:
+                best = n
+            else:
+                break  # bounded: larger swarms only do worse
+    print(f"largest swarm with >= 99% of 20 Hz deadlines met: {best}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

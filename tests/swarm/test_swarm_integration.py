@@ -1,0 +1,122 @@
+"""Full stack: router, mock vehicles and agents as real processes on 127.0.0.1, real zenoh.
+
+Readiness comes from the processes' own announcements and liveliness, never from a sleep.
+Time scale 5 keeps each run to tens of seconds; the paper's toy cases need a fast roll (1000 deg/s).
+"""
+
+import os
+import signal
+import time
+from pathlib import Path
+
+import msgspec
+import pytest
+import zenoh
+
+from mission.agent.flightlog import read_flight_log
+from mission.plan import build_plan
+from mission.scenario import load_scenario
+from mission.sim.run import simulate
+from mission.swarm.run import Swarm, SwarmOptions
+from mission.swarm.summary import load_tracks, swarm_summary
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+CONFIG = Path(__file__).resolve().parents[2] / "config"
+K = 5.0
+RADIUS_TOL = 0.01  # relative: the 1% band of SPEC §5
+RATE_TOL = 0.01
+
+
+def _fly(name, tmp_path, duration, during=None):
+    path = CONFIG / name
+    plan = build_plan(load_scenario(path))
+    opts = SwarmOptions(scenario_path=path, time_scale=K, duration_s=duration, log_dir=tmp_path, roll_rate_dps=1000)
+    with Swarm(plan, opts) as swarm:
+        pids = swarm.pids()
+        if during is not None:
+            during(swarm)
+        flown = swarm.run_for(duration, ignore=getattr(swarm, "ignored", set()))
+    for pid in pids:  # nothing left behind
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    summary, _ = swarm_summary(plan, load_tracks(tmp_path, swarm.ids), "swarm-mock", flown)
+    return plan, summary
+
+
+def _by_id(summary):
+    return {v["id"]: v for v in summary["vehicles"]}
+
+
+def _inject_garbage(swarm):
+    """Garbage, wrong-version, non-finite and spoofed states on the swarm's keys."""
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"client"')
+    conf.insert_json5("connect/endpoints", f'["{swarm.bus_endpoint}"]')
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    while swarm.flown_s() < 5.0:  # after formation: the flood must not change the flight either
+        time.sleep(0.02)
+    prefix = f"circumnav/{swarm.swarm_name}"
+    spoof = msgspec.msgpack.encode([1, 1, "leader", 0.0, 500.0, 500.0, 47.4, 8.5, 500.0, 0.0, 28.0, 0.0, None, 0, 1, 10**9])
+    with zenoh.open(conf) as session:
+        for k in range(200):
+            session.put(f"{prefix}/2/state", os.urandom(k % 300 + 1))
+            session.put(f"{prefix}/3/state", msgspec.msgpack.encode([2, 3, "follower"]))
+            session.put(f"{prefix}/4/state", spoof)  # id 1's state under 4's key
+            session.put(f"{prefix}/1/state", spoof.replace(b"\xcb", b"\xcb", 1)[:-9] + msgspec.msgpack.encode(float("nan")))
+            session.put(f"{prefix}/007/state", spoof)
+
+
+def test_case1_through_the_full_stack_agrees_with_the_batch_simulator(tmp_path):
+    # Arrange / Act: garbage and spoofed messages are thrown at the bus while the swarm flies.
+    plan, summary = _fly("case1.toml", tmp_path, 100.0, during=_inject_garbage)
+    batch, _ = simulate(plan, 100.0, 0.01)
+    # Assert: the same graph, the same radii and rates, all converged.
+    assert summary["converged"], summary
+    swarm_v, batch_v = _by_id(summary), _by_id(batch)
+    for vid, b in batch_v.items():
+        s = swarm_v[vid]
+        assert (s["out_neighbour"], s["root_leader"]) == (b["out_neighbour"], b["root_leader"])
+        assert abs(s["radius_final"] - b["radius_final"]) <= RADIUS_TOL * b["radius_expected"]
+        assert abs(s["turn_rate_final"] - b["turn_rate_final"]) <= RATE_TOL * abs(b["turn_rate_expected"])
+        assert s["deadlines_met"] >= 0.95
+    # Nothing the garbage carried reached a decision: no re-selection was ever logged.
+    for vid in swarm_v:
+        _, _, events = read_flight_log(tmp_path / f"aircraft-{vid}.jsonl")
+        assert not [e for e in events if e["event"].startswith("dropped") and e["t"] < 95.0]
+        stopped = [e for e in events if e["event"] == "stopped"][0]
+        assert stopped["bus_dropped"].get("spoofed", 0) > 0 and stopped["bus_dropped"].get("malformed", 0) > 0
+
+
+def test_case2_converges_with_two_leaders(tmp_path):
+    plan, summary = _fly("case2.toml", tmp_path, 150.0)
+    batch, _ = simulate(plan, 150.0, 0.01)
+    assert batch["converged"]
+    assert summary["converged"], summary
+    for v in summary["vehicles"]:
+        assert (v["out_neighbour"], v["root_leader"]) == (plan.vehicle(v["id"]).out_neighbour, plan.vehicle(v["id"]).root_leader)
+
+
+def test_unstable_gains_report_not_converged(tmp_path):
+    _, summary = _fly("case1_unstable.toml", tmp_path, 60.0)
+    assert summary["converged"] is False
+    assert not all(v["converged"] for v in summary["vehicles"] if v["role"] == "follower")
+
+
+def test_killing_an_agent_makes_its_in_neighbours_reselect(tmp_path):
+    # Case 1: 2 follows 4. Kill agent 4 early; 2 must drop it within a couple of seconds and re-join.
+    def kill_four(swarm):
+        while swarm.flown_s() < 10.0:
+            time.sleep(0.02)
+        os.kill(swarm.agents[4].pid, signal.SIGKILL)
+        swarm.agents[4].proc.wait(5)
+        swarm.ignored = {4}
+
+    _, summary = _fly("case1.toml", tmp_path, 90.0, during=kill_four)
+    _, ticks, events = read_flight_log(tmp_path / "aircraft-2.jsonl")
+    dropped = [e for e in events if e["event"].startswith("dropped out-neighbour 4")]
+    # Liveliness loss or the 1.5 s stale timeout, whichever the agent notices first.
+    assert dropped and ("left the bus" in dropped[0]["event"] or "stale" in dropped[0]["event"])
+    chosen = [e for e in events if e["event"].startswith("out-neighbour") and e["t"] > dropped[0]["t"]]
+    assert chosen and chosen[0]["t"] - dropped[0]["t"] <= 2.0
+    two = _by_id(summary)[2]
+    assert two["out_neighbour"] != 4 and two["root_leader"] == 1 and two["converged"], two
