@@ -750,6 +750,30 @@ class VehicleEndpoint:
         self.backend.command_turn_rate(-u)  # MAVLink yaw rate is + clockwise
 
 
+def serve_many(endpoints: list[VehicleEndpoint], stop: threading.Event, max_wait_s: float = MAX_SELECT_S) -> None:
+    """Serve several endpoints from one thread (one core): one ``select`` over all their sockets."""
+    for endpoint in endpoints:
+        endpoint.clock.restart()
+    by_socket = {}
+    try:
+        while not stop.is_set():
+            for endpoint in endpoints:
+                endpoint.advance()
+            wait = max_wait_s
+            for endpoint in endpoints:
+                wait = min(wait, max(0.0, endpoint.clock.wall_delay_s(endpoint._next_deadline_s())))
+            by_socket = {s: e for e in endpoints for link in e._links for s in link.channel.sockets()}
+            try:
+                ready, _, _ = select.select(list(by_socket), [], [], wait)
+            except (OSError, ValueError):
+                return
+            for sock in ready:
+                by_socket[sock]._read([sock])
+    finally:
+        for endpoint in endpoints:
+            endpoint.close()
+
+
 def _roll_from_quaternion(q) -> float | None:
     """Roll (rad) of a unit quaternion ``(w, x, y, z)``; None if q is not one."""
     w, x, y, z = q
