@@ -111,7 +111,7 @@ def test_killing_an_agent_makes_its_in_neighbours_reselect(tmp_path):
         swarm.agents[4].proc.wait(5)
         swarm.ignored = {4}
 
-    _, summary = _fly("case1.toml", tmp_path, 90.0, during=kill_four)
+    _, summary = _fly("case1.toml", tmp_path, 110.0, during=kill_four)
     _, ticks, events = read_flight_log(tmp_path / "aircraft-2.jsonl")
     dropped = [e for e in events if e["event"].startswith("dropped out-neighbour 4")]
     # Liveliness loss or the 1.5 s stale timeout, whichever the agent notices first.
