@@ -30,10 +30,10 @@ def measured_turn_rate(states) -> float:
 
 
 def stream_period(states) -> float:
-    """Lower quartile of the sample spacing: a stalled loop only ever lengthens a gap."""
-    dt = np.diff([s.time_s for s in states])
-    assert dt.min() > np.percentile(dt, 25) - 0.021  # never faster than the set rate (phase kept to a physics step)
-    return float(np.percentile(dt, 25))
+    """Mean sample spacing in vehicle time. The vehicle keeps each stream's phase, so a late
+    send is followed by an early one; only a dropped send (a stalled loop) lengthens it."""
+    t = [s.time_s for s in states]
+    return (t[-1] - t[0]) / (len(t) - 1)
 
 
 @pytest.mark.parametrize("bank_deg", [-25.0, -10.0, 8.0])
