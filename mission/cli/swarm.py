@@ -12,7 +12,7 @@ from pathlib import Path
 
 from mission.errors import MissionError
 
-DEFAULT_TIME_SCALE = 5.0  # the built-in scenario's 600 s then take about two minutes
+DEFAULT_TIME_SCALE = 1.0  # SPEC §9: real time unless asked; the README runs the built-in one at 10x
 
 
 def builtin_scenario_path() -> Path:
