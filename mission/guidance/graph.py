@@ -14,8 +14,7 @@ def sensing_matrix(positions, sensing_range, explicit=None):
 
     ``explicit`` is a sequence of per-vehicle index lists or None (None entries use the range).
     """
-    positions = np.asarray(positions, dtype=float)
-    dist = np.linalg.norm(positions[:, None, :] - positions[None, :, :], axis=-1)
+    dist = _distances(positions)
     sense = dist <= sensing_range
     if explicit is not None:
         for i, listed in enumerate(explicit):
@@ -27,8 +26,10 @@ def sensing_matrix(positions, sensing_range, explicit=None):
 
 
 def _distances(positions):
+    """(N, N) pairwise distances; hypot, so no underflow (the agents use hypot too)."""
     positions = np.asarray(positions, dtype=float)
-    return np.linalg.norm(positions[:, None, :] - positions[None, :, :], axis=-1)
+    d = positions[:, None, :] - positions[None, :, :]
+    return np.hypot(d[..., 0], d[..., 1])
 
 
 def nearest_graph(positions, is_leader, can_sense, fixed=None):

@@ -34,6 +34,8 @@ class Track:
     late: int
     skipped: int
     ticks: int
+    outs: list | None = None  # per tick: out-neighbour id or None
+    roots: list | None = None  # per tick: root leader id or None
 
 
 def load_tracks(log_dir: Path, ids) -> dict[int, Track]:
@@ -48,8 +50,24 @@ def load_tracks(log_dir: Path, ids) -> dict[int, Track]:
         tracks[i] = Track(i, col("t"), col("wall"), col("x"), col("y"), col("u"), col("sat"),
                           last.get("out"), last.get("root"), events,
                           int(sum(bool(r.get("late")) for r in ticks)), int(sum(r.get("skipped", 0) for r in ticks)),
-                          len(ticks))
+                          len(ticks), [r.get("out") for r in ticks], [r.get("root") for r in ticks])
     return tracks
+
+
+def truncated(tr: Track, duration_s: float) -> Track:
+    """The part of a track inside the flown duration. Agents are stopped one after another, so
+    the last ticks of a log can see its neighbours vanish: they are shutdown, not flight."""
+    if tr.t.size == 0:
+        return tr
+    keep = tr.t <= tr.t[0] + duration_s + 1e-6
+    n = int(np.count_nonzero(keep))
+    if n == 0 or n == tr.t.size:
+        return tr
+    outs = tr.outs[:n] if tr.outs is not None else None
+    roots = tr.roots[:n] if tr.roots is not None else None
+    return dataclasses.replace(
+        tr, t=tr.t[:n], wall=tr.wall[:n], x=tr.x[:n], y=tr.y[:n], u=tr.u[:n], sat=tr.sat[:n],
+        out=outs[-1] if outs else tr.out, root=roots[-1] if roots else tr.root, outs=outs, roots=roots)
 
 
 def _smooth(values: np.ndarray, window: int) -> np.ndarray:
@@ -71,6 +89,8 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
     for vp in plan.vehicles:
         spec = plan.scenario.vehicle(vp.id)
         tr = tracks.get(vp.id)
+        if tr is not None:
+            tr = truncated(tr, duration_s)
         if tr is None or tr.t.size == 0:
             flown.append(vp)
             rows.append({**vehicle_summary(vp, None, None, False, None, None), "note": "no flight log"})

@@ -27,10 +27,11 @@ RADIUS_TOL = 0.01  # relative: the 1% band of SPEC §5
 RATE_TOL = 0.01
 
 
-def _fly(name, tmp_path, duration, during=None):
+def _fly(name, tmp_path, duration, during=None, time_scale=K):
     path = CONFIG / name
     plan = build_plan(load_scenario(path))
-    opts = SwarmOptions(scenario_path=path, time_scale=K, duration_s=duration, log_dir=tmp_path, roll_rate_dps=1000)
+    opts = SwarmOptions(scenario_path=path, time_scale=time_scale, duration_s=duration, log_dir=tmp_path,
+                        roll_rate_dps=1000)
     with Swarm(plan, opts) as swarm:
         pids = swarm.pids()
         if during is not None:
@@ -88,7 +89,10 @@ def test_case1_through_the_full_stack_agrees_with_the_batch_simulator(tmp_path):
 
 
 def test_case2_converges_with_two_leaders(tmp_path):
-    plan, summary = _fly("case2.toml", tmp_path, 150.0)
+    # Six aircraft at 1.4-1.8 rad/s: at 5x a 2-core CI machine starves a vehicle process for a
+    # few ticks now and then (0.2 s without setpoints is a 1% radius dip at these rates), so
+    # this one flies at 3x.
+    plan, summary = _fly("case2.toml", tmp_path, 150.0, time_scale=3.0)
     batch, _ = simulate(plan, 150.0, 0.01)
     assert batch["converged"]
     assert summary["converged"], summary
