@@ -30,7 +30,20 @@ class SwarmOptions:
     roll_rate_dps: float | None = None
     status: bool = False  # live table on stderr
     formation_timeout_s: float | None = None
+    stale_timeout_s: float | None = None  # None: see stale_timeout()
     extra_agent_args: dict[int, list[str]] = field(default_factory=dict)
+
+
+def stale_timeout(opts: SwarmOptions) -> float:
+    """The agents' stale-neighbour timeout (vehicle seconds) for a swarm on this machine.
+
+    1.5 s as SPEC §7 says — but at time scale K a host stall of h wall seconds (a starved
+    process on a 2-core machine) looks like K*h vehicle seconds of silence, so the harness
+    tolerates a 0.25 s stall: max(1.5, 0.25*K). Real aircraft fly at K = 1, i.e. 1.5 s.
+    """
+    if opts.stale_timeout_s is not None:
+        return opts.stale_timeout_s
+    return max(1.5, 0.25 * opts.time_scale)
 
 
 class Swarm:
@@ -83,7 +96,7 @@ class Swarm:
         for i in self.ids:
             args = ["--scenario", str(o.scenario_path), "--id", str(i), "--vehicle", self.vehicle_urls[i],
                     "--bus", self.bus_endpoint, "--swarm", self.swarm_name, "--log-dir", str(o.log_dir),
-                    "--formation-timeout", f"{formation:g}",
+                    "--formation-timeout", f"{formation:g}", "--stale-timeout", f"{stale_timeout(o):g}",
                     "--wait-for-swarm", f"{STARTUP_TIMEOUT_S:g}", *o.extra_agent_args.get(i, [])]
             self.agents[i] = spawn(f"agent-{i}", "mission.cli.start", args, o.log_dir)
         self.wait_present(set(self.ids), STARTUP_TIMEOUT_S)

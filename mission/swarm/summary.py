@@ -16,6 +16,8 @@ import numpy as np
 from mission.agent.flightlog import log_paths, read_flight_log
 from mission.sim.summary import convergence_from_trace, vehicle_summary
 
+RATE_WINDOW_S = 5.0
+
 
 @dataclasses.dataclass
 class Track:
@@ -71,14 +73,14 @@ def truncated(tr: Track, duration_s: float) -> Track:
 
 
 def _smooth(values: np.ndarray, window: int) -> np.ndarray:
-    if window <= 1 or values.size < window:
+    """Trailing moving average (partial windows at the start), so the last samples — the ones
+    convergence is judged on — are averaged over a full window too."""
+    if window <= 1 or values.size == 0:
         return values
-    kernel = np.ones(window) / window
-    out = np.convolve(values, kernel, mode="same")
-    half = window // 2
-    out[:half] = values[:half]
-    out[-half:] = values[-half:]
-    return out
+    c = np.cumsum(np.insert(values.astype(float), 0, 0.0))
+    k = np.arange(1, values.size + 1)
+    lo = np.maximum(0, k - window)
+    return (c[k] - c[lo]) / (k - lo)
 
 
 def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: float) -> tuple[dict, object]:
@@ -105,13 +107,16 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
                                  omega_root=omega, radius_expected=r_exp)
         flown.append(fv)
         radius = np.hypot(tr.x - tx, tr.y - ty)
-        # Judged on 1 s moving averages: a 20 Hz loop makes the measured rate ripple tick to tick
-        # by a few % on the paper's 1.4 rad/s orbits; the batch simulator has no such ripple.
-        window = max(1, int(round(1.0 / max(1e-3, float(np.median(np.diff(tr.t))) if tr.t.size > 1 else 1.0))))
+        # Judged on moving averages over RATE_WINDOW_S of vehicle time: a 20 Hz loop makes the
+        # measured rate ripple tick to tick (course from GLOBAL_POSITION_INT's cm/s velocities),
+        # and a JSBSim aircraft's own inner loops wobble its turn rate by ~1-2% with a ~6 s
+        # period while its radius holds within 0.1%. The batch simulator has neither.
+        step = float(np.median(np.diff(tr.t))) if tr.t.size > 1 else 1.0
+        window = max(1, int(round(RATE_WINDOW_S / max(1e-3, step))))
         conv, t_conv = convergence_from_trace(tr.t - tr.t[0], _smooth(radius, window), _smooth(tr.u, window),
                                               r_exp, omega)
         dt = np.diff(tr.t, append=tr.t[-1])
-        tail = slice(max(0, tr.t.size - 20), None)  # the last second at 20 Hz
+        tail = tr.t >= tr.t[-1] - RATE_WINDOW_S  # final values: the same window as the judgement
         row = vehicle_summary(fv, float(np.mean(radius[tail])), float(np.mean(tr.u[tail])), conv, t_conv,
                               float(np.sum(dt * (tr.sat > 0))))
         row["deadlines_met"] = round(1.0 - tr.late / max(1, tr.ticks), 4)
