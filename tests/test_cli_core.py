@@ -112,3 +112,12 @@ def test_bad_scenario_is_one_line_no_traceback(tmp_path):
     r = mission("sim", str(bad))
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr and str(bad) in r.stderr
+
+
+def test_unwritable_outputs_fail_before_any_work(tmp_path):
+    r = mission("sim", str(CONFIG / "case1.toml"), "--json", str(tmp_path / "missing" / "s.json"))
+    assert r.returncode == 2 and "does not exist" in r.stderr and "Traceback" not in r.stderr
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    r = mission("sim", str(CONFIG / "case1.toml"), "--plot", str(blocker / "figs"))
+    assert r.returncode == 2 and "cannot create directory" in r.stderr and "Traceback" not in r.stderr

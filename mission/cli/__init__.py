@@ -34,6 +34,10 @@ def main(argv: list[str] | None = None) -> int:
     except MissionError as exc:
         print(f"mission {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # files and sockets at the edges: still one line, not a traceback
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"mission {args.command}: error:{where} {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"mission {args.command}: interrupted", file=sys.stderr)
         return 130

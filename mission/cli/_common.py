@@ -1,7 +1,34 @@
 """Small helpers shared by sub-commands: JSON output, progress on a terminal."""
 
 import json
+import os
 import sys
+from pathlib import Path
+
+from mission.errors import MissionError
+
+
+def check_output_file(target: str | None) -> None:
+    """Refuse an unwritable --json PATH before any work is done ('-' is stdout)."""
+    if not target or target == "-":
+        return
+    parent = Path(target).resolve().parent
+    if not parent.is_dir():
+        raise MissionError(f"--json {target}: directory {parent} does not exist")
+    if Path(target).is_dir() or not os.access(parent, os.W_OK):
+        raise MissionError(f"--json {target}: cannot write there")
+
+
+def prepare_output_dir(target: str | None) -> None:
+    """Create --plot/--log-dir DIR up front, so a bad path fails before a long run, not after."""
+    if not target:
+        return
+    try:
+        Path(target).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise MissionError(f"cannot create directory {target}: {exc.strerror}") from None
+    if not os.access(target, os.W_OK):
+        raise MissionError(f"cannot write into directory {target}")
 
 
 def write_json(obj, target: str) -> None:

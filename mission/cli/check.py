@@ -1,7 +1,7 @@
 """`mission check`: pre-flight findings, one line each; exit 1 if any fails."""
 
 from mission.check import run_checks
-from mission.cli._common import write_json
+from mission.cli._common import check_output_file, write_json
 from mission.plan import build_plan
 from mission.scenario import load_scenario
 
@@ -23,6 +23,7 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     scenario = load_scenario(args.scenario)
+    check_output_file(args.json)
     plan = build_plan(scenario)
     findings = run_checks(plan)
     failed = any(f.status == "fail" for f in findings)

@@ -2,7 +2,7 @@
 
 import sys
 
-from mission.cli._common import Progress, write_json
+from mission.cli._common import Progress, check_output_file, prepare_output_dir, write_json
 from mission.errors import MissionError
 from mission.plan import build_plan, require_flyable
 from mission.scenario import load_scenario
@@ -33,6 +33,8 @@ def run(args) -> int:
     dt = args.dt if args.dt is not None else scenario.sim.dt_s
     if not (duration > 0 and 0 < dt <= duration):
         raise MissionError("need --duration > 0 and 0 < --dt <= duration")
+    check_output_file(args.json)
+    prepare_output_dir(args.plot)
     plan = build_plan(scenario)
     require_flyable(plan)
     if plan.gains_source == "certified":

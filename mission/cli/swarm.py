@@ -44,7 +44,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from mission.cli._common import write_json
+    from mission.cli._common import check_output_file, prepare_output_dir, write_json
     from mission.plan import build_plan, require_flyable
     from mission.scenario import load_scenario
     from mission.swarm.run import Swarm, SwarmOptions, status_table
@@ -62,6 +62,9 @@ def run(args: argparse.Namespace) -> int:
     if plan.gains_source == "certified":
         print(f"mission swarm: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
               file=sys.stderr)
+    check_output_file(args.json)
+    prepare_output_dir(args.plot)
+    prepare_output_dir(args.log_dir)
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=f"circumnav-{scenario.name}-"))
     opts = SwarmOptions(scenario_path=Path(path), backend=args.backend, time_scale=args.time_scale,
                         duration_s=duration, log_dir=log_dir, roll_rate_dps=args.roll_rate)

@@ -47,6 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="steady wind the air mass moves with, m/s north and east")
     parser.add_argument("--initial-mode", default="FBWA", help="mode at start (default FBWA: wings level)")
     parser.add_argument("--loiter-radius", type=float, default=60.0, metavar="M", help="WP_LOITER_RAD (default 60 m)")
+    parser.add_argument("--hold-until-armed", action="store_true",
+                        help="simulated clock and physics stand still at the scenario state until the first ARM "
+                        "(like SITL on the ground; heartbeats, commands and telemetry carry on)")
 
 
 def build_endpoint(args: argparse.Namespace):
@@ -89,6 +92,7 @@ def build_endpoint(args: argparse.Namespace):
             signing_key=key,
             initial_mode=args.initial_mode.upper(),
             loiter_radius_m=args.loiter_radius,
+            hold_until_armed=args.hold_until_armed,
         ), scenario
     except ValueError as exc:
         raise MissionError(str(exc)) from None
@@ -100,9 +104,10 @@ def run(args: argparse.Namespace) -> int:
     previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         signed = ", signed" if endpoint.signing_key else ""
+        held = ", held until armed" if endpoint.held else ""
         print(
             f"mission vehicle: system {args.id} ({args.backend}, {scenario.name}) on {', '.join(endpoint.addresses)}"
-            f", time scale {args.time_scale:g}{signed}",
+            f", time scale {args.time_scale:g}{signed}{held}",
             flush=True,
         )
         endpoint.run(stop)
