@@ -8,6 +8,11 @@ simple navigation of its non-GUIDED modes. Physics only through ``PhysicsBackend
 Clocks: physics, streams, stamps and the setpoint timeout run on the scaled clock of SPEC §9;
 heartbeats go out once per simulated second but at least once per wall second, so link-loss
 detection (wall clock) never depends on the time scale.
+
+``hold_until_armed``: like a SITL aircraft on the ground, the simulated clock and the physics
+stand still (at t = 0, the initial state) until the first ARM; heartbeats, commands, parameters
+and the telemetry streams (at their rates in wall seconds, all stamped t = 0) carry on, so a
+ground station or an agent sees the aircraft waiting where its scenario puts it.
 """
 
 import math
@@ -91,6 +96,7 @@ class _Link:
     next_due_s: dict[int, float] = field(default_factory=dict)
     next_heartbeat_s: float = 0.0
     last_heartbeat_wall: float = -math.inf
+    held_due_wall: dict[int, float] = field(default_factory=dict)  # msgid -> wall time (while held)
 
 
 class VehicleEndpoint:
@@ -113,6 +119,7 @@ class VehicleEndpoint:
         initial_mode: str = "FBWA",
         loiter_radius_m: float = 60.0,
         airspeed_range_mps: tuple[float, float] | None = None,
+        hold_until_armed: bool = False,
     ):
         if not 1 <= system_id <= 250:
             raise ValueError(f"system_id must be in 1..250, got {system_id}")
@@ -121,7 +128,7 @@ class VehicleEndpoint:
         self.system_id = system_id
         self.backend = backend
         self.home = tuple(float(v) for v in home)
-        self.clock = ScaledClock(time_scale)
+        self.clock = ScaledClock(time_scale, paused=hold_until_armed)
         self.dt_s = 1.0 / physics_hz
         self.signing_key = signing_key
         self.counters: dict[str, int] = {
@@ -186,6 +193,11 @@ class VehicleEndpoint:
     @property
     def armed(self) -> bool:
         return self._armed
+
+    @property
+    def held(self) -> bool:
+        """True while ``hold_until_armed`` keeps the simulated clock at its start."""
+        return self.clock.paused
 
     def stats(self) -> dict:
         """Endpoint counters plus each link's (``link0_bad_crc`` ...)."""
@@ -268,6 +280,7 @@ class VehicleEndpoint:
     # --- sending --------------------------------------------------------------------------
     def _send_due(self) -> None:
         now_wall = time.monotonic()
+        held = self.clock.paused
         for link in self._links:
             if not link.channel.has_peers():
                 continue
@@ -275,6 +288,12 @@ class VehicleEndpoint:
                 self._send_heartbeat(link, now_wall)
             for msgid, interval in link.intervals_s.items():
                 if interval <= 0:
+                    continue
+                if held:  # simulated time stands still: keep streaming the initial state on the wall clock
+                    due = link.held_due_wall.get(msgid, now_wall)
+                    if now_wall >= due:
+                        link.channel.send(self._telemetry(msgid))
+                        link.held_due_wall[msgid] = max(due + interval, now_wall)
                     continue
                 due = link.next_due_s.get(msgid, self._sim_s)
                 if self._sim_s >= due:
@@ -538,6 +557,8 @@ class VehicleEndpoint:
             if not self._armed:
                 self._armed = True
                 self.statustext(M.MAV_SEVERITY_INFO, "Throttle armed")
+                if self.clock.paused:
+                    self._release_hold()
             return M.MAV_RESULT_ACCEPTED
         if p1 == 0.0:
             if not self._armed:
@@ -706,6 +727,14 @@ class VehicleEndpoint:
             for link in self._links:
                 if link.channel.has_peers():
                     self._send_heartbeat(link, now_wall)
+
+    def _release_hold(self) -> None:
+        """First ARM under ``hold_until_armed``: the flight (and its clock) starts now, at t = 0."""
+        self.clock.resume()
+        for link in self._links:
+            link.held_due_wall.clear()
+            link.next_due_s = {msgid: self._sim_s for msgid in link.next_due_s}
+        self.statustext(M.MAV_SEVERITY_INFO, "Armed: simulation clock running")
 
     def _check_setpoint_timeout(self) -> None:
         if not self._setpoint_active or self._mode != MODES["GUIDED"]:

@@ -84,10 +84,10 @@ class Swarm:
         wait_first_line(self.router, STARTUP_TIMEOUT_S, r"listening on")
         for i in self.ids:
             args = ["--scenario", str(o.scenario_path), "--id", str(i), "--backend", o.backend,
-                    "--mavlink", "udpin:127.0.0.1:0", "--time-scale", f"{o.time_scale:g}"]
+                    "--mavlink", "udpin:127.0.0.1:0", "--time-scale", f"{o.time_scale:g}", "--hold-until-armed"]
             if o.roll_rate_dps is not None and o.backend == "mock":
                 args += ["--roll-rate", f"{o.roll_rate_dps:g}"]
-            self.vehicles[i] = spawn(f"vehicle-{i}", "mission.swarm.vehicle", args, o.log_dir)
+            self.vehicles[i] = spawn(f"vehicle-{i}", "mission.cli.vehicle", args, o.log_dir)
         self.observer = SwarmBus(BusConfig(swarm=self.swarm_name, connect=(self.bus_endpoint,))).open()
         for i, child in self.vehicles.items():
             m = wait_first_line(child, STARTUP_TIMEOUT_S, r"udpin:([\d.]+):(\d+)")
