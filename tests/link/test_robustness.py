@@ -11,7 +11,7 @@ from mission.link import DuplicateSystemId
 from vehicles.mavlink_io import new_codec, signing_key
 from vehicles.mavlink_profile import mavlink as M
 
-from .conftest import SPEED, port_of
+from .conftest import BACKENDS, bank_limits_rad, port_of
 
 KEY = signing_key("circumnav test key")
 
@@ -41,6 +41,7 @@ def wait_for(predicate, timeout_s=3.0):
         time.sleep(0.01)
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_garbage_and_bad_crc_are_counted_and_the_vehicle_keeps_serving(vehicle, link, raw):
     send, codec = raw
     send(b"\x00hello, not mavlink" * 5)
@@ -56,6 +57,7 @@ def test_garbage_and_bad_crc_are_counted_and_the_vehicle_keeps_serving(vehicle, 
     assert stats is not None
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_commands_for_another_system_are_ignored_and_counted(vehicle, link, raw):
     send, codec = raw
     send(pack(codec, M.MAVLink_command_long_message(99, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)))
@@ -64,6 +66,7 @@ def test_commands_for_another_system_are_ignored_and_counted(vehicle, link, raw)
     assert not vehicle.armed
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_second_autopilot_with_our_id_is_refused_by_the_vehicle(vehicle, link, raw):
     send, _ = raw
     impostor = new_codec(7, 1)
@@ -74,6 +77,7 @@ def test_second_autopilot_with_our_id_is_refused_by_the_vehicle(vehicle, link, r
     assert not vehicle.armed
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_two_vehicles_with_one_id_make_the_link_refuse(vehicle_factory, link_factory):
     link = link_factory("udpin:127.0.0.1:0").open()
     port = link.local_address[1]
@@ -83,7 +87,8 @@ def test_two_vehicles_with_one_id_make_the_link_refuse(vehicle_factory, link_fac
         link.connect(timeout_s=5.0)
 
 
-def test_signed_vehicle_ignores_unsigned_setpoints_and_obeys_signed_ones(vehicle_factory, link_factory):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_signed_vehicle_ignores_unsigned_setpoints_and_obeys_signed_ones(vehicle_factory, link_factory, speed):
     vehicle = vehicle_factory(signing_key=KEY)
     url = f"udpout:127.0.0.1:{port_of(vehicle)}"
     unsigned = link_factory(url)
@@ -92,7 +97,7 @@ def test_signed_vehicle_ignores_unsigned_setpoints_and_obeys_signed_ones(vehicle
         unsigned.set_mode("GUIDED", timeout_s=1.0)
     signed = link_factory(url, signing_key=KEY, source_component=191)
     signed.connect(5.0)
-    signed.prepare_guided(SPEED, 100.0)
+    signed.prepare_guided(speed, 100.0)
     for _ in range(5):
         unsigned.send_bank(math.radians(-30))
     wait_for(lambda: vehicle.counters["unsigned_setpoints"] >= 5)
@@ -101,6 +106,7 @@ def test_signed_vehicle_ignores_unsigned_setpoints_and_obeys_signed_ones(vehicle
     wait_for(lambda: vehicle.counters["setpoints_applied"] == 1)
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_wrong_key_is_rejected_like_no_key(vehicle_factory, link_factory):
     vehicle = vehicle_factory(signing_key=KEY)
     wrong = link_factory(f"udpout:127.0.0.1:{port_of(vehicle)}", signing_key=signing_key("another key"))
@@ -109,18 +115,18 @@ def test_wrong_key_is_rejected_like_no_key(vehicle_factory, link_factory):
     assert vehicle.stats()["link0_bad_signature"] > 0  # and our heartbeats fail its check
 
 
-def test_two_links_at_once_agent_and_ground_station(vehicle_factory, link_factory):
+def test_two_links_at_once_agent_and_ground_station(vehicle_factory, link_factory, speed):
     vehicle = vehicle_factory(urls=["udpin:127.0.0.1:0", "udpin:127.0.0.1:0"])
     agent = link_factory(f"udpout:127.0.0.1:{port_of(vehicle, 0)}")
     gcs = link_factory(f"udpout:127.0.0.1:{port_of(vehicle, 1)}", source_system=255, source_component=190)
     agent.connect(5.0)
     gcs.connect(5.0)
-    agent.prepare_guided(SPEED, 100.0)
+    agent.prepare_guided(speed, 100.0)
     assert gcs.wait_heartbeat(lambda hb: hb.custom_mode == 15).custom_mode == 15
     gcs.set_mode("LOITER")  # the operator takes over
     assert agent.wait_heartbeat(lambda hb: hb.custom_mode == 12).custom_mode == 12
     a, g = agent.wait_state(), gcs.wait_state()
-    assert math.dist(a.position_enu_m, g.position_enu_m) < SPEED * 0.5
+    assert math.dist(a.position_enu_m, g.position_enu_m) < speed * 0.5
 
 
 def test_link_loss_is_reported_after_three_seconds_without_heartbeat(vehicle, link):
@@ -135,6 +141,7 @@ def test_link_loss_is_reported_after_three_seconds_without_heartbeat(vehicle, li
     assert time.monotonic() - started >= 2.0  # 3 s after the last heartbeat, which came < 1 s before stop
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_parameters_list_read_set_and_refuse(vehicle, link):
     params = link.list_params()
     assert params["SYSID_THISMAV"] == 7
@@ -142,7 +149,7 @@ def test_parameters_list_read_set_and_refuse(vehicle, link):
     assert params["ROLL_LIM_RGT_DEG"] == pytest.approx(12.0)
     assert {"AIRSPEED_CRUISE", "WP_LOITER_RAD", "SR0_POSITION"} <= set(params)
     assert link.set_param("ROLL_LIM_RGT_DEG", 20.0) == pytest.approx(20.0)
-    assert vehicle.backend.limits.bank_right_rad == pytest.approx(math.radians(20.0))
+    assert bank_limits_rad(vehicle)[1] == pytest.approx(math.radians(20.0))
     assert link.set_param("ROLL_LIM_RGT_DEG", 95.0) == pytest.approx(20.0)  # refused, old value back
     assert link.set_param("SYSID_THISMAV", 9) == 7
     assert link.get_param("WP_LOITER_RAD") == pytest.approx(60.0)

@@ -9,7 +9,9 @@ from mission.link import EnuFrame
 from vehicles.limits import G_MPS2
 from vehicles.mavlink_profile import mavlink as M
 
-from .conftest import LEFT_DEG, ORIGIN, RIGHT_DEG, SPEED, make_initial, port_of
+from .conftest import BACKENDS, LEFT_DEG, ORIGIN, PROFILES, RIGHT_DEG, make_initial, port_of
+
+SPEED = PROFILES["mock"].speed_mps  # the mock-only tests below
 
 
 def steer(link, seconds, send):
@@ -36,57 +38,71 @@ def stream_period(states) -> float:
     return (t[-1] - t[0]) / (len(t) - 1)
 
 
+def airspeed(states) -> float:
+    """Median true airspeed (the c172x's varies by a few tenths in a turn; the mock's does not)."""
+    return float(np.median([s.airspeed_mps for s in states]))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("bank_deg", [-25.0, -10.0, 8.0])
-def test_commanded_bank_gives_g_tan_phi_over_v(guided_link, bank_deg):
+def test_commanded_bank_gives_g_tan_phi_over_v(guided_link, profile, bank_deg):
     bank = math.radians(bank_deg)
-    steer(guided_link, 1.0, lambda: guided_link.send_bank(bank))  # roll in
-    states = steer(guided_link, 3.0, lambda: guided_link.send_bank(bank))
-    expected = -G_MPS2 * math.tan(bank) / SPEED
+    steer(guided_link, profile.roll_in_s, lambda: guided_link.send_bank(bank))
+    states = steer(guided_link, profile.measure_s, lambda: guided_link.send_bank(bank))
+    expected = -G_MPS2 * math.tan(bank) / airspeed(states)
     assert measured_turn_rate(states) == pytest.approx(expected, rel=0.03)
     assert np.median([s.turn_rate_radps for s in states]) == pytest.approx(expected, rel=0.03)
-    assert states[-1].bank_rad == pytest.approx(bank, abs=1e-3)
+    assert states[-1].bank_rad == pytest.approx(bank, abs=profile.bank_tol_rad)
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("bank_deg, limit_deg", [(-70.0, -LEFT_DEG), (70.0, RIGHT_DEG)])
-def test_bank_beyond_the_physical_limit_is_clipped_on_each_side(guided_link, bank_deg, limit_deg):
-    steer(guided_link, 1.5, lambda: guided_link.send_bank(math.radians(bank_deg)))
-    states = steer(guided_link, 3.0, lambda: guided_link.send_bank(math.radians(bank_deg)))
-    expected = -G_MPS2 * math.tan(math.radians(limit_deg)) / SPEED
+def test_bank_beyond_the_physical_limit_is_clipped_on_each_side(guided_link, profile, bank_deg, limit_deg):
+    steer(guided_link, profile.roll_in_s, lambda: guided_link.send_bank(math.radians(bank_deg)))
+    states = steer(guided_link, profile.measure_s, lambda: guided_link.send_bank(math.radians(bank_deg)))
+    expected = -G_MPS2 * math.tan(math.radians(limit_deg)) / airspeed(states)
     assert measured_turn_rate(states) == pytest.approx(expected, rel=0.03)
+    # the limit is physical: no sample beyond it (the c172x may overshoot a degree while rolling in)
+    assert max(abs(s.bank_rad) for s in states) <= math.radians(abs(limit_deg)) + profile.bank_tol_rad
 
 
-def test_turn_rate_command_converts_to_bank_and_body_rate_form_matches(guided_link):
-    u = 0.2  # rad/s, left
-    steer(guided_link, 1.0, lambda: guided_link.send_turn_rate(u, SPEED))
-    via_bank = measured_turn_rate(steer(guided_link, 2.0, lambda: guided_link.send_turn_rate(u, SPEED)))
-    steer(guided_link, 1.0, lambda: guided_link.send_yaw_rate(u))
-    via_rate = measured_turn_rate(steer(guided_link, 2.0, lambda: guided_link.send_yaw_rate(u)))
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_turn_rate_command_converts_to_bank_and_body_rate_form_matches(guided_link, profile, speed):
+    u = 0.2  # rad/s, left: 22 deg of bank at the mock's 20 m/s, 34 deg at the c172x's 33 m/s
+    steer(guided_link, profile.roll_in_s, lambda: guided_link.send_turn_rate(u, speed))
+    via_bank = measured_turn_rate(steer(guided_link, profile.measure_s, lambda: guided_link.send_turn_rate(u, speed)))
+    steer(guided_link, profile.roll_in_s, lambda: guided_link.send_yaw_rate(u))
+    via_rate = measured_turn_rate(steer(guided_link, profile.measure_s, lambda: guided_link.send_yaw_rate(u)))
     assert via_bank == pytest.approx(u, rel=0.03)
     assert via_rate == pytest.approx(u, rel=0.03)
     # to the right the damaged side caps it at g*tan(12 deg)/V
-    steer(guided_link, 1.0, lambda: guided_link.send_yaw_rate(-u))
-    capped = measured_turn_rate(steer(guided_link, 2.0, lambda: guided_link.send_yaw_rate(-u)))
-    assert capped == pytest.approx(-G_MPS2 * math.tan(math.radians(RIGHT_DEG)) / SPEED, rel=0.03)
+    steer(guided_link, profile.roll_in_s, lambda: guided_link.send_yaw_rate(-u))
+    states = steer(guided_link, profile.measure_s, lambda: guided_link.send_yaw_rate(-u))
+    capped = measured_turn_rate(states)
+    assert capped == pytest.approx(-G_MPS2 * math.tan(math.radians(RIGHT_DEG)) / airspeed(states), rel=0.03)
 
 
-def test_full_attitude_form_is_accepted_too(vehicle, link_factory):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_full_attitude_form_is_accepted_too(vehicle, link_factory, profile, speed):
     link = link_factory(f"udpout:127.0.0.1:{port_of(vehicle)}", full_attitude=True)
     link.connect(5.0)
-    link.prepare_guided(SPEED, 100.0)
+    link.prepare_guided(speed, 100.0)
     bank = math.radians(-20)
-    steer(link, 1.0, lambda: link.send_bank(bank))
-    rate = measured_turn_rate(steer(link, 2.0, lambda: link.send_bank(bank)))
-    assert rate == pytest.approx(-G_MPS2 * math.tan(bank) / SPEED, rel=0.03)
+    steer(link, profile.roll_in_s, lambda: link.send_bank(bank))
+    states = steer(link, profile.measure_s, lambda: link.send_bank(bank))
+    assert measured_turn_rate(states) == pytest.approx(-G_MPS2 * math.tan(bank) / airspeed(states), rel=0.03)
 
 
-def test_setpoints_outside_guided_are_ignored_and_said_so(vehicle, link):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_setpoints_outside_guided_are_ignored_and_said_so(vehicle, link, profile):
     steer(link, 1.0, lambda: link.send_bank(math.radians(-25)))
-    assert abs(link.wait_state().turn_rate_radps) < 1e-6  # FBWA holds the wings level
+    assert abs(link.wait_state().turn_rate_radps) < profile.level_rate_tol_radps  # FBWA holds the wings level
     assert vehicle.counters["setpoints_outside_guided"] > 0
     assert "not GUIDED" in link.wait_statustext("Attitude target ignored")
 
 
-def test_three_seconds_without_setpoints_makes_it_loiter_and_say_so(vehicle, guided_link):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_three_seconds_without_setpoints_makes_it_loiter_and_say_so(vehicle, guided_link, profile):
     link = guided_link
     steer(link, 1.0, lambda: link.send_bank(0.0))
     last = link.wait_state()
@@ -97,7 +113,7 @@ def test_three_seconds_without_setpoints_makes_it_loiter_and_say_so(vehicle, gui
     assert vehicle.counters["setpoint_timeouts"] == 1
     assert vehicle.loitering and state.mode == "GUIDED"  # ArduPlane stays in GUIDED and circles
     # it now turns by itself, toward its stronger (left) side
-    turning = steer(link, 5.0, lambda: None)
+    turning = steer(link, max(5.0, profile.roll_in_s), lambda: None)
     assert measured_turn_rate(turning[-20:]) > 0.05
 
 
