@@ -26,15 +26,19 @@ def wait_until(fn, timeout_s=10.0):
         time.sleep(0.05)
 
 
-def test_mavsdk_reads_a_fixed_wing_with_a_sane_position_and_can_arm_it():
+@pytest.mark.parametrize("scenario_name, backend", [
+    ("case1.toml", "mock"),
+    pytest.param("jsbsim_realistic.toml", "jsbsim", marks=pytest.mark.slow),
+])
+def test_mavsdk_reads_a_fixed_wing_with_a_sane_position_and_can_arm_it(scenario_name, backend):
     from mavsdk import Autopilot, ComponentType, Configuration, Mavsdk, Vehicle
     from mavsdk.plugins.action import Action
     from mavsdk.plugins.telemetry import Telemetry
 
-    scenario = load_scenario(CONFIG / "case1.toml")
+    scenario = load_scenario(CONFIG / scenario_name)
     spec = scenario.vehicle(3)
     frame = EnuFrame.from_origin(scenario.world.origin)
-    with vehicle_process(vehicle_id=3) as (_proc, port, _line):
+    with vehicle_process("--backend", backend, scenario=scenario_name, vehicle_id=3) as (_proc, port, _line):
         sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         try:
             assert sdk.add_any_connection(f"udpout://127.0.0.1:{port}") == mavsdk.ConnectionResult.SUCCESS
@@ -50,6 +54,12 @@ def test_mavsdk_reads_a_fixed_wing_with_a_sane_position_and_can_arm_it():
             assert abs(north - spec.position_m[1]) < 5 * spec.speed_mps
             assert position.relative_altitude_m == pytest.approx(spec.altitude_m, abs=0.5)
             assert telemetry.heading().heading_deg == pytest.approx(spec.course_deg, abs=0.5)
+            # ...and it flies: the ground station sees it move at its airspeed.
+            v = wait_until(lambda: (n := telemetry.velocity_ned()) and math.hypot(n.north_m_s, n.east_m_s) > 1 and n)
+            assert math.hypot(v.north_m_s, v.east_m_s) == pytest.approx(spec.speed_mps, abs=2.0)
+            start = (position.latitude_deg, position.longitude_deg)
+            moved = wait_until(lambda: (p := telemetry.position()) and (p.latitude_deg, p.longitude_deg) != start)
+            assert moved
             Action(system).arm()
             assert wait_until(telemetry.armed)
             Action(system).return_to_launch()
