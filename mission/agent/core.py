@@ -27,8 +27,7 @@ from mission.agent.neighbours import (
 from mission.guidance.angles import los_bearing, wrap
 from mission.guidance.follower import follower_demand
 from mission.guidance.leader import PHASE_JOIN, leader_next_phase, leader_turn_rate
-
-G_MPS2 = 9.80665
+from vehicles.limits import bank_from_turn_rate
 
 
 @dataclass(frozen=True)
@@ -339,7 +338,7 @@ class AgentCore:
             time_s=now,
             u_cmd=u,
             u_demand=demand,
-            bank_rad=-math.atan(u * own.speed_mps / G_MPS2),
+            bank_rad=float(bank_from_turn_rate(u, own.speed_mps)),
             saturated=saturated,
             out_neighbour=self._sel.neighbour,
             hops=hops,

@@ -120,15 +120,7 @@ class Swarm:
 
     def flown_s(self) -> float:
         """Vehicle seconds flown under agent control by the aircraft that has flown least."""
-        self.observer.poll()
-        worst = math.inf
-        for i in self.ids:
-            h = self.observer.latest(i)
-            if h is None:
-                return 0.0
-            t0 = self.first_time.setdefault(i, h.msg.time_s)
-            worst = min(worst, h.msg.time_s - t0)
-        return worst
+        return self.flown_s_excluding(frozenset())
 
     def run_for(self, duration_s: float, status=None, ignore: set[int] = frozenset()) -> float:
         """Block until every aircraft has flown ``duration_s`` vehicle seconds; returns it."""
@@ -150,8 +142,7 @@ class Swarm:
             time.sleep(0.05)
 
     def flown_s_excluding(self, ignore: set[int]) -> float:
-        if not ignore:
-            return self.flown_s()
+        """As :meth:`flown_s`, over the aircraft not in ``ignore`` (e.g. one killed on purpose)."""
         self.observer.poll()
         worst = math.inf
         for i in self.ids:
