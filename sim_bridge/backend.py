@@ -15,6 +15,7 @@ Airspeed is true airspeed throughout (commands and telemetry), because the guida
 
 import math
 import os
+from itertools import repeat
 
 from vehicles.backend import BackendState, InitialState
 
@@ -54,6 +55,9 @@ _READ = {
     "elevator_pos": "fcs/elevator-pos-rad",
     "pitch_trim": "fcs/pitch-trim-cmd-norm",
 }
+# What state() reads, in the order it unpacks them.
+_STATE_ORDER = ("phi", "theta", "psi", "p", "q", "r", "vt_fps", "vg_fps", "vn_fps", "ve_fps", "vd_fps", "h_ft",
+                "lat", "lon", "throttle")
 _WRITE = {
     "aileron": "fcs/aileron-cmd-norm",
     "elevator": "fcs/elevator-cmd-norm",
@@ -156,6 +160,7 @@ class JSBSimBackend:
         self._tick_get = tuple(r[k].get_double_value for k in (
             "phi", "theta", "p", "q", "beta", "psidot", "vt_fps", "h_ft", "vd_fps", "pitch_trim", "elevator_pos"))
         self._tick_set = tuple(w[k].set_double_value for k in ("aileron", "elevator", "rudder", "throttle"))
+        self._state_get = tuple(r[k].get_double_value for k in _STATE_ORDER)
         self._steps = 0
         self._t_target = 0.0
         self._targets = Targets(bank_rad=0.0, alt_m=initial.alt_m, tas_mps=initial.airspeed_mps)
@@ -223,17 +228,24 @@ class JSBSimBackend:
             raise SimulatorError(f"JSBSim backend: step dt_s must be finite and >= 0, got {dt_s!r}")
         self._t_target += dt_s
         end = int(round(self._t_target / self._dt_jsbsim))
-        run, control, k = self._fdm.run, self._control, self._steps_per_tick
+        run, k = self._fdm.run, self._steps_per_tick
         steps = self._steps
         while steps < end:
             if steps % k == 0:
-                control()
-            run()
-            steps += 1
+                self._control()
+            # The JSBSim steps up to the next control tick (or the end): nothing but run().
+            n = min(end, steps - steps % k + k) - steps
+            for _ in repeat(None, n):
+                run()
+            steps += n
         self._steps = steps
 
     def _control(self) -> None:
-        phi, theta, p, q, beta, psidot, vt_fps, h_ft, vd_fps, pitch_trim, elevator_pos = (g() for g in self._tick_get)
+        # Getters called one by one, not through a generator: a generator resume per value cost
+        # more than the property reads themselves.
+        g_phi, g_theta, g_p, g_q, g_beta, g_psidot, g_vt, g_h, g_vd, g_trim, g_elev = self._tick_get
+        phi, theta, p, q, beta, psidot = g_phi(), g_theta(), g_p(), g_q(), g_beta(), g_psidot()
+        vt_fps, h_ft, vd_fps, pitch_trim, elevator_pos = g_vt(), g_h(), g_vd(), g_trim(), g_elev()
         m = Sensors(phi, theta, p, q, beta, psidot, vt_fps * FT_M, h_ft * FT_M, -vd_fps * FT_M)
         self._ap, out = autopilot_step(self._ap, m, self._targets, self._limits, self._gains, self._dt_control)
         set_aileron, set_elevator, set_rudder, set_throttle = self._tick_set
@@ -243,26 +255,29 @@ class JSBSimBackend:
         set_throttle(out.throttle)
 
     def state(self) -> BackendState:
-        r = {k: n.get_double_value() for k, n in self._r.items()}
-        vn, ve, vd = r["vn_fps"] * FT_M, r["ve_fps"] * FT_M, r["vd_fps"] * FT_M
+        # Read only here, when asked (10 Hz in the endpoint), never per JSBSim step; unpacked in
+        # _STATE_ORDER rather than built into a dict, which cost more than the reads.
+        phi, theta, psi, p, q, r, vt_fps, vg_fps, vn_fps, ve_fps, vd_fps, h_ft, lat, lon, throttle = [
+            g() for g in self._state_get]
+        vn, ve, vd = vn_fps * FT_M, ve_fps * FT_M, vd_fps * FT_M
         return BackendState(
             time_s=self.time_s,
-            lat_deg=r["lat"],
-            lon_deg=r["lon"],
-            alt_m=r["h_ft"] * FT_M,
-            roll_rad=r["phi"],
-            pitch_rad=r["theta"],
-            yaw_rad=_wrap_pi(r["psi"]),
-            rollspeed_radps=r["p"],
-            pitchspeed_radps=r["q"],
-            yawspeed_radps=r["r"],
-            airspeed_mps=r["vt_fps"] * FT_M,
-            groundspeed_mps=r["vg_fps"] * FT_M,
+            lat_deg=lat,
+            lon_deg=lon,
+            alt_m=h_ft * FT_M,
+            roll_rad=phi,
+            pitch_rad=theta,
+            yaw_rad=_wrap_pi(psi),
+            rollspeed_radps=p,
+            pitchspeed_radps=q,
+            yawspeed_radps=r,
+            airspeed_mps=vt_fps * FT_M,
+            groundspeed_mps=vg_fps * FT_M,
             vn_mps=vn,
             ve_mps=ve,
             vd_mps=vd,
             climb_mps=-vd,
-            throttle_pct=100.0 * r["throttle"],
+            throttle_pct=100.0 * throttle,
         )
 
     def command_bank(self, roll_rad: float) -> None:

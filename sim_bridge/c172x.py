@@ -24,7 +24,7 @@ def elevator_norm_from_rad(rad: float) -> float:
     """Inverse of :func:`elevator_rad_from_norm`, clipped to [-1, 1]."""
     lo, hi = ELEVATOR_DEG_RANGE
     norm = rad / ((hi if rad >= 0.0 else -lo) * _DEG)
-    return max(-1.0, min(1.0, norm))
+    return -1.0 if norm < -1.0 else 1.0 if norm > 1.0 else norm  # not min/max: per-tick cost
 
 
 def backlash_inverse(desired: float, actual: float, width: float, tol: float = 1e-6) -> float:
@@ -45,7 +45,8 @@ def backlash_inverse(desired: float, actual: float, width: float, tol: float = 1
 def elevator_command(elevator_norm: float, pitch_trim_norm: float, elevator_pos_rad: float) -> float:
     """The ``fcs/elevator-cmd-norm`` that puts the surface where ``elevator_norm`` (on top of
     the trimmer's ``pitch_trim_norm``) asks, compensating the actuator hysteresis."""
-    want = elevator_rad_from_norm(max(-1.0, min(1.0, elevator_norm + pitch_trim_norm)))
+    total = elevator_norm + pitch_trim_norm
+    want = elevator_rad_from_norm(-1.0 if total < -1.0 else 1.0 if total > 1.0 else total)
     actual = elevator_pos_rad - ELEVATOR_BIAS_RAD
     lead = backlash_inverse(want, actual, ELEVATOR_HYSTERESIS_RAD)
     return elevator_norm_from_rad(lead) - pitch_trim_norm

@@ -7,6 +7,7 @@ and ``fcs/rudder-cmd-norm`` + drives beta +. Radians, seconds.
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import msgspec
 
@@ -44,9 +45,10 @@ class BankLimits:
     right_rad: float
 
     def clip(self, phi_rad: float) -> float:
-        return clip(phi_rad, -self.left_rad, self.right_rad)
+        lo, hi = -self.left_rad, self.right_rad  # clip() inline: called 3x per control tick
+        return lo if phi_rad < lo else hi if phi_rad > hi else phi_rad
 
-    @property
+    @cached_property  # read every control tick; the limits are immutable
     def damaged_side(self) -> int:
         """+1 if the right side is limited harder, -1 if the left, 0 if symmetric."""
         if math.isclose(self.left_rad, self.right_rad):
