@@ -15,20 +15,20 @@ from mission.errors import MissionError
 SUBCOMMANDS = ["sim", "check", "bus", "vehicle", "start", "swarm"]
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="mission",
         description="circumnav: bearing-only distributed circumnavigation of a target by "
         "fixed-wing aircraft with asymmetric turn limits (MAVLink + zenoh).",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name in SUBCOMMANDS:
+    for name in SUBCOMMANDS if only is None else [only]:
         importlib.import_module(f"mission.cli.{name}").add_parser(sub)
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def main(argv: list[str] | None = None, only: str | None = None) -> int:
+    args = build_parser(only).parse_args(argv)
     try:
         code = args.func(args)
     except MissionError as exc:
@@ -42,6 +42,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"mission {args.command}: interrupted", file=sys.stderr)
         return 130
     return int(code or 0)
+
+
+def run_one(name: str) -> int:
+    """`python -m mission.cli.<name> ARGS`: one sub-command, with the same error handling, without
+    importing the others (`mission swarm` and the tests start processes this way)."""
+    return main([name, *sys.argv[1:]], only=name)
 
 
 if __name__ == "__main__":

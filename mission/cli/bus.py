@@ -12,7 +12,7 @@ from pathlib import Path
 import zenoh
 
 from mission.bus.config import DEFAULT_ENDPOINT, router_config, zenoh_error_text
-from mission.errors import BusError, MissionError
+from mission.errors import BusError
 
 
 def add_parser(subparsers) -> None:
@@ -55,18 +55,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    """`python -m mission.cli.bus [ARGS]`: the same command without importing the other sub-commands
-    (tests and `mission swarm` start the router this way)."""
-    parser = argparse.ArgumentParser(prog="mission")
-    add_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(["bus", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return args.func(args)
-    except MissionError as exc:
-        print(f"mission bus: error: {exc}", file=sys.stderr)
-        return 2
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    from mission.cli import run_one
+
+    sys.exit(run_one("bus"))

@@ -131,19 +131,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    """`python -m mission.cli.start ARGS`: the same command without importing the other sub-commands."""
-    parser = argparse.ArgumentParser(prog="mission start")
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run(args)
-    except MissionError as exc:
-        print(f"mission start: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        return 130
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    from mission.cli import run_one
+
+    sys.exit(run_one("start"))

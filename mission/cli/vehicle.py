@@ -120,17 +120,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    """`python -m mission.cli.vehicle ARGS`: the same command without the other sub-commands."""
-    parser = argparse.ArgumentParser(prog="mission vehicle")
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run(args)
-    except MissionError as exc:
-        print(f"mission vehicle: error: {exc}", file=sys.stderr)
-        return 2
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    from mission.cli import run_one
+
+    sys.exit(run_one("vehicle"))
