@@ -130,10 +130,7 @@ def _integrate(x, y, g, phase, speed, umin, umax, c1, c2, nb, lead, tx, ty, rad,
 def integrate_numba(p: BatchProblem, duration_s: float, dt_s: float, trace_every: int = 0,
                     progress=None) -> BatchResult:
     n_steps = int(round(duration_s / dt_s))
-    x, y, g = p.x0.copy(), p.y0.copy(), p.gamma0.copy()
-    phase = p.initial_phase()
-    last_out = np.full(p.n, -1.0)
-    sat = np.zeros(p.n)
+    x, y, g, phase, last_out, sat = p.fresh_state()
     u_out = np.zeros(p.n)
     r_out = np.zeros(p.n)
     every = int(trace_every or 0)

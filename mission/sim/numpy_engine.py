@@ -38,10 +38,7 @@ def _rates(p, phase, x, y, g):
 def integrate_numpy(p: BatchProblem, duration_s: float, dt_s: float, trace_every: int = 0,
                     progress=None) -> BatchResult:
     n_steps = int(round(duration_s / dt_s))
-    x, y, g = p.x0.copy(), p.y0.copy(), p.gamma0.copy()
-    phase = p.initial_phase()
-    last_out = np.full(p.n, -1.0)
-    sat = np.zeros(p.n)
+    x, y, g, phase, last_out, sat = p.fresh_state()
     traces = _trace_buffers(p.n, n_steps, trace_every)
     lead = p.is_leader
     for k in range(n_steps + 1):

@@ -40,6 +40,12 @@ class BatchProblem:
     def initial_phase(self) -> np.ndarray:
         return np.full(self.n, PHASE_JOIN)
 
+    def fresh_state(self):
+        """Mutable integration state both engines start from: x, y, gamma, leader phase, the
+        last time out of the 1% band (-1: never) and the saturated time."""
+        return (self.x0.copy(), self.y0.copy(), self.gamma0.copy(), self.initial_phase(),
+                np.full(self.n, -1.0), np.zeros(self.n))
+
 
 def problem_from_plans(plans: list[Plan]) -> BatchProblem:
     cols: dict[str, list] = {k: [] for k in BatchProblem.__dataclass_fields__}
