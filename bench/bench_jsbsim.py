@@ -21,8 +21,16 @@ import time
 
 from vehicles.backend import InitialState
 
-INIT = InitialState(lat_deg=47.397742, lon_deg=8.545594, alt_m=588.0, origin_alt_m=488.0, yaw_rad=0.3,
-                    airspeed_mps=33.0, bank_left_limit_rad=math.radians(35.0), bank_right_limit_rad=math.radians(12.0))
+INIT = InitialState(
+    lat_deg=47.397742,
+    lon_deg=8.545594,
+    alt_m=588.0,
+    origin_alt_m=488.0,
+    yaw_rad=0.3,
+    airspeed_mps=33.0,
+    bank_left_limit_rad=math.radians(35.0),
+    bank_right_limit_rad=math.radians(12.0),
+)
 CHUNK_S = 0.05  # how the endpoint steps the backend (20 Hz)
 TELEMETRY_EVERY = 2  # state() every other chunk: 10 Hz streams
 
@@ -131,9 +139,11 @@ def main() -> None:
             bare.append(b_)
             loops.append(l_)
             ratios.append(l_ / b_)
-        print(f"  [{label:4s}] bare JSBSim run() {statistics.median(bare):6.1f}x, JSBSimBackend (our loops) "
-              f"{statistics.median(loops):6.1f}x, ratio {statistics.median(ratios):.3f} "
-              f"(target >= 0.8; min {min(ratios):.3f}, max {max(ratios):.3f})")
+        print(
+            f"  [{label:4s}] bare JSBSim run() {statistics.median(bare):6.1f}x, JSBSimBackend (our loops) "
+            f"{statistics.median(loops):6.1f}x, ratio {statistics.median(ratios):.3f} "
+            f"(target >= 0.8; min {min(ratios):.3f}, max {max(ratios):.3f})"
+        )
 
     turning = statistics.median(loops_rate(a.sim_s) for _ in range(3))
     print(f"  JSBSimBackend in a 25° turn: {turning:6.1f}x real time (wall)")
@@ -150,8 +160,10 @@ def main() -> None:
     # The estimate ignores per-process overheads (memory, scheduler); check it with paced aircraft.
     k = max(1, int(estimate * 0.5))
     ok, worst = paced_keeps_up(k, a.paced_s)
-    print(f"paced check: {k} aircraft at 1x for {a.paced_s:g} s: {'kept up' if ok else 'FELL BEHIND'} "
-          f"(worst lag {worst * 1000:.0f} ms)")
+    print(
+        f"paced check: {k} aircraft at 1x for {a.paced_s:g} s: {'kept up' if ok else 'FELL BEHIND'} "
+        f"(worst lag {worst * 1000:.0f} ms)"
+    )
 
 
 if __name__ == "__main__":

@@ -83,7 +83,14 @@ def round_trip(samples: int, use_link: bool, budget_s: float) -> list[float]:
                     continue
                 for msg in parser.parse_buffer(data) or []:
                     if msg.get_type() == "GLOBAL_POSITION_INT":
-                        echo.sendto(pack(echo_codec, M.MAVLink_set_attitude_target_message(0, 1, 1, 198, [1, 0, 0, 0], 0, 0, 0, 0)), ("127.0.0.1", port))
+                        echo.sendto(
+                            pack(
+                                echo_codec,
+                                M.MAVLink_set_attitude_target_message(0, 1, 1, 198, [1, 0, 0, 0], 0, 0, 0, 0),
+                            ),
+                            ("127.0.0.1", port),
+                        )
+
     thread = threading.Thread(target=agent, daemon=True)
     thread.start()
     # learn the agent's address from its first datagram (its heartbeat, or the echo's hello)
@@ -99,7 +106,9 @@ def round_trip(samples: int, use_link: bool, budget_s: float) -> list[float]:
         if i % 10 == 0:
             probe.sendto(pack(codec, M.MAVLink_heartbeat_message(1, 3, 1, 15, 4, 3)), peer)
         att = pack(codec, M.MAVLink_attitude_message(i * 100, 0, 0, 0, 0, 0, 0))
-        gpi = pack(codec, M.MAVLink_global_position_int_message(i * 100, 473977420, 85455940, 588000, 100000, 0, 2000, 0, 0))
+        gpi = pack(
+            codec, M.MAVLink_global_position_int_message(i * 100, 473977420, 85455940, 588000, 100000, 0, 2000, 0, 0)
+        )
         t0 = time.perf_counter()
         probe.sendto(att, peer)
         probe.sendto(gpi, peer)
@@ -107,7 +116,7 @@ def round_trip(samples: int, use_link: bool, budget_s: float) -> list[float]:
         while not got:
             try:
                 data, _ = probe.recvfrom(4096)
-            except socket.timeout:
+            except TimeoutError:
                 break
             got = any(m.get_type() == "SET_ATTITUDE_TARGET" for m in parser.parse_buffer(data) or [])
         if got and i >= 20:  # first 20: warm-up
@@ -125,8 +134,13 @@ def _endpoint_child(conn, signed):
     from vehicles.endpoint import VehicleEndpoint
     from vehicles.mock import MockBackend
 
-    ep = VehicleEndpoint(MockBackend(initial()), system_id=1, urls=["udpin:127.0.0.1:0"], home=(ORIGIN.lat_deg, ORIGIN.lon_deg, 488.0),
-                         initial_mode="GUIDED")
+    ep = VehicleEndpoint(
+        MockBackend(initial()),
+        system_id=1,
+        urls=["udpin:127.0.0.1:0"],
+        home=(ORIGIN.lat_deg, ORIGIN.lon_deg, 488.0),
+        initial_mode="GUIDED",
+    )
     conn.send(int(ep.addresses[0].rsplit(":", 1)[1]))
     stop = threading.Event()
     thread = threading.Thread(target=ep.run, args=(stop,), daemon=True)
@@ -146,8 +160,13 @@ def throughput(seconds: float, max_messages: int) -> tuple[float, float]:
     sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sender.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 1 << 20)
     codec = new_codec(1, 191)
-    frames = [pack(codec, M.MAVLink_set_attitude_target_message(i, 1, 1, 198, [math.cos(0.05), math.sin(0.05), 0, 0], 0, 0, 0, 0))
-              for i in range(256)]
+    frames = [
+        pack(
+            codec,
+            M.MAVLink_set_attitude_target_message(i, 1, 1, 198, [math.cos(0.05), math.sin(0.05), 0, 0], 0, 0, 0, 0),
+        )
+        for i in range(256)
+    ]
     # Paced sender: offer slightly more than the endpoint can take, so we measure its ceiling
     sent = 0
     t0 = time.perf_counter()
@@ -170,8 +189,16 @@ def _fleet_child(conn, n, sink_port, seconds):
     from vehicles.endpoint import VehicleEndpoint, serve_many
     from vehicles.mock import MockBackend
 
-    eps = [VehicleEndpoint(MockBackend(initial(i)), system_id=i + 1, urls=[f"udpout:127.0.0.1:{sink_port}"],
-                           home=(ORIGIN.lat_deg, ORIGIN.lon_deg, 488.0), physics_hz=50.0) for i in range(n)]
+    eps = [
+        VehicleEndpoint(
+            MockBackend(initial(i)),
+            system_id=i + 1,
+            urls=[f"udpout:127.0.0.1:{sink_port}"],
+            home=(ORIGIN.lat_deg, ORIGIN.lon_deg, 488.0),
+            physics_hz=50.0,
+        )
+        for i in range(n)
+    ]
     stop = threading.Event()
     timer = threading.Timer(seconds, stop.set)
     cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -231,18 +258,24 @@ def main() -> int:
     lp50, lp99 = statistics.median(link_p50) * 1e6, statistics.median(link_p99) * 1e6
     rp50, rp99 = statistics.median(raw_p50) * 1e6, statistics.median(raw_p99) * 1e6
     print(f"1. round trip telemetry -> setpoint, MavlinkVehicleLink: p50 {lp50:.0f} us, p99 {lp99:.0f} us")
-    print(f"   bare pymavlink echo, same sockets:              p50 {rp50:.0f} us, p99 {rp99:.0f} us"
-          f"  (link/bare p50 ratio {lp50 / rp50:.2f})")
+    print(
+        f"   bare pymavlink echo, same sockets:              p50 {rp50:.0f} us, p99 {rp99:.0f} us"
+        f"  (link/bare p50 ratio {lp50 / rp50:.2f})"
+    )
 
     rates, offered = [], []
     for _ in range(reps):
         rate, offer = throughput(2.0 if args.quick else 4.0, 400_000)
         rates.append(rate), offered.append(offer)
-    print(f"2. one endpoint sustains {statistics.median(rates):,.0f} SET_ATTITUDE_TARGET/s "
-          f"(offered {statistics.median(offered):,.0f}/s; 50 Hz agent = {statistics.median(rates) / 50:,.0f}x headroom)")
+    print(
+        f"2. one endpoint sustains {statistics.median(rates):,.0f} SET_ATTITUDE_TARGET/s "
+        f"(offered {statistics.median(offered):,.0f}/s; 50 Hz agent = {statistics.median(rates) / 50:,.0f}x headroom)"
+    )
 
     seconds = 3.0 if args.quick else 6.0
-    print("3. mock vehicles on one core (one thread; 50 Hz physics, 10 Hz x4 streams + GPS/time/heartbeat, sent to a sink):")
+    print(
+        "3. mock vehicles on one core (one thread; 50 Hz physics, 10 Hz x4 streams + GPS/time/heartbeat, sent to a sink):"
+    )
     costs = []
     for n in (10, 30):
         runs = [fleet(n, seconds) for _ in range(reps)]
@@ -250,20 +283,26 @@ def main() -> int:
         cpu = statistics.median(r[1] for r in runs)
         msgs = statistics.median(r[2] for r in runs)
         cost = statistics.median(r[4] for r in runs)  # CPU s per simulated vehicle-second
-        print(f"   N={n:3d}: real-time factor {rtf:.3f}, {100 * cpu:5.1f}% of a core, {msgs:7,.0f} msgs/s sent,"
-              f" {1e3 * cost:.2f} ms CPU per vehicle-second")
+        print(
+            f"   N={n:3d}: real-time factor {rtf:.3f}, {100 * cpu:5.1f}% of a core, {msgs:7,.0f} msgs/s sent,"
+            f" {1e3 * cost:.2f} ms CPU per vehicle-second"
+        )
         costs.append(cost)
     if costs:
         per_vehicle = statistics.median(costs)
         capacity = int(0.9 / per_vehicle)  # keep 10% of the core for the loop's own jitter
-        print(f"   CPU per real-time vehicle {100 * per_vehicle:.2f}% of a core (from CPU time, so other processes"
-              " on this shared machine do not skew it)"
-              f" -> about {capacity} vehicles per core")
+        print(
+            f"   CPU per real-time vehicle {100 * per_vehicle:.2f}% of a core (from CPU time, so other processes"
+            " on this shared machine do not skew it)"
+            f" -> about {capacity} vehicles per core"
+        )
         runs = [fleet(capacity, seconds) for _ in range(reps)]
         rtf = statistics.median(r[0] for r in runs)
         cpu = statistics.median(r[1] for r in runs)
-        print(f"   check N={capacity}: real-time factor {rtf:.3f} at {100 * cpu:.0f}% of a core"
-              f" (below 1.0 here means the shared machine did not give us the core)")
+        print(
+            f"   check N={capacity}: real-time factor {rtf:.3f} at {100 * cpu:.0f}% of a core"
+            f" (below 1.0 here means the shared machine did not give us the core)"
+        )
     return 0
 
 

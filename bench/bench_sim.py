@@ -16,12 +16,10 @@ import math
 import statistics
 import time
 
-import numpy as np
-
+from mission.sim.montecarlo import random_plans
 from mission.sim.numba_engine import integrate_numba
 from mission.sim.numpy_engine import integrate_numpy
 from mission.sim.problem import problem_from_plans
-from mission.sim.montecarlo import random_plans
 from mission.sim.run import simulate_many
 
 
@@ -72,8 +70,10 @@ def python_loop(p, n_steps, dt):
         k2 = rates(*[[s[i] + 0.5 * dt * k1[i][c] for i in range(n)] for c, s in enumerate((x, y, g))])
         k3 = rates(*[[s[i] + 0.5 * dt * k2[i][c] for i in range(n)] for c, s in enumerate((x, y, g))])
         k4 = rates(*[[s[i] + dt * k3[i][c] for i in range(n)] for c, s in enumerate((x, y, g))])
-        x, y, g = ([s[i] + dt / 6 * (k1[i][c] + 2 * k2[i][c] + 2 * k3[i][c] + k4[i][c]) for i in range(n)]
-                   for c, s in enumerate((x, y, g)))
+        x, y, g = (
+            [s[i] + dt / 6 * (k1[i][c] + 2 * k2[i][c] + 2 * k3[i][c] + k4[i][c]) for i in range(n)]
+            for c, s in enumerate((x, y, g))
+        )
     return x, y, g
 
 
@@ -96,7 +96,9 @@ def main():
     # warm the numba cache / JIT so compile time is not measured
     integrate_numba(problem_from_plans(random_plans(1, 5)), 0.05, dt)
 
-    print(f"{'N':>6} {'numba Mvs/s':>12} {'numpy Mvs/s':>12} {'python Mvs/s':>13} {'numba/numpy':>12} {'numba/python':>13}")
+    print(
+        f"{'N':>6} {'numba Mvs/s':>12} {'numpy Mvs/s':>12} {'python Mvs/s':>13} {'numba/numpy':>12} {'numba/python':>13}"
+    )
     for n in (10, 1000, 10000):
         plans = random_plans(max(1, n // 10), 10, seed=n)
         p = problem_from_plans(plans)
@@ -106,7 +108,9 @@ def main():
         r_nb = rate(lambda: integrate_numba(p, steps_fast * dt, dt), n, steps_fast, args.reps)
         r_np = rate(lambda: integrate_numpy(p, steps_np * dt, dt), n, steps_np, max(1, args.reps // 2))
         r_py = rate(lambda: python_loop(p, steps_py, dt), n, steps_py, max(1, args.reps // 2))
-        print(f"{n:>6} {r_nb / 1e6:>12.2f} {r_np / 1e6:>12.3f} {r_py / 1e6:>13.4f} {r_nb / r_np:>12.1f} {r_nb / r_py:>13.0f}")
+        print(
+            f"{n:>6} {r_nb / 1e6:>12.2f} {r_np / 1e6:>12.3f} {r_py / 1e6:>13.4f} {r_nb / r_np:>12.1f} {r_nb / r_py:>13.0f}"
+        )
 
     n_sc = 1000 if not args.quick else 100
     plans = random_plans(n_sc, 5, seed=42)
@@ -117,9 +121,11 @@ def main():
     p = problem_from_plans(plans[:20])
     py_rate = rate(lambda: python_loop(p, 20, dt), p.n, 20, 1)
     vs = n_sc * 5 * 12000
-    print(f"Monte Carlo: {n_sc} x 5-aircraft scenarios x 120 s (dt {dt}): {mc_s:.2f} s wall "
-          f"({vs / mc_s / 1e6:.1f} M vehicle-steps/s, incl. summaries), {conv}/{n_sc} converged; "
-          f"python loop would take ~{vs / py_rate:.0f} s (ratio {vs / py_rate / mc_s:.0f}x)")
+    print(
+        f"Monte Carlo: {n_sc} x 5-aircraft scenarios x 120 s (dt {dt}): {mc_s:.2f} s wall "
+        f"({vs / mc_s / 1e6:.1f} M vehicle-steps/s, incl. summaries), {conv}/{n_sc} converged; "
+        f"python loop would take ~{vs / py_rate:.0f} s (ratio {vs / py_rate / mc_s:.0f}x)"
+    )
 
 
 if __name__ == "__main__":

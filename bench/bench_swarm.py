@@ -36,18 +36,33 @@ CLK = os.sysconf("SC_CLK_TCK")
 
 def scenario_text(n: int, seed: int = 1) -> str:
     rng = np.random.default_rng(seed)
-    lines = ['schema = 1', f'name = "bench{n}"', '[world]', 'target = [0.0, 0.0]',
-             'origin = { lat = 47.397742, lon = 8.545594, alt = 488.0 }',
-             '[guidance]', 'graph = "nearest-connected"', 'rate_hz = 20.0', 'c1 = 0.035', 'c2 = 0.07',
-             '[defaults]', 'bank_limits_deg = [35.0, 25.0]']
+    lines = [
+        "schema = 1",
+        f'name = "bench{n}"',
+        "[world]",
+        "target = [0.0, 0.0]",
+        "origin = { lat = 47.397742, lon = 8.545594, alt = 488.0 }",
+        "[guidance]",
+        'graph = "nearest-connected"',
+        "rate_hz = 20.0",
+        "c1 = 0.035",
+        "c2 = 0.07",
+        "[defaults]",
+        "bank_limits_deg = [35.0, 25.0]",
+    ]
     for k in range(n):
         r, th = rng.uniform(200, 600), rng.uniform(0, 2 * math.pi)
-        lines += ['[[vehicle]]', f'id = {k + 1}', f'role = "{"leader" if k == 0 else "follower"}"',
-                  f'position = [{r * math.cos(th):.1f}, {r * math.sin(th):.1f}]',
-                  f'course_deg = {rng.uniform(0, 360):.1f}', f'speed = {rng.uniform(25, 35):.1f}',
-                  f'altitude = {100 + 5 * k}']
+        lines += [
+            "[[vehicle]]",
+            f"id = {k + 1}",
+            f'role = "{"leader" if k == 0 else "follower"}"',
+            f"position = [{r * math.cos(th):.1f}, {r * math.sin(th):.1f}]",
+            f"course_deg = {rng.uniform(0, 360):.1f}",
+            f"speed = {rng.uniform(25, 35):.1f}",
+            f"altitude = {100 + 5 * k}",
+        ]
         if k == 0:
-            lines += ['orbit_radius = 300.0', 'orbit_direction = "ccw"']
+            lines += ["orbit_radius = 300.0", 'orbit_direction = "ccw"']
     return "\n".join(lines) + "\n"
 
 
@@ -77,7 +92,7 @@ def fly(n: int, seconds: float, work: Path) -> dict:
     logs = {i: read_flight_log(log_dir / f"aircraft-{i}.jsonl")[1] for i in swarm.ids}
     taken_in = {i: {r["t"]: r["wall"] for r in ticks} for i, ticks in logs.items()}
     lat, ticks_n, late = [], 0, 0
-    for i, ticks in logs.items():
+    for ticks in logs.values():
         for r in ticks:
             ticks_n += 1
             late += bool(r["late"])
@@ -86,10 +101,13 @@ def fly(n: int, seconds: float, work: Path) -> dict:
                 lat.append(r["sent"] - taken_in[j][t])
     lat_ms = np.array(lat) * 1e3
     return {
-        "n": n, "ticks": ticks_n, "deadlines_met": 1.0 - late / max(1, ticks_n),
+        "n": n,
+        "ticks": ticks_n,
+        "deadlines_met": 1.0 - late / max(1, ticks_n),
         "latency_p50_ms": float(np.percentile(lat_ms, 50)) if lat else math.nan,
         "latency_p99_ms": float(np.percentile(lat_ms, 99)) if lat else math.nan,
-        "cpu_agent_pct": 100 * statistics.median(agent_cpu), "cpu_vehicle_pct": 100 * statistics.median(veh_cpu),
+        "cpu_agent_pct": 100 * statistics.median(agent_cpu),
+        "cpu_vehicle_pct": 100 * statistics.median(veh_cpu),
     }
 
 
@@ -99,14 +117,19 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--repeat", type=int, default=1)
     args = ap.parse_args(argv)
-    print(f"{'N':>4} {'deadl. met':>10} {'lat p50 ms':>10} {'lat p99 ms':>10} {'CPU/agent':>9} {'CPU/veh':>8}  (cores: {os.cpu_count()})")
+    print(
+        f"{'N':>4} {'deadl. met':>10} {'lat p50 ms':>10} {'lat p99 ms':>10} {'CPU/agent':>9} {'CPU/veh':>8}  (cores: {os.cpu_count()})"
+    )
     best = None
     with tempfile.TemporaryDirectory(prefix="bench-swarm-") as tmp:
         for n in args.sizes:
             runs = [fly(n, args.seconds, Path(tmp)) for _ in range(max(1, args.repeat))]
             med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "n"}
-            print(f"{n:>4} {100 * med['deadlines_met']:9.2f}% {med['latency_p50_ms']:10.2f} {med['latency_p99_ms']:10.2f} "
-                  f"{med['cpu_agent_pct']:8.1f}% {med['cpu_vehicle_pct']:7.1f}%", flush=True)
+            print(
+                f"{n:>4} {100 * med['deadlines_met']:9.2f}% {med['latency_p50_ms']:10.2f} {med['latency_p99_ms']:10.2f} "
+                f"{med['cpu_agent_pct']:8.1f}% {med['cpu_vehicle_pct']:7.1f}%",
+                flush=True,
+            )
             if med["deadlines_met"] >= 0.99:
                 best = n
             else:

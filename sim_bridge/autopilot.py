@@ -72,11 +72,27 @@ def autopilot_step(
 ) -> tuple[AutopilotState, Surfaces]:
     """One control tick of ``dt_s`` seconds."""
     lat, aileron, rudder = lateral_step(
-        s.lateral, bank_command(t, m.tas_mps, limits), limits,
-        m.phi_rad, m.p_radps, m.beta_rad, m.psidot_radps, m.tas_mps, g.lateral, dt_s,
+        s.lateral,
+        bank_command(t, m.tas_mps, limits),
+        limits,
+        m.phi_rad,
+        m.p_radps,
+        m.beta_rad,
+        m.psidot_radps,
+        m.tas_mps,
+        g.lateral,
+        dt_s,
     )
     lon, elevator, throttle = longitudinal_step(
-        s.longitudinal, t.alt_m, t.tas_mps, m.alt_m, m.climb_mps, m.theta_rad, m.q_radps, m.tas_mps,
-        g.longitudinal, dt_s,
+        s.longitudinal,
+        t.alt_m,
+        t.tas_mps,
+        m.alt_m,
+        m.climb_mps,
+        m.theta_rad,
+        m.q_radps,
+        m.tas_mps,
+        g.longitudinal,
+        dt_s,
     )
     return AutopilotState(lat, lon), Surfaces(aileron, elevator, rudder, throttle)

@@ -17,6 +17,8 @@ import math
 import os
 from itertools import repeat
 
+import jsbsim  # after .quiet, which sets JSBSIM_DEBUG before the first import  # noqa: E402
+
 from vehicles.backend import BackendState, InitialState
 
 from . import c172x
@@ -25,8 +27,6 @@ from .errors import SimulatorError
 from .lateral import BankLimits, LateralGains, LateralState
 from .longitudinal import LongitudinalState
 from .quiet import silence_jsbsim
-
-import jsbsim  # after .quiet, which sets JSBSIM_DEBUG before the first import  # noqa: E402
 
 FT_M = 0.3048
 KT_MPS = 1852.0 / 3600.0
@@ -56,8 +56,23 @@ _READ = {
     "pitch_trim": "fcs/pitch-trim-cmd-norm",
 }
 # What state() reads, in the order it unpacks them.
-_STATE_ORDER = ("phi", "theta", "psi", "p", "q", "r", "vt_fps", "vg_fps", "vn_fps", "ve_fps", "vd_fps", "h_ft",
-                "lat", "lon", "throttle")
+_STATE_ORDER = (
+    "phi",
+    "theta",
+    "psi",
+    "p",
+    "q",
+    "r",
+    "vt_fps",
+    "vg_fps",
+    "vn_fps",
+    "ve_fps",
+    "vd_fps",
+    "h_ft",
+    "lat",
+    "lon",
+    "throttle",
+)
 _WRITE = {
     "aileron": "fcs/aileron-cmd-norm",
     "elevator": "fcs/elevator-cmd-norm",
@@ -75,8 +90,16 @@ def _wrap_pi(a: float) -> float:
 
 
 def _check_initial(initial: InitialState) -> None:
-    for name in ("lat_deg", "lon_deg", "alt_m", "origin_alt_m", "yaw_rad", "airspeed_mps",
-                 "bank_left_limit_rad", "bank_right_limit_rad"):
+    for name in (
+        "lat_deg",
+        "lon_deg",
+        "alt_m",
+        "origin_alt_m",
+        "yaw_rad",
+        "airspeed_mps",
+        "bank_left_limit_rad",
+        "bank_right_limit_rad",
+    ):
         value = getattr(initial, name)
         if not math.isfinite(value):
             raise SimulatorError(f"JSBSim backend: initial {name} must be finite, got {value!r}")
@@ -86,18 +109,22 @@ def _check_initial(initial: InitialState) -> None:
     if not lo <= initial.airspeed_mps <= hi:
         raise SimulatorError(
             f"JSBSim backend: airspeed {initial.airspeed_mps:g} m/s is outside the c172x's range "
-            f"{lo:g}..{hi:g} m/s (true airspeed)")
+            f"{lo:g}..{hi:g} m/s (true airspeed)"
+        )
     if initial.alt_m - initial.origin_alt_m < 20.0:
         raise SimulatorError(
             f"JSBSim backend: altitude {initial.alt_m - initial.origin_alt_m:g} m above the origin is too low "
-            "to start airborne (need >= 20 m)")
+            "to start airborne (need >= 20 m)"
+        )
     _check_limits(initial.bank_left_limit_rad, initial.bank_right_limit_rad)
 
 
 def _check_limits(left_rad: float, right_rad: float) -> None:
     for side, v in (("left", left_rad), ("right", right_rad)):
         if not (math.isfinite(v) and 0.0 < v <= math.radians(60.0)):
-            raise SimulatorError(f"JSBSim backend: bank {side} limit must be in (0, 60] degrees, got {math.degrees(v):g}")
+            raise SimulatorError(
+                f"JSBSim backend: bank {side} limit must be in (0, 60] degrees, got {math.degrees(v):g}"
+            )
 
 
 class JSBSimBackend:
@@ -130,12 +157,15 @@ class JSBSimBackend:
         ratio = jsbsim_rate_hz / control_rate_hz
         if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9):
             raise SimulatorError(
-                f"JSBSim backend: control_rate_hz {control_rate_hz:g} must divide jsbsim_rate_hz {jsbsim_rate_hz:g}")
+                f"JSBSim backend: control_rate_hz {control_rate_hz:g} must divide jsbsim_rate_hz {jsbsim_rate_hz:g}"
+            )
         gains = gains or Gains()
         lat_over = {}
         if damaged_roll_rate_factor is not None:
             if not 0.05 <= damaged_roll_rate_factor <= 1.0:
-                raise SimulatorError(f"JSBSim backend: damaged_roll_rate_factor must be in [0.05, 1], got {damaged_roll_rate_factor:g}")
+                raise SimulatorError(
+                    f"JSBSim backend: damaged_roll_rate_factor must be in [0.05, 1], got {damaged_roll_rate_factor:g}"
+                )
             lat_over["damaged_roll_rate_factor"] = float(damaged_roll_rate_factor)
         if roll_rate_dps is not None:
             if not 1.0 <= roll_rate_dps <= 90.0:
@@ -157,8 +187,22 @@ class JSBSimBackend:
         self._w = {k: pm.get_node(v) for k, v in _WRITE.items()}
         # Bound accessors for the per-tick path (saves dict and attribute look-ups 24x per sim-s).
         r, w = self._r, self._w
-        self._tick_get = tuple(r[k].get_double_value for k in (
-            "phi", "theta", "p", "q", "beta", "psidot", "vt_fps", "h_ft", "vd_fps", "pitch_trim", "elevator_pos"))
+        self._tick_get = tuple(
+            r[k].get_double_value
+            for k in (
+                "phi",
+                "theta",
+                "p",
+                "q",
+                "beta",
+                "psidot",
+                "vt_fps",
+                "h_ft",
+                "vd_fps",
+                "pitch_trim",
+                "elevator_pos",
+            )
+        )
         self._tick_set = tuple(w[k].set_double_value for k in ("aileron", "elevator", "rudder", "throttle"))
         self._state_get = tuple(r[k].get_double_value for k in _STATE_ORDER)
         self._steps = 0
@@ -168,8 +212,9 @@ class JSBSimBackend:
             # Start the integrators at the trimmer's surfaces: the c172x needs ~-0.18 aileron and
             # ~+0.06 rudder straight and level (prop torque, asymmetric aileron throws).
             LateralState(aileron_i=self._fdm["fcs/aileron-cmd-norm"], rudder_i=self._fdm["fcs/rudder-cmd-norm"]),
-            LongitudinalState(pitch_trim_rad=self._fdm["attitude/theta-rad"],
-                              throttle_trim=self._fdm["fcs/throttle-cmd-norm"]),
+            LongitudinalState(
+                pitch_trim_rad=self._fdm["attitude/theta-rad"], throttle_trim=self._fdm["fcs/throttle-cmd-norm"]
+            ),
         )
 
     # -- set-up -------------------------------------------------------------------------------
@@ -212,8 +257,8 @@ class JSBSimBackend:
             f["simulation/do_simple_trim"] = 1
         except jsbsim.TrimFailureError as e:
             raise SimulatorError(
-                f"JSBSim backend: c172x does not trim at {i.airspeed_mps:g} m/s, "
-                f"{i.alt_m:g} m: {e}") from e
+                f"JSBSim backend: c172x does not trim at {i.airspeed_mps:g} m/s, {i.alt_m:g} m: {e}"
+            ) from e
 
     # -- PhysicsBackend -----------------------------------------------------------------------
 
@@ -258,7 +303,8 @@ class JSBSimBackend:
         # Read only here, when asked (10 Hz in the endpoint), never per JSBSim step; unpacked in
         # _STATE_ORDER rather than built into a dict, which cost more than the reads.
         phi, theta, psi, p, q, r, vt_fps, vg_fps, vn_fps, ve_fps, vd_fps, h_ft, lat, lon, throttle = [
-            g() for g in self._state_get]
+            g() for g in self._state_get
+        ]
         vn, ve, vd = vn_fps * FT_M, ve_fps * FT_M, vd_fps * FT_M
         return BackendState(
             time_s=self.time_s,

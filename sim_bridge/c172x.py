@@ -1,8 +1,6 @@
 """Facts about the c172x airframe (from ``aircraft/c172x/c172x.xml`` in the jsbsim wheel) that
 the loops need, and the pure maps built on them. Radians, normalised surface commands."""
 
-import math
-
 # Usable true-airspeed band for our loops: clean stall ~25 m/s, ~28 m/s in a 35° bank.
 TAS_RANGE_MPS = (28.0, 55.0)
 
@@ -50,4 +48,3 @@ def elevator_command(elevator_norm: float, pitch_trim_norm: float, elevator_pos_
     actual = elevator_pos_rad - ELEVATOR_BIAS_RAD
     lead = backlash_inverse(want, actual, ELEVATOR_HYSTERESIS_RAD)
     return elevator_norm_from_rad(lead) - pitch_trim_norm
-

@@ -103,8 +103,11 @@ def lateral_step(
     the aircraft holds a little sideslip; it never pushes the bank past the physical limits.
     """
     bank_sp = slew_bank(limits.clip(bank_cmd_rad), s.bank_sp_rad, limits, g, dt_s)
-    settled = (bank_sp == bank_cmd_rad and abs(bank_sp + s.turn_trim_rad - phi_rad) < g.turn_trim_window_rad
-               and abs(p_radps) < g.turn_trim_max_roll_rate_radps)
+    settled = (
+        bank_sp == bank_cmd_rad
+        and abs(bank_sp + s.turn_trim_rad - phi_rad) < g.turn_trim_window_rad
+        and abs(p_radps) < g.turn_trim_max_roll_rate_radps
+    )
     rate_error = coordinated_yaw_rate(bank_cmd_rad, tas_mps) - psidot_radps
     bank_error_equiv = rate_error * tas_mps * math.cos(phi_rad) ** 2 / G_MPS2
     trim = integrate(s.turn_trim_rad, bank_error_equiv, g.ki_turn_rate, dt_s, g.turn_trim_limit_rad, hold=not settled)
@@ -114,8 +117,9 @@ def lateral_step(
     err = phi_sp - phi_rad
     # Integrate only near the setpoint: during a roll the error is the roll lag, not trim,
     # and winding it up is what overshoots the bank limit.
-    aileron_i = integrate(s.aileron_i, err, g.ki_aileron, dt_s, g.aileron_i_limit,
-                          hold=abs(err) > g.aileron_i_window_rad)
+    aileron_i = integrate(
+        s.aileron_i, err, g.ki_aileron, dt_s, g.aileron_i_limit, hold=abs(err) > g.aileron_i_window_rad
+    )
     roll_ff = (bank_sp - s.bank_sp_rad) / dt_s  # the setpoint's own slew rate
     p_sp = clip(roll_ff + g.kp_bank * err, -g.max_roll_rate_radps, g.max_roll_rate_radps)
     aileron = clip(g.kp_roll_rate * (p_sp - p_radps) + aileron_i, -1.0, 1.0)

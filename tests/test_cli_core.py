@@ -92,15 +92,18 @@ def test_two_cycle_refused_by_check_and_sim_fixed_by_connected_rule(tmp_path):
 
 def test_check_flags_infeasible_leader_and_theorem3(tmp_path):
     text = BROKEN_GRAPH.replace("GRAPH", "nearest-connected").replace(
-        "orbit_radius = 30.0", 'orbit_radius = 30.0\norbit_direction = "ccw"\nturn_rate_limits = [-8.0, 0.5]')
+        "orbit_radius = 30.0", 'orbit_radius = 30.0\norbit_direction = "ccw"\nturn_rate_limits = [-8.0, 0.5]'
+    )
     path = tmp_path / "tight.toml"
     path.write_text(text)
     r = mission("check", str(path))
     assert r.returncode == 1
     assert "FAIL leader vehicle 1" in r.stdout  # orbit 0.667 rad/s > 0.5 limit
-    text = BROKEN_GRAPH.replace("GRAPH", "nearest-connected").replace(
-        "speed = 22.0", "speed = 22.0\nturn_rate_limits = [-0.3, 4.0]").replace(
-        "orbit_radius = 30.0", 'orbit_radius = 30.0\norbit_direction = "cw"')
+    text = (
+        BROKEN_GRAPH.replace("GRAPH", "nearest-connected")
+        .replace("speed = 22.0", "speed = 22.0\nturn_rate_limits = [-0.3, 4.0]")
+        .replace("orbit_radius = 30.0", 'orbit_radius = 30.0\norbit_direction = "cw"')
+    )
     path.write_text(text)
     r = mission("check", str(path))
     assert r.returncode == 1 and "FAIL saturation vehicle 2" in r.stdout and "Theorem 3" in r.stdout

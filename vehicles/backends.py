@@ -22,7 +22,9 @@ def make_backend(name: str, initial: InitialState, **opts) -> PhysicsBackend:
         try:
             module = importlib.import_module("sim_bridge.backend")
         except ImportError as exc:
-            raise BackendUnavailable(f"backend 'jsbsim' is not available: cannot import sim_bridge.backend ({exc})") from exc
+            raise BackendUnavailable(
+                f"backend 'jsbsim' is not available: cannot import sim_bridge.backend ({exc})"
+            ) from exc
         cls = getattr(module, "JSBSimBackend", None)
         if cls is None:
             raise BackendUnavailable("backend 'jsbsim' is not available: sim_bridge.backend has no JSBSimBackend")

@@ -160,7 +160,9 @@ class VehicleEndpoint:
         lo, hi = airspeed_range_mps or (0.5 * speed, 1.5 * speed)
         self._links: list[_Link] = []
         for index, url in enumerate(urls):
-            codec = new_codec(system_id, AUTOPILOT_COMPONENT, signing_key, link_id=index, allow_unsigned=self._allow_unsigned)
+            codec = new_codec(
+                system_id, AUTOPILOT_COMPONENT, signing_key, link_id=index, allow_unsigned=self._allow_unsigned
+            )
             channel = Channel(url, codec)
             self._links.append(_Link(index, channel, {m: 1.0 / hz for m, hz in DEFAULT_STREAM_HZ.items()}))
         self._param_specs = {p.name: p for p in param_specs(len(urls))}
@@ -312,7 +314,9 @@ class VehicleEndpoint:
         if self._armed:
             base |= M.MAV_MODE_FLAG_SAFETY_ARMED
         status = M.MAV_STATE_ACTIVE if self._armed else M.MAV_STATE_STANDBY
-        msg = M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA, base, self._mode, status, 3)
+        msg = M.MAVLink_heartbeat_message(
+            M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA, base, self._mode, status, 3
+        )
         link.channel.send(msg)
         link.next_heartbeat_s = self._sim_s + 1.0
         link.last_heartbeat_wall = now_wall
@@ -374,7 +378,17 @@ class VehicleEndpoint:
         if msgid == M.MAVLINK_MSG_ID_HOME_POSITION:
             lat, lon, alt = self.home
             return M.MAVLink_home_position_message(
-                int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000.0)), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0, int(self._sim_s * 1e6)
+                int(round(lat * 1e7)),
+                int(round(lon * 1e7)),
+                int(round(alt * 1000.0)),
+                0,
+                0,
+                0,
+                [1, 0, 0, 0],
+                0,
+                0,
+                0,
+                int(self._sim_s * 1e6),
             )
         if msgid == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             caps = (
@@ -405,7 +419,11 @@ class VehicleEndpoint:
             return False
         if msg.get_srcComponent() == AUTOPILOT_COMPONENT:
             return True
-        return msg.get_type() == "HEARTBEAT" and msg.type not in NON_VEHICLE_TYPES and msg.autopilot != M.MAV_AUTOPILOT_INVALID
+        return (
+            msg.get_type() == "HEARTBEAT"
+            and msg.type not in NON_VEHICLE_TYPES
+            and msg.autopilot != M.MAV_AUTOPILOT_INVALID
+        )
 
     def _handle(self, link: _Link, msg, peer) -> None:
         key = (link.index, peer)
@@ -416,7 +434,9 @@ class VehicleEndpoint:
             self._refused_peers.add(key)
             link.channel.counters.duplicate_system += 1
             self.counters["duplicate_system"] += 1
-            self.statustext(M.MAV_SEVERITY_CRITICAL, f"Duplicate SYSID {self.system_id} from {peer[0]}:{peer[1]}: ignored")
+            self.statustext(
+                M.MAV_SEVERITY_CRITICAL, f"Duplicate SYSID {self.system_id} from {peer[0]}:{peer[1]}: ignored"
+            )
             return
         target = getattr(msg, "target_system", 0)
         if target not in (0, self.system_id):
@@ -458,7 +478,11 @@ class VehicleEndpoint:
     def _on_set_mode(self, link, msg, peer) -> None:
         result = self._set_mode_common(msg.base_mode, msg.custom_mode)
         # ArduPilot acks SET_MODE (a message, not a command) with command = its message id.
-        link.channel.send(M.MAVLink_command_ack_message(M.MAVLINK_MSG_ID_SET_MODE, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
+        link.channel.send(
+            M.MAVLink_command_ack_message(
+                M.MAVLINK_MSG_ID_SET_MODE, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+            )
+        )
 
     def _on_set_attitude_target(self, link, msg, peer) -> None:
         if self._mode != MODES["GUIDED"]:
@@ -491,9 +515,11 @@ class VehicleEndpoint:
             self.statustext(M.MAV_SEVERITY_INFO, "GUIDED: external attitude control")
 
     def _on_request_data_stream(self, link, msg, peer) -> None:
-        streams = DATA_STREAMS if msg.req_stream_id == M.MAV_DATA_STREAM_ALL else {
-            k: v for k, v in DATA_STREAMS.items() if k == msg.req_stream_id
-        }
+        streams = (
+            DATA_STREAMS
+            if msg.req_stream_id == M.MAV_DATA_STREAM_ALL
+            else {k: v for k, v in DATA_STREAMS.items() if k == msg.req_stream_id}
+        )
         rate = msg.req_message_rate if msg.start_stop else 0
         for _stream, (suffix, ids) in streams.items():
             self._params[f"SR{link.index}_{suffix}"] = float(rate)
@@ -520,8 +546,12 @@ class VehicleEndpoint:
             return  # ArduPilot ignores unknown names
         value = float(msg.param_value)
         if spec.read_only or not (math.isfinite(value) and spec.minimum <= value <= spec.maximum):
-            self.statustext(M.MAV_SEVERITY_WARNING, f"Param {name} not set: {value:g} outside [{spec.minimum:g}, {spec.maximum:g}]"
-                            if not spec.read_only else f"Param {name} is read-only")
+            self.statustext(
+                M.MAV_SEVERITY_WARNING,
+                f"Param {name} not set: {value:g} outside [{spec.minimum:g}, {spec.maximum:g}]"
+                if not spec.read_only
+                else f"Param {name} is read-only",
+            )
             link.channel.send(self._param_value(name))
             return
         if spec.type != M.MAV_PARAM_TYPE_REAL32:
@@ -531,7 +561,9 @@ class VehicleEndpoint:
         self._broadcast(self._param_value(name))
 
     def _on_mission_request_list(self, link, msg, peer) -> None:
-        link.channel.send(M.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type))
+        link.channel.send(
+            M.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type)
+        )
 
     def _on_timesync(self, link, msg, peer) -> None:
         if msg.tc1 == 0:
@@ -685,7 +717,9 @@ class VehicleEndpoint:
 
     def _apply_param(self, name: str, value: float) -> None:
         if name in ("ROLL_LIM_LFT_DEG", "ROLL_LIM_RGT_DEG"):
-            self.backend.set_bank_limits(math.radians(self._params["ROLL_LIM_LFT_DEG"]), math.radians(self._params["ROLL_LIM_RGT_DEG"]))
+            self.backend.set_bank_limits(
+                math.radians(self._params["ROLL_LIM_LFT_DEG"]), math.radians(self._params["ROLL_LIM_RGT_DEG"])
+            )
         elif name == "AIRSPEED_CRUISE":
             self.backend.command_airspeed(value)
         elif name.startswith("SR"):
@@ -745,7 +779,9 @@ class VehicleEndpoint:
             self._loiter_centre = (s.lat_deg, s.lon_deg, s.alt_m)
             self._next_nav_s = self._sim_s
             self.counters["setpoint_timeouts"] += 1
-            self.statustext(M.MAV_SEVERITY_WARNING, f"GUIDED: no attitude target for {SETPOINT_TIMEOUT_S:g} s, loitering")
+            self.statustext(
+                M.MAV_SEVERITY_WARNING, f"GUIDED: no attitude target for {SETPOINT_TIMEOUT_S:g} s, loitering"
+            )
 
     @property
     def loitering(self) -> bool:

@@ -78,7 +78,9 @@ def step(state, bank_cmd_rad, airspeed_cmd_mps, up_cmd_m, dt_s, limits: Airframe
     v1 = v0 + np.clip(airspeed_cmd_mps - v0, -max_dv, max_dv)
     v_mid = 0.5 * (v0 + v1)
 
-    climb = np.clip(limits.altitude_gain_per_s * (up_cmd_m - state[..., U]), -limits.climb_max_mps, limits.climb_max_mps)
+    climb = np.clip(
+        limits.altitude_gain_per_s * (up_cmd_m - state[..., U]), -limits.climb_max_mps, limits.climb_max_mps
+    )
     climb = np.minimum(np.abs(climb), 0.5 * v_mid) * np.sign(climb)  # never steeper than 30°
     v_horizontal = np.sqrt(v_mid**2 - climb**2)
 

@@ -8,6 +8,15 @@ A coordinated turn at airspeed ``V`` has ``u = -g*tan(phi)/V``.
 import numpy as np
 
 G_MPS2 = 9.80665
+TWO_PI = 2.0 * np.pi
+
+
+def wrap(angle_rad):
+    """Wrap an angle (rad) to [-pi, pi). Elementwise, any shape; numba-compilable.
+
+    The one angle wrap of the stack: guidance, kinematics, the JSBSim bridge and both batch
+    engines use it (SPEC §2 frames)."""
+    return angle_rad - TWO_PI * np.floor((angle_rad + np.pi) / TWO_PI)
 
 
 def turn_rate_from_bank(phi_rad, speed_mps):

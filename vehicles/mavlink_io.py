@@ -38,7 +38,9 @@ def parse_url(url: str) -> LinkUrl:
     """Parse ``kind:host:port``; raises ``LinkUrlError`` naming the bad part."""
     parts = url.strip().split(":")
     if len(parts) != 3:
-        raise LinkUrlError(f"MAVLink URL {url!r} must look like udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT or tcp:HOST:PORT")
+        raise LinkUrlError(
+            f"MAVLink URL {url!r} must look like udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT or tcp:HOST:PORT"
+        )
     kind, host, port_text = parts
     kind = {"udp": "udpin"}.get(kind, kind)
     if kind not in ("udpin", "udpout", "tcpin", "tcp"):

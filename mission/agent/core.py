@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from mission.agent.neighbours import (
     NEAREST,
@@ -24,7 +24,7 @@ from mission.agent.neighbours import (
     choose_nearest,
     choose_nearest_connected,
 )
-from mission.guidance.angles import los_bearing, wrap
+from mission.guidance.angles import los_bearing
 from mission.guidance.follower import follower_demand
 from mission.guidance.leader import PHASE_JOIN, leader_next_phase, leader_turn_rate
 from vehicles.limits import bank_from_turn_rate
@@ -216,8 +216,9 @@ class AgentCore:
         events.append(f"dropped out-neighbour {self._sel.neighbour}: {why}")
         self._sel = _Selection(neighbour=None, dropped_at_s=now_s)
 
-    def _supervise(self, fresh: Mapping[int, PeerState], peers: Mapping[int, PeerState], now_s: float,
-                   events: list[str]) -> None:
+    def _supervise(
+        self, fresh: Mapping[int, PeerState], peers: Mapping[int, PeerState], now_s: float, events: list[str]
+    ) -> None:
         j = self._sel.neighbour
         if j is None:
             return
@@ -260,8 +261,10 @@ class AgentCore:
         snapshot = not self._ever_committed
         me_xy = self._first_xy[self.p.id] if snapshot else (own.x_m, own.y_m)
         me = Peer(self.p.id, self.p.role, *me_xy, None, None)
-        view = {pid: Peer(pid, s.role, *(self._first_xy[pid] if snapshot else (s.x_m, s.y_m)), s.hops,
-                          s.out_neighbour) for pid, s in fresh.items()}
+        view = {
+            pid: Peer(pid, s.role, *(self._first_xy[pid] if snapshot else (s.x_m, s.y_m)), s.hops, s.out_neighbour)
+            for pid, s in fresh.items()
+        }
         if self.p.fixed_out is not None:
             if self.p.fixed_out in view:
                 self._commit(self.p.fixed_out, "out_neighbour fixed in the scenario", now_s, events)
@@ -274,8 +277,11 @@ class AgentCore:
             patient = now_s - self._sel.waiting_since_s < self.p.order_timeout_s
             choice = choose_nearest_connected(me, view, self.p.sense, self.p.order, wait_for_order=patient)
             if not patient and choice.neighbour is not None:
-                choice = type(choice)(choice.neighbour, choice.distance_m,
-                                      choice.why + f" (order wait timed out after {self.p.order_timeout_s:g} s)")
+                choice = type(choice)(
+                    choice.neighbour,
+                    choice.distance_m,
+                    choice.why + f" (order wait timed out after {self.p.order_timeout_s:g} s)",
+                )
         if choice.neighbour is None:
             if choice.why != self._sel.last_why:
                 events.append(f"no out-neighbour yet: {choice.why}")
@@ -294,8 +300,18 @@ class AgentCore:
     def _leader_demand(self, own: OwnState) -> float:
         p = self.p
         tx, ty = p.target_m
-        args = (own.x_m, own.y_m, own.gamma_rad, own.speed_mps, tx, ty, p.orbit_radius_m, p.orbit_direction,
-                p.u_min, p.u_max)
+        args = (
+            own.x_m,
+            own.y_m,
+            own.gamma_rad,
+            own.speed_mps,
+            tx,
+            ty,
+            p.orbit_radius_m,
+            p.orbit_direction,
+            p.u_min,
+            p.u_max,
+        )
         self._phase = float(leader_next_phase(self._phase, *args))
         # The leader law saturates itself (its approach phase plans within the limits).
         return float(leader_turn_rate(self._phase, *args))

@@ -63,8 +63,9 @@ def _pos(p: Peer) -> tuple[float, float]:
     return (p.x_m, p.y_m)
 
 
-def _offer(who: Peer, candidates: list[Peer], sense: SenseFn, order: Mapping[int, int],
-           exclude_back: bool) -> tuple[float, int, Peer] | None:
+def _offer(
+    who: Peer, candidates: list[Peer], sense: SenseFn, order: Mapping[int, int], exclude_back: bool
+) -> tuple[float, int, Peer] | None:
     """Nearest candidate ``who`` senses, as (distance, scenario index, peer), or None."""
     best = None
     for c in candidates:
@@ -86,8 +87,9 @@ def choose_nearest(me: Peer, peers: Mapping[int, Peer], sense: SenseFn, order: M
     return Choice(best[2].id, best[0], f"nearest sensed aircraft ({best[0]:.1f} m)")
 
 
-def choose_nearest_connected(me: Peer, peers: Mapping[int, Peer], sense: SenseFn, order: Mapping[int, int],
-                             wait_for_order: bool = True) -> Choice:
+def choose_nearest_connected(
+    me: Peer, peers: Mapping[int, Peer], sense: SenseFn, order: Mapping[int, int], wait_for_order: bool = True
+) -> Choice:
     """Distributed Prim step for an unconnected follower ``me`` (see the module docstring).
 
     ``wait_for_order`` False skips the global ordering (used after a wait timed out, or when

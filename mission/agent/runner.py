@@ -38,8 +38,20 @@ class LoopStats:
 
 
 def peer_state(msg: StateMessage) -> PeerState:
-    return PeerState(msg.id, msg.role, msg.time_s, msg.x_m, msg.y_m, msg.gamma_rad, msg.speed_mps,
-                     msg.turn_rate_radps, msg.out_neighbour, msg.hops, msg.root_leader, msg.seq)
+    return PeerState(
+        msg.id,
+        msg.role,
+        msg.time_s,
+        msg.x_m,
+        msg.y_m,
+        msg.gamma_rad,
+        msg.speed_mps,
+        msg.turn_rate_radps,
+        msg.out_neighbour,
+        msg.hops,
+        msg.root_leader,
+        msg.seq,
+    )
 
 
 class AgentRunner:
@@ -99,18 +111,45 @@ class AgentRunner:
         s.missed += skipped + late
         for text in cmd.events:
             self.log.event(st.time_s, text)
-        self.log.tick({
-            "t": st.time_s, "wall": wake, "sent": sent, "x": x, "y": y, "gamma": own.gamma_rad,
-            "speed": st.airspeed_mps, "u": st.turn_rate_radps, "u_cmd": cmd.u_cmd, "u_dem": cmd.u_demand,
-            "bank": cmd.bank_rad, "sat": cmd.saturated, "out": cmd.out_neighbour, "hops": cmd.hops,
-            "root": cmd.root_leader, "nbr_t": cmd.neighbour_time_s, "nbr_seq": cmd.neighbour_seq,
-            "phase": cmd.phase, "late": late, "skipped": skipped,
-        })
+        self.log.tick(
+            {
+                "t": st.time_s,
+                "wall": wake,
+                "sent": sent,
+                "x": x,
+                "y": y,
+                "gamma": own.gamma_rad,
+                "speed": st.airspeed_mps,
+                "u": st.turn_rate_radps,
+                "u_cmd": cmd.u_cmd,
+                "u_dem": cmd.u_demand,
+                "bank": cmd.bank_rad,
+                "sat": cmd.saturated,
+                "out": cmd.out_neighbour,
+                "hops": cmd.hops,
+                "root": cmd.root_leader,
+                "nbr_t": cmd.neighbour_time_s,
+                "nbr_seq": cmd.neighbour_seq,
+                "phase": cmd.phase,
+                "late": late,
+                "skipped": skipped,
+            }
+        )
 
     def _message(self, st, own: OwnState, cmd: Command) -> StateMessage:
         return StateMessage(
-            id=self.core.p.id, role=self.core.p.role, time_s=st.time_s, x_m=own.x_m, y_m=own.y_m,
-            lat_deg=st.lat_deg, lon_deg=st.lon_deg, alt_m=st.alt_m, gamma_rad=own.gamma_rad,
-            speed_mps=st.airspeed_mps, turn_rate_radps=st.turn_rate_radps,
-            out_neighbour=cmd.out_neighbour, hops=cmd.hops, root_leader=cmd.root_leader,
+            id=self.core.p.id,
+            role=self.core.p.role,
+            time_s=st.time_s,
+            x_m=own.x_m,
+            y_m=own.y_m,
+            lat_deg=st.lat_deg,
+            lon_deg=st.lon_deg,
+            alt_m=st.alt_m,
+            gamma_rad=own.gamma_rad,
+            speed_mps=st.airspeed_mps,
+            turn_rate_radps=st.turn_rate_radps,
+            out_neighbour=cmd.out_neighbour,
+            hops=cmd.hops,
+            root_leader=cmd.root_leader,
         )

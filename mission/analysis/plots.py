@@ -15,8 +15,18 @@ import numpy as np  # noqa: E402
 LEADER_COLOUR = "tab:blue"
 # Leaders in blues, followers in warm colours (as the paper), each vehicle distinguishable.
 LEADER_SHADES = ["tab:blue", "navy", "tab:cyan", "slateblue"]
-FOLLOWER_SHADES = ["tab:orange", "tab:red", "tab:brown", "goldenrod", "tab:pink", "darkorange",
-                   "firebrick", "peru", "orchid", "olive"]
+FOLLOWER_SHADES = [
+    "tab:orange",
+    "tab:red",
+    "tab:brown",
+    "goldenrod",
+    "tab:pink",
+    "darkorange",
+    "firebrick",
+    "peru",
+    "orchid",
+    "olive",
+]
 
 
 def _colours(plan):
@@ -48,8 +58,13 @@ def write_figures(plan, t, x, y, u, out_dir, title_suffix="") -> list[Path]:
         ax.plot(x[0, k], y[0, k], "o", color=colours[k], ms=4)
         if v.radius_expected:
             th = np.linspace(0, 2 * np.pi, 361)
-            ax.plot(tx + v.radius_expected * np.cos(th), ty + v.radius_expected * np.sin(th),
-                    ls=":", color=colours[k], lw=0.8)
+            ax.plot(
+                tx + v.radius_expected * np.cos(th),
+                ty + v.radius_expected * np.sin(th),
+                ls=":",
+                color=colours[k],
+                lw=0.8,
+            )
     ax.plot(tx, ty, "k*", ms=12, label="target")
     ax.set_aspect("equal")
     ax.set_xlabel("east x (m)")
@@ -71,7 +86,7 @@ def write_figures(plan, t, x, y, u, out_dir, title_suffix="") -> list[Path]:
     paths.append(_save(fig, out_dir / f"{name}_distance.png"))
 
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
-    for k, v in enumerate(plan.vehicles):
+    for k in range(len(plan.vehicles)):
         ax.plot(t, u[:, k], color=colours[k], lw=0.9, label=labels[k])
     limits = sorted({lim for s in sc.vehicles for lim in s.turn_rate_limits})
     for lim in limits:
@@ -98,8 +113,12 @@ def write_graph_figure(plan, path) -> Path:
     for v in plan.vehicles:
         if v.out_neighbour is not None:
             (x0, y0), (x1, y1) = pos[v.id], pos[v.out_neighbour]
-            ax.annotate("", xy=(x1, y1), xytext=(x0, y0),
-                        arrowprops=dict(arrowstyle="-|>", color="0.3", lw=1.2, shrinkA=9, shrinkB=9))
+            ax.annotate(
+                "",
+                xy=(x1, y1),
+                xytext=(x0, y0),
+                arrowprops=dict(arrowstyle="-|>", color="0.3", lw=1.2, shrinkA=9, shrinkB=9),
+            )
     for v in plan.vehicles:
         colour = LEADER_COLOUR if v.role == "leader" else "tab:orange"
         ax.scatter(*pos[v.id], s=380, color=colour, zorder=3, edgecolors="k")

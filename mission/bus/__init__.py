@@ -1,6 +1,7 @@
 """The zenoh swarm bus: key space, state message, session. Schema: ``mission/bus/SCHEMA.md``."""
 
 from mission.bus.config import DEFAULT_ENDPOINT, BusConfig, router_config, session_config
+from mission.bus.inbox import BusStats, Heard, Inbox
 from mission.bus.keys import KeySpace
 from mission.bus.message import (
     MAX_PAYLOAD_BYTES,
@@ -11,7 +12,6 @@ from mission.bus.message import (
     decode,
     encode,
 )
-from mission.bus.inbox import BusStats, Heard, Inbox
 from mission.bus.session import SwarmBus
 
 __all__ = [

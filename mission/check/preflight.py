@@ -47,9 +47,14 @@ def _graph(plan):
     for vid, why in plan.no_path:
         out.append(Finding(FAIL, "assumption1", f"no path to a leader: {why}", vid))
     if plan.no_path and sc.guidance.graph == "nearest":
-        out.append(Finding(INFO, "assumption1",
-                           'graph = "nearest-connected" builds a graph in which every follower that '
-                           "senses a connected vehicle reaches a leader"))
+        out.append(
+            Finding(
+                INFO,
+                "assumption1",
+                'graph = "nearest-connected" builds a graph in which every follower that '
+                "senses a connected vehicle reaches a leader",
+            )
+        )
     return out
 
 
@@ -62,21 +67,30 @@ def _leaders(plan):
             continue
         spec = sc.vehicle(vp.id)
         lo, hi = spec.turn_rate_limits
-        feas = direction_feasibility(*spec.position_m, spec.gamma_rad, spec.speed_mps, tx, ty,
-                                     vp.orbit_radius, lo, hi)
+        feas = direction_feasibility(*spec.position_m, spec.gamma_rad, spec.speed_mps, tx, ty, vp.orbit_radius, lo, hi)
         arc, omega, ok, util = feas[vp.orbit_direction]
         name = "CCW" if vp.orbit_direction > 0 else "CW"
-        data = {"orbit_radius": vp.orbit_radius, "direction": name.lower(), "arc_rate": arc,
-                "orbit_rate": omega, "limits": [lo, hi], "radius_source": vp.radius_source}
-        desc = (f"orbit R = {vp.orbit_radius:.2f} m ({vp.radius_source}), {name} "
-                f"({vp.direction_source}): CC arc {arc:+.3f} rad/s, orbit {omega:+.3f} rad/s, "
-                f"limits [{lo:+.3f}, {hi:+.3f}]")
+        data = {
+            "orbit_radius": vp.orbit_radius,
+            "direction": name.lower(),
+            "arc_rate": arc,
+            "orbit_rate": omega,
+            "limits": [lo, hi],
+            "radius_source": vp.radius_source,
+        }
+        desc = (
+            f"orbit R = {vp.orbit_radius:.2f} m ({vp.radius_source}), {name} "
+            f"({vp.direction_source}): CC arc {arc:+.3f} rad/s, orbit {omega:+.3f} rad/s, "
+            f"limits [{lo:+.3f}, {hi:+.3f}]"
+        )
         if ok:
             out.append(Finding(OK, "leader", desc, vp.id, data))
         else:
             other = feas[-vp.orbit_direction]
-            hint = (f"; the {'CW' if vp.orbit_direction > 0 else 'CCW'} orbit would need arc {other[0]:+.3f}, "
-                    f"orbit {other[1]:+.3f}" + (" (feasible: set orbit_direction)" if other[2] else " (also infeasible)"))
+            hint = (
+                f"; the {'CW' if vp.orbit_direction > 0 else 'CCW'} orbit would need arc {other[0]:+.3f}, "
+                f"orbit {other[1]:+.3f}" + (" (feasible: set orbit_direction)" if other[2] else " (also infeasible)")
+            )
             if vp.direction_source == "auto" and not other[2]:
                 hint = "; no orbit direction is feasible: change orbit_radius or the start"
             out.append(Finding(FAIL, "leader", desc + " — outside the limits" + hint, vp.id, data))
@@ -94,8 +108,14 @@ def _saturation(plan):
         if lo < w < hi:
             out.append(Finding(OK, "saturation", msg, vp.id))
         else:
-            out.append(Finding(FAIL, "saturation", msg.replace("<", "not <", 1) +
-                               " — Theorem 3 fails: it can stay saturated forever", vp.id))
+            out.append(
+                Finding(
+                    FAIL,
+                    "saturation",
+                    msg.replace("<", "not <", 1) + " — Theorem 3 fails: it can stay saturated forever",
+                    vp.id,
+                )
+            )
     return out
 
 
@@ -106,25 +126,44 @@ def _stability(plan):
         st = edge_stability(e.speed_follower, e.speed_neighbour, e.omega, plan.c1, plan.c2)
         m = st["max_real"]
         k = e.speed_follower / e.speed_neighbour
-        data = {"neighbour": e.neighbour, "max_real": m, "k": k, "c1_over_omega": plan.c1 / abs(e.omega),
-                "c2_over_omega": plan.c2 / abs(e.omega), "equilibria": st["n_equilibria"]}
-        head = (f"edge {e.follower}->{e.neighbour}: max Re(lambda) = {m:+.4f} 1/s "
-                f"(k = v_i/v_j = {k:.2f}, C1/|w| = {plan.c1 / abs(e.omega):.2f}, C2/|w| = {plan.c2 / abs(e.omega):.2f})")
+        data = {
+            "neighbour": e.neighbour,
+            "max_real": m,
+            "k": k,
+            "c1_over_omega": plan.c1 / abs(e.omega),
+            "c2_over_omega": plan.c2 / abs(e.omega),
+            "equilibria": st["n_equilibria"],
+        }
+        head = (
+            f"edge {e.follower}->{e.neighbour}: max Re(lambda) = {m:+.4f} 1/s "
+            f"(k = v_i/v_j = {k:.2f}, C1/|w| = {plan.c1 / abs(e.omega):.2f}, C2/|w| = {plan.c2 / abs(e.omega):.2f})"
+        )
         if st["n_equilibria"] == 0:
-            out.append(Finding(FAIL, "stability", f"edge {e.follower}->{e.neighbour}: no equilibrium "
-                               "for these gains (the follower cannot lock on)", e.follower, data))
+            out.append(
+                Finding(
+                    FAIL,
+                    "stability",
+                    f"edge {e.follower}->{e.neighbour}: no equilibrium for these gains (the follower cannot lock on)",
+                    e.follower,
+                    data,
+                )
+            )
         elif m < 0:
             out.append(Finding(OK, "stability", head, e.follower, data))
         else:
-            out.append(Finding(FAIL, "stability", head + " — unstable: it will oscillate, not converge",
-                               e.follower, data))
+            out.append(
+                Finding(FAIL, "stability", head + " — unstable: it will oscillate, not converge", e.follower, data)
+            )
     source = "given in the scenario" if plan.gains_source == "scenario" else "not given: chosen by the stack"
     out.append(Finding(INFO, "gains", f"C1 = {plan.c1:g}, C2 = {plan.c2:g} ({source})"))
     suggestion = suggest_gains(edges)
     if suggestion is not None:
         c1, c2, decay = suggestion
         status = INFO if decay > 0 else FAIL
-        msg = (f"suggested C1 = {c1:g}, C2 = {c2:g}: every edge stable, slowest decays at {decay:.3f} 1/s"
-               if decay > 0 else "no gains on the search grid make every edge stable")
+        msg = (
+            f"suggested C1 = {c1:g}, C2 = {c2:g}: every edge stable, slowest decays at {decay:.3f} 1/s"
+            if decay > 0
+            else "no gains on the search grid make every edge stable"
+        )
         out.append(Finding(status, "gains", msg, None, {"c1": c1, "c2": c2, "slowest_decay": decay}))
     return out

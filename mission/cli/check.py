@@ -28,13 +28,24 @@ def run(args) -> int:
     findings = run_checks(plan)
     failed = any(f.status == "fail" for f in findings)
     if args.json:
-        write_json({
-            "scenario": scenario.name,
-            "ok": not failed,
-            "gains": {"c1": plan.c1, "c2": plan.c2, "source": plan.gains_source},
-            "findings": [{"status": f.status, "check": f.check, "vehicle": f.vehicle,
-                          "message": f.message, **({"data": f.data} if f.data else {})} for f in findings],
-        }, args.json)
+        write_json(
+            {
+                "scenario": scenario.name,
+                "ok": not failed,
+                "gains": {"c1": plan.c1, "c2": plan.c2, "source": plan.gains_source},
+                "findings": [
+                    {
+                        "status": f.status,
+                        "check": f.check,
+                        "vehicle": f.vehicle,
+                        "message": f.message,
+                        **({"data": f.data} if f.data else {}),
+                    }
+                    for f in findings
+                ],
+            },
+            args.json,
+        )
     if args.json != "-":
         for f in findings:
             print(f.line())

@@ -22,8 +22,12 @@ def add_parser(sub) -> None:
     p.add_argument("--dt", type=float, help="integration step, s (default: the scenario's [sim] dt)")
     p.add_argument("--json", metavar="PATH|-", help="write the summary JSON to PATH, or stdout with '-'")
     p.add_argument("--plot", metavar="DIR", help="write the paper's figures (PNG) into DIR")
-    p.add_argument("--engine", choices=["numba", "numpy"], default="numba",
-                   help="integrator: fused numba kernel (default) or the numpy reference")
+    p.add_argument(
+        "--engine",
+        choices=["numba", "numpy"],
+        default="numba",
+        help="integrator: fused numba kernel (default) or the numpy reference",
+    )
     p.set_defaults(func=run)
 
 
@@ -38,8 +42,10 @@ def run(args) -> int:
     plan = build_plan(scenario)
     require_flyable(plan)
     if plan.gains_source == "certified":
-        print(f"mission sim: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
-              file=sys.stderr)
+        print(
+            f"mission sim: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
+            file=sys.stderr,
+        )
     progress = Progress(f"sim {scenario.name}")
     summary, result = simulate(plan, duration, dt, engine=args.engine, traces=bool(args.plot), progress=progress)
     progress.done()
@@ -56,15 +62,21 @@ def run(args) -> int:
 
 
 def _table(summary) -> str:
-    rows = [f"{summary['scenario']} ({summary['backend']}, {summary['duration']} s): "
-            f"converged = {str(summary['converged']).lower()}",
-            f"{'id':>3} {'role':8} {'out':>4} {'root':>4} {'radius':>9} {'expected':>9} "
-            f"{'rate':>8} {'expected':>8} {'conv':>5} {'t_conv':>7} {'sat_s':>6}"]
+    rows = [
+        f"{summary['scenario']} ({summary['backend']}, {summary['duration']} s): "
+        f"converged = {str(summary['converged']).lower()}",
+        f"{'id':>3} {'role':8} {'out':>4} {'root':>4} {'radius':>9} {'expected':>9} "
+        f"{'rate':>8} {'expected':>8} {'conv':>5} {'t_conv':>7} {'sat_s':>6}",
+    ]
     for v in summary["vehicles"]:
+
         def f(x, spec):
             return format(x, spec) if x is not None else "-"
-        rows.append(f"{v['id']:>3} {v['role']:8} {f(v['out_neighbour'], '>4')} {f(v['root_leader'], '>4')} "
-                    f"{f(v['radius_final'], '9.3f')} {f(v['radius_expected'], '9.3f')} "
-                    f"{f(v['turn_rate_final'], '8.4f')} {f(v['turn_rate_expected'], '8.4f')} "
-                    f"{'yes' if v['converged'] else 'NO':>5} {f(v['t_converged'], '7.2f')} {f(v['saturated_s'], '6.2f')}")
+
+        rows.append(
+            f"{v['id']:>3} {v['role']:8} {f(v['out_neighbour'], '>4')} {f(v['root_leader'], '>4')} "
+            f"{f(v['radius_final'], '9.3f')} {f(v['radius_expected'], '9.3f')} "
+            f"{f(v['turn_rate_final'], '8.4f')} {f(v['turn_rate_expected'], '8.4f')} "
+            f"{'yes' if v['converged'] else 'NO':>5} {f(v['t_converged'], '7.2f')} {f(v['saturated_s'], '6.2f')}"
+        )
     return "\n".join(rows)

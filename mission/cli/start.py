@@ -30,27 +30,64 @@ def add_parser(subparsers) -> None:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", required=True, type=Path, metavar="S", help="scenario TOML file")
     parser.add_argument("--id", required=True, type=int, metavar="N", help="aircraft id (= MAVLink system id)")
-    parser.add_argument("--vehicle", metavar="URL",
-                        help=f"MAVLink URL of the vehicle (default udpout:127.0.0.1:{DEFAULT_PORT_BASE}+N, "
-                        "where `mission vehicle` listens by default)")
-    parser.add_argument("--bus", metavar="ENDPOINT", action="append", default=[],
-                        help="zenoh endpoint to connect to, repeatable (default: the config file's, else "
-                        "tcp/127.0.0.1:7447)")
-    parser.add_argument("--zenoh-config", metavar="FILE", type=Path,
-                        help="zenoh json5 config (TLS, user/password, access control, lease)")
-    parser.add_argument("--swarm", default="default", help="swarm name: the key space circumnav/<swarm>/ (default 'default')")
-    parser.add_argument("--log-dir", type=Path, default=Path("logs"), metavar="DIR",
-                        help="where aircraft-N.jsonl and aircraft-N.tlog go (default ./logs)")
-    parser.add_argument("--stale-timeout", type=float, default=1.5, metavar="S",
-                        help="drop an out-neighbour not heard for S vehicle seconds (default 1.5)")
-    parser.add_argument("--formation-timeout", type=float, default=10.0, metavar="S",
-                        help="choose a neighbour after S vehicle seconds even if not every aircraft of the "
-                        "scenario has been heard (default 10)")
-    parser.add_argument("--wait-for-swarm", type=float, metavar="S",
-                        help="take control (GUIDED, arm) only once every aircraft of the scenario is on the bus, "
-                        "waiting at most S wall seconds (mission swarm uses this so all start together)")
-    parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
-                        help="wall seconds to wait for the vehicle's heartbeat (default 10)")
+    parser.add_argument(
+        "--vehicle",
+        metavar="URL",
+        help=f"MAVLink URL of the vehicle (default udpout:127.0.0.1:{DEFAULT_PORT_BASE}+N, "
+        "where `mission vehicle` listens by default)",
+    )
+    parser.add_argument(
+        "--bus",
+        metavar="ENDPOINT",
+        action="append",
+        default=[],
+        help="zenoh endpoint to connect to, repeatable (default: the config file's, else tcp/127.0.0.1:7447)",
+    )
+    parser.add_argument(
+        "--zenoh-config",
+        metavar="FILE",
+        type=Path,
+        help="zenoh json5 config (TLS, user/password, access control, lease)",
+    )
+    parser.add_argument(
+        "--swarm", default="default", help="swarm name: the key space circumnav/<swarm>/ (default 'default')"
+    )
+    parser.add_argument(
+        "--log-dir",
+        type=Path,
+        default=Path("logs"),
+        metavar="DIR",
+        help="where aircraft-N.jsonl and aircraft-N.tlog go (default ./logs)",
+    )
+    parser.add_argument(
+        "--stale-timeout",
+        type=float,
+        default=1.5,
+        metavar="S",
+        help="drop an out-neighbour not heard for S vehicle seconds (default 1.5)",
+    )
+    parser.add_argument(
+        "--formation-timeout",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="choose a neighbour after S vehicle seconds even if not every aircraft of the "
+        "scenario has been heard (default 10)",
+    )
+    parser.add_argument(
+        "--wait-for-swarm",
+        type=float,
+        metavar="S",
+        help="take control (GUIDED, arm) only once every aircraft of the scenario is on the bus, "
+        "waiting at most S wall seconds (mission swarm uses this so all start together)",
+    )
+    parser.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="wall seconds to wait for the vehicle's heartbeat (default 10)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -79,13 +116,26 @@ def run(args: argparse.Namespace) -> int:
     previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
     jsonl, tlog_path = log_paths(args.log_dir, args.id)
     tlog = TlogWriter(tlog_path)
-    log = FlightLog(jsonl, {
-        "id": args.id, "role": spec.role, "scenario": scenario.name, "source": scenario.source,
-        "graph": scenario.guidance.graph, "rate_hz": params.rate_hz, "c1": params.c1, "c2": params.c2,
-        "speed": spec.speed_mps, "u_min": params.u_min, "u_max": params.u_max,
-        "orbit_radius": params.orbit_radius_m, "orbit_direction": params.orbit_direction,
-        "vehicle": url, "swarm": args.swarm,
-    })
+    log = FlightLog(
+        jsonl,
+        {
+            "id": args.id,
+            "role": spec.role,
+            "scenario": scenario.name,
+            "source": scenario.source,
+            "graph": scenario.guidance.graph,
+            "rate_hz": params.rate_hz,
+            "c1": params.c1,
+            "c2": params.c2,
+            "speed": spec.speed_mps,
+            "u_min": params.u_min,
+            "u_max": params.u_max,
+            "orbit_radius": params.orbit_radius_m,
+            "orbit_direction": params.orbit_direction,
+            "vehicle": url,
+            "swarm": args.swarm,
+        },
+    )
     link = TloggedVehicleLink(url, args.id, scenario.world.origin, tlog=tlog)
     try:
         info = link.connect(args.connect_timeout)
@@ -111,17 +161,33 @@ def run(args: argparse.Namespace) -> int:
             if not speed_set:
                 link.set_airspeed(spec.speed_mps)
                 link.set_altitude(spec.altitude_m)
-            log.event(0.0, f"vehicle {info.system_id} at {info.address}: GUIDED, armed, {spec.speed_mps:g} m/s, "
-                      f"{spec.altitude_m:g} m")
-            print(f"mission start: aircraft {args.id} ({spec.role}) flying {url}, on swarm {args.swarm!r}; "
-                  f"log {jsonl}", flush=True)
+            log.event(
+                0.0,
+                f"vehicle {info.system_id} at {info.address}: GUIDED, armed, {spec.speed_mps:g} m/s, "
+                f"{spec.altitude_m:g} m",
+            )
+            print(
+                f"mission start: aircraft {args.id} ({spec.role}) flying {url}, on swarm {args.swarm!r}; log {jsonl}",
+                flush=True,
+            )
             runner = AgentRunner(AgentCore(params), link, bus, log, spec.speed_mps)
             stats = runner.run(stop)
             bus_stats = bus.stats
-        print(f"mission start: aircraft {args.id} stopped: {stats.ticks} ticks, deadlines met "
-              f"{100 * stats.met_fraction:.2f}%, bus dropped {bus_stats.dropped or 0}", file=sys.stderr, flush=True)
-        log.event(runner.last_time_s, "stopped", ticks=stats.ticks, missed=stats.missed, skipped=stats.skipped,
-                  late=stats.late, bus_dropped=bus_stats.dropped)
+        print(
+            f"mission start: aircraft {args.id} stopped: {stats.ticks} ticks, deadlines met "
+            f"{100 * stats.met_fraction:.2f}%, bus dropped {bus_stats.dropped or 0}",
+            file=sys.stderr,
+            flush=True,
+        )
+        log.event(
+            runner.last_time_s,
+            "stopped",
+            ticks=stats.ticks,
+            missed=stats.missed,
+            skipped=stats.skipped,
+            late=stats.late,
+            bus_dropped=bus_stats.dropped,
+        )
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)

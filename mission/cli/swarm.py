@@ -31,15 +31,30 @@ def add_parser(subparsers) -> None:
     )
     parser.add_argument("scenario", nargs="?", type=Path, help="scenario TOML file (default: built in)")
     parser.add_argument("--backend", default="mock", choices=["mock", "jsbsim"], help="vehicle physics (default mock)")
-    parser.add_argument("--time-scale", type=float, default=DEFAULT_TIME_SCALE, metavar="K",
-                        help=f"simulated seconds per wall second (default {DEFAULT_TIME_SCALE:g})")
-    parser.add_argument("--duration", type=float, metavar="S",
-                        help="vehicle seconds to fly under agent control (default: the scenario's [sim] duration)")
+    parser.add_argument(
+        "--time-scale",
+        type=float,
+        default=DEFAULT_TIME_SCALE,
+        metavar="K",
+        help=f"simulated seconds per wall second (default {DEFAULT_TIME_SCALE:g})",
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="vehicle seconds to fly under agent control (default: the scenario's [sim] duration)",
+    )
     parser.add_argument("--json", metavar="PATH|-", help="write the summary JSON to PATH ('-': stdout; default stdout)")
-    parser.add_argument("--log-dir", type=Path, metavar="DIR", help="flight logs and process stderr (default: a new temp dir)")
+    parser.add_argument(
+        "--log-dir", type=Path, metavar="DIR", help="flight logs and process stderr (default: a new temp dir)"
+    )
     parser.add_argument("--plot", metavar="DIR", help="write the paper's figures (PNG) into DIR")
-    parser.add_argument("--roll-rate", type=float, metavar="DEG_S",
-                        help="mock vehicles' roll-rate limit (default: the vehicle's; the paper's toy cases need ~1000)")
+    parser.add_argument(
+        "--roll-rate",
+        type=float,
+        metavar="DEG_S",
+        help="mock vehicles' roll-rate limit (default: the vehicle's; the paper's toy cases need ~1000)",
+    )
     parser.set_defaults(func=run)
 
 
@@ -60,25 +75,40 @@ def run(args: argparse.Namespace) -> int:
     plan = build_plan(scenario)
     require_flyable(plan)
     if plan.gains_source == "certified":
-        print(f"mission swarm: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
-              file=sys.stderr)
+        print(
+            f"mission swarm: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
+            file=sys.stderr,
+        )
     check_output_file(args.json)
     prepare_output_dir(args.plot)
     prepare_output_dir(args.log_dir)
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=f"circumnav-{scenario.name}-"))
-    opts = SwarmOptions(scenario_path=Path(path), backend=args.backend, time_scale=args.time_scale,
-                        duration_s=duration, log_dir=log_dir, roll_rate_dps=args.roll_rate)
+    opts = SwarmOptions(
+        scenario_path=Path(path),
+        backend=args.backend,
+        time_scale=args.time_scale,
+        duration_s=duration,
+        log_dir=log_dir,
+        roll_rate_dps=args.roll_rate,
+    )
     status = status_table(plan) if sys.stderr.isatty() else None
-    print(f"mission swarm: {scenario.name}: {len(scenario.vehicles)} aircraft, {args.backend} vehicles, "
-          f"time scale {args.time_scale:g}, {duration:g} s; logs in {log_dir}", file=sys.stderr, flush=True)
+    print(
+        f"mission swarm: {scenario.name}: {len(scenario.vehicles)} aircraft, {args.backend} vehicles, "
+        f"time scale {args.time_scale:g}, {duration:g} s; logs in {log_dir}",
+        file=sys.stderr,
+        flush=True,
+    )
     previous = signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     interrupted = False
     started = time.monotonic()
     flown = 0.0
     try:
         with Swarm(plan, opts) as swarm:
-            print(f"mission swarm: all {len(swarm.ids)} agents on the bus after {time.monotonic() - started:.1f} s",
-                  file=sys.stderr, flush=True)
+            print(
+                f"mission swarm: all {len(swarm.ids)} agents on the bus after {time.monotonic() - started:.1f} s",
+                file=sys.stderr,
+                flush=True,
+            )
             try:
                 flown = swarm.run_for(duration, status=status)
             except KeyboardInterrupt:

@@ -41,15 +41,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--signing-key", metavar="KEY", help="MAVLink 2 signing key: 64 hex digits or a passphrase")
     parser.add_argument("--signing-key-file", type=Path, metavar="FILE", help="read the signing key from FILE")
     parser.add_argument("--physics-hz", type=float, default=50.0, help="physics rate in simulated Hz (default 50)")
-    parser.add_argument("--roll-rate", type=float, default=90.0, metavar="DEG_S",
-                        help="mock: roll-rate limit in deg/s (default 90; the paper's toy cases need ~1000)")
-    parser.add_argument("--wind", type=float, nargs=2, default=(0.0, 0.0), metavar=("NORTH", "EAST"),
-                        help="steady wind the air mass moves with, m/s north and east")
+    parser.add_argument(
+        "--roll-rate",
+        type=float,
+        default=90.0,
+        metavar="DEG_S",
+        help="mock: roll-rate limit in deg/s (default 90; the paper's toy cases need ~1000)",
+    )
+    parser.add_argument(
+        "--wind",
+        type=float,
+        nargs=2,
+        default=(0.0, 0.0),
+        metavar=("NORTH", "EAST"),
+        help="steady wind the air mass moves with, m/s north and east",
+    )
     parser.add_argument("--initial-mode", default="FBWA", help="mode at start (default FBWA: wings level)")
     parser.add_argument("--loiter-radius", type=float, default=60.0, metavar="M", help="WP_LOITER_RAD (default 60 m)")
-    parser.add_argument("--hold-until-armed", action="store_true",
-                        help="simulated clock and physics stand still at the scenario state until the first ARM "
-                        "(like SITL on the ground; heartbeats, commands and telemetry carry on)")
+    parser.add_argument(
+        "--hold-until-armed",
+        action="store_true",
+        help="simulated clock and physics stand still at the scenario state until the first ARM "
+        "(like SITL on the ground; heartbeats, commands and telemetry carry on)",
+    )
 
 
 def build_endpoint(args: argparse.Namespace):
@@ -116,7 +130,11 @@ def run(args: argparse.Namespace) -> int:
             signal.signal(sig, handler)
     stats = endpoint.stats()
     summary = " ".join(f"{k}={v}" for k, v in stats.items() if v and k != "sim_time_s")
-    print(f"mission vehicle: system {args.id} stopped at t={stats['sim_time_s']:.1f} s {summary}", file=sys.stderr, flush=True)
+    print(
+        f"mission vehicle: system {args.id} stopped at t={stats['sim_time_s']:.1f} s {summary}",
+        file=sys.stderr,
+        flush=True,
+    )
     return 0
 
 

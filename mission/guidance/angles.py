@@ -2,12 +2,7 @@
 
 import numpy as np
 
-TWO_PI = 2.0 * np.pi
-
-
-def wrap(angle_rad):
-    """Wrap to [-pi, pi). Elementwise, any shape."""
-    return angle_rad - TWO_PI * np.floor((angle_rad + np.pi) / TWO_PI)
+from vehicles.limits import TWO_PI, wrap  # noqa: F401  (re-exported: the one home of the wrap)
 
 
 def los_bearing(x_from, y_from, x_to, y_to):

@@ -27,8 +27,9 @@ def follower_demand_unit(gamma_i, gamma_j, los_cos, los_sin, cos_gamma_i, sin_ga
 
 def follower_demand(gamma_i, gamma_j, los_ij, c1, c2):
     """Unsaturated turn-rate demand g(e1, e2) = C1*e1 + C2*sin(e2), rad/s (+ left)."""
-    return follower_demand_unit(gamma_i, gamma_j, np.cos(los_ij), np.sin(los_ij),
-                                np.cos(gamma_i), np.sin(gamma_i), c1, c2)
+    return follower_demand_unit(
+        gamma_i, gamma_j, np.cos(los_ij), np.sin(los_ij), np.cos(gamma_i), np.sin(gamma_i), c1, c2
+    )
 
 
 def los_unit(x_i, y_i, x_j, y_j):

@@ -102,6 +102,6 @@ def explain_no_path(i, out, is_leader, can_sense):
         chain.append(j)
         j = out[j]
     if j != NO_NEIGHBOUR:
-        return "cycle", chain[chain.index(j):]
+        return "cycle", chain[chain.index(j) :]
     end = chain[-1]
     return ("isolated" if not can_sense[end].any() else "unconnected"), chain

@@ -72,8 +72,7 @@ def leader_next_phase(phase, x, y, gamma, speed, target_x, target_y, radius, dir
     return hold * PHASE_HOLD + (1.0 - hold) * (1.0 - arc_fits) * PHASE_APPROACH
 
 
-def orbit_hold_turn_rate(x, y, gamma, speed, target_x, target_y, radius, direction,
-                         k_chi=HOLD_K_CHI, k_r=HOLD_K_R):
+def orbit_hold_turn_rate(x, y, gamma, speed, target_x, target_y, radius, direction, k_chi=HOLD_K_CHI, k_r=HOLD_K_R):
     """Vector-field orbit hold (rad/s, + left), unsaturated."""
     dx = x - target_x
     dy = y - target_y

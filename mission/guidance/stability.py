@@ -68,12 +68,14 @@ def edge_jacobian(e1, e2, r, speed_i, speed_j, c1, c2):
     vi, vj = speed_i, speed_j
     a = e1 - e2
     dg1, dg2 = c1, c2 * np.cos(e2)
-    lat = (vj * np.sin(a) + vi * np.sin(e2))
-    return np.array([
-        [-dg1, -dg2, 0.0],
-        [vj * np.cos(a) / r - dg1, (-vj * np.cos(a) + vi * np.cos(e2)) / r - dg2, -lat / r**2],
-        [-vj * np.sin(a), vj * np.sin(a) + vi * np.sin(e2), 0.0],
-    ])
+    lat = vj * np.sin(a) + vi * np.sin(e2)
+    return np.array(
+        [
+            [-dg1, -dg2, 0.0],
+            [vj * np.cos(a) / r - dg1, (-vj * np.cos(a) + vi * np.cos(e2)) / r - dg2, -lat / r**2],
+            [-vj * np.sin(a), vj * np.sin(a) + vi * np.sin(e2), 0.0],
+        ]
+    )
 
 
 def edge_stability(speed_i, speed_j, omega, c1, c2):

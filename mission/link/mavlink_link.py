@@ -126,7 +126,9 @@ class MavlinkVehicleLink:
                 heard = f" ({bad} frames failed the signature check: is the signing key right?)"
             raise LinkTimeout(f"no heartbeat from system {self.system_id} on {self.url} within {timeout_s:g} s{heard}")
         if heartbeat.type != M.MAV_TYPE_FIXED_WING:
-            raise WrongVehicle(f"system {self.system_id} on {self.url} is MAV_TYPE {heartbeat.type}, not a fixed-wing (1)")
+            raise WrongVehicle(
+                f"system {self.system_id} on {self.url} is MAV_TYPE {heartbeat.type}, not a fixed-wing (1)"
+            )
         if heartbeat.autopilot == M.MAV_AUTOPILOT_INVALID:
             raise WrongVehicle(f"system {self.system_id} on {self.url} is not an autopilot")
         if not ok:
@@ -159,9 +161,13 @@ class MavlinkVehicleLink:
             sources = [s for s, t in self._autopilot_sources.items() if now - t < DUPLICATE_WINDOW_S]
         if len(sources) > 1:
             where = ", ".join(f"{h}:{p}" for h, p in sorted(sources))
-            raise DuplicateSystemId(f"two autopilots answer as system {self.system_id} on {self.url} (from {where}); refusing both")
+            raise DuplicateSystemId(
+                f"two autopilots answer as system {self.system_id} on {self.url} (from {where}); refusing both"
+            )
         if self.link_lost:
-            raise LinkLost(f"system {self.system_id}: no heartbeat for {time.monotonic() - self._heartbeat_wall:.1f} s on {self.url}")
+            raise LinkLost(
+                f"system {self.system_id}: no heartbeat for {time.monotonic() - self._heartbeat_wall:.1f} s on {self.url}"
+            )
 
     # --- commands -------------------------------------------------------------------------
     def set_mode(self, mode: str, timeout_s: float = 3.0) -> None:
@@ -187,7 +193,10 @@ class MavlinkVehicleLink:
     def set_airspeed(self, speed_mps: float, timeout_s: float = 3.0) -> None:
         """MAV_CMD_GUIDED_CHANGE_SPEED (43000), airspeed, maximum acceleration. GUIDED only."""
         self.command_long(
-            MAV_CMD_GUIDED_CHANGE_SPEED, (M.SPEED_TYPE_AIRSPEED, speed_mps, 0), f"set_airspeed({speed_mps:g})", timeout_s
+            MAV_CMD_GUIDED_CHANGE_SPEED,
+            (M.SPEED_TYPE_AIRSPEED, speed_mps, 0),
+            f"set_airspeed({speed_mps:g})",
+            timeout_s,
         )
 
     def set_altitude(self, altitude_m: float, timeout_s: float = 3.0) -> None:
@@ -209,7 +218,9 @@ class MavlinkVehicleLink:
 
     def set_message_interval(self, msgid: int, rate_hz: float, timeout_s: float = 3.0) -> None:
         interval_us = -1 if rate_hz <= 0 else int(1e6 / rate_hz)
-        self.command_long(M.MAV_CMD_SET_MESSAGE_INTERVAL, (msgid, interval_us), f"set_message_interval({msgid})", timeout_s)
+        self.command_long(
+            M.MAV_CMD_SET_MESSAGE_INTERVAL, (msgid, interval_us), f"set_message_interval({msgid})", timeout_s
+        )
 
     def request_message(self, msgid: int, timeout_s: float = 3.0):
         """REQUEST_MESSAGE and return the message that follows the ACK."""
@@ -230,8 +241,17 @@ class MavlinkVehicleLink:
 
         return self._command(command, build, name or f"command {command}", timeout_s)
 
-    def command_int(self, command: int, frame: int, params=(), x: int = 0, y: int = 0, z: float = 0.0,
-                    name: str | None = None, timeout_s: float = 3.0) -> int:
+    def command_int(
+        self,
+        command: int,
+        frame: int,
+        params=(),
+        x: int = 0,
+        y: int = 0,
+        z: float = 0.0,
+        name: str | None = None,
+        timeout_s: float = 3.0,
+    ) -> int:
         p = [float(v) for v in params] + [0.0] * (4 - len(params))
 
         def build(_confirmation):
@@ -276,7 +296,11 @@ class MavlinkVehicleLink:
         """PARAM_SET; returns the value the vehicle reports back (it may refuse and keep the old)."""
         with self._cond:
             self._params.pop(name, None)
-        self._send(M.MAVLink_param_set_message(self.system_id, AUTOPILOT_COMPONENT, name.encode(), float(value), M.MAV_PARAM_TYPE_REAL32))
+        self._send(
+            M.MAVLink_param_set_message(
+                self.system_id, AUTOPILOT_COMPONENT, name.encode(), float(value), M.MAV_PARAM_TYPE_REAL32
+            )
+        )
         return self._wait_param(name, None, timeout_s)
 
     def list_params(self, timeout_s: float = 5.0) -> dict[str, float]:
@@ -302,9 +326,11 @@ class MavlinkVehicleLink:
         """SET_ATTITUDE_TARGET carrying ``bank_rad`` (+ right) as the roll of q."""
         half = 0.5 * float(bank_rad)
         q = [math.cos(half), math.sin(half), 0.0, 0.0]
-        self._send(M.MAVLink_set_attitude_target_message(
-            self._ms(), self.system_id, AUTOPILOT_COMPONENT, self._bank_mask, q, 0.0, 0.0, 0.0, 0.0
-        ))
+        self._send(
+            M.MAVLink_set_attitude_target_message(
+                self._ms(), self.system_id, AUTOPILOT_COMPONENT, self._bank_mask, q, 0.0, 0.0, 0.0, 0.0
+            )
+        )
         self.setpoints_sent += 1
 
     def send_turn_rate(self, u_radps: float, speed_mps: float | None = None) -> None:
@@ -318,9 +344,19 @@ class MavlinkVehicleLink:
 
     def send_yaw_rate(self, u_radps: float) -> None:
         """Body-rate form: attitude ignored, yaw rate = turn rate (sent + clockwise, MAVLink sign)."""
-        self._send(M.MAVLink_set_attitude_target_message(
-            self._ms(), self.system_id, AUTOPILOT_COMPONENT, TURN_RATE_SETPOINT_MASK, [1.0, 0, 0, 0], 0.0, 0.0, -float(u_radps), 0.0
-        ))
+        self._send(
+            M.MAVLink_set_attitude_target_message(
+                self._ms(),
+                self.system_id,
+                AUTOPILOT_COMPONENT,
+                TURN_RATE_SETPOINT_MASK,
+                [1.0, 0, 0, 0],
+                0.0,
+                0.0,
+                -float(u_radps),
+                0.0,
+            )
+        )
         self.setpoints_sent += 1
 
     # --- telemetry ------------------------------------------------------------------------
@@ -331,8 +367,11 @@ class MavlinkVehicleLink:
         """Block until a state stamped later than ``newer_than_s`` (vehicle time) arrives."""
         with self._cond:
             ok = self._cond.wait_for(
-                lambda: self._state is not None and (newer_than_s is None or self._state.time_s > newer_than_s)
-                or self._closed.is_set(),
+                lambda: (
+                    self._state is not None
+                    and (newer_than_s is None or self._state.time_s > newer_than_s)
+                    or self._closed.is_set()
+                ),
                 timeout=timeout_s,
             )
             state = self._state
@@ -344,9 +383,7 @@ class MavlinkVehicleLink:
     def wait_statustext(self, contains: str, timeout_s: float = 5.0) -> str:
         """Wait for a STATUSTEXT containing ``contains`` (seen since the link opened)."""
         with self._cond:
-            found = self._cond.wait_for(
-                lambda: any(contains in t for t in self.statustexts), timeout=timeout_s
-            )
+            found = self._cond.wait_for(lambda: any(contains in t for t in self.statustexts), timeout=timeout_s)
             if not found:
                 raise LinkTimeout(f"system {self.system_id}: no STATUSTEXT with {contains!r} within {timeout_s:g} s")
             return next(t for t in self.statustexts if contains in t)
@@ -355,9 +392,7 @@ class MavlinkVehicleLink:
         """Wait for a heartbeat (newer than now) satisfying ``predicate``."""
         with self._cond:
             start = self._heartbeats
-            ok = self._cond.wait_for(
-                lambda: self._heartbeats > start and predicate(self._heartbeat), timeout=timeout_s
-            )
+            ok = self._cond.wait_for(lambda: self._heartbeats > start and predicate(self._heartbeat), timeout=timeout_s)
             if not ok:
                 raise LinkTimeout(f"system {self.system_id}: no matching heartbeat within {timeout_s:g} s")
             return self._heartbeat
@@ -377,7 +412,11 @@ class MavlinkVehicleLink:
             self._channel.send(msg)
 
     def _send_heartbeat(self) -> None:
-        self._send(M.MAVLink_heartbeat_message(M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_AUTOPILOT_INVALID, 0, 0, M.MAV_STATE_ACTIVE, 3))
+        self._send(
+            M.MAVLink_heartbeat_message(
+                M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_AUTOPILOT_INVALID, 0, 0, M.MAV_STATE_ACTIVE, 3
+            )
+        )
 
     def _receive_loop(self) -> None:
         channel = self._channel
@@ -427,7 +466,11 @@ class MavlinkVehicleLink:
                 if msg.target_system in (0, self._source[0]) and msg.target_component in (0, self._source[1]):
                     self._acks[msg.command] = msg
             elif kind == "PARAM_VALUE":
-                name = msg.param_id.split("\0", 1)[0] if isinstance(msg.param_id, str) else msg.param_id.decode().split("\0", 1)[0]
+                name = (
+                    msg.param_id.split("\0", 1)[0]
+                    if isinstance(msg.param_id, str)
+                    else msg.param_id.decode().split("\0", 1)[0]
+                )
                 self._params[name] = float(msg.param_value)
                 self._param_count = msg.param_count
             elif kind == "STATUSTEXT":

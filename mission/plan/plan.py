@@ -62,8 +62,15 @@ class Plan:
         out = []
         for v in self.vehicles:
             if v.role == "follower" and v.out_neighbour is not None and v.omega_root is not None:
-                out.append(Edge(v.id, v.out_neighbour, self.scenario.vehicle(v.id).speed_mps,
-                                self.scenario.vehicle(v.out_neighbour).speed_mps, v.omega_root))
+                out.append(
+                    Edge(
+                        v.id,
+                        v.out_neighbour,
+                        self.scenario.vehicle(v.id).speed_mps,
+                        self.scenario.vehicle(v.out_neighbour).speed_mps,
+                        v.omega_root,
+                    )
+                )
         return out
 
 
@@ -86,7 +93,6 @@ def build_plan(scenario: Scenario) -> Plan:
         if not v.is_leader and hops[k] < 0:
             no_path.append((v.id, _why(k, out, is_leader, can_sense, ids)))
 
-    target = scenario.world.target_m
     radii = _leader_radii(scenario, pos, is_leader, can_sense)
     directions = _leader_directions(scenario, radii, root, is_leader)
 
@@ -100,16 +106,26 @@ def build_plan(scenario: Scenario) -> Plan:
             omega = s * root_spec.speed_mps / radii[rk][0]
             radius_exp = radii[k][0] if v.is_leader else v.speed_mps / abs(omega)
         common = dict(
-            id=v.id, role=v.role,
+            id=v.id,
+            role=v.role,
             out_neighbour=None if out[k] < 0 else ids[out[k]],
             root_leader=None if rk < 0 else ids[rk],
             hops=None if hops[k] < 0 else int(hops[k]),
-            omega_root=omega, radius_expected=radius_exp,
+            omega_root=omega,
+            radius_expected=radius_exp,
         )
         if v.is_leader:
             s, dsrc, arc = directions[k]
-            plans.append(VehiclePlan(**common, orbit_radius=radii[k][0], orbit_direction=s,
-                                     radius_source=radii[k][1], direction_source=dsrc, arc_rate=arc))
+            plans.append(
+                VehiclePlan(
+                    **common,
+                    orbit_radius=radii[k][0],
+                    orbit_direction=s,
+                    radius_source=radii[k][1],
+                    direction_source=dsrc,
+                    arc_rate=arc,
+                )
+            )
         else:
             plans.append(VehiclePlan(**common))
 
@@ -129,8 +145,8 @@ def require_flyable(plan: Plan) -> None:
     if plan.no_path:
         details = "; ".join(f"follower {vid}: {why}" for vid, why in plan.no_path)
         raise GraphError(
-            f"{plan.scenario.source}: Assumption 1 fails under graph = \"{plan.scenario.guidance.graph}\": "
-            f"{details} (run `mission check`; graph = \"nearest-connected\" avoids this)"
+            f'{plan.scenario.source}: Assumption 1 fails under graph = "{plan.scenario.guidance.graph}": '
+            f'{details} (run `mission check`; graph = "nearest-connected" avoids this)'
         )
 
 

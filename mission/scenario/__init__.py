@@ -12,6 +12,14 @@ from mission.scenario.model import (
 )
 
 __all__ = [
-    "load_scenario", "scenario_from_dict", "scenario_from_toml", "GuidanceSettings",
-    "LeaderRule", "Origin", "Scenario", "SimSettings", "VehicleSpec", "World",
+    "load_scenario",
+    "scenario_from_dict",
+    "scenario_from_toml",
+    "GuidanceSettings",
+    "LeaderRule",
+    "Origin",
+    "Scenario",
+    "SimSettings",
+    "VehicleSpec",
+    "World",
 ]

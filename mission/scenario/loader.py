@@ -212,9 +212,7 @@ def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSp
     if rv.turn_rate_limits is not None:
         lower, upper = rv.turn_rate_limits
         if lower >= 0 or upper <= 0:
-            raise vw.error(
-                f"key 'turn_rate_limits': need lower < 0 < upper (rad/s, + = left), got [{lower}, {upper}]"
-            )
+            raise vw.error(f"key 'turn_rate_limits': need lower < 0 < upper (rad/s, + = left), got [{lower}, {upper}]")
         left, right = bank_limits_from_turn_rate(lower, upper, rv.speed)
         limits = (float(lower), float(upper))
         bank = (float(left), float(right))
@@ -284,7 +282,7 @@ def _check_cross_vehicle(vehicles: tuple[VehicleSpec, ...], leaders: LeaderRule 
             raise where.at_vehicle(f"vehicle {v.id}").error("key 'id': duplicate id (ids are MAVLink system ids)")
         seen.add(v.id)
     if not any(v.is_leader for v in vehicles):
-        raise where.error("no leader: at least one [[vehicle]] needs role = \"leader\"")
+        raise where.error('no leader: at least one [[vehicle]] needs role = "leader"')
     for v in vehicles:
         vw = where.at_vehicle(f"vehicle {v.id}")
         for other in v.senses or ():

@@ -29,8 +29,9 @@ _wrap = _compile(angles.wrap)
 _follower_demand = _compile(follower.follower_demand_unit, wrap=_wrap)
 _cc_arc = _compile(cc_path.cc_arc_turn_rate, cc_curvature=_compile(cc_path.cc_curvature))
 _hold = _compile(leader.orbit_hold_turn_rate, wrap=_wrap)
-_next_phase = _compile(leader.leader_next_phase, orbit_errors=_compile(leader.orbit_errors, wrap=_wrap),
-                       cc_arc_turn_rate=_cc_arc)
+_next_phase = _compile(
+    leader.leader_next_phase, orbit_errors=_compile(leader.orbit_errors, wrap=_wrap), cc_arc_turn_rate=_cc_arc
+)
 
 
 @numba.njit(inline="always")
@@ -47,8 +48,37 @@ def _demand(i, phase, x, y, g, cg, sg, speed, c1, c2, nb, lead, tx, ty, rad, dir
 
 
 @numba.njit(cache=True)
-def _integrate(x, y, g, phase, speed, umin, umax, c1, c2, nb, lead, tx, ty, rad, dirn, rexp, wexp,
-               n_steps, dt, trace_every, tr_t, tr_x, tr_y, tr_u, tr_d, last_out, sat, u_out, r_out):
+def _integrate(
+    x,
+    y,
+    g,
+    phase,
+    speed,
+    umin,
+    umax,
+    c1,
+    c2,
+    nb,
+    lead,
+    tx,
+    ty,
+    rad,
+    dirn,
+    rexp,
+    wexp,
+    n_steps,
+    dt,
+    trace_every,
+    tr_t,
+    tr_x,
+    tr_y,
+    tr_u,
+    tr_d,
+    last_out,
+    sat,
+    u_out,
+    r_out,
+):
     n = x.shape[0]
     u1 = np.empty(n)
     d1 = np.empty(n)
@@ -64,8 +94,9 @@ def _integrate(x, y, g, phase, speed, umin, umax, c1, c2, nb, lead, tx, ty, rad,
         t = k * dt
         for i in range(n):
             if lead[i]:
-                phase[i] = _next_phase(phase[i], x[i], y[i], g[i], speed[i], tx[i], ty[i], rad[i], dirn[i],
-                                       umin[i], umax[i])
+                phase[i] = _next_phase(
+                    phase[i], x[i], y[i], g[i], speed[i], tx[i], ty[i], rad[i], dirn[i], umin[i], umax[i]
+                )
             cg[i] = np.cos(g[i])
             sg[i] = np.sin(g[i])
         for i in range(n):
@@ -127,8 +158,9 @@ def _integrate(x, y, g, phase, speed, umin, umax, c1, c2, nb, lead, tx, ty, rad,
         u_out[i] = u1[i]
 
 
-def integrate_numba(p: BatchProblem, duration_s: float, dt_s: float, trace_every: int = 0,
-                    progress=None) -> BatchResult:
+def integrate_numba(
+    p: BatchProblem, duration_s: float, dt_s: float, trace_every: int = 0, progress=None
+) -> BatchResult:
     n_steps = int(round(duration_s / dt_s))
     x, y, g, phase, last_out, sat = p.fresh_state()
     u_out = np.zeros(p.n)
@@ -149,17 +181,41 @@ def integrate_numba(p: BatchProblem, duration_s: float, dt_s: float, trace_every
         lo = np.full(p.n, -1.0)
         c_rows = steps // every + 1 if every else 1
         trc = [np.zeros(c_rows)] + [np.zeros((c_rows, p.n if every else 1)) for _ in range(4)]
-        _integrate(x, y, g, phase, p.speed, p.u_min, p.u_max, p.c1, p.c2, p.neighbour, p.is_leader,
-                   p.target_x, p.target_y, p.orbit_radius, p.orbit_direction, p.radius_expected,
-                   p.rate_expected, steps, dt_s, every, *trc, lo, sat, u_out, r_out)
+        _integrate(
+            x,
+            y,
+            g,
+            phase,
+            p.speed,
+            p.u_min,
+            p.u_max,
+            p.c1,
+            p.c2,
+            p.neighbour,
+            p.is_leader,
+            p.target_x,
+            p.target_y,
+            p.orbit_radius,
+            p.orbit_direction,
+            p.radius_expected,
+            p.rate_expected,
+            steps,
+            dt_s,
+            every,
+            *trc,
+            lo,
+            sat,
+            u_out,
+            r_out,
+        )
         t0 = a * dt_s
         last_out = np.where(lo >= 0, lo + t0, last_out)
         if every:
             r0 = a // every
             n_rows = min(c_rows, rows - r0)
-            tr[0][r0:r0 + n_rows] = trc[0][:n_rows] + t0
+            tr[0][r0 : r0 + n_rows] = trc[0][:n_rows] + t0
             for full, part in zip(tr[1:], trc[1:]):
-                full[r0:r0 + n_rows] = part[:n_rows]
+                full[r0 : r0 + n_rows] = part[:n_rows]
         if progress is not None:
             progress(b / n_steps)
     traces = {}

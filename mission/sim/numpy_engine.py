@@ -35,21 +35,28 @@ def _rates(p, phase, x, y, g):
     return p.speed * cg, p.speed * sg, u
 
 
-def integrate_numpy(p: BatchProblem, duration_s: float, dt_s: float, trace_every: int = 0,
-                    progress=None) -> BatchResult:
+def integrate_numpy(
+    p: BatchProblem, duration_s: float, dt_s: float, trace_every: int = 0, progress=None
+) -> BatchResult:
     n_steps = int(round(duration_s / dt_s))
     x, y, g, phase, last_out, sat = p.fresh_state()
     traces = _trace_buffers(p.n, n_steps, trace_every)
     lead = p.is_leader
     for k in range(n_steps + 1):
         t = k * dt_s
-        phase = np.where(lead, leader_next_phase(phase, x, y, g, p.speed, p.target_x, p.target_y,
-                                                 p.orbit_radius, p.orbit_direction, p.u_min, p.u_max), phase)
+        phase = np.where(
+            lead,
+            leader_next_phase(
+                phase, x, y, g, p.speed, p.target_x, p.target_y, p.orbit_radius, p.orbit_direction, p.u_min, p.u_max
+            ),
+            phase,
+        )
         d = demands(p, phase, x, y, g)
         u = np.minimum(np.maximum(d, p.u_min), p.u_max)
         r = np.hypot(x - p.target_x, y - p.target_y)
         inband = (np.abs(r - p.radius_expected) <= BAND * p.radius_expected) & (
-            np.abs(u - p.rate_expected) <= BAND * np.abs(p.rate_expected))
+            np.abs(u - p.rate_expected) <= BAND * np.abs(p.rate_expected)
+        )
         last_out = np.where(inband, last_out, t)
         if traces is not None and k % trace_every == 0:
             row = k // trace_every
@@ -68,13 +75,28 @@ def integrate_numpy(p: BatchProblem, duration_s: float, dt_s: float, trace_every
         g = g + dt_s / 6.0 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
         if progress is not None and k % 500 == 0:
             progress(k / n_steps)
-    return BatchResult(duration_s, dt_s, x, y, g, u, r, last_out, sat,
-                       **({} if traces is None else {f"trace_{k}": v for k, v in traces.items()}))
+    return BatchResult(
+        duration_s,
+        dt_s,
+        x,
+        y,
+        g,
+        u,
+        r,
+        last_out,
+        sat,
+        **({} if traces is None else {f"trace_{k}": v for k, v in traces.items()}),
+    )
 
 
 def _trace_buffers(n, n_steps, every):
     if not every:
         return None
     rows = n_steps // every + 1
-    return {"t": np.zeros(rows), "x": np.zeros((rows, n)), "y": np.zeros((rows, n)),
-            "u": np.zeros((rows, n)), "demand": np.zeros((rows, n))}
+    return {
+        "t": np.zeros(rows),
+        "x": np.zeros((rows, n)),
+        "y": np.zeros((rows, n)),
+        "u": np.zeros((rows, n)),
+        "demand": np.zeros((rows, n)),
+    }

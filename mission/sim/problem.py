@@ -43,8 +43,14 @@ class BatchProblem:
     def fresh_state(self):
         """Mutable integration state both engines start from: x, y, gamma, leader phase, the
         last time out of the 1% band (-1: never) and the saturated time."""
-        return (self.x0.copy(), self.y0.copy(), self.gamma0.copy(), self.initial_phase(),
-                np.full(self.n, -1.0), np.zeros(self.n))
+        return (
+            self.x0.copy(),
+            self.y0.copy(),
+            self.gamma0.copy(),
+            self.initial_phase(),
+            np.full(self.n, -1.0),
+            np.zeros(self.n),
+        )
 
 
 def problem_from_plans(plans: list[Plan]) -> BatchProblem:
@@ -75,7 +81,9 @@ def problem_from_plans(plans: list[Plan]) -> BatchProblem:
             cols["ids"].append(spec.id)
         offset += len(sc.vehicles)
     ints = {"neighbour", "scenario_index", "ids"}
-    return BatchProblem(**{
-        k: np.asarray(v, dtype=np.int64 if k in ints else (bool if k == "is_leader" else np.float64))
-        for k, v in cols.items()
-    })
+    return BatchProblem(
+        **{
+            k: np.asarray(v, dtype=np.int64 if k in ints else (bool if k == "is_leader" else np.float64))
+            for k, v in cols.items()
+        }
+    )

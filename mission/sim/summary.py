@@ -37,8 +37,7 @@ def summarise_batch(plan: Plan, result, offset: int = 0, backend: str = "batch")
     conv = result.converged()[sl]
     tconv = result.t_converged()[sl]
     vehicles = [
-        vehicle_summary(vp, result.radius[sl][k], result.turn_rate[sl][k], conv[k], tconv[k],
-                        result.saturated_s[sl][k])
+        vehicle_summary(vp, result.radius[sl][k], result.turn_rate[sl][k], conv[k], tconv[k], result.saturated_s[sl][k])
         for k, vp in enumerate(plan.vehicles)
     ]
     return {
@@ -61,7 +60,8 @@ def convergence_from_trace(t, radius, turn_rate, radius_expected, rate_expected,
     if t.size == 0 or radius_expected is None or rate_expected is None:
         return False, None
     inband = (np.abs(np.asarray(radius) - radius_expected) <= band * radius_expected) & (
-        np.abs(np.asarray(turn_rate) - rate_expected) <= band * abs(rate_expected))
+        np.abs(np.asarray(turn_rate) - rate_expected) <= band * abs(rate_expected)
+    )
     out = np.flatnonzero(~inband)
     t_end = t[-1]
     t_start = t[0]

@@ -55,8 +55,14 @@ def spawn(name: str, module: str, args: list[str], log_dir: Path) -> Child:
     err_path = log_dir / f"{name}.stderr"
     err = open(err_path, "wb")
     env = dict(os.environ, PYTHONUNBUFFERED="1", JSBSIM_DEBUG="0")
-    proc = subprocess.Popen([sys.executable, "-m", module, *args], stdout=subprocess.PIPE, stderr=err,
-                            stdin=subprocess.DEVNULL, start_new_session=True, env=env)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", module, *args],
+        stdout=subprocess.PIPE,
+        stderr=err,
+        stdin=subprocess.DEVNULL,
+        start_new_session=True,
+        env=env,
+    )
     return Child(name, proc, err_path, _stderr=err)
 
 

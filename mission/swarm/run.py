@@ -83,8 +83,19 @@ class Swarm:
         self.router = spawn("bus", "mission.cli.bus", ["--listen", self.bus_endpoint], o.log_dir)
         wait_first_line(self.router, STARTUP_TIMEOUT_S, r"listening on")
         for i in self.ids:
-            args = ["--scenario", str(o.scenario_path), "--id", str(i), "--backend", o.backend,
-                    "--mavlink", "udpin:127.0.0.1:0", "--time-scale", f"{o.time_scale:g}", "--hold-until-armed"]
+            args = [
+                "--scenario",
+                str(o.scenario_path),
+                "--id",
+                str(i),
+                "--backend",
+                o.backend,
+                "--mavlink",
+                "udpin:127.0.0.1:0",
+                "--time-scale",
+                f"{o.time_scale:g}",
+                "--hold-until-armed",
+            ]
             if o.roll_rate_dps is not None and o.backend == "mock":
                 args += ["--roll-rate", f"{o.roll_rate_dps:g}"]
             self.vehicles[i] = spawn(f"vehicle-{i}", "mission.cli.vehicle", args, o.log_dir)
@@ -94,10 +105,27 @@ class Swarm:
             self.vehicle_urls[i] = f"udpout:{m.group(1)}:{m.group(2)}"
         formation = o.formation_timeout_s if o.formation_timeout_s is not None else 30.0 * max(1.0, o.time_scale)
         for i in self.ids:
-            args = ["--scenario", str(o.scenario_path), "--id", str(i), "--vehicle", self.vehicle_urls[i],
-                    "--bus", self.bus_endpoint, "--swarm", self.swarm_name, "--log-dir", str(o.log_dir),
-                    "--formation-timeout", f"{formation:g}", "--stale-timeout", f"{stale_timeout(o):g}",
-                    "--wait-for-swarm", f"{STARTUP_TIMEOUT_S:g}", *o.extra_agent_args.get(i, [])]
+            args = [
+                "--scenario",
+                str(o.scenario_path),
+                "--id",
+                str(i),
+                "--vehicle",
+                self.vehicle_urls[i],
+                "--bus",
+                self.bus_endpoint,
+                "--swarm",
+                self.swarm_name,
+                "--log-dir",
+                str(o.log_dir),
+                "--formation-timeout",
+                f"{formation:g}",
+                "--stale-timeout",
+                f"{stale_timeout(o):g}",
+                "--wait-for-swarm",
+                f"{STARTUP_TIMEOUT_S:g}",
+                *o.extra_agent_args.get(i, []),
+            ]
             self.agents[i] = spawn(f"agent-{i}", "mission.cli.start", args, o.log_dir)
         self.wait_present(set(self.ids), STARTUP_TIMEOUT_S)
 
@@ -131,8 +159,10 @@ class Swarm:
             if flown >= duration_s:
                 return flown
             if time.monotonic() > wall_limit:
-                raise SwarmError(f"the swarm flew only {flown:.1f} of {duration_s:g} s in the time allowed "
-                                 "(overloaded machine? try a lower --time-scale)")
+                raise SwarmError(
+                    f"the swarm flew only {flown:.1f} of {duration_s:g} s in the time allowed "
+                    "(overloaded machine? try a lower --time-scale)"
+                )
             for i, child in self.agents.items():
                 if i not in ignore and not child.alive():
                     raise SwarmError(f"{child.name} exited with code {child.proc.returncode}: {child.stderr_tail()}")
@@ -173,13 +203,18 @@ class Swarm:
 def status_table(plan):
     """A status printer for :meth:`Swarm.run_for`: one table on stderr, redrawn in place."""
     tx, ty = plan.scenario.world.target_m
-    omega = {v.id: v.orbit_direction * plan.scenario.vehicle(v.id).speed_mps / v.orbit_radius
-             for v in plan.vehicles if v.role == "leader"}
+    omega = {
+        v.id: v.orbit_direction * plan.scenario.vehicle(v.id).speed_mps / v.orbit_radius
+        for v in plan.vehicles
+        if v.role == "leader"
+    }
     drawn = [0]
 
     def show(swarm: Swarm, flown: float) -> None:
-        lines = [f"t = {flown:7.1f} s (vehicle time)  swarm {swarm.swarm_name}",
-                 f"{'id':>3} {'role':8} {'out':>4} {'root':>4} {'dist m':>9} {'expect m':>9} {'rate':>8} {'sat':>4}"]
+        lines = [
+            f"t = {flown:7.1f} s (vehicle time)  swarm {swarm.swarm_name}",
+            f"{'id':>3} {'role':8} {'out':>4} {'root':>4} {'dist m':>9} {'expect m':>9} {'rate':>8} {'sat':>4}",
+        ]
         for v in plan.vehicles:
             h = swarm.observer.latest(v.id)
             if h is None:
@@ -191,8 +226,10 @@ def status_table(plan):
             exp = "-" if w is None else f"{(v.orbit_radius if v.role == 'leader' else spec.speed_mps / abs(w)):9.1f}"
             lo, hi = spec.turn_rate_limits
             sat = "yes" if (m.turn_rate_radps <= 0.99 * lo or m.turn_rate_radps >= 0.99 * hi) else ""
-            lines.append(f"{v.id:>3} {v.role:8} {m.out_neighbour or '-':>4} {m.root_leader or '-':>4} "
-                         f"{math.hypot(m.x_m - tx, m.y_m - ty):9.1f} {exp:>9} {m.turn_rate_radps:8.3f} {sat:>4}")
+            lines.append(
+                f"{v.id:>3} {v.role:8} {m.out_neighbour or '-':>4} {m.root_leader or '-':>4} "
+                f"{math.hypot(m.x_m - tx, m.y_m - ty):9.1f} {exp:>9} {m.turn_rate_radps:8.3f} {sat:>4}"
+            )
         out = (f"\x1b[{drawn[0]}F" if drawn[0] else "") + "\n".join(line + "\x1b[K" for line in lines) + "\n"
         sys.stderr.write(out)
         sys.stderr.flush()

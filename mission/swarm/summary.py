@@ -49,10 +49,23 @@ def load_tracks(log_dir: Path, ids) -> dict[int, Track]:
         _header, ticks, events = read_flight_log(path)
         col = lambda k, d=0.0: np.array([r.get(k, d) if r.get(k) is not None else d for r in ticks], dtype=float)  # noqa: E731
         last = ticks[-1] if ticks else {}
-        tracks[i] = Track(i, col("t"), col("wall"), col("x"), col("y"), col("u"), col("sat"),
-                          last.get("out"), last.get("root"), events,
-                          int(sum(bool(r.get("late")) for r in ticks)), int(sum(r.get("skipped", 0) for r in ticks)),
-                          len(ticks), [r.get("out") for r in ticks], [r.get("root") for r in ticks])
+        tracks[i] = Track(
+            i,
+            col("t"),
+            col("wall"),
+            col("x"),
+            col("y"),
+            col("u"),
+            col("sat"),
+            last.get("out"),
+            last.get("root"),
+            events,
+            int(sum(bool(r.get("late")) for r in ticks)),
+            int(sum(r.get("skipped", 0) for r in ticks)),
+            len(ticks),
+            [r.get("out") for r in ticks],
+            [r.get("root") for r in ticks],
+        )
     return tracks
 
 
@@ -68,8 +81,18 @@ def truncated(tr: Track, duration_s: float) -> Track:
     outs = tr.outs[:n] if tr.outs is not None else None
     roots = tr.roots[:n] if tr.roots is not None else None
     return dataclasses.replace(
-        tr, t=tr.t[:n], wall=tr.wall[:n], x=tr.x[:n], y=tr.y[:n], u=tr.u[:n], sat=tr.sat[:n],
-        out=outs[-1] if outs else tr.out, root=roots[-1] if roots else tr.root, outs=outs, roots=roots)
+        tr,
+        t=tr.t[:n],
+        wall=tr.wall[:n],
+        x=tr.x[:n],
+        y=tr.y[:n],
+        u=tr.u[:n],
+        sat=tr.sat[:n],
+        out=outs[-1] if outs else tr.out,
+        root=roots[-1] if roots else tr.root,
+        outs=outs,
+        roots=roots,
+    )
 
 
 def _smooth(values: np.ndarray, window: int) -> np.ndarray:
@@ -103,8 +126,13 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
             lp = plan.vehicle(root)
             omega = lp.orbit_direction * plan.scenario.vehicle(root).speed_mps / lp.orbit_radius
         r_exp = None if omega is None else (vp.orbit_radius if vp.role == "leader" else spec.speed_mps / abs(omega))
-        fv = dataclasses.replace(vp, out_neighbour=None if vp.role == "leader" else tr.out, root_leader=root,
-                                 omega_root=omega, radius_expected=r_exp)
+        fv = dataclasses.replace(
+            vp,
+            out_neighbour=None if vp.role == "leader" else tr.out,
+            root_leader=root,
+            omega_root=omega,
+            radius_expected=r_exp,
+        )
         flown.append(fv)
         radius = np.hypot(tr.x - tx, tr.y - ty)
         # Judged on moving averages over RATE_WINDOW_S of vehicle time: a 20 Hz loop makes the
@@ -113,12 +141,14 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
         # period while its radius holds within 0.1%. The batch simulator has neither.
         step = float(np.median(np.diff(tr.t))) if tr.t.size > 1 else 1.0
         window = max(1, int(round(RATE_WINDOW_S / max(1e-3, step))))
-        conv, t_conv = convergence_from_trace(tr.t - tr.t[0], _smooth(radius, window), _smooth(tr.u, window),
-                                              r_exp, omega)
+        conv, t_conv = convergence_from_trace(
+            tr.t - tr.t[0], _smooth(radius, window), _smooth(tr.u, window), r_exp, omega
+        )
         dt = np.diff(tr.t, append=tr.t[-1])
         tail = tr.t >= tr.t[-1] - RATE_WINDOW_S  # final values: the same window as the judgement
-        row = vehicle_summary(fv, float(np.mean(radius[tail])), float(np.mean(tr.u[tail])), conv, t_conv,
-                              float(np.sum(dt * (tr.sat > 0))))
+        row = vehicle_summary(
+            fv, float(np.mean(radius[tail])), float(np.mean(tr.u[tail])), conv, t_conv, float(np.sum(dt * (tr.sat > 0)))
+        )
         row["deadlines_met"] = round(1.0 - tr.late / max(1, tr.ticks), 4)
         row["telemetry_gaps"] = tr.skipped
         rows.append(row)

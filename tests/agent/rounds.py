@@ -3,8 +3,15 @@
 from mission.agent.core import AgentCore, OwnState, PeerState
 
 
-def run_rounds(cores: dict[int, AgentCore], positions: dict[int, tuple[float, float]], rounds: int,
-               period_s: float = 0.05, drop: set[int] = frozenset(), start_round: int = 0, states=None):
+def run_rounds(
+    cores: dict[int, AgentCore],
+    positions: dict[int, tuple[float, float]],
+    rounds: int,
+    period_s: float = 0.05,
+    drop: set[int] = frozenset(),
+    start_round: int = 0,
+    states=None,
+):
     """Step every core ``rounds`` times with stationary positions; each sees the others' states
     of the previous round. Returns (last commands by id, published states by id)."""
     states = dict(states or {})
@@ -20,7 +27,8 @@ def run_rounds(cores: dict[int, AgentCore], positions: dict[int, tuple[float, fl
             cmd = core.step(own, heard)
             commands[i] = cmd
             seq[i] += 1
-            new_states[i] = PeerState(i, core.p.role, t, x, y, 0.0, 20.0, 0.0, cmd.out_neighbour, cmd.hops,
-                                      cmd.root_leader, seq[i])
+            new_states[i] = PeerState(
+                i, core.p.role, t, x, y, 0.0, 20.0, 0.0, cmd.out_neighbour, cmd.hops, cmd.root_leader, seq[i]
+            )
         states = {i: s for i, s in new_states.items() if i not in drop}
     return commands, states

@@ -24,8 +24,21 @@ def _cores(pos, leaders, sense_matrix, graph):
     for k, i in enumerate(ids):
         role = "leader" if k in leaders else "follower"
         extra = dict(target_m=(0.0, 0.0), orbit_radius_m=50.0, orbit_direction=1) if role == "leader" else {}
-        cores[i] = AgentCore(AgentParams(id=i, role=role, order=order, graph=graph, c1=1.0, c2=1.0, u_min=-1.0,
-                                         u_max=1.0, rate_hz=20.0, sense=sense, **extra))
+        cores[i] = AgentCore(
+            AgentParams(
+                id=i,
+                role=role,
+                order=order,
+                graph=graph,
+                c1=1.0,
+                c2=1.0,
+                u_min=-1.0,
+                u_max=1.0,
+                rate_hz=20.0,
+                sense=sense,
+                **extra,
+            )
+        )
     return cores, {i: tuple(pos[k]) for k, i in enumerate(ids)}
 
 
@@ -35,11 +48,13 @@ def _distributed(pos, leaders, sense_matrix, graph):
     return np.array([-1 if commands[i].out_neighbour is None else commands[i].out_neighbour - 1 for i in cores])
 
 
-scenes = st.integers(3, 9).flatmap(lambda n: st.tuples(
-    st.lists(st.tuples(st.floats(-100, 100), st.floats(-100, 100)), min_size=n, max_size=n),
-    st.integers(1, 2),
-    st.floats(30.0, 300.0),
-))
+scenes = st.integers(3, 9).flatmap(
+    lambda n: st.tuples(
+        st.lists(st.tuples(st.floats(-100, 100), st.floats(-100, 100)), min_size=n, max_size=n),
+        st.integers(1, 2),
+        st.floats(30.0, 300.0),
+    )
+)
 
 
 @settings(max_examples=60, deadline=None)
@@ -66,7 +81,9 @@ def test_distributed_nearest_equals_the_paper_rule(scene):
     leaders = set(range(n_leaders))
     is_leader = np.array([k in leaders for k in range(len(pos))])
     can_sense = sensing_matrix(pos, reach)
-    assert _distributed(pos, leaders, can_sense, "nearest").tolist() == nearest_graph(pos, is_leader, can_sense).tolist()
+    assert (
+        _distributed(pos, leaders, can_sense, "nearest").tolist() == nearest_graph(pos, is_leader, can_sense).tolist()
+    )
 
 
 def test_a_follower_waits_for_a_shorter_edge_elsewhere():

@@ -10,7 +10,7 @@ import zenoh
 from mission.bus import BusConfig, DropReason, SwarmBus, encode
 from mission.bus.config import session_config
 from mission.errors import BusError
-from tests.bus.helpers import follower, leader, python_cmd, spawn, stop, wait_for
+from tests.bus.helpers import follower, leader, python_cmd, spawn, stop
 
 pytestmark = pytest.mark.integration
 
@@ -52,7 +52,7 @@ def test_narrow_subscription_follows_one_aircraft(router, swarm):
         two.follow(1)
         assert two.wait_until(lambda b: {1, 3} <= b.alive_ids(), 5.0)
 
-        for seq in range(1, 6):
+        for _ in range(1, 6):
             one.publish_state(leader(1))
             three.publish_state(leader(3))
         assert two.wait_until(lambda b: b.latest(1) is not None and b.latest(1).msg.seq == 5, 5.0)
@@ -119,7 +119,10 @@ def test_an_agent_process_exits_cleanly_on_sigterm(router, swarm):
 def test_garbage_and_spoofed_samples_are_counted_and_do_not_disturb_delivery(router, swarm):
     agent = spawn(python_cmd("tests.bus.agent_proc", "--bus", router.endpoint, "--swarm", swarm, "--id", "5"))
     try:
-        with SwarmBus(bus_config(router, swarm), own_id=2) as me, zenoh.open(session_config(bus_config(router, swarm))) as raw:
+        with (
+            SwarmBus(bus_config(router, swarm), own_id=2) as me,
+            zenoh.open(session_config(bus_config(router, swarm))) as raw,
+        ):
             assert me.wait_until(lambda b: b.latest(5) is not None and b.latest(5).msg.seq > 5, 20.0)
             prefix = f"circumnav/{swarm}"
             nan = msgspec.msgpack.decode(encode(leader(5)))

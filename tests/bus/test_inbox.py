@@ -71,7 +71,9 @@ def test_forget_lets_a_restarted_aircraft_start_its_seq_again():
     assert inbox.ingest(KEYS.state(1), encode(leader(1, seq=1)), 1.0) is None
 
 
-@given(st.lists(st.tuples(st.sampled_from([KEYS.state(1), KEYS.state(2), "circumnav/t/x/state"]), st.binary(max_size=300))))
+@given(
+    st.lists(st.tuples(st.sampled_from([KEYS.state(1), KEYS.state(2), "circumnav/t/x/state"]), st.binary(max_size=300)))
+)
 def test_garbage_never_raises_and_every_sample_is_accounted_for(samples):
     inbox = Inbox(KEYS, own_id=2)
     inbox.ingest(KEYS.state(1), encode(leader(1, seq=1)), 0.0)

@@ -60,7 +60,13 @@ def test_auto_direction_is_feasible_whenever_either_is(x, y, g, v, R, lo, hi):
 
     class V:  # minimal vehicle spec for the planner
         is_leader, orbit_direction, position_m, gamma_rad, speed_mps, turn_rate_limits = (
-            True, "auto", (x, y), g, v, (lo, hi))
+            True,
+            "auto",
+            (x, y),
+            g,
+            v,
+            (lo, hi),
+        )
 
     class S:
         vehicles = (V,)
@@ -68,7 +74,7 @@ def test_auto_direction_is_feasible_whenever_either_is(x, y, g, v, R, lo, hi):
         class world:
             target_m = (0.0, 0.0)
 
-    (s, source, _), = _leader_directions(S, [(R, "scenario")], np.array([0]), np.array([True]))
+    ((s, source, _),) = _leader_directions(S, [(R, "scenario")], np.array([0]), np.array([True]))
     assert source == "auto"
     if f[1][2] or f[-1][2]:
         assert f[s][2], f"auto picked an infeasible {s} while {f} has a feasible one"

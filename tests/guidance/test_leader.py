@@ -44,7 +44,8 @@ def test_leader_joins_and_holds_orbit_from_anywhere(x, y, g, s):
 def test_leader_holds_orbit_despite_roll_lag_and_speed_changes():
     v, R = 30.0, 300.0
     lim = 9.80665 * math.tan(math.radians(30)) / v
-    x, y, g, phase = _fly(-400.0, 150.0, -math.pi / 2, v, R, 1.0, -lim, lim, T=600.0, dt=0.02,
-                          speed_noise=0.05, lag=1.0)
+    x, y, g, phase = _fly(
+        -400.0, 150.0, -math.pi / 2, v, R, 1.0, -lim, lim, T=600.0, dt=0.02, speed_noise=0.05, lag=1.0
+    )
     assert phase == PHASE_HOLD
     assert abs(math.hypot(x, y) - R) < 0.03 * R

@@ -49,14 +49,27 @@ PROFILES = {
     "jsbsim": Profile("jsbsim", 33.0, 10.0, 14.0, 6.0, math.radians(3.0), 0.01),
 }
 _HAVE_JSBSIM = importlib.util.find_spec("jsbsim") is not None
-BACKENDS = ["mock", pytest.param("jsbsim", marks=[pytest.mark.slow,
-                                                  pytest.mark.skipif(not _HAVE_JSBSIM, reason="jsbsim not installed")])]
+BACKENDS = [
+    "mock",
+    pytest.param(
+        "jsbsim", marks=[pytest.mark.slow, pytest.mark.skipif(not _HAVE_JSBSIM, reason="jsbsim not installed")]
+    ),
+]
 
 
 def make_initial(east=0.0, north=0.0, up=100.0, yaw=0.0, wind_ne=(0.0, 0.0), speed_mps=None) -> InitialState:
     lat, lon, alt = ORIGIN.to_geodetic(east, north, up)
-    return InitialState(float(lat), float(lon), float(alt), ORIGIN.alt_m, yaw, speed_mps or PROFILES["mock"].speed_mps,
-                        math.radians(LEFT_DEG), math.radians(RIGHT_DEG), wind_ne)
+    return InitialState(
+        float(lat),
+        float(lon),
+        float(alt),
+        ORIGIN.alt_m,
+        yaw,
+        speed_mps or PROFILES["mock"].speed_mps,
+        math.radians(LEFT_DEG),
+        math.radians(RIGHT_DEG),
+        wind_ne,
+    )
 
 
 def start_vehicle(system_id=7, urls=("udpin:127.0.0.1:0",), backend="mock", **kwargs) -> VehicleEndpoint:
@@ -65,9 +78,14 @@ def start_vehicle(system_id=7, urls=("udpin:127.0.0.1:0",), backend="mock", **kw
     options = profile.kwargs
     if "roll_rate_dps" in kwargs:
         options["roll_rate_dps"] = kwargs.pop("roll_rate_dps")
-    endpoint = VehicleEndpoint(make_backend(backend, initial, **options), system_id=system_id, urls=list(urls),
-                               home=(ORIGIN.lat_deg, ORIGIN.lon_deg, ORIGIN.alt_m),
-                               time_scale=kwargs.pop("time_scale", profile.time_scale), **kwargs)
+    endpoint = VehicleEndpoint(
+        make_backend(backend, initial, **options),
+        system_id=system_id,
+        urls=list(urls),
+        home=(ORIGIN.lat_deg, ORIGIN.lon_deg, ORIGIN.alt_m),
+        time_scale=kwargs.pop("time_scale", profile.time_scale),
+        **kwargs,
+    )
     return endpoint.start()
 
 

@@ -3,7 +3,8 @@
 import pytest
 
 from mission.errors import CommandRejected, LinkTimeout
-from vehicles.mavlink_profile import MAV_CMD_GUIDED_CHANGE_ALTITUDE, MAV_CMD_GUIDED_CHANGE_SPEED, mavlink as M
+from vehicles.mavlink_profile import MAV_CMD_GUIDED_CHANGE_ALTITUDE, MAV_CMD_GUIDED_CHANGE_SPEED
+from vehicles.mavlink_profile import mavlink as M
 
 from .conftest import BACKENDS, port_of
 
@@ -18,7 +19,11 @@ def rejected(fn, *args, **kwargs) -> int:
 def test_connect_reports_a_fixed_wing_ardupilot(vehicle, link_factory):
     link = link_factory(f"udpout:127.0.0.1:{port_of(vehicle)}")
     info = link.connect(timeout_s=5.0)
-    assert (info.system_id, info.vehicle_type, info.autopilot) == (7, M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA)
+    assert (info.system_id, info.vehicle_type, info.autopilot) == (
+        7,
+        M.MAV_TYPE_FIXED_WING,
+        M.MAV_AUTOPILOT_ARDUPILOTMEGA,
+    )
     assert link.wait_state().mode == "FBWA"
 
 
@@ -49,7 +54,10 @@ def test_every_profile_mode_is_accepted_and_shown_in_the_heartbeat(link, mode, n
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_unknown_mode_fails_and_plain_base_mode_is_denied(link):
     # ArduPilot _set_mode_common: set_mode() refused -> FAILED; no custom-mode flag -> DENIED.
-    assert rejected(link.command_long, M.MAV_CMD_DO_SET_MODE, (M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 7)) == M.MAV_RESULT_FAILED
+    assert (
+        rejected(link.command_long, M.MAV_CMD_DO_SET_MODE, (M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 7))
+        == M.MAV_RESULT_FAILED
+    )
     assert rejected(link.command_long, M.MAV_CMD_DO_SET_MODE, (0, 15)) == M.MAV_RESULT_DENIED
 
 
@@ -70,10 +78,15 @@ def test_guided_only_commands_fail_outside_guided(link, speed):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_guided_speed_and_altitude_refusals(link, speed):
     link.set_mode("GUIDED")
-    assert rejected(link.command_long, MAV_CMD_GUIDED_CHANGE_SPEED, (M.SPEED_TYPE_GROUNDSPEED, speed)) == M.MAV_RESULT_DENIED
+    assert (
+        rejected(link.command_long, MAV_CMD_GUIDED_CHANGE_SPEED, (M.SPEED_TYPE_GROUNDSPEED, speed))
+        == M.MAV_RESULT_DENIED
+    )
     assert rejected(link.set_airspeed, 3 * speed) == M.MAV_RESULT_FAILED  # outside AIRSPEED_MIN..MAX
     assert rejected(link.set_altitude, 0.0) == M.MAV_RESULT_DENIED  # ArduPlane refuses 0 and -1
-    assert rejected(link.command_int, MAV_CMD_GUIDED_CHANGE_ALTITUDE, M.MAV_FRAME_BODY_FRD, z=50.0) == M.MAV_RESULT_DENIED
+    assert (
+        rejected(link.command_int, MAV_CMD_GUIDED_CHANGE_ALTITUDE, M.MAV_FRAME_BODY_FRD, z=50.0) == M.MAV_RESULT_DENIED
+    )
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

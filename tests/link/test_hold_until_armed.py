@@ -38,7 +38,9 @@ def test_held_vehicle_streams_its_initial_state_at_t0_and_flies_from_there_when_
     later = link.wait_state(newer_than_s=first.time_s + 2.0)
     assert 0.0 < first.time_s < 1.0
     assert first.position_enu_m[0] == pytest.approx(-400.0 + SPEED * first.time_s, abs=0.5)
-    assert later.position_enu_m[0] - first.position_enu_m[0] == pytest.approx(SPEED * (later.time_s - first.time_s), rel=0.02)
+    assert later.position_enu_m[0] - first.position_enu_m[0] == pytest.approx(
+        SPEED * (later.time_s - first.time_s), rel=0.02
+    )
 
 
 def test_disarm_and_rearm_do_not_hold_again(vehicle_factory, link_factory):
@@ -58,10 +60,9 @@ def test_without_the_option_the_clock_runs_from_the_start(vehicle, link):
 
 
 def test_held_vehicle_process_says_so_and_waits_at_t0():
-    from tests.vehicles.vehicle_process import vehicle_process
-
     from mission.scenario import load_scenario
     from tests.conftest import CONFIG
+    from tests.vehicles.vehicle_process import vehicle_process
 
     case1 = load_scenario(CONFIG / "case1.toml")
     spec = case1.vehicle(2)

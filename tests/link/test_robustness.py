@@ -46,7 +46,9 @@ def test_garbage_and_bad_crc_are_counted_and_the_vehicle_keeps_serving(vehicle, 
     send, codec = raw
     send(b"\x00hello, not mavlink" * 5)
     send(b"\xfd\x30\x00")  # a v2 header that promises more than it brings
-    frame = bytearray(pack(codec, M.MAVLink_command_long_message(7, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)))
+    frame = bytearray(
+        pack(codec, M.MAVLink_command_long_message(7, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
+    )
     frame[12] ^= 0xFF  # corrupt the payload: CRC no longer matches
     send(bytes(frame))
     stats = vehicle.stats()

@@ -57,7 +57,8 @@ def test_base_loads_with_defaults():
 
 def test_course_deg_and_bank_limits_are_converted():
     text = BASE.replace("gamma = -1.57", "course_deg = 90.0").replace(
-        'speed = 35.0', 'speed = 35.0\nbank_limits_deg = [35.0, 12.0]')
+        "speed = 35.0", "speed = 35.0\nbank_limits_deg = [35.0, 12.0]"
+    )
     v = load(text).vehicle(2)
     assert v.gamma_rad == pytest.approx(0.0)
     assert v.turn_rate_limits[1] == pytest.approx(9.80665 * math.tan(math.radians(35)) / 35.0)
@@ -96,8 +97,9 @@ def test_both_gamma_and_course():
 
 @pytest.mark.parametrize("limits", ["[0.0, 4.0]", "[1.0, 4.0]", "[-8.0, 0.0]", "[-8.0, -1.0]"])
 def test_limit_signs(limits):
-    refuse(BASE.replace("speed = 35.0", f"speed = 35.0\nturn_rate_limits = {limits}"),
-           "vehicle 2", "'turn_rate_limits'")
+    refuse(
+        BASE.replace("speed = 35.0", f"speed = 35.0\nturn_rate_limits = {limits}"), "vehicle 2", "'turn_rate_limits'"
+    )
 
 
 @pytest.mark.parametrize("value", ["nan", "inf", "-inf"])

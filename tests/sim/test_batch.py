@@ -3,10 +3,10 @@ import pytest
 
 from mission.plan import build_plan
 from mission.scenario import load_scenario, scenario_from_dict
+from mission.sim.montecarlo import random_plans
 from mission.sim.numba_engine import integrate_numba
 from mission.sim.numpy_engine import integrate_numpy
 from mission.sim.problem import problem_from_plans
-from mission.sim.montecarlo import random_plans
 from mission.sim.run import simulate, simulate_many
 from tests.conftest import CONFIG
 
@@ -74,13 +74,25 @@ def test_numba_kernel_equals_numpy_reference():
 def test_rk4_is_fourth_order_on_the_closed_loop():
     # A smooth run (leader on its orbit from t = 0, wide limits): no phase switch or clipping
     # whose timing depends on dt, so the global error must fall ~16x per halving of dt.
-    raw = {"schema": 1, "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
-           "guidance": {"c1": 1.0, "c2": 0.8}, "defaults": {"turn_rate_limits": [-50.0, 50.0]},
-           "vehicle": [
-               {"id": 1, "role": "leader", "position": [20.0, 0.0], "gamma": 1.5708, "speed": 28.0,
-                "orbit_radius": 20.0, "orbit_direction": "ccw"},
-               {"id": 2, "role": "follower", "position": [40.0, -30.0], "gamma": 2.0, "speed": 35.0},
-               {"id": 3, "role": "follower", "position": [-30.0, 10.0], "gamma": -1.0, "speed": 22.0}]}
+    raw = {
+        "schema": 1,
+        "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
+        "guidance": {"c1": 1.0, "c2": 0.8},
+        "defaults": {"turn_rate_limits": [-50.0, 50.0]},
+        "vehicle": [
+            {
+                "id": 1,
+                "role": "leader",
+                "position": [20.0, 0.0],
+                "gamma": 1.5708,
+                "speed": 28.0,
+                "orbit_radius": 20.0,
+                "orbit_direction": "ccw",
+            },
+            {"id": 2, "role": "follower", "position": [40.0, -30.0], "gamma": 2.0, "speed": 35.0},
+            {"id": 3, "role": "follower", "position": [-30.0, 10.0], "gamma": -1.0, "speed": 22.0},
+        ],
+    }
     problem = problem_from_plans([build_plan(scenario_from_dict(raw, source="<rk4>"))])
     ref = integrate_numba(problem, 3.0, 0.00125)
     errs = [np.abs(integrate_numba(problem, 3.0, dt).x - ref.x).max() for dt in (0.02, 0.01)]
@@ -90,19 +102,37 @@ def test_rk4_is_fourth_order_on_the_closed_loop():
 def test_saturation_is_left_in_finite_time():
     # Follower starts facing away with a huge heading error: it saturates, then must leave it
     # since u_min < omega < u_max (Theorem 3).
-    raw = {"schema": 1, "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
-           "guidance": {"c1": 2.0, "c2": 0.6},
-           "vehicle": [
-               {"id": 1, "role": "leader", "position": [20.0, 0.0], "gamma": 1.5708, "speed": 20.0,
-                "orbit_radius": 20.0, "orbit_direction": "ccw", "turn_rate_limits": [-2.0, 2.0]},
-               {"id": 2, "role": "follower", "position": [60.0, 0.0], "gamma": -1.5708, "speed": 25.0,
-                "turn_rate_limits": [-1.5, 1.2]}]}
+    raw = {
+        "schema": 1,
+        "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
+        "guidance": {"c1": 2.0, "c2": 0.6},
+        "vehicle": [
+            {
+                "id": 1,
+                "role": "leader",
+                "position": [20.0, 0.0],
+                "gamma": 1.5708,
+                "speed": 20.0,
+                "orbit_radius": 20.0,
+                "orbit_direction": "ccw",
+                "turn_rate_limits": [-2.0, 2.0],
+            },
+            {
+                "id": 2,
+                "role": "follower",
+                "position": [60.0, 0.0],
+                "gamma": -1.5708,
+                "speed": 25.0,
+                "turn_rate_limits": [-1.5, 1.2],
+            },
+        ],
+    }
     plan = build_plan(scenario_from_dict(raw, source="<sat>"))
     summary, result = simulate(plan, 200.0, 0.01, traces=True)
     follower = result.trace_u[:, 1]
     clipped = np.isclose(follower, 1.2) | np.isclose(follower, -1.5)
     assert clipped[:50].any(), "the test scene should start saturated"
-    assert not clipped[len(clipped) // 2:].any()
+    assert not clipped[len(clipped) // 2 :].any()
     assert summary["vehicles"][1]["saturated_s"] > 0
     assert summary["converged"]
 
@@ -116,13 +146,23 @@ def test_closed_loop_is_invariant_under_rotating_the_whole_scene():
         vehicles = []
         for v in sc.vehicles:
             x, y = v.position_m
-            d = {"id": v.id, "role": v.role, "position": [float(c * x - s * y), float(s * x + c * y)],
-                 "gamma": float(v.gamma_rad + theta), "speed": v.speed_mps, "turn_rate_limits": list(v.turn_rate_limits)}
+            d = {
+                "id": v.id,
+                "role": v.role,
+                "position": [float(c * x - s * y), float(s * x + c * y)],
+                "gamma": float(v.gamma_rad + theta),
+                "speed": v.speed_mps,
+                "turn_rate_limits": list(v.turn_rate_limits),
+            }
             if v.is_leader:
                 d["orbit_radius"] = v.orbit_radius_m
             vehicles.append(d)
-        raw = {"schema": 1, "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
-               "guidance": {"c1": sc.guidance.c1, "c2": sc.guidance.c2}, "vehicle": vehicles}
+        raw = {
+            "schema": 1,
+            "world": {"target": [0.0, 0.0], "origin": {"lat": 47.0, "lon": 8.0}},
+            "guidance": {"c1": sc.guidance.c1, "c2": sc.guidance.c2},
+            "vehicle": vehicles,
+        }
         return build_plan(scenario_from_dict(raw, source="<rot>"))
 
     plan = build_plan(base)

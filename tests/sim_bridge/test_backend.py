@@ -10,7 +10,7 @@ import pytest
 from sim_bridge.backend import JSBSimBackend
 from sim_bridge.errors import SimulatorError
 
-from .conftest import G, ORIGIN_ALT_M, fly, initial
+from .conftest import ORIGIN_ALT_M, G, fly, initial
 
 TURN_RATE_TOL = 0.03  # "within a few percent" of g*tan(phi)/V
 ALT_TOL_M = 5.0  # altitude band held through rolls and steady turns
@@ -151,12 +151,15 @@ def test_steps_add_up_exactly():
     assert b.state().time_s == pytest.approx(1.0, abs=1e-9)
 
 
-@pytest.mark.parametrize("over, match", [
-    (dict(airspeed_mps=15.0), "airspeed"),
-    (dict(alt_m=ORIGIN_ALT_M + 5.0), "too low"),
-    (dict(yaw_rad=float("nan")), "yaw_rad"),
-    (dict(bank_right_limit_rad=0.0), "right limit"),
-])
+@pytest.mark.parametrize(
+    "over, match",
+    [
+        (dict(airspeed_mps=15.0), "airspeed"),
+        (dict(alt_m=ORIGIN_ALT_M + 5.0), "too low"),
+        (dict(yaw_rad=float("nan")), "yaw_rad"),
+        (dict(bank_right_limit_rad=0.0), "right limit"),
+    ],
+)
 def test_bad_initial_state_is_refused(over, match):
     with pytest.raises(SimulatorError, match=match):
         JSBSimBackend(initial(**over))
@@ -181,9 +184,12 @@ def test_no_jsbsim_output_on_stdout(tmp_path):
         "b.step(1.0)\n"
     )
     import os
+
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     env.pop("JSBSIM_DEBUG", None)  # the backend must silence JSBSim by itself
-    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60
+    )
     assert done.returncode == 0, done.stderr
     assert done.stdout == ""
     assert "JSBSim" not in done.stderr

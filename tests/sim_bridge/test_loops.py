@@ -5,7 +5,15 @@ import math
 import pytest
 
 from sim_bridge.c172x import backlash_inverse, elevator_norm_from_rad, elevator_rad_from_norm
-from sim_bridge.lateral import BankLimits, LateralGains, LateralState, bank_for_yaw_rate, coordinated_yaw_rate, lateral_step, slew_bank
+from sim_bridge.lateral import (
+    BankLimits,
+    LateralGains,
+    LateralState,
+    bank_for_yaw_rate,
+    coordinated_yaw_rate,
+    lateral_step,
+    slew_bank,
+)
 from sim_bridge.pacing import Pacer
 
 DAMAGED_RIGHT = BankLimits(math.radians(35.0), math.radians(12.0))
@@ -36,15 +44,17 @@ def test_yaw_rate_and_bank_round_trip():
 def test_lateral_step_never_asks_past_the_bank_limit():
     s = LateralState()
     for _ in range(2000):  # even with a wound-up turn trim the setpoint stays inside the limit
-        s, aileron, rudder = lateral_step(s, math.radians(12.0), DAMAGED_RIGHT, math.radians(12.0), 0.0, 0.0,
-                                          0.0, 33.0, LateralGains(), 0.025)
+        s, aileron, rudder = lateral_step(
+            s, math.radians(12.0), DAMAGED_RIGHT, math.radians(12.0), 0.0, 0.0, 0.0, 33.0, LateralGains(), 0.025
+        )
     assert s.bank_sp_rad + s.turn_trim_rad <= math.radians(12.0) + 1e-12
     assert -1.0 <= aileron <= 1.0 and -1.0 <= rudder <= 1.0
 
 
 def test_rudder_opposes_sideslip():
-    _, _, rudder = lateral_step(LateralState(), 0.0, DAMAGED_RIGHT, 0.0, 0.0, math.radians(3.0), 0.0, 33.0,
-                                LateralGains(), 0.025)
+    _, _, rudder = lateral_step(
+        LateralState(), 0.0, DAMAGED_RIGHT, 0.0, 0.0, math.radians(3.0), 0.0, 33.0, LateralGains(), 0.025
+    )
     assert rudder < 0.0  # on the c172x rudder + drives beta +
 
 

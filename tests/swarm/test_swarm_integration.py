@@ -30,8 +30,9 @@ RATE_TOL = 0.01
 def _fly(name, tmp_path, duration, during=None, time_scale=K):
     path = CONFIG / name
     plan = build_plan(load_scenario(path))
-    opts = SwarmOptions(scenario_path=path, time_scale=time_scale, duration_s=duration, log_dir=tmp_path,
-                        roll_rate_dps=1000)
+    opts = SwarmOptions(
+        scenario_path=path, time_scale=time_scale, duration_s=duration, log_dir=tmp_path, roll_rate_dps=1000
+    )
     with Swarm(plan, opts) as swarm:
         pids = swarm.pids()
         if during is not None:
@@ -57,13 +58,17 @@ def _inject_garbage(swarm):
     while swarm.flown_s() < 5.0:  # after formation: the flood must not change the flight either
         time.sleep(0.02)
     prefix = f"circumnav/{swarm.swarm_name}"
-    spoof = msgspec.msgpack.encode([1, 1, "leader", 0.0, 500.0, 500.0, 47.4, 8.5, 500.0, 0.0, 28.0, 0.0, None, 0, 1, 10**9])
+    spoof = msgspec.msgpack.encode(
+        [1, 1, "leader", 0.0, 500.0, 500.0, 47.4, 8.5, 500.0, 0.0, 28.0, 0.0, None, 0, 1, 10**9]
+    )
     with zenoh.open(conf) as session:
         for k in range(200):
             session.put(f"{prefix}/2/state", os.urandom(k % 300 + 1))
             session.put(f"{prefix}/3/state", msgspec.msgpack.encode([2, 3, "follower"]))
             session.put(f"{prefix}/4/state", spoof)  # id 1's state under 4's key
-            session.put(f"{prefix}/1/state", spoof.replace(b"\xcb", b"\xcb", 1)[:-9] + msgspec.msgpack.encode(float("nan")))
+            session.put(
+                f"{prefix}/1/state", spoof.replace(b"\xcb", b"\xcb", 1)[:-9] + msgspec.msgpack.encode(float("nan"))
+            )
             session.put(f"{prefix}/007/state", spoof)
 
 
@@ -97,7 +102,10 @@ def test_case2_converges_with_two_leaders(tmp_path):
     assert batch["converged"]
     assert summary["converged"], summary
     for v in summary["vehicles"]:
-        assert (v["out_neighbour"], v["root_leader"]) == (plan.vehicle(v["id"]).out_neighbour, plan.vehicle(v["id"]).root_leader)
+        assert (v["out_neighbour"], v["root_leader"]) == (
+            plan.vehicle(v["id"]).out_neighbour,
+            plan.vehicle(v["id"]).root_leader,
+        )
 
 
 def test_unstable_gains_report_not_converged(tmp_path):

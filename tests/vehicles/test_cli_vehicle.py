@@ -44,16 +44,29 @@ def test_signed_vehicle_process_obeys_only_the_key(case1):
         assert "signed" in line
         from vehicles.mavlink_io import signing_key
 
-        with MavlinkVehicleLink(f"udpout:127.0.0.1:{port}", 2, case1.world.origin, signing_key=signing_key("swarm secret")) as link:
+        with MavlinkVehicleLink(
+            f"udpout:127.0.0.1:{port}", 2, case1.world.origin, signing_key=signing_key("swarm secret")
+        ) as link:
             link.connect(10.0)
             link.prepare_guided(case1.vehicle(2).speed_mps, 100.0)
             assert link.wait_state(newer_than_s=link.wait_state().time_s).mode == "GUIDED"
 
 
 def test_user_mistakes_are_one_line_and_exit_2():
-    cmd = [sys.executable, "-c", "import sys; from mission.cli import main; sys.exit(main(sys.argv[1:]))", "vehicle", "--scenario", str(CONFIG / "case1.toml"), "--id", "42"]
+    cmd = [
+        sys.executable,
+        "-c",
+        "import sys; from mission.cli import main; sys.exit(main(sys.argv[1:]))",
+        "vehicle",
+        "--scenario",
+        str(CONFIG / "case1.toml"),
+        "--id",
+        "42",
+    ]
     result = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=30)
     assert result.returncode == 2
     assert result.stderr.strip().count("\n") == 0 and "no vehicle with id 42" in result.stderr
-    result = subprocess.run(cmd[:-1] + ["2", "--mavlink", "udpin:127.0.0.1:notaport"], cwd=ROOT, capture_output=True, text=True, timeout=30)
+    result = subprocess.run(
+        cmd[:-1] + ["2", "--mavlink", "udpin:127.0.0.1:notaport"], cwd=ROOT, capture_output=True, text=True, timeout=30
+    )
     assert result.returncode == 2 and "port 'notaport'" in result.stderr

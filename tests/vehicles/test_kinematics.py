@@ -11,7 +11,9 @@ from vehicles import kinematics as kin
 from vehicles import loiter
 from vehicles.limits import G_MPS2
 
-LIMITS = kin.AirframeLimits(bank_left_rad=math.radians(35), bank_right_rad=math.radians(12), roll_rate_radps=math.radians(90))
+LIMITS = kin.AirframeLimits(
+    bank_left_rad=math.radians(35), bank_right_rad=math.radians(12), roll_rate_radps=math.radians(90)
+)
 
 
 def fly(state, bank_cmd, seconds, dt=0.02, wind=(0.0, 0.0), limits=LIMITS):
@@ -72,8 +74,15 @@ def test_exact_arc_closes_a_full_circle():
 def test_batch_equals_one_by_one(banks, speed):
     n = len(banks)
     rng = np.random.default_rng(n)
-    states = np.column_stack([rng.normal(size=(n, 2)) * 50, np.full(n, 100.0), rng.uniform(-3, 3, n),
-                              rng.uniform(-0.2, 0.2, n), np.full(n, speed)])
+    states = np.column_stack(
+        [
+            rng.normal(size=(n, 2)) * 50,
+            np.full(n, 100.0),
+            rng.uniform(-3, 3, n),
+            rng.uniform(-0.2, 0.2, n),
+            np.full(n, speed),
+        ]
+    )
     cmds = np.asarray(banks)
     batch = kin.step(states, cmds, speed, 100.0, 0.02, LIMITS)
     single = np.stack([kin.step(states[i], cmds[i], speed, 100.0, 0.02, LIMITS) for i in range(n)])

@@ -17,8 +17,9 @@ FRAME = EnuFrame(47.397742, 8.545594, 488.0)
 
 def initial(wind_ne=(0.0, 0.0)) -> InitialState:
     lat, lon, alt = FRAME.to_geodetic(100.0, -50.0, 100.0)
-    return InitialState(float(lat), float(lon), float(alt), 488.0, math.pi / 2, 25.0,
-                        math.radians(30), math.radians(10), wind_ne)
+    return InitialState(
+        float(lat), float(lon), float(alt), 488.0, math.pi / 2, 25.0, math.radians(30), math.radians(10), wind_ne
+    )
 
 
 def run(backend, seconds, dt=0.02):
@@ -43,7 +44,9 @@ def test_mock_turn_rate_command_is_held_within_the_weak_side():
     s = run(backend, 2.0)
     assert math.degrees(s.roll_rad) == pytest.approx(10.0)
     expected = 9.80665 * math.tan(math.radians(10)) / 25.0
-    assert (s.pitchspeed_radps * math.sin(s.roll_rad) + s.yawspeed_radps * math.cos(s.roll_rad)) == pytest.approx(expected, rel=1e-3)
+    assert (s.pitchspeed_radps * math.sin(s.roll_rad) + s.yawspeed_radps * math.cos(s.roll_rad)) == pytest.approx(
+        expected, rel=1e-3
+    )
     backend.set_bank_limits(math.radians(30), math.radians(20))
     s = run(backend, 1.0)
     assert math.degrees(s.roll_rad) == pytest.approx(20.0)
@@ -77,14 +80,23 @@ def test_scenario_initial_state_uses_the_origin_and_heading():
     spec = scenario.vehicle(2)
     init = initial_state(scenario, 2)
     frame = EnuFrame.from_origin(scenario.world.origin)
-    assert frame.to_enu(init.lat_deg, init.lon_deg, init.alt_m) == pytest.approx((*spec.position_m, spec.altitude_m), abs=1e-6)
+    assert frame.to_enu(init.lat_deg, init.lon_deg, init.alt_m) == pytest.approx(
+        (*spec.position_m, spec.altitude_m), abs=1e-6
+    )
     assert math.degrees(init.yaw_rad) % 360 == pytest.approx(spec.course_deg)
     with pytest.raises(MissionError, match="no vehicle with id 99"):
         initial_state(scenario, 99)
 
 
-@pytest.mark.parametrize("url, kind, port", [("udpin:127.0.0.1:0", "udpin", 0), ("udp:0.0.0.0:14550", "udpin", 14550),
-                                             ("udpout:10.0.0.2:14550", "udpout", 14550), ("tcpin:127.0.0.1:5760", "tcpin", 5760)])
+@pytest.mark.parametrize(
+    "url, kind, port",
+    [
+        ("udpin:127.0.0.1:0", "udpin", 0),
+        ("udp:0.0.0.0:14550", "udpin", 14550),
+        ("udpout:10.0.0.2:14550", "udpout", 14550),
+        ("tcpin:127.0.0.1:5760", "tcpin", 5760),
+    ],
+)
 def test_urls_in_pymavlink_form(url, kind, port):
     parsed = parse_url(url)
     assert (parsed.kind, parsed.port) == (kind, port)

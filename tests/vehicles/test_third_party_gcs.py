@@ -26,10 +26,13 @@ def wait_until(fn, timeout_s=10.0):
         time.sleep(0.05)
 
 
-@pytest.mark.parametrize("scenario_name, backend", [
-    ("case1.toml", "mock"),
-    pytest.param("jsbsim_realistic.toml", "jsbsim", marks=pytest.mark.slow),
-])
+@pytest.mark.parametrize(
+    "scenario_name, backend",
+    [
+        ("case1.toml", "mock"),
+        pytest.param("jsbsim_realistic.toml", "jsbsim", marks=pytest.mark.slow),
+    ],
+)
 def test_mavsdk_reads_a_fixed_wing_with_a_sane_position_and_can_arm_it(scenario_name, backend):
     from mavsdk import Autopilot, ComponentType, Configuration, Mavsdk, Vehicle
     from mavsdk.plugins.action import Action

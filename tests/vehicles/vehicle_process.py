@@ -16,7 +16,16 @@ LINE = re.compile(r"on (udpin|tcpin):127\.0\.0\.1:(\d+)")
 @contextlib.contextmanager
 def vehicle_process(*args, scenario="case1.toml", vehicle_id=2, ready_timeout_s=20.0):
     """Yields ``(process, port, line)``; ends the process by its pid (SIGTERM, then SIGKILL)."""
-    cmd = [sys.executable, "-m", "mission.cli.vehicle", "--scenario", str(CONFIG / scenario), "--id", str(vehicle_id), *args]
+    cmd = [
+        sys.executable,
+        "-m",
+        "mission.cli.vehicle",
+        "--scenario",
+        str(CONFIG / scenario),
+        "--id",
+        str(vehicle_id),
+        *args,
+    ]
     if "--mavlink" not in args:
         cmd += ["--mavlink", "udpin:127.0.0.1:0"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -26,7 +35,9 @@ def vehicle_process(*args, scenario="case1.toml", vehicle_id=2, ready_timeout_s=
         while not line:
             remaining = deadline - time.monotonic()
             if remaining <= 0 or proc.poll() is not None:
-                raise AssertionError(f"vehicle did not start: rc={proc.poll()} stderr={proc.stderr.read() if proc.poll() is not None else ''}")
+                raise AssertionError(
+                    f"vehicle did not start: rc={proc.poll()} stderr={proc.stderr.read() if proc.poll() is not None else ''}"
+                )
             ready, _, _ = select.select([proc.stdout], [], [], remaining)
             if ready:
                 line = proc.stdout.readline()
