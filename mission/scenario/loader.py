@@ -17,6 +17,7 @@ from mission.scenario.model import (
     GuidanceSettings,
     LeaderRule,
     Origin,
+    SafetySettings,
     Scenario,
     SimSettings,
     VehicleSpec,
@@ -27,6 +28,7 @@ from mission.scenario.raw import (
     VEHICLE_KEYS,
     RawGuidance,
     RawLeaders,
+    RawSafety,
     RawSim,
     RawVehicle,
     RawWorld,
@@ -81,6 +83,7 @@ def scenario_from_dict(raw: dict[str, Any], source: str, default_name: str = "sc
     guidance_raw = _convert(raw.get("guidance", {}), RawGuidance, where, "[guidance]")
     sim_raw = _convert(raw.get("sim", {}), RawSim, where, "[sim]")
     leaders_raw = _convert(raw["leaders"], RawLeaders, where, "[leaders]") if "leaders" in raw else None
+    safety = _safety(_convert(raw.get("safety", {}), RawSafety, where, "[safety]"), where)
 
     defaults = raw.get("defaults", {})
     if not isinstance(defaults, dict):
@@ -116,6 +119,7 @@ def scenario_from_dict(raw: dict[str, Any], source: str, default_name: str = "sc
         sim=SimSettings(duration_s=sim_raw.duration, dt_s=sim_raw.dt),
         leaders=leaders,
         vehicles=vehicles,
+        safety=safety,
     )
 
 
@@ -272,6 +276,31 @@ def _guidance(g: RawGuidance, where: _Where) -> GuidanceSettings:
         graph=g.graph,
         sensing_range_m=math.inf if g.sensing_range is None else float(g.sensing_range),
         rate_hz=float(g.rate_hz),
+    )
+
+
+# ArduPlane's documented ranges for the parameters these keys become (AC_Fence, Plane parameters),
+# so a scenario that loads is one every vehicle accepts.
+SAFETY_RANGES = {
+    "fence_radius": (30.0, 10000.0, "m"),
+    "fence_alt_min": (-100.0, 100.0, "m"),
+    "fence_alt_max": (10.0, 1000.0, "m"),
+    "fs_long_timeout": (1.0, 300.0, "s"),
+    "min_vertical_separation": (0.0, 1000.0, "m"),
+}
+
+
+def _safety(s: RawSafety, where: _Where) -> SafetySettings:
+    for key, (lo, hi, unit) in SAFETY_RANGES.items():
+        value = getattr(s, key)
+        if value is not None and not lo <= value <= hi:
+            raise where.error(f"[safety] key {key!r}: must be in [{lo:g}, {hi:g}] {unit}, got {value}")
+    if s.fence_alt_min is not None and s.fence_alt_max is not None and s.fence_alt_min >= s.fence_alt_max:
+        raise where.error(
+            f"[safety] keys 'fence_alt_min' and 'fence_alt_max': need min < max, got {s.fence_alt_min} >= {s.fence_alt_max}"
+        )
+    return SafetySettings(
+        **{k: (float(v) if isinstance(v, int | float) else v) for k, v in msgspec.structs.asdict(s).items()}
     )
 
 

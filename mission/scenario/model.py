@@ -41,6 +41,27 @@ class LeaderRule:
 
 
 @dataclass(frozen=True)
+class SafetySettings:
+    """SPEC §4/§11 ``[safety]``, named as in the file. None = not set (the vehicle keeps its default).
+
+    Metres above the origin for altitudes, metres around the origin for the radius, seconds for the
+    timeout; they map onto ArduPlane's FENCE_* and FS_LONG_* parameters on the vehicle side.
+    """
+
+    fence_radius: float | None = None  # m around the ENU origin (FENCE_RADIUS)
+    fence_alt_min: float | None = None  # m above the origin (FENCE_ALT_MIN)
+    fence_alt_max: float | None = None  # m above the origin (FENCE_ALT_MAX)
+    fence_action: str | None = None  # "rtl" | "report" (FENCE_ACTION 1 | 0)
+    fs_long_timeout: float | None = None  # s without setpoints before fs_long_action (FS_LONG_TIMEOUT)
+    fs_long_action: str | None = None  # "loiter" | "rtl" | "glide" (FS_LONG_ACTN 0 | 1 | 2)
+    min_vertical_separation: float | None = None  # m between aircraft whose orbits share a radius band
+
+    @property
+    def has_fence(self) -> bool:
+        return any(x is not None for x in (self.fence_radius, self.fence_alt_min, self.fence_alt_max))
+
+
+@dataclass(frozen=True)
 class VehicleSpec:
     id: int  # 1..250, also the MAVLink system id
     role: str  # "leader" | "follower"
@@ -74,6 +95,7 @@ class Scenario:
     sim: SimSettings
     leaders: LeaderRule | None
     vehicles: tuple[VehicleSpec, ...]  # in file order
+    safety: SafetySettings = SafetySettings()  # all None when the file has no [safety]
 
     @property
     def ids(self) -> tuple[int, ...]:

@@ -57,5 +57,17 @@ class RawVehicle(_Strict, kw_only=True):
     out_neighbour: int | None = None
 
 
+class RawSafety(_Strict, kw_only=True):
+    """SPEC §4/§11 ``[safety]``: every key optional; None means "not set" (the vehicle's default)."""
+
+    fence_radius: float | None = None
+    fence_alt_min: float | None = None
+    fence_alt_max: float | None = None
+    fence_action: Literal["rtl", "report"] | None = None
+    fs_long_timeout: float | None = None
+    fs_long_action: Literal["loiter", "rtl", "glide"] | None = None
+    min_vertical_separation: float | None = None
+
+
 VEHICLE_KEYS = frozenset(RawVehicle.__struct_fields__)
-TOP_LEVEL_KEYS = frozenset({"schema", "name", "world", "guidance", "sim", "leaders", "defaults", "vehicle"})
+TOP_LEVEL_KEYS = frozenset({"schema", "name", "world", "guidance", "sim", "leaders", "defaults", "vehicle", "safety"})
