@@ -79,11 +79,15 @@ class Router:
     banner: str
 
 
-def start_router(attempts: int = 5, timeout_s: float = 20.0) -> Router:
-    """`python -m mission.cli.bus` on a free loopback port, ready when it prints its line."""
+def start_router(
+    attempts: int = 5, timeout_s: float = 20.0, scheme: str = "tcp", zenoh_config: Path | None = None
+) -> Router:
+    """`python -m mission.cli.bus` on a free loopback port, ready when it prints its line.
+    ``scheme`` tls with ``zenoh_config`` (a router config from mission.bus.secure) for a secure one."""
+    extra = [] if zenoh_config is None else ["--zenoh-config", str(zenoh_config)]
     for _ in range(attempts):
-        endpoint = f"tcp/127.0.0.1:{free_port()}"
-        proc = spawn(python_cmd("mission.cli.bus", "--listen", endpoint))
+        endpoint = f"{scheme}/127.0.0.1:{free_port()}"
+        proc = spawn(python_cmd("mission.cli.bus", "--listen", endpoint, *extra))
         banner = read_line(proc.stdout, timeout_s)
         if banner and "listening on" in banner:
             return Router(proc, endpoint, banner.strip())
