@@ -1,0 +1,68 @@
+"""`mission sweep` as a user runs it: a real process, a real Dask LocalCluster."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import CONFIG
+
+
+def mission(*args):
+    return subprocess.run([sys.executable, "-m", "mission.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize(
+    "flags, words",
+    [
+        (["--c1", "1:2", "--c2", "1:2:3"], "--c1 '1:2': expected A:B:N"),
+        (["--c1", "1:2:3", "--c2", "3:2:3"], "--c2 '3:2:3': B must be >= A"),
+        (["--c1", "0:2:3", "--c2", "1:2:3"], "gains must be > 0"),
+        (["--c1", "1:2:3", "--c2", "1:2:3", "--scenes", "0"], "--scenes 0"),
+        (["--c1", "1:2:3", "--c2", "1:2:3", "--spread", "-1"], "--spread"),
+    ],
+)
+def test_bad_specs_are_one_line_and_exit_2(flags, words):
+    args = ["sweep", str(CONFIG / "case1.toml"), "--scenes", "2", "--duration", "5", *flags]
+    res = mission(*args)
+    assert res.returncode == 2
+    assert res.stderr.strip().count("\n") == 0 and words in res.stderr
+    assert "Traceback" not in res.stderr and res.stdout == ""
+
+
+def test_missing_scenario_is_one_line():
+    res = mission("sweep", "no-such.toml", "--c1", "1:1:1", "--c2", "1:1:1", "--scenes", "1")
+    assert res.returncode == 2 and "no such scenario file" in res.stderr and res.stderr.count("\n") == 1
+
+
+@pytest.mark.integration
+def test_sweep_on_a_local_cluster_writes_json_table_and_figure(tmp_path):
+    out = tmp_path / "sweep.json"
+    res = mission(
+        "sweep",
+        str(CONFIG / "case1.toml"),
+        "--c1",
+        "0.5:1.5:2",
+        "--c2",
+        "1:2:2",
+        "--scenes",
+        "2",
+        "--duration",
+        "10",
+        "--seed",
+        "3",
+        "--workers",
+        "2",
+        "--json",
+        str(out),
+        "--plot",
+        str(tmp_path / "fig"),
+    )
+    assert res.returncode == 0, res.stderr
+    result = json.loads(out.read_text())
+    assert result["seed"] == 3 and result["c1"] == [0.5, 1.5] and result["c2"] == [1.0, 2.0]
+    assert len(result["cells"]) == 4
+    assert "converged fraction" in res.stdout
+    png = tmp_path / "fig" / "sweep_converged.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
