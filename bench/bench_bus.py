@@ -1,6 +1,6 @@
 """Swarm bus benchmark (not a test): latency, throughput, N-session all-to-all at 20 Hz.
 
-    python bench/bench_bus.py [--sizes 2,10,20,35,50] [--duration 5] [--repeats 3]
+    python bench/bench_bus.py [--sizes 2,10,20,35,50] [--duration 5] [--repeats 3] [--quick] [--json PATH]
 
 Every figure is measured through a `mission bus` router subprocess on 127.0.0.1, with each
 session in its own process (as aircraft are). Repeated measurements are reported as medians:
@@ -12,6 +12,10 @@ the machine is shared and noisy.
 2. Messages/s: one SwarmBus publisher flooding, one subscriber draining.
 3. N sessions x 20 Hz all-to-all: delivery ratio (accepted / published by the others) and CPU
    per session (user + sys time of its process over the run / wall time), plus the router's CPU.
+
+``--json`` figures: ``latency_us`` ``{"raw"|"bus": {"p50", "p99"}}``, ``bus_over_raw_p50``,
+``flood`` ``{"published_per_s", "delivered_ratio"}``, ``mesh`` ``{"N": {"delivery_ratio",
+"cpu_per_session", "late_tick_fraction", "router_cpu_fraction", "dropped"}}`` (medians).
 """
 
 from __future__ import annotations
@@ -27,6 +31,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+from _report import add_common_args, check_target, write_report
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
@@ -260,8 +266,13 @@ def main() -> int:
     parser.add_argument("--rate", type=float, default=20.0, help="Hz per session in the all-to-all run")
     parser.add_argument("--repeats", type=int, default=3, help="repeats of each measurement (medians reported)")
     parser.add_argument("--latency-count", type=int, default=1000)
+    add_common_args(parser)
     args = parser.parse_args()
+    check_target(args.json)
+    if args.quick:
+        args.sizes, args.duration, args.repeats, args.latency_count = "2,5", 1.5, 1, 200
     sizes = [int(s) for s in args.sizes.split(",")]
+    fig = {"latency_us": {}, "mesh": {}}
 
     router, endpoint = start_router()
     try:
@@ -271,13 +282,16 @@ def main() -> int:
             p50 = statistics.median(r[mode]["p50_us"] for r in lat)
             p99 = statistics.median(r[mode]["p99_us"] for r in lat)
             print(f"  {mode:>3}: p50 {p50:7.1f} us  p99 {p99:7.1f} us  ({lat[0][mode]['n']} msgs x {args.repeats})")
+            fig["latency_us"][mode] = {"p50": p50, "p99": p99}
         ratio = statistics.median(r["bus"]["p50_us"] / r["raw"]["p50_us"] for r in lat)
         print(f"  SwarmBus / raw zenoh p50 ratio: {ratio:.2f}")
+        fig["bus_over_raw_p50"] = ratio
 
         flood = [bench_flood(endpoint, 2.0) for _ in range(args.repeats)]
+        fig["flood"] = {k: statistics.median(f[k] for f in flood) for k in ("published_per_s", "delivered_ratio")}
         print(
-            f"throughput: {statistics.median(f['published_per_s'] for f in flood):,.0f} msgs/s published, "
-            f"delivered ratio {statistics.median(f['delivered_ratio'] for f in flood):.4f} (median of {args.repeats})"
+            f"throughput: {fig['flood']['published_per_s']:,.0f} msgs/s published, "
+            f"delivered ratio {fig['flood']['delivered_ratio']:.4f} (median of {args.repeats})"
         )
 
         print(f"all-to-all at {args.rate:g} Hz, {args.duration:g} s, one process per session:")
@@ -287,8 +301,16 @@ def main() -> int:
             runs = [r for r in runs if "error" not in r] or runs
             if "error" in runs[0]:
                 print(f"  {n:4d}  error: {runs[0]['error']}")
+                fig["mesh"][str(n)] = {"error": runs[0]["error"]}
                 continue
             med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "n"}
+            fig["mesh"][str(n)] = {
+                "delivery_ratio": med["delivery_ratio"],
+                "cpu_per_session": med["cpu_per_session_median"],
+                "late_tick_fraction": med["late_tick_fraction"],
+                "router_cpu_fraction": med["router_cpu_fraction"],
+                "dropped": med["dropped"],
+            }
             print(
                 f"  {n:4d}  {100 * med['delivery_ratio']:8.2f}%  {100 * med['cpu_per_session_median']:9.1f}%"
                 f"  {100 * med['late_tick_fraction']:8.2f}%  {100 * med['router_cpu_fraction']:8.1f}%  {med['dropped']:7.0f}"
@@ -296,6 +318,7 @@ def main() -> int:
     finally:
         router.send_signal(signal.SIGTERM)
         router.wait(10)
+    write_report(args.json, "bench_bus", fig, args.quick)
     return 0
 
 

@@ -9,7 +9,12 @@ Not a test. Prints medians (2 shared cores are noisy):
    aircraft this machine flies at real time; then a check that that many *paced* aircraft
    (a spread of the estimate) really keep up.
 
-    python bench/bench_jsbsim.py [--reps 7] [--sim-s 60] [--paced-s 10]
+    python bench/bench_jsbsim.py [--reps 7] [--sim-s 60] [--paced-s 10] [--quick] [--json PATH]
+
+``--json`` figures: ``cpu_ratio`` and ``wall_ratio`` (our backend / bare JSBSim, medians of the
+interleaved pairs), ``bare_x`` / ``loops_x`` ``{"wall", "cpu"}`` (times real time),
+``turning_x``, ``aggregate_sim_s_per_s`` ``{"K": ...}``, ``realtime_estimate`` and ``paced``
+``{"aircraft", "kept_up", "worst_lag_ms"}`` (null with --skip-paced or --quick).
 """
 
 import argparse
@@ -18,6 +23,8 @@ import multiprocessing as mp
 import os
 import statistics
 import time
+
+from _report import add_common_args, check_target, write_report
 
 from vehicles.backend import InitialState
 
@@ -123,7 +130,12 @@ def main() -> None:
     ap.add_argument("--sim-s", type=float, default=60.0, help="simulated seconds per single-aircraft rep")
     ap.add_argument("--paced-s", type=float, default=10.0, help="simulated (= wall) seconds of the paced check")
     ap.add_argument("--skip-paced", action="store_true")
+    add_common_args(ap)
     a = ap.parse_args()
+    check_target(a.json)
+    if a.quick:
+        a.reps, a.sim_s, a.skip_paced = 1, 3.0, True
+    fig = {"bare_x": {}, "loops_x": {}, "aggregate_sim_s_per_s": {}, "paced": None}
 
     import sim_bridge.quiet  # noqa: F401  (silence before the first FGFDMExec)
 
@@ -144,18 +156,25 @@ def main() -> None:
             f"{statistics.median(loops):6.1f}x, ratio {statistics.median(ratios):.3f} "
             f"(target >= 0.8; min {min(ratios):.3f}, max {max(ratios):.3f})"
         )
+        fig[f"{label}_ratio"] = statistics.median(ratios)
+        fig["bare_x"][label] = statistics.median(bare)
+        fig["loops_x"][label] = statistics.median(loops)
 
     turning = statistics.median(loops_rate(a.sim_s) for _ in range(3))
     print(f"  JSBSimBackend in a 25° turn: {turning:6.1f}x real time (wall)")
+    fig["turning_x"] = turning
 
     cores = os.cpu_count() or 1
     agg = {}
-    for k in sorted({1, cores, 2 * cores}):
-        agg[k] = statistics.median(aggregate_rate(k, a.sim_s / 2) for _ in range(3))
+    for k in sorted({1, cores} if a.quick else {1, cores, 2 * cores}):
+        agg[k] = statistics.median(aggregate_rate(k, a.sim_s / 2) for _ in range(1 if a.quick else 3))
         print(f"  {k} unpaced aircraft (one process each): aggregate {agg[k]:7.1f} sim-s per wall-s")
+        fig["aggregate_sim_s_per_s"][str(k)] = agg[k]
     estimate = int(max(agg.values()))
+    fig["realtime_estimate"] = estimate
     print(f"estimate: ~{estimate} aircraft at real time on {cores} cores (aggregate throughput)")
     if a.skip_paced:
+        write_report(a.json, "bench_jsbsim", fig, a.quick)
         return
     # The estimate ignores per-process overheads (memory, scheduler); check it with paced aircraft.
     k = max(1, int(estimate * 0.5))
@@ -164,6 +183,8 @@ def main() -> None:
         f"paced check: {k} aircraft at 1x for {a.paced_s:g} s: {'kept up' if ok else 'FELL BEHIND'} "
         f"(worst lag {worst * 1000:.0f} ms)"
     )
+    fig["paced"] = {"aircraft": k, "kept_up": ok, "worst_lag_ms": worst * 1000}
+    write_report(a.json, "bench_jsbsim", fig, a.quick)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,11 @@
    all telemetry really sent to a draining sink): N endpoints in one pinned process.
 Every loop is bounded in count and in time. The machine is shared and noisy: medians of
 repeated runs are printed.
+
+``--json PATH`` figures: ``round_trip_us`` ``{"link"|"bare": {"p50", "p99"}}``,
+``link_over_bare_p50``, ``setpoints_per_s``, ``setpoints_offered_per_s``, ``fleet`` ``{"N":
+{"realtime_factor", "cpu_core_fraction", "msgs_per_s", "cpu_ms_per_vehicle_s"}}``,
+``vehicles_per_core`` and ``check`` ``{"vehicles", "realtime_factor", "cpu_core_fraction"}``.
 """
 
 import argparse
@@ -23,6 +28,8 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from _report import add_common_args, check_target, write_report  # noqa: E402
 
 from mission.link import EnuFrame, MavlinkVehicleLink  # noqa: E402
 from vehicles.backend import InitialState  # noqa: E402
@@ -242,9 +249,11 @@ def fleet(n: int, seconds: float):
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--quick", action="store_true", help="fewer samples and shorter runs")
     parser.add_argument("--repeats", type=int, default=3)
+    add_common_args(parser)
     args = parser.parse_args()
+    check_target(args.json)
+    fig = {"fleet": {}}
     samples = 300 if args.quick else 1500
     reps = 1 if args.quick else args.repeats
     print(f"bench_mavlink: {os.cpu_count()} cpus, load {os.getloadavg()[0]:.1f}, repeats {reps}")
@@ -262,6 +271,8 @@ def main() -> int:
         f"   bare pymavlink echo, same sockets:              p50 {rp50:.0f} us, p99 {rp99:.0f} us"
         f"  (link/bare p50 ratio {lp50 / rp50:.2f})"
     )
+    fig["round_trip_us"] = {"link": {"p50": lp50, "p99": lp99}, "bare": {"p50": rp50, "p99": rp99}}
+    fig["link_over_bare_p50"] = lp50 / rp50
 
     rates, offered = [], []
     for _ in range(reps):
@@ -271,6 +282,8 @@ def main() -> int:
         f"2. one endpoint sustains {statistics.median(rates):,.0f} SET_ATTITUDE_TARGET/s "
         f"(offered {statistics.median(offered):,.0f}/s; 50 Hz agent = {statistics.median(rates) / 50:,.0f}x headroom)"
     )
+    fig["setpoints_per_s"] = statistics.median(rates)
+    fig["setpoints_offered_per_s"] = statistics.median(offered)
 
     seconds = 3.0 if args.quick else 6.0
     print(
@@ -288,6 +301,12 @@ def main() -> int:
             f" {1e3 * cost:.2f} ms CPU per vehicle-second"
         )
         costs.append(cost)
+        fig["fleet"][str(n)] = {
+            "realtime_factor": rtf,
+            "cpu_core_fraction": cpu,
+            "msgs_per_s": msgs,
+            "cpu_ms_per_vehicle_s": 1e3 * cost,
+        }
     if costs:
         per_vehicle = statistics.median(costs)
         capacity = int(0.9 / per_vehicle)  # keep 10% of the core for the loop's own jitter
@@ -303,6 +322,9 @@ def main() -> int:
             f"   check N={capacity}: real-time factor {rtf:.3f} at {100 * cpu:.0f}% of a core"
             f" (below 1.0 here means the shared machine did not give us the core)"
         )
+        fig["vehicles_per_core"] = capacity
+        fig["check"] = {"vehicles": capacity, "realtime_factor": rtf, "cpu_core_fraction": cpu}
+    write_report(args.json, "bench_mavlink", fig, args.quick)
     return 0
 
 

@@ -6,15 +6,20 @@ per-vehicle Python loop of the same model (RK4, guidance at every stage), and pr
 Then a Monte Carlo: 1 000 five-aircraft scenarios x 120 s at dt 0.01 through the kernel, with
 the Python loop's rate on the same scenarios for the ratio.
 
-    python bench/bench_sim.py [--reps 5] [--quick]
+    python bench/bench_sim.py [--reps 5] [--quick] [--json PATH]
 
-Medians over --reps; the machine is shared and noisy, so read the ratios.
+Medians over --reps; the machine is shared and noisy, so read the ratios. ``--json`` figures:
+``mvs`` (million vehicle-steps/s) ``{"numba"|"numpy"|"python": {"10"|"1000"|"10000": ...}}``,
+``montecarlo_s`` (wall s, incl. summaries), ``montecarlo_scenarios``, ``montecarlo_converged``,
+``montecarlo_python_ratio``.
 """
 
 import argparse
 import math
 import statistics
 import time
+
+from _report import add_common_args, check_target, write_report
 
 from mission.sim.montecarlo import random_plans
 from mission.sim.numba_engine import integrate_numba
@@ -89,8 +94,10 @@ def rate(fn, n_vehicles, n_steps, reps):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=5)
-    ap.add_argument("--quick", action="store_true", help="fewer steps (smoke run)")
+    add_common_args(ap)
     args = ap.parse_args()
+    check_target(args.json)
+    mvs = {"numba": {}, "numpy": {}, "python": {}}
     dt = 0.01
     scale = 0.1 if args.quick else 1.0
     # warm the numba cache / JIT so compile time is not measured
@@ -108,6 +115,8 @@ def main():
         r_nb = rate(lambda: integrate_numba(p, steps_fast * dt, dt), n, steps_fast, args.reps)
         r_np = rate(lambda: integrate_numpy(p, steps_np * dt, dt), n, steps_np, max(1, args.reps // 2))
         r_py = rate(lambda: python_loop(p, steps_py, dt), n, steps_py, max(1, args.reps // 2))
+        for engine, r in (("numba", r_nb), ("numpy", r_np), ("python", r_py)):
+            mvs[engine][str(n)] = r / 1e6
         print(
             f"{n:>6} {r_nb / 1e6:>12.2f} {r_np / 1e6:>12.3f} {r_py / 1e6:>13.4f} {r_nb / r_np:>12.1f} {r_nb / r_py:>13.0f}"
         )
@@ -125,6 +134,18 @@ def main():
         f"Monte Carlo: {n_sc} x 5-aircraft scenarios x 120 s (dt {dt}): {mc_s:.2f} s wall "
         f"({vs / mc_s / 1e6:.1f} M vehicle-steps/s, incl. summaries), {conv}/{n_sc} converged; "
         f"python loop would take ~{vs / py_rate:.0f} s (ratio {vs / py_rate / mc_s:.0f}x)"
+    )
+    write_report(
+        args.json,
+        "bench_sim",
+        {
+            "mvs": mvs,
+            "montecarlo_s": mc_s,
+            "montecarlo_scenarios": n_sc,
+            "montecarlo_converged": conv,
+            "montecarlo_python_ratio": vs / py_rate / mc_s,
+        },
+        args.quick,
     )
 
 

@@ -10,7 +10,15 @@ seconds, then reads the flight logs:
 - deadlines met: ticks whose setpoint left before the next telemetry sample arrived;
 - CPU per agent and per vehicle: utime + stime from /proc over the flight, as % of one core.
 
+- agent tick: wall time inside an agent from its own telemetry sample taken in to its setpoint
+  sent (decode, bus, guidance, encode), p50 / p99 in µs;
+
 Usage: python bench/bench_swarm.py [--sizes 5 10 20 30 40 50] [--seconds 20] [--repeat 1]
+       [--quick] [--json PATH]
+
+``--json`` figures: ``sizes`` ``{"N": {"deadlines_met", "tick_us_p50", "tick_us_p99",
+"latency_p50_ms", "latency_p99_ms", "cpu_agent_pct", "cpu_vehicle_pct", "ticks"}}`` (medians of
+--repeat) and ``largest_99`` (largest N with >= 99% of deadlines met, null if none).
 """
 
 from __future__ import annotations
@@ -25,6 +33,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _report import add_common_args, check_target, write_report
 
 from mission.agent.flightlog import read_flight_log
 from mission.plan import build_plan
@@ -91,19 +100,24 @@ def fly(n: int, seconds: float, work: Path) -> dict:
         veh_cpu = [(cpu_s(c.pid) - veh0[i]) / wall for i, c in swarm.vehicles.items()]
     logs = {i: read_flight_log(log_dir / f"aircraft-{i}.jsonl")[1] for i in swarm.ids}
     taken_in = {i: {r["t"]: r["wall"] for r in ticks} for i, ticks in logs.items()}
-    lat, ticks_n, late = [], 0, 0
+    lat, tick_s, ticks_n, missed = [], [], 0, 0
     for ticks in logs.values():
         for r in ticks:
-            ticks_n += 1
-            late += bool(r["late"])
+            # a deadline per due tick: a tick skipped (no sample in time) is missed as much as a late one
+            ticks_n += 1 + r["skipped"]
+            missed += bool(r["late"]) + r["skipped"]
+            tick_s.append(r["sent"] - r["wall"])
             j, t = r["out"], r["nbr_t"]
             if j is not None and t is not None and t in taken_in.get(j, {}):
                 lat.append(r["sent"] - taken_in[j][t])
     lat_ms = np.array(lat) * 1e3
+    tick_us = np.array(tick_s) * 1e6
     return {
         "n": n,
         "ticks": ticks_n,
-        "deadlines_met": 1.0 - late / max(1, ticks_n),
+        "deadlines_met": 1.0 - missed / max(1, ticks_n),
+        "tick_us_p50": float(np.percentile(tick_us, 50)) if tick_s else math.nan,
+        "tick_us_p99": float(np.percentile(tick_us, 99)) if tick_s else math.nan,
         "latency_p50_ms": float(np.percentile(lat_ms, 50)) if lat else math.nan,
         "latency_p99_ms": float(np.percentile(lat_ms, 99)) if lat else math.nan,
         "cpu_agent_pct": 100 * statistics.median(agent_cpu),
@@ -116,17 +130,24 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20, 30, 40, 50])
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--repeat", type=int, default=1)
+    add_common_args(ap)
     args = ap.parse_args(argv)
+    check_target(args.json)
+    if args.quick:
+        args.sizes, args.seconds, args.repeat = [3], 3.0, 1
     print(
-        f"{'N':>4} {'deadl. met':>10} {'lat p50 ms':>10} {'lat p99 ms':>10} {'CPU/agent':>9} {'CPU/veh':>8}  (cores: {os.cpu_count()})"
+        f"{'N':>4} {'deadl. met':>10} {'tick p50 us':>11} {'tick p99 us':>11} {'lat p50 ms':>10} {'lat p99 ms':>10} "
+        f"{'CPU/agent':>9} {'CPU/veh':>8}  (cores: {os.cpu_count()})"
     )
-    best = None
+    best, sizes = None, {}
     with tempfile.TemporaryDirectory(prefix="bench-swarm-") as tmp:
         for n in args.sizes:
             runs = [fly(n, args.seconds, Path(tmp)) for _ in range(max(1, args.repeat))]
             med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "n"}
+            sizes[str(n)] = med
             print(
-                f"{n:>4} {100 * med['deadlines_met']:9.2f}% {med['latency_p50_ms']:10.2f} {med['latency_p99_ms']:10.2f} "
+                f"{n:>4} {100 * med['deadlines_met']:9.2f}% {med['tick_us_p50']:11.0f} {med['tick_us_p99']:11.0f} "
+                f"{med['latency_p50_ms']:10.2f} {med['latency_p99_ms']:10.2f} "
                 f"{med['cpu_agent_pct']:8.1f}% {med['cpu_vehicle_pct']:7.1f}%",
                 flush=True,
             )
@@ -135,6 +156,7 @@ def main(argv=None) -> int:
             else:
                 break  # bounded: larger swarms only do worse
     print(f"largest swarm with >= 99% of 20 Hz deadlines met: {best}")
+    write_report(args.json, "bench_swarm", {"sizes": sizes, "largest_99": best, "seconds": args.seconds}, args.quick)
     return 0
 
 
