@@ -7,16 +7,17 @@ seconds, then reads the flight logs:
 - latency: wall time from aircraft j's telemetry sample (stamp t, taken in by agent j) to the
   setpoint of its in-neighbour i that used j's state with stamp t (monotonic clock, shared by
   all processes on one Linux machine); p50 / p99 over every (i, tick);
-- deadlines met: ticks whose setpoint left before the next telemetry sample arrived;
+- deadlines met: due 20 Hz ticks whose setpoint left before the next telemetry sample arrived
+  (a tick with no setpoint at all, "skipped", is missed too; both fractions are reported);
 - CPU per agent and per vehicle: utime + stime from /proc over the flight, as % of one core.
 
 - agent tick: wall time inside an agent from its own telemetry sample taken in to its setpoint
   sent (decode, bus, guidance, encode), p50 / p99 in µs;
 
 Usage: python bench/bench_swarm.py [--sizes 5 10 20 30 40 50] [--seconds 20] [--repeat 1]
-       [--quick] [--json PATH]
+       [--vehicles-per-process K] [--quick] [--json PATH]
 
-``--json`` figures: ``sizes`` ``{"N": {"deadlines_met", "tick_us_p50", "tick_us_p99",
+``--json`` figures: ``sizes`` ``{"N": {"deadlines_met", "late_fraction", "skipped_fraction", "tick_us_p50", "tick_us_p99",
 "latency_p50_ms", "latency_p99_ms", "cpu_agent_pct", "cpu_vehicle_pct", "ticks"}}`` (medians of
 --repeat) and ``largest_99`` (largest N with >= 99% of deadlines met, null if none).
 """
@@ -83,29 +84,35 @@ def cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLK
 
 
-def fly(n: int, seconds: float, work: Path) -> dict:
+def fly(n: int, seconds: float, work: Path, per_process: int = 1) -> dict:
     path = work / f"bench{n}.toml"
     path.write_text(scenario_text(n))
     plan = build_plan(load_scenario(path))
     log_dir = work / f"logs{n}"
-    opts = SwarmOptions(scenario_path=path, time_scale=1.0, duration_s=seconds, log_dir=log_dir)
+    opts = SwarmOptions(
+        scenario_path=path, time_scale=1.0, duration_s=seconds, log_dir=log_dir, vehicles_per_process=per_process
+    )
     with Swarm(plan, opts) as swarm:
         swarm.run_for(2.0)  # formation done, streams at rate
         agent0 = {i: cpu_s(c.pid) for i, c in swarm.agents.items()}
-        veh0 = {i: cpu_s(c.pid) for i, c in swarm.vehicles.items()}
+        procs = swarm.vehicle_processes()
+        veh0 = [cpu_s(c.pid) for c in procs]
         w0 = time.monotonic()
         swarm.run_for(seconds)
         wall = time.monotonic() - w0
         agent_cpu = [(cpu_s(c.pid) - agent0[i]) / wall for i, c in swarm.agents.items()]
-        veh_cpu = [(cpu_s(c.pid) - veh0[i]) / wall for i, c in swarm.vehicles.items()]
+        # per vehicle: a shared process's CPU split over the aircraft it serves
+        veh_cpu = [(cpu_s(c.pid) - c0) / wall / (n / len(procs)) for c, c0 in zip(procs, veh0)]
     logs = {i: read_flight_log(log_dir / f"aircraft-{i}.jsonl")[1] for i in swarm.ids}
     taken_in = {i: {r["t"]: r["wall"] for r in ticks} for i, ticks in logs.items()}
-    lat, tick_s, ticks_n, missed = [], [], 0, 0
+    lat, tick_s, ticks_n, late, skipped = [], [], 0, 0, 0
     for ticks in logs.values():
         for r in ticks:
-            # a deadline per due tick: a tick skipped (no sample in time) is missed as much as a late one
+            # a deadline per due tick: a tick skipped (no setpoint in its 50 ms) is missed as much as a
+            # late one, whoever caused it (an agent too slow, or a vehicle process lagging)
             ticks_n += 1 + r["skipped"]
-            missed += bool(r["late"]) + r["skipped"]
+            late += bool(r["late"])
+            skipped += r["skipped"]
             tick_s.append(r["sent"] - r["wall"])
             j, t = r["out"], r["nbr_t"]
             if j is not None and t is not None and t in taken_in.get(j, {}):
@@ -115,7 +122,9 @@ def fly(n: int, seconds: float, work: Path) -> dict:
     return {
         "n": n,
         "ticks": ticks_n,
-        "deadlines_met": 1.0 - missed / max(1, ticks_n),
+        "deadlines_met": 1.0 - (late + skipped) / max(1, ticks_n),
+        "late_fraction": late / max(1, ticks_n),
+        "skipped_fraction": skipped / max(1, ticks_n),
         "tick_us_p50": float(np.percentile(tick_us, 50)) if tick_s else math.nan,
         "tick_us_p99": float(np.percentile(tick_us, 99)) if tick_s else math.nan,
         "latency_p50_ms": float(np.percentile(lat_ms, 50)) if lat else math.nan,
@@ -130,6 +139,7 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20, 30, 40, 50])
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--vehicles-per-process", type=int, default=1, metavar="K", help="mock vehicles per process")
     add_common_args(ap)
     args = ap.parse_args(argv)
     check_target(args.json)
@@ -142,7 +152,7 @@ def main(argv=None) -> int:
     best, sizes = None, {}
     with tempfile.TemporaryDirectory(prefix="bench-swarm-") as tmp:
         for n in args.sizes:
-            runs = [fly(n, args.seconds, Path(tmp)) for _ in range(max(1, args.repeat))]
+            runs = [fly(n, args.seconds, Path(tmp), args.vehicles_per_process) for _ in range(max(1, args.repeat))]
             med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "n"}
             sizes[str(n)] = med
             print(
@@ -156,7 +166,17 @@ def main(argv=None) -> int:
             else:
                 break  # bounded: larger swarms only do worse
     print(f"largest swarm with >= 99% of 20 Hz deadlines met: {best}")
-    write_report(args.json, "bench_swarm", {"sizes": sizes, "largest_99": best, "seconds": args.seconds}, args.quick)
+    write_report(
+        args.json,
+        "bench_swarm",
+        {
+            "sizes": sizes,
+            "largest_99": best,
+            "seconds": args.seconds,
+            "vehicles_per_process": args.vehicles_per_process,
+        },
+        args.quick,
+    )
     return 0
 
 

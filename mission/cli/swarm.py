@@ -55,6 +55,13 @@ def add_parser(subparsers) -> None:
         metavar="DEG_S",
         help="mock vehicles' roll-rate limit (default: the vehicle's; the paper's toy cases need ~1000)",
     )
+    parser.add_argument(
+        "--vehicles-per-process",
+        type=int,
+        default=1,
+        metavar="K",
+        help="mock vehicles served K to a process, from one thread (default 1); agents stay one process each",
+    )
     parser.set_defaults(func=run)
 
 
@@ -69,6 +76,10 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(path)
     if not args.time_scale > 0:
         raise MissionError(f"--time-scale must be > 0, got {args.time_scale:g}")
+    if args.vehicles_per_process < 1:
+        raise MissionError(f"--vehicles-per-process must be >= 1, got {args.vehicles_per_process}")
+    if args.vehicles_per_process > 1 and args.backend != "mock":
+        raise MissionError("--vehicles-per-process: only mock vehicles share a process (JSBSim needs a core each)")
     duration = args.duration if args.duration is not None else scenario.sim.duration_s
     if not duration > 0:
         raise MissionError(f"--duration must be > 0, got {duration:g}")
@@ -90,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
         duration_s=duration,
         log_dir=log_dir,
         roll_rate_dps=args.roll_rate,
+        vehicles_per_process=args.vehicles_per_process,
     )
     status = status_table(plan) if sys.stderr.isatty() else None
     print(

@@ -26,7 +26,15 @@ def add_parser(subparsers) -> None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", required=True, type=Path, metavar="S", help="scenario TOML file")
-    parser.add_argument("--id", required=True, type=int, metavar="N", help="vehicle id (also the MAVLink system id)")
+    parser.add_argument(
+        "--id",
+        required=True,
+        type=int,
+        action="append",
+        metavar="N",
+        help="vehicle id (also the MAVLink system id); repeat it to serve several mock vehicles from one "
+        "process and thread (one readiness line each; each needs its own port, e.g. --mavlink udpin:HOST:0)",
+    )
     parser.add_argument("--backend", default="mock", choices=["mock", "jsbsim"], help="physics backend (default mock)")
     parser.add_argument(
         "--mavlink",
@@ -66,8 +74,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def build_endpoint(args: argparse.Namespace):
-    """The endpoint described by ``args`` (without serving it)."""
+def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
+    """The endpoint of vehicle ``vehicle_id`` (default: the first ``--id``) described by ``args``
+    (without serving it)."""
     from mission.scenario import load_scenario
     from vehicles.backends import make_backend
     from vehicles.endpoint import VehicleEndpoint
@@ -81,8 +90,10 @@ def build_endpoint(args: argparse.Namespace):
         raise MissionError(f"--physics-hz must be > 0, got {args.physics_hz:g}")
     if args.initial_mode.upper() not in MODES:
         raise MissionError(f"--initial-mode {args.initial_mode!r}: choose from {', '.join(MODES)}")
+    ids = args.id if isinstance(args.id, list) else [args.id]
+    vid = ids[0] if vehicle_id is None else vehicle_id
     scenario = load_scenario(args.scenario)
-    initial = initial_state(scenario, args.id, tuple(args.wind))
+    initial = initial_state(scenario, vid, tuple(args.wind))
     key = None
     if args.signing_key_file is not None:
         try:
@@ -94,11 +105,11 @@ def build_endpoint(args: argparse.Namespace):
     opts = {"roll_rate_dps": args.roll_rate} if args.backend == "mock" else {}
     backend = make_backend(args.backend, initial, **opts)
     origin = scenario.world.origin
-    urls = args.mavlink or [f"udpin:127.0.0.1:{DEFAULT_PORT_BASE + args.id}"]
+    urls = args.mavlink or [f"udpin:127.0.0.1:{DEFAULT_PORT_BASE + vid}"]
     try:
         return VehicleEndpoint(
             backend,
-            system_id=args.id,
+            system_id=vid,
             urls=urls,
             home=(origin.lat_deg, origin.lon_deg, origin.alt_m),
             time_scale=args.time_scale,
@@ -112,29 +123,52 @@ def build_endpoint(args: argparse.Namespace):
         raise MissionError(str(exc)) from None
 
 
+def _check_shared_process(args: argparse.Namespace) -> None:
+    """Several vehicles in one process: distinct ids, mock physics, and no fixed port they would share."""
+    if len(set(args.id)) != len(args.id):
+        raise MissionError(f"--id: each vehicle once (got {', '.join(map(str, args.id))})")
+    if args.backend != "mock":
+        raise MissionError("several --id in one process: only mock vehicles share a process (JSBSim needs a core each)")
+    fixed = [u for u in args.mavlink if u.rsplit(":", 1)[-1] != "0"]
+    if fixed:
+        raise MissionError(
+            f"several --id in one process: --mavlink {fixed[0]} would be shared; use port 0 (each vehicle its own) "
+            f"or no --mavlink (udpin:127.0.0.1:{DEFAULT_PORT_BASE}+N)"
+        )
+
+
 def run(args: argparse.Namespace) -> int:
-    endpoint, scenario = build_endpoint(args)
+    from vehicles.endpoint import serve_many
+
+    if len(args.id) > 1:
+        _check_shared_process(args)
+    built = [build_endpoint(args, vid) for vid in args.id]
     stop = threading.Event()
     previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        signed = ", signed" if endpoint.signing_key else ""
-        held = ", held until armed" if endpoint.held else ""
-        print(
-            f"mission vehicle: system {args.id} ({args.backend}, {scenario.name}) on {', '.join(endpoint.addresses)}"
-            f", time scale {args.time_scale:g}{signed}{held}",
-            flush=True,
-        )
-        endpoint.run(stop)
+        for endpoint, scenario in built:
+            signed = ", signed" if endpoint.signing_key else ""
+            held = ", held until armed" if endpoint.held else ""
+            print(
+                f"mission vehicle: system {endpoint.system_id} ({args.backend}, {scenario.name}) on "
+                f"{', '.join(endpoint.addresses)}, time scale {args.time_scale:g}{signed}{held}",
+                flush=True,
+            )
+        if len(built) == 1:
+            built[0][0].run(stop)
+        else:
+            serve_many([endpoint for endpoint, _ in built], stop)
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    stats = endpoint.stats()
-    summary = " ".join(f"{k}={v}" for k, v in stats.items() if v and k != "sim_time_s")
-    print(
-        f"mission vehicle: system {args.id} stopped at t={stats['sim_time_s']:.1f} s {summary}",
-        file=sys.stderr,
-        flush=True,
-    )
+    for endpoint, _ in built:
+        stats = endpoint.stats()
+        summary = " ".join(f"{k}={v}" for k, v in stats.items() if v and k != "sim_time_s")
+        print(
+            f"mission vehicle: system {endpoint.system_id} stopped at t={stats['sim_time_s']:.1f} s {summary}",
+            file=sys.stderr,
+            flush=True,
+        )
     return 0
 
 

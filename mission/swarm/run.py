@@ -9,6 +9,7 @@ measured on the aircraft's own stamps as heard on the bus.
 from __future__ import annotations
 
 import math
+import re
 import sys
 import time
 from dataclasses import dataclass, field
@@ -32,6 +33,7 @@ class SwarmOptions:
     formation_timeout_s: float | None = None
     stale_timeout_s: float | None = None  # None: see stale_timeout()
     extra_agent_args: dict[int, list[str]] = field(default_factory=dict)
+    vehicles_per_process: int = 1  # mock vehicles served K to a process (one thread, serve_many)
 
 
 def stale_timeout(opts: SwarmOptions) -> float:
@@ -82,12 +84,13 @@ class Swarm:
         self.bus_endpoint = f"tcp/127.0.0.1:{port}"
         self.router = spawn("bus", "mission.cli.bus", ["--listen", self.bus_endpoint], o.log_dir)
         wait_first_line(self.router, STARTUP_TIMEOUT_S, r"listening on")
-        for i in self.ids:
+        k = max(1, o.vehicles_per_process)
+        groups = [self.ids[n : n + k] for n in range(0, len(self.ids), k)]
+        for group in groups:
             args = [
                 "--scenario",
                 str(o.scenario_path),
-                "--id",
-                str(i),
+                *(a for i in group for a in ("--id", str(i))),
                 "--backend",
                 o.backend,
                 "--mavlink",
@@ -98,11 +101,13 @@ class Swarm:
             ]
             if o.roll_rate_dps is not None and o.backend == "mock":
                 args += ["--roll-rate", f"{o.roll_rate_dps:g}"]
-            self.vehicles[i] = spawn(f"vehicle-{i}", "mission.cli.vehicle", args, o.log_dir)
+            name = f"vehicle-{group[0]}" if len(group) == 1 else f"vehicles-{group[0]}-{group[-1]}"
+            child = spawn(name, "mission.cli.vehicle", args, o.log_dir)
+            self.vehicles.update({i: child for i in group})
         self.observer = SwarmBus(BusConfig(swarm=self.swarm_name, connect=(self.bus_endpoint,))).open()
-        for i, child in self.vehicles.items():
-            m = wait_first_line(child, STARTUP_TIMEOUT_S, r"udpin:([\d.]+):(\d+)")
-            self.vehicle_urls[i] = f"udpout:{m.group(1)}:{m.group(2)}"
+        for group in groups:
+            for m in _readiness(self.vehicles[group[0]], len(group)):
+                self.vehicle_urls[int(m.group(1))] = f"udpout:{m.group(2)}:{m.group(3)}"
         formation = o.formation_timeout_s if o.formation_timeout_s is not None else 30.0 * max(1.0, o.time_scale)
         for i in self.ids:
             args = [
@@ -140,7 +145,7 @@ class Swarm:
         raise SwarmError(f"agents {missing} did not join the bus within {timeout_s:g} s")
 
     def check_children(self, agents: bool = True) -> None:
-        for child in [self.router, *self.vehicles.values(), *(self.agents.values() if agents else ())]:
+        for child in [self.router, *self.vehicle_processes(), *(self.agents.values() if agents else ())]:
             if child is not None and not child.alive():
                 raise SwarmError(f"{child.name} exited with code {child.proc.returncode}: {child.stderr_tail()}")
 
@@ -193,11 +198,33 @@ class Swarm:
             self.observer.close()
             self.observer = None
         stop_children(list(self.agents.values()))
-        stop_children(list(self.vehicles.values()))
+        stop_children(self.vehicle_processes())
         stop_children([self.router] if self.router is not None else [])
 
+    def vehicle_processes(self) -> list[Child]:
+        """Each vehicle process once (with --vehicles-per-process K, one serves K aircraft)."""
+        return list({id(c): c for c in self.vehicles.values()}.values())
+
     def pids(self) -> list[int]:
-        return [c.pid for c in [self.router, *self.vehicles.values(), *self.agents.values()] if c is not None]
+        return [c.pid for c in [self.router, *self.vehicle_processes(), *self.agents.values()] if c is not None]
+
+
+_VEHICLE_READY = r"system (\d+) .*udpin:([\d.]+):(\d+)"
+
+
+def _readiness(child: Child, n: int) -> list[re.Match]:
+    """The ``n`` readiness lines of a vehicle process (one per vehicle it serves). It prints them
+    together once every endpoint is bound, so after the first the rest are already on their way
+    (or the pipe closes): a plain readline, not select, which cannot see Python's read buffer."""
+    first = wait_first_line(child, STARTUP_TIMEOUT_S, _VEHICLE_READY)
+    out = [first]
+    for _ in range(n - 1):
+        line = child.proc.stdout.readline().decode(errors="replace").strip()
+        m = re.search(_VEHICLE_READY, line)
+        if m is None:
+            raise SwarmError(f"{child.name}: expected a readiness line, got {line!r}: {child.stderr_tail()}")
+        out.append(m)
+    return out
 
 
 def status_table(plan):
