@@ -92,19 +92,21 @@ def aggregate_rate(k: int, sim_s: float) -> float:
 
 def _paced_worker(sim_s, start, out):
     from sim_bridge.backend import JSBSimBackend
-    from sim_bridge.pacing import Pacer
+    from vehicles.clock import ScaledClock
 
     b = JSBSimBackend(INIT)
     b.command_bank(math.radians(-25.0))
     start.wait()
-    pacer = Pacer(time_scale=1.0)
-    pacer.start(0.0)
+    clock = ScaledClock(1.0)  # the endpoint's own pacing clock
     worst = 0.0
     for i in range(int(round(sim_s / CHUNK_S))):
         b.step(CHUNK_S)
         if i % TELEMETRY_EVERY == 0:
             b.state()
-        worst = max(worst, pacer.wait_until_due(b.time_s))
+        ahead_s = clock.wall_delay_s(b.time_s)
+        if ahead_s > 0:
+            time.sleep(ahead_s)
+        worst = max(worst, -ahead_s)
     out.put(worst)
 
 

@@ -1,8 +1,10 @@
-"""One exception root for the whole stack; the CLI turns these into one line and an exit code."""
+"""The mission side's errors under the stack's one root; the CLI turns these into one line and an exit code.
 
+The root itself lives in ``vehicles.errors`` (the bottom of the dependency graph: ``vehicles`` and
+``sim_bridge`` never import ``mission``) and is re-exported here.
+"""
 
-class MissionError(Exception):
-    """Root of every error the stack raises on purpose (user mistakes, refused commands, timeouts)."""
+from vehicles.errors import MissionError  # noqa: F401  (re-exported: the one root)
 
 
 class ScenarioError(MissionError):

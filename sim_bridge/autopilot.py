@@ -12,7 +12,9 @@ from dataclasses import dataclass, field
 
 import msgspec
 
-from .lateral import BankLimits, LateralGains, LateralState, bank_for_yaw_rate, lateral_step
+from vehicles.kinematics import bank_for_yaw_rate
+
+from .lateral import BankLimits, LateralGains, LateralState, lateral_step
 from .longitudinal import LongitudinalGains, LongitudinalState, longitudinal_step
 
 

@@ -7,7 +7,7 @@ Physical bank limits, asymmetric for a damaged aileron, are imposed by our autop
 damaged side also rolls slower; a clipped aileron alone would not limit steady bank.
 
 Not self-pacing: ``step(dt_s)`` advances simulated time as fast as the CPU allows. The
-endpoint paces to wall clock x time scale (see :class:`sim_bridge.pacing.Pacer`).
+endpoint paces to wall clock x time scale (:class:`vehicles.clock.ScaledClock`).
 
 Airspeed is true airspeed throughout (commands and telemetry), because the guidance maths
 (``u = g*tan(phi)/V``, radius ``V/|u|``) is about the speed through the air mass.
@@ -20,6 +20,7 @@ from itertools import repeat
 import jsbsim  # after .quiet, which sets JSBSIM_DEBUG before the first import  # noqa: E402
 
 from vehicles.backend import BackendState, InitialState
+from vehicles.limits import wrap
 
 from . import c172x
 from .autopilot import AutopilotState, Gains, Sensors, Targets, autopilot_step
@@ -79,14 +80,6 @@ _WRITE = {
     "rudder": "fcs/rudder-cmd-norm",
     "throttle": "fcs/throttle-cmd-norm",
 }
-
-
-def _wrap_pi(a: float) -> float:
-    """Angle to (-pi, pi]."""
-    a = math.fmod(a + math.pi, 2.0 * math.pi)
-    if a <= 0.0:
-        a += 2.0 * math.pi
-    return a - math.pi
 
 
 def _check_initial(initial: InitialState) -> None:
@@ -313,7 +306,7 @@ class JSBSimBackend:
             alt_m=h_ft * FT_M,
             roll_rad=phi,
             pitch_rad=theta,
-            yaw_rad=_wrap_pi(psi),
+            yaw_rad=float(wrap(psi)),
             rollspeed_radps=p,
             pitchspeed_radps=q,
             yawspeed_radps=r,
@@ -353,6 +346,9 @@ class JSBSimBackend:
             raise SimulatorError(f"JSBSim backend: altitude command must be finite, got {alt_m!r}")
         t = self._targets
         self._targets = Targets(t.bank_rad, t.yaw_rate_radps, float(alt_m), t.tas_mps)
+
+    def physical_bank_limits(self) -> tuple[float, float]:
+        return self._initial.bank_left_limit_rad, self._initial.bank_right_limit_rad
 
     def set_bank_limits(self, left_rad: float, right_rad: float) -> None:
         """Change the physical bank limits (both positive, rad); a held bank is re-clipped."""

@@ -1,7 +1,7 @@
-"""Errors of the JSBSim bridge, under the stack's one exception root."""
+"""Errors of the JSBSim bridge, under the stack's one exception root (in ``vehicles.errors``)."""
 
-from mission.errors import MissionError
+from vehicles.errors import VehicleConfigError
 
 
-class SimulatorError(MissionError):
+class SimulatorError(VehicleConfigError):
     """JSBSim could not load, trim or fly the requested aircraft/state."""

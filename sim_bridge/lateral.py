@@ -11,9 +11,14 @@ from functools import cached_property
 
 import msgspec
 
+from vehicles.kinematics import bank_for_yaw_rate, yaw_rate  # noqa: F401  (bank_for_yaw_rate re-exported)
+from vehicles.limits import G_MPS2
+
 from .control import clip, integrate, slew
 
-G_MPS2 = 9.80665
+# The coordinated-turn formulas live in vehicles.limits (MAVLink-sign faces in vehicles.kinematics);
+# these names are kept for the loops' readers and tests.
+coordinated_yaw_rate = yaw_rate  # heading rate (rad/s, + clockwise) of a level turn at bank phi (+ right)
 
 
 @dataclass(frozen=True)
@@ -45,8 +50,7 @@ class BankLimits:
     right_rad: float
 
     def clip(self, phi_rad: float) -> float:
-        lo, hi = -self.left_rad, self.right_rad  # clip() inline: called 3x per control tick
-        return lo if phi_rad < lo else hi if phi_rad > hi else phi_rad
+        return clip(phi_rad, -self.left_rad, self.right_rad)
 
     @cached_property  # read every control tick; the limits are immutable
     def damaged_side(self) -> int:
@@ -61,16 +65,6 @@ class LateralState(msgspec.Struct, frozen=True, gc=False):
     turn_trim_rad: float = 0.0  # integral: bank added so that the turn rate is g*tan(phi)/V
     aileron_i: float = 0.0  # bank-error integral: the aileron a steady turn needs
     rudder_i: float = 0.0
-
-
-def coordinated_yaw_rate(phi_rad: float, tas_mps: float) -> float:
-    """Heading rate (rad/s, + clockwise) of a coordinated level turn at bank ``phi_rad`` (+ right)."""
-    return G_MPS2 * math.tan(phi_rad) / tas_mps
-
-
-def bank_for_yaw_rate(yaw_rate_radps: float, tas_mps: float) -> float:
-    """Inverse of :func:`coordinated_yaw_rate`: bank (rad, + right)."""
-    return math.atan(yaw_rate_radps * tas_mps / G_MPS2)
 
 
 def slew_bank(target_rad: float, current_rad: float, limits: BankLimits, g: LateralGains, dt_s: float) -> float:

@@ -66,5 +66,10 @@ class PhysicsBackend(Protocol):
     def command_altitude(self, alt_m: float) -> None:
         """Hold this absolute altitude."""
 
+    def physical_bank_limits(self) -> tuple[float, float]:
+        """``(left, right)`` bank limits of the airframe itself (rad, both positive): damage and
+        structure, fixed for the flight. No parameter may widen them."""
+
     def set_bank_limits(self, left_rad: float, right_rad: float) -> None:
-        """Change the physical bank limits (e.g. from a PARAM_SET)."""
+        """Fly within these bank limits (rad, both positive, at most the physical ones; e.g.
+        from a ROLL_LIM_ PARAM_SET)."""

@@ -3,6 +3,8 @@
 import math
 import time
 
+from vehicles.errors import VehicleConfigError
+
 
 class ScaledClock:
     """Monotonic clock running ``time_scale`` times faster than the wall.
@@ -14,7 +16,7 @@ class ScaledClock:
 
     def __init__(self, time_scale: float = 1.0, wall=time.monotonic, paused: bool = False):
         if not time_scale > 0:
-            raise ValueError(f"time_scale must be > 0, got {time_scale!r}")
+            raise VehicleConfigError(f"time_scale must be > 0, got {time_scale!r}")
         self.time_scale = float(time_scale)
         self._wall = wall
         self._wall0 = wall()

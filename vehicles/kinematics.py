@@ -14,7 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicles.limits import G_MPS2
+from vehicles.errors import VehicleConfigError
+from vehicles.limits import bank_from_turn_rate, saturate, turn_rate_from_bank, wrap
+from vehicles.registry import MOCK_ROLL_RATE_DPS
 
 E, N, U, PSI, PHI, V = range(6)
 STATE_SIZE = 6
@@ -26,7 +28,7 @@ class AirframeLimits:
 
     bank_left_rad: float
     bank_right_rad: float
-    roll_rate_radps: float = np.radians(60.0)
+    roll_rate_radps: float = np.radians(MOCK_ROLL_RATE_DPS)
     climb_max_mps: float = 5.0
     accel_max_mps2: float = 1.0
     altitude_gain_per_s: float = 0.5  # climb = gain * altitude error, clipped
@@ -35,29 +37,26 @@ class AirframeLimits:
         for name in ("bank_left_rad", "bank_right_rad"):
             value = getattr(self, name)
             if not (0.0 < value < np.pi / 2):
-                raise ValueError(f"{name} must be in (0, pi/2) rad, got {value!r}")
+                raise VehicleConfigError(f"{name} must be in (0, pi/2) rad, got {value!r}")
         if not self.roll_rate_radps > 0.0:
-            raise ValueError(f"roll_rate_radps must be > 0, got {self.roll_rate_radps!r}")
+            raise VehicleConfigError(f"roll_rate_radps must be > 0, got {self.roll_rate_radps!r}")
 
 
 def clip_bank(phi_rad, limits: AirframeLimits):
     """Clip a bank command (rad, + right) to ``[-left, +right]``. Any shape."""
-    return np.clip(phi_rad, -limits.bank_left_rad, limits.bank_right_rad)
+    return saturate(phi_rad, -limits.bank_left_rad, limits.bank_right_rad)
 
 
 def bank_for_yaw_rate(yaw_rate_radps, airspeed_mps):
-    """Bank (rad, + right) of a coordinated turn at ``yaw_rate`` (rad/s, + clockwise)."""
-    return np.arctan(yaw_rate_radps * airspeed_mps / G_MPS2)
+    """Bank (rad, + right) of a coordinated turn at ``yaw_rate`` (rad/s, + clockwise): the
+    MAVLink-sign face of :func:`vehicles.limits.bank_from_turn_rate` (turn rate = -yaw rate)."""
+    return bank_from_turn_rate(-yaw_rate_radps, airspeed_mps)
 
 
 def yaw_rate(phi_rad, airspeed_mps):
-    """Coordinated-turn heading rate ``psi_dot`` (rad/s, + clockwise). Any shape."""
-    return G_MPS2 * np.tan(phi_rad) / airspeed_mps
-
-
-def wrap_pi(angle_rad):
-    """Wrap to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - angle_rad, 2.0 * np.pi)
+    """Coordinated-turn heading rate ``psi_dot`` (rad/s, + clockwise). Any shape: the MAVLink-sign
+    face of :func:`vehicles.limits.turn_rate_from_bank`."""
+    return -turn_rate_from_bank(phi_rad, airspeed_mps)
 
 
 def step(state, bank_cmd_rad, airspeed_cmd_mps, up_cmd_m, dt_s, limits: AirframeLimits, wind_en_mps=(0.0, 0.0)):
@@ -72,13 +71,13 @@ def step(state, bank_cmd_rad, airspeed_cmd_mps, up_cmd_m, dt_s, limits: Airframe
     v0 = state[..., V]
     target = clip_bank(bank_cmd_rad, limits)
     max_dphi = limits.roll_rate_radps * dt_s
-    phi1 = phi0 + np.clip(target - phi0, -max_dphi, max_dphi)
+    phi1 = phi0 + saturate(target - phi0, -max_dphi, max_dphi)
 
     max_dv = limits.accel_max_mps2 * dt_s
-    v1 = v0 + np.clip(airspeed_cmd_mps - v0, -max_dv, max_dv)
+    v1 = v0 + saturate(airspeed_cmd_mps - v0, -max_dv, max_dv)
     v_mid = 0.5 * (v0 + v1)
 
-    climb = np.clip(
+    climb = saturate(
         limits.altitude_gain_per_s * (up_cmd_m - state[..., U]), -limits.climb_max_mps, limits.climb_max_mps
     )
     climb = np.minimum(np.abs(climb), 0.5 * v_mid) * np.sign(climb)  # never steeper than 30°
@@ -95,7 +94,7 @@ def step(state, bank_cmd_rad, airspeed_cmd_mps, up_cmd_m, dt_s, limits: Airframe
     east = state[..., E] + chord * np.sin(psi_chord) + wind_en_mps[0] * dt_s
     north = state[..., N] + chord * np.cos(psi_chord) + wind_en_mps[1] * dt_s
     up = state[..., U] + climb * dt_s
-    return np.stack([east, north, up, wrap_pi(psi1), phi1, v1], axis=-1)
+    return np.stack([east, north, up, wrap(psi1), phi1, v1], axis=-1)
 
 
 def ground_velocity_enu(state, wind_en_mps=(0.0, 0.0)):

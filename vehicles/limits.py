@@ -49,3 +49,9 @@ def bank_limits_from_turn_rate(u_min_radps, u_max_radps, speed_mps):
 def saturate(u, u_min, u_max):
     """Asymmetric clip of a turn-rate command to ``[u_min, u_max]``. Broadcasts."""
     return np.minimum(np.maximum(u, u_min), u_max)
+
+
+def saturate_scalar(x: float, lo: float, hi: float) -> float:
+    """:func:`saturate` for one plain float: the JSBSim inner loops clip a few scalars per control
+    tick, where a numpy call costs more than the arithmetic (same result, no array)."""
+    return lo if x < lo else hi if x > hi else x

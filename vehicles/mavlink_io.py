@@ -12,16 +12,12 @@ import socket
 import time
 from dataclasses import dataclass, field
 
-from mission.errors import MissionError
+from vehicles.errors import LinkUrlError
 from vehicles.mavlink_profile import mavlink
 
 PEER_TIMEOUT_S = 10.0  # a udpin peer that has been silent this long is no longer sent to
 SIGNING_EPOCH_UNIX = 1420070400  # MAVLink 2 signing timestamps count 10 us from 2015-01-01
 _MAX_DATAGRAM = 65535
-
-
-class LinkUrlError(MissionError):
-    """A MAVLink endpoint URL is malformed or cannot be opened."""
 
 
 @dataclass(frozen=True)

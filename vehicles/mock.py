@@ -12,15 +12,19 @@ import pymap3d
 
 from vehicles import kinematics as kin
 from vehicles.backend import BackendState, InitialState
+from vehicles.errors import VehicleConfigError
+from vehicles.limits import wrap
+from vehicles.registry import MOCK_ROLL_RATE_DPS as DEFAULT_ROLL_RATE_DPS
 
 
 class MockBackend:
     """Kinematic fixed-wing (Dubins + roll rate + wind). Implements ``PhysicsBackend``."""
 
-    def __init__(self, initial: InitialState, *, roll_rate_dps: float = 60.0):
+    def __init__(self, initial: InitialState, *, roll_rate_dps: float = DEFAULT_ROLL_RATE_DPS):
         if not initial.airspeed_mps > 0:
-            raise ValueError(f"airspeed_mps must be > 0, got {initial.airspeed_mps!r}")
+            raise VehicleConfigError(f"airspeed_mps must be > 0, got {initial.airspeed_mps!r}")
         self._initial = initial
+        self._physical = (initial.bank_left_limit_rad, initial.bank_right_limit_rad)
         self._limits = kin.AirframeLimits(
             bank_left_rad=initial.bank_left_limit_rad,
             bank_right_rad=initial.bank_right_limit_rad,
@@ -28,7 +32,7 @@ class MockBackend:
         )
         wind_n, wind_e = initial.wind_ne_mps
         self._wind_en = (float(wind_e), float(wind_n))
-        self._x = np.array([0.0, 0.0, 0.0, kin.wrap_pi(initial.yaw_rad), 0.0, initial.airspeed_mps])
+        self._x = np.array([0.0, 0.0, 0.0, wrap(initial.yaw_rad), 0.0, initial.airspeed_mps])
         self._time_s = 0.0
         self._bank_cmd = 0.0
         self._yaw_rate_cmd: float | None = None  # set: hold this turn rate instead of a bank
@@ -50,7 +54,7 @@ class MockBackend:
         self._x = kin.step(previous, bank_cmd, self._airspeed_cmd, self._up_cmd, dt_s, self._limits, self._wind_en)
         self._rates = (
             (self._x[kin.PHI] - previous[kin.PHI]) / dt_s,
-            float(kin.wrap_pi(self._x[kin.PSI] - previous[kin.PSI])) / dt_s,
+            float(wrap(self._x[kin.PSI] - previous[kin.PSI])) / dt_s,
         )
         self._climb = (self._x[kin.U] - previous[kin.U]) / dt_s
         self._time_s += dt_s
@@ -70,11 +74,14 @@ class MockBackend:
 
     def command_airspeed(self, airspeed_mps: float) -> None:
         if not airspeed_mps > 0:
-            raise ValueError(f"airspeed must be > 0, got {airspeed_mps!r}")
+            raise VehicleConfigError(f"airspeed must be > 0, got {airspeed_mps!r}")
         self._airspeed_cmd = float(airspeed_mps)
 
     def command_altitude(self, alt_m: float) -> None:
         self._up_cmd = float(alt_m) - self._initial.alt_m
+
+    def physical_bank_limits(self) -> tuple[float, float]:
+        return self._physical
 
     def set_bank_limits(self, left_rad: float, right_rad: float) -> None:
         self._limits = kin.AirframeLimits(left_rad, right_rad, self._limits.roll_rate_radps)

@@ -4,17 +4,22 @@ import math
 
 import pymap3d
 
-from mission.errors import ScenarioError
 from vehicles.backend import InitialState
+from vehicles.errors import VehicleConfigError
 
 
 def initial_state(scenario, vehicle_id: int, wind_ne_mps: tuple[float, float] = (0.0, 0.0)) -> InitialState:
     """``InitialState`` of vehicle ``vehicle_id``: its ENU start (scenario origin), altitude above
-    the origin, MAVLink yaw ``pi/2 - gamma``, airspeed and physical bank limits."""
+    the origin, MAVLink yaw ``pi/2 - gamma``, airspeed and physical bank limits.
+
+    ``scenario`` is any object shaped like ``mission.scenario.Scenario`` (duck-typed: ``vehicles``
+    does not import ``mission``)."""
     try:
         spec = scenario.vehicle(vehicle_id)
     except KeyError:
-        raise ScenarioError(f"{scenario.source}: no vehicle with id {vehicle_id} (ids: {list(scenario.ids)})") from None
+        raise VehicleConfigError(
+            f"{scenario.source}: no vehicle with id {vehicle_id} (ids: {list(scenario.ids)})"
+        ) from None
     origin = scenario.world.origin
     east, north = spec.position_m
     lat, lon, alt = pymap3d.enu2geodetic(east, north, spec.altitude_m, origin.lat_deg, origin.lon_deg, origin.alt_m)

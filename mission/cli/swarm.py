@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from mission.errors import MissionError
+from vehicles.registry import backend_names
 
 DEFAULT_TIME_SCALE = 1.0  # SPEC §9: real time unless asked; the README runs the built-in one at 10x
 
@@ -30,7 +31,7 @@ def add_parser(subparsers) -> None:
         "computed from the flight logs and write the figures. With no SCENARIO, flies the built-in one.",
     )
     parser.add_argument("scenario", nargs="?", type=Path, help="scenario TOML file (default: built in)")
-    parser.add_argument("--backend", default="mock", choices=["mock", "jsbsim"], help="vehicle physics (default mock)")
+    parser.add_argument("--backend", default="mock", choices=backend_names(), help="vehicle physics (default mock)")
     parser.add_argument(
         "--time-scale",
         type=float,

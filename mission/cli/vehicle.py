@@ -9,6 +9,8 @@ import threading
 from pathlib import Path
 
 from mission.errors import MissionError
+from vehicles.registry import MOCK_ROLL_RATE_DPS as DEFAULT_ROLL_RATE_DPS
+from vehicles.registry import backend_names
 
 DEFAULT_PORT_BASE = 14560  # default endpoint: udpin:127.0.0.1:<base + id>
 
@@ -35,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="vehicle id (also the MAVLink system id); repeat it to serve several mock vehicles from one "
         "process and thread (one readiness line each; each needs its own port, e.g. --mavlink udpin:HOST:0)",
     )
-    parser.add_argument("--backend", default="mock", choices=["mock", "jsbsim"], help="physics backend (default mock)")
+    parser.add_argument("--backend", default="mock", choices=backend_names(), help="physics backend (default mock)")
     parser.add_argument(
         "--mavlink",
         metavar="URL",
@@ -52,9 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--roll-rate",
         type=float,
-        default=90.0,
+        default=DEFAULT_ROLL_RATE_DPS,
         metavar="DEG_S",
-        help="mock: roll-rate limit in deg/s (default 90; the paper's toy cases need ~1000)",
+        help=f"mock: roll-rate limit in deg/s (default {DEFAULT_ROLL_RATE_DPS:g}; the paper's toy cases need ~1000)",
     )
     parser.add_argument(
         "--wind",
@@ -78,10 +80,10 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
     """The endpoint of vehicle ``vehicle_id`` (default: the first ``--id``) described by ``args``
     (without serving it)."""
     from mission.scenario import load_scenario
-    from vehicles.backends import make_backend
     from vehicles.endpoint import VehicleEndpoint
     from vehicles.mavlink_io import signing_key
     from vehicles.mavlink_profile import MODES
+    from vehicles.registry import make_backend
     from vehicles.scenario_init import initial_state
 
     if not args.time_scale > 0:
@@ -106,21 +108,18 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
     backend = make_backend(args.backend, initial, **opts)
     origin = scenario.world.origin
     urls = args.mavlink or [f"udpin:127.0.0.1:{DEFAULT_PORT_BASE + vid}"]
-    try:
-        return VehicleEndpoint(
-            backend,
-            system_id=vid,
-            urls=urls,
-            home=(origin.lat_deg, origin.lon_deg, origin.alt_m),
-            time_scale=args.time_scale,
-            physics_hz=args.physics_hz,
-            signing_key=key,
-            initial_mode=args.initial_mode.upper(),
-            loiter_radius_m=args.loiter_radius,
-            hold_until_armed=args.hold_until_armed,
-        ), scenario
-    except ValueError as exc:
-        raise MissionError(str(exc)) from None
+    return VehicleEndpoint(
+        backend,
+        system_id=vid,
+        urls=urls,
+        home=(origin.lat_deg, origin.lon_deg, origin.alt_m),
+        time_scale=args.time_scale,
+        physics_hz=args.physics_hz,
+        signing_key=key,
+        initial_mode=args.initial_mode.upper(),
+        loiter_radius_m=args.loiter_radius,
+        hold_until_armed=args.hold_until_armed,
+    ), scenario
 
 
 def _check_shared_process(args: argparse.Namespace) -> None:

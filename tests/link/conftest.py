@@ -18,8 +18,8 @@ import pytest
 
 from mission.link import EnuFrame, MavlinkVehicleLink
 from vehicles.backend import InitialState
-from vehicles.backends import make_backend
 from vehicles.endpoint import VehicleEndpoint
+from vehicles.registry import make_backend
 
 ORIGIN = EnuFrame(47.397742, 8.545594, 488.0)
 LEFT_DEG, RIGHT_DEG = 35.0, 12.0  # a damaged right aileron (config/jsbsim_realistic.toml, aircraft 3)

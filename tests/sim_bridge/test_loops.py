@@ -14,7 +14,6 @@ from sim_bridge.lateral import (
     lateral_step,
     slew_bank,
 )
-from sim_bridge.pacing import Pacer
 
 DAMAGED_RIGHT = BankLimits(math.radians(35.0), math.radians(12.0))
 
@@ -68,19 +67,3 @@ def test_elevator_scale_round_trip_both_sides():
         assert elevator_norm_from_rad(elevator_rad_from_norm(n)) == pytest.approx(n)
     assert elevator_rad_from_norm(1.0) == pytest.approx(math.radians(23.0), rel=1e-3)
     assert elevator_rad_from_norm(-1.0) == pytest.approx(-math.radians(28.0), rel=1e-3)
-
-
-def test_pacer_sleeps_until_the_scaled_time_is_due():
-    now = [100.0]
-    slept = []
-    pacer = Pacer(time_scale=4.0, clock=lambda: now[0], sleep=slept.append)
-    pacer.start(0.0)
-    assert pacer.wait_until_due(2.0) == 0.0  # 2 s simulated = 0.5 s wall at 4x
-    assert slept == [pytest.approx(0.5)]
-    now[0] += 3.0  # fall behind: 3 s of wall time later only 4 s simulated are due at 12
-    assert pacer.wait_until_due(4.0) == pytest.approx(2.0)
-
-
-def test_pacer_refuses_a_non_positive_scale():
-    with pytest.raises(ValueError, match="time_scale"):
-        Pacer(time_scale=0.0)

@@ -5,6 +5,7 @@ import math
 import pytest
 
 from vehicles.clock import ScaledClock
+from vehicles.errors import VehicleConfigError
 
 
 class FakeWall:
@@ -47,5 +48,5 @@ def test_paused_clock_stands_still_and_resumes_without_a_jump():
 
 
 def test_time_scale_must_be_positive():
-    with pytest.raises(ValueError, match="time_scale must be > 0"):
+    with pytest.raises(VehicleConfigError, match="time_scale must be > 0"):
         ScaledClock(0.0)

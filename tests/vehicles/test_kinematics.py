@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 
 from vehicles import kinematics as kin
 from vehicles import loiter
-from vehicles.limits import G_MPS2
+from vehicles.errors import VehicleConfigError
+from vehicles.limits import G_MPS2, wrap
 
 LIMITS = kin.AirframeLimits(
     bank_left_rad=math.radians(35), bank_right_rad=math.radians(12), roll_rate_radps=math.radians(90)
@@ -37,7 +38,7 @@ def test_steady_turn_rate_is_g_tan_phi_over_v(bank_deg):
     s = fly(start(), math.radians(bank_deg), 2.0)
     before = s[kin.PSI]
     s2 = fly(s, math.radians(bank_deg), 1.0)
-    rate = kin.wrap_pi(s2[kin.PSI] - before) / 1.0
+    rate = wrap(s2[kin.PSI] - before) / 1.0
     assert rate == pytest.approx(G_MPS2 * math.tan(math.radians(bank_deg)) / 20.0, rel=1e-6)
 
 
@@ -92,7 +93,7 @@ def test_batch_equals_one_by_one(banks, speed):
 
 
 def test_limits_refuse_impossible_banks():
-    with pytest.raises(ValueError, match="bank_right_rad"):
+    with pytest.raises(VehicleConfigError, match="bank_right_rad"):
         kin.AirframeLimits(bank_left_rad=0.5, bank_right_rad=math.pi / 2)
 
 

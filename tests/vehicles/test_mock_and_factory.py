@@ -8,8 +8,9 @@ import pytest
 from mission.errors import MissionError
 from mission.link.frames import EnuFrame
 from vehicles.backend import InitialState, PhysicsBackend
-from vehicles.backends import BackendUnavailable, make_backend
+from vehicles.errors import BackendUnavailable
 from vehicles.mavlink_io import LinkUrlError, parse_url, signing_key
+from vehicles.registry import make_backend
 from vehicles.scenario_init import initial_state
 
 FRAME = EnuFrame(47.397742, 8.545594, 488.0)
@@ -31,7 +32,7 @@ def run(backend, seconds, dt=0.02):
 def test_mock_implements_the_protocol_and_starts_where_told():
     backend = make_backend("mock", initial())
     methods = [m for m, v in vars(PhysicsBackend).items() if callable(v) and not m.startswith("_")]
-    assert len(methods) == 7 and all(callable(getattr(backend, m)) for m in methods)
+    assert len(methods) == 8 and all(callable(getattr(backend, m)) for m in methods)
     s = backend.state()
     assert s.time_s == 0.0
     assert FRAME.to_enu(s.lat_deg, s.lon_deg, s.alt_m) == pytest.approx((100.0, -50.0, 100.0), abs=1e-6)

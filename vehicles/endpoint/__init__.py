@@ -1,0 +1,15 @@
+"""The vehicle-side MAVLink endpoint (SPEC §6, §11), one module per concern:
+
+- :mod:`.core` — ``VehicleEndpoint`` (the loop, message dispatch) and ``serve_many``
+- :mod:`.modes` — ArduPlane modes and arming results
+- :mod:`.commands` — the command table: one handler per MAV_CMD -> ACK result + follow-up
+- :mod:`.params` — the parameter table with bounds and cross-checks
+- :mod:`.streams` — telemetry stream scheduling per link
+- :mod:`.telemetry` — pure encoders: state in, MAVLink message out
+- :mod:`.peers` — duplicate autopilots, addressing, the signing policy
+- :mod:`.navigation` — wings level, CIRCLE, loiter about a centre (LOITER/RTL/timeout)
+"""
+
+from .core import VehicleEndpoint, serve_many
+
+__all__ = ["VehicleEndpoint", "serve_many"]

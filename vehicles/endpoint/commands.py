@@ -1,0 +1,202 @@
+"""The command table: one handler per MAV_CMD, each returning its COMMAND_ACK result and any
+message that follows the ACK (results as ArduPilot's ``GCS_MAVLINK`` / ``GCS_MAVLINK_Plane`` give them).
+
+A handler gets the endpoint (``v``), the link the command came in on and a
+:class:`VehicleCommand`; it checks every parameter it reads (NaN, Inf, out of range -> DENIED,
+or FAILED where ArduPilot says so) before it changes anything.
+"""
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from vehicles.mavlink_profile import (
+    DEFAULT_STREAM_HZ,
+    MAV_CMD_GUIDED_CHANGE_ALTITUDE,
+    MAV_CMD_GUIDED_CHANGE_SPEED,
+)
+from vehicles.mavlink_profile import mavlink as M
+
+from . import modes
+
+ALT_FRAMES_RELATIVE = frozenset(
+    {
+        M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        M.MAV_FRAME_GLOBAL_TERRAIN_ALT,  # flat world: terrain is the home altitude
+        M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+    }
+)
+ALT_FRAMES_ABSOLUTE = frozenset({M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT})
+
+
+@dataclass(frozen=True)
+class VehicleCommand:
+    """COMMAND_LONG and COMMAND_INT in one shape (ArduPilot converts LONG to INT the same way)."""
+
+    command: int
+    params: tuple[float, float, float, float]
+    x: float
+    y: float
+    z: float
+    frame: int
+    confirmation: int
+
+    @classmethod
+    def from_long(cls, msg) -> "VehicleCommand":
+        p = (msg.param1, msg.param2, msg.param3, msg.param4)
+        return cls(
+            msg.command, p, msg.param5, msg.param6, msg.param7, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, msg.confirmation
+        )
+
+    @classmethod
+    def from_int(cls, msg) -> "VehicleCommand":
+        return cls(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4), msg.x, msg.y, msg.z, msg.frame, 0)
+
+
+class Reply(NamedTuple):
+    result: int
+    followup: object = None  # a message sent right after the ACK (e.g. the requested message)
+
+
+DENIED = Reply(M.MAV_RESULT_DENIED)
+FAILED = Reply(M.MAV_RESULT_FAILED)
+ACCEPTED = Reply(M.MAV_RESULT_ACCEPTED)
+UNSUPPORTED = Reply(M.MAV_RESULT_UNSUPPORTED)
+
+
+def _msgid(value: float) -> int | None:
+    """A message id from a float parameter, or None if it is not one."""
+    if not math.isfinite(value) or value != int(value) or not 0 <= value < 2**24:
+        return None
+    return int(value)
+
+
+def arm_disarm(v, link, cmd: VehicleCommand) -> Reply:
+    result, armed = modes.arm_disarm_result(cmd.params[0], cmd.params[1], v.armed)
+    if result == M.MAV_RESULT_FAILED:
+        v.statustext(M.MAV_SEVERITY_WARNING, "Disarm refused: flying (force with 21196)")
+    if armed is not None:
+        v.set_armed(armed)
+    return Reply(result)
+
+
+def do_set_mode(v, link, cmd: VehicleCommand) -> Reply:
+    result = modes.set_mode_result(cmd.params[0], cmd.params[1])
+    if result == M.MAV_RESULT_ACCEPTED:
+        v.enter_mode(int(cmd.params[1]))
+    return Reply(result)
+
+
+def set_message_interval(v, link, cmd: VehicleCommand) -> Reply:
+    msgid, interval_us = _msgid(cmd.params[0]), cmd.params[1]
+    if msgid is None or not math.isfinite(interval_us):
+        return DENIED
+    if msgid not in DEFAULT_STREAM_HZ:
+        return FAILED
+    if interval_us == 0:
+        interval = 1.0 / DEFAULT_STREAM_HZ[msgid]
+    elif interval_us == -1:
+        interval = 0.0
+    elif interval_us < 0:
+        return FAILED
+    else:
+        interval = interval_us * 1e-6  # capped to the 50 Hz ... 1/60 Hz window by the scheduler
+    v.set_stream_interval(link, msgid, interval)
+    return ACCEPTED
+
+
+def get_message_interval(v, link, cmd: VehicleCommand) -> Reply:
+    msgid = _msgid(cmd.params[0])
+    if msgid is None:
+        return DENIED
+    if msgid not in DEFAULT_STREAM_HZ:
+        return FAILED
+    interval = link.streams.interval_s(msgid)
+    return Reply(
+        M.MAV_RESULT_ACCEPTED, M.MAVLink_message_interval_message(msgid, int(interval * 1e6) if interval > 0 else -1)
+    )
+
+
+def request_message(v, link, cmd: VehicleCommand) -> Reply:
+    msgid = _msgid(cmd.params[0])
+    if msgid is None:
+        return DENIED
+    try:
+        return Reply(M.MAV_RESULT_ACCEPTED, v.encode(msgid))
+    except KeyError:
+        return FAILED
+
+
+def request_autopilot_capabilities(v, link, cmd: VehicleCommand) -> Reply:
+    return Reply(M.MAV_RESULT_ACCEPTED, v.encode(M.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
+
+
+def _speed_ok(v, speed: float) -> bool:
+    return math.isfinite(speed) and v.params["AIRSPEED_MIN"] <= speed <= v.params["AIRSPEED_MAX"]
+
+
+def guided_change_speed(v, link, cmd: VehicleCommand) -> Reply:
+    if v.mode != modes.GUIDED:
+        return FAILED
+    if cmd.params[0] != M.SPEED_TYPE_AIRSPEED:
+        return DENIED
+    if not _speed_ok(v, cmd.params[1]):
+        return FAILED  # ArduPlane: handle_change_airspeed() refused it
+    v.backend.command_airspeed(cmd.params[1])
+    return ACCEPTED
+
+
+def do_change_speed(v, link, cmd: VehicleCommand) -> Reply:
+    if v.mode not in (modes.GUIDED, modes.AUTO):
+        return FAILED
+    if cmd.params[0] not in (M.SPEED_TYPE_AIRSPEED, M.SPEED_TYPE_GROUNDSPEED) or not _speed_ok(v, cmd.params[1]):
+        return FAILED
+    v.backend.command_airspeed(cmd.params[1])
+    return ACCEPTED
+
+
+def guided_change_altitude(v, link, cmd: VehicleCommand) -> Reply:
+    if v.mode != modes.GUIDED:
+        return FAILED
+    if cmd.z in (-1.0, 0.0) or not math.isfinite(cmd.z):
+        return DENIED
+    if cmd.frame in ALT_FRAMES_RELATIVE:
+        alt = v.home[2] + cmd.z
+    elif cmd.frame in ALT_FRAMES_ABSOLUTE:
+        alt = cmd.z
+    else:
+        return DENIED
+    v.backend.command_altitude(alt)
+    return ACCEPTED
+
+
+def loiter_unlim(v, link, cmd: VehicleCommand) -> Reply:
+    v.enter_mode(modes.LOITER)
+    return ACCEPTED
+
+
+def return_to_launch(v, link, cmd: VehicleCommand) -> Reply:
+    v.enter_mode(modes.RTL)
+    return ACCEPTED
+
+
+COMMANDS = {
+    M.MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm,
+    M.MAV_CMD_DO_SET_MODE: do_set_mode,
+    M.MAV_CMD_SET_MESSAGE_INTERVAL: set_message_interval,
+    M.MAV_CMD_GET_MESSAGE_INTERVAL: get_message_interval,
+    M.MAV_CMD_REQUEST_MESSAGE: request_message,
+    M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_autopilot_capabilities,
+    MAV_CMD_GUIDED_CHANGE_SPEED: guided_change_speed,
+    MAV_CMD_GUIDED_CHANGE_ALTITUDE: guided_change_altitude,
+    M.MAV_CMD_DO_CHANGE_SPEED: do_change_speed,
+    M.MAV_CMD_NAV_LOITER_UNLIM: loiter_unlim,
+    M.MAV_CMD_NAV_RETURN_TO_LAUNCH: return_to_launch,
+}
+
+
+def run(v, link, cmd: VehicleCommand) -> Reply:
+    """The reply to ``cmd``: UNSUPPORTED for a command not in the table."""
+    handler = COMMANDS.get(cmd.command)
+    return handler(v, link, cmd) if handler is not None else UNSUPPORTED

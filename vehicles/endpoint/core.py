@@ -1,0 +1,531 @@
+"""The vehicle-side MAVLink endpoint: an ArduPlane-flavoured autopilot around a physics backend.
+
+This module is the loop and the message dispatch; each concern lives in its own module:
+modes and arming (:mod:`.modes`), the command table (:mod:`.commands`), parameters
+(:mod:`.params`), stream scheduling (:mod:`.streams`), telemetry encoders (:mod:`.telemetry`),
+peer bookkeeping (:mod:`.peers`) and the autopilot's own navigation (:mod:`.navigation`).
+Physics only through ``PhysicsBackend``.
+
+Clocks: physics, streams, stamps and the setpoint timeout run on the scaled clock of SPEC §9;
+heartbeats go out once per simulated second but at least once per wall second, so link-loss
+detection (wall clock) never depends on the time scale.
+
+``hold_until_armed``: like a SITL aircraft on the ground, the simulated clock and the physics
+stand still (at t = 0, the initial state) until the first ARM; heartbeats, commands, parameters
+and the telemetry streams (at their rates in wall seconds, all stamped t = 0) carry on, so a
+ground station or an agent sees the aircraft waiting where its scenario puts it.
+"""
+
+import math
+import select
+import threading
+import time
+from dataclasses import dataclass, field
+
+from vehicles.backend import BackendState, PhysicsBackend
+from vehicles.clock import ScaledClock
+from vehicles.errors import VehicleConfigError
+from vehicles.mavlink_io import Channel, new_codec
+from vehicles.mavlink_profile import (
+    ATT_IGNORE_ATTITUDE,
+    ATT_IGNORE_ROLL_RATE,
+    ATT_IGNORE_YAW_RATE,
+    AUTOPILOT_COMPONENT,
+    DATA_STREAMS,
+    DEFAULT_STREAM_HZ,
+    MODE_NAMES,
+    MODES,
+    SETPOINT_TIMEOUT_S,
+)
+from vehicles.mavlink_profile import mavlink as M
+
+from . import commands, modes, telemetry
+from .navigation import Navigator
+from .params import ParamStore, param_specs
+from .peers import UNSIGNED_ALLOWED, PeerBook, addressed_to_us
+from .streams import LinkStreams
+
+MAX_LAG_WALL_S = 0.25  # wall time the loop may fall behind before it slips the clock
+MAX_SELECT_S = 0.05
+
+
+@dataclass
+class Link:
+    """One MAVLink link of the endpoint: its channel and its stream schedule."""
+
+    index: int
+    channel: Channel
+    streams: LinkStreams = field(default_factory=LinkStreams)
+
+
+class VehicleEndpoint:
+    """One aircraft behind one or more MAVLink links.
+
+    ``home`` is ``(lat_deg, lon_deg, alt_m)``: RTL's loiter centre and the zero of
+    ``relative_alt``. Call ``run(stop_event)`` (blocking) or ``start()``/``stop()`` (thread).
+    """
+
+    def __init__(
+        self,
+        backend: PhysicsBackend,
+        *,
+        system_id: int,
+        urls: list[str],
+        home: tuple[float, float, float],
+        time_scale: float = 1.0,
+        physics_hz: float = 50.0,
+        signing_key: bytes | None = None,
+        initial_mode: str = "FBWA",
+        loiter_radius_m: float = 60.0,
+        airspeed_range_mps: tuple[float, float] | None = None,
+        hold_until_armed: bool = False,
+    ):
+        if not 1 <= system_id <= 250:
+            raise VehicleConfigError(f"system_id must be in 1..250, got {system_id}")
+        if not urls:
+            raise VehicleConfigError("at least one MAVLink URL is needed")
+        if initial_mode not in MODES:
+            raise VehicleConfigError(f"initial mode {initial_mode!r}: choose from {', '.join(MODES)}")
+        self.system_id = system_id
+        self.backend = backend
+        self.home = tuple(float(v) for v in home)
+        self.clock = ScaledClock(time_scale, paused=hold_until_armed)
+        self.dt_s = 1.0 / physics_hz
+        self.signing_key = signing_key
+        self.counters: dict[str, int] = {
+            "setpoints_applied": 0,
+            "setpoints_outside_guided": 0,
+            "setpoints_invalid": 0,
+            "unsigned_rejected": 0,
+            "unsigned_setpoints": 0,
+            "setpoint_timeouts": 0,
+            "duplicate_system": 0,
+            "clock_slips": 0,
+        }
+        self._sim_s = 0.0
+        self._state: BackendState = backend.state()
+        self._mode = MODES[initial_mode]
+        self._armed = False
+        self._setpoint_active = False
+        self._last_setpoint_s = -math.inf
+        self._nav = Navigator(backend, self.home, self._state)
+        self._peers = PeerBook(system_id)
+        self._warned_outside_guided_s = -math.inf
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._boot_unix_s = time.time()
+
+        speed = self._state.airspeed_mps
+        lo, hi = airspeed_range_mps or (0.5 * speed, 1.5 * speed)
+        self._links: list[Link] = []
+        for index, url in enumerate(urls):
+            codec = new_codec(
+                system_id, AUTOPILOT_COMPONENT, signing_key, link_id=index, allow_unsigned=self._allow_unsigned
+            )
+            self._links.append(Link(index, Channel(url, codec)))
+        left_deg, right_deg = (math.degrees(a) for a in backend.physical_bank_limits())
+        values = {
+            "SYSID_THISMAV": float(system_id),
+            "ROLL_LIM_LFT_DEG": left_deg,
+            "ROLL_LIM_RGT_DEG": right_deg,
+            "AIRSPEED_CRUISE": speed,
+            "AIRSPEED_MIN": lo,
+            "AIRSPEED_MAX": hi,
+            "WP_LOITER_RAD": float(loiter_radius_m),
+        }
+        for link in self._links:
+            for _stream, (suffix, ids) in DATA_STREAMS.items():
+                values[f"SR{link.index}_{suffix}"] = float(round(DEFAULT_STREAM_HZ.get(ids[0], 0.0)))
+        self.params = ParamStore(param_specs(len(urls)), values)
+        self.enter_mode(self._mode)
+
+    # --- public: state ----------------------------------------------------------------------
+    @property
+    def addresses(self) -> list[str]:
+        """Where each link listens or sends, e.g. ``['udpin:127.0.0.1:40123']``."""
+        return [link.channel.describe() for link in self._links]
+
+    @property
+    def mode(self) -> int:
+        """ArduPlane custom_mode number."""
+        return self._mode
+
+    @property
+    def mode_name(self) -> str:
+        return MODE_NAMES[self._mode]
+
+    @property
+    def armed(self) -> bool:
+        return self._armed
+
+    @property
+    def held(self) -> bool:
+        """True while ``hold_until_armed`` keeps the simulated clock at its start."""
+        return self.clock.paused
+
+    @property
+    def sim_s(self) -> float:
+        return self._sim_s
+
+    @property
+    def loitering(self) -> bool:
+        """True while the autopilot flies its own loiter (not external setpoints)."""
+        return self._mode in modes.SELF_LOITER_MODES or (self._mode == modes.GUIDED and not self._setpoint_active)
+
+    def stats(self) -> dict:
+        """Endpoint counters plus each link's (``link0_bad_crc`` ...)."""
+        out = dict(self.counters)
+        for link in self._links:
+            for key, value in link.channel.counters.as_dict().items():
+                out[f"link{link.index}_{key}"] = value
+        out["sim_time_s"] = self._sim_s
+        return out
+
+    # --- public: serving --------------------------------------------------------------------
+    def run(self, stop: threading.Event | None = None) -> None:
+        """Serve until ``stop`` (or ``self.stop()``) is set; closes the sockets on the way out."""
+        stop = stop or self._stop
+        if self._sim_s == 0.0:
+            self.clock.restart()
+        try:
+            while not stop.is_set() and not self._stop.is_set():
+                self.poll()
+        finally:
+            self.close()
+
+    def start(self) -> "VehicleEndpoint":
+        """Serve in a daemon thread (tests, benchmarks)."""
+        self._thread = threading.Thread(target=self.run, name=f"vehicle-{self.system_id}", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self, timeout_s: float = 2.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+
+    def close(self) -> None:
+        for link in self._links:
+            link.channel.close()
+
+    def poll(self, max_wait_s: float = MAX_SELECT_S) -> None:
+        """One pass: physics up to now, timeouts, due telemetry, then wait for input."""
+        self.advance()
+        try:
+            ready, _, _ = select.select(self.sockets(), [], [], self.wall_wait_s(max_wait_s))
+        except (OSError, ValueError):  # a socket closed under us (shutdown)
+            return
+        if ready:
+            self.serve(ready)
+
+    def sockets(self) -> list:
+        """Every socket this endpoint reads (for one ``select`` over many endpoints)."""
+        return [s for link in self._links for s in link.channel.sockets()]
+
+    def wall_wait_s(self, max_wait_s: float = MAX_SELECT_S) -> float:
+        """Wall seconds until the next thing is due (physics step, heartbeat, stream), capped."""
+        deadline = self._sim_s + self.dt_s
+        for link in self._links:
+            deadline = link.streams.next_deadline_s(deadline)
+        return min(max_wait_s, max(0.0, self.clock.wall_delay_s(deadline)))
+
+    def serve(self, ready) -> None:
+        """Read and handle what is waiting on those of ``ready`` that are ours."""
+        for link in self._links:
+            for sock in link.channel.sockets():
+                if sock in ready:
+                    for msg, peer in link.channel.receive(sock):
+                        self._handle(link, msg, peer)
+
+    def advance(self) -> None:
+        """Physics up to the scaled clock's now, then timeouts and due telemetry."""
+        now = self.clock.now_s()
+        if now - self._sim_s > MAX_LAG_WALL_S * self.clock.time_scale:
+            self.clock.slip(now - self._sim_s - self.dt_s)
+            self.counters["clock_slips"] += 1
+            now = self.clock.now_s()
+        stepped = False
+        while self._sim_s + self.dt_s <= now:
+            self._nav.step(self._mode, self.loitering, self._sim_s, self._state, self.params)
+            self.backend.step(self.dt_s)
+            self._sim_s += self.dt_s
+            stepped = True
+        if stepped:
+            self._state = self.backend.state()
+            self._check_setpoint_timeout()
+        self._send_due()
+
+    # --- public: what command handlers use ------------------------------------------------
+    def statustext(self, severity: int, text: str) -> None:
+        """Tell every link (ground stations show these to the operator)."""
+        self._broadcast(telemetry.statustext(severity, text))
+
+    def snapshot(self) -> telemetry.Snapshot:
+        return telemetry.Snapshot(self._state, self._sim_s, self._armed, self.home, self.system_id, self._boot_unix_s)
+
+    def encode(self, msgid: int):
+        """Telemetry message ``msgid`` now; ``KeyError`` if the vehicle has none."""
+        return telemetry.encode(msgid, self.snapshot())
+
+    def set_armed(self, armed: bool) -> None:
+        if armed == self._armed:
+            return
+        self._armed = armed
+        self.statustext(M.MAV_SEVERITY_INFO, "Throttle armed" if armed else "Throttle disarmed")
+        if armed and self.clock.paused:
+            self._release_hold()
+
+    def enter_mode(self, mode: int) -> None:
+        s = self._state
+        if mode in (modes.RTL, modes.AUTO):  # AUTO with no mission: circle home
+            self._nav.loiter_home(s, self._sim_s)
+        elif mode in (modes.LOITER, modes.GUIDED):
+            self._nav.loiter_here(s, self._sim_s)
+        else:
+            self._nav.next_s = self._sim_s
+        if mode == modes.GUIDED and self._mode != modes.GUIDED:
+            self._setpoint_active = False
+        changed = mode != self._mode
+        self._mode = mode
+        if changed:
+            now_wall = time.monotonic()
+            for link in self._links:
+                if link.channel.has_peers():
+                    self._send_heartbeat(link, now_wall)
+
+    def set_stream_interval(self, link: Link, msgid: int, interval_s: float) -> None:
+        link.streams.set_interval(msgid, interval_s, self._sim_s)
+
+    # --- sending --------------------------------------------------------------------------
+    def _send_due(self) -> None:
+        now_wall = time.monotonic()
+        held = self.clock.paused
+        snap = None
+        for link in self._links:
+            if not link.channel.has_peers():
+                continue
+            if link.streams.heartbeat_due(self._sim_s, now_wall):
+                self._send_heartbeat(link, now_wall)
+            for msgid in link.streams.take_due(self._sim_s, now_wall, held):
+                snap = snap or self.snapshot()
+                link.channel.send(telemetry.encode(msgid, snap))
+
+    def _send_heartbeat(self, link: Link, now_wall: float) -> None:
+        link.channel.send(telemetry.heartbeat(self._mode, self._armed, modes.base_mode(self._mode, self._armed)))
+        link.streams.heartbeat_sent(self._sim_s, now_wall)
+
+    def _broadcast(self, msg) -> None:
+        for link in self._links:
+            link.channel.send(msg)
+
+    # --- receiving ------------------------------------------------------------------------
+    def _allow_unsigned(self, _codec, msgid: int) -> bool:
+        if msgid in UNSIGNED_ALLOWED:
+            return True
+        self.counters["unsigned_rejected"] += 1
+        if msgid == M.MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
+            self.counters["unsigned_setpoints"] += 1
+        return False
+
+    def _handle(self, link: Link, msg, peer) -> None:
+        if self._peers.is_refused(link.index, peer):
+            link.channel.counters.duplicate_system += 1
+            return
+        if self._peers.refuse_if_duplicate(link.index, peer, msg):
+            link.channel.counters.duplicate_system += 1
+            self.counters["duplicate_system"] += 1
+            self.statustext(
+                M.MAV_SEVERITY_CRITICAL, f"Duplicate SYSID {self.system_id} from {peer[0]}:{peer[1]}: ignored"
+            )
+            return
+        if not addressed_to_us(msg, self.system_id):
+            link.channel.counters.other_system += 1
+            return
+        handler = self._HANDLERS.get(msg.get_type())
+        if handler is not None:
+            handler(self, link, msg, peer)
+
+    def _on_command(self, link: Link, msg, cmd: commands.VehicleCommand) -> None:
+        reply = commands.run(self, link, cmd)
+        link.channel.send(
+            M.MAVLink_command_ack_message(cmd.command, reply.result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+        )
+        if reply.followup is not None:
+            link.channel.send(reply.followup)
+
+    def _on_command_long(self, link, msg, peer) -> None:
+        self._on_command(link, msg, commands.VehicleCommand.from_long(msg))
+
+    def _on_command_int(self, link, msg, peer) -> None:
+        self._on_command(link, msg, commands.VehicleCommand.from_int(msg))
+
+    def _on_set_mode(self, link, msg, peer) -> None:
+        result = modes.set_mode_result(msg.base_mode, msg.custom_mode)
+        if result == M.MAV_RESULT_ACCEPTED:
+            self.enter_mode(msg.custom_mode)
+        # ArduPilot acks SET_MODE (a message, not a command) with command = its message id.
+        link.channel.send(
+            M.MAVLink_command_ack_message(
+                M.MAVLINK_MSG_ID_SET_MODE, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+            )
+        )
+
+    def _on_set_attitude_target(self, link, msg, peer) -> None:
+        if self._mode != modes.GUIDED:
+            # ArduPlane ignores external attitude outside GUIDED (no ACK exists for it).
+            self.counters["setpoints_outside_guided"] += 1
+            if self._sim_s - self._warned_outside_guided_s > 5.0:
+                self._warned_outside_guided_s = self._sim_s
+                self.statustext(M.MAV_SEVERITY_WARNING, f"Attitude target ignored: mode {self.mode_name}, not GUIDED")
+            return
+        mask = msg.type_mask
+        roll = _roll_from_quaternion(msg.q)
+        if not mask & ATT_IGNORE_ATTITUDE or (not mask & ATT_IGNORE_ROLL_RATE and roll is not None):
+            # Full attitude (PX4 form) or ArduPlane's roll-only form: the bank is q's roll.
+            if roll is None:
+                self.counters["setpoints_invalid"] += 1
+                return
+            self.backend.command_bank(roll)
+        elif not mask & ATT_IGNORE_YAW_RATE:
+            if not math.isfinite(msg.body_yaw_rate):
+                self.counters["setpoints_invalid"] += 1
+                return
+            self.backend.command_turn_rate(msg.body_yaw_rate)
+        else:
+            self.counters["setpoints_invalid"] += 1
+            return
+        self.counters["setpoints_applied"] += 1
+        self._last_setpoint_s = self._sim_s
+        if not self._setpoint_active:
+            self._setpoint_active = True
+            self.statustext(M.MAV_SEVERITY_INFO, "GUIDED: external attitude control")
+
+    def _on_request_data_stream(self, link, msg, peer) -> None:
+        streams = (
+            DATA_STREAMS
+            if msg.req_stream_id == M.MAV_DATA_STREAM_ALL
+            else {k: v for k, v in DATA_STREAMS.items() if k == msg.req_stream_id}
+        )
+        rate = min(msg.req_message_rate, self.params.specs[f"SR{link.index}_POSITION"].maximum) if msg.start_stop else 0
+        for _stream, (suffix, ids) in streams.items():
+            self.params.force(f"SR{link.index}_{suffix}", float(rate))
+            for msgid in ids:
+                self.set_stream_interval(link, msgid, 1.0 / rate if rate > 0 else 0.0)
+
+    def _on_param_request_list(self, link, msg, peer) -> None:
+        for name in self.params.order:
+            link.channel.send(self.params.value_message(name))
+
+    def _on_param_request_read(self, link, msg, peer) -> None:
+        if msg.param_index >= 0:
+            if msg.param_index < len(self.params.order):
+                link.channel.send(self.params.value_message(self.params.order[msg.param_index]))
+            return
+        name = _param_name(msg.param_id)
+        if name in self.params:
+            link.channel.send(self.params.value_message(name))
+
+    def _on_param_set(self, link, msg, peer) -> None:
+        name = _param_name(msg.param_id)
+        if name not in self.params:
+            return  # ArduPilot ignores unknown names
+        reason = self.params.set(name, float(msg.param_value))
+        if reason is not None:
+            self.statustext(M.MAV_SEVERITY_WARNING, reason)
+            link.channel.send(self.params.value_message(name))
+            return
+        self._apply_param(name)
+        self._broadcast(self.params.value_message(name))
+
+    def _apply_param(self, name: str) -> None:
+        value = self.params[name]
+        if name in ("ROLL_LIM_LFT_DEG", "ROLL_LIM_RGT_DEG"):
+            self.backend.set_bank_limits(
+                math.radians(self.params["ROLL_LIM_LFT_DEG"]), math.radians(self.params["ROLL_LIM_RGT_DEG"])
+            )
+        elif name == "AIRSPEED_CRUISE":
+            self.backend.command_airspeed(value)
+        elif name.startswith("SR"):
+            index, suffix = name[2:].split("_", 1)
+            link = self._links[int(index)]
+            for _stream, (group, ids) in DATA_STREAMS.items():
+                if group == suffix:
+                    for msgid in ids:
+                        self.set_stream_interval(link, msgid, 1.0 / value if value > 0 else 0.0)
+
+    def _on_mission_request_list(self, link, msg, peer) -> None:
+        link.channel.send(
+            M.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type)
+        )
+
+    def _on_timesync(self, link, msg, peer) -> None:
+        if msg.tc1 == 0:
+            link.channel.send(M.MAVLink_timesync_message(int(self._sim_s * 1e9), msg.ts1))
+
+    _HANDLERS = {
+        "COMMAND_LONG": _on_command_long,
+        "COMMAND_INT": _on_command_int,
+        "SET_MODE": _on_set_mode,
+        "SET_ATTITUDE_TARGET": _on_set_attitude_target,
+        "REQUEST_DATA_STREAM": _on_request_data_stream,
+        "PARAM_REQUEST_LIST": _on_param_request_list,
+        "PARAM_REQUEST_READ": _on_param_request_read,
+        "PARAM_SET": _on_param_set,
+        "MISSION_REQUEST_LIST": _on_mission_request_list,
+        "TIMESYNC": _on_timesync,
+    }
+
+    # --- modes and timeouts ---------------------------------------------------------------
+    def _release_hold(self) -> None:
+        """First ARM under ``hold_until_armed``: the flight (and its clock) starts now, at t = 0."""
+        self.clock.resume()
+        for link in self._links:
+            link.streams.release_hold(self._sim_s)
+        self.statustext(M.MAV_SEVERITY_INFO, "Armed: simulation clock running")
+
+    def _check_setpoint_timeout(self) -> None:
+        if not self._setpoint_active or self._mode != modes.GUIDED:
+            return
+        if self._sim_s - self._last_setpoint_s > SETPOINT_TIMEOUT_S:
+            self._setpoint_active = False
+            self._nav.loiter_here(self._state, self._sim_s)
+            self.counters["setpoint_timeouts"] += 1
+            self.statustext(
+                M.MAV_SEVERITY_WARNING, f"GUIDED: no attitude target for {SETPOINT_TIMEOUT_S:g} s, loitering"
+            )
+
+
+def serve_many(endpoints: list[VehicleEndpoint], stop: threading.Event, max_wait_s: float = MAX_SELECT_S) -> None:
+    """Serve several endpoints from one thread (one core): one ``select`` over all their sockets."""
+    for endpoint in endpoints:
+        endpoint.clock.restart()
+    try:
+        while not stop.is_set():
+            for endpoint in endpoints:
+                endpoint.advance()
+            wait = min(endpoint.wall_wait_s(max_wait_s) for endpoint in endpoints)
+            by_socket = {s: e for e in endpoints for s in e.sockets()}
+            try:
+                ready, _, _ = select.select(list(by_socket), [], [], wait)
+            except (OSError, ValueError):
+                return
+            for sock in ready:
+                by_socket[sock].serve([sock])
+    finally:
+        for endpoint in endpoints:
+            endpoint.close()
+
+
+def _roll_from_quaternion(q) -> float | None:
+    """Roll (rad) of a unit quaternion ``(w, x, y, z)``; None if q is not one."""
+    w, x, y, z = q
+    norm2 = w * w + x * x + y * y + z * z
+    if not math.isfinite(norm2) or abs(norm2 - 1.0) > 0.05:
+        return None
+    return math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+
+
+def _param_name(raw) -> str:
+    if isinstance(raw, bytes):
+        raw = raw.decode("ascii", "replace")
+    return raw.split("\0", 1)[0].strip()

@@ -1,0 +1,189 @@
+"""Pure telemetry encoders: the vehicle's state in, one MAVLink message out (no sockets, no clock).
+
+Each encoder takes a :class:`Snapshot` (what the autopilot knows at one instant) and returns a
+pymavlink message object; :func:`encode` picks one by message id and raises ``KeyError`` for a
+message this vehicle does not produce (REQUEST_MESSAGE answers FAILED then, as ArduPilot does).
+"""
+
+import math
+from dataclasses import dataclass
+
+from vehicles.backend import BackendState
+from vehicles.mavlink_profile import mavlink as M
+
+FIRMWARE_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | 255  # reported as "4.5.0 official"
+# The sensors and control loops this vehicle really has: present, enabled and healthy.
+SENSORS = (
+    M.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | M.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | M.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    | M.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
+    | M.MAV_SYS_STATUS_SENSOR_GPS
+    | M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+    | M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+    | M.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+    | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+    | M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+    | M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    | M.MAV_SYS_STATUS_AHRS
+)
+CAPABILITIES = (
+    M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+    | M.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+    | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+)
+
+
+@dataclass(frozen=True)
+class FenceView:
+    """What SYS_STATUS and FENCE_STATUS say about the geofence (all False/0: no fence)."""
+
+    enabled: bool = False
+    breached: bool = False
+    breach_count: int = 0
+    breach_type: int = 0  # FENCE_BREACH
+    breach_time_ms: int = 0
+
+
+NO_FENCE = FenceView()
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The autopilot at one instant: physics state plus what the endpoint adds to it."""
+
+    state: BackendState
+    sim_s: float
+    armed: bool
+    home: tuple[float, float, float]  # lat_deg, lon_deg, alt_m
+    system_id: int
+    boot_unix_s: float
+    fence: FenceView = NO_FENCE
+
+    @property
+    def boot_ms(self) -> int:
+        return int(self.sim_s * 1000.0) & 0xFFFFFFFF
+
+
+def _i16(value: float) -> int:
+    return int(max(-32768, min(32767, round(value))))
+
+
+def _heading_cdeg(s: BackendState) -> int:
+    return int(round(math.degrees(s.yaw_rad) * 100.0)) % 36000
+
+
+def global_position_int(snap: Snapshot):
+    s = snap.state
+    return M.MAVLink_global_position_int_message(
+        snap.boot_ms,
+        int(round(s.lat_deg * 1e7)),
+        int(round(s.lon_deg * 1e7)),
+        int(round(s.alt_m * 1000.0)),
+        int(round((s.alt_m - snap.home[2]) * 1000.0)),
+        _i16(s.vn_mps * 100.0),
+        _i16(s.ve_mps * 100.0),
+        _i16(s.vd_mps * 100.0),
+        _heading_cdeg(s),
+    )
+
+
+def attitude(snap: Snapshot):
+    s = snap.state
+    return M.MAVLink_attitude_message(
+        snap.boot_ms, s.roll_rad, s.pitch_rad, s.yaw_rad, s.rollspeed_radps, s.pitchspeed_radps, s.yawspeed_radps
+    )
+
+
+def vfr_hud(snap: Snapshot):
+    s = snap.state
+    throttle = int(max(0.0, min(100.0, s.throttle_pct))) if snap.armed else 0
+    return M.MAVLink_vfr_hud_message(
+        s.airspeed_mps, s.groundspeed_mps, _heading_cdeg(s) // 100, throttle, s.alt_m, s.climb_mps
+    )
+
+
+def sys_status(snap: Snapshot):
+    """Present/enabled/health bits that tell the truth: the geofence bit is present and enabled
+    only with a fence switched on, and unhealthy only while it is breached (a ground station
+    reads present+enabled+unhealthy as "fence breach")."""
+    present = enabled = health = SENSORS
+    if snap.fence.enabled:
+        present |= M.MAV_SYS_STATUS_GEOFENCE
+        enabled |= M.MAV_SYS_STATUS_GEOFENCE
+        if not snap.fence.breached:
+            health |= M.MAV_SYS_STATUS_GEOFENCE
+    return M.MAVLink_sys_status_message(present, enabled, health, 100, 12600, -1, 100, 0, 0, 0, 0, 0, 0)
+
+
+def system_time(snap: Snapshot):
+    return M.MAVLink_system_time_message(int((snap.boot_unix_s + snap.sim_s) * 1e6), snap.boot_ms)
+
+
+def gps_raw_int(snap: Snapshot):
+    s = snap.state
+    course = math.degrees(math.atan2(s.ve_mps, s.vn_mps)) % 360.0
+    return M.MAVLink_gps_raw_int_message(
+        int(snap.sim_s * 1e6),
+        M.GPS_FIX_TYPE_3D_FIX,
+        int(round(s.lat_deg * 1e7)),
+        int(round(s.lon_deg * 1e7)),
+        int(round(s.alt_m * 1000.0)),
+        80,
+        120,
+        int(round(s.groundspeed_mps * 100.0)),
+        int(round(course * 100.0)) % 36000,
+        14,
+    )
+
+
+def home_position(snap: Snapshot):
+    lat, lon, alt = snap.home
+    return M.MAVLink_home_position_message(
+        int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000.0)), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0,
+        int(snap.sim_s * 1e6),
+    )  # fmt: skip
+
+
+def autopilot_version(snap: Snapshot):
+    return M.MAVLink_autopilot_version_message(
+        CAPABILITIES, FIRMWARE_VERSION, 0, 0, 0, b"circumnv", b"\0" * 8, b"\0" * 8, 0, 0, snap.system_id
+    )
+
+
+def fence_status(snap: Snapshot):
+    f = snap.fence
+    return M.MAVLink_fence_status_message(
+        int(f.breached), f.breach_count & 0xFFFF, f.breach_type, f.breach_time_ms & 0xFFFFFFFF
+    )
+
+
+ENCODERS = {
+    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: global_position_int,
+    M.MAVLINK_MSG_ID_ATTITUDE: attitude,
+    M.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
+    M.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
+    M.MAVLINK_MSG_ID_SYSTEM_TIME: system_time,
+    M.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
+    M.MAVLINK_MSG_ID_HOME_POSITION: home_position,
+    M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
+    M.MAVLINK_MSG_ID_FENCE_STATUS: fence_status,
+}
+
+
+def encode(msgid: int, snap: Snapshot):
+    """The message ``msgid`` for ``snap``; ``KeyError`` if this vehicle has no such message."""
+    return ENCODERS[msgid](snap)
+
+
+def heartbeat(mode: int, armed: bool, base_mode: int):
+    status = M.MAV_STATE_ACTIVE if armed else M.MAV_STATE_STANDBY
+    return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA, base_mode, mode, status, 3)
+
+
+def statustext(severity: int, text: str):
+    return M.MAVLink_statustext_message(severity, text[:50].encode(), 0, 0)
