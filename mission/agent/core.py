@@ -184,19 +184,29 @@ class AgentCore:
         for pid, st in peers.items():
             if pid == self.p.id:
                 continue
+            # This loop runs for every peer on every tick (N - 1 of them): no allocation per peer
+            # once it is known, the per-peer bookkeeping only when something changed.
             seen = self._seen.get(pid)
-            if seen is None or st.seq != seen.seq:
+            if seen is None:
                 seen = self._seen[pid] = _Seen(st.seq, now_s)
+                self._heard_ever.add(pid)
+                self._first_xy.setdefault(pid, (st.x_m, st.y_m))
+                new = True
+            elif st.seq != seen.seq:
+                seen.seq, seen.at_s = st.seq, now_s
+                new = True
+            else:
+                new = False
+            if new:
                 # Peer clock offset (own - peer) plus the least latency seen: constant while both
                 # clocks run at the same rate, so the minimum converges on it.
                 lag = now_s - st.time_s
                 self._offset[pid] = min(self._offset.get(pid, lag), lag)
-            self._heard_ever.add(pid)
-            self._first_xy.setdefault(pid, (st.x_m, st.y_m))
             if now_s - seen.at_s <= self.p.stale_s:
                 fresh[pid] = st
-        for pid in list(self._seen):
-            if pid not in peers:
+        # Every peer heard now is in _seen, so only a longer _seen holds some that left.
+        if len(self._seen) > len(peers) - (self.p.id in peers):
+            for pid in [pid for pid in self._seen if pid not in peers]:
                 del self._seen[pid]  # left the bus (liveliness lost): forget its clock
                 self._offset.pop(pid, None)
         return fresh

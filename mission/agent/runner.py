@@ -92,7 +92,9 @@ class AgentRunner:
 
     def _tick(self, st, wake: float, skipped: int) -> None:
         self.bus.poll()
-        peers = {pid: peer_state(h.msg) for pid, h in self.bus.latest_all().items()}
+        # The bus's StateMessage has every PeerState field: handing it over as it is saves a copy per
+        # peer per tick (~2.5 us each, an eighth of the tick at N = 50).
+        peers = {pid: h.msg for pid, h in self.bus.latest_all().items()}
         x, y, _ = st.position_enu_m
         # Dubins heading = direction of motion: the course from GLOBAL_POSITION_INT velocity is from the
         # same instant as the position, while ATTITUDE yaw may be a stream period older.

@@ -13,6 +13,7 @@ from mission.errors import CommandRejected, MissionError
 DEFAULT_PORT_BASE = 14560  # `mission vehicle` listens on udpin:127.0.0.1:<base + id> by default
 GLOBAL_POSITION_INT = 33
 ATTITUDE = 30
+SYS_STATUS = 1  # not used by the agent: 1 Hz (ArduPilot's usual SR_EXT_STAT) instead of 10
 
 
 def add_parser(subparsers) -> None:
@@ -144,6 +145,10 @@ def run(args: argparse.Namespace) -> int:
         link.set_mode("GUIDED")
         for msgid in (GLOBAL_POSITION_INT, ATTITUDE):
             link.set_message_interval(msgid, params.rate_hz)
+        try:
+            link.set_message_interval(SYS_STATUS, 1.0)  # fewer packets to decode, nothing lost
+        except CommandRejected:
+            pass  # an autopilot that keeps its own rate: only costs us decoding
         try:
             link.set_airspeed(spec.speed_mps)
             link.set_altitude(spec.altitude_m)

@@ -1,0 +1,103 @@
+"""AgentCore's per-peer bookkeeping (fresh / stale / left, clock offsets), which runs for every peer
+on every tick, and the bus's StateMessage taken as a peer state as it is."""
+
+import pytest
+
+from mission.agent.core import AgentCore, AgentParams, OwnState, PeerState
+from mission.bus import StateMessage
+
+ORDER = {1: 0, 2: 1, 3: 2}
+
+
+def follower(stale_s=1.5):
+    return AgentCore(
+        AgentParams(
+            id=2,
+            role="follower",
+            order=ORDER,
+            graph="nearest-connected",
+            c1=1.0,
+            c2=1.0,
+            u_min=-1.0,
+            u_max=1.0,
+            rate_hz=20.0,
+            sense=lambda *_: True,
+            stale_s=stale_s,
+            formation_timeout_s=0.0,
+            holddown_s=0.0,
+        )
+    )
+
+
+def peer(i, t, seq, x=0.0, role=None, hops=None):
+    role = role or ("leader" if i == 1 else "follower")
+    hops = 0 if role == "leader" else hops
+    return PeerState(i, role, t, x, 10.0 * i, 0.3, 20.0, 0.1, None, hops, 1 if hops is not None else None, seq)
+
+
+def own(t):
+    return OwnState(t, 50.0, 0.0, 1.0, 20.0, 0.0)
+
+
+def test_a_peer_that_stops_sending_goes_stale_and_is_dropped_with_the_reason():
+    core = follower(stale_s=0.5)
+    cmd = core.step(own(0.0), {1: peer(1, 0.0, 1)})
+    assert cmd.out_neighbour == 1
+    t, events = 0.0, []
+    for _ in range(20):  # the same seq again and again: nothing new heard from 1
+        t += 0.05
+        cmd = core.step(own(t), {1: peer(1, 0.0, 1)})
+        events += cmd.events
+        if cmd.out_neighbour is None:
+            break
+    assert cmd.out_neighbour is None
+    assert t == pytest.approx(0.55, abs=0.051)  # just after 0.5 s without a new seq
+    assert any("stale" in e for e in events)
+
+
+def test_new_seqs_keep_a_peer_fresh_and_the_offset_is_the_least_lag():
+    core = follower()
+    for k, lag in enumerate([0.30, 0.10, 0.20, 0.15]):
+        t = 1.0 + 0.05 * k
+        cmd = core.step(own(t), {1: peer(1, t - lag, k + 1)})
+    assert cmd.out_neighbour == 1 and cmd.neighbour_seq == 4
+    assert core._offset[1] == pytest.approx(0.10)
+
+
+def test_a_peer_that_left_is_forgotten_and_starts_afresh_when_heard_again():
+    core = follower()
+    core.step(own(0.0), {1: peer(1, 0.0, 1), 3: peer(3, 0.0, 1, hops=1)})
+    assert set(core._seen) == {1, 3}
+    cmd = core.step(own(0.05), {1: peer(1, 0.05, 2)})  # 3 left the bus
+    assert set(core._seen) == {1} and 3 not in core._offset
+    core.step(own(0.10), {1: peer(1, 0.10, 3), 3: peer(3, 0.0, 1, hops=1)})  # back, seq restarted
+    assert core._seen[3].seq == 1 and core._seen[3].at_s == 0.10
+    assert cmd.out_neighbour == 1
+
+
+def test_bus_state_messages_steer_exactly_as_peer_states():
+    a, b = follower(), follower()
+    for k in range(40):
+        t = 0.05 * k
+        ps = {1: peer(1, t - 0.02, k + 1, x=3.0 * k), 3: peer(3, t - 0.03, k + 1, x=-2.0 * k, hops=1)}
+        msgs = {
+            i: StateMessage(
+                id=p.id,
+                role=p.role,
+                time_s=p.time_s,
+                x_m=p.x_m,
+                y_m=p.y_m,
+                lat_deg=47.0,
+                lon_deg=8.0,
+                alt_m=100.0,
+                gamma_rad=p.gamma_rad,
+                speed_mps=p.speed_mps,
+                turn_rate_radps=p.turn_rate_radps,
+                out_neighbour=p.out_neighbour,
+                hops=p.hops,
+                root_leader=p.root_leader,
+                seq=p.seq,
+            )
+            for i, p in ps.items()
+        }
+        assert a.step(own(t), ps) == b.step(own(t), msgs)
