@@ -5,11 +5,19 @@ sends our own 1 Hz HEARTBEAT (a vehicle on ``udpin`` learns our address from it)
 follow the MAVLink command protocol: resend with ``confirmation + 1`` until an ACK or the
 timeout. Link loss is judged on the wall clock (no HEARTBEAT for 3 s), everything else uses
 the vehicle's own time stamps.
+
+The link pins its vehicle (SPEC §11): it listens only to the vehicle's system id and autopilot
+component, and only from one address: the one we send to (``udpout``), else the first address
+those came from. Frames from anywhere else that claim
+to be the vehicle are ignored and counted (``counters["foreign_source"]``, ``ignored_sources``):
+while ``connect`` runs they make it refuse (two autopilots with one id), after that they cannot
+move the agent's state, acknowledge its commands or answer its parameter reads.
 """
 
 import collections
 import math
 import select
+import socket
 import threading
 import time
 
@@ -78,7 +86,10 @@ class MavlinkVehicleLink:
         self._heartbeat_wall = -math.inf
         self._heartbeats = 0
         self._telemetry_count = 0
-        self._autopilot_sources: dict[tuple, float] = {}
+        self._autopilot_sources: dict[tuple, float] = {}  # while connecting: who claims to be the vehicle
+        self._pinned: tuple | None = None  # the vehicle's address: the first source of its frames
+        self._connected = False  # after connect(): other sources are ignored, no longer fatal
+        self.ignored_sources: dict[tuple, int] = {}  # address -> frames ignored (claimed to be the vehicle)
         self._other_systems: set[int] = set()
         self._attitude = None
         self._vfr = None
@@ -96,6 +107,10 @@ class MavlinkVehicleLink:
         if self._channel is None:
             codec = new_codec(*self._source, key=self._key)
             self._channel = Channel(self.url, codec, connect_timeout_s=timeout_s)
+            if self.url.kind == "udpout":
+                # We know where the vehicle is: the address we send to. Pin it before anything
+                # arrives, so a spoofer that speaks first cannot become "the vehicle".
+                self._pinned = (socket.gethostbyname(self.url.host), self.url.port)
             self._thread = threading.Thread(target=self._receive_loop, name=f"link-{self.system_id}", daemon=True)
             self._thread.start()
         return self
@@ -131,10 +146,10 @@ class MavlinkVehicleLink:
             )
         if heartbeat.autopilot == M.MAV_AUTOPILOT_INVALID:
             raise WrongVehicle(f"system {self.system_id} on {self.url} is not an autopilot")
-        if not ok:
-            pass  # one heartbeat and little else: accept, the duplicate check keeps running
         self.check()
-        address = ":".join(str(p) for p in next(iter(self._autopilot_sources), ("?", "?")))
+        with self._cond:
+            self._connected = True
+            address = ":".join(str(p) for p in (self._pinned or ("?", "?")))
         return VehicleInfo(self.system_id, heartbeat.type, heartbeat.autopilot, address)
 
     def close(self) -> None:
@@ -154,12 +169,18 @@ class MavlinkVehicleLink:
     def link_lost(self) -> bool:
         return self._heartbeat is not None and time.monotonic() - self._heartbeat_wall > self.heartbeat_timeout_s
 
+    @property
+    def pinned_address(self) -> tuple | None:
+        """The address the vehicle's frames are accepted from (None before the first one)."""
+        return self._pinned
+
     def check(self) -> None:
-        """Raise ``LinkLost`` or ``DuplicateSystemId`` if the link is no longer trustworthy."""
+        """Raise ``LinkLost``, or while connecting ``DuplicateSystemId``, if the link is not trustworthy."""
         with self._cond:
             now = time.monotonic()
             sources = [s for s, t in self._autopilot_sources.items() if now - t < DUPLICATE_WINDOW_S]
-        if len(sources) > 1:
+            connected = self._connected
+        if len(sources) > 1 and not connected:
             where = ", ".join(f"{h}:{p}" for h, p in sorted(sources))
             raise DuplicateSystemId(
                 f"two autopilots answer as system {self.system_id} on {self.url} (from {where}); refusing both"
@@ -446,10 +467,22 @@ class MavlinkVehicleLink:
             self._channel.counters.other_system += 1
             return
         if msg.get_srcComponent() != AUTOPILOT_COMPONENT:
+            self._channel.counters.count("other_component")
             return
         kind = msg.get_type()
         with self._cond:
-            self._autopilot_sources[peer] = time.monotonic()
+            if not self._connected:
+                self._autopilot_sources[peer] = time.monotonic()
+            if self._pinned is None:
+                self._pinned = peer
+            elif peer != self._pinned:
+                # Someone else claims to be our vehicle (a spoofer, a replay from another port, or a
+                # second autopilot with its id): never let it move our state or answer for it.
+                self._channel.counters.count("foreign_source")
+                self.ignored_sources[peer] = self.ignored_sources.get(peer, 0) + 1
+                if not self._connected:
+                    self._cond.notify_all()
+                return
             if kind == "HEARTBEAT":
                 self._heartbeat = msg
                 self._heartbeat_wall = time.monotonic()
