@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from mission.agent.core import AgentCore, Command, OwnState, PeerState
 from mission.agent.flightlog import FlightLog
+from mission.agent.override import PilotWatch
 from mission.bus import StateMessage
 from mission.errors import LinkTimeout
 
@@ -67,6 +68,9 @@ class AgentRunner:
         self.stats = LoopStats()
         self._tick_index: int | None = None
         self.last_time_s = 0.0
+        self.watch = PilotWatch()
+        self.stop_reason: str | None = None  # why run() ended on its own (the vehicle was disarmed)
+        self._heartbeats_at_start = 0
 
     def _due_tick(self, t: float) -> int:
         return math.floor(t * self.core.p.rate_hz + TICK_PHASE)
@@ -74,7 +78,8 @@ class AgentRunner:
     def run(self, stop: threading.Event, max_wall_s: float = math.inf) -> LoopStats:
         last_t = None
         deadline = time.monotonic() + max_wall_s
-        while not stop.is_set() and time.monotonic() < deadline:
+        self._heartbeats_at_start = self.link.heartbeat_count
+        while not stop.is_set() and time.monotonic() < deadline and self.stop_reason is None:
             try:
                 st = self.link.wait_state(newer_than_s=last_t, timeout_s=0.5)
             except LinkTimeout:
@@ -100,7 +105,15 @@ class AgentRunner:
         # same instant as the position, while ATTITUDE yaw may be a stream period older.
         own = OwnState(st.time_s, x, y, st.course_rad, st.airspeed_mps, st.turn_rate_radps)
         cmd = self.core.step(own, peers)
-        self.link.send_bank(cmd.bank_rad)
+        # The pilot wins: out of GUIDED (anyone else's doing) no setpoint goes out, and nothing
+        # here ever switches the vehicle back; disarmed ends the flight.
+        verdict = self.watch.update(st.mode, st.armed, confirmed=st.heartbeat_seq > self._heartbeats_at_start)
+        if verdict.event is not None:
+            self.log.event(st.time_s, verdict.event, mode=st.mode)
+        if verdict.stop:
+            self.stop_reason = verdict.event
+        if verdict.steer:
+            self.link.send_bank(cmd.bank_rad)
         sent = time.monotonic()
         newer = self.link.state()
         late = newer is not None and newer.time_s > st.time_s
@@ -135,6 +148,7 @@ class AgentRunner:
                 "phase": cmd.phase,
                 "late": late,
                 "skipped": skipped,
+                "override": self.watch.overridden,
             }
         )
 
@@ -154,4 +168,5 @@ class AgentRunner:
             out_neighbour=cmd.out_neighbour,
             hops=cmd.hops,
             root_leader=cmd.root_leader,
+            pilot_override=self.watch.overridden,
         )

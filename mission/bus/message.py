@@ -56,7 +56,8 @@ class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=S
     steers from (None for a leader or a follower that has none yet); ``hops`` the number of edges
     to a leader along out-neighbours (0 for a leader, None when there is no path); ``root_leader``
     the leader at the end of that path (None when there is no path). ``seq`` counts the sender's
-    messages; the bus stamps it on publish.
+    messages; the bus stamps it on publish. ``pilot_override`` (appended, optional): someone else
+    took the vehicle out of GUIDED and this agent is not steering it (SPEC §11).
     """
 
     id: int
@@ -74,6 +75,7 @@ class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=S
     hops: int | None
     root_leader: int | None
     seq: int = 0
+    pilot_override: bool = False
 
 
 _FLOAT_FIELDS = (

@@ -94,6 +94,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from mission.agent.core import AgentCore, params_from_plan
     from mission.agent.flightlog import FlightLog, TlogWriter, log_paths
+    from mission.agent.presence import id_present
     from mission.agent.runner import AgentRunner
     from mission.agent.tlog_link import TloggedVehicleLink
     from mission.bus import BusConfig, SwarmBus
@@ -112,6 +113,12 @@ def run(args: argparse.Namespace) -> int:
     spec = scenario.vehicle(args.id)
     url = args.vehicle or f"udpout:127.0.0.1:{DEFAULT_PORT_BASE + args.id}"
     bus_config = BusConfig(swarm=args.swarm, connect=tuple(args.bus), zenoh_config=args.zenoh_config)
+    # One agent per aircraft: ask the bus before opening logs or sending the vehicle anything.
+    if id_present(bus_config, args.id):
+        raise MissionError(
+            f"aircraft {args.id} already has an agent on swarm {args.swarm!r} (its presence token is on the bus); "
+            f"refusing to start a second one (nothing was sent to {url})"
+        )
 
     stop = threading.Event()
     previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -178,9 +185,11 @@ def run(args: argparse.Namespace) -> int:
             runner = AgentRunner(AgentCore(params), link, bus, log, spec.speed_mps)
             stats = runner.run(stop)
             bus_stats = bus.stats
+        why = f" ({runner.stop_reason})" if runner.stop_reason else ""
+        overrides = f", {runner.watch.overrides} pilot override(s)" if runner.watch.overrides else ""
         print(
-            f"mission start: aircraft {args.id} stopped: {stats.ticks} ticks, deadlines met "
-            f"{100 * stats.met_fraction:.2f}%, bus dropped {bus_stats.dropped or 0}",
+            f"mission start: aircraft {args.id} stopped{why}: {stats.ticks} ticks, deadlines met "
+            f"{100 * stats.met_fraction:.2f}%, bus dropped {bus_stats.dropped or 0}{overrides}",
             file=sys.stderr,
             flush=True,
         )

@@ -38,6 +38,7 @@ class VehicleState:
     groundspeed_mps: float
     mode: str  # ArduPlane mode name, or "MODE_<n>" for one we do not know
     armed: bool
+    heartbeat_seq: int = 0  # how many heartbeats the link had heard when mode/armed were taken
 
     @property
     def position_xy_m(self) -> tuple[float, float]:
@@ -71,6 +72,10 @@ class VehicleLink(Protocol):
         """Latest telemetry, or None before the first position."""
 
     def wait_state(self, newer_than_s: float | None = None, timeout_s: float = 1.0) -> VehicleState: ...
+
+    @property
+    def heartbeat_count(self) -> int:
+        """Heartbeats heard so far (compare with ``VehicleState.heartbeat_seq``)."""
 
     def check(self) -> None:
         """Raise ``LinkLost`` (no heartbeat for 3 s) or ``DuplicateSystemId`` if either happened."""

@@ -128,7 +128,7 @@ class MavlinkVehicleLink:
         deadline = time.monotonic() + timeout_s
         with self._cond:
             # The duplicate check needs a little traffic: two heartbeats or a few telemetry frames.
-            ok = self._cond.wait_for(
+            self._cond.wait_for(
                 lambda: self._heartbeat is not None and (self._heartbeats >= 2 or self._telemetry_count >= 5),
                 timeout=max(0.0, deadline - time.monotonic()),
             )
@@ -168,6 +168,10 @@ class MavlinkVehicleLink:
     @property
     def link_lost(self) -> bool:
         return self._heartbeat is not None and time.monotonic() - self._heartbeat_wall > self.heartbeat_timeout_s
+
+    @property
+    def heartbeat_count(self) -> int:
+        return self._heartbeats
 
     @property
     def pinned_address(self) -> tuple | None:
@@ -545,4 +549,5 @@ class MavlinkVehicleLink:
             groundspeed_mps=groundspeed,
             mode=mode,
             armed=armed,
+            heartbeat_seq=self._heartbeats,
         )

@@ -240,7 +240,7 @@ def status_table(plan):
     def show(swarm: Swarm, flown: float) -> None:
         lines = [
             f"t = {flown:7.1f} s (vehicle time)  swarm {swarm.swarm_name}",
-            f"{'id':>3} {'role':8} {'out':>4} {'root':>4} {'dist m':>9} {'expect m':>9} {'rate':>8} {'sat':>4}",
+            f"{'id':>3} {'role':8} {'out':>4} {'root':>4} {'dist m':>9} {'expect m':>9} {'rate':>8} {'sat':>4} {'pilot':>8}",
         ]
         for v in plan.vehicles:
             h = swarm.observer.latest(v.id)
@@ -255,7 +255,8 @@ def status_table(plan):
             sat = "yes" if (m.turn_rate_radps <= 0.99 * lo or m.turn_rate_radps >= 0.99 * hi) else ""
             lines.append(
                 f"{v.id:>3} {v.role:8} {m.out_neighbour or '-':>4} {m.root_leader or '-':>4} "
-                f"{math.hypot(m.x_m - tx, m.y_m - ty):9.1f} {exp:>9} {m.turn_rate_radps:8.3f} {sat:>4}"
+                f"{math.hypot(m.x_m - tx, m.y_m - ty):9.1f} {exp:>9} {m.turn_rate_radps:8.3f} {sat:>4} "
+                f"{'OVERRIDE' if m.pilot_override else '':>8}"
             )
         out = (f"\x1b[{drawn[0]}F" if drawn[0] else "") + "\n".join(line + "\x1b[K" for line in lines) + "\n"
         sys.stderr.write(out)

@@ -49,7 +49,7 @@ def test_wire_form_is_an_array_with_the_version_first():
 
     assert raw[0] == SCHEMA_VERSION
     assert raw[1:4] == [2, "follower", 12.5]
-    assert len(raw) == 16
+    assert len(raw) == 17  # 16 + the appended pilot_override
 
 
 def test_extra_trailing_fields_are_ignored_for_forward_compatibility():

@@ -56,7 +56,9 @@ def test_spoofed_telemetry_from_another_port_does_not_move_the_agent(vehicle, li
     # Stamped far ahead of the vehicle's clock, so a link that took them would keep them as latest.
     for k in range(20):
         spoofer(spoofed_position(int(before.time_s * 1000) + 60_000 + k))
-        spoofer(M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, MODES["RTL"], 4, 3))
+        spoofer(
+            M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, MODES["RTL"], 4, 3)
+        )
     wait_for(lambda: link.counters.get("foreign_source", 0) >= 40)
     # Several genuine samples after the spoof: every one is where the vehicle really is.
     t = before.time_s

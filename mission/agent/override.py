@@ -1,0 +1,60 @@
+"""The pilot wins (SPEC §11): whether the agent may steer, from the vehicle's own heartbeat.
+
+Anyone else taking the vehicle out of GUIDED (a pilot's switch, a ground station's RTL, the
+vehicle's own failsafe) stops the agent's steering; the agent never switches it back and resumes
+only when the vehicle is in GUIDED again. A disarmed vehicle ends the agent's flight. Pure logic:
+the runner feeds it each tick's mode and armed flag and acts on what it returns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+GUIDED = "GUIDED"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What this tick may do: ``steer`` (send a setpoint), ``stop`` (end the flight), ``event``
+    (a line for the flight log, when something changed)."""
+
+    steer: bool
+    stop: bool = False
+    event: str | None = None
+
+
+class PilotWatch:
+    """Tracks override from the heartbeats heard since the agent took control.
+
+    ``update(mode, armed, confirmed)``: ``confirmed`` is False until a heartbeat newer than the
+    agent's own GUIDED/arm commands has arrived (a 1 Hz heartbeat can lag the commands' ACKs; until
+    then the ACKed state stands).
+    """
+
+    def __init__(self) -> None:
+        self.overridden = False
+        self.mode: str | None = None
+        self.overrides = 0
+
+    def update(self, mode: str, armed: bool, confirmed: bool = True) -> Verdict:
+        if not confirmed:
+            return Verdict(steer=True)
+        previous, self.mode = self.mode, mode
+        if not armed:
+            return Verdict(steer=False, stop=True, event=f"vehicle disarmed (mode {mode}): agent stops steering")
+        if mode != GUIDED:
+            if not self.overridden:
+                self.overridden = True
+                self.overrides += 1
+                return Verdict(
+                    steer=False,
+                    event=f"pilot override: vehicle switched to {mode} by someone else; not steering, "
+                    "not switching it back",
+                )
+            if mode != previous:
+                return Verdict(steer=False, event=f"pilot override: vehicle now in {mode}")
+            return Verdict(steer=False)
+        if self.overridden:
+            self.overridden = False
+            return Verdict(steer=True, event="pilot override ended: vehicle back in GUIDED; steering again")
+        return Verdict(steer=True)

@@ -1,0 +1,99 @@
+"""Agent-side safety with real processes on 127.0.0.1 (SPEC §11): the pilot wins, a disarm stops
+the agent, a second agent for one aircraft is refused before it sends anything."""
+
+from __future__ import annotations
+
+import pytest
+from pymavlink import mavutil
+
+from mission.agent.flightlog import read_flight_log
+from vehicles.mavlink_profile import COMPANION_COMPONENT, MODES
+
+from .stack import Stack, wait_for
+
+pytestmark = [pytest.mark.integration]
+GUIDED, LOITER = MODES["GUIDED"], MODES["LOITER"]
+
+
+@pytest.fixture
+def stack(tmp_path):
+    s = Stack(tmp_path)
+    yield s
+    s.close()
+
+
+def agent_tlog(path):
+    """(direction, message) of an agent's .tlog in order: 'out' = sent by the agent."""
+    log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
+    out = []
+    while (msg := log.recv_match()) is not None:
+        if msg.get_type() == "BAD_DATA":
+            continue
+        out.append(("out" if msg.get_srcComponent() == COMPANION_COMPONENT else "in", msg))
+    return out
+
+
+def test_pilot_override_is_not_undone_and_a_disarm_stops_the_agent(stack, tmp_path):
+    stack.start_vehicle()
+    agent = stack.start_agent()
+    stack.wait_agent_flying(agent)
+    gcs = stack.gcs()
+    gcs.wait_heartbeat(lambda hb: hb.custom_mode == GUIDED, timeout_s=10.0)
+    assert stack.state().pilot_override is False
+
+    gcs.set_mode("LOITER")  # the pilot takes over
+    wait_for(lambda: stack.state().pilot_override, 10.0, "pilot_override in the agent's state")
+    # For 8 vehicle seconds (well past the 3 s setpoint timeout) the vehicle stays where the pilot put it.
+    t0 = gcs.wait_state().time_s
+    t = t0
+    while t < t0 + 8.0:
+        st = gcs.wait_state(newer_than_s=t, timeout_s=3.0)
+        assert st.mode == "LOITER", st.mode
+        t = st.time_s
+    assert stack.state().pilot_override is True and agent.poll() is None
+
+    gcs.set_mode("GUIDED")  # handed back: the agent steers again
+    wait_for(lambda: not stack.state().pilot_override, 10.0, "pilot_override cleared")
+    gcs.disarm(force=True)
+    assert agent.wait(20.0) == 0
+    assert "disarmed" in agent.stderr.read()
+
+    _, _, events = read_flight_log(tmp_path / "agent" / "aircraft-1.jsonl")
+    texts = [e["event"] for e in events]
+    assert any(t.startswith("pilot override: vehicle switched to LOITER") for t in texts), texts
+    assert any(t.startswith("pilot override ended") for t in texts), texts
+    assert any("disarmed" in t for t in texts), texts
+
+    # From the agent's own .tlog: after the first LOITER heartbeat it never asked for a mode, and
+    # it sent (almost) no setpoints until the vehicle was in GUIDED again.
+    tlog = agent_tlog(tmp_path / "agent" / "aircraft-1.tlog")
+    first_loiter = next(
+        k for k, (d, m) in enumerate(tlog) if d == "in" and m.get_type() == "HEARTBEAT" and m.custom_mode == LOITER
+    )
+    back = next(
+        k
+        for k, (d, m) in enumerate(tlog)
+        if k > first_loiter and d == "in" and m.get_type() == "HEARTBEAT" and m.custom_mode == GUIDED
+    )
+    after = [m for d, m in tlog[first_loiter:] if d == "out"]
+    assert not [m for m in after if m.get_type() in ("SET_MODE", "COMMAND_LONG", "COMMAND_INT")]
+    during = [m for d, m in tlog[first_loiter:back] if d == "out" and m.get_type() == "SET_ATTITUDE_TARGET"]
+    resumed = [m for d, m in tlog[back:] if d == "out" and m.get_type() == "SET_ATTITUDE_TARGET"]
+    assert len(during) <= 2, len(during)  # a tick whose sample predates the heartbeat
+    assert len(resumed) >= 5
+
+
+def test_second_agent_for_the_same_aircraft_is_refused_before_any_command(stack, tmp_path):
+    stack.start_vehicle()
+    first = stack.start_agent()
+    stack.wait_agent_flying(first)
+    gcs = stack.gcs()
+    # The second agent talks to the vehicle's other link, so anything it sent would reach it.
+    second = stack.start_agent(link=1, log_dir="second")
+    assert second.wait(60.0) != 0
+    err = second.stderr.read()
+    assert "already has an agent" in err and "nothing was sent" in err and "Traceback" not in err
+    assert not (tmp_path / "second" / "aircraft-1.tlog").exists()  # it never opened the vehicle link
+    assert first.poll() is None
+    hb = gcs.wait_heartbeat(timeout_s=5.0)
+    assert hb.custom_mode == GUIDED
