@@ -3,7 +3,8 @@
 Checks: the communication graph and Assumption 1; leader feasibility (CC arc rate and orbit
 rate inside the leader's limits); Theorem 3's u_min < omega_root < u_max for every follower;
 local stability of every follower edge under the chosen gains (3-state linearisation that
-keeps r_ij); and a suggested (C1, C2) that makes every edge stable.
+keeps r_ij); a suggested (C1, C2) that makes every edge stable; and the ``[safety]`` fence and
+separation (``mission.check.fence``).
 """
 
 from dataclasses import dataclass, field
@@ -19,7 +20,7 @@ OK, WARN, FAIL, INFO = "ok", "warn", "fail", "info"
 @dataclass(frozen=True)
 class Finding:
     status: str  # ok | warn | fail | info
-    check: str  # graph | assumption1 | leader | saturation | stability | gains
+    check: str  # graph | assumption1 | leader | saturation | stability | gains | fence | separation
     message: str
     vehicle: int | None = None
     data: dict = field(default_factory=dict)
@@ -35,6 +36,9 @@ def run_checks(plan: Plan) -> list[Finding]:
     out += _leaders(plan)
     out += _saturation(plan)
     out += _stability(plan)
+    from mission.check.fence import safety_checks  # it builds on this module's Finding
+
+    out += safety_checks(plan)
     return out
 
 

@@ -83,6 +83,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "waiting at most S wall seconds (mission swarm uses this so all start together)",
     )
     parser.add_argument(
+        "--signing-key",
+        type=Path,
+        metavar="FILE",
+        help="MAVLink 2 signing: FILE holds a passphrase, the secret is its SHA-256 (MAVProxy's `signing "
+        "setup`); the vehicle must use the same. Default: unsigned",
+    )
+    parser.add_argument(
         "--connect-timeout",
         type=float,
         default=10.0,
@@ -111,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
     require_flyable(plan)
     params = params_from_plan(plan, args.id, stale_s=args.stale_timeout, formation_timeout_s=args.formation_timeout)
     spec = scenario.vehicle(args.id)
+    key = read_signing_key(args.signing_key) if args.signing_key is not None else None
     url = args.vehicle or f"udpout:127.0.0.1:{DEFAULT_PORT_BASE + args.id}"
     bus_config = BusConfig(swarm=args.swarm, connect=tuple(args.bus), zenoh_config=args.zenoh_config)
     # One agent per aircraft: ask the bus before opening logs or sending the vehicle anything.
@@ -142,9 +150,10 @@ def run(args: argparse.Namespace) -> int:
             "orbit_direction": params.orbit_direction,
             "vehicle": url,
             "swarm": args.swarm,
+            "signed": key is not None,
         },
     )
-    link = TloggedVehicleLink(url, args.id, scenario.world.origin, tlog=tlog)
+    link = TloggedVehicleLink(url, args.id, scenario.world.origin, tlog=tlog, signing_key=key)
     try:
         info = link.connect(args.connect_timeout)
         # Everything but arming first, so that with --wait-for-swarm the aircraft start within one
@@ -179,7 +188,8 @@ def run(args: argparse.Namespace) -> int:
                 f"{spec.altitude_m:g} m",
             )
             print(
-                f"mission start: aircraft {args.id} ({spec.role}) flying {url}, on swarm {args.swarm!r}; log {jsonl}",
+                f"mission start: aircraft {args.id} ({spec.role}) flying {url}{', signed' if key else ''}, "
+                f"on swarm {args.swarm!r}; log {jsonl}",
                 flush=True,
             )
             runner = AgentRunner(AgentCore(params), link, bus, log, spec.speed_mps)
@@ -209,6 +219,19 @@ def run(args: argparse.Namespace) -> int:
         log.close()
         tlog.close()
     return 0
+
+
+def read_signing_key(path: Path) -> bytes:
+    """The 32-byte MAVLink signing secret from a passphrase file (SPEC §6); one clear line if unusable."""
+    from vehicles.mavlink_io import signing_key
+
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MissionError(f"--signing-key {path}: cannot read: {getattr(exc, 'strerror', None) or exc}") from None
+    if not text.strip():
+        raise MissionError(f"--signing-key {path}: the file is empty (it must hold a passphrase)")
+    return signing_key(text)
 
 
 if __name__ == "__main__":

@@ -63,6 +63,12 @@ def add_parser(subparsers) -> None:
         metavar="K",
         help="mock vehicles served K to a process, from one thread (default 1); agents stay one process each",
     )
+    parser.add_argument(
+        "--no-signing",
+        action="store_true",
+        help="unsigned MAVLink between agents and vehicles (default: a fresh signing passphrase per run, "
+        "<log-dir>/signing.key, given to every vehicle and agent)",
+    )
     parser.set_defaults(func=run)
 
 
@@ -103,11 +109,13 @@ def run(args: argparse.Namespace) -> int:
         log_dir=log_dir,
         roll_rate_dps=args.roll_rate,
         vehicles_per_process=args.vehicles_per_process,
+        signing=not args.no_signing,
     )
     status = status_table(plan) if sys.stderr.isatty() else None
     print(
         f"mission swarm: {scenario.name}: {len(scenario.vehicles)} aircraft, {args.backend} vehicles, "
-        f"time scale {args.time_scale:g}, {duration:g} s; logs in {log_dir}",
+        f"time scale {args.time_scale:g}, {duration:g} s; logs in {log_dir}; MAVLink signing "
+        + ("OFF (--no-signing)" if args.no_signing else f"on (fresh passphrase in {log_dir / 'signing.key'})"),
         file=sys.stderr,
         flush=True,
     )

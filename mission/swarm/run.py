@@ -9,7 +9,9 @@ measured on the aircraft's own stamps as heard on the bus.
 from __future__ import annotations
 
 import math
+import os
 import re
+import secrets
 import sys
 import time
 from dataclasses import dataclass, field
@@ -34,6 +36,7 @@ class SwarmOptions:
     stale_timeout_s: float | None = None  # None: see stale_timeout()
     extra_agent_args: dict[int, list[str]] = field(default_factory=dict)
     vehicles_per_process: int = 1  # mock vehicles served K to a process (one thread, serve_many)
+    signing: bool = True  # a fresh MAVLink signing passphrase per run, for every vehicle and agent
 
 
 def stale_timeout(opts: SwarmOptions) -> float:
@@ -63,6 +66,7 @@ class Swarm:
         self.bus_endpoint = ""
         self.observer: SwarmBus | None = None
         self.first_time: dict[int, float] = {}
+        self.signing_key_file: Path | None = None
 
     # -- start ----------------------------------------------------------------------------------
 
@@ -84,6 +88,12 @@ class Swarm:
         self.bus_endpoint = f"tcp/127.0.0.1:{port}"
         self.router = spawn("bus", "mission.cli.bus", ["--listen", self.bus_endpoint], o.log_dir)
         wait_first_line(self.router, STARTUP_TIMEOUT_S, r"listening on")
+        vehicle_signing: list[str] = []
+        agent_signing: list[str] = []
+        if o.signing:
+            self.signing_key_file = write_passphrase(o.log_dir / "signing.key")
+            vehicle_signing = ["--signing-key-file", str(self.signing_key_file)]
+            agent_signing = ["--signing-key", str(self.signing_key_file)]
         k = max(1, o.vehicles_per_process)
         groups = [self.ids[n : n + k] for n in range(0, len(self.ids), k)]
         for group in groups:
@@ -98,6 +108,7 @@ class Swarm:
                 "--time-scale",
                 f"{o.time_scale:g}",
                 "--hold-until-armed",
+                *vehicle_signing,
             ]
             if o.roll_rate_dps is not None and o.backend == "mock":
                 args += ["--roll-rate", f"{o.roll_rate_dps:g}"]
@@ -129,6 +140,7 @@ class Swarm:
                 f"{stale_timeout(o):g}",
                 "--wait-for-swarm",
                 f"{STARTUP_TIMEOUT_S:g}",
+                *agent_signing,
                 *o.extra_agent_args.get(i, []),
             ]
             self.agents[i] = spawn(f"agent-{i}", "mission.cli.start", args, o.log_dir)
@@ -225,6 +237,14 @@ def _readiness(child: Child, n: int) -> list[re.Match]:
             raise SwarmError(f"{child.name}: expected a readiness line, got {line!r}: {child.stderr_tail()}")
         out.append(m)
     return out
+
+
+def write_passphrase(path: Path) -> Path:
+    """A fresh random MAVLink signing passphrase in ``path`` (owner-only), as MAVProxy users type one."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    with os.fdopen(fd, "w", encoding="ascii") as fh:
+        fh.write(secrets.token_urlsafe(32) + "\n")
+    return path
 
 
 def status_table(plan):
