@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import signal
 import sys
 import threading
@@ -104,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
     from mission.agent.presence import id_present
     from mission.agent.runner import AgentRunner
     from mission.agent.tlog_link import TloggedVehicleLink
+    from mission.agent.vehicle_limits import require_holdable, steering_limits
     from mission.bus import BusConfig, SwarmBus
     from mission.plan import build_plan, require_flyable
     from mission.scenario import load_scenario
@@ -156,6 +158,19 @@ def run(args: argparse.Namespace) -> int:
     link = TloggedVehicleLink(url, args.id, scenario.world.origin, tlog=tlog, signing_key=key)
     try:
         info = link.connect(args.connect_timeout)
+        # Know the vehicle before commanding it: steer within the tighter of its bank limits and
+        # the scenario's, and refuse a flight those cannot hold.
+        vehicle_bank = link.bank_limits_deg()
+        limits = steering_limits(
+            args.id, spec.bank_limits_deg, None if vehicle_bank is None else vehicle_bank[0], spec.speed_mps,
+            "none" if vehicle_bank is None else vehicle_bank[1],
+        )  # fmt: skip
+        if limits.warning:
+            print(f"mission start: warning: {limits.warning}", file=sys.stderr, flush=True)
+            log.event(0.0, f"warning: {limits.warning}")
+        require_holdable(args.id, limits, plan.vehicle(args.id).omega_root)
+        params = dataclasses.replace(params, u_min=limits.turn_rate[0], u_max=limits.turn_rate[1])
+        log.event(0.0, "steering limits", bank_deg=list(limits.bank_deg), u_min=params.u_min, u_max=params.u_max)
         # Everything but arming first, so that with --wait-for-swarm the aircraft start within one
         # command round trip of each other (a held simulated vehicle starts its clock at arming).
         link.set_mode("GUIDED")

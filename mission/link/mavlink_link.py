@@ -340,6 +340,25 @@ class MavlinkVehicleLink:
                 raise LinkTimeout(f"system {self.system_id}: parameter list incomplete after {timeout_s:g} s")
             return dict(self._params)
 
+    def bank_limits_deg(self, timeout_s: float = 1.0) -> tuple[tuple[float, float], str] | None:
+        """The vehicle's own bank limits ``((left, right) degrees, parameter names)``, or None.
+
+        Ours (and a damaged airframe's) are per side, ``ROLL_LIM_LFT_DEG``/``ROLL_LIM_RGT_DEG``;
+        ArduPlane has one symmetric limit, ``ROLL_LIMIT_DEG`` (4.5+) or ``LIM_ROLL_CD``
+        (centidegrees, before). An autopilot silently ignores reads of parameters it lacks, so
+        each try waits ``timeout_s``.
+        """
+        for names, scale in ((("ROLL_LIM_LFT_DEG", "ROLL_LIM_RGT_DEG"), 1.0), (("ROLL_LIMIT_DEG",), 1.0),
+                             (("LIM_ROLL_CD",), 0.01)):  # fmt: skip
+            try:
+                values = [self.get_param(n, timeout_s) * scale for n in names]
+            except LinkTimeout:
+                continue
+            if all(math.isfinite(v) and 0.0 < v < 90.0 for v in values):
+                left, right = values if len(values) == 2 else values * 2
+                return (float(left), float(right)), "/".join(names)
+        return None
+
     def _wait_param(self, name, _unused, timeout_s) -> float:
         with self._cond:
             if not self._cond.wait_for(lambda: name in self._params, timeout=timeout_s):
