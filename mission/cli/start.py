@@ -226,6 +226,7 @@ def run(args: argparse.Namespace) -> int:
             skipped=stats.skipped,
             late=stats.late,
             bus_dropped=bus_stats.dropped,
+            link=link.counters,
         )
     finally:
         for sig, handler in previous.items():
