@@ -5,6 +5,8 @@ datagram keeps its source address (duplicate-system detection, several peers on 
 one ``select`` can serve many links. URL forms: ``udpin:HOST:PORT`` (``udp:`` alias) listens,
 ``udpout:HOST:PORT`` sends to a fixed peer, ``tcpin:HOST:PORT`` accepts clients,
 ``tcp:HOST:PORT`` connects. Port 0 binds a free port (see ``Channel.local_address``).
+Serial ports (``serial:DEVICE:BAUD``, ``DEVICE,BAUD``) live in ``vehicles.transport.serial_port``;
+``parse_url`` and ``Channel(url, ...)`` dispatch to them, so callers never tell the two apart.
 """
 
 import hashlib
@@ -30,12 +32,18 @@ class LinkUrl:
         return f"{self.kind}:{self.host}:{self.port}"
 
 
-def parse_url(url: str) -> LinkUrl:
-    """Parse ``kind:host:port``; raises ``LinkUrlError`` naming the bad part."""
+def parse_url(url: str):
+    """Parse ``kind:host:port`` (a ``LinkUrl``) or a serial form (a ``SerialUrl``); raises
+    ``LinkUrlError`` naming the bad part."""
+    from vehicles.transport.serial_port import looks_like_serial, parse_serial_url
+
+    if looks_like_serial(url):
+        return parse_serial_url(url)
     parts = url.strip().split(":")
     if len(parts) != 3:
         raise LinkUrlError(
-            f"MAVLink URL {url!r} must look like udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT or tcp:HOST:PORT"
+            f"MAVLink URL {url!r} must look like udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT, tcp:HOST:PORT, "
+            "serial:DEVICE:BAUD or DEVICE,BAUD"
         )
     kind, host, port_text = parts
     kind = {"udp": "udpin"}.get(kind, kind)
@@ -108,7 +116,17 @@ class Channel:
 
     ``receive`` returns decoded messages as ``(message, peer_address)``; bad frames are
     counted, never raised. ``send`` packs once and writes to every live peer.
+    A serial URL gives a ``SerialChannel`` (same interface).
     """
+
+    def __new__(cls, url, *args, **kwargs):
+        if cls is Channel:
+            parsed = parse_url(url) if isinstance(url, str) else url
+            if parsed.kind == "serial":
+                from vehicles.transport.serial_port import SerialChannel
+
+                return super().__new__(SerialChannel)
+        return super().__new__(cls)
 
     def __init__(self, url: str | LinkUrl, codec, *, connect_timeout_s: float = 5.0):
         self.url = parse_url(url) if isinstance(url, str) else url
@@ -168,6 +186,10 @@ class Channel:
         if self._listener is not None:
             out.append(self._listener)
         return out
+
+    def diagnosis(self) -> str | None:
+        """Why nothing useful arrives, if this channel can tell (serial: unplugged, wrong baud)."""
+        return None
 
     def has_peers(self) -> bool:
         if self.url.kind == "udpout" or self._streams:

@@ -139,6 +139,9 @@ class MavlinkVehicleLink:
             bad = self._channel.counters.bad_signature
             if bad:
                 heard = f" ({bad} frames failed the signature check: is the signing key right?)"
+            hint = self._channel.diagnosis()  # serial: unplugged, or bytes but no frames (baud)
+            if hint:
+                heard = f" ({hint})"
             raise LinkTimeout(f"no heartbeat from system {self.system_id} on {self.url} within {timeout_s:g} s{heard}")
         if heartbeat.type != M.MAV_TYPE_FIXED_WING:
             raise WrongVehicle(
