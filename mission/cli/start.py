@@ -91,6 +91,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "setup`); the vehicle must use the same. Default: unsigned",
     )
     parser.add_argument(
+        "--skip-preflight",
+        action="store_true",
+        help="fly without the go/no-go checks of `mission preflight` (said loudly; for simulations and tests)",
+    )
+    parser.add_argument(
         "--connect-timeout",
         type=float,
         default=10.0,
@@ -109,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
     from mission.bus import BusConfig, SwarmBus
     from mission.plan import build_plan, require_flyable
     from mission.scenario import load_scenario
+    from vehicles.transport.budget import agent_stream_rates
 
     scenario = load_scenario(args.scenario)
     if args.id not in scenario.ids:
@@ -129,6 +135,8 @@ def run(args: argparse.Namespace) -> int:
             f"aircraft {args.id} already has an agent on swarm {args.swarm!r} (its presence token is on the bus); "
             f"refusing to start a second one (nothing was sent to {url})"
         )
+
+    _preflight(args, scenario, url, bus_config, key)
 
     stop = threading.Event()
     previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -174,12 +182,20 @@ def run(args: argparse.Namespace) -> int:
         # Everything but arming first, so that with --wait-for-swarm the aircraft start within one
         # command round trip of each other (a held simulated vehicle starts its clock at arming).
         link.set_mode("GUIDED")
-        for msgid in (GLOBAL_POSITION_INT, ATTITUDE):
-            link.set_message_interval(msgid, params.rate_hz)
-        try:
-            link.set_message_interval(SYS_STATUS, 1.0)  # fewer packets to decode, nothing lost
-        except CommandRejected:
-            pass  # an autopilot that keeps its own rate: only costs us decoding
+        # SYS_STATUS: fewer packets to decode, nothing lost. On a serial link every other stream is
+        # planned against the baud too (slowed when narrow) and the budget printed.
+        rates, link_budget = agent_stream_rates(url, params.rate_hz, signed=key is not None, fixed={SYS_STATUS: 1.0})
+        for msgid, hz in rates.items():
+            try:
+                link.set_message_interval(msgid, hz)
+            except CommandRejected:
+                if msgid in (GLOBAL_POSITION_INT, ATTITUDE):
+                    raise
+                # an autopilot that keeps its own rate for an optional stream: only costs us bytes
+        if link_budget is not None:
+            print(f"mission start: aircraft {args.id} {link_budget.describe()}", flush=True)
+            if link_budget.worst_share > 1.0:
+                print(f"mission start: warning: the link to aircraft {args.id} is too narrow", file=sys.stderr)
         try:
             link.set_airspeed(spec.speed_mps)
             link.set_altitude(spec.altitude_m)
@@ -248,6 +264,26 @@ def read_signing_key(path: Path) -> bytes:
     if not text.strip():
         raise MissionError(f"--signing-key {path}: the file is empty (it must hold a passphrase)")
     return signing_key(text)
+
+
+def _preflight(args: argparse.Namespace, scenario, url: str, bus_config, key: bytes | None) -> None:
+    """`mission preflight`'s checks before the first command; a no-go refuses to fly."""
+    from mission.preflight.run import PreflightNoGo, go, preflight, summary
+
+    if args.skip_preflight:
+        print(
+            f"mission start: WARNING: aircraft {args.id}: --skip-preflight: flying WITHOUT the go/no-go checks "
+            "(firmware, ids, limits, failsafe, fence, signing, bus)",
+            file=sys.stderr,
+            flush=True,
+        )
+        return
+    checks = preflight(scenario, args.id, url, key=key, bus_config=bus_config, heartbeat_timeout_s=args.connect_timeout)
+    for check in checks:
+        print(f"mission start: {check.line()}", flush=True)
+    if not go(checks):
+        raise PreflightNoGo(f"{summary(checks, args.id)}; fix them, or --skip-preflight to fly anyway")
+    print(f"mission start: {summary(checks, args.id)}", flush=True)
 
 
 if __name__ == "__main__":

@@ -141,6 +141,7 @@ class Swarm:
                 "--wait-for-swarm",
                 f"{STARTUP_TIMEOUT_S:g}",
                 *agent_signing,
+                "--skip-preflight",  # simulated vehicles made from this scenario; see `mission preflight`
                 *o.extra_agent_args.get(i, []),
             ]
             self.agents[i] = spawn(f"agent-{i}", "mission.cli.start", args, o.log_dir)

@@ -60,16 +60,37 @@ def budget(streams_hz: dict[int, float], setpoint_hz: float, baud: int | None, s
     return Budget(down, up, capacity_bytes_per_s(baud) if baud else None)
 
 
-def plan_streams(control_hz: float, baud: int | None, signed: bool = True) -> dict[int, float]:
+def plan_streams(
+    control_hz: float, baud: int | None, signed: bool = True, fixed: dict[int, float] | None = None
+) -> dict[int, float]:
     """Stream rates (msgid -> Hz) the agent should request: the control loop's inputs at the
-    control rate, every other stream of the vehicle at its default rate, slowed step by step
-    (never switched off) until the downlink fits ``HEADROOM`` of a ``baud`` link."""
-    rates = {m: (control_hz if m in ESSENTIAL else hz) for m, hz in DEFAULT_STREAM_HZ.items()}
+    control rate, ``fixed`` ones as given, every other stream of the vehicle at its default rate,
+    slowed step by step (never switched off) until the downlink fits ``HEADROOM`` of a ``baud`` link."""
+    fixed = dict(fixed or {})
+    keep = set(ESSENTIAL) | set(fixed)
+    rates = {m: (control_hz if m in ESSENTIAL else fixed.get(m, hz)) for m, hz in DEFAULT_STREAM_HZ.items()}
+    rates.update(fixed)
     if not baud:
         return rates
     limit = HEADROOM * capacity_bytes_per_s(baud)
     for slow in SLOW_STEPS_HZ:
         if budget(rates, control_hz, baud, signed).downlink_Bps <= limit:
             break
-        rates = {m: (hz if m in ESSENTIAL else min(hz, slow)) for m, hz in rates.items()}
+        rates = {m: (hz if m in keep else min(hz, slow)) for m, hz in rates.items()}
     return rates
+
+
+def agent_stream_rates(
+    url: str, control_hz: float, signed: bool, fixed: dict[int, float] | None = None
+) -> tuple[dict[int, float], Budget | None]:
+    """What `mission start` asks its autopilot for: the control loop's inputs at the control rate
+    and the ``fixed`` rates; on a serial link (known baud) every other stream too, by
+    ``plan_streams``, and the budget to print (None elsewhere: a UDP radio's width is unknown)."""
+    from vehicles.mavlink_io import parse_url
+
+    fixed = dict(fixed or {})
+    parsed = parse_url(url)
+    if parsed.kind != "serial":
+        return {**{m: control_hz for m in ESSENTIAL}, **fixed}, None
+    rates = plan_streams(control_hz, parsed.baud, signed, fixed)
+    return rates, budget(rates, control_hz, parsed.baud, signed)
