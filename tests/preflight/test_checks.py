@@ -11,7 +11,8 @@ from mission.preflight.checks import firmware_text, go
 from mission.scenario import load_scenario
 
 BUILTIN = Path(mission.scenario.__file__).with_name("builtin.toml")
-SCENARIO = load_scenario(BUILTIN)  # [safety]: fence 1500 m, 30..400 m, RTL; FS_LONG 20 s RTL
+SCENARIO = load_scenario(BUILTIN)  # [safety]: circle and altitude fence, RTL; FS_LONG RTL
+SAFETY = SCENARIO.safety
 ID = 3  # banks 35 deg left, 12 deg right
 SPEC = SCENARIO.vehicle(ID)
 
@@ -21,13 +22,13 @@ GOOD_PARAMS = {
     "AIRSPEED_MIN": SPEC.speed_mps - 5.0,
     "AIRSPEED_MAX": SPEC.speed_mps + 5.0,
     "FS_LONG_ACTN": 1.0,
-    "FS_LONG_TIMEOUT": 20.0,
+    "FS_LONG_TIMEOUT": SAFETY.fs_long_timeout,
     "FENCE_ENABLE": 1.0,
     "FENCE_TYPE": 11.0,  # max alt + circle + min alt
     "FENCE_ACTION": 1.0,
-    "FENCE_RADIUS": 1500.0,
-    "FENCE_ALT_MIN": 30.0,
-    "FENCE_ALT_MAX": 400.0,
+    "FENCE_RADIUS": SAFETY.fence_radius,
+    "FENCE_ALT_MIN": SAFETY.fence_alt_min,
+    "FENCE_ALT_MAX": SAFETY.fence_alt_max,
 }
 GOOD = VehicleFacts(
     url="/dev/ttyAMA0,921600",
@@ -78,11 +79,21 @@ def test_a_well_set_up_aircraft_is_go_on_every_line():
         (dict(params=params(ROLL_LIMIT_DEG=30.0)), "roll limit", "ROLL_LIMIT_DEG 30", ">= 35 deg"),
         (dict(params=params(FENCE_ENABLE=0.0)), "fence", "FENCE_ENABLE 0", "FENCE_ENABLE 1"),
         (dict(params=params(FENCE_TYPE=2.0)), "fence", "FENCE_TYPE 2", "bits 11"),
-        (dict(params=params(FENCE_RADIUS=3000.0)), "fence", "FENCE_RADIUS 3000 m", "FENCE_RADIUS 1500 m"),
+        (
+            dict(params=params(FENCE_RADIUS=9000.0)),
+            "fence",
+            "FENCE_RADIUS 9000 m",
+            f"FENCE_RADIUS {SAFETY.fence_radius:g} m",
+        ),
         (dict(params=params(FENCE_ACTION=0.0)), "fence", "FENCE_ACTION 0", "FENCE_ACTION 1 (rtl"),
         (dict(params=params(FENCE_ENABLE=None, FENCE_TYPE=None)), "fence", "no FENCE_ENABLE", "FENCE_ENABLE 1"),
         (dict(params=params(FS_LONG_ACTN=0.0)), "failsafe", "FS_LONG_ACTN 0 (loiter)", "FS_LONG_ACTN 1 (rtl"),
-        (dict(params=params(FS_LONG_TIMEOUT=60.0)), "failsafe time", "FS_LONG_TIMEOUT 60 s", "20 s"),
+        (
+            dict(params=params(FS_LONG_TIMEOUT=99.0)),
+            "failsafe time",
+            "FS_LONG_TIMEOUT 99 s",
+            f"{SAFETY.fs_long_timeout:g} s",
+        ),
         (dict(unsigned_command_answered=True, frames_signed=False), "signing", "frames unsigned", "signing on"),
         (dict(key_given=False), "signing", "no --signing-key given", "signing on"),
         (dict(bad_signatures=12), "signing", "12 frames failed", "signing on"),
