@@ -71,5 +71,5 @@ class PhysicsBackend(Protocol):
         structure, fixed for the flight. No parameter may widen them."""
 
     def set_bank_limits(self, left_rad: float, right_rad: float) -> None:
-        """Fly within these bank limits (rad, both positive, at most the physical ones; e.g.
-        from a ROLL_LIM_ PARAM_SET)."""
+        """Fly within these bank limits (rad, both positive; e.g. from a ROLL_LIM_ PARAM_SET).
+        The endpoint's parameter table never lets them exceed ``physical_bank_limits()``."""

@@ -16,9 +16,11 @@ from dataclasses import dataclass, field
 
 from vehicles.errors import LinkUrlError
 from vehicles.mavlink_profile import mavlink
+from vehicles.signing import SIGNING_EPOCH_UNIX, VerifyingMAVLink, now_timestamp  # noqa: F401  (epoch re-exported)
 
 PEER_TIMEOUT_S = 10.0  # a udpin peer that has been silent this long is no longer sent to
-SIGNING_EPOCH_UNIX = 1420070400  # MAVLink 2 signing timestamps count 10 us from 2015-01-01
+MAX_TCP_CLIENTS = 8  # tcpin: connections served at once (idle ones must not exhaust descriptors)
+TCP_IDLE_EVICT_S = 10.0  # at the cap, a connection silent this long makes room for a new one
 _MAX_DATAGRAM = 65535
 
 
@@ -60,7 +62,9 @@ def parse_url(url: str):
 
 def signing_key(text: str) -> bytes:
     """32-byte MAVLink 2 signing key: 64 hex digits as given, else SHA-256 of the passphrase
-    (MAVProxy's ``signing setup`` convention)."""
+    (MAVProxy's ``signing setup`` convention). A passphrase FILE (``--signing-key FILE``) goes
+    through :func:`vehicles.signing.read_key_file`: always SHA-256, as MAVProxy, even for a
+    passphrase that happens to be 64 hex digits (``mission keys`` writes such ones)."""
     text = text.strip()
     if len(text) == 64:
         try:
@@ -72,17 +76,28 @@ def signing_key(text: str) -> bytes:
     return hashlib.sha256(text.encode()).digest()
 
 
-def new_codec(system_id: int, component_id: int, key: bytes | None = None, link_id: int = 0, allow_unsigned=None):
+def new_codec(
+    system_id: int,
+    component_id: int,
+    key: bytes | None = None,
+    link_id: int = 0,
+    allow_unsigned=None,
+    stream_timestamps: dict | None = None,
+):
     """A pymavlink MAVLink 2 codec; with ``key`` it signs everything it sends and rejects
-    unsigned input unless ``allow_unsigned(codec, msgid)`` says otherwise."""
-    codec = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+    unsigned input unless ``allow_unsigned(codec, msgid)`` says otherwise. Signatures are
+    checked by :class:`vehicles.signing.VerifyingMAVLink`; ``stream_timestamps`` (a dict shared
+    by every codec of one vehicle) makes a replay on any port or link look old."""
+    codec = VerifyingMAVLink(None, srcSystem=system_id, srcComponent=component_id)
     codec.robust_parsing = True
     if key is not None:
         codec.signing.secret_key = key
         codec.signing.sign_outgoing = True
         codec.signing.link_id = link_id
-        codec.signing.timestamp = int((time.time() - SIGNING_EPOCH_UNIX) * 100_000)
+        codec.signing.timestamp = now_timestamp()
         codec.signing.allow_unsigned_callback = allow_unsigned
+        if stream_timestamps is not None:
+            codec.signing.stream_timestamps = stream_timestamps
     return codec
 
 
@@ -137,6 +152,8 @@ class Channel:
         self._parsers: dict[tuple, object] = {}
         self._listener: socket.socket | None = None
         self._udp: socket.socket | None = None
+        self._heard: dict[socket.socket, float] = {}  # tcp connection -> last received (monotonic)
+        self.recorder = None  # optional: .record(frame bytes) for every frame received or sent
         try:
             self._open(connect_timeout_s)
         except OSError as exc:
@@ -202,12 +219,14 @@ class Channel:
         parser = self._parsers.get(peer)
         if parser is None:
             sig = self.codec.signing
-            parser = mavlink.MAVLink(None, self.codec.srcSystem, self.codec.srcComponent)
+            parser = VerifyingMAVLink(None, self.codec.srcSystem, self.codec.srcComponent)
             parser.robust_parsing = True
             if sig.secret_key is not None:
                 parser.signing.secret_key = sig.secret_key
                 parser.signing.timestamp = sig.timestamp
                 parser.signing.allow_unsigned_callback = sig.allow_unsigned_callback
+                # One timestamp table for every peer: a frame replayed from a new port is old.
+                parser.signing.stream_timestamps = sig.stream_timestamps
             self._parsers[peer] = parser
         return parser
 
@@ -218,9 +237,14 @@ class Channel:
                 conn, peer = sock.accept()
             except (BlockingIOError, InterruptedError):
                 return []
+            if len(self._streams) >= MAX_TCP_CLIENTS and not self._evict_idle():
+                conn.close()  # full of live clients: refuse (accepting keeps the backlog from filling)
+                self.counters.count("tcp_refused")
+                return []
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             conn.setblocking(False)
             self._streams[conn] = peer
+            self._heard[conn] = time.monotonic()
             return []
         out: list[tuple[object, tuple]] = []
         if sock is self._udp:
@@ -245,6 +269,7 @@ class Channel:
         if not data:
             self._close_stream(sock)
             return out
+        self._heard[sock] = time.monotonic()
         self._decode(data, peer, out, datagram=False)
         return out
 
@@ -271,9 +296,23 @@ class Channel:
                 self.counters.count("unknown_message")
                 continue
             self.counters.received += 1
+            if self.recorder is not None:
+                self.recorder.record(bytes(msg.get_msgbuf()))
             out.append((msg, peer))
 
+    def _evict_idle(self) -> bool:
+        """Close the longest-silent tcp client if it has been silent ``TCP_IDLE_EVICT_S``."""
+        if not self._heard:
+            return False
+        sock, heard = min(self._heard.items(), key=lambda kv: kv[1])
+        if time.monotonic() - heard < TCP_IDLE_EVICT_S:
+            return False
+        self._close_stream(sock)
+        self.counters.count("tcp_evicted")
+        return True
+
     def _close_stream(self, sock) -> None:
+        self._heard.pop(sock, None)
         peer = self._streams.pop(sock, None)
         self._parsers.pop(peer, None)
         try:
@@ -288,6 +327,8 @@ class Channel:
             return
         buf = message.pack(self.codec)
         self.codec.seq = (self.codec.seq + 1) % 256
+        if self.recorder is not None:
+            self.recorder.record(bytes(buf))
         self.send_bytes(buf, peer)
 
     def send_bytes(self, buf: bytes, peer: tuple | None = None) -> None:

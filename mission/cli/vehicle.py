@@ -48,8 +48,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         f"Port 0 picks a free one. Default udpin:127.0.0.1:{DEFAULT_PORT_BASE}+N",
     )
     parser.add_argument("--time-scale", type=float, default=1.0, metavar="K", help="simulated seconds per wall second")
-    parser.add_argument("--signing-key", metavar="KEY", help="MAVLink 2 signing key: 64 hex digits or a passphrase")
-    parser.add_argument("--signing-key-file", type=Path, metavar="FILE", help="read the signing key from FILE")
+    parser.add_argument(
+        "--signing-key",
+        type=Path,
+        metavar="FILE",
+        help="MAVLink 2 signing on: FILE holds a passphrase, the secret is its SHA-256 (as MAVProxy's "
+        "`signing setup PASSPHRASE`); then only signed messages command, steer or set parameters",
+    )
+    # The old name of --signing-key FILE, kept so existing scripts still work.
+    parser.add_argument("--signing-key-file", type=Path, dest="signing_key", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--tlog-dir",
+        type=Path,
+        metavar="DIR",
+        help="write the vehicle's own .tlog of every frame received and sent to DIR, a new numbered file per "
+        "start (default ~/.local/state/circumnav/tlogs, or $XDG_STATE_HOME/circumnav/tlogs)",
+    )
+    parser.add_argument("--no-tlog", action="store_true", help="do not write a .tlog")
     parser.add_argument("--physics-hz", type=float, default=50.0, help="physics rate in simulated Hz (default 50)")
     parser.add_argument(
         "--roll-rate",
@@ -81,10 +96,11 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
     (without serving it)."""
     from mission.scenario import load_scenario
     from vehicles.endpoint import VehicleEndpoint
-    from vehicles.mavlink_io import signing_key
     from vehicles.mavlink_profile import MODES
     from vehicles.registry import make_backend
     from vehicles.scenario_init import initial_state
+    from vehicles.signing import read_key_file
+    from vehicles.tlog import default_dir
 
     if not args.time_scale > 0:
         raise MissionError(f"--time-scale must be > 0, got {args.time_scale:g}")
@@ -96,14 +112,7 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
     vid = ids[0] if vehicle_id is None else vehicle_id
     scenario = load_scenario(args.scenario)
     initial = initial_state(scenario, vid, tuple(args.wind))
-    key = None
-    if args.signing_key_file is not None:
-        try:
-            key = signing_key(args.signing_key_file.read_text())
-        except OSError as exc:
-            raise MissionError(f"--signing-key-file {args.signing_key_file}: {exc.strerror}") from None
-    elif args.signing_key:
-        key = signing_key(args.signing_key)
+    key = read_key_file(args.signing_key) if args.signing_key is not None else None
     opts = {"roll_rate_dps": args.roll_rate} if args.backend == "mock" else {}
     backend = make_backend(args.backend, initial, **opts)
     origin = scenario.world.origin
@@ -119,7 +128,42 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
         initial_mode=args.initial_mode.upper(),
         loiter_radius_m=args.loiter_radius,
         hold_until_armed=args.hold_until_armed,
+        initial_params=safety_params(scenario, vid),
+        tlog_dir=None if args.no_tlog else (args.tlog_dir or default_dir()),
     ), scenario
+
+
+FENCE_ACTION = {"report": 0, "rtl": 1}  # FENCE_ACTION values of the [safety] fence_action words
+FS_LONG_ACTN = {"loiter": 0, "rtl": 1, "glide": 2}  # FS_LONG_ACTN values of fs_long_action
+
+
+def safety_params(scenario, vehicle_id: int) -> dict[str, float]:
+    """The vehicle's initial ArduPlane parameters from the scenario (SPEC §4 ``[safety]``): the fence
+    (FENCE_ENABLE and a FENCE_TYPE bit for each limit given), the long failsafe, and RTL at the
+    aircraft's own scenario altitude, so aircraft returning home keep their vertical separation."""
+    out = {"RTL_ALTITUDE": float(scenario.vehicle(vehicle_id).altitude_m)}
+    safety = getattr(scenario, "safety", None)
+    if safety is None:
+        return out
+    kinds = 0
+    for key, param, bit in (
+        ("fence_alt_max", "FENCE_ALT_MAX", 1),
+        ("fence_radius", "FENCE_RADIUS", 2),
+        ("fence_alt_min", "FENCE_ALT_MIN", 8),
+    ):
+        value = getattr(safety, key)
+        if value is not None:
+            out[param] = float(value)
+            kinds |= bit
+    if kinds:
+        out["FENCE_ENABLE"], out["FENCE_TYPE"] = 1.0, float(kinds)
+    if safety.fence_action is not None:
+        out["FENCE_ACTION"] = float(FENCE_ACTION[safety.fence_action])
+    if safety.fs_long_timeout is not None:
+        out["FS_LONG_TIMEOUT"] = float(safety.fs_long_timeout)
+    if safety.fs_long_action is not None:
+        out["FS_LONG_ACTN"] = float(FS_LONG_ACTN[safety.fs_long_action])
+    return out
 
 
 def _check_shared_process(args: argparse.Namespace) -> None:
@@ -148,9 +192,11 @@ def run(args: argparse.Namespace) -> int:
         for endpoint, scenario in built:
             signed = ", signed" if endpoint.signing_key else ""
             held = ", held until armed" if endpoint.held else ""
+            fence = ", fence on" if endpoint.params["FENCE_ENABLE"] == 1 else ""
+            tlog = f", tlog {endpoint.tlog.path}" if endpoint.tlog is not None else ""
             print(
                 f"mission vehicle: system {endpoint.system_id} ({args.backend}, {scenario.name}) on "
-                f"{', '.join(endpoint.addresses)}, time scale {args.time_scale:g}{signed}{held}",
+                f"{', '.join(endpoint.addresses)}, time scale {args.time_scale:g}{signed}{held}{fence}{tlog}",
                 flush=True,
             )
         if len(built) == 1:

@@ -39,13 +39,15 @@ def test_vehicle_starts_at_its_scenario_state_and_stops_cleanly(case1, stop_sign
         assert "stopped at t=" in proc.stderr.read()
 
 
-def test_signed_vehicle_process_obeys_only_the_key(case1):
-    with vehicle_process("--signing-key", "swarm secret", "--time-scale", "4") as (proc, port, line):
+def test_signed_vehicle_process_obeys_only_the_key(case1, tmp_path):
+    key_file = tmp_path / "passphrase"
+    key_file.write_text("swarm secret\n")
+    with vehicle_process("--signing-key", str(key_file), "--time-scale", "4") as (proc, port, line):
         assert "signed" in line
-        from vehicles.mavlink_io import signing_key
+        from vehicles.signing import key_from_passphrase
 
         with MavlinkVehicleLink(
-            f"udpout:127.0.0.1:{port}", 2, case1.world.origin, signing_key=signing_key("swarm secret")
+            f"udpout:127.0.0.1:{port}", 2, case1.world.origin, signing_key=key_from_passphrase("swarm secret")
         ) as link:
             link.connect(10.0)
             link.prepare_guided(case1.vehicle(2).speed_mps, 100.0)

@@ -3,9 +3,11 @@
 import contextlib
 import re
 import select
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 from tests.conftest import CONFIG, ROOT
@@ -28,6 +30,10 @@ def vehicle_process(*args, scenario="case1.toml", vehicle_id=2, ready_timeout_s=
     ]
     if "--mavlink" not in args:
         cmd += ["--mavlink", "udpin:127.0.0.1:0"]
+    tlog_dir = None
+    if "--tlog-dir" not in args and "--no-tlog" not in args:
+        tlog_dir = tempfile.mkdtemp(prefix="h-vehicle-tlog-")  # tests never write the user's state dir
+        cmd += ["--tlog-dir", tlog_dir]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + ready_timeout_s
@@ -51,3 +57,5 @@ def vehicle_process(*args, scenario="case1.toml", vehicle_id=2, ready_timeout_s=
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait(timeout=5)
+        if tlog_dir is not None:
+            shutil.rmtree(tlog_dir, ignore_errors=True)

@@ -162,12 +162,14 @@ def guided_change_altitude(v, link, cmd: VehicleCommand) -> Reply:
     if cmd.z in (-1.0, 0.0) or not math.isfinite(cmd.z):
         return DENIED
     if cmd.frame in ALT_FRAMES_RELATIVE:
-        alt = v.home[2] + cmd.z
+        up = cmd.z
     elif cmd.frame in ALT_FRAMES_ABSOLUTE:
-        alt = cmd.z
+        up = cmd.z - v.home[2]
     else:
         return DENIED
-    v.backend.command_altitude(alt)
+    if not v.relative_altitude_ok(up):
+        return DENIED  # underground, above 10 km, or outside the fence's altitudes
+    v.backend.command_altitude(v.home[2] + up)
     return ACCEPTED
 
 
@@ -181,22 +183,30 @@ def return_to_launch(v, link, cmd: VehicleCommand) -> Reply:
     return ACCEPTED
 
 
+# command -> (handler, indices of param1..4 it reads). A NaN or Inf in a parameter a command
+# reads is DENIED before the handler runs (ArduPilot: MAV_RESULT_DENIED for invalid parameters).
 COMMANDS = {
-    M.MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm,
-    M.MAV_CMD_DO_SET_MODE: do_set_mode,
-    M.MAV_CMD_SET_MESSAGE_INTERVAL: set_message_interval,
-    M.MAV_CMD_GET_MESSAGE_INTERVAL: get_message_interval,
-    M.MAV_CMD_REQUEST_MESSAGE: request_message,
-    M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_autopilot_capabilities,
-    MAV_CMD_GUIDED_CHANGE_SPEED: guided_change_speed,
-    MAV_CMD_GUIDED_CHANGE_ALTITUDE: guided_change_altitude,
-    M.MAV_CMD_DO_CHANGE_SPEED: do_change_speed,
-    M.MAV_CMD_NAV_LOITER_UNLIM: loiter_unlim,
-    M.MAV_CMD_NAV_RETURN_TO_LAUNCH: return_to_launch,
+    M.MAV_CMD_COMPONENT_ARM_DISARM: (arm_disarm, (0, 1)),
+    M.MAV_CMD_DO_SET_MODE: (do_set_mode, (0, 1)),
+    M.MAV_CMD_SET_MESSAGE_INTERVAL: (set_message_interval, (0, 1)),
+    M.MAV_CMD_GET_MESSAGE_INTERVAL: (get_message_interval, (0,)),
+    M.MAV_CMD_REQUEST_MESSAGE: (request_message, (0,)),
+    M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: (request_autopilot_capabilities, ()),
+    MAV_CMD_GUIDED_CHANGE_SPEED: (guided_change_speed, (0, 1)),
+    MAV_CMD_GUIDED_CHANGE_ALTITUDE: (guided_change_altitude, ()),  # reads z: checked in the handler
+    M.MAV_CMD_DO_CHANGE_SPEED: (do_change_speed, (0, 1)),
+    M.MAV_CMD_NAV_LOITER_UNLIM: (loiter_unlim, ()),
+    M.MAV_CMD_NAV_RETURN_TO_LAUNCH: (return_to_launch, ()),
 }
 
 
 def run(v, link, cmd: VehicleCommand) -> Reply:
-    """The reply to ``cmd``: UNSUPPORTED for a command not in the table."""
-    handler = COMMANDS.get(cmd.command)
-    return handler(v, link, cmd) if handler is not None else UNSUPPORTED
+    """The reply to ``cmd``: UNSUPPORTED for a command not in the table, DENIED for a non-finite
+    parameter it reads."""
+    entry = COMMANDS.get(cmd.command)
+    if entry is None:
+        return UNSUPPORTED
+    handler, reads = entry
+    if not all(math.isfinite(cmd.params[i]) for i in reads):
+        return DENIED
+    return handler(v, link, cmd)

@@ -16,11 +16,15 @@ and the telemetry streams (at their rates in wall seconds, all stamped t = 0) ca
 ground station or an agent sees the aircraft waiting where its scenario puts it.
 """
 
+import logging
 import math
 import select
 import threading
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
+
+import pymap3d
 
 from vehicles.backend import BackendState, PhysicsBackend
 from vehicles.clock import ScaledClock
@@ -38,15 +42,36 @@ from vehicles.mavlink_profile import (
     SETPOINT_TIMEOUT_S,
 )
 from vehicles.mavlink_profile import mavlink as M
+from vehicles.tlog import TlogWriter
 
 from . import commands, modes, telemetry
 from .navigation import Navigator
-from .params import ParamStore, param_specs
-from .peers import UNSIGNED_ALLOWED, PeerBook, addressed_to_us
+from .params import FENCE_ACTIONS, FS_LONG_ACTIONS, ParamStore, param_specs
+from .peers import UNSIGNED_ALLOWED, PeerBook, SteeringOwner, addressed_to_us
+from .safety import FailsafeLadder, fence_breach
 from .streams import LinkStreams
+
+log = logging.getLogger(__name__)
 
 MAX_LAG_WALL_S = 0.25  # wall time the loop may fall behind before it slips the clock
 MAX_SELECT_S = 0.05
+FENCE_PERIOD_S = 0.1  # geofence test rate (simulated seconds)
+FENCE_ALT_MARGIN_M = 10.0  # an altitude breach with RTL_ALTITUDE -1 returns this far inside
+ERRORS_LOGGED_IN_FULL = 20  # unexpected errors logged with a traceback; then one line per 1000
+# Parameters a vehicle starts with unless told otherwise (ArduPlane defaults where it has them).
+DEFAULT_PARAMS = {
+    "RTL_RADIUS": 0.0,
+    "RTL_ALTITUDE": -1.0,
+    "FS_LONG_TIMEOUT": 20.0,
+    "FS_LONG_ACTN": 1.0,
+    "FENCE_ENABLE": 0.0,
+    "FENCE_TYPE": 3.0,
+    "FENCE_RADIUS": 300.0,
+    "FENCE_ALT_MIN": -10.0,
+    "FENCE_ALT_MAX": 100.0,
+    "FENCE_ACTION": 1.0,
+    "STEER_OWNER": 0.0,
+}
 
 
 @dataclass
@@ -79,7 +104,12 @@ class VehicleEndpoint:
         loiter_radius_m: float = 60.0,
         airspeed_range_mps: tuple[float, float] | None = None,
         hold_until_armed: bool = False,
+        initial_params: dict[str, float] | None = None,
+        tlog_dir: str | Path | None = None,
     ):
+        """``initial_params``: parameter values to start with (e.g. the scenario's ``[safety]``
+        as FENCE_*/FS_LONG_*/RTL_*), checked like a PARAM_SET; ``tlog_dir``: write a numbered
+        .tlog of every frame there (None: no log)."""
         if not 1 <= system_id <= 250:
             raise VehicleConfigError(f"system_id must be in 1..250, got {system_id}")
         if not urls:
@@ -101,6 +131,12 @@ class VehicleEndpoint:
             "setpoint_timeouts": 0,
             "duplicate_system": 0,
             "clock_slips": 0,
+            "setpoints_not_owner": 0,
+            "commands_refused": 0,
+            "params_refused": 0,
+            "handler_errors": 0,
+            "failsafe_long": 0,
+            "fence_breaches": 0,
         }
         self._sim_s = 0.0
         self._state: BackendState = backend.state()
@@ -110,6 +146,11 @@ class VehicleEndpoint:
         self._last_setpoint_s = -math.inf
         self._nav = Navigator(backend, self.home, self._state)
         self._peers = PeerBook(system_id)
+        self._owner = SteeringOwner(SETPOINT_TIMEOUT_S)
+        self._ladder = FailsafeLadder()
+        self._breach = None  # the fence breach in force (safety.Breach) or None
+        self._breach_time_ms = 0
+        self._next_fence_s = 0.0
         self._warned_outside_guided_s = -math.inf
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -118,13 +159,20 @@ class VehicleEndpoint:
         speed = self._state.airspeed_mps
         lo, hi = airspeed_range_mps or (0.5 * speed, 1.5 * speed)
         self._links: list[Link] = []
+        stream_timestamps: dict = {}  # one signing timestamp table for all links and peers
         for index, url in enumerate(urls):
             codec = new_codec(
-                system_id, AUTOPILOT_COMPONENT, signing_key, link_id=index, allow_unsigned=self._allow_unsigned
+                system_id,
+                AUTOPILOT_COMPONENT,
+                signing_key,
+                link_id=index,
+                allow_unsigned=self._allow_unsigned,
+                stream_timestamps=stream_timestamps,
             )
             self._links.append(Link(index, Channel(url, codec)))
         left_deg, right_deg = (math.degrees(a) for a in backend.physical_bank_limits())
         values = {
+            **DEFAULT_PARAMS,
             "SYSID_THISMAV": float(system_id),
             "ROLL_LIM_LFT_DEG": left_deg,
             "ROLL_LIM_RGT_DEG": right_deg,
@@ -136,7 +184,17 @@ class VehicleEndpoint:
         for link in self._links:
             for _stream, (suffix, ids) in DATA_STREAMS.items():
                 values[f"SR{link.index}_{suffix}"] = float(round(DEFAULT_STREAM_HZ.get(ids[0], 0.0)))
-        self.params = ParamStore(param_specs(len(urls)), values)
+        self.params = ParamStore(param_specs(len(urls), left_deg, right_deg), values)
+        if initial_params:
+            reason = self.params.set_many(initial_params)
+            if reason is not None:
+                self.close()
+                raise VehicleConfigError(f"vehicle {system_id} parameters: {reason}")
+        self.tlog: TlogWriter | None = None
+        if tlog_dir is not None:
+            self.tlog = TlogWriter(tlog_dir, f"vehicle{system_id}")
+            for link in self._links:
+                link.channel.recorder = self.tlog
         self.enter_mode(self._mode)
 
     # --- public: state ----------------------------------------------------------------------
@@ -172,9 +230,20 @@ class VehicleEndpoint:
         """True while the autopilot flies its own loiter (not external setpoints)."""
         return self._mode in modes.SELF_LOITER_MODES or (self._mode == modes.GUIDED and not self._setpoint_active)
 
+    @property
+    def steering_owner(self) -> tuple[int, int] | None:
+        """``(system, component)`` that owns GUIDED steering now, or None (also the read-only
+        parameter STEER_OWNER = sysid*256+compid, which a second agent reads before it steers)."""
+        return self._owner.current(self._sim_s)
+
+    @property
+    def fence_breached(self) -> bool:
+        return self._breach is not None
+
     def stats(self) -> dict:
         """Endpoint counters plus each link's (``link0_bad_crc`` ...)."""
         out = dict(self.counters)
+        out["steering_owner"] = SteeringOwner.code(self.steering_owner)
         for link in self._links:
             for key, value in link.channel.counters.as_dict().items():
                 out[f"link{link.index}_{key}"] = value
@@ -189,7 +258,10 @@ class VehicleEndpoint:
             self.clock.restart()
         try:
             while not stop.is_set() and not self._stop.is_set():
-                self.poll()
+                try:
+                    self.poll()
+                except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, SPEC §11)
+                    self._unexpected(exc, "serving")
         finally:
             self.close()
 
@@ -207,6 +279,17 @@ class VehicleEndpoint:
     def close(self) -> None:
         for link in self._links:
             link.channel.close()
+        if self.tlog is not None:
+            self.tlog.close()
+
+    def _unexpected(self, exc: Exception, context: str) -> None:
+        """Log an error nothing should have raised, with what caused it, and keep serving."""
+        self.counters["handler_errors"] += 1
+        n = self.counters["handler_errors"]
+        if n <= ERRORS_LOGGED_IN_FULL:
+            log.error("vehicle %d: unexpected error %s: %r", self.system_id, context, exc, exc_info=exc)
+        elif n % 1000 == 0:
+            log.error("vehicle %d: %d unexpected errors so far; latest %s: %r", self.system_id, n, context, exc)
 
     def poll(self, max_wait_s: float = MAX_SELECT_S) -> None:
         """One pass: physics up to now, timeouts, due telemetry, then wait for input."""
@@ -235,10 +318,19 @@ class VehicleEndpoint:
             for sock in link.channel.sockets():
                 if sock in ready:
                     for msg, peer in link.channel.receive(sock):
-                        self._handle(link, msg, peer)
+                        try:
+                            self._handle(link, msg, peer)
+                        except Exception as exc:  # noqa: BLE001  (logged with the message; keep serving)
+                            self._unexpected(exc, f"handling {msg} from {peer}")
 
     def advance(self) -> None:
         """Physics up to the scaled clock's now, then timeouts and due telemetry."""
+        try:
+            self._advance()
+        except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, SPEC §11)
+            self._unexpected(exc, "advancing")
+
+    def _advance(self) -> None:
         now = self.clock.now_s()
         if now - self._sim_s > MAX_LAG_WALL_S * self.clock.time_scale:
             self.clock.slip(now - self._sim_s - self.dt_s)
@@ -253,6 +345,9 @@ class VehicleEndpoint:
         if stepped:
             self._state = self.backend.state()
             self._check_setpoint_timeout()
+            self._check_failsafe_long()
+            self._check_fence()
+            self._check_owner()
         self._send_due()
 
     # --- public: what command handlers use ------------------------------------------------
@@ -261,7 +356,17 @@ class VehicleEndpoint:
         self._broadcast(telemetry.statustext(severity, text))
 
     def snapshot(self) -> telemetry.Snapshot:
-        return telemetry.Snapshot(self._state, self._sim_s, self._armed, self.home, self.system_id, self._boot_unix_s)
+        b = self._breach
+        fence = telemetry.FenceView(
+            enabled=self.params["FENCE_ENABLE"] == 1,
+            breached=b is not None,
+            breach_count=self.counters["fence_breaches"],
+            breach_type=b.type if b is not None else M.FENCE_BREACH_NONE,
+            breach_time_ms=self._breach_time_ms,
+        )
+        return telemetry.Snapshot(
+            self._state, self._sim_s, self._armed, self.home, self.system_id, self._boot_unix_s, fence
+        )
 
     def encode(self, msgid: int):
         """Telemetry message ``msgid`` now; ``KeyError`` if the vehicle has none."""
@@ -277,7 +382,11 @@ class VehicleEndpoint:
 
     def enter_mode(self, mode: int) -> None:
         s = self._state
-        if mode in (modes.RTL, modes.AUTO):  # AUTO with no mission: circle home
+        if mode == modes.RTL:
+            radius = self.params["RTL_RADIUS"] or None
+            self._nav.loiter_home(s, self._sim_s, radius)
+            self._rtl_altitude()
+        elif mode == modes.AUTO:  # AUTO with no mission: circle home
             self._nav.loiter_home(s, self._sim_s)
         elif mode in (modes.LOITER, modes.GUIDED):
             self._nav.loiter_here(s, self._sim_s)
@@ -285,6 +394,9 @@ class VehicleEndpoint:
             self._nav.next_s = self._sim_s
         if mode == modes.GUIDED and self._mode != modes.GUIDED:
             self._setpoint_active = False
+        if mode != modes.GUIDED:
+            self._owner.release()  # a new GUIDED session starts with nobody owning steering
+            self._ladder.steered()
         changed = mode != self._mode
         self._mode = mode
         if changed:
@@ -295,6 +407,29 @@ class VehicleEndpoint:
 
     def set_stream_interval(self, link: Link, msgid: int, interval_s: float) -> None:
         link.streams.set_interval(msgid, interval_s, self._sim_s)
+
+    def relative_altitude_ok(self, up_m: float) -> bool:
+        """A commanded altitude (m above home) is sane: finite, above the ground and below
+        10 km, and inside the fence's altitudes while those are enforced."""
+        if not (math.isfinite(up_m) and 0.0 < up_m <= 10_000.0):
+            return False
+        p = self.params
+        if p["FENCE_ENABLE"] == 1:
+            kinds = int(p["FENCE_TYPE"])
+            if kinds & 1 and up_m >= p["FENCE_ALT_MAX"] or kinds & 8 and up_m <= p["FENCE_ALT_MIN"]:
+                return False
+        return True
+
+    def _rtl_altitude(self, breach_type: int | None = None) -> None:
+        """RTL's altitude: RTL_ALTITUDE above home, or (-1) the present one, moved inside the fence
+        when an altitude limit is what sent it home."""
+        p = self.params
+        if p["RTL_ALTITUDE"] >= 0:
+            self.backend.command_altitude(self.home[2] + p["RTL_ALTITUDE"])
+        elif breach_type == M.FENCE_BREACH_MAXALT:
+            self.backend.command_altitude(self.home[2] + p["FENCE_ALT_MAX"] - FENCE_ALT_MARGIN_M)
+        elif breach_type == M.FENCE_BREACH_MINALT:
+            self.backend.command_altitude(self.home[2] + p["FENCE_ALT_MIN"] + FENCE_ALT_MARGIN_M)
 
     # --- sending --------------------------------------------------------------------------
     def _send_due(self) -> None:
@@ -313,6 +448,8 @@ class VehicleEndpoint:
     def _send_heartbeat(self, link: Link, now_wall: float) -> None:
         link.channel.send(telemetry.heartbeat(self._mode, self._armed, modes.base_mode(self._mode, self._armed)))
         link.streams.heartbeat_sent(self._sim_s, now_wall)
+        if self.params["FENCE_ENABLE"] == 1:  # ArduPilot streams FENCE_STATUS while a fence is on
+            link.channel.send(telemetry.fence_status(self.snapshot()))
 
     def _broadcast(self, msg) -> None:
         for link in self._links:
@@ -347,6 +484,8 @@ class VehicleEndpoint:
 
     def _on_command(self, link: Link, msg, cmd: commands.VehicleCommand) -> None:
         reply = commands.run(self, link, cmd)
+        if reply.result in (M.MAV_RESULT_DENIED, M.MAV_RESULT_FAILED):
+            self.counters["commands_refused"] += 1
         link.channel.send(
             M.MAVLink_command_ack_message(cmd.command, reply.result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
         )
@@ -378,6 +517,15 @@ class VehicleEndpoint:
                 self._warned_outside_guided_s = self._sim_s
                 self.statustext(M.MAV_SEVERITY_WARNING, f"Attitude target ignored: mode {self.mode_name}, not GUIDED")
             return
+        sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        if not self._owner.claim(sender, self._sim_s):
+            self.counters["setpoints_not_owner"] += 1
+            if self._owner.first_refusal(sender):
+                o = self._owner.owner
+                self.statustext(
+                    M.MAV_SEVERITY_WARNING, f"Steering owned by {o[0]}:{o[1]}; {sender[0]}:{sender[1]} ignored"
+                )
+            return
         mask = msg.type_mask
         roll = _roll_from_quaternion(msg.q)
         if not mask & ATT_IGNORE_ATTITUDE or (not mask & ATT_IGNORE_ROLL_RATE and roll is not None):
@@ -396,6 +544,8 @@ class VehicleEndpoint:
             return
         self.counters["setpoints_applied"] += 1
         self._last_setpoint_s = self._sim_s
+        self._ladder.steered()
+        self.params.force("STEER_OWNER", float(SteeringOwner.code(sender)))
         if not self._setpoint_active:
             self._setpoint_active = True
             self.statustext(M.MAV_SEVERITY_INFO, "GUIDED: external attitude control")
@@ -431,6 +581,7 @@ class VehicleEndpoint:
             return  # ArduPilot ignores unknown names
         reason = self.params.set(name, float(msg.param_value))
         if reason is not None:
+            self.counters["params_refused"] += 1
             self.statustext(M.MAV_SEVERITY_WARNING, reason)
             link.channel.send(self.params.value_message(name))
             return
@@ -445,6 +596,8 @@ class VehicleEndpoint:
             )
         elif name == "AIRSPEED_CRUISE":
             self.backend.command_airspeed(value)
+        elif name.startswith(("RTL_", "FENCE_")) and self._mode == modes.RTL:
+            self.enter_mode(modes.RTL)  # fly the new RTL circle and altitude now
         elif name.startswith("SR"):
             index, suffix = name[2:].split("_", 1)
             link = self._links[int(index)]
@@ -489,10 +642,61 @@ class VehicleEndpoint:
         if self._sim_s - self._last_setpoint_s > SETPOINT_TIMEOUT_S:
             self._setpoint_active = False
             self._nav.loiter_here(self._state, self._sim_s)
+            self._ladder.short(self._sim_s)
             self.counters["setpoint_timeouts"] += 1
             self.statustext(
                 M.MAV_SEVERITY_WARNING, f"GUIDED: no attitude target for {SETPOINT_TIMEOUT_S:g} s, loitering"
             )
+
+    def _check_failsafe_long(self) -> None:
+        """FS_LONG_TIMEOUT s of the short failsafe's loiter -> FS_LONG_ACTN (ArduPlane's ladder)."""
+        if self._mode != modes.GUIDED or not self._ladder.long_due(self._sim_s, self.params["FS_LONG_TIMEOUT"]):
+            return
+        action = int(self.params["FS_LONG_ACTN"])
+        self.counters["failsafe_long"] += 1
+        self.statustext(
+            M.MAV_SEVERITY_CRITICAL,
+            f"Failsafe long: no setpoints {self.params['FS_LONG_TIMEOUT']:g} s more, {FS_LONG_ACTIONS[action]}",
+        )
+        if action == 1:
+            self.enter_mode(modes.RTL)
+        elif action == 2:
+            self.enter_mode(modes.FBWA)  # glide: wings level, the autopilot holds nothing else
+
+    def _check_fence(self) -> None:
+        if self._sim_s < self._next_fence_s:
+            return
+        self._next_fence_s = self._sim_s + FENCE_PERIOD_S
+        if self.params["FENCE_ENABLE"] != 1:
+            self._breach = None
+            return
+        s, (lat0, lon0, alt0) = self._state, self.home
+        east, north, up = pymap3d.geodetic2enu(s.lat_deg, s.lon_deg, s.alt_m, lat0, lon0, alt0)
+        breach = fence_breach(float(east), float(north), float(up), self.params)
+        was = self._breach
+        self._breach = breach
+        if breach is None:
+            if was is not None:
+                self.statustext(M.MAV_SEVERITY_INFO, "Fence breach cleared")
+                self._broadcast(telemetry.fence_status(self.snapshot()))
+            return
+        if was is not None and was.type == breach.type:
+            return
+        self.counters["fence_breaches"] += 1
+        self._breach_time_ms = int(self._sim_s * 1000)
+        action = int(self.params["FENCE_ACTION"])
+        self.statustext(M.MAV_SEVERITY_CRITICAL, f"{breach.text}, {FENCE_ACTIONS[action]}")
+        self._broadcast(telemetry.fence_status(self.snapshot()))
+        if action == 1:
+            if self._mode != modes.RTL:
+                self.enter_mode(modes.RTL)
+            self._rtl_altitude(breach.type)
+
+    def _check_owner(self) -> None:
+        """Keep STEER_OWNER true: an owner silent for the timeout no longer owns."""
+        code = float(SteeringOwner.code(self._owner.current(self._sim_s)))
+        if self.params["STEER_OWNER"] != code:
+            self.params.force("STEER_OWNER", code)
 
 
 def serve_many(endpoints: list[VehicleEndpoint], stop: threading.Event, max_wait_s: float = MAX_SELECT_S) -> None:

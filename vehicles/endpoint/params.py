@@ -44,18 +44,41 @@ class CrossCheck:
     text: str  # said in the STATUSTEXT when a PARAM_SET would break it
 
 
-def param_specs(n_links: int, bank_left_max_deg: float = 89.5, bank_right_max_deg: float = 89.5) -> tuple:
-    """Every parameter the vehicle has, in PARAM_REQUEST_LIST order.
+INT32 = mavlink.MAV_PARAM_TYPE_INT32
 
-    ``bank_*_max_deg``: the airframe's physical bank limits, the most a ROLL_LIM_ may be."""
+# FENCE_TYPE bits (ArduPilot AC_Fence) this vehicle enforces.
+FENCE_ALT_MAX_BIT, FENCE_CIRCLE_BIT, FENCE_ALT_MIN_BIT = 1, 2, 8
+FENCE_TYPES = FENCE_ALT_MAX_BIT | FENCE_CIRCLE_BIT | FENCE_ALT_MIN_BIT
+FS_LONG_ACTIONS = {0: "loiter", 1: "RTL", 2: "glide (FBWA)"}  # FS_LONG_ACTN
+FENCE_ACTIONS = {0: "report", 1: "RTL"}  # FENCE_ACTION
+
+
+def param_specs(n_links: int, bank_left_max_deg: float = 89.5, bank_right_max_deg: float = 89.5) -> tuple:
+    """Every parameter the vehicle has, in PARAM_REQUEST_LIST order, with its [min, max].
+
+    ``bank_*_max_deg``: the airframe's physical bank limits, the most a ROLL_LIM_ may be (a
+    parameter can tighten the damaged envelope, never widen it)."""
     specs = [
         ParamSpec("SYSID_THISMAV", INT16, 1, 250, read_only=True, doc="system id (the aircraft id)"),
-        ParamSpec("ROLL_LIM_LFT_DEG", REAL32, 1, bank_left_max_deg, doc="bank limit, left (deg)"),
-        ParamSpec("ROLL_LIM_RGT_DEG", REAL32, 1, bank_right_max_deg, doc="bank limit, right (deg)"),
-        ParamSpec("AIRSPEED_CRUISE", REAL32, 0.1, 200, doc="target airspeed (m/s)"),
-        ParamSpec("AIRSPEED_MIN", REAL32, 0.1, 200, doc="lowest airspeed GUIDED_CHANGE_SPEED accepts (m/s)"),
-        ParamSpec("AIRSPEED_MAX", REAL32, 0.1, 200, doc="highest airspeed GUIDED_CHANGE_SPEED accepts (m/s)"),
+        ParamSpec("ROLL_LIM_LFT_DEG", REAL32, 1, bank_left_max_deg, doc="bank limit left (deg), <= physical"),
+        ParamSpec("ROLL_LIM_RGT_DEG", REAL32, 1, bank_right_max_deg, doc="bank limit right (deg), <= physical"),
+        ParamSpec("AIRSPEED_CRUISE", REAL32, 1, 200, doc="target airspeed (m/s), within MIN..MAX"),
+        ParamSpec("AIRSPEED_MIN", REAL32, 1, 200, doc="lowest airspeed GUIDED_CHANGE_SPEED accepts (m/s)"),
+        ParamSpec("AIRSPEED_MAX", REAL32, 1, 200, doc="highest airspeed GUIDED_CHANGE_SPEED accepts (m/s)"),
         ParamSpec("WP_LOITER_RAD", REAL32, 1, 32767, doc="loiter radius (m)"),
+        ParamSpec("RTL_RADIUS", REAL32, 0, 32767, doc="RTL circle radius about home (m; 0: WP_LOITER_RAD)"),
+        ParamSpec("RTL_ALTITUDE", REAL32, -1, 5000, doc="RTL altitude above home (m; -1: keep the altitude)"),
+        ParamSpec("FS_LONG_TIMEOUT", REAL32, 1, 300, doc="s of loitering without setpoints before FS_LONG_ACTN"),
+        ParamSpec("FS_LONG_ACTN", INT8, 0, 2, doc="long failsafe: 0 keep loitering, 1 RTL, 2 glide (FBWA)"),
+        ParamSpec("FENCE_ENABLE", INT8, 0, 1, doc="geofence on (1) or off (0)"),
+        ParamSpec("FENCE_TYPE", INT8, 0, FENCE_TYPES, doc="bitmask: 1 max altitude, 2 circle, 8 min altitude"),
+        ParamSpec("FENCE_RADIUS", REAL32, 30, 10000, doc="circle fence radius about home (m)"),
+        ParamSpec("FENCE_ALT_MIN", REAL32, -100, 100, doc="altitude floor above home (m)"),
+        ParamSpec("FENCE_ALT_MAX", REAL32, 10, 1000, doc="altitude ceiling above home (m)"),
+        ParamSpec("FENCE_ACTION", INT8, 0, 1, doc="on breach: 0 report only, 1 RTL"),
+        ParamSpec(
+            "STEER_OWNER", INT32, 0, 65535, read_only=True, doc="GUIDED steering owner: sysid*256+compid, 0 none"
+        ),
     ]
     for n in range(n_links):
         for _stream, (suffix, _ids) in sorted(DATA_STREAMS.items()):
@@ -63,7 +86,46 @@ def param_specs(n_links: int, bank_left_max_deg: float = 89.5, bank_right_max_de
     return tuple(specs)
 
 
-CROSS_CHECKS: tuple[CrossCheck, ...] = ()
+def _fence_on(v: dict, bit: int) -> bool:
+    return v["FENCE_ENABLE"] == 1 and int(v["FENCE_TYPE"]) & bit != 0
+
+
+# ArduPilot's relations between parameters (pre-arm and parameter checks), plus the ones our
+# fence and RTL need so that returning home never breaches the fence by itself.
+CROSS_CHECKS: tuple[CrossCheck, ...] = (
+    CrossCheck(
+        ("AIRSPEED_MIN", "AIRSPEED_MAX"),
+        lambda v: v["AIRSPEED_MIN"] < v["AIRSPEED_MAX"],
+        "need AIRSPEED_MIN < AIRSPEED_MAX",
+    ),
+    CrossCheck(
+        ("AIRSPEED_CRUISE", "AIRSPEED_MIN", "AIRSPEED_MAX"),
+        lambda v: v["AIRSPEED_MIN"] <= v["AIRSPEED_CRUISE"] <= v["AIRSPEED_MAX"],
+        "AIRSPEED_CRUISE must be within AIRSPEED_MIN..MAX",
+    ),
+    CrossCheck(("FENCE_TYPE",), lambda v: int(v["FENCE_TYPE"]) & ~FENCE_TYPES == 0, "FENCE_TYPE bits are 1, 2, 8"),
+    CrossCheck(
+        ("FENCE_ALT_MIN", "FENCE_ALT_MAX"),
+        lambda v: v["FENCE_ALT_MIN"] < v["FENCE_ALT_MAX"],
+        "need FENCE_ALT_MIN < FENCE_ALT_MAX",
+    ),
+    CrossCheck(
+        ("RTL_ALTITUDE", "FENCE_ENABLE", "FENCE_TYPE", "FENCE_ALT_MIN", "FENCE_ALT_MAX"),
+        lambda v: (
+            v["RTL_ALTITUDE"] < 0
+            or (
+                (not _fence_on(v, FENCE_ALT_MIN_BIT) or v["RTL_ALTITUDE"] > v["FENCE_ALT_MIN"])
+                and (not _fence_on(v, FENCE_ALT_MAX_BIT) or v["RTL_ALTITUDE"] < v["FENCE_ALT_MAX"])
+            )
+        ),
+        "RTL_ALTITUDE must be inside the fence altitudes",
+    ),
+    CrossCheck(
+        ("RTL_RADIUS", "WP_LOITER_RAD", "FENCE_ENABLE", "FENCE_TYPE", "FENCE_RADIUS"),
+        lambda v: not _fence_on(v, FENCE_CIRCLE_BIT) or (v["RTL_RADIUS"] or v["WP_LOITER_RAD"]) < v["FENCE_RADIUS"],
+        "the RTL circle must fit inside FENCE_RADIUS",
+    ),
+)
 
 
 class ParamStore:
@@ -109,6 +171,23 @@ class ParamStore:
         if reason is None:
             self.values[name] = float(round(value)) if self.specs[name].integer else float(value)
         return reason
+
+    def set_many(self, values: dict[str, float]) -> str | None:
+        """Set several at once (initial values from a scenario): bounds per value, then every
+        cross-check on the result; all or nothing. Returns the first refusal, or None."""
+        trial = dict(self.values)
+        for name, value in values.items():
+            if name not in self.specs:
+                return f"no parameter {name}"
+            spec = self.specs[name]
+            if not (math.isfinite(value) and spec.minimum <= value <= spec.maximum):
+                return f"Param {name}: {value:g} outside [{spec.minimum:g}, {spec.maximum:g}]"
+            trial[name] = float(round(value)) if spec.integer else float(value)
+        for check in self.checks:
+            if not check.holds(trial):
+                return check.text
+        self.values = trial
+        return None
 
     def force(self, name: str, value: float) -> None:
         """Set without a PARAM_SET's checks (the vehicle's own bookkeeping, e.g. SRn_ from a

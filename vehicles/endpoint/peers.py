@@ -48,3 +48,45 @@ def addressed_to_us(msg, system_id: int) -> bool:
     if getattr(msg, "target_system", 0) not in (0, system_id):
         return False
     return getattr(msg, "target_component", 0) in (0, AUTOPILOT_COMPONENT)
+
+
+@dataclass
+class SteeringOwner:
+    """In GUIDED the first controller that steers owns steering until it has been silent for
+    ``timeout_s`` (simulated); others' setpoints are refused, counted and announced once each."""
+
+    timeout_s: float
+    owner: tuple[int, int] | None = None  # (system, component)
+    last_s: float = -1e18
+    announced: set = field(default_factory=set)
+
+    def current(self, sim_s: float) -> tuple[int, int] | None:
+        if self.owner is not None and sim_s - self.last_s > self.timeout_s:
+            self.release()
+        return self.owner
+
+    def release(self) -> None:
+        self.owner = None
+        self.announced.clear()
+
+    def claim(self, sender: tuple[int, int], sim_s: float) -> bool:
+        """True if ``sender`` may steer now (it owns, or takes, steering); refreshes its claim."""
+        owner = self.current(sim_s)
+        if owner is None:
+            self.owner = sender
+        elif owner != sender:
+            return False
+        self.last_s = sim_s
+        return True
+
+    def first_refusal(self, sender: tuple[int, int]) -> bool:
+        """True the first time ``sender`` is refused under the present owner (announce it)."""
+        if sender in self.announced:
+            return False
+        self.announced.add(sender)
+        return True
+
+    @staticmethod
+    def code(owner: tuple[int, int] | None) -> int:
+        """``sysid*256 + compid`` (the STEER_OWNER parameter), 0 for none."""
+        return 0 if owner is None else owner[0] * 256 + owner[1]

@@ -1,0 +1,70 @@
+"""MAVLink 2 signing as the spec says it, on top of pymavlink's framing.
+
+- The secret is SHA-256 of a passphrase (MAVProxy's ``signing setup PASSPHRASE``), so MAVProxy,
+  MAVSDK and our own stations join with the same passphrase file.
+- Timestamps are tracked per (link id, system, component) stream and shared by every parser of
+  a vehicle, so a replay from any source port (or another link) is refused as old.
+- A frame's signature is checked BEFORE its timestamp is accepted: pymavlink stores the
+  timestamp first, so one forged frame with a future timestamp would lock the real sender out.
+"""
+
+import hashlib
+import hmac
+import time
+from pathlib import Path
+
+from vehicles.errors import VehicleConfigError
+from vehicles.mavlink_profile import mavlink
+
+SIGNING_EPOCH_UNIX = 1420070400  # MAVLink 2 signing timestamps count 10 us from 2015-01-01
+NEW_STREAM_WINDOW = 6_000_000  # a new stream may start at most 60 s behind our clock (10 us units)
+
+
+def now_timestamp() -> int:
+    """The signing clock: 10 us units since 2015-01-01 UTC."""
+    return int((time.time() - SIGNING_EPOCH_UNIX) * 100_000)
+
+
+def key_from_passphrase(passphrase: str) -> bytes:
+    """The 32-byte secret for ``passphrase`` (surrounding whitespace ignored), as MAVProxy makes it."""
+    text = passphrase.strip()
+    if not text:
+        raise VehicleConfigError("signing passphrase must not be empty")
+    return hashlib.sha256(text.encode()).digest()
+
+
+def read_key_file(path: str | Path) -> bytes:
+    """The secret from a passphrase file (``--signing-key FILE``); one clear error if unreadable."""
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise VehicleConfigError(f"signing key file {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise VehicleConfigError(f"signing key file {path}: not text (it must hold a passphrase)") from None
+    return key_from_passphrase(text)
+
+
+class VerifyingMAVLink(mavlink.MAVLink):
+    """A pymavlink codec whose signature check verifies the signature before it moves any
+    timestamp and keeps the streams' timestamps in ``signing.stream_timestamps`` (which the
+    caller may share between codecs)."""
+
+    def check_signature(self, msgbuf: bytearray, srcSystem: int, srcComponent: int) -> bool:
+        sig = self.signing
+        if len(msgbuf) < 13 or sig.secret_key is None:
+            return False
+        expected = hashlib.sha256(sig.secret_key + bytes(msgbuf[:-6])).digest()[:6]
+        if not hmac.compare_digest(expected, bytes(msgbuf[-6:])):
+            return False
+        link_id = msgbuf[-13]
+        timestamp = int.from_bytes(msgbuf[-12:-6], "little")
+        stream = (link_id, srcSystem, srcComponent)
+        last = sig.stream_timestamps.get(stream)
+        if last is not None:
+            if timestamp <= last:
+                return False  # a replay, or an old frame
+        elif timestamp + NEW_STREAM_WINDOW < max(sig.timestamp, now_timestamp()):
+            return False  # a new stream must not start in the past
+        sig.stream_timestamps[stream] = timestamp
+        sig.timestamp = max(sig.timestamp, timestamp)
+        return True
