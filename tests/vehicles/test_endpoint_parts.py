@@ -115,7 +115,7 @@ def test_param_store_refuses_out_of_bounds_non_finite_and_read_only():
     p = store()
     assert p.set("WP_LOITER_RAD", 80.0) is None and p["WP_LOITER_RAD"] == 80.0
     for bad in (math.nan, math.inf, 0.0, 1e9):
-        assert "outside" in p.set("WP_LOITER_RAD", bad)
+        assert "not in [1, 32767]" in p.set("WP_LOITER_RAD", bad)
     assert p["WP_LOITER_RAD"] == 80.0
     assert "read-only" in p.set("SYSID_THISMAV", 9)
     assert p.set("SR0_POSITION", 4.4) is None and p["SR0_POSITION"] == 4.0  # integer type rounds

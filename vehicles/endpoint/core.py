@@ -159,6 +159,7 @@ class VehicleEndpoint:
         speed = self._state.airspeed_mps
         lo, hi = airspeed_range_mps or (0.5 * speed, 1.5 * speed)
         self._links: list[Link] = []
+        self.tlog: TlogWriter | None = None
         stream_timestamps: dict = {}  # one signing timestamp table for all links and peers
         for index, url in enumerate(urls):
             codec = new_codec(
@@ -190,7 +191,6 @@ class VehicleEndpoint:
             if reason is not None:
                 self.close()
                 raise VehicleConfigError(f"vehicle {system_id} parameters: {reason}")
-        self.tlog: TlogWriter | None = None
         if tlog_dir is not None:
             self.tlog = TlogWriter(tlog_dir, f"vehicle{system_id}")
             for link in self._links:

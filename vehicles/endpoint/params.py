@@ -41,7 +41,7 @@ class CrossCheck:
 
     names: tuple[str, ...]
     holds: Callable[[dict[str, float]], bool]
-    text: str  # said in the STATUSTEXT when a PARAM_SET would break it
+    text: str  # said in the STATUSTEXT when a PARAM_SET would break it (STATUSTEXT holds 50 characters)
 
 
 INT32 = mavlink.MAV_PARAM_TYPE_INT32
@@ -96,18 +96,18 @@ CROSS_CHECKS: tuple[CrossCheck, ...] = (
     CrossCheck(
         ("AIRSPEED_MIN", "AIRSPEED_MAX"),
         lambda v: v["AIRSPEED_MIN"] < v["AIRSPEED_MAX"],
-        "need AIRSPEED_MIN < AIRSPEED_MAX",
+        "AIRSPEED_MIN >= AIRSPEED_MAX",
     ),
     CrossCheck(
         ("AIRSPEED_CRUISE", "AIRSPEED_MIN", "AIRSPEED_MAX"),
         lambda v: v["AIRSPEED_MIN"] <= v["AIRSPEED_CRUISE"] <= v["AIRSPEED_MAX"],
-        "AIRSPEED_CRUISE must be within AIRSPEED_MIN..MAX",
+        "cruise outside AIRSPEED_MIN..MAX",
     ),
     CrossCheck(("FENCE_TYPE",), lambda v: int(v["FENCE_TYPE"]) & ~FENCE_TYPES == 0, "FENCE_TYPE bits are 1, 2, 8"),
     CrossCheck(
         ("FENCE_ALT_MIN", "FENCE_ALT_MAX"),
         lambda v: v["FENCE_ALT_MIN"] < v["FENCE_ALT_MAX"],
-        "need FENCE_ALT_MIN < FENCE_ALT_MAX",
+        "FENCE_ALT_MIN >= FENCE_ALT_MAX",
     ),
     CrossCheck(
         ("RTL_ALTITUDE", "FENCE_ENABLE", "FENCE_TYPE", "FENCE_ALT_MIN", "FENCE_ALT_MAX"),
@@ -118,12 +118,12 @@ CROSS_CHECKS: tuple[CrossCheck, ...] = (
                 and (not _fence_on(v, FENCE_ALT_MAX_BIT) or v["RTL_ALTITUDE"] < v["FENCE_ALT_MAX"])
             )
         ),
-        "RTL_ALTITUDE must be inside the fence altitudes",
+        "RTL_ALTITUDE outside the fence",
     ),
     CrossCheck(
         ("RTL_RADIUS", "WP_LOITER_RAD", "FENCE_ENABLE", "FENCE_TYPE", "FENCE_RADIUS"),
         lambda v: not _fence_on(v, FENCE_CIRCLE_BIT) or (v["RTL_RADIUS"] or v["WP_LOITER_RAD"]) < v["FENCE_RADIUS"],
-        "the RTL circle must fit inside FENCE_RADIUS",
+        "RTL circle outside FENCE_RADIUS",
     ),
 )
 
@@ -154,15 +154,15 @@ class ParamStore:
         """Why ``name = value`` cannot be set (None: it can)."""
         spec = self.specs[name]
         if spec.read_only:
-            return f"Param {name} is read-only"
+            return f"{name} is read-only"
         if not (math.isfinite(value) and spec.minimum <= value <= spec.maximum):
-            return f"Param {name} not set: {value:g} outside [{spec.minimum:g}, {spec.maximum:g}]"
+            return f"{name}: {value:g} not in [{spec.minimum:g}, {spec.maximum:g}]"
         if spec.integer:
             value = float(round(value))
         trial = {**self.values, name: value}
         for check in self.checks:
             if name in check.names and not check.holds(trial):
-                return f"Param {name} not set: {check.text}"
+                return f"{name}: {check.text}"
         return None
 
     def set(self, name: str, value: float) -> str | None:
@@ -181,7 +181,7 @@ class ParamStore:
                 return f"no parameter {name}"
             spec = self.specs[name]
             if not (math.isfinite(value) and spec.minimum <= value <= spec.maximum):
-                return f"Param {name}: {value:g} outside [{spec.minimum:g}, {spec.maximum:g}]"
+                return f"{name}: {value:g} not in [{spec.minimum:g}, {spec.maximum:g}]"
             trial[name] = float(round(value)) if spec.integer else float(value)
         for check in self.checks:
             if not check.holds(trial):

@@ -1,0 +1,240 @@
+"""SPEC §11 on the vehicle: no input crashes it, parameters keep their bounds, physical limits
+stay, streams and connections are capped, steering has one owner, the failsafe ladder, the fence."""
+
+import math
+import socket
+import time
+
+import pytest
+
+from vehicles.endpoint.params import param_specs
+from vehicles.mavlink_profile import MAV_CMD_GUIDED_CHANGE_ALTITUDE, MAV_CMD_GUIDED_CHANGE_SPEED
+from vehicles.mavlink_profile import mavlink as M
+
+from .conftest import BACKENDS, LEFT_DEG, RIGHT_DEG, bank_limits_rad, make_initial, port_of
+from .raw_station import RawStation
+
+NAN, INF = math.nan, math.inf
+CUSTOM = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+
+
+@pytest.fixture
+def station(vehicle):
+    s = RawStation(port_of(vehicle))
+    s.hello()
+    yield s
+    s.close()
+
+
+def wait_for(predicate, timeout_s=5.0):
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, "condition not reached"
+        time.sleep(0.01)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize(
+    "command, params",
+    [
+        (M.MAV_CMD_DO_SET_MODE, (NAN, 15)),
+        (M.MAV_CMD_DO_SET_MODE, (CUSTOM, INF)),
+        (M.MAV_CMD_SET_MESSAGE_INTERVAL, (NAN, 1000)),
+        (M.MAV_CMD_SET_MESSAGE_INTERVAL, (M.MAVLINK_MSG_ID_ATTITUDE, -INF)),
+        (M.MAV_CMD_GET_MESSAGE_INTERVAL, (INF,)),
+        (M.MAV_CMD_REQUEST_MESSAGE, (NAN,)),
+        (M.MAV_CMD_REQUEST_MESSAGE, (1e30,)),
+        (M.MAV_CMD_DO_CHANGE_SPEED, (NAN, 20)),
+        (M.MAV_CMD_DO_CHANGE_SPEED, (0, NAN)),
+        (MAV_CMD_GUIDED_CHANGE_SPEED, (NAN, 20)),
+        (MAV_CMD_GUIDED_CHANGE_SPEED, (0, INF)),
+        (M.MAV_CMD_COMPONENT_ARM_DISARM, (NAN, 0)),
+        (M.MAV_CMD_COMPONENT_ARM_DISARM, (1, NAN)),
+    ],
+)
+def test_non_finite_command_parameters_are_denied_and_the_vehicle_keeps_serving(vehicle, station, command, params):
+    assert station.command(command, *params) == M.MAV_RESULT_DENIED
+    assert station.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == M.MAV_RESULT_ACCEPTED
+    assert vehicle.mode_name == "FBWA" and not vehicle.armed
+    assert vehicle.stats()["handler_errors"] == 0
+
+
+def test_guided_altitude_must_be_sane(vehicle, station):
+    station.command(M.MAV_CMD_DO_SET_MODE, CUSTOM, 15)
+    for z in (-1e6, -5.0, 2e4, NAN):
+        station.send(
+            M.MAVLink_command_int_message(
+                7, 1, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_GUIDED_CHANGE_ALTITUDE, 0, 0, 0, 0, 0, 0, 0, 0, z
+            )
+        )
+        ack = station.wait_for(lambda m: m.get_type() == "COMMAND_ACK" and m.command == MAV_CMD_GUIDED_CHANGE_ALTITUDE)
+        assert ack.result == M.MAV_RESULT_DENIED, z
+
+
+def test_every_parameter_refuses_values_outside_its_bounds(vehicle, link):
+    """Each parameter: below its minimum, above its maximum and NaN leave it unchanged, with a STATUSTEXT."""
+    params = link.list_params()
+    for spec in param_specs(1, LEFT_DEG, RIGHT_DEG):
+        before = params[spec.name]
+        span = max(1.0, spec.maximum - spec.minimum)
+        for bad in (spec.minimum - 0.5 * span, spec.maximum + 0.5 * span, NAN):
+            assert link.set_param(spec.name, bad) == pytest.approx(before), (spec.name, bad)
+    assert vehicle.stats()["params_refused"] >= 3 * len(params)
+    link.statustexts.clear()
+    link.set_param("WP_LOITER_RAD", NAN)
+    assert link.wait_statustext("WP_LOITER_RAD") == "WP_LOITER_RAD: nan not in [1, 32767]"
+
+
+@pytest.mark.parametrize(
+    "name, value, why",
+    [
+        ("AIRSPEED_MIN", 100.0, "AIRSPEED_MIN >= AIRSPEED_MAX"),
+        ("AIRSPEED_MAX", 5.0, "AIRSPEED_MIN >= AIRSPEED_MAX"),
+        ("AIRSPEED_CRUISE", 1.0, "AIRSPEED_CRUISE: cruise outside AIRSPEED_MIN..MAX"),
+        ("FENCE_ALT_MIN", 100.0, "FENCE_ALT_MIN >= FENCE_ALT_MAX"),
+        ("FENCE_TYPE", 4.0, "FENCE_TYPE bits"),
+    ],
+)
+def test_cross_checks_refuse_with_the_reason(vehicle, link, name, value, why):
+    before = link.get_param(name)
+    assert link.set_param(name, value) == pytest.approx(before)
+    assert why in link.wait_statustext(why)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_bank_limit_parameters_only_tighten_the_physical_limits(vehicle, link):
+    physical = bank_limits_rad(vehicle)
+    assert link.set_param("ROLL_LIM_LFT_DEG", 70.0) == pytest.approx(LEFT_DEG)  # JSBSim used to exit here
+    assert link.set_param("ROLL_LIM_RGT_DEG", 89.0) == pytest.approx(RIGHT_DEG)
+    assert bank_limits_rad(vehicle) == pytest.approx(physical)
+    assert link.set_param("ROLL_LIM_LFT_DEG", 30.0) == pytest.approx(30.0)
+    assert bank_limits_rad(vehicle)[0] == pytest.approx(math.radians(30.0))
+    assert link.set_param("ROLL_LIM_LFT_DEG", LEFT_DEG + 0.5) == pytest.approx(30.0)
+    link.check()  # still alive and talking
+
+
+def test_stream_rates_are_capped_at_50_hz(vehicle, link, station):
+    assert station.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, 1000) == M.MAV_RESULT_ACCEPTED
+    assert station.command(M.MAV_CMD_GET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE) == M.MAV_RESULT_ACCEPTED
+    reply = station.wait_for(lambda m: m.get_type() == "MESSAGE_INTERVAL")
+    assert reply.interval_us == 20_000
+    station.send(M.MAVLink_request_data_stream_message(7, 1, M.MAV_DATA_STREAM_POSITION, 65535, 1))
+    wait_for(lambda: vehicle.params["SR0_POSITION"] == 50.0)
+    assert link.get_param("SR0_POSITION") == 50.0
+
+
+def test_tcpin_connections_are_capped_and_idle_ones_make_room(vehicle_factory, monkeypatch):
+    from vehicles import mavlink_io
+
+    vehicle = vehicle_factory(urls=["tcpin:127.0.0.1:0"])
+    port = port_of(vehicle)
+    idle = [socket.create_connection(("127.0.0.1", port), timeout=2.0) for _ in range(mavlink_io.MAX_TCP_CLIENTS + 6)]
+    try:
+        wait_for(lambda: vehicle.stats().get("link0_tcp_refused", 0) >= 6)  # full of (idle) clients
+        monkeypatch.setattr(mavlink_io, "TCP_IDLE_EVICT_S", 0.2)  # instead of waiting 10 s
+        time.sleep(0.3)
+        late = socket.create_connection(("127.0.0.1", port), timeout=2.0)
+        idle.append(late)
+        late.settimeout(3.0)
+        assert late.recv(1024)  # the fresh client is served (heartbeats): the longest-idle made room
+        assert vehicle.stats().get("link0_tcp_evicted", 0) >= 1
+        assert len(vehicle.sockets()) <= mavlink_io.MAX_TCP_CLIENTS + 1  # + the listener
+    finally:
+        for s in idle:
+            s.close()
+
+
+def test_an_exception_in_a_handler_is_logged_and_the_vehicle_keeps_serving(vehicle, station, monkeypatch, caplog):
+    def boom(self, link, msg, peer):
+        raise RuntimeError("handler bug")
+
+    monkeypatch.setitem(type(vehicle)._HANDLERS, "TIMESYNC", boom)
+    station.send(M.MAVLink_timesync_message(0, 12345))
+    wait_for(lambda: vehicle.stats()["handler_errors"] == 1)
+    assert station.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == M.MAV_RESULT_ACCEPTED
+    assert any("TIMESYNC" in r.getMessage() for r in caplog.records)
+
+
+# --- steering ownership ---------------------------------------------------------------------
+def test_the_first_controller_owns_guided_steering_until_silent(vehicle, guided_link, link_factory):
+    other = link_factory(f"udpout:127.0.0.1:{port_of(vehicle)}", source_system=255, source_component=190)
+    other.connect(5.0)
+    for _ in range(3):
+        guided_link.send_bank(math.radians(-10))
+    wait_for(lambda: vehicle.counters["setpoints_applied"] >= 3)
+    owner = vehicle.steering_owner
+    assert owner is not None and owner[0] != 255
+    assert other.get_param("STEER_OWNER") == owner[0] * 256 + owner[1]  # readable before any command
+    for _ in range(5):
+        other.send_bank(math.radians(25))
+    wait_for(lambda: vehicle.counters["setpoints_not_owner"] >= 5)
+    assert "ignored" in other.wait_statustext("Steering owned by")
+    # The owner goes silent: after 3 s (the setpoint timeout) another controller may steer.
+    t0 = guided_link.wait_state().time_s
+    guided_link.wait_state(newer_than_s=t0 + 3.2)
+    applied = vehicle.counters["setpoints_applied"]
+    other.send_bank(math.radians(5))
+    wait_for(lambda: vehicle.counters["setpoints_applied"] == applied + 1)
+    assert vehicle.steering_owner == (255, 190)
+
+
+# --- failsafe ladder --------------------------------------------------------------------------
+@pytest.mark.parametrize("action, mode", [(1, "RTL"), (2, "FBWA"), (0, "GUIDED")])
+def test_long_failsafe_escalates_after_fs_long_timeout(vehicle, guided_link, action, mode):
+    link = guided_link
+    assert link.set_param("FS_LONG_TIMEOUT", 2.0) == 2.0
+    assert link.set_param("FS_LONG_ACTN", action) == action
+    link.send_bank(0.0)
+    assert "loitering" in link.wait_statustext("loitering", timeout_s=5.0)
+    text = link.wait_statustext("Failsafe long", timeout_s=5.0)
+    assert "2 s" in text
+    number = {"RTL": 11, "FBWA": 5, "GUIDED": 15}[mode]
+    assert link.wait_heartbeat(lambda hb: hb.custom_mode == number).custom_mode == number
+    assert vehicle.counters["failsafe_long"] == 1
+    if mode == "RTL":
+        assert vehicle.loitering
+
+
+# --- geofence ---------------------------------------------------------------------------------
+FENCE = {"FENCE_ENABLE": 1, "FENCE_TYPE": 2, "FENCE_RADIUS": 200.0, "FENCE_ACTION": 1, "RTL_ALTITUDE": 100.0}
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_leaving_the_circle_fence_makes_it_return_home(vehicle_factory, link_factory, speed, profile):
+    vehicle = vehicle_factory(
+        initial=make_initial(east=150.0, north=0.0, yaw=math.pi / 2, speed_mps=speed), initial_params=FENCE
+    )
+    link = link_factory(f"udpout:127.0.0.1:{port_of(vehicle)}")
+    link.connect(5.0)
+    station = RawStation(port_of(vehicle))
+    station.hello()
+    status = station.wait_for(lambda m: m.get_type() == "SYS_STATUS")
+    assert status.onboard_control_sensors_health & M.MAV_SYS_STATUS_GEOFENCE  # enabled, not breached
+    link.prepare_guided(speed, 100.0)
+    deadline = time.monotonic() + 60.0
+    while vehicle.mode_name != "RTL":  # fly east, wings level, out of the 200 m circle
+        assert time.monotonic() < deadline
+        link.send_bank(0.0)
+        link.wait_state()
+    assert "Fence breach" in link.wait_statustext("Fence breach")
+    assert link.wait_heartbeat(lambda hb: hb.custom_mode == 11).custom_mode == 11
+    fence = station.wait_for(lambda m: m.get_type() == "FENCE_STATUS" and m.breach_status == 1)
+    assert fence.breach_type == M.FENCE_BREACH_BOUNDARY and fence.breach_count >= 1
+    status = station.wait_for(
+        lambda m: m.get_type() == "SYS_STATUS" and not m.onboard_control_sensors_health & M.MAV_SYS_STATUS_GEOFENCE
+    )
+    assert status.onboard_control_sensors_enabled & M.MAV_SYS_STATUS_GEOFENCE
+    station.close()
+
+
+def test_no_fence_means_no_geofence_bit(vehicle, station):
+    status = station.wait_for(lambda m: m.get_type() == "SYS_STATUS")
+    assert not status.onboard_control_sensors_present & M.MAV_SYS_STATUS_GEOFENCE  # nothing to breach
+    assert vehicle.params["FENCE_ENABLE"] == 0
+
+
+def test_refused_initial_parameters_are_one_clear_error(vehicle_factory):
+    from vehicles.errors import VehicleConfigError
+
+    with pytest.raises(VehicleConfigError, match="FENCE_ALT_MIN >= FENCE_ALT_MAX"):
+        vehicle_factory(initial_params={"FENCE_ALT_MIN": 90.0, "FENCE_ALT_MAX": 50.0})
