@@ -9,14 +9,13 @@ Serial ports (``serial:DEVICE:BAUD``, ``DEVICE,BAUD``) live in ``vehicles.transp
 ``parse_url`` and ``Channel(url, ...)`` dispatch to them, so callers never tell the two apart.
 """
 
-import hashlib
 import socket
 import time
 from dataclasses import dataclass, field
 
 from vehicles.errors import LinkUrlError
 from vehicles.mavlink_profile import mavlink
-from vehicles.signing import SIGNING_EPOCH_UNIX, VerifyingMAVLink, now_timestamp  # noqa: F401  (epoch re-exported)
+from vehicles.signing import SIGNING_EPOCH_UNIX, VerifyingMAVLink, key_from_passphrase, now_timestamp  # noqa: F401
 
 PEER_TIMEOUT_S = 10.0  # a udpin peer that has been silent this long is no longer sent to
 MAX_TCP_CLIENTS = 8  # tcpin: connections served at once (idle ones must not exhaust descriptors)
@@ -61,19 +60,10 @@ def parse_url(url: str):
 
 
 def signing_key(text: str) -> bytes:
-    """32-byte MAVLink 2 signing key: 64 hex digits as given, else SHA-256 of the passphrase
-    (MAVProxy's ``signing setup`` convention). A passphrase FILE (``--signing-key FILE``) goes
-    through :func:`vehicles.signing.read_key_file`: always SHA-256, as MAVProxy, even for a
-    passphrase that happens to be 64 hex digits (``mission keys`` writes such ones)."""
-    text = text.strip()
-    if len(text) == 64:
-        try:
-            return bytes.fromhex(text)
-        except ValueError:
-            pass
-    if not text:
-        raise LinkUrlError("signing key must not be empty")
-    return hashlib.sha256(text.encode()).digest()
+    """32-byte MAVLink 2 signing secret of a passphrase: SHA-256, as MAVProxy's ``signing setup``
+    makes it (SPEC §6), whatever the passphrase looks like (``mission keys`` writes 64 hex digits:
+    still a passphrase, so MAVProxy users with the same file get the same secret)."""
+    return key_from_passphrase(text)
 
 
 def new_codec(

@@ -108,6 +108,8 @@ class Swarm:
                 "--time-scale",
                 f"{o.time_scale:g}",
                 "--hold-until-armed",
+                "--tlog-dir",  # the vehicle's own .tlog (SPEC §11) beside the agents' logs
+                str(o.log_dir),
                 *vehicle_signing,
             ]
             if o.roll_rate_dps is not None and o.backend == "mock":

@@ -109,7 +109,9 @@ def test_bad_urls_are_refused_with_the_url_in_the_message(bad):
         parse_url(bad)
 
 
-def test_signing_key_from_hex_or_passphrase():
-    assert signing_key("ab" * 32) == bytes([0xAB] * 32)
+def test_signing_key_is_sha256_of_the_passphrase_as_mavproxy():
+    import hashlib
+
+    assert signing_key("ab" * 32) == hashlib.sha256(b"ab" * 32).digest()  # 64 hex digits: a passphrase too
     assert len(signing_key("my passphrase")) == 32
     assert signing_key("x") != signing_key("y")
