@@ -27,6 +27,14 @@ class LinkLost(MissionError):
     """A vehicle stopped sending heartbeats."""
 
 
+class WrongVehicle(MissionError):
+    """The system at the other end is not the fixed-wing autopilot we expected."""
+
+
+class DuplicateSystemId(MissionError):
+    """Two autopilots answer with the same system id on one link; refusing to fly either."""
+
+
 class CommandRejected(MissionError):
     """A vehicle answered a command with a result other than ACCEPTED."""
 
@@ -38,3 +46,16 @@ class CommandRejected(MissionError):
 
 class BusError(MissionError):
     """The zenoh swarm bus could not be opened or used."""
+
+
+class MessageRejected(BusError):
+    """A payload that is not a valid state message; ``reason`` (a ``mission.bus.DropReason``)
+    says which rule it broke."""
+
+    def __init__(self, reason, detail: str):
+        self.reason = reason
+        super().__init__(f"{reason.value}: {detail}")
+
+
+class SwarmError(MissionError):
+    """The swarm could not be started or a member failed."""

@@ -15,7 +15,7 @@ from typing import Literal
 import msgspec
 
 from mission.bus.keys import ID_MAX, ID_MIN
-from mission.errors import BusError
+from mission.errors import MessageRejected  # its home is mission.errors (one root); importable from here
 
 SCHEMA_VERSION = 1
 # A schema-1 message is ~110 bytes; anything far larger is not ours and is refused before parsing.
@@ -37,14 +37,6 @@ class DropReason(str, enum.Enum):
     SPOOFED = "spoofed"  # id in the key != id in the payload, or someone else using our own id
     BAD_KEY = "bad_key"  # key under the swarm prefix that does not name an aircraft id
     OUT_OF_ORDER = "out_of_order"  # sequence number older than one already accepted from that id
-
-
-class MessageRejected(BusError):
-    """A payload that is not a valid state message; ``reason`` says which rule it broke."""
-
-    def __init__(self, reason: DropReason, detail: str):
-        self.reason = reason
-        super().__init__(f"{reason.value}: {detail}")
 
 
 class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=SCHEMA_VERSION):

@@ -1,7 +1,7 @@
 """The agent's vehicle link: one small interface (``VehicleLink``) and its MAVLink implementation."""
 
+from mission.errors import DuplicateSystemId, WrongVehicle
 from mission.link.base import VehicleInfo, VehicleLink, VehicleState
-from mission.link.errors import DuplicateSystemId, WrongVehicle
 from mission.link.frames import EnuFrame
 from mission.link.mavlink_link import MavlinkVehicleLink
 

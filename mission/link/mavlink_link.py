@@ -21,9 +21,8 @@ import socket
 import threading
 import time
 
-from mission.errors import CommandRejected, LinkLost, LinkTimeout, MissionError
+from mission.errors import CommandRejected, DuplicateSystemId, LinkLost, LinkTimeout, MissionError, WrongVehicle
 from mission.link.base import VehicleInfo, VehicleState
-from mission.link.errors import DuplicateSystemId, WrongVehicle
 from mission.link.frames import EnuFrame
 from vehicles.limits import bank_from_turn_rate
 from vehicles.mavlink_io import Channel, new_codec, parse_url

@@ -15,11 +15,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mission.errors import MissionError
-
-
-class SwarmError(MissionError):
-    """The swarm could not be started or a member failed."""
+from mission.errors import SwarmError
 
 
 def free_tcp_port() -> int:
