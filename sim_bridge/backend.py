@@ -124,7 +124,7 @@ class JSBSimBackend:
     """A trimmed JSBSim c172x behind the :class:`vehicles.backend.PhysicsBackend` protocol.
 
     Options (keyword): ``aircraft`` ("c172x"), ``jsbsim_rate_hz`` (120), ``control_rate_hz``
-    (40; a divisor of the JSBSim rate), ``damaged_roll_rate_factor`` (0.5: bank slew toward the
+    (24; a divisor of the JSBSim rate), ``damaged_roll_rate_factor`` (0.5: bank slew toward the
     lower-limit side relative to the healthy side), ``roll_rate_dps`` (20), ``gains``
     (:class:`sim_bridge.autopilot.Gains`), ``wind_ne_mps`` (overrides ``initial.wind_ne_mps``).
     """

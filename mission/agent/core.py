@@ -29,6 +29,11 @@ from mission.guidance.follower import follower_demand
 from mission.guidance.leader import PHASE_JOIN, leader_next_phase, leader_turn_rate
 from vehicles.limits import bank_from_turn_rate
 
+# Defaults of the agent's timeouts, in vehicle seconds (SPEC §7, §9). ``mission start`` offers
+# them as its option defaults; ``mission swarm`` widens them for time-scaled runs on a host.
+STALE_TIMEOUT_S = 1.5  # drop an out-neighbour not heard for this long
+FORMATION_TIMEOUT_S = 10.0  # choose from those heard if not every aircraft has been by then
+
 
 @dataclass(frozen=True)
 class OwnState:
@@ -79,8 +84,8 @@ class AgentParams:
     target_m: tuple[float, float] | None = None  # leaders only
     orbit_radius_m: float | None = None  # leaders only
     orbit_direction: int | None = None  # leaders only, +1 CCW / -1 CW
-    stale_s: float = 1.5
-    formation_timeout_s: float = 3.0
+    stale_s: float = STALE_TIMEOUT_S
+    formation_timeout_s: float = FORMATION_TIMEOUT_S
     order_timeout_s: float = 1.0
     holddown_s: float = 0.5
 

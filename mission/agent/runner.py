@@ -20,8 +20,6 @@ from mission.agent.override import PilotWatch
 from mission.bus import StateMessage
 from mission.errors import LinkTimeout
 
-GLOBAL_POSITION_INT = 33
-ATTITUDE = 30
 TICK_PHASE = 0.25  # a sample within a quarter period before a tick counts for that tick
 
 

@@ -7,6 +7,10 @@ from pathlib import Path
 
 from mission.errors import MissionError
 
+# Local MAVLink ports: `mission vehicle` listens on udpin:127.0.0.1:<base + id> by default and
+# `mission start` sends to udpout:127.0.0.1:<base + id>.
+DEFAULT_PORT_BASE = 14560
+
 
 def check_output_file(target: str | None) -> None:
     """Refuse an unwritable --json PATH before any work is done ('-' is stdout)."""

@@ -3,18 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import signal
 import sys
 import threading
 from pathlib import Path
 
-from mission.errors import CommandRejected, MissionError
-
-DEFAULT_PORT_BASE = 14560  # `mission vehicle` listens on udpin:127.0.0.1:<base + id> by default
-GLOBAL_POSITION_INT = 33
-ATTITUDE = 30
-SYS_STATUS = 1  # not used by the agent: 1 Hz (ArduPilot's usual SR_EXT_STAT) instead of 10
+from mission.agent.core import FORMATION_TIMEOUT_S, STALE_TIMEOUT_S
+from mission.cli._common import DEFAULT_PORT_BASE
+from mission.errors import MissionError
+from vehicles.mavlink_profile import mavlink
 
 
 def add_parser(subparsers) -> None:
@@ -64,17 +63,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--stale-timeout",
         type=float,
-        default=1.5,
+        default=STALE_TIMEOUT_S,
         metavar="S",
-        help="drop an out-neighbour not heard for S vehicle seconds (default 1.5)",
+        help=f"drop an out-neighbour not heard for S vehicle seconds (default {STALE_TIMEOUT_S:g})",
     )
     parser.add_argument(
         "--formation-timeout",
         type=float,
-        default=10.0,
+        default=FORMATION_TIMEOUT_S,
         metavar="S",
         help="choose a neighbour after S vehicle seconds even if not every aircraft of the "
-        "scenario has been heard (default 10)",
+        f"scenario has been heard (default {FORMATION_TIMEOUT_S:g})",
     )
     parser.add_argument(
         "--wait-for-swarm",
@@ -179,40 +178,31 @@ def run(args: argparse.Namespace) -> int:
         require_holdable(args.id, limits, plan.vehicle(args.id).omega_root)
         params = dataclasses.replace(params, u_min=limits.turn_rate[0], u_max=limits.turn_rate[1])
         log.event(0.0, "steering limits", bank_deg=list(limits.bank_deg), u_min=params.u_min, u_max=params.u_max)
-        # Everything but arming first, so that with --wait-for-swarm the aircraft start within one
-        # command round trip of each other (a held simulated vehicle starts its clock at arming).
-        link.set_mode("GUIDED")
-        # SYS_STATUS: fewer packets to decode, nothing lost. On a serial link every other stream is
-        # planned against the baud too (slowed when narrow) and the budget printed.
-        rates, link_budget = agent_stream_rates(url, params.rate_hz, signed=key is not None, fixed={SYS_STATUS: 1.0})
-        for msgid, hz in rates.items():
-            try:
-                link.set_message_interval(msgid, hz)
-            except CommandRejected:
-                if msgid in (GLOBAL_POSITION_INT, ATTITUDE):
-                    raise
-                # an autopilot that keeps its own rate for an optional stream: only costs us bytes
+        # SYS_STATUS (not used by the agent): 1 Hz, ArduPilot's usual SR_EXT_STAT, instead of 10: fewer
+        # packets to decode, nothing lost. On a serial link every other stream is planned against the
+        # baud too (slowed when narrow) and the budget printed.
+        rates, link_budget = agent_stream_rates(
+            url, params.rate_hz, signed=key is not None, fixed={mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0}
+        )
         if link_budget is not None:
             print(f"mission start: aircraft {args.id} {link_budget.describe()}", flush=True)
             if link_budget.worst_share > 1.0:
                 print(f"mission start: warning: the link to aircraft {args.id} is too narrow", file=sys.stderr)
-        try:
-            link.set_airspeed(spec.speed_mps)
-            link.set_altitude(spec.altitude_m)
-            speed_set = True
-        except CommandRejected:
-            speed_set = False  # an autopilot that takes these only when armed: set them after
-        # Presence (the liveliness token) appears only now: a present agent has its vehicle.
-        with SwarmBus(bus_config, own_id=args.id) as bus:
-            if args.wait_for_swarm is not None:
-                everyone = set(scenario.ids)
-                if not bus.wait_until(lambda b: everyone <= b.alive_ids(), args.wait_for_swarm, 0.002):
-                    missing = sorted(everyone - bus.alive_ids())
-                    raise MissionError(f"aircraft {missing} did not join the swarm within {args.wait_for_swarm:g} s")
-            link.arm()
-            if not speed_set:
-                link.set_airspeed(spec.speed_mps)
-                link.set_altitude(spec.altitude_m)
+        with contextlib.ExitStack() as on_bus:
+
+            def join_swarm() -> SwarmBus:
+                # Presence (the liveliness token) appears only now: a present agent has its vehicle.
+                bus = on_bus.enter_context(SwarmBus(bus_config, own_id=args.id))
+                if args.wait_for_swarm is not None:
+                    everyone = set(scenario.ids)
+                    if not bus.wait_until(lambda b: everyone <= b.alive_ids(), args.wait_for_swarm, 0.002):
+                        missing = sorted(everyone - bus.alive_ids())
+                        raise MissionError(
+                            f"aircraft {missing} did not join the swarm within {args.wait_for_swarm:g} s"
+                        )
+                return bus
+
+            bus = link.prepare_guided(spec.speed_mps, spec.altitude_m, stream_rates_hz=rates, before_arm=join_swarm)
             log.event(
                 0.0,
                 f"vehicle {info.system_id} at {info.address}: GUIDED, armed, {spec.speed_mps:g} m/s, "

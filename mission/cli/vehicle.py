@@ -8,11 +8,10 @@ import sys
 import threading
 from pathlib import Path
 
+from mission.cli._common import DEFAULT_PORT_BASE
 from mission.errors import MissionError
 from vehicles.registry import MOCK_ROLL_RATE_DPS as DEFAULT_ROLL_RATE_DPS
 from vehicles.registry import backend_names
-
-DEFAULT_PORT_BASE = 14560  # default endpoint: udpin:127.0.0.1:<base + id>
 
 
 def add_parser(subparsers) -> None:

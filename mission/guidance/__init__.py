@@ -3,5 +3,5 @@
 Every function here is elementwise over arrays of any common shape ``(…)``: one aircraft is a
 scalar call, N aircraft (or N x S Monte Carlo vehicles) the same call on arrays. They use only
 numpy ufuncs and arithmetic, so numba can also compile the very same source for the fused
-simulator kernel (``mission.sim.kernel``).
+simulator kernel (``mission.sim.numba_engine``).
 """

@@ -24,7 +24,7 @@ import time
 from mission.errors import CommandRejected, DuplicateSystemId, LinkLost, LinkTimeout, MissionError, WrongVehicle
 from mission.link.base import VehicleInfo, VehicleState
 from mission.link.frames import EnuFrame
-from vehicles.limits import bank_from_turn_rate
+from vehicles.limits import bank_from_turn_rate, wrap
 from vehicles.mavlink_io import Channel, new_codec, parse_url
 from vehicles.mavlink_profile import (
     AUTOPILOT_COMPONENT,
@@ -127,6 +127,8 @@ class MavlinkVehicleLink:
         deadline = time.monotonic() + timeout_s
         with self._cond:
             # The duplicate check needs a little traffic: two heartbeats or a few telemetry frames.
+            # A timeout with one heartbeat and little else is accepted: check() keeps watching
+            # for a duplicate for as long as the link runs.
             self._cond.wait_for(
                 lambda: self._heartbeat is not None and (self._heartbeats >= 2 or self._telemetry_count >= 5),
                 timeout=max(0.0, deadline - time.monotonic()),
@@ -236,12 +238,44 @@ class MavlinkVehicleLink:
             timeout_s=timeout_s,
         )
 
-    def prepare_guided(self, speed_mps: float, altitude_m: float, timeout_s: float = 3.0) -> None:
-        """The agent's start sequence: GUIDED, arm, airspeed, altitude; each confirmed."""
+    def prepare_guided(
+        self,
+        speed_mps: float,
+        altitude_m: float,
+        timeout_s: float = 3.0,
+        *,
+        stream_rates_hz: dict[int, float] | None = None,
+        before_arm=None,
+    ):
+        """The agent's start sequence, each step confirmed: GUIDED, the telemetry streams
+        ``stream_rates_hz`` (message id -> Hz, if given), airspeed and altitude, ``before_arm()``
+        (if given), arm. A refused rate fails the sequence only for the control loop's own inputs
+        (GLOBAL_POSITION_INT, ATTITUDE); for any other stream it only costs bytes.
+
+        Everything but arming comes first, so callers that gather at ``before_arm`` (``mission
+        start --wait-for-swarm``) arm within one command round trip of each other. An autopilot
+        that takes airspeed/altitude only when armed gets them again after arming. Returns what
+        ``before_arm`` returned (None without it).
+        """
         self.set_mode("GUIDED", timeout_s)
+        for msgid, hz in (stream_rates_hz or {}).items():
+            try:
+                self.set_message_interval(msgid, hz, timeout_s)
+            except CommandRejected:
+                if msgid in (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_ATTITUDE):
+                    raise
+        try:
+            self.set_airspeed(speed_mps, timeout_s)
+            self.set_altitude(altitude_m, timeout_s)
+            speed_set = True
+        except CommandRejected:
+            speed_set = False
+        gathered = before_arm() if before_arm is not None else None
         self.arm(timeout_s)
-        self.set_airspeed(speed_mps, timeout_s)
-        self.set_altitude(altitude_m, timeout_s)
+        if not speed_set:
+            self.set_airspeed(speed_mps, timeout_s)
+            self.set_altitude(altitude_m, timeout_s)
+        return gathered
 
     def set_message_interval(self, msgid: int, rate_hz: float, timeout_s: float = 3.0) -> None:
         interval_us = -1 if rate_hz <= 0 else int(1e6 / rate_hz)
@@ -548,8 +582,7 @@ class MavlinkVehicleLink:
             psi_dot = (att.pitchspeed * math.sin(roll) + att.yawspeed * math.cos(roll)) / cos_pitch
         else:
             yaw, roll, psi_dot = math.radians(pos.hdg * 0.01), 0.0, 0.0
-        gamma = math.pi / 2 - yaw
-        gamma = math.atan2(math.sin(gamma), math.cos(gamma))
+        gamma = float(wrap(math.pi / 2 - yaw))
         hb = self._heartbeat
         mode = MODE_NAMES.get(hb.custom_mode, f"MODE_{hb.custom_mode}") if hb is not None else "UNKNOWN"
         armed = bool(hb is not None and hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)

@@ -33,7 +33,7 @@ from mission.scenario.raw import (
     RawVehicle,
     RawWorld,
 )
-from vehicles.limits import bank_limits_from_turn_rate, turn_rate_limits_from_bank
+from vehicles.limits import bank_limits_from_turn_rate, turn_rate_limits_from_bank, wrap
 
 SCHEMA_VERSION = 1
 MAX_VEHICLE_ID = 250  # MAVLink system ids 251..255 are conventionally ground stations
@@ -247,7 +247,7 @@ def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSp
         id=rv.id,
         role=rv.role,
         position_m=(float(rv.position[0]), float(rv.position[1])),
-        gamma_rad=float(math.atan2(math.sin(gamma), math.cos(gamma))),
+        gamma_rad=float(wrap(gamma)),
         speed_mps=float(rv.speed),
         turn_rate_limits=limits,
         bank_limits_deg=bank,

@@ -17,10 +17,18 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mission.agent.core import STALE_TIMEOUT_S
 from mission.bus import BusConfig, SwarmBus
 from mission.swarm.procs import Child, SwarmError, free_tcp_port, spawn, stop_children, wait_first_line
 
 STARTUP_TIMEOUT_S = 60.0
+# The agents all arm together (--wait-for-swarm) and the held vehicles start their clocks then,
+# so everyone is normally heard within a few ticks; the formation timeout is only the backstop
+# for a starved host, whose stall of h wall seconds looks like K*h vehicle seconds at time scale
+# K. This is that allowance in wall seconds (the agent's own default is FORMATION_TIMEOUT_S).
+FORMATION_STALL_WALL_S = 30.0
+# Likewise the stale timeout: a host stall the harness tolerates, in wall seconds.
+STALE_STALL_WALL_S = 0.25
 
 
 @dataclass
@@ -48,7 +56,13 @@ def stale_timeout(opts: SwarmOptions) -> float:
     """
     if opts.stale_timeout_s is not None:
         return opts.stale_timeout_s
-    return max(1.5, 0.25 * opts.time_scale)
+    return max(STALE_TIMEOUT_S, STALE_STALL_WALL_S * opts.time_scale)
+
+
+def formation_timeout(opts: SwarmOptions) -> float:
+    """The agents' formation timeout (vehicle seconds): FORMATION_STALL_WALL_S of host stall at
+    the swarm's time scale (never less than at K = 1)."""
+    return FORMATION_STALL_WALL_S * max(1.0, opts.time_scale)
 
 
 class Swarm:
@@ -121,7 +135,7 @@ class Swarm:
         for group in groups:
             for m in _readiness(self.vehicles[group[0]], len(group)):
                 self.vehicle_urls[int(m.group(1))] = f"udpout:{m.group(2)}:{m.group(3)}"
-        formation = o.formation_timeout_s if o.formation_timeout_s is not None else 30.0 * max(1.0, o.time_scale)
+        formation = o.formation_timeout_s if o.formation_timeout_s is not None else formation_timeout(o)
         for i in self.ids:
             args = [
                 "--scenario",
