@@ -24,9 +24,9 @@ from mission.agent.neighbours import (
     choose_nearest,
     choose_nearest_connected,
 )
-from mission.guidance.angles import los_bearing
-from mission.guidance.follower import follower_demand
-from mission.guidance.leader import PHASE_JOIN, leader_next_phase, leader_turn_rate
+from mission.guidance.angles import saturate
+from mission.guidance.demand import turn_demand
+from mission.guidance.leader import PHASE_JOIN, leader_next_phase_unit
 from vehicles.limits import bank_from_turn_rate
 
 # Defaults of the agent's timeouts, in vehicle seconds (SPEC §7, §9). ``mission start`` offers
@@ -315,21 +315,45 @@ class AgentCore:
     def _leader_demand(self, own: OwnState) -> float:
         p = self.p
         tx, ty = p.target_m
-        args = (
-            own.x_m,
-            own.y_m,
-            own.gamma_rad,
-            own.speed_mps,
-            tx,
-            ty,
-            p.orbit_radius_m,
-            p.orbit_direction,
-            p.u_min,
-            p.u_max,
+        c, s = math.cos(own.gamma_rad), math.sin(own.gamma_rad)
+        self._phase = float(
+            leader_next_phase_unit(
+                self._phase,
+                own.x_m,
+                own.y_m,
+                own.gamma_rad,
+                c,
+                s,
+                own.speed_mps,
+                tx,
+                ty,
+                p.orbit_radius_m,
+                p.orbit_direction,
+                p.u_min,
+                p.u_max,
+            )
         )
-        self._phase = float(leader_next_phase(self._phase, *args))
-        # The leader law saturates itself (its approach phase plans within the limits).
-        return float(leader_turn_rate(self._phase, *args))
+        return float(
+            turn_demand(
+                True,
+                self._phase,
+                own.x_m,
+                own.y_m,
+                own.gamma_rad,
+                c,
+                s,
+                own.speed_mps,
+                own.x_m,
+                own.y_m,
+                own.gamma_rad,
+                p.c1,
+                p.c2,
+                tx,
+                ty,
+                p.orbit_radius_m,
+                p.orbit_direction,
+            )
+        )
 
     def _follower_demand(self, own: OwnState, nb: PeerState, now_s: float) -> float:
         # Bring the neighbour's broadcast state to now (own clock) along its current turn: the
@@ -339,8 +363,14 @@ class AgentCore:
         mid = nb.gamma_rad + 0.5 * nb.turn_rate_radps * age
         xj = nb.x_m + nb.speed_mps * age * math.cos(mid)
         yj = nb.y_m + nb.speed_mps * age * math.sin(mid)
-        los = float(los_bearing(own.x_m, own.y_m, xj, yj))
-        return float(follower_demand(own.gamma_rad, gamma_j, los, self.p.c1, self.p.c2))
+        g = own.gamma_rad
+        # Followers have no target (SPEC §3): the seam's target arguments are unused for them.
+        return float(
+            turn_demand(
+                False, 0.0, own.x_m, own.y_m, g, math.cos(g), math.sin(g), own.speed_mps, xj, yj, gamma_j,
+                self.p.c1, self.p.c2, 0.0, 0.0, 1.0, 1.0,
+            )
+        )  # fmt: skip
 
     def step(self, own: OwnState, peers: Mapping[int, PeerState]) -> Command:
         """One control tick at own vehicle time ``own.time_s``; ``peers`` = latest state per peer id."""
@@ -362,7 +392,7 @@ class AgentCore:
             demand = self._follower_demand(own, nb, now)
         else:
             demand = 0.0  # no neighbour yet: wings level
-        u = min(max(demand, self.p.u_min), self.p.u_max)
+        u = float(saturate(demand, self.p.u_min, self.p.u_max))
         saturated = u != demand or (self.p.is_leader and (u <= self.p.u_min or u >= self.p.u_max))
         hops, root = self._hops_root(fresh)
         return Command(

@@ -28,9 +28,14 @@ def cc_curvature(x, y, gamma, target_x, target_y, radius, direction):
 
     ``direction`` is +1 for a CCW orbit, -1 for CW. Elementwise.
     """
+    return cc_curvature_unit(x, y, np.cos(gamma), np.sin(gamma), target_x, target_y, radius, direction)
+
+
+def cc_curvature_unit(x, y, cos_gamma, sin_gamma, target_x, target_y, radius, direction):
+    """:func:`cc_curvature` with the heading given as its cos/sin (the batch kernel has them)."""
     dx = x - target_x
     dy = y - target_y
-    d_dot_n = -dx * np.sin(gamma) + dy * np.cos(gamma)
+    d_dot_n = -dx * sin_gamma + dy * cos_gamma
     num = 2.0 * (d_dot_n + direction * radius)
     den = radius * radius - (dx * dx + dy * dy)
     floor = _DEGENERATE_FRACTION * radius * radius
@@ -41,6 +46,11 @@ def cc_curvature(x, y, gamma, target_x, target_y, radius, direction):
 def cc_arc_turn_rate(x, y, gamma, speed, target_x, target_y, radius, direction):
     """Turn rate (rad/s, + left) that flies the CC path's first arc at ``speed``."""
     return speed * cc_curvature(x, y, gamma, target_x, target_y, radius, direction)
+
+
+def cc_arc_turn_rate_unit(x, y, cos_gamma, sin_gamma, speed, target_x, target_y, radius, direction):
+    """:func:`cc_arc_turn_rate` with the heading given as its cos/sin."""
+    return speed * cc_curvature_unit(x, y, cos_gamma, sin_gamma, target_x, target_y, radius, direction)
 
 
 def orbit_turn_rate(speed, radius, direction):

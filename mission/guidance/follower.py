@@ -6,7 +6,7 @@ the line-of-sight bearing to it. No range, no target position.
 
 import numpy as np
 
-from mission.guidance.angles import wrap
+from mission.guidance.angles import saturate, wrap
 
 
 def follower_errors(gamma_i, gamma_j, los_ij):
@@ -33,14 +33,18 @@ def follower_demand(gamma_i, gamma_j, los_ij, c1, c2):
 
 
 def los_unit(x_i, y_i, x_j, y_j):
-    """Unit line-of-sight vector from i to j; (0, 0) when they coincide."""
+    """Unit line-of-sight vector from i to j; (0, 0) when they coincide.
+
+    ``sqrt`` of the squared range, not ``hypot``: ranges here are metres, far from overflow,
+    and this is the batch kernel's innermost loop. Below 1e-150 m the vector fades to zero
+    (i on top of j: no bearing) instead of dividing by an underflowed range.
+    """
     dx = x_j - x_i
     dy = y_j - y_i
-    r = np.maximum(np.hypot(dx, dy), 1e-300)
+    r = np.sqrt(np.maximum(dx * dx + dy * dy, 1e-300))
     return dx / r, dy / r
 
 
 def follower_turn_rate(gamma_i, gamma_j, los_ij, c1, c2, u_min, u_max):
     """Saturated follower command in ``[u_min, u_max]`` rad/s (+ left). Elementwise."""
-    demand = follower_demand(gamma_i, gamma_j, los_ij, c1, c2)
-    return np.minimum(np.maximum(demand, u_min), u_max)
+    return saturate(follower_demand(gamma_i, gamma_j, los_ij, c1, c2), u_min, u_max)

@@ -30,8 +30,8 @@ numba-compilable; the vector field serves both hold and approach.
 
 import numpy as np
 
-from mission.guidance.angles import wrap
-from mission.guidance.cc_path import cc_arc_turn_rate
+from mission.guidance.angles import saturate, wrap
+from mission.guidance.cc_path import cc_arc_turn_rate_unit
 
 PHASE_JOIN = 0.0
 PHASE_HOLD = 1.0
@@ -58,12 +58,21 @@ def orbit_errors(x, y, gamma, target_x, target_y, radius, direction):
 
 def leader_next_phase(phase, x, y, gamma, speed, target_x, target_y, radius, direction, u_min, u_max):
     """Phase after one control step (0 join, 1 hold, 2 approach). Elementwise."""
+    return leader_next_phase_unit(
+        phase, x, y, gamma, np.cos(gamma), np.sin(gamma), speed, target_x, target_y, radius, direction, u_min, u_max
+    )
+
+
+def leader_next_phase_unit(
+    phase, x, y, gamma, cos_gamma, sin_gamma, speed, target_x, target_y, radius, direction, u_min, u_max
+):
+    """:func:`leader_next_phase` with the heading's cos/sin given as well (the batch kernel)."""
     radial, course = orbit_errors(x, y, gamma, target_x, target_y, radius, direction)
     rel = np.abs(radial) / radius
     joined = np.logical_and(rel < JOIN_BAND, np.abs(course) < JOIN_HEADING)
     in_hold = np.logical_and(phase >= 0.5, phase < 1.5)
     hold = np.logical_or(joined, np.logical_and(in_hold, rel < REJOIN_BAND)) * 1.0
-    arc = cc_arc_turn_rate(x, y, gamma, speed, target_x, target_y, radius, direction)
+    arc = cc_arc_turn_rate_unit(x, y, cos_gamma, sin_gamma, speed, target_x, target_y, radius, direction)
     used = np.maximum(arc / u_max, arc / u_min)  # fraction of the limit on the arc's side
     threshold = 1.0 - (1.0 - ARC_REENTRY) * (phase >= 1.5)
     scale = np.maximum(radius, np.hypot(x - target_x, y - target_y))
@@ -83,13 +92,22 @@ def orbit_hold_turn_rate(x, y, gamma, speed, target_x, target_y, radius, directi
     return omega + k_chi * np.abs(omega) * wrap(chi_d - gamma)
 
 
-def leader_turn_rate(phase, x, y, gamma, speed, target_x, target_y, radius, direction, u_min, u_max):
-    """Saturated leader command (rad/s, + left) for the current phase. Elementwise.
+def leader_demand(phase, x, y, gamma, cos_gamma, sin_gamma, speed, target_x, target_y, radius, direction):
+    """Unsaturated leader demand (rad/s, + left) for the current phase: the one phase dispatch.
 
-    Join flies the re-planned CC arc; hold and approach fly the vector field.
+    Join (0) flies the re-planned CC arc; hold (1) and approach (2) fly the vector field.
+    Written as a blend, not a branch, so it stays elementwise (the phase is an array in the
+    numpy reference); for the phases' values it picks exactly one term.
     """
-    join = cc_arc_turn_rate(x, y, gamma, speed, target_x, target_y, radius, direction)
+    join = cc_arc_turn_rate_unit(x, y, cos_gamma, sin_gamma, speed, target_x, target_y, radius, direction)
     hold = orbit_hold_turn_rate(x, y, gamma, speed, target_x, target_y, radius, direction)
     w = np.minimum(np.maximum(phase, 0.0), 1.0)
-    demand = (1.0 - w) * join + w * hold
-    return np.minimum(np.maximum(demand, u_min), u_max)
+    return (1.0 - w) * join + w * hold
+
+
+def leader_turn_rate(phase, x, y, gamma, speed, target_x, target_y, radius, direction, u_min, u_max):
+    """Saturated leader command (rad/s, + left) for the current phase. Elementwise."""
+    demand = leader_demand(
+        phase, x, y, gamma, np.cos(gamma), np.sin(gamma), speed, target_x, target_y, radius, direction
+    )
+    return saturate(demand, u_min, u_max)

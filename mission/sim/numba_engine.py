@@ -1,161 +1,250 @@
-"""Fast integrator: the numpy reference's RK4 fused into one numba loop.
+"""Fast integrator: the numpy reference's RK4 fused into one numba loop, on every core.
 
 The guidance functions are *not* re-implemented here: the pure-numpy sources in
-``mission.guidance`` are compiled by numba as they are (they use only ufuncs and arithmetic),
-so the agent, the numpy reference and this kernel run one and the same law. Results agree
-with ``integrate_numpy`` to rounding (tests check it).
+``mission.guidance`` (the seam :func:`~mission.guidance.demand.turn_demand` and everything it
+calls) are compiled by numba as they are, so the agent, the numpy reference and this kernel run
+one and the same law. Results agree with ``integrate_numpy`` to rounding (tests check it).
+
+What makes it fast (issue 11):
+
+- each heading's cos/sin is carried as state and advanced through every RK4 stage by
+  :func:`~mission.guidance.angles.rotate_small` (a polynomial, exact to rounding for the angle
+  one stage turns) instead of libm cos/sin of the heading;
+- vehicles are integrated in *tiles* of whole scenarios: scenarios never interact, so a tile
+  runs all steps of a call on its own, with its working set in cache, and tiles run in
+  parallel (``numba.prange``) with no barrier per stage. A vehicle's arithmetic does not depend
+  on which tile or thread runs it, so results are identical for any ``NUMBA_NUM_THREADS``.
 """
 
+import os
 import types
+from collections import namedtuple
 
-import numba
-import numpy as np
+# Threads of the OpenMP layer sleep between kernel calls instead of spinning (libgomp reads this
+# when numba first loads it). Spinning workers on a shared 2-core machine made every parallel
+# launch cost ~8-20 ms; passive waiting costs microseconds. A caller's own setting wins.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from mission.guidance import angles, cc_path, follower, leader
-from mission.sim.numpy_engine import BAND
-from mission.sim.problem import BatchProblem
-from mission.sim.result import BatchResult
+import numba  # noqa: E402  (after the environment above)
+import numpy as np  # noqa: E402
 
+from mission.guidance import angles, demand, leader  # noqa: E402
+from mission.sim.numpy_engine import BAND  # noqa: E402
+from mission.sim.problem import BatchProblem  # noqa: E402
+from mission.sim.result import BatchResult  # noqa: E402
 
-def _compile(fn, **deps):
-    """njit ``fn`` with the module-level helpers it calls replaced by their jitted versions."""
-    env = dict(fn.__globals__)
-    env.update(deps)
-    clone = types.FunctionType(fn.__code__, env, fn.__name__, fn.__defaults__, fn.__closure__)
-    return numba.njit(inline="always")(clone)
-
-
-_wrap = _compile(angles.wrap)
-_follower_demand = _compile(follower.follower_demand_unit, wrap=_wrap)
-_cc_arc = _compile(cc_path.cc_arc_turn_rate, cc_curvature=_compile(cc_path.cc_curvature))
-_hold = _compile(leader.orbit_hold_turn_rate, wrap=_wrap)
-_next_phase = _compile(
-    leader.leader_next_phase, orbit_errors=_compile(leader.orbit_errors, wrap=_wrap), cc_arc_turn_rate=_cc_arc
+# Per-vehicle arrays (N,) the kernel reads; the names are BatchProblem's.
+Vehicles = namedtuple(
+    "Vehicles",
+    "speed u_min u_max c1 c2 neighbour is_leader target_x target_y orbit_radius orbit_direction "
+    "radius_expected rate_expected",
 )
+# Integration state (N,), carried from one kernel call to the next: position (m), heading (rad,
+# not wrapped), the heading's cos and sin, and the leader phase.
+State = namedtuple("State", "x y gamma cos_gamma sin_gamma phase")
+# Bookkeeping (N,): last sample time outside the 1% band (-1: never), time spent saturated, and
+# the applied command and distance to the target at the latest sample.
+Books = namedtuple("Books", "last_out_s saturated_s turn_rate radius")
+# Sampled traces: times (K,) and per-vehicle x, y, applied command, demand (K, N).
+Trace = namedtuple("Trace", "t x y u demand")
+
+# Vehicles per tile, in whole scenarios: big enough that the per-tile overhead vanishes, small
+# enough that the tile's ~30 arrays stay in L1/L2 and that the tiles share out evenly.
+TILE_VEHICLES = 128
+_GUIDANCE_MODULES = ("mission.guidance.", "vehicles.limits")
+
+
+def _compile(fn, _done={}):  # noqa: B006  (the memo of compiled clones)
+    """njit ``fn`` with every guidance helper it calls replaced by its jitted clone (recursively).
+
+    The clone shares ``fn``'s code object: numba compiles the source the agent runs, not a copy.
+    """
+    if fn not in _done:
+        env = dict(fn.__globals__)
+        for name in fn.__code__.co_names:
+            dep = env.get(name)
+            if isinstance(dep, types.FunctionType) and dep.__module__.startswith(_GUIDANCE_MODULES):
+                env[name] = _compile(dep)
+        clone = types.FunctionType(fn.__code__, env, fn.__name__, fn.__defaults__, fn.__closure__)
+        _done[fn] = numba.njit(inline="always")(clone)
+    return _done[fn]
+
+
+_turn_demand = _compile(demand.turn_demand)
+_next_phase = _compile(leader.leader_next_phase_unit)
+_rotate = _compile(angles.rotate_small)
+_saturate = _compile(angles.saturate)
 
 
 @numba.njit(inline="always")
-def _demand(i, phase, x, y, g, cg, sg, speed, c1, c2, nb, lead, tx, ty, rad, dirn):
-    if lead[i]:
-        if phase[i] >= 0.5:
-            return _hold(x[i], y[i], g[i], speed[i], tx[i], ty[i], rad[i], dirn[i], leader.HOLD_K_CHI, leader.HOLD_K_R)
-        return _cc_arc(x[i], y[i], g[i], speed[i], tx[i], ty[i], rad[i], dirn[i])
-    j = nb[i]
-    dx = x[j] - x[i]
-    dy = y[j] - y[i]
-    r = max(np.hypot(dx, dy), 1e-300)  # as follower.los_unit
-    return _follower_demand(g[i], g[j], dx / r, dy / r, cg[i], sg[i], c1[i], c2[i])
+def _demand(i, m, o, v, x, y, g, c, s, phase):
+    """Unsaturated demand of vehicle ``i`` (local index ``m``, tile offset ``o``) on the tile's
+    stage state (local arrays)."""
+    n = v.neighbour[i] - o
+    return _turn_demand(
+        v.is_leader[i],
+        phase[m],
+        x[m],
+        y[m],
+        g[m],
+        c[m],
+        s[m],
+        v.speed[i],
+        x[n],
+        y[n],
+        g[n],
+        v.c1[i],
+        v.c2[i],
+        v.target_x[i],
+        v.target_y[i],
+        v.orbit_radius[i],
+        v.orbit_direction[i],
+    )
+
+
+@numba.njit(inline="always")
+def _turn(c, s, g_new, angle, small):
+    """cos/sin after turning by ``angle`` to ``g_new``: the rotation, or libm when not small."""
+    if small:
+        return _rotate(c, s, angle)
+    return np.cos(g_new), np.sin(g_new)
 
 
 @numba.njit(cache=True)
-def _integrate(
-    x,
-    y,
-    g,
-    phase,
-    speed,
-    umin,
-    umax,
-    c1,
-    c2,
-    nb,
-    lead,
-    tx,
-    ty,
-    rad,
-    dirn,
-    rexp,
-    wexp,
-    n_steps,
-    dt,
-    trace_every,
-    tr_t,
-    tr_x,
-    tr_y,
-    tr_u,
-    tr_d,
-    last_out,
-    sat,
-    u_out,
-    r_out,
-):
-    n = x.shape[0]
-    u1 = np.empty(n)
-    d1 = np.empty(n)
-    xs = np.empty(n)
-    ys = np.empty(n)
-    gs = np.empty(n)
-    cg = np.empty(n)
-    sg = np.empty(n)
-    ax = np.empty(n)
-    ay = np.empty(n)
-    ag = np.empty(n)
-    for k in range(n_steps + 1):
+def _integrate_tile(o, e, v, st, books, trace, k0, n_steps, dt, trace_every, small):
+    """Steps ``k0 .. k0 + n_steps`` of vehicles ``o .. e-1`` (whole scenarios)."""
+    m = e - o
+    x = st.x[o:e].copy()
+    y = st.y[o:e].copy()
+    g = st.gamma[o:e].copy()
+    c = st.cos_gamma[o:e].copy()
+    s = st.sin_gamma[o:e].copy()
+    phase = st.phase[o:e].copy()
+    # Trial state of the current RK4 stage and the rate sums.
+    xs = np.empty(m)
+    ys = np.empty(m)
+    gs = np.empty(m)
+    cs = np.empty(m)
+    ss = np.empty(m)
+    u = np.empty(m)
+    dem = np.empty(m)
+    ax = np.empty(m)
+    ay = np.empty(m)
+    ag = np.empty(m)
+    for k in range(k0, k0 + n_steps + 1):
         t = k * dt
-        for i in range(n):
-            if lead[i]:
-                phase[i] = _next_phase(
-                    phase[i], x[i], y[i], g[i], speed[i], tx[i], ty[i], rad[i], dirn[i], umin[i], umax[i]
+        for a in range(m):
+            i = o + a
+            if v.is_leader[i]:
+                phase[a] = _next_phase(
+                    phase[a],
+                    x[a],
+                    y[a],
+                    g[a],
+                    c[a],
+                    s[a],
+                    v.speed[i],
+                    v.target_x[i],
+                    v.target_y[i],
+                    v.orbit_radius[i],
+                    v.orbit_direction[i],
+                    v.u_min[i],
+                    v.u_max[i],
                 )
-            cg[i] = np.cos(g[i])
-            sg[i] = np.sin(g[i])
-        for i in range(n):
-            d = _demand(i, phase, x, y, g, cg, sg, speed, c1, c2, nb, lead, tx, ty, rad, dirn)
-            d1[i] = d
-            u1[i] = min(max(d, umin[i]), umax[i])
-            r = np.hypot(x[i] - tx[i], y[i] - ty[i])
-            r_out[i] = r
-            inband = abs(r - rexp[i]) <= BAND * rexp[i] and abs(u1[i] - wexp[i]) <= BAND * abs(wexp[i])
-            if not inband:
-                last_out[i] = t
+        for a in range(m):
+            i = o + a
+            d = _demand(i, a, o, v, x, y, g, c, s, phase)
+            dem[a] = d
+            u[a] = _saturate(d, v.u_min[i], v.u_max[i])
+            r = np.sqrt((x[a] - v.target_x[i]) ** 2 + (y[a] - v.target_y[i]) ** 2)
+            books.radius[i] = r
+            books.turn_rate[i] = u[a]
+            rexp = v.radius_expected[i]
+            wexp = v.rate_expected[i]
+            if not (abs(r - rexp) <= BAND * rexp and abs(u[a] - wexp) <= BAND * abs(wexp)):
+                books.last_out_s[i] = t
         if trace_every > 0 and k % trace_every == 0:
             row = k // trace_every
-            tr_t[row] = t
-            for i in range(n):
-                tr_x[row, i] = x[i]
-                tr_y[row, i] = y[i]
-                tr_u[row, i] = u1[i]
-                tr_d[row, i] = d1[i]
-        if k == n_steps:
+            trace.t[row] = t
+            for a in range(m):
+                trace.x[row, o + a] = x[a]
+                trace.y[row, o + a] = y[a]
+                trace.u[row, o + a] = u[a]
+                trace.demand[row, o + a] = dem[a]
+        if k == k0 + n_steps:
             break
         # RK4. Stage 1 (k1) is the command just computed; each later stage evaluates the
         # guidance on the trial state built from the previous stage's rates.
-        for i in range(n):
-            if u1[i] != d1[i]:
-                sat[i] += dt
-            vx = speed[i] * cg[i]
-            vy = speed[i] * sg[i]
-            ax[i] = vx
-            ay[i] = vy
-            ag[i] = u1[i]
-            xs[i] = x[i] + 0.5 * dt * vx
-            ys[i] = y[i] + 0.5 * dt * vy
-            gs[i] = g[i] + 0.5 * dt * u1[i]
+        h = 0.5 * dt
+        for a in range(m):
+            i = o + a
+            if u[a] != dem[a]:
+                books.saturated_s[i] += dt
+            vx = v.speed[i] * c[a]
+            vy = v.speed[i] * s[a]
+            ax[a] = vx
+            ay[a] = vy
+            ag[a] = u[a]
+            xs[a] = x[a] + h * vx
+            ys[a] = y[a] + h * vy
+            gs[a] = g[a] + h * u[a]
+            cs[a], ss[a] = _turn(c[a], s[a], gs[a], h * u[a], small)
         for stage in range(3):
             weight = 2.0 if stage < 2 else 1.0
-            h_next = 0.5 * dt if stage == 0 else dt
-            for i in range(n):
-                cg[i] = np.cos(gs[i])
-                sg[i] = np.sin(gs[i])
-            for i in range(n):
-                d = _demand(i, phase, xs, ys, gs, cg, sg, speed, c1, c2, nb, lead, tx, ty, rad, dirn)
-                d1[i] = min(max(d, umin[i]), umax[i])
-            for i in range(n):
-                vx = speed[i] * cg[i]
-                vy = speed[i] * sg[i]
-                ax[i] += weight * vx
-                ay[i] += weight * vy
-                ag[i] += weight * d1[i]
+            h = 0.5 * dt if stage == 0 else dt
+            for a in range(m):
+                i = o + a
+                u[a] = _saturate(_demand(i, a, o, v, xs, ys, gs, cs, ss, phase), v.u_min[i], v.u_max[i])
+            for a in range(m):
+                vx = v.speed[o + a] * cs[a]
+                vy = v.speed[o + a] * ss[a]
+                ax[a] += weight * vx
+                ay[a] += weight * vy
+                ag[a] += weight * u[a]
                 if stage < 2:
-                    xs[i] = x[i] + h_next * vx
-                    ys[i] = y[i] + h_next * vy
-                    gs[i] = g[i] + h_next * d1[i]
-        for i in range(n):
-            x[i] += dt / 6.0 * ax[i]
-            y[i] += dt / 6.0 * ay[i]
-            g[i] += dt / 6.0 * ag[i]
-    for i in range(n):
-        u_out[i] = u1[i]
+                    xs[a] = x[a] + h * vx
+                    ys[a] = y[a] + h * vy
+                    gs[a] = g[a] + h * u[a]
+                    cs[a], ss[a] = _turn(c[a], s[a], gs[a], h * u[a], small)
+        for a in range(m):
+            x[a] += dt / 6.0 * ax[a]
+            y[a] += dt / 6.0 * ay[a]
+            turn = dt / 6.0 * ag[a]
+            g[a] += turn
+            c[a], s[a] = _turn(c[a], s[a], g[a], turn, small)
+    st.x[o:e] = x
+    st.y[o:e] = y
+    st.gamma[o:e] = g
+    st.cos_gamma[o:e] = c
+    st.sin_gamma[o:e] = s
+    st.phase[o:e] = phase
+
+
+@numba.njit(parallel=True, cache=True)
+def _integrate(tiles, v, st, books, trace, k0, n_steps, dt, trace_every, small):
+    for k in numba.prange(tiles.shape[0] - 1):
+        _integrate_tile(tiles[k], tiles[k + 1], v, st, books, trace, k0, n_steps, dt, trace_every, small)
+
+
+def tile_bounds(p: BatchProblem, size: int = TILE_VEHICLES) -> np.ndarray:
+    """Tile boundaries (int64, first 0, last N): runs of whole scenarios of about ``size``
+    vehicles. One tile if some out-neighbour points outside its own tile."""
+    starts = np.flatnonzero(np.diff(p.scenario_index)) + 1
+    bounds = [0]
+    for b in starts:
+        if b - bounds[-1] >= size:
+            bounds.append(int(b))
+    if p.n > bounds[-1] or p.n == 0:
+        bounds.append(p.n)
+    bounds = np.asarray(bounds, dtype=np.int64)
+    tile = np.searchsorted(bounds, np.arange(p.n), side="right") - 1
+    if np.any(tile[p.neighbour] != tile):
+        return np.asarray([0, p.n], dtype=np.int64)
+    return bounds
+
+
+def _vehicles(p: BatchProblem) -> Vehicles:
+    return Vehicles(*(getattr(p, name) for name in Vehicles._fields))
 
 
 def integrate_numba(
@@ -163,11 +252,17 @@ def integrate_numba(
 ) -> BatchResult:
     n_steps = int(round(duration_s / dt_s))
     x, y, g, phase, last_out, sat = p.fresh_state()
-    u_out = np.zeros(p.n)
-    r_out = np.zeros(p.n)
+    st = State(x, y, g, np.cos(g), np.sin(g), phase)
+    books = Books(last_out, sat, np.zeros(p.n), np.zeros(p.n))
     every = int(trace_every or 0)
     rows = n_steps // every + 1 if every else 0
-    tr = [np.zeros(rows)] + [np.zeros((rows, p.n)) for _ in range(4)]
+    cols = p.n if every else 0
+    trace = Trace(np.zeros(rows), *(np.zeros((rows, cols)) for _ in range(4)))
+    # The polynomial turn is exact only up to SMALL_ANGLE_RAD per stage; commands are saturated,
+    # so dt * max|u| bounds every stage's turn.
+    reach = np.max(np.maximum(np.abs(p.u_min), np.abs(p.u_max)), initial=0.0) * dt_s
+    small = bool(reach <= angles.SMALL_ANGLE_RAD)
+    tiles = tile_bounds(p)
     # Long runs go in chunks (on trace-row boundaries) so progress can be reported without a
     # callback inside numba. A chunk's last sample is the next chunk's first: harmless, the
     # leader phase update is idempotent and saturation time is only counted on steps.
@@ -177,48 +272,10 @@ def integrate_numba(
     if bounds[-1] != n_steps:
         bounds.append(n_steps)
     for a, b in zip(bounds[:-1], bounds[1:]):
-        steps = b - a
-        lo = np.full(p.n, -1.0)
-        c_rows = steps // every + 1 if every else 1
-        trc = [np.zeros(c_rows)] + [np.zeros((c_rows, p.n if every else 1)) for _ in range(4)]
-        _integrate(
-            x,
-            y,
-            g,
-            phase,
-            p.speed,
-            p.u_min,
-            p.u_max,
-            p.c1,
-            p.c2,
-            p.neighbour,
-            p.is_leader,
-            p.target_x,
-            p.target_y,
-            p.orbit_radius,
-            p.orbit_direction,
-            p.radius_expected,
-            p.rate_expected,
-            steps,
-            dt_s,
-            every,
-            *trc,
-            lo,
-            sat,
-            u_out,
-            r_out,
-        )
-        t0 = a * dt_s
-        last_out = np.where(lo >= 0, lo + t0, last_out)
-        if every:
-            r0 = a // every
-            n_rows = min(c_rows, rows - r0)
-            tr[0][r0 : r0 + n_rows] = trc[0][:n_rows] + t0
-            for full, part in zip(tr[1:], trc[1:]):
-                full[r0 : r0 + n_rows] = part[:n_rows]
+        _integrate(tiles, _vehicles(p), st, books, trace, a, b - a, dt_s, every, small)
         if progress is not None:
             progress(b / n_steps)
     traces = {}
     if every:
-        traces = dict(trace_t=tr[0], trace_x=tr[1], trace_y=tr[2], trace_u=tr[3], trace_demand=tr[4])
-    return BatchResult(duration_s, dt_s, x, y, g, u_out, r_out, last_out, sat, **traces)
+        traces = dict(trace_t=trace.t, trace_x=trace.x, trace_y=trace.y, trace_u=trace.u, trace_demand=trace.demand)
+    return BatchResult(duration_s, dt_s, st.x, st.y, st.gamma, books.turn_rate, books.radius, *books[:2], **traces)

@@ -1,0 +1,47 @@
+"""The guidance seam: one vehicle's turn-rate demand from its role and state (SPEC §3).
+
+Every consumer steers through :func:`turn_demand`: the live agent (``AgentCore``, scalars), the
+numpy reference (arrays, one call per role) and the numba kernel (which compiles this very
+source). So a new law is a module next to ``leader.py``/``follower.py``, a scenario key that
+names it, and one branch here; the engines and the agent follow without edits.
+
+The demand is unsaturated; callers clip it with :func:`mission.guidance.angles.saturate` to the
+vehicle's own turn-rate limits.
+"""
+
+from mission.guidance.follower import follower_demand_unit, los_unit
+from mission.guidance.leader import leader_demand
+
+
+def turn_demand(
+    is_leader,
+    phase,
+    x,
+    y,
+    gamma,
+    cos_gamma,
+    sin_gamma,
+    speed,
+    x_j,
+    y_j,
+    gamma_j,
+    c1,
+    c2,
+    target_x,
+    target_y,
+    radius,
+    direction,
+):
+    """Unsaturated turn-rate demand (rad/s, + left).
+
+    ``is_leader`` is one bool for the whole call (a scalar: the role picks the law). A leader
+    flies its phase's law (``phase``: 0 join, 1 hold, 2 approach) about the target
+    ``(target_x, target_y)`` on the orbit ``radius``/``direction``; the neighbour arguments are
+    unused. A follower steers on its out-neighbour j: j's heading ``gamma_j`` and the bearing to
+    j's position ``(x_j, y_j)``; ``c1``/``c2`` are the gains, the target arguments are unused.
+    ``cos_gamma``/``sin_gamma`` are the own heading's cos/sin. Elementwise in everything else.
+    """
+    if is_leader:
+        return leader_demand(phase, x, y, gamma, cos_gamma, sin_gamma, speed, target_x, target_y, radius, direction)
+    los_cos, los_sin = los_unit(x, y, x_j, y_j)
+    return follower_demand_unit(gamma, gamma_j, los_cos, los_sin, cos_gamma, sin_gamma, c1, c2)
