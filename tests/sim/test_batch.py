@@ -171,3 +171,50 @@ def test_closed_loop_is_invariant_under_rotating_the_whole_scene():
     assert [v["out_neighbour"] for v in a["vehicles"]] == [v["out_neighbour"] for v in b["vehicles"]]
     assert np.allclose(ra.radius, rb.radius, rtol=1e-6, atol=1e-6)
     assert np.allclose(ra.turn_rate, rb.turn_rate, rtol=1e-6, atol=1e-6)
+
+
+def test_kernel_agrees_with_numpy_reference_over_case1():
+    # Issue 11's bound: <= 1e-9 rad / 1e-6 m over the whole Case 1 run, sampled every 0.1 s.
+    # (The kernel carries heading cos/sin by small-angle rotations; the reference calls libm.)
+    plan = build_plan(load_scenario(CONFIG / "case1.toml"))
+    problem = problem_from_plans([plan])
+    duration, dt = plan.scenario.sim.duration_s, plan.scenario.sim.dt_s
+    a = integrate_numba(problem, duration, dt, trace_every=10)
+    b = integrate_numpy(problem, duration, dt, trace_every=10)
+    assert np.max(np.abs(a.trace_x - b.trace_x)) <= 1e-6
+    assert np.max(np.abs(a.trace_y - b.trace_y)) <= 1e-6
+    assert np.max(np.abs(a.gamma - b.gamma)) <= 1e-9
+    assert np.array_equal(a.last_out_s, b.last_out_s) and np.array_equal(a.saturated_s, b.saturated_s)
+
+
+def test_kernel_results_do_not_depend_on_threads_or_tiles():
+    import numba
+
+    from mission.sim import numba_engine
+
+    plans = _random_scenarios(40, seed=8)
+    problem = problem_from_plans(plans)
+    assert len(numba_engine.tile_bounds(problem)) > 2  # several tiles, so threads share them out
+    threads = numba.get_num_threads()
+    runs = []
+    try:
+        for n in sorted({1, numba.config.NUMBA_NUM_THREADS}):
+            numba.set_num_threads(n)
+            runs.append(integrate_numba(problem, 5.0, 0.01, trace_every=25))
+    finally:
+        numba.set_num_threads(threads)
+    # One scenario alone is one tile; in the batch it shares a tile with others.
+    alone = integrate_numba(problem_from_plans(plans[7:8]), 5.0, 0.01)
+    for r in runs[1:] + [alone]:
+        sl = slice(35, 40) if r is alone else slice(None)
+        for name in ("x", "y", "gamma", "turn_rate", "last_out_s", "saturated_s"):
+            assert np.array_equal(getattr(r, name), getattr(runs[0], name)[sl]), name
+    assert all(np.array_equal(r.trace_x, runs[0].trace_x) for r in runs[1:])
+
+
+def test_kernel_falls_back_to_libm_when_a_stage_can_turn_more_than_the_polynomial_covers():
+    # dt 0.05 with limits [-8, 4] rad/s: up to 0.4 rad per step, beyond SMALL_ANGLE_RAD.
+    problem = problem_from_plans(_random_scenarios(2, seed=11))
+    a = integrate_numba(problem, 10.0, 0.05)
+    b = integrate_numpy(problem, 10.0, 0.05)
+    assert np.allclose(a.x, b.x, rtol=1e-9, atol=1e-9) and np.allclose(a.gamma, b.gamma, rtol=1e-9, atol=1e-9)

@@ -1,0 +1,226 @@
+"""AgentRunner's I/O loop against stand-ins: a ``VehicleLink`` autospec and a small fake bus.
+
+The link replays a scripted telemetry sequence (vehicle time stamps), the bus hands out a fixed
+set of peers and records what is published; the runner must turn each due sample into exactly
+one tick (setpoint, state message, log line) and count skipped and late ticks (SPEC §9).
+"""
+
+import json
+import threading
+from unittest.mock import create_autospec
+
+import pytest
+
+from mission.agent.core import AgentCore, AgentParams
+from mission.agent.flightlog import FlightLog
+from mission.agent.runner import AgentRunner
+from mission.bus import StateMessage
+from mission.bus.inbox import Heard
+from mission.errors import LinkLost, LinkTimeout
+from mission.link.base import VehicleLink, VehicleState
+from vehicles.limits import bank_from_turn_rate
+
+RATE_HZ = 20.0
+SPEED = 20.0
+
+
+def _state(t, x=0.0, y=-50.0, gamma=0.0):
+    return VehicleState(
+        time_s=t,
+        position_enu_m=(x, y, 100.0),
+        velocity_enu_mps=(SPEED, 0.0, 0.0),
+        lat_deg=47.0,
+        lon_deg=8.0,
+        alt_m=100.0,
+        gamma_rad=gamma,
+        course_rad=gamma,
+        bank_rad=0.0,
+        turn_rate_radps=0.0,
+        airspeed_mps=SPEED,
+        groundspeed_mps=SPEED,
+        mode="GUIDED",
+        armed=True,
+    )
+
+
+class FakeBus:
+    """What AgentRunner uses of SwarmBus: poll, latest_all, follow, publish_state."""
+
+    def __init__(self, peers=()):
+        self.peers = {m.id: Heard(m, 0.0) for m in peers}
+        self.published: list[StateMessage] = []
+        self.followed: list[int | None] = []
+        self.polls = 0
+
+    def poll(self):
+        self.polls += 1
+
+    def latest_all(self):
+        return dict(self.peers)
+
+    def follow(self, aircraft_id):
+        self.followed.append(aircraft_id)
+
+    def publish_state(self, msg):
+        self.published.append(msg)
+        return len(self.published)
+
+
+def _scripted_link(samples, stop, newer=None, lost_after_timeouts=None):
+    """A VehicleLink autospec whose ``wait_state`` replays ``samples`` (a VehicleState, or
+    ``LinkTimeout`` for a silent period), then sets ``stop``. ``newer``: the sample
+    ``state()`` returns after a setpoint (a 'late' tick when it is newer)."""
+    link = create_autospec(VehicleLink, instance=True)
+    script = iter(samples)
+    timeouts = [0]
+
+    def wait_state(newer_than_s=None, timeout_s=1.0):
+        item = next(script, None)
+        if item is None:
+            stop.set()
+            raise LinkTimeout("script done")
+        if item is LinkTimeout:
+            timeouts[0] += 1
+            raise LinkTimeout("silent")
+        assert newer_than_s is None or item.time_s > newer_than_s
+        current[0] = item
+        return item
+
+    def check():
+        if lost_after_timeouts is not None and timeouts[0] >= lost_after_timeouts:
+            raise LinkLost("no heartbeat")
+
+    current = [None]
+    link.wait_state.side_effect = wait_state
+    link.check.side_effect = check
+    link.state.side_effect = lambda: newer if newer is not None else current[0]
+    return link
+
+
+def _leader_core():
+    return AgentCore(
+        AgentParams(
+            id=1,
+            role="leader",
+            order={1: 0, 2: 1},
+            graph="nearest-connected",
+            c1=1.0,
+            c2=1.0,
+            u_min=-1.0,
+            u_max=1.0,
+            rate_hz=RATE_HZ,
+            sense=lambda *_: True,
+            target_m=(0.0, 0.0),
+            orbit_radius_m=50.0,
+            orbit_direction=1,
+        )
+    )
+
+
+def _records(path):
+    lines = [json.loads(s) for s in path.read_text().splitlines()]
+    return [r for r in lines if "u_cmd" in r], [r for r in lines if "event" in r]
+
+
+def test_one_tick_per_control_period_with_setpoint_message_and_log(tmp_path):
+    # Telemetry at twice the control rate: every other sample is between ticks.
+    samples = [_state(k * 0.025, x=0.5 * k) for k in range(40)]
+    stop = threading.Event()
+    link = _scripted_link(samples, stop)
+    bus = FakeBus()
+    core = _leader_core()
+    runner = AgentRunner(core, link, bus, FlightLog(tmp_path / "a.jsonl", {"id": 1}), SPEED)
+
+    stats = runner.run(stop, max_wall_s=30.0)
+    runner.log.close()
+
+    assert stats.ticks == 20 and stats.missed == 0 and stats.met_fraction == 1.0
+    assert link.send_bank.call_count == 20
+    assert len(bus.published) == 20 and bus.polls == 20
+    ticks, _ = _records(tmp_path / "a.jsonl")
+    assert [r["t"] for r in ticks] == pytest.approx([k * 0.05 for k in range(20)])
+    for rec, call, msg in zip(ticks, link.send_bank.call_args_list, bus.published):
+        # The setpoint sent is the logged command's coordinated bank, and the state message
+        # carries the own sample it was computed from.
+        assert call.args[0] == pytest.approx(bank_from_turn_rate(rec["u_cmd"], SPEED))
+        assert msg.id == 1 and msg.role == "leader" and msg.time_s == rec["t"] and msg.x_m == rec["x"]
+        assert msg.hops == 0 and msg.root_leader == 1
+    assert runner.last_time_s == samples[-1].time_s
+
+
+def test_gaps_count_as_skipped_and_a_newer_sample_makes_a_tick_late(tmp_path):
+    # Ticks 0, 1, then nothing until tick 5: ticks 2-4 were skipped.
+    samples = [_state(0.0), _state(0.05), _state(0.25), _state(0.30)]
+    stop = threading.Event()
+    link = _scripted_link(samples, stop)
+    runner = AgentRunner(_leader_core(), link, FakeBus(), FlightLog(tmp_path / "a.jsonl", {}), SPEED)
+    stats = runner.run(stop, max_wall_s=30.0)
+    assert (stats.ticks, stats.skipped, stats.late, stats.missed) == (4, 3, 0, 3)
+
+    # A sample newer than the one a tick used had already arrived when its setpoint went out.
+    stop = threading.Event()
+    link = _scripted_link([_state(0.0), _state(0.05)], stop, newer=_state(9.0))
+    runner = AgentRunner(_leader_core(), link, FakeBus(), FlightLog(tmp_path / "b.jsonl", {}), SPEED)
+    stats = runner.run(stop, max_wall_s=30.0)
+    assert (stats.ticks, stats.late, stats.missed) == (2, 2, 2)
+
+
+def test_silence_checks_the_link_and_a_lost_link_ends_the_loop(tmp_path):
+    stop = threading.Event()
+    link = _scripted_link([_state(0.0), LinkTimeout, LinkTimeout], stop, lost_after_timeouts=2)
+    runner = AgentRunner(_leader_core(), link, FakeBus(), FlightLog(tmp_path / "a.jsonl", {}), SPEED)
+    with pytest.raises(LinkLost):
+        runner.run(stop, max_wall_s=30.0)
+    assert link.check.call_count == 2  # once per silent wait
+    assert runner.stats.ticks == 1
+
+
+def test_follower_follows_the_neighbour_it_chose_and_steers_on_it(tmp_path):
+    leader_msg = StateMessage(
+        id=1,
+        role="leader",
+        time_s=0.0,
+        x_m=0.0,
+        y_m=50.0,
+        lat_deg=47.0,
+        lon_deg=8.0,
+        alt_m=100.0,
+        gamma_rad=0.0,
+        speed_mps=SPEED,
+        turn_rate_radps=0.0,
+        out_neighbour=None,
+        hops=0,
+        root_leader=1,
+        seq=1,
+    )
+    core = AgentCore(
+        AgentParams(
+            id=2,
+            role="follower",
+            order={1: 0, 2: 1},
+            graph="nearest-connected",
+            c1=1.0,
+            c2=1.0,
+            u_min=-1.0,
+            u_max=1.0,
+            rate_hz=RATE_HZ,
+            sense=lambda *_: True,
+        )
+    )
+    stop = threading.Event()
+    # Own aircraft at (0, -50) heading east; the leader due north of it, also heading east.
+    link = _scripted_link([_state(k * 0.05) for k in range(5)], stop)
+    bus = FakeBus([leader_msg])
+    runner = AgentRunner(core, link, bus, FlightLog(tmp_path / "f.jsonl", {}), SPEED)
+    runner.run(stop, max_wall_s=30.0)
+    runner.log.close()
+
+    assert bus.followed[-1] == 1
+    assert all(m.out_neighbour == 1 and m.hops == 1 and m.root_leader == 1 for m in bus.published[1:])
+    ticks, events = _records(tmp_path / "f.jsonl")
+    assert any("out-neighbour 1" in e["event"] for e in events)
+    # Bearing to the leader ~+90 deg off the nose (it is extrapolated 1 m east at t = 0.05 s),
+    # headings equal: u = C2*sin(e2) just under the left limit 1, a left turn, so a negative
+    # (left-wing-down) bank.
+    assert 0.99 < ticks[1]["u_cmd"] <= 1.0
+    assert link.send_bank.call_args.args[0] < 0
