@@ -24,7 +24,7 @@ RATE_HZ = 20.0
 SPEED = 20.0
 
 
-def _state(t, x=0.0, y=-50.0, gamma=0.0):
+def _state(t, x=0.0, y=-50.0, gamma=0.0, mode="GUIDED", armed=True, heartbeat_seq=1):
     return VehicleState(
         time_s=t,
         position_enu_m=(x, y, 100.0),
@@ -38,8 +38,9 @@ def _state(t, x=0.0, y=-50.0, gamma=0.0):
         turn_rate_radps=0.0,
         airspeed_mps=SPEED,
         groundspeed_mps=SPEED,
-        mode="GUIDED",
-        armed=True,
+        mode=mode,
+        armed=armed,
+        heartbeat_seq=heartbeat_seq,
     )
 
 
@@ -91,6 +92,7 @@ def _scripted_link(samples, stop, newer=None, lost_after_timeouts=None):
             raise LinkLost("no heartbeat")
 
     current = [None]
+    link.heartbeat_count = 0  # heartbeats heard before the run: every sample's mode is confirmed
     link.wait_state.side_effect = wait_state
     link.check.side_effect = check
     link.state.side_effect = lambda: newer if newer is not None else current[0]
@@ -224,3 +226,20 @@ def test_follower_follows_the_neighbour_it_chose_and_steers_on_it(tmp_path):
     # (left-wing-down) bank.
     assert 0.99 < ticks[1]["u_cmd"] <= 1.0
     assert link.send_bank.call_args.args[0] < 0
+
+
+def test_out_of_guided_no_setpoint_goes_out_and_disarmed_ends_the_run(tmp_path):
+    # The pilot wins (SPEC §11): RTL by someone else stops the setpoints but not the ticks; back
+    # in GUIDED they resume; disarmed ends the loop with its reason.
+    modes = ["GUIDED", "RTL", "RTL", "GUIDED"]
+    samples = [_state(k * 0.05, mode=m) for k, m in enumerate(modes)] + [_state(0.2, armed=False)]
+    stop = threading.Event()
+    link = _scripted_link(samples + [_state(0.25)], stop)
+    bus = FakeBus()
+    runner = AgentRunner(_leader_core(), link, bus, FlightLog(tmp_path / "a.jsonl", {}), SPEED)
+    stats = runner.run(stop, max_wall_s=30.0)
+    runner.log.close()
+    assert stats.ticks == 5 and link.send_bank.call_count == 2  # ticks 0 and 3 steered
+    assert [m.pilot_override for m in bus.published] == [False, True, True, False, False]
+    assert runner.stop_reason is not None and "disarmed" in runner.stop_reason
+    assert not stop.is_set()  # it ended on its own, before the script ran out
