@@ -103,7 +103,7 @@ def test_urls_in_pymavlink_form(url, kind, port):
     assert (parsed.kind, parsed.port) == (kind, port)
 
 
-@pytest.mark.parametrize("bad", ["udpin:127.0.0.1", "serial:/dev/ttyS0:57600", "udpout:127.0.0.1:0", "udpin:h:70000"])
+@pytest.mark.parametrize("bad", ["udpin:127.0.0.1", "radio:/dev/ttyS0:57600", "udpout:127.0.0.1:0", "udpin:h:70000"])
 def test_bad_urls_are_refused_with_the_url_in_the_message(bad):
     with pytest.raises(LinkUrlError, match="MAVLink URL"):
         parse_url(bad)
