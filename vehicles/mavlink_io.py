@@ -133,6 +133,8 @@ class Channel:
                 return super().__new__(SerialChannel)
         return super().__new__(cls)
 
+    recorder = None  # optional: an object whose .record(frame) gets every frame received or sent
+
     def __init__(self, url: str | LinkUrl, codec, *, connect_timeout_s: float = 5.0):
         self.url = parse_url(url) if isinstance(url, str) else url
         self.codec = codec
@@ -143,7 +145,6 @@ class Channel:
         self._listener: socket.socket | None = None
         self._udp: socket.socket | None = None
         self._heard: dict[socket.socket, float] = {}  # tcp connection -> last received (monotonic)
-        self.recorder = None  # optional: .record(frame bytes) for every frame received or sent
         try:
             self._open(connect_timeout_s)
         except OSError as exc:
