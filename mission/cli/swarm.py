@@ -69,6 +69,12 @@ def add_parser(subparsers) -> None:
         help="unsigned MAVLink between agents and vehicles (default: a fresh signing passphrase per run, "
         "<log-dir>/signing.key, given to every vehicle and agent)",
     )
+    parser.add_argument(
+        "--monitor",
+        type=int,
+        metavar="PORT",
+        help="also serve `mission monitor`'s live page on http://127.0.0.1:PORT/ (0: any free port)",
+    )
     parser.set_defaults(func=run)
 
 
@@ -97,6 +103,8 @@ def run(args: argparse.Namespace) -> int:
             f"mission swarm: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
             file=sys.stderr,
         )
+    if args.monitor is not None and not 0 <= args.monitor <= 65535:
+        raise MissionError(f"--monitor must be a port in 0..65535, got {args.monitor}")
     check_output_file(args.json)
     prepare_output_dir(args.plot)
     prepare_output_dir(args.log_dir)
@@ -110,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
         roll_rate_dps=args.roll_rate,
         vehicles_per_process=args.vehicles_per_process,
         signing=not args.no_signing,
+        monitor_port=args.monitor,
     )
     status = status_table(plan) if sys.stderr.isatty() else None
     print(
@@ -130,6 +139,8 @@ def run(args: argparse.Namespace) -> int:
                 file=sys.stderr,
                 flush=True,
             )
+            if swarm.monitor_url:
+                print(f"mission swarm: live page {swarm.monitor_url}", file=sys.stderr, flush=True)
             try:
                 flown = swarm.run_for(duration, status=status)
             except KeyboardInterrupt:

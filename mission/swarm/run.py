@@ -45,6 +45,7 @@ class SwarmOptions:
     extra_agent_args: dict[int, list[str]] = field(default_factory=dict)
     vehicles_per_process: int = 1  # mock vehicles served K to a process (one thread, serve_many)
     signing: bool = True  # a fresh MAVLink signing passphrase per run, for every vehicle and agent
+    monitor_port: int | None = None  # `mission monitor` on 127.0.0.1:PORT alongside (0: any free port)
 
 
 def stale_timeout(opts: SwarmOptions) -> float:
@@ -74,6 +75,8 @@ class Swarm:
         self.ids = [v.id for v in plan.vehicles]
         self.swarm_name = f"swarm{time.time_ns() % 10**9}"
         self.router: Child | None = None
+        self.monitor: Child | None = None
+        self.monitor_url = ""
         self.vehicles: dict[int, Child] = {}
         self.agents: dict[int, Child] = {}
         self.vehicle_urls: dict[int, str] = {}
@@ -108,6 +111,8 @@ class Swarm:
             self.signing_key_file = write_passphrase(o.log_dir / "signing.key")
             vehicle_signing = ["--signing-key-file", str(self.signing_key_file)]
             agent_signing = ["--signing-key", str(self.signing_key_file)]
+        if o.monitor_port is not None:
+            self.start_monitor(o.monitor_port)
         k = max(1, o.vehicles_per_process)
         groups = [self.ids[n : n + k] for n in range(0, len(self.ids), k)]
         for group in groups:
@@ -162,6 +167,13 @@ class Swarm:
             ]
             self.agents[i] = spawn(f"agent-{i}", "mission.cli.start", args, o.log_dir)
         self.wait_present(set(self.ids), STARTUP_TIMEOUT_S)
+
+    def start_monitor(self, port: int) -> None:
+        """`mission monitor` on this swarm's bus, with the scenario; ready when it prints its URL."""
+        args = ["--bus", self.bus_endpoint, "--swarm", self.swarm_name, "--port", str(port)]
+        args += ["--scenario", str(self.opts.scenario_path)]
+        self.monitor = spawn("monitor", "mission.cli.monitor", args, self.opts.log_dir)
+        self.monitor_url = wait_first_line(self.monitor, STARTUP_TIMEOUT_S, r"(http://\S+)").group(1)
 
     def wait_present(self, ids: set[int], timeout_s: float) -> None:
         deadline = time.monotonic() + timeout_s
@@ -228,14 +240,18 @@ class Swarm:
             self.observer = None
         stop_children(list(self.agents.values()))
         stop_children(self.vehicle_processes())
-        stop_children([self.router] if self.router is not None else [])
+        stop_children([c for c in (self.monitor, self.router) if c is not None])
 
     def vehicle_processes(self) -> list[Child]:
         """Each vehicle process once (with --vehicles-per-process K, one serves K aircraft)."""
         return list({id(c): c for c in self.vehicles.values()}.values())
 
     def pids(self) -> list[int]:
-        return [c.pid for c in [self.router, *self.vehicle_processes(), *self.agents.values()] if c is not None]
+        return [
+            c.pid
+            for c in [self.router, self.monitor, *self.vehicle_processes(), *self.agents.values()]
+            if c is not None
+        ]
 
 
 _VEHICLE_READY = r"system (\d+) .*udpin:([\d.]+):(\d+)"
