@@ -1,0 +1,149 @@
+"""`mission monitor` as a process against a real router: page and assets served from the package,
+the view over HTTP and the websocket, and a bus that comes and goes (router started late,
+killed, restarted on the same endpoint)."""
+
+import asyncio
+import json
+import signal
+import subprocess
+import sys
+
+import aiohttp
+import pytest
+
+from mission.bus import BusConfig, SwarmBus
+from tests.bus.helpers import REPO, follower, free_port, leader, python_cmd, read_line, spawn, stop, wait_for
+from tests.monitor.helpers import start_monitor
+
+pytestmark = pytest.mark.integration
+
+
+def _router_on(endpoint: str) -> subprocess.Popen:
+    proc = spawn(python_cmd("mission.cli.bus", "--listen", endpoint))
+    line = read_line(proc.stdout, 20.0)
+    assert line and "listening on" in line, line
+    return proc
+
+
+def _rows(monitor) -> dict[int, dict]:
+    return {r["id"]: r for r in monitor.state()["aircraft"]}
+
+
+def test_page_assets_and_a_bus_that_comes_and_goes():
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    swarm = "hmonitor-comes-goes"
+    monitor = start_monitor("--bus", endpoint, "--swarm", swarm, "--stale-after", "1.0")
+    router = publisher = None
+    try:
+        # No router yet: the page is served and says it is waiting.
+        status, ctype, body = monitor.get("/")
+        assert (status, ctype) == (200, "text/html") and b"circumnav monitor" in body
+        for name, kind in [("monitor.js", "text/javascript"), ("monitor.css", "text/css")]:
+            status, ctype, body = monitor.get(f"static/{name}")
+            assert (status, ctype) == (200, kind) and len(body) > 500
+        assert monitor.get("static/..%2Fview.py")[0] == 404
+        assert monitor.get("static/nothing.js")[0] == 404
+        assert monitor.state()["bus"]["state"] == "connecting"
+
+        # The router appears; two aircraft publish.
+        router = _router_on(endpoint)
+        publisher = [
+            SwarmBus(BusConfig(swarm=swarm, connect=(endpoint,)), own_id=i, listen_all=False).open() for i in (1, 2)
+        ]
+
+        def publish(k: int) -> None:
+            publisher[0].publish_state(leader(1, time_s=float(k), x_m=float(k)))
+            publisher[1].publish_state(follower(2, time_s=float(k), x_m=-float(k)))
+
+        k = 0
+
+        def fresh() -> bool:
+            nonlocal k
+            k += 1
+            publish(k)
+            rows = _rows(monitor)
+            return set(rows) == {1, 2} and not any(r["stale"] for r in rows.values())
+
+        assert wait_for(fresh, 30.0, 0.05), monitor.state()
+        state = monitor.state()
+        assert state["bus"]["state"] == "connected" and state["bus"]["alive"] == 2
+        assert [(r["id"], r["role"], r["out_neighbour"]) for r in state["aircraft"]] == [
+            (1, "leader", None),
+            (2, "follower", 1),
+        ]
+
+        # The router dies: every row turns stale, none disappears.
+        stop(router, signal.SIGKILL)
+        router = None
+        assert wait_for(lambda: all(r["stale"] for r in _rows(monitor).values()), 15.0, 0.05)
+        assert set(_rows(monitor)) == {1, 2}
+
+        # Back on the same endpoint: zenoh clients reconnect; rows are fresh again.
+        router = _router_on(endpoint)
+        assert wait_for(fresh, 30.0, 0.05), monitor.state()
+        assert monitor.proc.poll() is None
+    finally:
+        for bus in publisher or []:
+            bus.close()
+        if router is not None:
+            assert stop(router) == 0
+        assert stop(monitor.proc) == 0, "mission monitor did not stop cleanly on SIGTERM"
+
+
+def test_websocket_hello_then_views(router):
+    swarm = "hmonitor-ws"
+    monitor = start_monitor("--bus", router.endpoint, "--swarm", swarm)
+    try:
+        with SwarmBus(BusConfig(swarm=swarm, connect=(router.endpoint,)), own_id=7, listen_all=False) as bus:
+            for k in range(1, 4):  # three points of a trail, 0.5 vehicle s apart
+                bus.publish_state(leader(7, time_s=0.5 * k, x_m=10.0 * k))
+                assert wait_for(lambda: _rows(monitor).get(7, {}).get("x") == 10.0 * k, 20.0, 0.02)
+
+            async def listen() -> list[dict]:
+                async with aiohttp.ClientSession() as http, http.ws_connect(monitor.url + "ws") as ws:
+                    return [json.loads((await ws.receive(timeout=10)).data) for _ in range(3)]
+
+            hello, first, second = asyncio.run(listen())
+        assert hello["type"] == "hello" and hello["trails"] == {"7": [[10.0, -3.25], [20.0, -3.25], [30.0, -3.25]]}
+        assert [r["id"] for r in hello["view"]["aircraft"]] == [7]
+        assert first["type"] == second["type"] == "view"
+        assert first["view"]["aircraft"][0]["x"] == 30.0
+    finally:
+        assert stop(monitor.proc) == 0
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--port", "70000"], "--port must be in 0..65535"),
+        (["--stale-after", "0"], "--stale-after must be > 0"),
+        (["--zenoh-config", "/nonexistent/monitor.json5"], "no such file"),
+        (["--scenario", "/nonexistent/s.toml"], "s.toml"),
+        (["--swarm", "a/b"], "swarm name"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(args, message):
+    r = subprocess.run(
+        [sys.executable, "-m", "mission.cli.monitor", *args], cwd=REPO, capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 2, r
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mission monitor: error:") and message in lines[0], r.stderr
+
+
+def test_a_port_in_use_is_one_line():
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        r = subprocess.run(
+            [sys.executable, "-m", "mission.cli.monitor", "--port", str(port), "--bus", "tcp/127.0.0.1:1"],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "address" in r.stderr.lower() or "in use" in r.stderr.lower(), r.stderr
