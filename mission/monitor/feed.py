@@ -19,7 +19,7 @@ from mission.monitor.view import Observed, ScenarioFacts, build_view
 
 RETRY_S = 1.0
 TRAIL_PERIOD_S = 0.25  # vehicle seconds between two trail points
-TRAIL_POINTS = 2400  # 10 vehicle minutes at TRAIL_PERIOD_S
+TRAIL_POINTS = 1500  # 6 vehicle minutes at TRAIL_PERIOD_S (the page keeps as many)
 
 
 class SwarmFeed:
@@ -75,7 +75,7 @@ class SwarmFeed:
             return self._view
 
     def trails(self) -> dict[int, list[list[float]]]:
-        """Every aircraft's trail so far, oldest first: ``{id: [[x_m, y_m], ...]}``."""
+        """Every aircraft's trail so far, oldest first: ``{id: [[x_m, y_m, time_s], ...]}``."""
         with self._lock:
             return {i: [list(p) for p in t] for i, t in self._trails.items()}
 
@@ -135,7 +135,7 @@ class SwarmFeed:
             return
         self._trail_t[m.id] = m.time_s
         with self._lock:
-            self._trails.setdefault(m.id, deque(maxlen=TRAIL_POINTS)).append((m.x_m, m.y_m))
+            self._trails.setdefault(m.id, deque(maxlen=TRAIL_POINTS)).append((m.x_m, m.y_m, m.time_s))
 
     def _empty_view(self, state: str, detail: str) -> dict:
         view = build_view({}, self.facts, self.stale_after_s)

@@ -104,7 +104,9 @@ def test_websocket_hello_then_views(router):
                     return [json.loads((await ws.receive(timeout=10)).data) for _ in range(3)]
 
             hello, first, second = asyncio.run(listen())
-        assert hello["type"] == "hello" and hello["trails"] == {"7": [[10.0, -3.25], [20.0, -3.25], [30.0, -3.25]]}
+        assert hello["type"] == "hello" and hello["trails"] == {
+            "7": [[10.0, -3.25, 0.5], [20.0, -3.25, 1.0], [30.0, -3.25, 1.5]]
+        }
         assert [r["id"] for r in hello["view"]["aircraft"]] == [7]
         assert first["type"] == second["type"] == "view"
         assert first["view"]["aircraft"][0]["x"] == 30.0
@@ -147,3 +149,38 @@ def test_a_port_in_use_is_one_line():
         )
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert "address" in r.stderr.lower() or "in use" in r.stderr.lower(), r.stderr
+
+
+def test_on_a_secured_bus_with_the_monitor_credential(tmp_path):
+    import types
+
+    from mission.bus.secure import make_deployment
+    from tests.bus.helpers import start_router
+
+    swarm = "hmonitor-secure"
+    keys = make_deployment(types.SimpleNamespace(ids=(1, 2)), tmp_path / "keys", swarm=swarm)
+    router = start_router(scheme="tls", zenoh_config=keys.router_config(1))
+    monitor = start_monitor("--bus", router.endpoint, "--swarm", swarm, "--zenoh-config", str(keys.monitor_config()))
+    aircraft = None
+    try:
+        aircraft = SwarmBus(
+            BusConfig(swarm=swarm, connect=(router.endpoint,), zenoh_config=keys.agent_config(2)),
+            own_id=2,
+            listen_all=False,
+        ).open()
+        k = 0
+
+        def heard() -> bool:
+            nonlocal k
+            k += 1
+            aircraft.publish_state(follower(2, time_s=float(k)))
+            rows = _rows(monitor)
+            return 2 in rows and not rows[2]["stale"]
+
+        assert wait_for(heard, 30.0, 0.05), monitor.state()
+        assert monitor.state()["bus"]["state"] == "connected"
+    finally:
+        if aircraft is not None:
+            aircraft.close()
+        assert stop(monitor.proc) == 0
+        stop(router.proc)

@@ -6,7 +6,11 @@
 const SVG_NS = "http://www.w3.org/2000/svg";
 const PALETTE = ["#58a6ff", "#f78166", "#7ee787", "#d2a8ff", "#ffa657", "#79c0ff", "#ff7b72", "#e3b341"];
 const NO_ROOT_COLOUR = "#8a94a6";
-const TRAIL_POINTS = 3000;
+const TRAIL_POINTS = 1500;
+const TRAIL_S = 150; // vehicle seconds of trail shown behind each aircraft
+// Draw at most this often: the server pushes at 10 Hz, and a busy machine (or a software-raster
+// headless browser) must never queue renders behind each other.
+const RENDER_PERIOD_MS = 200;
 
 const trails = new Map(); // id -> [[x, y], ...]
 let view = null;
@@ -112,7 +116,7 @@ function drawCircles(view, P) {
   for (const o of view.orbits) {
     const colour = colourOf(view, { root_leader: o.leader });
     el("circle", { class: "orbit", "data-leader": o.leader, cx: P.x(o.x), cy: P.y(o.y), r: o.r * P.scale,
-      fill: "none", stroke: colour, "stroke-width": 2, "stroke-opacity": 0.75 }, orbits);
+      fill: "none", stroke: colour, "stroke-width": 2.5, "stroke-opacity": 0.9 }, orbits);
   }
   if (!view.target) return;
   for (const a of view.aircraft) {
@@ -134,16 +138,29 @@ function drawTarget(view, P) {
     view.target.source === "scenario" ? "target" : "target (estimated)";
 }
 
+const trailLines = new Map(); // id -> {line, key}: a polyline per aircraft, rewritten only when it changed
+
 function drawTrails(view, P) {
   const g = $("trails");
-  g.replaceChildren();
+  const seen = new Set();
   for (const a of view.aircraft) {
     const t = trails.get(a.id);
     if (!t || t.length < 2) continue;
-    const pts = t.map(([x, y]) => `${P.x(x).toFixed(1)},${P.y(y).toFixed(1)}`).join(" ");
-    el("polyline", { class: "trail", "data-id": a.id, points: pts, fill: "none", stroke: colourOf(view, a),
-      "stroke-width": 1.5, "stroke-opacity": a.stale ? 0.25 : 0.55 }, g);
+    seen.add(a.id);
+    let entry = trailLines.get(a.id);
+    if (!entry) {
+      entry = { line: el("polyline", { class: "trail", "data-id": a.id, fill: "none", "stroke-width": 1.2 }, g), key: "" };
+      trailLines.set(a.id, entry);
+    }
+    const key = `${t.length}|${t[t.length - 1]}|${frame.cx}|${frame.cy}|${frame.span}|${P.w}|${P.h}`;
+    if (key !== entry.key) {
+      entry.line.setAttribute("points", t.map(([x, y]) => `${P.x(x).toFixed(1)},${P.y(y).toFixed(1)}`).join(" "));
+      entry.key = key;
+    }
+    entry.line.setAttribute("stroke", colourOf(view, a));
+    entry.line.setAttribute("stroke-opacity", a.stale ? 0.2 : 0.45);
   }
+  for (const [id, entry] of trailLines) if (!seen.has(id)) { entry.line.remove(); trailLines.delete(id); }
 }
 
 function drawEdges(view, P) {
@@ -164,7 +181,7 @@ function drawEdges(view, P) {
 }
 
 // Markers and rows persist across updates (moved, not re-created), so hover and selection survive.
-const markers = new Map(); // id -> {g, body, ring, alarm, label}
+const markers = new Map(); // id -> {g, body, ring, alarm, label, sx, sy}
 const rows = new Map(); // id -> <tr>
 
 function marker(id) {
@@ -192,7 +209,9 @@ function drawAircraft(view, P) {
     m.g.setAttribute("data-role", a.role);
     m.g.setAttribute("data-x", a.x);
     m.g.setAttribute("data-y", a.y);
-    m.g.setAttribute("transform", `translate(${P.x(a.x).toFixed(1)} ${P.y(a.y).toFixed(1)})`);
+    m.sx = P.x(a.x);
+    m.sy = P.y(a.y);
+    m.g.setAttribute("transform", `translate(${m.sx.toFixed(1)} ${m.sy.toFixed(1)})`);
     // Heading gamma is CCW from east; with y flipped on screen it is a clockwise SVG rotation of -gamma.
     m.body.setAttribute("transform", `rotate(${((-a.gamma * 180) / Math.PI).toFixed(1)})`);
     m.body.setAttribute("fill", colour);
@@ -205,12 +224,11 @@ function drawAircraft(view, P) {
 }
 
 function nearestAircraft(sx, sy) {
-  if (!view || !frame) return null;
-  const P = projector();
+  // Where the markers are drawn, not where the newest message puts them: what the pointer is on.
   let best = null, bestD = 18; // px
-  for (const a of view.aircraft) {
-    const d = Math.hypot(P.x(a.x) - sx, P.y(a.y) - sy);
-    if (d < bestD) { best = a.id; bestD = d; }
+  for (const [id, m] of markers) {
+    const d = Math.hypot(m.sx - sx, m.sy - sy);
+    if (d < bestD) { best = id; bestD = d; }
   }
   return best;
 }
@@ -307,14 +325,36 @@ function render() {
 }
 
 function addTrailPoints(view) {
+  // A new point only once the aircraft has moved a visible distance; points older than TRAIL_S
+  // of the aircraft's own (vehicle) time fall off. A clock that steps back is a restart: new trail.
+  const minStep = frame ? frame.span / 500 : 0;
   for (const a of view.aircraft) {
     if (a.stale) continue;
     let t = trails.get(a.id);
     if (!t) trails.set(a.id, (t = []));
     const last = t[t.length - 1];
-    if (!last || last[0] !== a.x || last[1] !== a.y) t.push([a.x, a.y]);
-    if (t.length > TRAIL_POINTS) t.splice(0, t.length - TRAIL_POINTS);
+    if (last && a.time_s < last[2] - 1) t.length = 0;
+    if (!t.length || Math.hypot(a.x - t[t.length - 1][0], a.y - t[t.length - 1][1]) > minStep) t.push([a.x, a.y, a.time_s]);
+    let old = 0;
+    while (old < t.length && t[old][2] < a.time_s - TRAIL_S) old++;
+    if (t.length - old > TRAIL_POINTS) old = t.length - TRAIL_POINTS;
+    if (old) t.splice(0, old);
   }
+}
+
+let renderTimer = null;
+let lastRender = -Infinity;
+
+function scheduleRender() {
+  if (renderTimer !== null) return;
+  const wait = Math.max(0, RENDER_PERIOD_MS - (performance.now() - lastRender));
+  renderTimer = setTimeout(() => {
+    requestAnimationFrame(() => {
+      renderTimer = null;
+      lastRender = performance.now();
+      render();
+    });
+  }, wait);
 }
 
 // -- the websocket: reconnects by itself when the monitor restarts ------------------------------
@@ -327,11 +367,11 @@ function connect() {
     const msg = JSON.parse(event.data);
     if (msg.type === "hello") {
       trails.clear();
-      for (const [id, pts] of Object.entries(msg.trails)) trails.set(Number(id), pts);
+      for (const [id, pts] of Object.entries(msg.trails)) trails.set(Number(id), pts.slice(-TRAIL_POINTS));
     }
     view = msg.view;
     addTrailPoints(view);
-    render();
+    scheduleRender();
   };
   ws.onclose = () => {
     page.dataset.state = "lost";
@@ -350,5 +390,5 @@ $("map").addEventListener("mousemove", (event) => {
   showTooltip();
 });
 $("map").addEventListener("mouseleave", () => { hovered = null; showTooltip(); });
-window.addEventListener("resize", render);
+window.addEventListener("resize", scheduleRender);
 connect();
