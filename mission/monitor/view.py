@@ -57,16 +57,8 @@ class ScenarioFacts:
 def facts_from_plan(plan) -> ScenarioFacts:
     """ScenarioFacts of a ``mission.plan.Plan``."""
     scenario = plan.scenario
-    safety = getattr(scenario, "safety", None)  # the [safety] table, when the scenario model has one
-    fence = None
-    if safety is not None:
-        fence = Fence(
-            getattr(safety, "fence_radius", None),
-            getattr(safety, "fence_alt_min", None),
-            getattr(safety, "fence_alt_max", None),
-        )
-        if fence == Fence():
-            fence = None
+    safety = scenario.safety
+    fence = Fence(safety.fence_radius, safety.fence_alt_min, safety.fence_alt_max)
     return ScenarioFacts(
         name=scenario.name,
         target_m=tuple(float(c) for c in scenario.world.target_m),
@@ -78,7 +70,7 @@ def facts_from_plan(plan) -> ScenarioFacts:
             for v in plan.vehicles
             if v.role == "leader" and v.orbit_radius is not None and v.orbit_direction is not None
         },
-        fence=fence,
+        fence=None if fence == Fence() else fence,
     )
 
 
@@ -99,6 +91,16 @@ def _extra(msg: StateMessage, *names: str):
         if value is not None:
             return value
     return None
+
+
+def mode_of(msg: StateMessage) -> str:
+    """What the table's mode column shows. Schema 1 carries no mode number, only whether someone
+    else has the vehicle out of GUIDED (``pilot_override``); a ``mode`` field, if a sender appends
+    one, wins."""
+    mode = _extra(msg, "mode")
+    if isinstance(mode, str) and mode:
+        return mode
+    return "not GUIDED" if _extra(msg, "pilot_override") else "GUIDED"
 
 
 def _finite_or_none(value: float | None) -> float | None:
@@ -189,7 +191,7 @@ def build_view(observed: dict[int, Observed], facts: ScenarioFacts | None, stale
             {
                 "id": m.id,
                 "role": m.role,
-                "mode": _extra(m, "mode"),
+                "mode": mode_of(m),
                 "out_neighbour": m.out_neighbour,
                 "root_leader": m.root_leader,
                 "hops": m.hops,
@@ -220,5 +222,6 @@ def build_view(observed: dict[int, Observed], facts: ScenarioFacts | None, stale
         "orbits": orbits,
         "aircraft": rows,
         "not_heard": [{"id": i, "role": facts.roles[i]} for i in missing],
+        "fence_radius_m": None if facts is None or facts.fence is None else facts.fence.radius_m,
         "stale_after_s": stale_after_s,
     }

@@ -123,6 +123,7 @@ def test_the_page_shows_the_swarm_live_and_marks_a_killed_agent_stale(browser, t
         assert page.locator("#target circle").count() == 1
         assert page.locator("circle.orbit[data-leader='1']").count() == 1
         assert page.locator("circle.expected-radius").count() == 4
+        assert page.locator("circle.fence").count() == 1  # the built-in scenario's [safety] circle
         page.wait_for_function("document.querySelectorAll('line.edge').length === 4", timeout=10_000)
         assert page.locator("polyline.trail").count() == len(roles)
 

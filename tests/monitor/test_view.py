@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from mission.monitor.geometry import MIN_TURN_RATE_RADPS, curvature_circle, estimate_target
-from mission.monitor.view import Fence, Observed, ScenarioFacts, alerts_of, build_view, facts_from_plan
+from mission.monitor.view import Fence, Observed, ScenarioFacts, alerts_of, build_view, facts_from_plan, mode_of
 from mission.plan import build_plan
 from mission.scenario import load_scenario
 from tests.bus.helpers import follower, leader
@@ -124,8 +124,12 @@ def test_alerts_fence_no_path_failsafe_and_override():
     lost = follower(2, out=None, hops=None, root=None)
     assert alerts_of(lost, True, fenced) == ["stale", "no path"]
     # fields a newer sender appends to schema 1 (mode, pilot override) are read when present
-    newer = SimpleNamespace(**msgspec.structs.asdict(inside), mode="RTL", pilot_override=True)
-    assert alerts_of(newer, False, None) == ["failsafe", "pilot override"]
+    overridden = msgspec.structs.replace(inside, pilot_override=True)  # schema 1's appended field
+    assert alerts_of(overridden, False, None) == ["pilot override"]
+    assert (mode_of(inside), mode_of(overridden)) == ("GUIDED", "not GUIDED")
+    # a mode string, should a sender append one, names the mode and flags the failsafe ones
+    newer = SimpleNamespace(**msgspec.structs.asdict(overridden), mode="RTL")
+    assert alerts_of(newer, False, None) == ["failsafe", "pilot override"] and mode_of(newer) == "RTL"
 
 
 def test_facts_from_the_builtin_plan():
@@ -136,3 +140,10 @@ def test_facts_from_the_builtin_plan():
     assert radius == 300.0 and direction in (1, -1)
     assert facts.leader_omega(1) == pytest.approx(direction * 30.0 / 300.0)
     assert facts.leader_omega(2) is None
+
+
+def test_the_fence_comes_from_the_scenario_safety_table():
+    scenario = load_scenario(CONFIG / "fenced.toml")
+    fence = facts_from_plan(build_plan(scenario)).fence
+    safety = scenario.safety
+    assert fence == Fence(safety.fence_radius, safety.fence_alt_min, safety.fence_alt_max) != Fence()

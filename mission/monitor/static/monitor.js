@@ -118,6 +118,9 @@ function drawCircles(view, P) {
     el("circle", { class: "orbit", "data-leader": o.leader, cx: P.x(o.x), cy: P.y(o.y), r: o.r * P.scale,
       fill: "none", stroke: colour, "stroke-width": 2.5, "stroke-opacity": 0.9 }, orbits);
   }
+  if (view.fence_radius_m) // about the ENU origin; not fitted into the window (it is usually far wider)
+    el("circle", { class: "fence", cx: P.x(0), cy: P.y(0), r: view.fence_radius_m * P.scale, fill: "none",
+      stroke: "#e5534b", "stroke-width": 1.5, "stroke-dasharray": "2 5", "stroke-opacity": 0.8 }, orbits);
   if (!view.target) return;
   for (const a of view.aircraft) {
     if (a.role !== "follower" || a.radius_expected === null) continue;
