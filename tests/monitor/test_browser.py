@@ -105,8 +105,14 @@ def test_the_page_shows_the_swarm_live_and_marks_a_killed_agent_stale(browser, t
         assert {i: m["role"] for i, m in markers.items()} == roles
         assert {i: r["role"] for i, r in rows.items()} == roles
         assert not any(m["stale"] for m in markers.values()) and not any(r["stale"] for r in rows.values())
-        assert shown_ms <= FIRST_PAINT_S * 1000, f"all aircraft on screen only {shown_ms:.0f} ms after opening"
-        (tmp_path / "first_view_ms.txt").write_text(f"{shown_ms:.0f}\n")
+        timings = page.evaluate(
+            "() => [...performance.getEntriesByType('navigation').map(n => ['page loaded', n.loadEventEnd]),"
+            " ...performance.getEntriesByType('mark').map(m => [m.name, m.startTime])]"
+        )
+        assert shown_ms <= FIRST_PAINT_S * 1000, (
+            f"all aircraft on screen only {shown_ms:.0f} ms after opening: {timings}"
+        )
+        (tmp_path / "first_view_ms.txt").write_text(f"{shown_ms:.0f} {timings}\n")
 
         # Positions change between two snapshots (every aircraft flies at constant airspeed).
         before = _markers(page)

@@ -356,6 +356,8 @@ function scheduleRender() {
       renderTimer = null;
       lastRender = performance.now();
       render();
+      if (view && view.aircraft.length && !performance.getEntriesByName("monitor:first-aircraft").length)
+        performance.mark("monitor:first-aircraft");
     });
   }, wait);
 }
@@ -365,10 +367,15 @@ function scheduleRender() {
 function connect() {
   const page = $("page-status");
   const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws`);
-  ws.onopen = () => { page.dataset.state = "connected"; page.textContent = "page: live"; };
+  ws.onopen = () => {
+    page.dataset.state = "connected";
+    page.textContent = "page: live";
+    performance.mark("monitor:ws-open");
+  };
   ws.onmessage = (event) => {
     const msg = JSON.parse(event.data);
     if (msg.type === "hello") {
+      performance.mark("monitor:hello");
       trails.clear();
       for (const [id, pts] of Object.entries(msg.trails)) trails.set(Number(id), pts.slice(-TRAIL_POINTS));
     }
