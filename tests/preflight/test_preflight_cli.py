@@ -18,6 +18,7 @@ import pytest
 
 import mission.scenario
 from mission.cli import main
+from mission.cli.vehicle import safety_params
 from mission.link import MavlinkVehicleLink
 from mission.link.frames import EnuFrame
 from mission.scenario import load_scenario
@@ -59,6 +60,7 @@ def vehicle(system_id=ID, signed=True, urls=("udpin:127.0.0.1:0",)) -> VehicleEn
         urls=list(urls),
         home=(origin.lat_deg, origin.lon_deg, origin.alt_m),
         signing_key=signing_key(PASSPHRASE) if signed else None,
+        initial_params=safety_params(SCENARIO, system_id),  # [safety] -> FENCE_*, FS_LONG_*, as `mission vehicle`
     ).start()
 
 
@@ -104,10 +106,6 @@ def preflight(*args, scenario=BUILTIN, vehicle_id=ID, process=False):
     return proc.returncode, {item: "\n".join(found) for item, found in by_item.items()}, proc
 
 
-def has_safety_params(lines) -> bool:
-    return not any("no FENCE_ENABLE" in lines.get(k, "") or "no FS_LONG" in lines.get(k, "") for k in lines)
-
-
 def test_a_set_up_aircraft_passes(router, key_file, tmp_path):
     v = vehicle()
     try:
@@ -125,11 +123,6 @@ def test_a_set_up_aircraft_passes(router, key_file, tmp_path):
         )
         report = json.loads(out.read_text())
         assert report["id"] == ID and len(report["checks"]) >= 12
-        if not has_safety_params(lines):
-            bad = [c for c in report["checks"] if not c["ok"]]
-            assert all(c["item"] in ("failsafe", "failsafe time", "fence") for c in bad), bad
-            assert code == 1  # the honest no-go until the vehicle has FENCE_*/FS_LONG_*
-            pytest.skip("our vehicle has no FENCE_*/FS_LONG_* parameters yet: those lines are (rightly) no-go")
         assert code == 0, proc.stdout
         assert report["go"] is True and all(c["ok"] for c in report["checks"])
         assert proc.stdout.strip().splitlines()[-1].startswith(f"preflight: GO for aircraft {ID}")
@@ -185,13 +178,9 @@ def test_speed_outside_the_airspeed_range(router, key_file, tmp_path):
 def test_no_fence(router, key_file):
     v = vehicle()
     try:
+        set_params(v, FENCE_ENABLE=0.0)  # an operator switched the fence off
         code, lines, proc = preflight("--vehicle", url_of(v), "--signing-key", str(key_file), "--bus", router.endpoint)
-        if has_safety_params(lines):  # the vehicle has a fence: switch it off to provoke the no-go
-            set_params(v, FENCE_ENABLE=0.0)
-            code, lines, proc = preflight(
-                "--vehicle", url_of(v), "--signing-key", str(key_file), "--bus", router.endpoint
-            )
-            assert "FENCE_ENABLE 0" in lines["fence"]
+        assert "FENCE_ENABLE 0" in lines["fence"]
         assert code == 1
         assert lines["fence"].startswith("NO-GO") and "expected FENCE_ENABLE 1" in lines["fence"]
     finally:

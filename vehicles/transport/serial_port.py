@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import serial
 
-from vehicles.mavlink_io import Channel, Counters, LinkUrlError
+from vehicles.mavlink_io import Channel, LinkUrlError
 
 log = logging.getLogger("circumnav.serial")
 
@@ -115,18 +115,19 @@ class SerialChannel(Channel):
     """
 
     def __init__(self, url, codec, *, connect_timeout_s: float = 5.0):
-        self.url = url if isinstance(url, SerialUrl) else parse_serial_url(url)
-        self.codec = codec
-        self.counters = Counters()
-        self._parsers: dict[tuple, object] = {}
         self._lock = threading.Lock()
         self._tx = bytearray()
-        self._peer = (self.url.device, self.url.baud)
-        self._port: serial.Serial | None = _open_port(self.url)
+        self._port: serial.Serial | None = None
         self._lost_at: float | None = None
         self._next_reopen = 0.0
         self._closed = False
+        # The base sets the shared state (counters, parsers, recorder ...) and calls _open.
+        super().__init__(url if isinstance(url, SerialUrl) else parse_serial_url(url), codec)
+        self._peer = (self.url.device, self.url.baud)
         self._reset_decoding()
+
+    def _open(self, connect_timeout_s: float) -> None:
+        self._port = _open_port(self.url)
 
     # --- what the loops see ---------------------------------------------------------------
     @property
