@@ -34,7 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--vehicle",
         metavar="URL",
-        help=f"MAVLink URL of the vehicle (default udpout:127.0.0.1:{DEFAULT_PORT_BASE}+N, "
+        help="MAVLink URL of the vehicle: udpin:/udpout:/tcp:HOST:PORT, or a serial port as serial:DEVICE:BAUD "
+        f"or DEVICE,BAUD (/dev/ttyAMA0,921600) (default udpout:127.0.0.1:{DEFAULT_PORT_BASE}+N, "
         "where `mission vehicle` listens by default)",
     )
     parser.add_argument(

@@ -43,7 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         help="MAVLink endpoint, repeatable for several links (e.g. agent and ground station): udpin:HOST:PORT, "
-        "udpout:HOST:PORT (stream to a ground station, e.g. udpout:127.0.0.1:14550), tcpin:HOST:PORT. "
+        "udpout:HOST:PORT (stream to a ground station, e.g. udpout:127.0.0.1:14550), tcpin:HOST:PORT, "
+        "a serial port serial:DEVICE:BAUD or DEVICE,BAUD. "
         f"Port 0 picks a free one. Default udpin:127.0.0.1:{DEFAULT_PORT_BASE}+N",
     )
     parser.add_argument("--time-scale", type=float, default=1.0, metavar="K", help="simulated seconds per wall second")

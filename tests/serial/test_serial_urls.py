@@ -24,6 +24,7 @@ from vehicles.transport.serial_port import SerialChannel, SerialUrl
         # /dev/serial/by-path names contain ':'; the baud is what follows the last one
         ("serial:/dev/serial/by-path/pci-0000:00:14.0-usb-0:1:1.0-port0:115200", None, 115200),
         ("./ttyS1,57600", "./ttyS1", 57600),
+        ("/dev/ttyAMA0", "/dev/ttyAMA0", 115200),  # pymavlink's default baud
     ],
 )
 def test_both_serial_forms_parse(url, device, baud):

@@ -1,7 +1,7 @@
 """MAVLink over a serial port (pyserial): a UART to the autopilot, a USB serial device, a radio.
 
 URL forms: ``serial:DEVICE:BAUD`` and pymavlink/MAVProxy's ``DEVICE,BAUD``
-(``/dev/ttyUSB0,57600``). ``SerialChannel`` is a ``Channel`` (same ``sockets`` / ``receive`` /
+(``/dev/ttyUSB0,57600``; a bare ``DEVICE`` takes pymavlink's 115200). ``SerialChannel`` is a ``Channel`` (same ``sockets`` / ``receive`` /
 ``send`` seam), so both ends serve a serial link from the same ``select`` loop as their sockets.
 
 A device that disappears (USB unplugged, pty closed) is reported once on the
@@ -61,19 +61,25 @@ class SerialUrl:
         return f"serial:{self.device}:{self.baud}"
 
 
+DEFAULT_BAUD = 115200  # pymavlink's, for a bare device path
+
+
 def looks_like_serial(url: str) -> bool:
-    """True for the two serial forms (``serial:...`` or a path with ``,BAUD``)."""
+    """True for the serial forms: ``serial:...``, or a device path (``/dev/ttyAMA0[,BAUD]``)."""
     text = url.strip()
-    return text.startswith("serial:") or ("," in text and text.split(",", 1)[0].startswith(("/", ".")))
+    return text.startswith(("serial:", "/", "./"))
 
 
 def parse_serial_url(url: str) -> SerialUrl:
-    """``serial:DEVICE:BAUD`` or ``DEVICE,BAUD``; raises ``LinkUrlError`` naming the bad part."""
+    """``serial:DEVICE:BAUD``, ``DEVICE,BAUD`` or a bare ``DEVICE`` (pymavlink's 115200 baud);
+    raises ``LinkUrlError`` naming the bad part."""
     text = url.strip()
     if text.startswith("serial:"):
         device, sep, baud_text = text[len("serial:") :].rpartition(":")  # by-path names contain ':'
-    else:
+    elif "," in text:
         device, sep, baud_text = text.rpartition(",")
+    else:
+        device, sep, baud_text = text, ",", str(DEFAULT_BAUD)
     if not sep or not device:
         raise LinkUrlError(f"serial URL {url!r} must look like serial:DEVICE:BAUD or DEVICE,BAUD (/dev/ttyUSB0,57600)")
     try:
