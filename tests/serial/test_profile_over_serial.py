@@ -18,7 +18,8 @@ from tests.link.conftest import ORIGIN, start_vehicle
 from tests.vehicles.vehicle_process import vehicle_process
 from vehicles.limits import G_MPS2
 from vehicles.mavlink_io import signing_key
-from vehicles.transport.budget import HEADROOM, budget, plan_streams
+from vehicles.mavlink_profile import mavlink as M
+from vehicles.transport.budget import HEADROOM, agent_stream_rates
 
 pytestmark = pytest.mark.integration
 SPEED = 20.0  # the mock's airspeed in tests/link
@@ -50,7 +51,10 @@ def test_full_profile_over_serial(relay_factory, baud, signed):
     try:
         info = link.connect(timeout_s=10.0)
         assert info.system_id == 7 and info.address == f"{relay.path('agent')}:{baud}"
-        rates = plan_streams(CONTROL_HZ, baud, signed)
+        # what `mission start` asks for (its SYS_STATUS at 1 Hz included)
+        rates, planned = agent_stream_rates(
+            relay.url("agent"), CONTROL_HZ, signed, fixed={M.MAVLINK_MSG_ID_SYS_STATUS: 1.0}
+        )
         for msgid, hz in rates.items():
             link.set_message_interval(msgid, hz)
         link.prepare_guided(SPEED, 100.0)
@@ -69,7 +73,6 @@ def test_full_profile_over_serial(relay_factory, baud, signed):
         # bandwidth: what the relay carried while the agent steered, against the 8N1 line rate
         up = (after[("agent", "vehicle")] - before[("agent", "vehicle")]) / elapsed
         down = (after[("vehicle", "agent")] - before[("vehicle", "agent")]) / elapsed
-        planned = budget(rates, CONTROL_HZ, baud, signed)
         print(
             f"\n{baud} baud{' signed' if signed else ''}: measured {down:.0f} B/s vehicle->agent, "
             f"{up:.0f} B/s agent->vehicle of {relay.rate_Bps:.0f} B/s per direction; "

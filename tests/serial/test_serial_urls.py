@@ -12,7 +12,15 @@ from tests.link.conftest import ORIGIN
 from vehicles.mavlink_io import Channel, LinkUrl, LinkUrlError, new_codec, parse_url
 from vehicles.mavlink_profile import DEFAULT_STREAM_HZ
 from vehicles.mavlink_profile import mavlink as M
-from vehicles.transport.budget import ESSENTIAL, HEADROOM, budget, capacity_bytes_per_s, frame_bytes, plan_streams
+from vehicles.transport.budget import (
+    ESSENTIAL,
+    HEADROOM,
+    agent_stream_rates,
+    budget,
+    capacity_bytes_per_s,
+    frame_bytes,
+    plan_streams,
+)
 from vehicles.transport.serial_port import SerialChannel, SerialUrl
 
 
@@ -116,17 +124,29 @@ def test_frame_sizes_are_mavlink2_upper_bounds():
     assert len(packed) <= frame_bytes(M.MAVLINK_MSG_ID_ATTITUDE, signed=False)
 
 
-def test_a_57600_radio_carries_the_agents_streams_with_optional_ones_slowed():
-    rates = plan_streams(20.0, 57600)
+def test_the_agents_streams_fit_a_57600_radio_and_a_narrower_link_slows_the_optional_ones():
+    sys_status_1hz = {M.MAVLINK_MSG_ID_SYS_STATUS: 1.0}  # as `mission start` asks
+    rates, b = agent_stream_rates("/dev/ttyUSB0,57600", 20.0, signed=True, fixed=sys_status_1hz)
     assert all(rates[m] == 20.0 for m in ESSENTIAL)  # the control loop's inputs keep the control rate
-    slowed = [m for m, hz in DEFAULT_STREAM_HZ.items() if m not in ESSENTIAL and rates[m] < hz]
-    assert slowed, "at 57600 baud the optional 10 Hz streams must be slowed"
-    b = budget(rates, 20.0, 57600)
     assert b.downlink_Bps <= HEADROOM * capacity_bytes_per_s(57600)
     assert b.uplink_Bps <= HEADROOM * capacity_bytes_per_s(57600)
-    # unslowed, the same streams would take more than the planned share
-    full = budget({m: (20.0 if m in ESSENTIAL else hz) for m, hz in DEFAULT_STREAM_HZ.items()}, 20.0, 57600)
-    assert full.downlink_Bps > HEADROOM * capacity_bytes_per_s(57600)
+    # 38 400 baud: the same streams would take more than the planned share: the optional ones slow
+    narrow, nb = agent_stream_rates("/dev/ttyUSB0,38400", 20.0, signed=True, fixed=sys_status_1hz)
+    assert budget(rates, 20.0, 38400).downlink_Bps > HEADROOM * capacity_bytes_per_s(38400)
+    assert all(narrow[m] == 20.0 for m in ESSENTIAL) and narrow[M.MAVLINK_MSG_ID_SYS_STATUS] == 1.0
+    assert narrow[M.MAVLINK_MSG_ID_VFR_HUD] < DEFAULT_STREAM_HZ[M.MAVLINK_MSG_ID_VFR_HUD]
+    # the 20 Hz inputs alone take more than half of 38 400 baud; slowed, the rest still fits the line
+    assert nb.downlink_Bps < budget(rates, 20.0, 38400).downlink_Bps and nb.worst_share < 1.0
+    # without SYS_STATUS at 1 Hz, 57 600 baud already needs the optional streams slowed
+    full = plan_streams(20.0, 57600)
+    assert full[M.MAVLINK_MSG_ID_VFR_HUD] < DEFAULT_STREAM_HZ[M.MAVLINK_MSG_ID_VFR_HUD]
+
+
+def test_socket_links_get_only_the_control_inputs_and_no_budget():
+    rates, b = agent_stream_rates(
+        "udpout:127.0.0.1:14551", 20.0, signed=False, fixed={M.MAVLINK_MSG_ID_SYS_STATUS: 1.0}
+    )
+    assert rates == {**{m: 20.0 for m in ESSENTIAL}, M.MAVLINK_MSG_ID_SYS_STATUS: 1.0} and b is None
 
 
 def test_a_wide_link_keeps_every_stream_and_a_too_narrow_one_says_so():
