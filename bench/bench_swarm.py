@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 from _report import add_common_args, check_target, write_report
 
-from mission.agent.flightlog import read_flight_log
+from mission.agent.flightlog import latest_log, read_flight_log
 from mission.plan import build_plan
 from mission.scenario import load_scenario
 from mission.swarm.run import Swarm, SwarmOptions
@@ -103,7 +103,7 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1) -> dict:
         agent_cpu = [(cpu_s(c.pid) - agent0[i]) / wall for i, c in swarm.agents.items()]
         # per vehicle: a shared process's CPU split over the aircraft it serves
         veh_cpu = [(cpu_s(c.pid) - c0) / wall / (n / len(procs)) for c, c0 in zip(procs, veh0)]
-    logs = {i: read_flight_log(log_dir / f"aircraft-{i}.jsonl")[1] for i in swarm.ids}
+    logs = {i: read_flight_log(latest_log(log_dir, i))[1] for i in swarm.ids}
     taken_in = {i: {r["t"]: r["wall"] for r in ticks} for i, ticks in logs.items()}
     lat, tick_s, ticks_n, late, skipped = [], [], 0, 0, 0
     for ticks in logs.values():

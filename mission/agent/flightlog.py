@@ -1,67 +1,154 @@
-"""Per-aircraft logs, flushed line by line so a killed agent loses at most a moment.
+"""Per-aircraft logs that survive: one pair of files per agent start, never overwritten.
 
-- ``<dir>/aircraft-<id>.jsonl``: JSON lines. The first line is a header
-  (``{"header": {...}}``); then one ``{"t": ...}`` record per control tick (own state, command,
-  saturation, neighbour) and ``{"t": ..., "event": "..."}`` lines for every 'why'.
-- ``<dir>/aircraft-<id>.tlog``: MAVLink telemetry log in the usual ground-station form (8-byte
+- ``<dir>/aircraft-<id>-<n>.jsonl``: JSON lines. ``n`` = 1, 2, ... is the agent start: each start
+  takes the next free number with an exclusive create (``open(..., "x")``), so a restarted (or a
+  second) agent can never wipe an earlier log. The first line is a header (``{"header": {...}}``,
+  with the scenario file's text, so logs gathered from hosts are enough for ``mission report``);
+  then one ``{"t": ..., "n": ...}`` record per control tick (``n`` counts tick lines 1, 2, ... so a
+  lost line shows as a gap), ``{"t": ..., "event": "..."}`` lines for every 'why', and
+  ``{"t": ..., "bus": {...}}`` lines with the bus counters (about once a second when they change).
+  A log that ends with the ``stopped`` event was closed by its agent; one that does not, was not.
+- ``<dir>/aircraft-<id>-<n>.tlog``: MAVLink telemetry log in the usual ground-station form (8-byte
   big-endian microseconds since the Unix epoch, then the raw MAVLink packet), readable by
   pymavlink's ``mavutil.mavlink_connection(path)`` and its tools (mavlogdump.py, MAVExplorer).
+
+Durability: every line is one unbuffered ``write()`` (in the kernel at once: a ``kill -9`` loses
+nothing written), and the file is ``fsync``-ed at least once a second and at close (a power loss
+loses at most the last second). A reader skips a torn last line and counts it.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import os
+import re
 import struct
 import threading
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import msgspec
 
 TICK_FIELDS = (
-    "t", "wall", "x", "y", "gamma", "speed", "u", "u_cmd", "u_dem", "bank", "sat", "out", "hops", "root",
+    "t", "n", "wall", "x", "y", "gamma", "speed", "u", "u_cmd", "u_dem", "bank", "sat", "out", "hops", "root",
     "nbr_t", "nbr_seq", "phase", "late", "skipped",
 )  # fmt: skip
+FSYNC_PERIOD_S = 1.0  # wall seconds between fsyncs of a log being written
+BUS_RECORD_PERIOD_S = 1.0  # vehicle seconds between bus-counter lines (when they changed)
+_LOG_NAME = re.compile(r"^aircraft-(\d+)-(\d+)\.jsonl$")
+_MAX_STARTS = 100_000
 
 _encoder = msgspec.json.Encoder()
 
 
-def log_paths(log_dir: Path, aircraft_id: int) -> tuple[Path, Path]:
-    return Path(log_dir) / f"aircraft-{aircraft_id}.jsonl", Path(log_dir) / f"aircraft-{aircraft_id}.tlog"
+def log_stem(aircraft_id: int, start: int) -> str:
+    return f"aircraft-{aircraft_id}-{start}"
+
+
+def flight_logs(log_dir: Path, aircraft_id: int | None = None) -> list[Path]:
+    """The flight logs (``.jsonl``) in ``log_dir``, of one aircraft or all, by (id, start)."""
+    found = []
+    for path in Path(log_dir).glob("aircraft-*-*.jsonl"):
+        m = _LOG_NAME.match(path.name)
+        if m and (aircraft_id is None or int(m.group(1)) == aircraft_id):
+            found.append((int(m.group(1)), int(m.group(2)), path))
+    return [p for _, _, p in sorted(found)]
+
+
+def latest_log(log_dir: Path, aircraft_id: int) -> Path:
+    """The newest start's flight log of ``aircraft_id`` (FileNotFoundError if there is none)."""
+    logs = flight_logs(log_dir, aircraft_id)
+    if not logs:
+        raise FileNotFoundError(f"no flight log of aircraft {aircraft_id} in {log_dir}")
+    return logs[-1]
+
+
+def _exclusive(path: Path):
+    return open(path, "xb", buffering=0)
 
 
 class FlightLog:
-    """JSON-lines flight log of one aircraft."""
+    """JSON-lines flight log of one agent start. :meth:`create` picks the file name."""
 
-    def __init__(self, path: Path, header: dict):
+    def __init__(self, path: Path, header: dict, tlog_path: Path | None = None):
         self.path = Path(path)
+        self.tlog_path = tlog_path
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._fh = open(self.path, "wb", buffering=0)
+        self._fh = _exclusive(self.path)  # never overwrite: FileExistsError if it is there
+        self._lines = 0
+        self._ticks = 0
+        self._synced_at = time.monotonic()
+        self._bus_at: float | None = None
+        self._bus_last = None
         self._write({"header": header})
+        self.sync()
+
+    @classmethod
+    def create(cls, log_dir: Path, aircraft_id: int, header: dict) -> FlightLog:
+        """The log of a new agent start: ``aircraft-<id>-<n>.jsonl`` with the first ``n`` whose
+        ``.jsonl`` and ``.tlog`` are both free (taken by exclusive create, so two agents starting
+        at once get different numbers). ``.tlog_path`` is the matching, still free, tlog name."""
+        log_dir = Path(log_dir)
+        log_dir.mkdir(parents=True, exist_ok=True)
+        for start in range(1, _MAX_STARTS):
+            stem = log_stem(aircraft_id, start)
+            tlog = log_dir / f"{stem}.tlog"
+            if tlog.exists():
+                continue
+            try:
+                return cls(log_dir / f"{stem}.jsonl", {**header, "start": start}, tlog)
+            except FileExistsError:
+                continue
+        raise FileExistsError(f"{log_dir}: {_MAX_STARTS} logs of aircraft {aircraft_id} already")
 
     def _write(self, obj) -> None:
+        fh = self._fh
+        if fh is None:
+            return
+        fh.write(_encoder.encode(obj) + b"\n")  # one write(): the whole line reaches the kernel
+        self._lines += 1
+        if time.monotonic() - self._synced_at >= FSYNC_PERIOD_S:
+            self.sync()
+
+    def sync(self) -> None:
+        """Force what was written to the disk (at most once a second from :meth:`tick`)."""
         if self._fh is not None:
-            self._fh.write(_encoder.encode(obj) + b"\n")
+            os.fsync(self._fh.fileno())
+            self._synced_at = time.monotonic()
 
     def tick(self, record: dict) -> None:
-        self._write(record)
+        self._ticks += 1
+        self._write({**record, "n": self._ticks})
 
     def event(self, t: float, text: str, **extra) -> None:
         self._write({"t": t, "event": text, **extra})
 
+    def bus(self, t: float, stats) -> None:
+        """Log the bus counters (a ``BusStats``) if they changed and a second has passed."""
+        counters = dataclasses.asdict(stats)
+        if counters == self._bus_last or (self._bus_at is not None and t - self._bus_at < BUS_RECORD_PERIOD_S):
+            return
+        self._bus_at, self._bus_last = t, counters
+        self._write({"t": t, "bus": counters})
+
     def close(self) -> None:
-        fh, self._fh = self._fh, None
+        fh = self._fh
         if fh is not None:
+            self.sync()
+            self._fh = None
             fh.close()
 
 
 class TlogWriter:
-    """Raw MAVLink packets with their wall time stamps (the ``.tlog`` format)."""
+    """Raw MAVLink packets with their wall time stamps (the ``.tlog`` format); exclusive create."""
 
     def __init__(self, path: Path):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._fh = open(self.path, "wb", buffering=0)
+        self._fh = _exclusive(self.path)
         self._lock = threading.Lock()  # the link's receive thread and the control loop both write
+        self._synced_at = time.monotonic()
         self.count = 0
 
     def write(self, msg) -> None:
@@ -73,28 +160,85 @@ class TlogWriter:
         if not buf:
             return
         with self._lock:
+            if self._fh is None:
+                return
             fh.write(struct.pack(">Q", int(time.time() * 1e6)) + bytes(buf))
             self.count += 1
+            if time.monotonic() - self._synced_at >= FSYNC_PERIOD_S:
+                os.fsync(fh.fileno())
+                self._synced_at = time.monotonic()
 
     def close(self) -> None:
-        fh, self._fh = self._fh, None
+        with self._lock:
+            fh, self._fh = self._fh, None
         if fh is not None:
+            os.fsync(fh.fileno())
             fh.close()
 
 
-def read_flight_log(path: Path) -> tuple[dict, list[dict], list[dict]]:
-    """(header, tick records, event records) of a flight log; a torn last line is skipped."""
-    header, ticks, events = {}, [], []
+# -- reading ------------------------------------------------------------------------------------
+
+
+@dataclass
+class LogFile:
+    """One flight log as read back. ``torn``: lines that are not JSON objects (a line being
+    written when the agent died, or damage); ``stopped``: the agent closed it (its last event)."""
+
+    path: Path
+    header: dict = field(default_factory=dict)
+    ticks: list[dict] = field(default_factory=list)
+    events: list[dict] = field(default_factory=list)
+    bus: list[dict] = field(default_factory=list)
+    torn: int = 0
+    torn_last: bool = False
+
+    @property
+    def stopped(self) -> bool:
+        return any(e.get("event") == "stopped" for e in self.events)
+
+    @property
+    def line_gaps(self) -> list[tuple[int, int]]:
+        """(first missing, last missing) runs of tick line numbers ``n``."""
+        gaps, prev = [], 0
+        for r in self.ticks:
+            n = r.get("n")
+            if not isinstance(n, int):
+                continue
+            if n > prev + 1:
+                gaps.append((prev + 1, n - 1))
+            prev = max(prev, n)
+        return gaps
+
+
+def read_log(path: Path) -> LogFile:
+    log = LogFile(Path(path))
     with open(path, "rb") as fh:
-        for line in fh:
-            try:
-                obj = msgspec.json.decode(line)
-            except msgspec.DecodeError:
-                continue  # the line being written when the agent was killed
-            if "header" in obj:
-                header = obj["header"]
-            elif "event" in obj:
-                events.append(obj)
-            else:
-                ticks.append(obj)
-    return header, ticks, events
+        lines = fh.read().split(b"\n")
+    if lines and lines[-1] == b"":
+        lines.pop()
+    for k, line in enumerate(lines):
+        try:
+            obj = msgspec.json.decode(line)
+        except msgspec.DecodeError:
+            obj = None
+        if not isinstance(obj, dict):
+            log.torn += 1
+            log.torn_last = k == len(lines) - 1
+            continue
+        if "header" in obj:
+            log.header = obj["header"]
+        elif "event" in obj:
+            log.events.append(obj)
+        elif "bus" in obj:
+            log.bus.append(obj)
+        elif "t" in obj:
+            log.ticks.append(obj)
+        else:
+            log.torn += 1
+    return log
+
+
+def read_flight_log(path: Path) -> tuple[dict, list[dict], list[dict]]:
+    """(header, tick records, event records) of a flight log; torn lines are skipped."""
+    log = read_log(path)
+    return log.header, log.ticks, log.events

@@ -98,7 +98,7 @@ class AgentRunner:
         # The bus's StateMessage has every PeerState field: handing it over as it is saves a copy per
         # peer per tick (~2.5 us each, an eighth of the tick at N = 50).
         peers = {pid: h.msg for pid, h in self.bus.latest_all().items()}
-        x, y, _ = st.position_enu_m
+        x, y, z = st.position_enu_m
         # Dubins heading = direction of motion: the course from GLOBAL_POSITION_INT velocity is from the
         # same instant as the position, while ATTITUDE yaw may be a stream period older.
         own = OwnState(st.time_s, x, y, st.course_rad, st.airspeed_mps, st.turn_rate_radps)
@@ -129,8 +129,10 @@ class AgentRunner:
                 "t": st.time_s,
                 "wall": wake,
                 "sent": sent,
+                "utc": time.time(),  # comparable across hosts (NTP), unlike "wall" (this host's monotonic)
                 "x": x,
                 "y": y,
+                "z": z,
                 "gamma": own.gamma_rad,
                 "speed": st.airspeed_mps,
                 "u": st.turn_rate_radps,
@@ -149,6 +151,7 @@ class AgentRunner:
                 "override": self.watch.overridden,
             }
         )
+        self.log.bus(st.time_s, self.bus.stats)
 
     def _message(self, st, own: OwnState, cmd: Command) -> StateMessage:
         return StateMessage(

@@ -22,7 +22,7 @@ def add_parser(subparsers) -> None:
         help="one aircraft's agent: steer a vehicle over MAVLink, cooperate over the swarm bus",
         description="Connect to the vehicle (GUIDED, arm, speed, altitude), join the swarm bus, choose an "
         "out-neighbour under the scenario's graph rule from what is heard, and stream bank setpoints at the "
-        "control rate. Writes <log-dir>/aircraft-N.jsonl and .tlog. Stops on SIGINT/SIGTERM.",
+        "control rate. Writes <log-dir>/aircraft-N-K.jsonl and .tlog (K: this start, never overwritten). Stops on SIGINT/SIGTERM.",
     )
     add_arguments(parser)
     parser.set_defaults(func=run)
@@ -59,7 +59,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         default=Path("logs"),
         metavar="DIR",
-        help="where aircraft-N.jsonl and aircraft-N.tlog go (default ./logs)",
+        help="where aircraft-N-K.jsonl and .tlog go, K = 1, 2, ... per start (default ./logs)",
     )
     parser.add_argument(
         "--stale-timeout",
@@ -106,7 +106,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from mission.agent.core import AgentCore, params_from_plan
-    from mission.agent.flightlog import FlightLog, TlogWriter, log_paths
+    from mission.agent.flightlog import FlightLog, TlogWriter
     from mission.agent.presence import id_present
     from mission.agent.runner import AgentRunner
     from mission.agent.tlog_link import TloggedVehicleLink
@@ -140,10 +140,9 @@ def run(args: argparse.Namespace) -> int:
 
     stop = threading.Event()
     previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
-    jsonl, tlog_path = log_paths(args.log_dir, args.id)
-    tlog = TlogWriter(tlog_path)
-    log = FlightLog(
-        jsonl,
+    log = FlightLog.create(
+        args.log_dir,
+        args.id,
         {
             "id": args.id,
             "role": spec.role,
@@ -161,8 +160,11 @@ def run(args: argparse.Namespace) -> int:
             "vehicle": url,
             "swarm": args.swarm,
             "signed": key is not None,
+            "scenario_toml": Path(args.scenario).read_text(encoding="utf-8"),
         },
     )
+    jsonl = log.path
+    tlog = TlogWriter(log.tlog_path)
     link = TloggedVehicleLink(url, args.id, scenario.world.origin, tlog=tlog, signing_key=key)
     try:
         info = link.connect(args.connect_timeout)

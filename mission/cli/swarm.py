@@ -81,9 +81,10 @@ def add_parser(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from mission.cli._common import check_output_file, prepare_output_dir, write_json
     from mission.plan import build_plan, require_flyable
+    from mission.report import summarise, write_run_record
     from mission.scenario import load_scenario
     from mission.swarm.run import Swarm, SwarmOptions, status_table
-    from mission.swarm.summary import common_traces, load_tracks, swarm_summary
+    from mission.swarm.summary import common_traces
 
     path = args.scenario or builtin_scenario_path()
     scenario = load_scenario(path)
@@ -148,10 +149,14 @@ def run(args: argparse.Namespace) -> int:
                 flown = swarm.flown_s()
     finally:
         signal.signal(signal.SIGTERM, previous)
-    tracks = load_tracks(log_dir, swarm.ids)
-    summary, flown_plan = swarm_summary(plan, tracks, f"swarm-{args.backend}", flown)
-    if interrupted:
-        summary["interrupted"] = True
+    # The run record lets `mission report LOGDIR` reproduce this summary from the same logs.
+    backend = f"swarm-{args.backend}"
+    write_run_record(
+        log_dir, swarm=swarm.swarm_name, backend=backend, duration=flown, time_scale=args.time_scale,
+        interrupted=interrupted, scenario=scenario.name,
+    )  # fmt: skip
+    rep = summarise(plan, [log_dir], swarm.swarm_name, backend, flown, interrupted)
+    summary, flown_plan, tracks = rep.summary, rep.flown_plan, rep.tracks
     write_json(summary, args.json or "-")
     if args.plot:
         from mission.analysis.plots import write_figures

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mission.agent.flightlog import log_paths, read_flight_log
+from mission.report.logs import AircraftLogs, bus_counters, completeness, gather
+from mission.report.separation import min_separation
 from mission.sim.summary import convergence_from_trace, vehicle_summary
 
 RATE_WINDOW_S = 5.0
@@ -21,7 +22,8 @@ RATE_WINDOW_S = 5.0
 
 @dataclasses.dataclass
 class Track:
-    """One aircraft's flight log as arrays (vehicle time ``t``, wall ``wall``)."""
+    """One aircraft's flight logs (all its agent starts) as arrays (vehicle time ``t``, this
+    host's monotonic ``wall``, ``clock`` the clock shared by all hosts: UTC when logged)."""
 
     id: int
     t: np.ndarray
@@ -38,33 +40,54 @@ class Track:
     ticks: int
     outs: list | None = None  # per tick: out-neighbour id or None
     roots: list | None = None  # per tick: root leader id or None
+    z: np.ndarray | None = None
+    clock: np.ndarray | None = None
+    logs: AircraftLogs | None = None
+    skips: np.ndarray | None = None  # per tick: ticks skipped before it
 
 
-def load_tracks(log_dir: Path, ids) -> dict[int, Track]:
+def _as_dirs(log_dirs) -> list[Path]:
+    return [Path(log_dirs)] if isinstance(log_dirs, (str, Path)) else [Path(d) for d in log_dirs]
+
+
+def load_tracks(log_dirs, ids, swarm: str | None = None) -> dict[int, Track]:
+    """Tracks of aircraft ``ids`` from the flight logs in ``log_dirs`` (a directory or several:
+    logs gathered from hosts), of one swarm run (``swarm``, or the only one there)."""
+    _, per = gather(_as_dirs(log_dirs), swarm)
+    return tracks_from_logs(per, ids)
+
+
+def tracks_from_logs(per: dict[int, AircraftLogs], ids) -> dict[int, Track]:
     tracks = {}
     for i in ids:
-        path = log_paths(log_dir, i)[0]
-        if not path.exists():
+        logs = per.get(i)
+        if logs is None:
             continue
-        _header, ticks, events = read_flight_log(path)
+        ticks = logs.ticks
         col = lambda k, d=0.0: np.array([r.get(k, d) if r.get(k) is not None else d for r in ticks], dtype=float)  # noqa: E731
         last = ticks[-1] if ticks else {}
+        wall = col("wall")
+        utc = col("utc", math.nan)
         tracks[i] = Track(
             i,
             col("t"),
-            col("wall"),
+            wall,
             col("x"),
             col("y"),
             col("u"),
             col("sat"),
             last.get("out"),
             last.get("root"),
-            events,
+            [e for f in logs.files for e in f.events],
             int(sum(bool(r.get("late")) for r in ticks)),
             int(sum(r.get("skipped", 0) for r in ticks)),
             len(ticks),
             [r.get("out") for r in ticks],
             [r.get("root") for r in ticks],
+            z=col("z"),
+            clock=wall if np.any(np.isnan(utc)) else utc,
+            logs=logs,
+            skips=col("skipped"),
         )
     return tracks
 
@@ -80,6 +103,7 @@ def truncated(tr: Track, duration_s: float) -> Track:
         return tr
     outs = tr.outs[:n] if tr.outs is not None else None
     roots = tr.roots[:n] if tr.roots is not None else None
+    cut = lambda a: None if a is None else a[:n]  # noqa: E731
     return dataclasses.replace(
         tr,
         t=tr.t[:n],
@@ -88,6 +112,10 @@ def truncated(tr: Track, duration_s: float) -> Track:
         y=tr.y[:n],
         u=tr.u[:n],
         sat=tr.sat[:n],
+        z=cut(tr.z),
+        clock=cut(tr.clock),
+        skips=cut(tr.skips),
+        late=tr.late,
         out=outs[-1] if outs else tr.out,
         root=roots[-1] if roots else tr.root,
         outs=outs,
@@ -111,14 +139,23 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
     tx, ty = plan.scenario.world.target_m
     flown = []
     rows = []
+    kept: dict[int, Track] = {}
+    complete = True
     for vp in plan.vehicles:
         spec = plan.scenario.vehicle(vp.id)
         tr = tracks.get(vp.id)
         if tr is not None:
             tr = truncated(tr, duration_s)
+        logs = None if tr is None else tr.logs
+        t0 = None if tr is None or tr.t.size == 0 else float(tr.t[0])
+        done = completeness(logs, t0, None if t0 is None else t0 + duration_s)
+        extra = {"ticks_missing": done.ticks_missing, **bus_counters(logs)}
+        if done.issues:
+            extra["log_issues"] = done.issues
+        complete = complete and done.complete
         if tr is None or tr.t.size == 0:
             flown.append(vp)
-            rows.append({**vehicle_summary(vp, None, None, False, None, None), "note": "no flight log"})
+            rows.append({**vehicle_summary(vp, None, None, False, None, None), "note": "no flight log", **extra})
             continue
         root = vp.id if vp.role == "leader" else tr.root
         omega = None
@@ -150,8 +187,10 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
             fv, float(np.mean(radius[tail])), float(np.mean(tr.u[tail])), conv, t_conv, float(np.sum(dt * (tr.sat > 0)))
         )
         row["deadlines_met"] = round(1.0 - tr.late / max(1, tr.ticks), 4)
-        row["telemetry_gaps"] = tr.skipped
+        row["telemetry_gaps"] = int(np.sum(tr.skips)) if tr.skips is not None else tr.skipped
+        row.update(extra)
         rows.append(row)
+        kept[vp.id] = tr
     flown_plan = dataclasses.replace(plan, vehicles=tuple(flown))
     summary = {
         "scenario": plan.scenario.name,
@@ -159,9 +198,32 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
         "duration": round(float(duration_s), 3),
         "converged": all(r["converged"] for r in rows),
         "gains": {"c1": plan.c1, "c2": plan.c2, "source": plan.gains_source},
+        **separation(kept, plan.scenario.guidance.rate_hz),
+        "logs_complete": complete,
         "vehicles": rows,
     }
     return summary, flown_plan
+
+
+def separation(tracks: dict[int, Track], rate_hz: float) -> dict:
+    """``min_separation_m`` (closest 3-D approach of any pair over the flown tracks), its pair and
+    its time (vehicle seconds since the first aircraft of the pair began its log)."""
+    ids = sorted(i for i, tr in tracks.items() if tr.t.size >= 2)
+    found = None
+    if len(ids) >= 2:
+        clocks = [tracks[i].clock for i in ids]
+        pos = [np.column_stack([tracks[i].x, tracks[i].y, tracks[i].z]) for i in ids]
+        period = 1.0 / rate_hz
+        # Clock: the shared clock, in wall seconds; vehicle seconds run faster at a time scale K.
+        scale = [max(1e-9, (tracks[i].t[-1] - tracks[i].t[0]) / max(1e-9, c[-1] - c[0])) for i, c in zip(ids, clocks)]
+        k = float(np.median(scale))
+        found = min_separation(ids, clocks, pos, step=period / k, max_gap=4.0 * period / k)
+    if found is None:
+        return {"min_separation_m": None, "min_separation_pair": None, "min_separation_t": None}
+    dist, (a, b), at = found
+    tr = tracks[a]
+    t_at = float(np.interp(at, tr.clock, tr.t)) - float(tr.t[0])
+    return {"min_separation_m": round(dist, 3), "min_separation_pair": [a, b], "min_separation_t": round(t_at, 2)}
 
 
 def common_traces(plan, tracks: dict[int, Track], time_scale: float, samples: int = 2000):

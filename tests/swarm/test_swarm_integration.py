@@ -13,7 +13,7 @@ import msgspec
 import pytest
 import zenoh
 
-from mission.agent.flightlog import read_flight_log
+from mission.agent.flightlog import latest_log, read_flight_log
 from mission.plan import build_plan
 from mission.scenario import load_scenario
 from mission.sim.run import simulate
@@ -87,7 +87,7 @@ def test_case1_through_the_full_stack_agrees_with_the_batch_simulator(tmp_path):
         assert s["deadlines_met"] >= 0.95
     # Nothing the garbage carried reached a decision: no re-selection was ever logged.
     for vid in swarm_v:
-        _, _, events = read_flight_log(tmp_path / f"aircraft-{vid}.jsonl")
+        _, _, events = read_flight_log(latest_log(tmp_path, vid))
         assert not [e for e in events if e["event"].startswith("dropped") and e["t"] < 95.0]
         stopped = [e for e in events if e["event"] == "stopped"][0]
         assert stopped["bus_dropped"].get("spoofed", 0) > 0 and stopped["bus_dropped"].get("malformed", 0) > 0
@@ -124,7 +124,7 @@ def test_killing_an_agent_makes_its_in_neighbours_reselect(tmp_path):
         swarm.ignored = {4}
 
     _, summary = _fly("case1.toml", tmp_path, 110.0, during=kill_four)
-    _, ticks, events = read_flight_log(tmp_path / "aircraft-2.jsonl")
+    _, ticks, events = read_flight_log(latest_log(tmp_path, 2))
     dropped = [e for e in events if e["event"].startswith("dropped out-neighbour 4")]
     # Liveliness loss or the 1.5 s stale timeout, whichever the agent notices first.
     assert dropped and ("left the bus" in dropped[0]["event"] or "stale" in dropped[0]["event"])
