@@ -63,6 +63,7 @@ class PeerState:
     hops: int | None
     root_leader: int | None
     seq: int
+    nonce: int = 0  # the sender's session (a new one: it restarted)
 
 
 @dataclass(frozen=True)
@@ -149,6 +150,8 @@ class Command:
 class _Seen:
     seq: int
     at_s: float  # own vehicle time when this seq was first seen
+    nonce: int = 0
+    time_s: float = -math.inf  # the peer's own stamp of that seq
 
 
 @dataclass
@@ -193,12 +196,16 @@ class AgentCore:
             # once it is known, the per-peer bookkeeping only when something changed.
             seen = self._seen.get(pid)
             if seen is None:
-                seen = self._seen[pid] = _Seen(st.seq, now_s)
+                seen = self._seen[pid] = _Seen(st.seq, now_s, st.nonce, st.time_s)
                 self._heard_ever.add(pid)
                 self._first_xy.setdefault(pid, (st.x_m, st.y_m))
                 new = True
-            elif st.seq != seen.seq:
-                seen.seq, seen.at_s = st.seq, now_s
+            elif st.seq != seen.seq or st.nonce != seen.nonce:
+                if st.nonce != seen.nonce or st.time_s < seen.time_s:
+                    # A restart the bus adopted (a new session, or a clock that went back): what
+                    # was learnt of this peer's clock is void, never extrapolate with it.
+                    self._offset.pop(pid, None)
+                seen.seq, seen.at_s, seen.nonce, seen.time_s = st.seq, now_s, st.nonce, st.time_s
                 new = True
             else:
                 new = False

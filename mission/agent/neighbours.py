@@ -66,14 +66,18 @@ def _pos(p: Peer) -> tuple[float, float]:
 def _offer(
     who: Peer, candidates: list[Peer], sense: SenseFn, order: Mapping[int, int], exclude_back: bool
 ) -> tuple[float, int, Peer] | None:
-    """Nearest candidate ``who`` senses, as (distance, scenario index, peer), or None."""
+    """Nearest candidate ``who`` senses, as (distance, scenario index, peer), or None.
+
+    Only aircraft of the scenario (keys of ``order``) are candidates: an id the mission file does
+    not list can never be chosen, whatever it claims (the bus drops those too; this is the rule,
+    not a fallback)."""
     best = None
     for c in candidates:
-        if c.id == who.id or (exclude_back and c.out_neighbour == who.id):
+        if c.id == who.id or c.id not in order or (exclude_back and c.out_neighbour == who.id):
             continue
         if not sense(who.id, _pos(who), c.id, _pos(c)):
             continue
-        key = (_dist(who, c), order.get(c.id, 10**6), c)
+        key = (_dist(who, c), order[c.id], c)
         if best is None or key[:2] < best[:2]:
             best = key
     return best
@@ -101,13 +105,14 @@ def choose_nearest_connected(
     mine = _offer(me, connected, sense, order, exclude_back=True)
     if mine is None:
         return Choice(None, math.inf, "senses no aircraft with a path to a leader")
-    my_key = (mine[0], order.get(me.id, 10**6))
+    my_key = (mine[0], order[me.id])  # ``me`` is an aircraft of the scenario (its agent's own id)
     if wait_for_order:
         for k in everyone.values():
-            if k.id == me.id or k.role != "follower" or k.connected:
+            # Unconnected followers of the scenario only: an unknown id cannot make us wait.
+            if k.id == me.id or k.id not in order or k.role != "follower" or k.connected:
                 continue
             theirs = _offer(k, connected, sense, order, exclude_back=True)
-            if theirs is not None and (theirs[0], order.get(k.id, 10**6)) < my_key:
+            if theirs is not None and (theirs[0], order[k.id]) < my_key:
                 return Choice(None, mine[0], f"waiting: follower {k.id} has the shorter edge ({theirs[0]:.1f} m)")
     return Choice(mine[2].id, mine[0], f"nearest sensed aircraft with a path to a leader ({mine[0]:.1f} m)")
 

@@ -50,6 +50,7 @@ def peer_state(msg: StateMessage) -> PeerState:
         msg.hops,
         msg.root_leader,
         msg.seq,
+        msg.nonce,
     )
 
 
@@ -94,7 +95,7 @@ class AgentRunner:
         return self.stats
 
     def _tick(self, st, wake: float, skipped: int) -> None:
-        self.bus.poll()
+        self.bus.poll(own_time_s=st.time_s)  # peers' clocks are judged against ours
         # The bus's StateMessage has every PeerState field: handing it over as it is saves a copy per
         # peer per tick (~2.5 us each, an eighth of the tick at N = 50).
         peers = {pid: h.msg for pid, h in self.bus.latest_all().items()}

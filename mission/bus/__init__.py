@@ -12,6 +12,7 @@ from mission.bus.message import (
     decode,
     encode,
 )
+from mission.bus.plausible import Plausibility
 from mission.bus.session import SwarmBus
 
 __all__ = [
@@ -25,6 +26,7 @@ __all__ = [
     "Inbox",
     "KeySpace",
     "MessageRejected",
+    "Plausibility",
     "StateMessage",
     "SwarmBus",
     "decode",

@@ -49,6 +49,8 @@ class BusConfig:
     else ``DEFAULT_ENDPOINT``. ``zenoh_config``: a zenoh json5 config file (``--zenoh-config``).
     ``mode``/``multicast_scouting``: None = the file's value, else client / off.
     ``state_ring``: capacity of the all-states ring buffer (samples held between two polls).
+    ``clock_rate``: for an observer (no own vehicle clock), vehicle seconds per wall second of
+    the swarm (its time scale), so a sender's clock running ahead can be caught; None: unknown.
     """
 
     swarm: str = "default"
@@ -57,6 +59,7 @@ class BusConfig:
     mode: str | None = None
     multicast_scouting: bool | None = None
     state_ring: int = 1024
+    clock_rate: float | None = None
 
     def __post_init__(self) -> None:
         KeySpace(self.swarm)  # validates the name
@@ -64,6 +67,8 @@ class BusConfig:
             raise BusError(f"bus mode must be one of {', '.join(SESSION_MODES)}, got {self.mode!r}")
         if not isinstance(self.state_ring, int) or self.state_ring < 1:
             raise BusError(f"state_ring must be a positive integer, got {self.state_ring!r}")
+        if self.clock_rate is not None and not self.clock_rate > 0:
+            raise BusError(f"clock_rate must be > 0, got {self.clock_rate!r}")
         if isinstance(self.connect, str):
             object.__setattr__(self, "connect", (self.connect,))
 

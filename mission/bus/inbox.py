@@ -1,6 +1,7 @@
 """Inbox: what a bus session keeps from received state samples, with no zenoh in it.
 
-Pure bookkeeping (key check, strict decode, spoof and order checks, latest per id, counters), so
+Pure bookkeeping (key check, strict decode, spoof check, plausibility against the scenario, the
+per-sender session and order rules of :mod:`mission.bus.plausible`, latest per id, counters), so
 it is tested without a network and shared by every subscription of a session.
 """
 
@@ -14,13 +15,17 @@ import msgspec
 from mission.bus import message as wire
 from mission.bus.keys import KeySpace
 from mission.bus.message import DropReason, MessageRejected, StateMessage
+from mission.bus.plausible import Plausibility, Sessions
 
 
 class Heard(msgspec.Struct, frozen=True, gc=False):
-    """A state message and when this process took it in (``time.monotonic()`` clock, s)."""
+    """A state message and when this process took it in (``time.monotonic()`` clock, s).
+    ``session``: the sender's session epoch here (1, 2, ...: it changes when the sender
+    restarted, so whatever was learnt of its clock must be forgotten)."""
 
     msg: StateMessage
     heard_at_s: float
+    session: int = 0
 
     def age_s(self, now_s: float) -> float:
         return now_s - self.heard_at_s
@@ -39,6 +44,7 @@ class BusStats:
     duplicates: int
     dropped: dict[str, int]
     ring_full: int
+    restarts: int = 0  # sender restarts adopted (new session confirmed)
 
     @property
     def dropped_total(self) -> int:
@@ -46,31 +52,37 @@ class BusStats:
 
 
 class Inbox:
-    """Latest valid state per aircraft of one swarm, as heard by aircraft ``own_id`` (or None)."""
+    """Latest valid state per aircraft of one swarm, as heard by aircraft ``own_id`` (or None).
+    ``policy``: the scenario's plausibility limits (None: only the wire and session rules)."""
 
-    def __init__(self, keys: KeySpace, own_id: int | None = None):
+    def __init__(self, keys: KeySpace, own_id: int | None = None, policy: Plausibility | None = None):
         self.keys = keys
         self.own_id = own_id
+        self.policy = policy
         self.latest: dict[int, Heard] = {}
-        self._last_seq: dict[int, int] = {}
+        self.sessions = Sessions(policy)
         self.received = 0
         self.accepted = 0
         self.duplicates = 0
         self.ring_full = 0
         self.dropped: Counter[str] = Counter()
 
-    def ingest(self, key: str, payload: bytes, now_s: float, echo: bool = False) -> DropReason | None:
+    def ingest(
+        self, key: str, payload: bytes, now_s: float, echo: bool = False, own_s: float | None = None
+    ) -> DropReason | None:
         """Take in one sample; returns why it was dropped, or None. Never raises on bad input.
 
-        ``echo``: the sample came through a second subscription to the same key, so an older seq
-        is an expected copy (a duplicate), not an out-of-order sample."""
+        ``now_s``: this process's monotonic clock; ``own_s``: the receiver's vehicle clock (the
+        time a sender's clock is compared with; None: unknown). ``echo``: the sample came through
+        a second subscription to the same key, so an older seq is an expected copy (a duplicate),
+        not an out-of-order sample."""
         self.received += 1
-        reason = self._check(key, payload, now_s, echo)
+        reason = self._check(key, payload, now_s, echo, own_s)
         if reason is not None:
             self.dropped[reason.value] += 1
         return reason
 
-    def _check(self, key: str, payload: bytes, now_s: float, echo: bool) -> DropReason | None:
+    def _check(self, key: str, payload: bytes, now_s: float, echo: bool, own_s: float | None) -> DropReason | None:
         key_id = self.keys.id_of(key, "state")
         if key_id is None:
             return DropReason.BAD_KEY
@@ -81,21 +93,24 @@ class Inbox:
         if msg.id != key_id or msg.id == self.own_id:
             # Subscriptions are remote-only, so a sample with our own id is someone else's.
             return DropReason.SPOOFED
-        last = self._last_seq.get(msg.id)
-        if last is not None and msg.seq <= last:
-            if msg.seq == last or echo:
-                self.duplicates += 1
-                return None
-            return DropReason.OUT_OF_ORDER
-        self._last_seq[msg.id] = msg.seq
-        self.latest[msg.id] = Heard(msg, now_s)
+        if self.policy is not None and (reason := self.policy.check(msg)) is not None:
+            return reason
+        verdict, reason = self.sessions.check(msg, now_s, own_s, echo)
+        if verdict == "duplicate":
+            self.duplicates += 1
+            return None
+        if verdict == "drop":
+            return reason
+        self.latest[msg.id] = Heard(msg, now_s, self.sessions.epoch[msg.id])
         self.accepted += 1
         return None
 
     def forget(self, aircraft_id: int) -> None:
-        """Drop what is known of an aircraft that left (a restarted one starts its seq again)."""
+        """Drop what is known of an aircraft that left (a restarted one starts a new session)."""
         self.latest.pop(aircraft_id, None)
-        self._last_seq.pop(aircraft_id, None)
+        self.sessions.forget(aircraft_id)
 
     def stats(self) -> BusStats:
-        return BusStats(self.received, self.accepted, self.duplicates, dict(self.dropped), self.ring_full)
+        return BusStats(
+            self.received, self.accepted, self.duplicates, dict(self.dropped), self.ring_full, self.sessions.restarts
+        )

@@ -17,10 +17,11 @@ import msgspec
 from mission.bus.keys import ID_MAX, ID_MIN
 from mission.errors import MessageRejected  # its home is mission.errors (one root); importable from here
 
-SCHEMA_VERSION = 1
-# A schema-1 message is ~110 bytes; anything far larger is not ours and is refused before parsing.
+SCHEMA_VERSION = 1  # fields appended since (pilot_override, nonce) are optional: still schema 1
+# A schema-1 message is ~125 bytes; anything far larger is not ours and is refused before parsing.
 MAX_PAYLOAD_BYTES = 256
 SEQ_MAX = 2**63 - 1
+NONCE_MAX = 2**63 - 1
 HOPS_MAX = ID_MAX  # a path to a leader cannot visit more aircraft than exist
 
 Role = Literal["leader", "follower"]
@@ -37,6 +38,13 @@ class DropReason(str, enum.Enum):
     SPOOFED = "spoofed"  # id in the key != id in the payload, or someone else using our own id
     BAD_KEY = "bad_key"  # key under the swarm prefix that does not name an aircraft id
     OUT_OF_ORDER = "out_of_order"  # sequence number older than one already accepted from that id
+    # Plausibility (mission.bus.plausible), against the scenario and the sender's own history:
+    UNKNOWN_ID = "unknown_id"  # sender (or the out-neighbour / root leader it names) not in the scenario
+    WRONG_ROLE = "wrong_role"  # role other than the scenario's for that id, or a root leader that is not a leader
+    IMPLAUSIBLE_MOTION = "implausible_motion"  # speed or turn rate far outside the scenario's, or a jump in position
+    SEQ_JUMP = "seq_jump"  # seq far ahead of what the sender can have sent since (2**63-1 must not silence it)
+    CLOCK_JUMP = "clock_jump"  # time_s backwards, or ahead of the time elapsed here: a restart, not news
+    NEW_SESSION = "new_session"  # first messages of a new nonce (a restart), held until it is confirmed
 
 
 class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=SCHEMA_VERSION):
@@ -48,8 +56,10 @@ class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=S
     steers from (None for a leader or a follower that has none yet); ``hops`` the number of edges
     to a leader along out-neighbours (0 for a leader, None when there is no path); ``root_leader``
     the leader at the end of that path (None when there is no path). ``seq`` counts the sender's
-    messages; the bus stamps it on publish. ``pilot_override`` (appended, optional): someone else
-    took the vehicle out of GUIDED and this agent is not steering it (SPEC §11).
+    messages within its session ``nonce`` (a random number drawn when the sender's bus opens: a
+    restart is a new nonce, so ordering restarts with it); the bus stamps both on publish.
+    ``pilot_override`` (optional): someone else took the vehicle out of GUIDED and this agent is
+    not steering it (SPEC §11).
     """
 
     id: int
@@ -68,6 +78,7 @@ class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=S
     root_leader: int | None
     seq: int = 0
     pilot_override: bool = False
+    nonce: int = 0
 
 
 _FLOAT_FIELDS = (
@@ -99,6 +110,8 @@ def validate(msg: StateMessage) -> StateMessage:
         raise bad("speed_mps and time_s must be >= 0")
     if not 0 <= msg.seq <= SEQ_MAX:
         raise bad(f"seq {msg.seq} outside 0..2**63-1")
+    if not 0 <= msg.nonce <= NONCE_MAX:
+        raise bad(f"nonce {msg.nonce} outside 0..2**63-1")
     if msg.out_neighbour is not None and (not _is_id(msg.out_neighbour) or msg.out_neighbour == msg.id):
         raise bad(f"out_neighbour {msg.out_neighbour} must be another aircraft id or None")
     if msg.root_leader is not None and not _is_id(msg.root_leader):

@@ -17,6 +17,7 @@ Design (why it looks like this):
 
 from __future__ import annotations
 
+import secrets
 import time
 from collections.abc import Callable
 
@@ -27,7 +28,8 @@ from mission.bus import message as wire
 from mission.bus.config import BusConfig, session_config, zenoh_error_text
 from mission.bus.inbox import BusStats, Heard, Inbox
 from mission.bus.keys import check_aircraft_id
-from mission.bus.message import StateMessage
+from mission.bus.message import NONCE_MAX, StateMessage
+from mission.bus.plausible import Plausibility
 from mission.errors import BusError
 
 PresenceCallback = Callable[[int, bool], None]
@@ -41,7 +43,8 @@ class SwarmBus:
     ``listen_all``: subscribe to every aircraft's state (neighbour selection); False hears only
     the aircraft given to :meth:`follow` (a fixed out-neighbour). ``check_unique``: refuse to
     open if another session already holds this id's liveliness token (best effort: two sessions
-    opened at the same instant can both pass).
+    opened at the same instant can both pass). ``plausibility``: the scenario's limits on what a
+    state may say (see :mod:`mission.bus.plausible`); None checks the wire and session rules only.
 
     Use as a context manager, ``with SwarmBus(BusConfig(...), own_id=3) as bus:`` (``open()``
     returns the bus itself, so ``with SwarmBus(cfg).open() as bus`` works too). The session is
@@ -55,6 +58,7 @@ class SwarmBus:
         *,
         listen_all: bool = True,
         check_unique: bool = True,
+        plausibility: Plausibility | None = None,
     ):
         self.config = config or BusConfig()
         self.keys = self.config.keys
@@ -68,10 +72,12 @@ class SwarmBus:
         self._narrow: zenoh.Subscriber | None = None
         self._narrow_id: int | None = None
         self._presence_sub: zenoh.Subscriber | None = None
-        self._inbox = Inbox(self.keys, self.own_id)
+        self._inbox = Inbox(self.keys, self.own_id, plausibility)
         self._alive: set[int] = set()
         self._presence_callbacks: list[PresenceCallback] = []
         self._seq = 0
+        self._nonce = 0
+        self._own_s: float | None = None
 
     # -- lifecycle ------------------------------------------------------------------------------
 
@@ -80,6 +86,8 @@ class SwarmBus:
         if self._session is not None:
             return self
         conf = session_config(self.config)
+        # A new session nonce per open: receivers see a restart, not an old sender gone backwards.
+        self._nonce, self._seq = secrets.randbelow(NONCE_MAX) + 1, 0
         try:
             self._session = zenoh.open(conf)
         except zenoh.ZError as exc:
@@ -168,7 +176,7 @@ class SwarmBus:
         if msg.id != self.own_id:
             raise BusError(f"state of aircraft {msg.id} published by aircraft {self.own_id}")
         self._seq += 1
-        payload = wire.encode(msgspec.structs.replace(msg, seq=self._seq))
+        payload = wire.encode(msgspec.structs.replace(msg, seq=self._seq, nonce=self._nonce))
         try:
             self._publisher.put(payload)
         except zenoh.ZError as exc:
@@ -185,7 +193,8 @@ class SwarmBus:
         if aircraft_id == self._narrow_id:
             return
         if self._narrow is not None:
-            self._drain(self._narrow, time.monotonic(), 0, self.keys.state(self._narrow_id))
+            now = time.monotonic()
+            self._drain(self._narrow, now, 0, self.keys.state(self._narrow_id), self._own_clock(now))
             self._narrow.undeclare()
             self._narrow = None
         self._narrow_id = aircraft_id
@@ -198,25 +207,46 @@ class SwarmBus:
     def following(self) -> int | None:
         return self._narrow_id
 
-    def poll(self) -> None:
-        """Drain presence and state rings, update the latest states, run presence callbacks."""
+    def _own_clock(self, now: float) -> float | None:
+        """The receiver's vehicle clock senders are compared with: the aircraft's own time given
+        to :meth:`poll`, else (an observer) ``config.clock_rate`` x this process's monotonic clock."""
+        if self._own_s is not None:
+            return self._own_s
+        rate = self.config.clock_rate
+        return None if rate is None else now * rate
+
+    def poll(self, own_time_s: float | None = None) -> None:
+        """Drain presence and state rings, update the latest states, run presence callbacks.
+
+        ``own_time_s``: this aircraft's own vehicle time now (its latest telemetry stamp), against
+        which a peer's clock is judged; an agent passes it every tick."""
         self._require_open()
+        if own_time_s is not None:
+            self._own_s = float(own_time_s)
         self._drain_presence()
         now = time.monotonic()
+        own = self._own_clock(now)
         # Wide ring first, in arrival order, then the narrow ring's newest sample of the followed
         # aircraft: its copies in the other ring are then the same or older (counted duplicates).
         echo = None if self._narrow_id is None else self.keys.state(self._narrow_id)
         if self._wide is not None:
-            self._drain(self._wide, now, self.config.state_ring, echo)
+            self._drain(self._wide, now, self.config.state_ring, echo, own)
         if self._narrow is not None:
-            self._drain(self._narrow, now, 0, echo)
+            self._drain(self._narrow, now, 0, echo, own)
 
-    def _drain(self, sub: zenoh.Subscriber, now: float, capacity: int = 0, echo_key: str | None = None) -> None:
+    def _drain(
+        self,
+        sub: zenoh.Subscriber,
+        now: float,
+        capacity: int = 0,
+        echo_key: str | None = None,
+        own_s: float | None = None,
+    ) -> None:
         count = 0
         while (sample := sub.try_recv()) is not None:
             count += 1
             key = str(sample.key_expr)
-            self._inbox.ingest(key, sample.payload.to_bytes(), now, echo=key == echo_key)
+            self._inbox.ingest(key, sample.payload.to_bytes(), now, echo=key == echo_key, own_s=own_s)
         if capacity and count >= capacity:
             self._inbox.ring_full += 1
 

@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     from mission.agent.runner import AgentRunner
     from mission.agent.tlog_link import TloggedVehicleLink
     from mission.agent.vehicle_limits import require_holdable, steering_limits
-    from mission.bus import BusConfig, SwarmBus
+    from mission.bus import BusConfig, Plausibility, SwarmBus
     from mission.plan import build_plan, require_flyable
     from mission.scenario import load_scenario
     from vehicles.transport.budget import agent_stream_rates
@@ -192,10 +192,12 @@ def run(args: argparse.Namespace) -> int:
             if link_budget.worst_share > 1.0:
                 print(f"mission start: warning: the link to aircraft {args.id} is too narrow", file=sys.stderr)
         with contextlib.ExitStack() as on_bus:
+            # Peers' clocks may run ahead of ours by as much as our own stale timeout tolerates.
+            plausible = Plausibility.from_scenario(scenario, clock_slack_s=max(1.0, args.stale_timeout))
 
             def join_swarm() -> SwarmBus:
                 # Presence (the liveliness token) appears only now: a present agent has its vehicle.
-                bus = on_bus.enter_context(SwarmBus(bus_config, own_id=args.id))
+                bus = on_bus.enter_context(SwarmBus(bus_config, own_id=args.id, plausibility=plausible))
                 if args.wait_for_swarm is not None:
                     everyone = set(scenario.ids)
                     if not bus.wait_until(lambda b: everyone <= b.alive_ids(), args.wait_for_swarm, 0.002):

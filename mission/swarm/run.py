@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from mission.agent.core import STALE_TIMEOUT_S
-from mission.bus import BusConfig, SwarmBus
+from mission.bus import BusConfig, Plausibility, SwarmBus
 from mission.swarm.procs import Child, SwarmError, free_tcp_port, spawn, stop_children, wait_first_line
 
 STARTUP_TIMEOUT_S = 60.0
@@ -136,7 +136,11 @@ class Swarm:
             name = f"vehicle-{group[0]}" if len(group) == 1 else f"vehicles-{group[0]}-{group[-1]}"
             child = spawn(name, "mission.cli.vehicle", args, o.log_dir)
             self.vehicles.update({i: child for i in group})
-        self.observer = SwarmBus(BusConfig(swarm=self.swarm_name, connect=(self.bus_endpoint,))).open()
+        # The observer judges the aircraft's clocks at the time scale (flown_s trusts them).
+        self.observer = SwarmBus(
+            BusConfig(swarm=self.swarm_name, connect=(self.bus_endpoint,), clock_rate=o.time_scale),
+            plausibility=Plausibility.from_scenario(self.plan.scenario, clock_slack_s=stale_timeout(o)),
+        ).open()
         for group in groups:
             for m in _readiness(self.vehicles[group[0]], len(group)):
                 self.vehicle_urls[int(m.group(1))] = f"udpout:{m.group(2)}:{m.group(3)}"

@@ -7,7 +7,7 @@ import msgspec
 import pytest
 import zenoh
 
-from mission.bus import BusConfig, DropReason, SwarmBus, encode
+from mission.bus import SCHEMA_VERSION, BusConfig, DropReason, SwarmBus, encode
 from mission.bus.config import session_config
 from mission.errors import BusError
 from tests.bus.helpers import follower, leader, python_cmd, spawn, stop
@@ -39,8 +39,10 @@ def test_two_sessions_exchange_states_and_see_each_other(router, swarm):
 
         assert two.wait_until(lambda b: b.latest(1) is not None, 5.0)
         assert one.wait_until(lambda b: b.latest(2) is not None, 5.0)
-        assert two.latest(1).msg == leader(1, seq=seq_one)
-        assert one.latest(2).msg == follower(2, out=1, seq=seq_two)
+        heard_one, heard_two = two.latest(1).msg, one.latest(2).msg
+        assert heard_one.nonce != heard_two.nonce and heard_one.nonce > 0  # random per session
+        assert heard_one == leader(1, seq=seq_one, nonce=heard_one.nonce)
+        assert heard_two == follower(2, out=1, seq=seq_two, nonce=heard_two.nonce)
         assert set(one.latest_all()) == {2}  # never our own state
         assert one.stats.dropped_total == two.stats.dropped_total == 0
     assert not one.is_open and not two.is_open
@@ -128,7 +130,8 @@ def test_garbage_and_spoofed_samples_are_counted_and_do_not_disturb_delivery(rou
             nan = msgspec.msgpack.decode(encode(leader(5)))
             nan[6] = float("inf")
             v2 = msgspec.msgpack.decode(encode(leader(5)))
-            v2[0] = 2
+            v2[0] = SCHEMA_VERSION + 1
+            nonce = me.latest(5).msg.nonce
             attacks = [
                 (f"{prefix}/5/state", b"\xc1\xc1 garbage", DropReason.MALFORMED),
                 (f"{prefix}/5/state", b"\x00" * 4096, DropReason.OVERSIZED),
@@ -138,7 +141,9 @@ def test_garbage_and_spoofed_samples_are_counted_and_do_not_disturb_delivery(rou
                 (f"{prefix}/5/state", encode(leader(6, seq=2**40)), DropReason.SPOOFED),
                 (f"{prefix}/2/state", encode(follower(2, seq=2**40)), DropReason.SPOOFED),
                 (f"{prefix}/five/state", encode(leader(5, seq=2**40)), DropReason.BAD_KEY),
-                (f"{prefix}/5/state", encode(leader(5, seq=1)), DropReason.OUT_OF_ORDER),
+                (f"{prefix}/5/state", encode(leader(5, seq=1, nonce=nonce)), DropReason.OUT_OF_ORDER),
+                (f"{prefix}/5/state", encode(leader(5, seq=2**63 - 1, nonce=nonce)), DropReason.SEQ_JUMP),
+                (f"{prefix}/5/state", encode(leader(5, seq=2**40)), DropReason.NEW_SESSION),
             ]
             for _ in range(3):
                 for key, payload, _reason in attacks:
@@ -152,7 +157,8 @@ def test_garbage_and_spoofed_samples_are_counted_and_do_not_disturb_delivery(rou
             dropped = me.stats.dropped
             for reason in {reason for _key, _payload, reason in attacks}:
                 assert dropped.get(reason.value, 0) >= 1, (reason, me.stats)
-            assert me.latest(5).msg == leader(5, time_s=me.latest(5).msg.time_s, seq=me.latest(5).msg.seq)
+            last = me.latest(5).msg
+            assert last == leader(5, time_s=last.time_s, seq=last.seq, nonce=nonce)
             assert set(me.latest_all()) == {5}
     finally:
         stop(agent, signal.SIGKILL)

@@ -39,7 +39,7 @@ def test_each_refusal_is_counted_under_its_reason_and_does_not_touch_latest():
     for reason, (key, payload) in cases.items():
         assert inbox.ingest(key, payload, 1.0) is reason
 
-    assert inbox.stats().dropped == {reason.value: 1 for reason in DropReason}
+    assert inbox.stats().dropped == {reason.value: 1 for reason in cases}
     assert inbox.latest[1].msg.seq == 5
 
 

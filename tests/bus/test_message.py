@@ -49,7 +49,7 @@ def test_wire_form_is_an_array_with_the_version_first():
 
     assert raw[0] == SCHEMA_VERSION
     assert raw[1:4] == [2, "follower", 12.5]
-    assert len(raw) == 17  # 16 + the appended pilot_override
+    assert len(raw) == 18  # ..., seq, pilot_override, nonce
 
 
 def test_extra_trailing_fields_are_ignored_for_forward_compatibility():
@@ -64,8 +64,8 @@ def test_oversized_payload_is_refused_before_parsing():
 
 @pytest.mark.parametrize(
     "payload",
-    [b"", b"\xc1", b"not msgpack at all", msgspec.msgpack.encode({"id": 1}), msgspec.msgpack.encode([1, "x"]),
-     msgspec.msgpack.encode([1, 2, "pilot"] + [0.0] * 9 + [None, None, None, 1])],
+    [b"", b"\xc1", b"not msgpack at all", msgspec.msgpack.encode({"id": 1}), msgspec.msgpack.encode([SCHEMA_VERSION, "x"]),
+     msgspec.msgpack.encode([SCHEMA_VERSION, 2, "pilot"] + [0.0] * 9 + [None, None, None, 1, 1])],
 )  # fmt: skip
 def test_malformed_payloads_are_refused(payload):
     assert reason_of(payload) is DropReason.MALFORMED

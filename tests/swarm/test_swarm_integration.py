@@ -14,6 +14,7 @@ import pytest
 import zenoh
 
 from mission.agent.flightlog import latest_log, read_flight_log
+from mission.bus import encode
 from mission.plan import build_plan
 from mission.scenario import load_scenario
 from mission.sim.run import simulate
@@ -59,9 +60,17 @@ def _inject_garbage(swarm):
         time.sleep(0.02)
     prefix = f"circumnav/{swarm.swarm_name}"
     spoof = msgspec.msgpack.encode(
-        [1, 1, "leader", 0.0, 500.0, 500.0, 47.4, 8.5, 500.0, 0.0, 28.0, 0.0, None, 0, 1, 10**9]
+        [1, 1, "leader", 0.0, 500.0, 500.0, 47.4, 8.5, 500.0, 0.0, 28.0, 0.0, None, 0, 1, 10**9, False, 1]
     )
+    genuine = swarm.observer.latest(1).msg  # leader 1's real session (an unsecured bus shows it)
+    issue10 = [  # the spoofs of issue 10: a huge seq, a clock jump, an unknown id posing as a leader
+        msgspec.structs.replace(genuine, seq=2**63 - 1),
+        msgspec.structs.replace(genuine, seq=genuine.seq + 1, time_s=1e6),
+        msgspec.structs.replace(genuine, id=9, root_leader=9, x_m=genuine.x_m + 5.0),
+    ]
     with zenoh.open(conf) as session:
+        for msg in issue10:
+            session.put(f"{prefix}/{msg.id}/state", encode(msg))
         for k in range(200):
             session.put(f"{prefix}/2/state", os.urandom(k % 300 + 1))
             session.put(f"{prefix}/3/state", msgspec.msgpack.encode([2, 3, "follower"]))

@@ -1,0 +1,227 @@
+"""Plausible messages only: scenario limits, sessions (nonce + seq), clock jumps, and the agent's
+commands unchanged by the spoofs of issue 10 on an unsecured bus."""
+
+from __future__ import annotations
+
+import math
+
+import msgspec
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mission.agent.core import AgentCore, OwnState, params_from_plan
+from mission.agent.runner import peer_state
+from mission.bus import DropReason, Inbox, KeySpace, Plausibility, encode
+from mission.bus.plausible import CONFIRM
+from mission.plan import build_plan
+from mission.scenario import scenario_from_toml
+from tests.bus.helpers import follower, leader
+
+KEYS = KeySpace("t")
+NONCE = 123456789
+
+SCENARIO = """
+schema = 1
+name = "pair"
+[world]
+target = [0.0, 0.0]
+origin = { lat = 47.397742, lon = 8.545594, alt = 488.0 }
+[guidance]
+c1 = 1.0
+c2 = 1.0
+graph = "nearest-connected"
+rate_hz = 20.0
+[defaults]
+turn_rate_limits = [-1.0, 1.0]
+[[vehicle]]
+id = 1
+role = "leader"
+position = [100.0, 0.0]
+gamma = 1.5708
+speed = 20.0
+orbit_radius = 100.0
+orbit_direction = "auto"
+[[vehicle]]
+id = 2
+role = "follower"
+position = [160.0, -40.0]
+gamma = 1.2
+speed = 22.0
+"""
+
+
+def _scenario():
+    return scenario_from_toml(SCENARIO, "test", "pair")
+
+
+def _policy():
+    return Plausibility.from_scenario(_scenario())
+
+
+def _leader_at(k: int, **changes):
+    """Leader 1 on its 100 m orbit at tick k (20 Hz), session NONCE, seq k + 1."""
+    t = 10.0 + 0.05 * k
+    a = 0.2 * 0.05 * k
+    fields = dict(time_s=t, x_m=100 * math.cos(a), y_m=100 * math.sin(a), gamma_rad=a + math.pi / 2,
+                  speed_mps=20.0, turn_rate_radps=0.2, seq=k + 1, nonce=NONCE)  # fmt: skip
+    fields.update(changes)
+    return leader(1, **fields)
+
+
+def _feed(inbox: Inbox, k: int, msg, own_s: float | None = None):
+    return inbox.ingest(KEYS.state(msg.id), encode(msg), now_s=0.05 * k, own_s=own_s)
+
+
+# -- scenario limits -------------------------------------------------------------------------------
+
+
+def test_ids_and_roles_not_in_the_scenario_are_dropped_and_counted():
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    assert _feed(inbox, 0, leader(9, speed_mps=20.0, turn_rate_radps=0.2)) is DropReason.UNKNOWN_ID
+    assert _feed(inbox, 0, follower(1, out=2, hops=None, root=None, speed_mps=20.0, turn_rate_radps=0.1)) is (
+        DropReason.WRONG_ROLE
+    )  # 1 is the scenario's leader
+    assert inbox.latest == {}
+    assert inbox.stats().dropped == {"unknown_id": 1, "wrong_role": 1}
+
+
+def test_motion_far_outside_the_scenario_is_dropped():
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    assert _feed(inbox, 0, _leader_at(0, speed_mps=500.0)) is DropReason.IMPLAUSIBLE_MOTION
+    assert _feed(inbox, 0, _leader_at(0, turn_rate_radps=-9.0)) is DropReason.IMPLAUSIBLE_MOTION
+    assert _feed(inbox, 0, _leader_at(0)) is None
+    # 2 km in one tick: a teleport, not a 20 m/s aircraft.
+    assert _feed(inbox, 1, _leader_at(1, x_m=2000.0)) is DropReason.IMPLAUSIBLE_MOTION
+    assert _feed(inbox, 1, _leader_at(1)) is None
+
+
+# -- sessions --------------------------------------------------------------------------------------
+
+
+def test_a_huge_seq_does_not_silence_the_sender():
+    inbox = Inbox(KEYS, own_id=2)
+    for k in range(5):
+        assert _feed(inbox, k, _leader_at(k)) is None
+    assert _feed(inbox, 5, _leader_at(5, seq=2**63 - 1)) is DropReason.SEQ_JUMP
+    for k in range(5, 10):
+        assert _feed(inbox, k, _leader_at(k)) is None
+    assert inbox.latest[1].msg.seq == 10 and inbox.stats().dropped == {"seq_jump": 1}
+
+
+def test_a_clock_jump_is_never_news():
+    inbox = Inbox(KEYS, own_id=2)
+    own = lambda k: 10.02 + 0.05 * k  # noqa: E731  (the receiver's clock, a little later than the sender's)
+    for k in range(5):
+        assert _feed(inbox, k, _leader_at(k), own(k)) is None
+    assert _feed(inbox, 5, _leader_at(5, time_s=1e6, seq=6), own(5)) is DropReason.CLOCK_JUMP  # far ahead
+    assert _feed(inbox, 5, _leader_at(5, time_s=0.5, seq=6), own(5)) is DropReason.CLOCK_JUMP  # backwards
+    assert _feed(inbox, 5, _leader_at(5), own(5)) is None
+    assert inbox.latest[1].msg.time_s == _leader_at(5).time_s
+    assert inbox.latest[1].session == 1
+
+
+def test_a_restart_is_adopted_after_confirmation_and_bumps_the_session():
+    inbox = Inbox(KEYS, own_id=2)
+    for k in range(5):
+        _feed(inbox, k, _leader_at(k))
+    # The agent restarted: new nonce, seq from 1, and (a new vehicle) its clock from 0.
+    new = [_leader_at(k, nonce=42, seq=k + 1, time_s=0.05 * k) for k in range(CONFIRM)]
+    for k, msg in enumerate(new[:-1]):
+        assert _feed(inbox, 5 + k, msg) is DropReason.NEW_SESSION
+    assert _feed(inbox, 5 + CONFIRM, new[-1]) is None
+    heard = inbox.latest[1]
+    assert heard.msg.nonce == 42 and heard.session == 2 and inbox.stats().restarts == 1
+
+
+def test_one_injected_new_session_changes_nothing():
+    inbox = Inbox(KEYS, own_id=2)
+    for k in range(10):
+        if k == 5:
+            assert _feed(inbox, k, _leader_at(k, nonce=7, seq=1)) is DropReason.NEW_SESSION
+        assert _feed(inbox, k, _leader_at(k)) is None
+    assert inbox.latest[1].session == 1 and inbox.stats().restarts == 0
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    at=st.integers(1, 20),
+    seq=st.integers(0, 2**63 - 1),
+    nonce=st.sampled_from([0, NONCE, 2**63 - 1]),
+    time_s=st.floats(0.0, 1e9),
+    dx=st.floats(-1e4, 1e4),
+)
+def test_one_injected_message_of_any_kind_never_silences_a_sender(at, seq, nonce, time_s, dx):
+    """Whatever one injected message says, the genuine stream loses at most CONFIRM - 1 messages."""
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    lost = 0
+    for k in range(at + 10):
+        if k == at:
+            base = _leader_at(k)
+            _feed(inbox, k, _leader_at(k, seq=seq, nonce=nonce, time_s=time_s, x_m=base.x_m + dx), 10.0 + 0.05 * k)
+        lost += _feed(inbox, k, _leader_at(k), 10.0 + 0.05 * k) is not None
+    assert lost <= CONFIRM - 1
+    assert inbox.latest[1].msg == _leader_at(at + 9)
+
+
+# -- the agent, end to end without a network --------------------------------------------------------
+
+
+def _fly_follower(inject=None, direct=False):
+    """Follower 2's commands over 80 ticks, its peers through an Inbox (as on the bus).
+    ``inject(k)`` -> messages put on the bus before the genuine one of tick k; ``direct``: the
+    injected messages bypass the inbox (what an agent without these checks would use)."""
+    plan = build_plan(_scenario())
+    core = AgentCore(params_from_plan(plan, 2, formation_timeout_s=0.2))
+    inbox = Inbox(KEYS, own_id=2, policy=Plausibility.from_scenario(plan.scenario))
+    out = []
+    for k in range(80):
+        own_t = 10.02 + 0.05 * k
+        spoofs = inject(k) if inject else []
+        peers = None
+        for msg in spoofs:
+            if direct:
+                peers = {msg.id: peer_state(msg, 1)}  # as the genuine session: no checks
+            else:
+                inbox.ingest(KEYS.state(msg.id), encode(msg), 0.05 * k, own_s=own_t)
+        inbox.ingest(KEYS.state(1), encode(_leader_at(k)), 0.05 * k, own_s=own_t)
+        heard = {pid: peer_state(h.msg, h.session) for pid, h in inbox.latest.items()}
+        if peers is not None:
+            heard.update(peers)
+        own = OwnState(own_t, 160.0 - 5.0 * 0.05 * k, -40.0 + 20.0 * 0.05 * k, 1.2, 22.0, 0.0)
+        cmd = core.step(own, heard)
+        out.append((cmd.u_cmd, cmd.out_neighbour))
+    return out
+
+
+SPOOFS = {
+    "huge seq": lambda k: [_leader_at(k, seq=2**63 - 1)] if k == 30 else [],
+    "clock jump": lambda k: [_leader_at(k, time_s=1e6, seq=k + 1)] if k == 30 else [],
+    "unknown leader": lambda k: (
+        [leader(9, x_m=150.0, y_m=-30.0, speed_mps=20.0, turn_rate_radps=0.2, seq=k + 1)] if k >= 2 else []
+    ),
+}
+
+
+def test_spoofs_on_an_unsecured_bus_change_no_command():
+    clean = _fly_follower()
+    assert clean[-1][1] == 1  # follows the leader
+    for name, inject in SPOOFS.items():
+        assert _fly_follower(inject) == clean, name
+
+
+def test_the_clock_jump_spoof_would_skew_an_unprotected_follower():
+    """The test above can fail: the same clock jump fed straight to the agent changes its command."""
+    clean = _fly_follower()
+    skewed = _fly_follower(SPOOFS["clock jump"], direct=True)
+    assert max(abs(a[0] - b[0]) for a, b in zip(clean, skewed, strict=True)) > 1e-3
+
+
+def test_an_unknown_id_is_never_chosen_even_if_heard():
+    """Bypassing the bus checks, an aircraft the scenario does not list is still never chosen."""
+    flown = _fly_follower(SPOOFS["unknown leader"], direct=True)
+    assert all(out != 9 for _u, out in flown)
+
+
+def test_seq_sentinel_free_wire_round_trip_keeps_nonce():
+    msg = _leader_at(3)
+    assert msgspec.msgpack.decode(encode(msg))[-1] == NONCE
