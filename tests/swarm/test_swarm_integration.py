@@ -65,7 +65,7 @@ def _inject_garbage(swarm):
     genuine = swarm.observer.latest(1).msg  # leader 1's real session (an unsecured bus shows it)
     issue10 = [  # the spoofs of issue 10: a huge seq, a clock jump, an unknown id posing as a leader
         msgspec.structs.replace(genuine, seq=2**63 - 1),
-        msgspec.structs.replace(genuine, seq=genuine.seq + 1, time_s=1e6),
+        msgspec.structs.replace(genuine, seq=genuine.seq + 40, time_s=1e6),  # within the free seq gap
         msgspec.structs.replace(genuine, id=9, root_leader=9, x_m=genuine.x_m + 5.0),
     ]
     with zenoh.open(conf) as session:
