@@ -201,7 +201,7 @@ class AgentCore:
                 self._first_xy.setdefault(pid, (st.x_m, st.y_m))
                 new = True
             elif st.seq != seen.seq or st.nonce != seen.nonce:
-                if st.nonce != seen.nonce or st.time_s < seen.time_s:
+                if st.nonce != seen.nonce or st.time_s < seen.time_s - self.p.stale_s:
                     # A restart the bus adopted (a new session, or a clock that went back): what
                     # was learnt of this peer's clock is void, never extrapolate with it.
                     self._offset.pop(pid, None)

@@ -10,7 +10,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mission.agent.core import AgentCore, OwnState, params_from_plan
-from mission.agent.runner import peer_state
 from mission.bus import DropReason, Inbox, KeySpace, Plausibility, encode
 from mission.bus.plausible import CONFIRM
 from mission.plan import build_plan
@@ -180,22 +179,23 @@ def _fly_follower(inject=None, direct=False):
         peers = None
         for msg in spoofs:
             if direct:
-                peers = {msg.id: peer_state(msg, 1)}  # as the genuine session: no checks
+                peers = {msg.id: msg}  # straight to the agent: no checks
             else:
                 inbox.ingest(KEYS.state(msg.id), encode(msg), 0.05 * k, own_s=own_t)
         inbox.ingest(KEYS.state(1), encode(_leader_at(k)), 0.05 * k, own_s=own_t)
-        heard = {pid: peer_state(h.msg, h.session) for pid, h in inbox.latest.items()}
+        heard = {pid: h.msg for pid, h in inbox.latest.items()}  # what the agent's runner hands over
         if peers is not None:
             heard.update(peers)
         own = OwnState(own_t, 160.0 - 5.0 * 0.05 * k, -40.0 + 20.0 * 0.05 * k, 1.2, 22.0, 0.0)
         cmd = core.step(own, heard)
-        out.append((cmd.u_cmd, cmd.out_neighbour))
+        out.append((cmd.u_demand, cmd.out_neighbour))  # the demand: the command may sit at a limit
     return out
 
 
 SPOOFS = {
     "huge seq": lambda k: [_leader_at(k, seq=2**63 - 1)] if k == 30 else [],
     "clock jump": lambda k: [_leader_at(k, time_s=1e6, seq=k + 1)] if k == 30 else [],
+    "teleport": lambda k: [_leader_at(k, x_m=-400.0, seq=k + 1)] if k == 30 else [],
     "unknown leader": lambda k: (
         [leader(9, x_m=150.0, y_m=-30.0, speed_mps=20.0, turn_rate_radps=0.2, seq=k + 1)] if k >= 2 else []
     ),
@@ -209,10 +209,10 @@ def test_spoofs_on_an_unsecured_bus_change_no_command():
         assert _fly_follower(inject) == clean, name
 
 
-def test_the_clock_jump_spoof_would_skew_an_unprotected_follower():
-    """The test above can fail: the same clock jump fed straight to the agent changes its command."""
+def test_a_spoof_fed_straight_to_the_agent_would_change_its_command():
+    """The test above can fail: the same teleport spoof, bypassing the bus checks, steers the follower."""
     clean = _fly_follower()
-    skewed = _fly_follower(SPOOFS["clock jump"], direct=True)
+    skewed = _fly_follower(SPOOFS["teleport"], direct=True)
     assert max(abs(a[0] - b[0]) for a, b in zip(clean, skewed, strict=True)) > 1e-3
 
 
