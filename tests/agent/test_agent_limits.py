@@ -51,7 +51,7 @@ def test_the_vehicles_tighter_bank_limits_are_applied(stack, tmp_path):
     assert gcs.set_param("ROLL_LIM_RGT_DEG", 20.0) == pytest.approx(20.0)
     agent = stack.start_agent()
     stack.wait_agent_flying(agent)
-    log = tmp_path / "agent" / "aircraft-1.jsonl"
+    log = tmp_path / "agent" / "aircraft-1-1.jsonl"
     wait_for(lambda: len(read_flight_log(log)[1]) >= 200, 60.0, "10 s of ticks")
     err_lines = []
     agent.terminate()

@@ -58,7 +58,7 @@ def test_pilot_override_is_not_undone_and_a_disarm_stops_the_agent(stack, tmp_pa
     assert agent.wait(20.0) == 0
     assert "disarmed" in agent.stderr.read()
 
-    _, _, events = read_flight_log(tmp_path / "agent" / "aircraft-1.jsonl")
+    _, _, events = read_flight_log(tmp_path / "agent" / "aircraft-1-1.jsonl")
     texts = [e["event"] for e in events]
     assert any(t.startswith("pilot override: vehicle switched to LOITER") for t in texts), texts
     assert any(t.startswith("pilot override ended") for t in texts), texts
@@ -66,7 +66,7 @@ def test_pilot_override_is_not_undone_and_a_disarm_stops_the_agent(stack, tmp_pa
 
     # From the agent's own .tlog: after the first LOITER heartbeat it never asked for a mode, and
     # it sent (almost) no setpoints until the vehicle was in GUIDED again.
-    tlog = agent_tlog(tmp_path / "agent" / "aircraft-1.tlog")
+    tlog = agent_tlog(tmp_path / "agent" / "aircraft-1-1.tlog")
     first_loiter = next(
         k for k, (d, m) in enumerate(tlog) if d == "in" and m.get_type() == "HEARTBEAT" and m.custom_mode == LOITER
     )
@@ -93,7 +93,7 @@ def test_second_agent_for_the_same_aircraft_is_refused_before_any_command(stack,
     assert second.wait(60.0) != 0
     err = second.stderr.read()
     assert "already has an agent" in err and "nothing was sent" in err and "Traceback" not in err
-    assert not (tmp_path / "second" / "aircraft-1.tlog").exists()  # it never opened the vehicle link
+    assert not list((tmp_path / "second").glob("aircraft-1*.tlog"))  # it never opened the vehicle link
     assert first.poll() is None
     hb = gcs.wait_heartbeat(timeout_s=5.0)
     assert hb.custom_mode == GUIDED

@@ -43,7 +43,7 @@ def test_default_swarm_is_signed_end_to_end_and_flies(tmp_path):
     assert key_file.stat().st_mode & 0o077 == 0  # owner-only
     assert all("signed" in line for line in firsts), firsts
     for i in swarm.ids:
-        flags = sent_frames(tmp_path / f"aircraft-{i}.tlog")
+        flags = sent_frames(tmp_path / f"aircraft-{i}-1.tlog")
         assert len(flags) > 100 and all(flags), (i, len(flags), flags.count(False))
 
 
@@ -58,5 +58,5 @@ def test_no_signing_flies_unsigned_and_says_so(tmp_path):
     summary = json.loads(run.stdout)
     assert len(summary["vehicles"]) == 3
     assert not (tmp_path / "logs" / "signing.key").exists()
-    flags = sent_frames(tmp_path / "logs" / "aircraft-1.tlog")
+    flags = sent_frames(tmp_path / "logs" / "aircraft-1-1.tlog")
     assert len(flags) > 50 and not any(flags)
