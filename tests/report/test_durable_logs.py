@@ -50,6 +50,8 @@ def _restart_agent(swarm: Swarm, aircraft_id: int) -> None:
         "--bus", swarm.bus_endpoint, "--swarm", swarm.swarm_name, "--log-dir", str(o.log_dir),
         "--formation-timeout", "1", "--stale-timeout", f"{stale_timeout(o):g}",
     ]  # fmt: skip
+    if swarm.signing_key_file is not None:  # the vehicle takes signed frames only
+        args += ["--signing-key", str(swarm.signing_key_file)]
     swarm.agents[aircraft_id] = spawn(f"agent-{aircraft_id}-restart", "mission.cli.start", args, o.log_dir)
 
 
