@@ -1,8 +1,8 @@
 """The monitor's web side (aiohttp): the page, its assets from the package, and a websocket that
 pushes the feed's latest view to every open page.
 
-Routes: ``/`` the page; ``/static/<file>`` its script and style (shipped in the package: no CDN,
-these machines may have no internet); ``/ws`` a websocket: first ``{"type": "hello", "trails",
+Routes: ``/`` the page, its script and style inlined (all shipped in the package: no CDN, these
+machines may have no internet); ``/static/<file>`` the same files one by one; ``/ws`` a websocket: first ``{"type": "hello", "trails",
 "view"}``, then ``{"type": "view", ...}`` every ``push_period_s``; ``/api/state`` the same view
 as JSON, for scripts and ``curl``. Nothing here writes to the bus.
 """
@@ -33,15 +33,25 @@ def _assets() -> dict[str, tuple[bytes, str]]:
     return out
 
 
+def _inline_page(assets: dict[str, tuple[bytes, str]]) -> bytes:
+    """index.html with its style and script inlined: one request before the websocket opens (on a
+    loaded machine every round trip to a starved process costs), and still no external asset."""
+    page = assets["index.html"][0].decode()
+    css = assets["monitor.css"][0].decode()
+    js = assets["monitor.js"][0].decode()
+    page = page.replace('<link rel="stylesheet" href="/static/monitor.css">', f"<style>\n{css}</style>")
+    return page.replace('<script src="/static/monitor.js"></script>', f"<script>\n{js}</script>").encode()
+
+
 def make_app(feed: SwarmFeed, push_period_s: float = 0.1) -> web.Application:
     """The aiohttp application serving ``feed``."""
     assets = _assets()
+    page = _inline_page(assets)
     app = web.Application()
     app[FEED_KEY] = feed
 
     async def index(request: web.Request) -> web.Response:
-        body, ctype = assets["index.html"]
-        return web.Response(body=body, content_type=ctype, headers={"Cache-Control": "no-store"})
+        return web.Response(body=page, content_type="text/html", headers={"Cache-Control": "no-store"})
 
     async def static(request: web.Request) -> web.Response:
         # Only the packaged files by exact name: no path from the request reaches the filesystem.

@@ -88,17 +88,19 @@ def test_the_page_shows_the_swarm_live_and_marks_a_killed_agent_stale(browser, t
 
         # Arrange / Act: open the page while the swarm flies.
         page.goto(swarm.monitor_url)
-        # The page's own clock (ms since navigation started) when everything is on screen: what
-        # the person opening it waits, without the test driver's round trips.
         try:
-            shown_ms = page.wait_for_function(
+            page.wait_for_function(
                 "n => document.querySelectorAll('g.aircraft').length === n &&"
-                " document.querySelectorAll('#aircraft-table tbody tr').length === n && performance.now()",
+                " document.querySelectorAll('#aircraft-table tbody tr').length === n",
                 arg=len(roles),
+                polling=50,
                 timeout=15_000,  # generous for the driver; the 3 s is asserted on the page's clock below
-            ).json_value()
+            )
         except Exception as exc:  # say what the page and the monitor had instead
             raise AssertionError(f"page: {_markers(page)} {_rows(page)}; monitor: {_api_state(swarm)}") from exc
+        # The page's own clock (ms since navigation started) when it first drew them all: what the
+        # person opening it waits, without the test driver's polling and round trips.
+        shown_ms = page.evaluate("n => window.monitorFirstShown[n]", len(roles))
 
         # Assert: one marker and one row per aircraft, right ids and roles, none stale.
         markers, rows = _markers(page), _rows(page)
@@ -106,8 +108,11 @@ def test_the_page_shows_the_swarm_live_and_marks_a_killed_agent_stale(browser, t
         assert {i: r["role"] for i, r in rows.items()} == roles
         assert not any(m["stale"] for m in markers.values()) and not any(r["stale"] for r in rows.values())
         timings = page.evaluate(
-            "() => [...performance.getEntriesByType('navigation').map(n => ['page loaded', n.loadEventEnd]),"
-            " ...performance.getEntriesByType('mark').map(m => [m.name, m.startTime])]"
+            "() => [...performance.getEntriesByType('navigation').flatMap(n => [['request', n.requestStart],"
+            " ['response', n.responseEnd], ['page loaded', n.loadEventEnd]]),"
+            " ...performance.getEntriesByType('resource').map(r => [r.name.split('/').pop(), r.responseEnd]),"
+            " ...performance.getEntriesByType('mark').map(m => [m.name, m.startTime]),"
+            " ...Object.entries(window.monitorFirstShown).map(([k, t]) => [`${k} shown`, t])].map(([k, t]) => [k, Math.round(t)])"
         )
         assert shown_ms <= FIRST_PAINT_S * 1000, (
             f"all aircraft on screen only {shown_ms:.0f} ms after opening: {timings}"

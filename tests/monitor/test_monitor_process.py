@@ -38,6 +38,8 @@ def test_page_assets_and_a_bus_that_comes_and_goes():
         # No router yet: the page is served and says it is waiting.
         status, ctype, body = monitor.get("/")
         assert (status, ctype) == (200, "text/html") and b"circumnav monitor" in body
+        assert b"function connect()" in body and b"#map-pane" in body  # script and style inlined
+        assert b'src="/static/' not in body and b'href="/static/' not in body
         for name, kind in [("monitor.js", "text/javascript"), ("monitor.css", "text/css")]:
             status, ctype, body = monitor.get(f"static/{name}")
             assert (status, ctype) == (200, kind) and len(body) > 500
@@ -184,3 +186,16 @@ def test_on_a_secured_bus_with_the_monitor_credential(tmp_path):
             aircraft.close()
         assert stop(monitor.proc) == 0
         stop(router.proc)
+
+
+def test_swarm_refuses_a_bad_monitor_port_before_starting_anything():
+    r = subprocess.run(
+        [sys.executable, "-m", "mission.cli", "swarm", "--monitor", "70000"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2 and r.stderr.strip().splitlines()[-1] == (
+        "mission swarm: error: --monitor must be a port in 0..65535, got 70000"
+    ), r.stderr

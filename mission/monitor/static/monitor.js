@@ -345,6 +345,8 @@ function addTrailPoints(view) {
   }
 }
 
+// When the page first had k aircraft on screen (ms since navigation): how long a person waits.
+window.monitorFirstShown = {};
 let renderTimer = null;
 let lastRender = -Infinity;
 
@@ -356,8 +358,8 @@ function scheduleRender() {
       renderTimer = null;
       lastRender = performance.now();
       render();
-      if (view && view.aircraft.length && !performance.getEntriesByName("monitor:first-aircraft").length)
-        performance.mark("monitor:first-aircraft");
+      if (view && !(view.aircraft.length in window.monitorFirstShown))
+        window.monitorFirstShown[view.aircraft.length] = performance.now();
     });
   }, wait);
 }
