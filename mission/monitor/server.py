@@ -1,7 +1,7 @@
 """The monitor's web side (aiohttp): the page, its assets from the package, and a websocket that
 pushes the feed's latest view to every open page.
 
-Routes: ``/`` the page, its script and style inlined (all shipped in the package: no CDN, these
+Routes: ``/`` the page, its script and style inlined and the current view embedded (all shipped in the package: no CDN, these
 machines may have no internet); ``/static/<file>`` the same files one by one; ``/ws`` a websocket: first ``{"type": "hello", "trails",
 "view"}``, then ``{"type": "view", ...}`` every ``push_period_s``; ``/api/state`` the same view
 as JSON, for scripts and ``curl``. Nothing here writes to the bus.
@@ -12,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import importlib.resources
+import json
 from collections.abc import Callable
 
 from aiohttp import WSMsgType, web
@@ -20,6 +21,12 @@ from mission.monitor.feed import SwarmFeed
 
 _CONTENT_TYPES = {".html": "text/html", ".js": "text/javascript", ".css": "text/css", ".svg": "image/svg+xml"}
 FEED_KEY = web.AppKey("feed", SwarmFeed)
+_INITIAL_VIEW = b'<script id="initial-view" type="application/json">null</script>'
+
+
+def _script_safe(text: str) -> bytes:
+    """JSON text that cannot end the <script> element it sits in."""
+    return text.replace("</", "<\\/").encode()
 
 
 def _assets() -> dict[str, tuple[bytes, str]]:
@@ -51,7 +58,10 @@ def make_app(feed: SwarmFeed, push_period_s: float = 0.1) -> web.Application:
     app[FEED_KEY] = feed
 
     async def index(request: web.Request) -> web.Response:
-        return web.Response(body=page, content_type="text/html", headers={"Cache-Control": "no-store"})
+        # The current view goes into the page itself, so it draws without waiting for the websocket.
+        hello = json.dumps({"type": "hello", "trails": feed.trails(), "view": feed.view()})
+        body = page.replace(_INITIAL_VIEW, _INITIAL_VIEW.replace(b">null<", b">" + _script_safe(hello) + b"<"))
+        return web.Response(body=body, content_type="text/html", headers={"Cache-Control": "no-store"})
 
     async def static(request: web.Request) -> web.Response:
         # Only the packaged files by exact name: no path from the request reaches the filesystem.

@@ -18,6 +18,9 @@ from mission.cli.swarm import builtin_scenario_path
 from mission.plan import build_plan
 from mission.scenario import load_scenario
 from mission.swarm.run import Swarm, SwarmOptions
+from tests.link.raw_station import RawStation
+from vehicles.mavlink_io import signing_key
+from vehicles.mavlink_profile import mavlink as M
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
@@ -31,6 +34,8 @@ CHROMIUM_ARGS = [
     "--disable-sync",
     "--no-first-run",
 ]
+CUSTOM_MODE = 1.0  # MAV_MODE_FLAG_CUSTOM_MODE_ENABLED: param 2 is an ArduPlane mode number
+LOITER, GUIDED = 12.0, 15.0
 K = 2.0  # slow enough to leave the 2-core machine to the browser, fast enough to move visibly
 FIRST_PAINT_S = 3.0  # issue 12: within 3 s of opening, a marker and a row per aircraft
 
@@ -68,6 +73,11 @@ def _rows(page) -> dict[int, dict]:
             " alerts: e.querySelector('.col-alerts').innerText}))",
         )
     }
+
+
+def _swarm_key(swarm) -> bytes | None:
+    path = getattr(swarm, "signing_key_file", None)
+    return None if path is None else signing_key(path.read_text())
 
 
 def _api_state(swarm) -> dict:
@@ -146,6 +156,20 @@ def test_the_page_shows_the_swarm_live_and_marks_a_killed_agent_stale(browser, t
         assert "aircraft 3" in tip and "lat 47.3" in tip and "lon 8.5" in tip
         page.mouse.move(5, 5)  # away again, so the screenshot shows the map
         page.screenshot(path=str(tmp_path / "monitor.png"))
+
+        # A ground station takes aircraft 2 out of GUIDED (signed, like the swarm's own link): its
+        # agent stops steering and says so on the bus; the page shows it. Back in GUIDED, it clears.
+        station = RawStation(int(swarm.vehicle_urls[2].rsplit(":", 1)[1]), key=_swarm_key(swarm))
+        try:
+            station.hello()
+            assert station.command(M.MAV_CMD_DO_SET_MODE, CUSTOM_MODE, LOITER, target=2) == M.MAV_RESULT_ACCEPTED
+            page.wait_for_selector("tr[data-id='2'] .alert-pilot-override", timeout=15_000)
+            assert page.locator("tr[data-id='2'] .col-mode").inner_text() == "not GUIDED"
+            assert station.command(M.MAV_CMD_DO_SET_MODE, CUSTOM_MODE, GUIDED, target=2) == M.MAV_RESULT_ACCEPTED
+            page.wait_for_selector("tr[data-id='2'] .alert-pilot-override", state="detached", timeout=15_000)
+            assert page.locator("tr[data-id='2'] .col-mode").inner_text() == "GUIDED"
+        finally:
+            station.close()
 
         # Killing an agent turns its row (and marker) stale; the others stay live.
         os.kill(swarm.agents[4].pid, signal.SIGKILL)

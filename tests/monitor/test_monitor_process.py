@@ -106,10 +106,16 @@ def test_websocket_hello_then_views(router):
                     return [json.loads((await ws.receive(timeout=10)).data) for _ in range(3)]
 
             hello, first, second = asyncio.run(listen())
+            # The page itself carries the same hello, so it draws before its websocket is open.
+            page = monitor.get("/")[2].decode()
+            embedded = page.split('<script id="initial-view" type="application/json">', 1)[1].split("</script>", 1)[0]
+            embedded = json.loads(embedded)
         assert hello["type"] == "hello" and hello["trails"] == {
             "7": [[10.0, -3.25, 0.5], [20.0, -3.25, 1.0], [30.0, -3.25, 1.5]]
         }
         assert [r["id"] for r in hello["view"]["aircraft"]] == [7]
+        assert embedded["type"] == "hello" and embedded["trails"] == hello["trails"]
+        assert [r["id"] for r in embedded["view"]["aircraft"]] == [7]
         assert first["type"] == second["type"] == "view"
         assert first["view"]["aircraft"][0]["x"] == 30.0
     finally:

@@ -366,6 +366,17 @@ function scheduleRender() {
 
 // -- the websocket: reconnects by itself when the monitor restarts ------------------------------
 
+function receive(msg) {
+  if (msg.type === "hello") {
+    performance.mark("monitor:hello");
+    trails.clear();
+    for (const [id, pts] of Object.entries(msg.trails)) trails.set(Number(id), pts.slice(-TRAIL_POINTS));
+  }
+  view = msg.view;
+  addTrailPoints(view);
+  scheduleRender();
+}
+
 function connect() {
   const page = $("page-status");
   const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws`);
@@ -374,17 +385,7 @@ function connect() {
     page.textContent = "page: live";
     performance.mark("monitor:ws-open");
   };
-  ws.onmessage = (event) => {
-    const msg = JSON.parse(event.data);
-    if (msg.type === "hello") {
-      performance.mark("monitor:hello");
-      trails.clear();
-      for (const [id, pts] of Object.entries(msg.trails)) trails.set(Number(id), pts.slice(-TRAIL_POINTS));
-    }
-    view = msg.view;
-    addTrailPoints(view);
-    scheduleRender();
-  };
+  ws.onmessage = (event) => receive(JSON.parse(event.data));
   ws.onclose = () => {
     page.dataset.state = "lost";
     page.textContent = "page: monitor unreachable, retrying…";
@@ -403,4 +404,8 @@ $("map").addEventListener("mousemove", (event) => {
 });
 $("map").addEventListener("mouseleave", () => { hovered = null; showTooltip(); });
 window.addEventListener("resize", scheduleRender);
+// The view embedded in the page (a hello as the websocket would send it): drawn before the
+// websocket is even open, which on a busy machine can take a while.
+const initial = JSON.parse($("initial-view").textContent);
+if (initial) receive(initial);
 connect();
