@@ -195,6 +195,12 @@ class Channel:
             out.append(self._listener)
         return out
 
+    @property
+    def recovering(self) -> bool:
+        """True while the link waits for its device to come back (a serial port unplugged, or just
+        reopened and not yet heard from); sockets never are."""
+        return False
+
     def diagnosis(self) -> str | None:
         """Why nothing useful arrives, if this channel can tell (serial: unplugged, wrong baud)."""
         return None

@@ -193,7 +193,9 @@ class MavlinkVehicleLink:
             raise DuplicateSystemId(
                 f"two autopilots answer as system {self.system_id} on {self.url} (from {where}); refusing both"
             )
-        if self.link_lost:
+        # A serial device unplugged (or just back) is waited for, not given up: the vehicle flies its
+        # own failsafe meanwhile and the agent steers again when the heartbeats return.
+        if self.link_lost and not self._channel.recovering:
             raise LinkLost(
                 f"system {self.system_id}: no heartbeat for {time.monotonic() - self._heartbeat_wall:.1f} s on {self.url}"
             )

@@ -109,6 +109,9 @@ def test_agent_side_unplug_and_replug_resumes_within_2_s(relay_factory):
             last = link.state()  # everything read before the loss is handled by now
             with pytest.raises(LinkTimeout):
                 link.wait_state(newer_than_s=last.time_s, timeout_s=0.5)
+            # longer than the 3 s heartbeat timeout: the link waits for its device instead of giving up
+            _wait(lambda: link.link_lost, 10.0, "no heartbeat timeout while unplugged")
+            link.check()  # no LinkLost: the device is being waited for
             relay.replug("agent")
             back = time.monotonic()
             state = link.wait_state(newer_than_s=last.time_s, timeout_s=2.0)

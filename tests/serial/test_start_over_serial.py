@@ -54,6 +54,26 @@ def test_mission_start_flies_a_signed_vehicle_over_serial(relay_factory, tmp_pat
             time.sleep(0.05)
         assert vehicle.armed and vehicle.mode_name == "GUIDED"
         assert vehicle.stats()["unsigned_rejected"] >= 1  # preflight's unsigned probe, ignored
+
+        # unplug the agent's end for longer than the 3 s heartbeat timeout, then plug it back
+        relay.unplug("agent")
+        lost_at = time.monotonic()
+        while not vehicle.loitering and time.monotonic() - lost_at < 15.0:
+            time.sleep(0.05)
+        assert vehicle.loitering  # no setpoints for 3 s: the vehicle flies its own loiter
+        while time.monotonic() - lost_at < 4.0:  # a condition of the test (beyond the timeout), not a wait
+            time.sleep(0.1)
+        assert agent.poll() is None, "the agent gave up on its unplugged vehicle"
+        applied = vehicle.stats()["setpoints_applied"]
+        relay.replug("agent")
+        back = time.monotonic()
+        while (vehicle.loitering or vehicle.stats()["setpoints_applied"] == applied) and time.monotonic() < back + 10:
+            time.sleep(0.02)
+        resumed_s = time.monotonic() - back
+        print(f"\nmission start over serial: steering again {resumed_s:.2f} s after the device came back")
+        assert not vehicle.loitering and vehicle.stats()["setpoints_applied"] > applied  # steering again
+        assert resumed_s < 2.0
+        assert agent.poll() is None
     finally:
         if agent.poll() is None:
             agent.send_signal(signal.SIGTERM)

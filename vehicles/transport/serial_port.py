@@ -6,7 +6,8 @@ URL forms: ``serial:DEVICE:BAUD`` and pymavlink/MAVProxy's ``DEVICE,BAUD``
 
 A device that disappears (USB unplugged, pty closed) is reported once on the
 ``circumnav.serial`` logger, counted, and reopened by path from the loop (``sockets()`` tries
-every ``REOPEN_PERIOD_S``) when it comes back; nobody restarts. A device missing at start, or
+every ``REOPEN_PERIOD_S``) when it comes back; nobody restarts. Meanwhile ``recovering`` is
+True, so the agent's link does not declare the vehicle lost for a missing heartbeat. A device missing at start, or
 not a serial port, or in use by another program, is refused with one line (``LinkUrlError``).
 Bytes that never decode (a baud mismatch) are reported once with the likely cause.
 """
@@ -48,6 +49,7 @@ STANDARD_BAUDS = (
 REOPEN_PERIOD_S = 0.2  # how often a lost device is looked for (keeps "back within 2 s" easy)
 TX_BUFFER_BYTES = 8192  # frames queued while the UART is full; beyond it whole frames are dropped
 _READ_CHUNK = 4096
+RECOVERY_GRACE_S = 5.0  # after a reopen, how long silence still counts as "coming back"
 NO_FRAME_HINT_BYTES = 1024  # this many bytes without one good frame: say "wrong baud?"
 
 
@@ -125,6 +127,7 @@ class SerialChannel(Channel):
         self._tx = bytearray()
         self._port: serial.Serial | None = None
         self._lost_at: float | None = None
+        self._reopened_at: float | None = None
         self._next_reopen = 0.0
         self._closed = False
         # The base sets the shared state (counters, parsers, recorder ...) and calls _open.
@@ -158,6 +161,14 @@ class SerialChannel(Channel):
 
     def has_peers(self) -> bool:
         return self._port is not None
+
+    @property
+    def recovering(self) -> bool:
+        if self._port is None:
+            return not self._closed
+        # Back, but the autopilot's next heartbeat may be a second away: give it a few.
+        reopened = self._reopened_at
+        return reopened is not None and time.monotonic() - reopened < RECOVERY_GRACE_S
 
     def diagnosis(self) -> str | None:
         if self._port is None:
@@ -236,6 +247,7 @@ class SerialChannel(Channel):
         except LinkUrlError:
             return
         self._reset_decoding()
+        self._reopened_at = time.monotonic()
         self.counters.count("device_reopened")
         away = time.monotonic() - (self._lost_at or time.monotonic())
         log.warning("%s: serial device back after %.1f s", self.url, away)
