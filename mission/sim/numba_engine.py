@@ -77,37 +77,54 @@ _saturate = _compile(angles.saturate)
 
 
 @numba.njit(inline="always")
-def _demand(i, m, o, v, x, y, g, c, s, phase):
-    """Unsaturated demand of vehicle ``i`` (local index ``m``, tile offset ``o``) on the tile's
-    stage state (local arrays)."""
-    n = v.neighbour[i] - o
-    return _turn_demand(
-        v.is_leader[i],
-        phase[m],
-        x[m],
-        y[m],
-        g[m],
-        c[m],
-        s[m],
-        v.speed[i],
-        x[n],
-        y[n],
-        g[n],
-        v.c1[i],
-        v.c2[i],
-        v.target_x[i],
-        v.target_y[i],
-        v.orbit_radius[i],
-        v.orbit_direction[i],
-    )
+def _demands(o, lead, nb, v, x, y, g, c, s, phase, out):
+    """Unsaturated demand of every vehicle of the tile (offset ``o``) on its stage state (local
+    arrays) into ``out``: the seam once per role, as the numpy reference calls it.
+
+    Every vehicle first as a follower (a leader's ``nb`` is itself, a zero bearing: harmless), a
+    branch-free loop the compiler can vectorise; then the leaders, by index, overwrite theirs.
+    """
+    for a in range(x.shape[0]):
+        i = o + a
+        n = nb[a]
+        out[a] = _turn_demand(
+            False, 0.0, x[a], y[a], g[a], c[a], s[a], 0.0, x[n], y[n], g[n], v.c1[i], v.c2[i], 0.0, 0.0, 1.0, 1.0
+        )
+    for q in range(lead.shape[0]):
+        a = lead[q]
+        i = o + a
+        out[a] = _turn_demand(
+            True,
+            phase[a],
+            x[a],
+            y[a],
+            g[a],
+            c[a],
+            s[a],
+            v.speed[i],
+            x[a],
+            y[a],
+            g[a],
+            0.0,
+            0.0,
+            v.target_x[i],
+            v.target_y[i],
+            v.orbit_radius[i],
+            v.orbit_direction[i],
+        )
 
 
 @numba.njit(inline="always")
-def _turn(c, s, g_new, angle, small):
-    """cos/sin after turning by ``angle`` to ``g_new``: the rotation, or libm when not small."""
+def _advance(c, s, g, turn, cs, ss, small):
+    """cos/sin of the headings ``g`` reached by turning ``turn`` from (c, s), into (cs, ss): the
+    small-angle rotation, or libm when a stage may turn more than it covers."""
     if small:
-        return _rotate(c, s, angle)
-    return np.cos(g_new), np.sin(g_new)
+        for a in range(c.shape[0]):
+            cs[a], ss[a] = _rotate(c[a], s[a], turn[a])
+    else:
+        for a in range(c.shape[0]):
+            cs[a] = np.cos(g[a])
+            ss[a] = np.sin(g[a])
 
 
 @numba.njit(cache=True)
@@ -120,12 +137,18 @@ def _integrate_tile(o, e, v, st, books, trace, k0, n_steps, dt, trace_every, sma
     c = st.cos_gamma[o:e].copy()
     s = st.sin_gamma[o:e].copy()
     phase = st.phase[o:e].copy()
-    # Trial state of the current RK4 stage and the rate sums.
+    nb = v.neighbour[o:e] - o  # local indices
+    lead = np.flatnonzero(v.is_leader[o:e])
+    speed = v.speed[o:e]
+    u_min = v.u_min[o:e]
+    u_max = v.u_max[o:e]
+    # Trial state of the current RK4 stage, the angle it turned, and the rate sums.
     xs = np.empty(m)
     ys = np.empty(m)
     gs = np.empty(m)
     cs = np.empty(m)
     ss = np.empty(m)
+    turn = np.empty(m)
     u = np.empty(m)
     dem = np.empty(m)
     ax = np.empty(m)
@@ -133,29 +156,28 @@ def _integrate_tile(o, e, v, st, books, trace, k0, n_steps, dt, trace_every, sma
     ag = np.empty(m)
     for k in range(k0, k0 + n_steps + 1):
         t = k * dt
+        for q in range(lead.shape[0]):
+            a = lead[q]
+            i = o + a
+            phase[a] = _next_phase(
+                phase[a],
+                x[a],
+                y[a],
+                g[a],
+                c[a],
+                s[a],
+                speed[a],
+                v.target_x[i],
+                v.target_y[i],
+                v.orbit_radius[i],
+                v.orbit_direction[i],
+                u_min[a],
+                u_max[a],
+            )
+        _demands(o, lead, nb, v, x, y, g, c, s, phase, dem)
         for a in range(m):
             i = o + a
-            if v.is_leader[i]:
-                phase[a] = _next_phase(
-                    phase[a],
-                    x[a],
-                    y[a],
-                    g[a],
-                    c[a],
-                    s[a],
-                    v.speed[i],
-                    v.target_x[i],
-                    v.target_y[i],
-                    v.orbit_radius[i],
-                    v.orbit_direction[i],
-                    v.u_min[i],
-                    v.u_max[i],
-                )
-        for a in range(m):
-            i = o + a
-            d = _demand(i, a, o, v, x, y, g, c, s, phase)
-            dem[a] = d
-            u[a] = _saturate(d, v.u_min[i], v.u_max[i])
+            u[a] = _saturate(dem[a], u_min[a], u_max[a])
             r = np.sqrt((x[a] - v.target_x[i]) ** 2 + (y[a] - v.target_y[i]) ** 2)
             books.radius[i] = r
             books.turn_rate[i] = u[a]
@@ -177,41 +199,42 @@ def _integrate_tile(o, e, v, st, books, trace, k0, n_steps, dt, trace_every, sma
         # guidance on the trial state built from the previous stage's rates.
         h = 0.5 * dt
         for a in range(m):
-            i = o + a
             if u[a] != dem[a]:
-                books.saturated_s[i] += dt
-            vx = v.speed[i] * c[a]
-            vy = v.speed[i] * s[a]
+                books.saturated_s[o + a] += dt
+            vx = speed[a] * c[a]
+            vy = speed[a] * s[a]
             ax[a] = vx
             ay[a] = vy
             ag[a] = u[a]
             xs[a] = x[a] + h * vx
             ys[a] = y[a] + h * vy
-            gs[a] = g[a] + h * u[a]
-            cs[a], ss[a] = _turn(c[a], s[a], gs[a], h * u[a], small)
+            turn[a] = h * u[a]
+            gs[a] = g[a] + turn[a]
+        _advance(c, s, gs, turn, cs, ss, small)
         for stage in range(3):
             weight = 2.0 if stage < 2 else 1.0
             h = 0.5 * dt if stage == 0 else dt
+            _demands(o, lead, nb, v, xs, ys, gs, cs, ss, phase, u)
             for a in range(m):
-                i = o + a
-                u[a] = _saturate(_demand(i, a, o, v, xs, ys, gs, cs, ss, phase), v.u_min[i], v.u_max[i])
-            for a in range(m):
-                vx = v.speed[o + a] * cs[a]
-                vy = v.speed[o + a] * ss[a]
+                u[a] = _saturate(u[a], u_min[a], u_max[a])
+                vx = speed[a] * cs[a]
+                vy = speed[a] * ss[a]
                 ax[a] += weight * vx
                 ay[a] += weight * vy
                 ag[a] += weight * u[a]
-                if stage < 2:
-                    xs[a] = x[a] + h * vx
-                    ys[a] = y[a] + h * vy
-                    gs[a] = g[a] + h * u[a]
-                    cs[a], ss[a] = _turn(c[a], s[a], gs[a], h * u[a], small)
+            if stage < 2:
+                for a in range(m):
+                    xs[a] = x[a] + h * (speed[a] * cs[a])
+                    ys[a] = y[a] + h * (speed[a] * ss[a])
+                    turn[a] = h * u[a]
+                    gs[a] = g[a] + turn[a]
+                _advance(c, s, gs, turn, cs, ss, small)
         for a in range(m):
             x[a] += dt / 6.0 * ax[a]
             y[a] += dt / 6.0 * ay[a]
-            turn = dt / 6.0 * ag[a]
-            g[a] += turn
-            c[a], s[a] = _turn(c[a], s[a], g[a], turn, small)
+            turn[a] = dt / 6.0 * ag[a]
+            g[a] += turn[a]
+        _advance(c, s, g, turn, c, s, small)
     st.x[o:e] = x
     st.y[o:e] = y
     st.gamma[o:e] = g
