@@ -77,7 +77,7 @@ _saturate = _compile(angles.saturate)
 
 
 @numba.njit(inline="always")
-def _demands(o, lead, nb, v, x, y, g, c, s, phase, out):
+def _demands(o, lead, nb, c1, c2, v, x, y, g, c, s, phase, out):
     """Unsaturated demand of every vehicle of the tile (offset ``o``) on its stage state (local
     arrays) into ``out``: the seam once per role, as the numpy reference calls it.
 
@@ -85,10 +85,9 @@ def _demands(o, lead, nb, v, x, y, g, c, s, phase, out):
     branch-free loop the compiler can vectorise; then the leaders, by index, overwrite theirs.
     """
     for a in range(x.shape[0]):
-        i = o + a
         n = nb[a]
         out[a] = _turn_demand(
-            False, 0.0, x[a], y[a], g[a], c[a], s[a], 0.0, x[n], y[n], g[n], v.c1[i], v.c2[i], 0.0, 0.0, 1.0, 1.0
+            False, 0.0, x[a], y[a], g[a], c[a], s[a], 0.0, x[n], y[n], g[n], c1[a], c2[a], 0.0, 0.0, 1.0, 1.0
         )
     for q in range(lead.shape[0]):
         a = lead[q]
@@ -142,6 +141,8 @@ def _integrate_tile(o, e, v, st, books, trace, k0, n_steps, dt, trace_every, sma
     speed = v.speed[o:e]
     u_min = v.u_min[o:e]
     u_max = v.u_max[o:e]
+    c1 = v.c1[o:e]
+    c2 = v.c2[o:e]
     # Trial state of the current RK4 stage, the angle it turned, and the rate sums.
     xs = np.empty(m)
     ys = np.empty(m)
@@ -174,7 +175,7 @@ def _integrate_tile(o, e, v, st, books, trace, k0, n_steps, dt, trace_every, sma
                 u_min[a],
                 u_max[a],
             )
-        _demands(o, lead, nb, v, x, y, g, c, s, phase, dem)
+        _demands(o, lead, nb, c1, c2, v, x, y, g, c, s, phase, dem)
         for a in range(m):
             i = o + a
             u[a] = _saturate(dem[a], u_min[a], u_max[a])
@@ -214,7 +215,7 @@ def _integrate_tile(o, e, v, st, books, trace, k0, n_steps, dt, trace_every, sma
         for stage in range(3):
             weight = 2.0 if stage < 2 else 1.0
             h = 0.5 * dt if stage == 0 else dt
-            _demands(o, lead, nb, v, xs, ys, gs, cs, ss, phase, u)
+            _demands(o, lead, nb, c1, c2, v, xs, ys, gs, cs, ss, phase, u)
             for a in range(m):
                 u[a] = _saturate(u[a], u_min[a], u_max[a])
                 vx = speed[a] * cs[a]
