@@ -1,6 +1,6 @@
 """What an integration run returns: final state, convergence bookkeeping, optional traces."""
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -21,6 +21,7 @@ class BatchResult:
     trace_y: np.ndarray | None = None
     trace_u: np.ndarray | None = None
     trace_demand: np.ndarray | None = None
+    _convergence: tuple | None = field(default=None, repr=False, compare=False)
 
     def converged(self) -> np.ndarray:
         """In band over the whole last 10% of the run (SPEC §5)."""
@@ -30,3 +31,10 @@ class BatchResult:
         """When each vehicle entered the band for good (nan if it did not converge)."""
         t = np.where(self.last_out_s < 0, 0.0, self.last_out_s + self.dt_s)
         return np.where(self.converged(), t, np.nan)
+
+    def convergence(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(converged(), t_converged())``, computed once per result (a Monte Carlo batch asks
+        for it once per scenario)."""
+        if self._convergence is None:
+            self._convergence = (self.converged(), self.t_converged())
+        return self._convergence

@@ -34,11 +34,11 @@ def summarise_batch(plan: Plan, result, offset: int = 0, backend: str = "batch")
     """Summary of scenario ``plan`` whose vehicles sit at ``offset`` in a batch result."""
     n = len(plan.vehicles)
     sl = slice(offset, offset + n)
-    conv = result.converged()[sl]
-    tconv = result.t_converged()[sl]
+    conv_all, tconv_all = result.convergence()
+    conv, tconv = conv_all[sl], tconv_all[sl]
+    radius, rate, sat = result.radius[sl], result.turn_rate[sl], result.saturated_s[sl]
     vehicles = [
-        vehicle_summary(vp, result.radius[sl][k], result.turn_rate[sl][k], conv[k], tconv[k], result.saturated_s[sl][k])
-        for k, vp in enumerate(plan.vehicles)
+        vehicle_summary(vp, radius[k], rate[k], conv[k], tconv[k], sat[k]) for k, vp in enumerate(plan.vehicles)
     ]
     return {
         "scenario": plan.scenario.name,
