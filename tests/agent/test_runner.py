@@ -14,8 +14,8 @@ import pytest
 from mission.agent.core import AgentCore, AgentParams
 from mission.agent.flightlog import FlightLog
 from mission.agent.runner import AgentRunner
-from mission.bus import StateMessage
-from mission.bus.inbox import Heard
+from mission.bus import StateMessage, SwarmBus
+from mission.bus.inbox import BusStats, Heard
 from mission.errors import LinkLost, LinkTimeout
 from mission.link.base import VehicleLink, VehicleState
 from vehicles.limits import bank_from_turn_rate
@@ -44,27 +44,18 @@ def _state(t, x=0.0, y=-50.0, gamma=0.0, mode="GUIDED", armed=True, heartbeat_se
     )
 
 
-class FakeBus:
-    """What AgentRunner uses of SwarmBus: poll, latest_all, follow, publish_state."""
-
-    def __init__(self, peers=()):
-        self.peers = {m.id: Heard(m, 0.0) for m in peers}
-        self.published: list[StateMessage] = []
-        self.followed: list[int | None] = []
-        self.polls = 0
-
-    def poll(self):
-        self.polls += 1
-
-    def latest_all(self):
-        return dict(self.peers)
-
-    def follow(self, aircraft_id):
-        self.followed.append(aircraft_id)
-
-    def publish_state(self, msg):
-        self.published.append(msg)
-        return len(self.published)
+def FakeBus(peers=()):
+    """A SwarmBus autospec (the real signatures) that hands out ``peers`` and records what the
+    runner publishes (``.published``) and follows (``.followed``)."""
+    bus = create_autospec(SwarmBus, instance=True)
+    heard = {m.id: Heard(m, 0.0) for m in peers}
+    bus.published = []
+    bus.followed = []
+    bus.stats = BusStats(received=0, accepted=0, duplicates=0, dropped={}, ring_full=0)
+    bus.latest_all.side_effect = lambda: dict(heard)
+    bus.follow.side_effect = bus.followed.append
+    bus.publish_state.side_effect = lambda msg: bus.published.append(msg) or len(bus.published)
+    return bus
 
 
 def _scripted_link(samples, stop, newer=None, lost_after_timeouts=None):
@@ -138,7 +129,7 @@ def test_one_tick_per_control_period_with_setpoint_message_and_log(tmp_path):
 
     assert stats.ticks == 20 and stats.missed == 0 and stats.met_fraction == 1.0
     assert link.send_bank.call_count == 20
-    assert len(bus.published) == 20 and bus.polls == 20
+    assert len(bus.published) == 20 and bus.poll.call_count == 20
     ticks, _ = _records(tmp_path / "a.jsonl")
     assert [r["t"] for r in ticks] == pytest.approx([k * 0.05 for k in range(20)])
     for rec, call, msg in zip(ticks, link.send_bank.call_args_list, bus.published):
