@@ -24,6 +24,7 @@ from mission.agent.neighbours import (
     choose_nearest,
     choose_nearest_connected,
 )
+from mission.agent.safehold import SafeHold, hold_turn_rate
 from mission.guidance.angles import saturate
 from mission.guidance.demand import turn_demand
 from mission.guidance.leader import PHASE_JOIN, leader_next_phase_unit
@@ -180,6 +181,7 @@ class AgentCore:
         self._first_xy: dict[int, tuple[float, float]] = {}
         self._ever_committed = False
         self._offset: dict[int, float] = {}
+        self._hold = SafeHold()
 
     # -- bookkeeping ----------------------------------------------------------------------------
 
@@ -397,8 +399,17 @@ class AgentCore:
             phase = self._phase
         elif nb is not None:
             demand = self._follower_demand(own, nb, now)
+        elif self._ever_committed:
+            demand = hold_turn_rate(self.p.u_min, self.p.u_max)  # neighbour lost: orbit, never fly away
         else:
-            demand = 0.0  # no neighbour yet: wings level
+            demand = 0.0  # formation (the first fraction of a second): wings level
+        if not self.p.is_leader:
+            why = (
+                f"out-neighbour {self._sel.neighbour}"
+                if nb is not None
+                else f"no valid out-neighbour; hearing {sorted(fresh)}"
+            )
+            events += self._hold.update(now, nb is None and self._ever_committed, why)
         u = float(saturate(demand, self.p.u_min, self.p.u_max))
         saturated = u != demand or (self.p.is_leader and (u <= self.p.u_min or u >= self.p.u_max))
         hops, root = self._hops_root(fresh)

@@ -9,6 +9,7 @@ when a newer sample had already arrived before our setpoint went out.
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 import time
@@ -18,8 +19,9 @@ from mission.agent.core import AgentCore, Command, OwnState, PeerState
 from mission.agent.flightlog import FlightLog
 from mission.agent.override import PilotWatch
 from mission.bus import StateMessage
-from mission.errors import LinkTimeout
+from mission.errors import LinkLost, LinkTimeout
 
+_log = logging.getLogger("mission.agent")  # no handler set: WARNING lines go to stderr as they are
 TICK_PHASE = 0.25  # a sample within a quarter period before a tick counts for that tick
 
 
@@ -70,6 +72,9 @@ class AgentRunner:
         self.watch = PilotWatch()
         self.stop_reason: str | None = None  # why run() ended on its own (the vehicle was disarmed)
         self._heartbeats_at_start = 0
+        self.link_lost_since: float | None = None  # wall time the vehicle link was lost, None = up
+        self.lost_report_every_s = 5.0
+        self._lost_reported = 0.0
 
     def _due_tick(self, t: float) -> int:
         return math.floor(t * self.core.p.rate_hz + TICK_PHASE)
@@ -81,10 +86,17 @@ class AgentRunner:
         while not stop.is_set() and time.monotonic() < deadline and self.stop_reason is None:
             try:
                 st = self.link.wait_state(newer_than_s=last_t, timeout_s=0.5)
-            except LinkTimeout:
-                self.link.check()  # raises LinkLost if the vehicle is gone
+            except (LinkTimeout, LinkLost):
+                try:
+                    self.link.check()
+                except LinkLost as exc:
+                    self._vehicle_lost(str(exc))
+                    stop.wait(0.2)  # wait_state raises at once while the link is lost: pace the retries
                 continue
             wake = time.monotonic()
+            if self.link_lost_since is not None:
+                self.log.event(st.time_s, f"vehicle link back after {wake - self.link_lost_since:.1f} s (wall)")
+                self.link_lost_since = None
             last_t = self.last_time_s = st.time_s
             k = self._due_tick(st.time_s)
             if self._tick_index is not None and k <= self._tick_index:
@@ -93,6 +105,20 @@ class AgentRunner:
             self._tick_index = k
             self._tick(st, wake, skipped)
         return self.stats
+
+    def _vehicle_lost(self, why: str) -> None:
+        """The vehicle stopped answering: keep listening (the link keeps sending its heartbeats, so
+        a vehicle that comes back on the same address is picked up) and say so, now and then."""
+        now = time.monotonic()
+        if self.link_lost_since is None:
+            self.link_lost_since = self._lost_reported = now
+            self.log.event(self.last_time_s, f"vehicle link lost: {why}; retrying")
+            _log.warning(f"mission start: aircraft {self.core.p.id}: vehicle link lost ({why}); retrying")
+        elif now - self._lost_reported >= self.lost_report_every_s:
+            self._lost_reported = now
+            _log.warning(
+                f"mission start: aircraft {self.core.p.id}: still no vehicle after {now - self.link_lost_since:.0f} s; retrying"
+            )
 
     def _tick(self, st, wake: float, skipped: int) -> None:
         self.bus.poll(own_time_s=st.time_s)  # peers' clocks are judged against ours

@@ -1,4 +1,5 @@
-"""`mission bus`: a zenoh router in this process (no zenohd needed), the hub aircraft connect to."""
+"""`mission bus`: a zenoh router in this process (no zenohd needed): one per aircraft host, its agent's
+clients connect to it, and it connects to the other hosts' routers (``--peer-router``)."""
 
 from __future__ import annotations
 
@@ -30,12 +31,26 @@ def add_parser(subparsers) -> None:
         help=f"zenoh endpoint to listen on, repeatable (default: the config file's, else {DEFAULT_ENDPOINT}; "
         "use tcp/0.0.0.0:7447 to serve other machines)",
     )
+    parser.add_argument(
+        "--peer-router",
+        metavar="ENDPOINT",
+        action="append",
+        default=[],
+        help="another aircraft's router to connect to, repeatable (routers meshed: each host runs its own; "
+        "adds to the config file's connect/endpoints)",
+    )
     parser.add_argument("--zenoh-config", metavar="FILE", type=Path, help="zenoh json5 configuration file")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     conf = router_config(tuple(args.listen), args.zenoh_config)
+    if args.peer_router:
+        peers = json.loads(conf.get_json("connect/endpoints")) or []
+        try:
+            conf.insert_json5("connect/endpoints", json.dumps([*peers, *args.peer_router]))
+        except zenoh.ZError as exc:
+            raise BusError(f"--peer-router {' '.join(args.peer_router)}: {zenoh_error_text(exc)}") from None
     stop = threading.Event()
     previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -45,7 +60,9 @@ def run(args: argparse.Namespace) -> int:
             raise BusError(f"cannot start router: {zenoh_error_text(exc)}") from None
         with session:
             listening = ", ".join(json.loads(conf.get_json("listen/endpoints")))
-            print(f"mission bus: zenoh router {session.zid()} listening on {listening}", flush=True)
+            peers = json.loads(conf.get_json("connect/endpoints")) or []
+            meshed = f"; peer routers {', '.join(peers)}" if peers else ""
+            print(f"mission bus: zenoh router {session.zid()} listening on {listening}{meshed}", flush=True)
             # wait() with a timeout keeps the main thread responsive to signals on every platform.
             while not stop.wait(0.5):
                 pass

@@ -75,11 +75,36 @@ def add_parser(subparsers) -> None:
         metavar="PORT",
         help="also serve `mission monitor`'s live page on http://127.0.0.1:PORT/ (0: any free port)",
     )
+    parser.add_argument(
+        "--hosts",
+        nargs="?",
+        const="auto",
+        choices=["auto", "netns", "loopback"],
+        help="each aircraft (router, agent, vehicle) on its own emulated host: a network namespace on a bridge "
+        "when root, else its own loopback address 127.0.0.x (default when given: auto)",
+    )
+    parser.add_argument(
+        "--link",
+        metavar="SPEC",
+        help='router-to-router links through a link emulator, e.g. "loss=0.2,delay_ms=50,jitter_ms=20" '
+        "(vehicle milliseconds; the routers speak TCP, so a loss is a retransmission delay)",
+    )
+    parser.add_argument(
+        "--fault",
+        metavar="T:ACTION:ID[:DUR]",
+        action="append",
+        default=[],
+        help="inject a fault at vehicle time T, repeatable; ACTION: kill-agent, stop-agent (needs DUR), kill-vehicle, "
+        "partition (needs DUR), restart-router (DUR = downtime, default 0), kill-router",
+    )
+    parser.add_argument("--seed", type=int, help="seed of the link emulator's random draws")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from mission.cli._common import check_output_file, prepare_output_dir, write_json
+    from mission.faults import check_schedule, parse_fault
+    from mission.linkemu import parse_link_spec
     from mission.plan import build_plan, require_flyable
     from mission.report import summarise, write_run_record
     from mission.scenario import load_scenario
@@ -97,6 +122,9 @@ def run(args: argparse.Namespace) -> int:
     duration = args.duration if args.duration is not None else scenario.sim.duration_s
     if not duration > 0:
         raise MissionError(f"--duration must be > 0, got {duration:g}")
+    link = parse_link_spec(args.link) if args.link is not None else None
+    faults = [parse_fault(text) for text in args.fault]
+    check_schedule(faults, scenario.ids, duration)
     plan = build_plan(scenario)
     require_flyable(plan)
     if plan.gains_source == "certified":
@@ -120,12 +148,18 @@ def run(args: argparse.Namespace) -> int:
         vehicles_per_process=args.vehicles_per_process,
         signing=not args.no_signing,
         monitor_port=args.monitor,
+        hosts=args.hosts,
+        link=link,
+        faults=faults,
+        seed=args.seed,
     )
     status = status_table(plan) if sys.stderr.isatty() else None
     print(
         f"mission swarm: {scenario.name}: {len(scenario.vehicles)} aircraft, {args.backend} vehicles, "
         f"time scale {args.time_scale:g}, {duration:g} s; logs in {log_dir}; MAVLink signing "
-        + ("OFF (--no-signing)" if args.no_signing else f"on (fresh passphrase in {log_dir / 'signing.key'})"),
+        + ("OFF (--no-signing)" if args.no_signing else f"on (fresh passphrase in {log_dir / 'signing.key'})")
+        + (f"; link {link}" if link else "")
+        + (f"; faults {', '.join(str(f) for f in faults)}" if faults else ""),
         file=sys.stderr,
         flush=True,
     )
@@ -135,8 +169,10 @@ def run(args: argparse.Namespace) -> int:
     flown = 0.0
     try:
         with Swarm(plan, opts) as swarm:
+            where = f" on hosts {swarm.hosts.describe()}" if args.hosts else ""
             print(
-                f"mission swarm: all {len(swarm.ids)} agents on the bus after {time.monotonic() - started:.1f} s",
+                f"mission swarm: all {len(swarm.ids)} agents on the bus after {time.monotonic() - started:.1f} s"
+                f" (one router per aircraft){where}",
                 file=sys.stderr,
                 flush=True,
             )

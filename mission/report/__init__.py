@@ -52,9 +52,20 @@ def summarise(plan, log_dirs, swarm: str | None, backend: str, duration_s: float
 
     tracks = load_tracks(log_dirs, [v.id for v in plan.vehicles], swarm)
     summary, flown_plan = swarm_summary(plan, tracks, backend, duration_s)
+    _faults(summary, log_dirs, tracks, plan)
     if interrupted:
         summary["interrupted"] = True
     return Report(summary, flown_plan, tracks, _time_scale(tracks))
+
+
+def _faults(summary: dict, log_dirs, tracks, plan) -> None:
+    """``faults`` (from the runs' fault records, ``faults.jsonl``) and ``lost`` (SPEC §12)."""
+    from mission.faults.inject import read_fault_records
+    from mission.faults.measure import apply_to_summary
+
+    dirs = [Path(d) for d in (log_dirs if isinstance(log_dirs, (list, tuple)) else [log_dirs])]
+    records = [r for d in dirs for r in read_fault_records(d)]
+    apply_to_summary(summary, records, tracks, plan, _time_scale(tracks))
 
 
 def _time_scale(tracks) -> float:

@@ -47,15 +47,18 @@ class Child:
         return " | ".join(text[-lines:])
 
 
-def spawn(name: str, module: str, args: list[str], log_dir: Path) -> Child:
+def spawn(name: str, module: str, args: list[str], log_dir: Path, host=None, stdin=subprocess.DEVNULL) -> Child:
+    """``python -m module args`` (on ``host``, a :class:`mission.hosts.Host`, if given); stderr
+    appended to ``<log_dir>/<name>.stderr`` (a restarted child keeps its predecessor's lines)."""
     err_path = log_dir / f"{name}.stderr"
-    err = open(err_path, "wb")
+    err = open(err_path, "ab")
     env = dict(os.environ, PYTHONUNBUFFERED="1", JSBSIM_DEBUG="0")
+    argv = [sys.executable, "-m", module, *args]
     proc = subprocess.Popen(
-        [sys.executable, "-m", module, *args],
+        argv if host is None else host.command(argv),
         stdout=subprocess.PIPE,
         stderr=err,
-        stdin=subprocess.DEVNULL,
+        stdin=stdin,
         start_new_session=True,
         env=env,
     )
@@ -83,11 +86,13 @@ def wait_first_line(child: Child, timeout_s: float, pattern: str | None = None) 
 
 
 def stop_children(children: list[Child], sig=signal.SIGTERM, grace_s: float = 5.0) -> None:
-    """Signal each child by pid, wait up to ``grace_s`` for all, then SIGKILL the rest by pid."""
+    """Signal each child by pid, wait up to ``grace_s`` for all, then SIGKILL the rest by pid.
+    A stopped (SIGSTOP) child is continued first, or it could not act on the signal."""
     for c in children:
         if c.alive():
             try:
                 os.kill(c.pid, sig)
+                os.kill(c.pid, signal.SIGCONT)
             except ProcessLookupError:
                 pass
     deadline = time.monotonic() + grace_s
@@ -101,6 +106,8 @@ def stop_children(children: list[Child], sig=signal.SIGTERM, grace_s: float = 5.
                 pass
             c.proc.wait(2.0)
     for c in children:
+        if c.proc.stdin is not None:
+            c.proc.stdin.close()
         if c.proc.stdout is not None:
             c.proc.stdout.close()
         if c._stderr is not None:

@@ -1,6 +1,12 @@
-"""Run a whole swarm on this machine: router, one vehicle and one agent process per aircraft.
+"""Run a whole swarm on this machine: per aircraft a router, a vehicle and an agent process.
 
-Readiness is announced, never guessed: the router and each vehicle print one line saying where
+Topology (SPEC §13, :mod:`mission.swarm.mesh`): one zenoh router per aircraft, the routers meshed,
+each agent a client of its own router, so losing one aircraft's host loses only that aircraft.
+With ``hosts`` each aircraft's three processes run on their own emulated host (a network
+namespace on a bridge when root, else a loopback address 127.0.0.x); with ``link`` or a
+partition in the schedule the router-to-router links go through the link emulator.
+
+Readiness is announced, never guessed: each router and each vehicle print one line saying where
 they listen; an agent is ready when its liveliness token appears on the bus (it declares it only
 once its vehicle is in GUIDED, armed, at speed). The run lasts ``duration`` *vehicle* seconds,
 measured on the aircraft's own stamps as heard on the bus.
@@ -8,10 +14,13 @@ measured on the aircraft's own stamps as heard on the bus.
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import random
 import re
 import secrets
+import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
@@ -19,7 +28,13 @@ from pathlib import Path
 
 from mission.agent.core import STALE_TIMEOUT_S
 from mission.bus import BusConfig, Plausibility, SwarmBus
-from mission.swarm.procs import Child, SwarmError, free_tcp_port, spawn, stop_children, wait_first_line
+from mission.faults import Fault
+from mission.faults.inject import FaultInjector
+from mission.hosts import Host, Hosts, make_hosts
+from mission.hosts.loopback import LoopbackHosts
+from mission.linkemu import LinkSpec
+from mission.swarm.mesh import MeshPlan
+from mission.swarm.procs import Child, SwarmError, spawn, stop_children, wait_first_line
 
 STARTUP_TIMEOUT_S = 60.0
 # The agents all arm together (--wait-for-swarm) and the held vehicles start their clocks then,
@@ -43,6 +58,10 @@ class SwarmOptions:
     formation_timeout_s: float | None = None
     stale_timeout_s: float | None = None  # None: see stale_timeout()
     extra_agent_args: dict[int, list[str]] = field(default_factory=dict)
+    hosts: str | None = None  # None: everything on 127.0.0.1; "auto" | "netns" | "loopback"
+    link: LinkSpec | None = None  # router-to-router link impairment (needs the relay)
+    faults: list[Fault] = field(default_factory=list)
+    seed: int | None = None  # link emulator's random draws
     vehicles_per_process: int = 1  # mock vehicles served K to a process (one thread, serve_many)
     signing: bool = True  # a fresh MAVLink signing passphrase per run, for every vehicle and agent
     monitor_port: int | None = None  # `mission monitor` on 127.0.0.1:PORT alongside (0: any free port)
@@ -74,16 +93,29 @@ class Swarm:
         self.opts = opts
         self.ids = [v.id for v in plan.vehicles]
         self.swarm_name = f"swarm{time.time_ns() % 10**9}"
-        self.router: Child | None = None
+        self.hosts: Hosts = LoopbackHosts([])
+        self.mesh: MeshPlan | None = None
+        self.relay: Child | None = None
+        self.routers: dict[int, Child] = {}
         self.monitor: Child | None = None
         self.monitor_url = ""
+        self.router_args: dict[int, list[str]] = {}
         self.vehicles: dict[int, Child] = {}
         self.agents: dict[int, Child] = {}
         self.vehicle_urls: dict[int, str] = {}
         self.bus_endpoint = ""
         self.observer: SwarmBus | None = None
         self.first_time: dict[int, float] = {}
+        self.last_time: dict[int, float] = {}
+        self.ignored: set[int] = set()
+        self.injector: FaultInjector | None = None
+        self.fault_rows: list[dict] = []
         self.signing_key_file: Path | None = None
+
+    @property
+    def router(self) -> Child | None:
+        """The first aircraft's router (kept for callers of the single-router layout)."""
+        return self.routers.get(self.ids[0]) if self.ids else None
 
     # -- start ----------------------------------------------------------------------------------
 
@@ -98,13 +130,36 @@ class Swarm:
     def __exit__(self, *exc) -> None:
         self.stop()
 
+    def _host(self, i: int):
+        """The host to run aircraft ``i``'s processes on (None: this one, no wrapping)."""
+        return self.hosts[i] if self.hosts.kind == "netns" else None
+
     def start(self) -> None:
         o = self.opts
         o.log_dir.mkdir(parents=True, exist_ok=True)
-        port = free_tcp_port()
-        self.bus_endpoint = f"tcp/127.0.0.1:{port}"
-        self.router = spawn("bus", "mission.cli.bus", ["--listen", self.bus_endpoint], o.log_dir)
-        wait_first_line(self.router, STARTUP_TIMEOUT_S, r"listening on")
+        if o.hosts is not None:
+            self.hosts = make_hosts(self.ids, o.hosts).setup()
+        else:
+            self.hosts = Hosts()  # everything on this host's 127.0.0.1
+            self.hosts.hosts = {i: Host(i, "127.0.0.1") for i in self.ids}
+        relay = o.link is not None or any(f.action == "partition" for f in o.faults) or o.hosts is not None
+        self.mesh = MeshPlan.build(self.hosts, self.ids, self.swarm_name, o.time_scale, relay)
+        router_files, client_file = self.mesh.write_configs(o.log_dir / "zenoh")
+        self.client_config = client_file
+        if relay:
+            self._start_relay(o.link or LinkSpec())
+        for i in self.ids:
+            r = self.mesh.routers[i]
+            args = ["--zenoh-config", str(router_files[i])]
+            for ep in r.listen:
+                args += ["--listen", ep]
+            for ep in r.peers:
+                args += ["--peer-router", ep]
+            self.router_args[i] = args
+            self.routers[i] = spawn(f"router-{i}", "mission.cli.bus", args, o.log_dir, host=self._host(i))
+        for i in self.ids:
+            wait_first_line(self.routers[i], STARTUP_TIMEOUT_S, r"listening on")
+        self.bus_endpoint = self.mesh.routers[self.ids[0]].client_endpoint
         vehicle_signing: list[str] = []
         agent_signing: list[str] = []
         if o.signing:
@@ -114,6 +169,10 @@ class Swarm:
         if o.monitor_port is not None:
             self.start_monitor(o.monitor_port)
         k = max(1, o.vehicles_per_process)
+        if k > 1 and o.hosts is not None:
+            raise SwarmError(
+                "--vehicles-per-process > 1 cannot go with --hosts: each aircraft's vehicle is on its own host"
+            )
         groups = [self.ids[n : n + k] for n in range(0, len(self.ids), k)]
         for group in groups:
             args = [
@@ -123,7 +182,7 @@ class Swarm:
                 "--backend",
                 o.backend,
                 "--mavlink",
-                "udpin:127.0.0.1:0",
+                f"udpin:{self.hosts[group[0]].address}:0",
                 "--time-scale",
                 f"{o.time_scale:g}",
                 "--hold-until-armed",
@@ -134,11 +193,16 @@ class Swarm:
             if o.roll_rate_dps is not None and o.backend == "mock":
                 args += ["--roll-rate", f"{o.roll_rate_dps:g}"]
             name = f"vehicle-{group[0]}" if len(group) == 1 else f"vehicles-{group[0]}-{group[-1]}"
-            child = spawn(name, "mission.cli.vehicle", args, o.log_dir)
+            child = spawn(name, "mission.cli.vehicle", args, o.log_dir, host=self._host(group[0]))
             self.vehicles.update({i: child for i in group})
         # The observer judges the aircraft's clocks at the time scale (flown_s trusts them).
         self.observer = SwarmBus(
-            BusConfig(swarm=self.swarm_name, connect=(self.bus_endpoint,), clock_rate=o.time_scale),
+            BusConfig(
+                swarm=self.swarm_name,
+                connect=self._observer_endpoints(),
+                zenoh_config=client_file,
+                clock_rate=o.time_scale,
+            ),
             plausibility=Plausibility.from_scenario(self.plan.scenario, clock_slack_s=stale_timeout(o)),
         ).open()
         for group in groups:
@@ -154,7 +218,9 @@ class Swarm:
                 "--vehicle",
                 self.vehicle_urls[i],
                 "--bus",
-                self.bus_endpoint,
+                self.mesh.routers[i].client_endpoint,
+                "--zenoh-config",
+                str(client_file),
                 "--swarm",
                 self.swarm_name,
                 "--log-dir",
@@ -169,8 +235,10 @@ class Swarm:
                 "--skip-preflight",  # simulated vehicles made from this scenario; see `mission preflight`
                 *o.extra_agent_args.get(i, []),
             ]
-            self.agents[i] = spawn(f"agent-{i}", "mission.cli.start", args, o.log_dir)
+            self.agents[i] = spawn(f"agent-{i}", "mission.cli.start", args, o.log_dir, host=self._host(i))
         self.wait_present(set(self.ids), STARTUP_TIMEOUT_S)
+        if o.faults:
+            self.injector = FaultInjector(self, o.faults, o.log_dir)
 
     def start_monitor(self, port: int) -> None:
         """`mission monitor` on this swarm's bus, with the scenario; ready when it prints its URL."""
@@ -178,6 +246,44 @@ class Swarm:
         args += ["--scenario", str(self.opts.scenario_path)]
         self.monitor = spawn("monitor", "mission.cli.monitor", args, self.opts.log_dir)
         self.monitor_url = wait_first_line(self.monitor, STARTUP_TIMEOUT_S, r"(http://\S+)").group(1)
+
+    def _observer_endpoints(self) -> tuple[str, ...]:
+        """Every router, the ones no fault touches first: a client session uses the first it can
+        reach and fails over to the others when that one goes."""
+        touched = {f.id for f in self.opts.faults}
+        order = sorted(self.ids, key=lambda i: (i in touched, self.ids.index(i)))
+        return tuple(self.mesh.routers[i].client_endpoint for i in order)
+
+    def _start_relay(self, link: LinkSpec) -> None:
+        routes = [
+            {"pair": list(r.pair), "proto": r.proto, "listen": r.listen_host, "target": list(r.target)}
+            for r in self.mesh.routes
+        ]
+        seed = self.opts.seed if self.opts.seed is not None else random.SystemRandom().randrange(2**31)
+        args = ["--link", str(link), "--time-scale", f"{self.opts.time_scale:g}", "--seed", str(seed)]
+        args += ["--routes", json.dumps(routes)]
+        self.relay = spawn("linkemu", "mission.linkemu", args, self.opts.log_dir, stdin=subprocess.PIPE)
+        line = wait_first_line(self.relay, STARTUP_TIMEOUT_S, r"linkemu: ready (\[.*\])")
+        self.mesh.connect_through_relay(json.loads(line.group(1)), self.hosts.ground_address)
+
+    def relay_command(self, text: str) -> None:
+        if self.relay is None or not self.relay.alive():
+            raise SwarmError(f"link emulator not running: cannot {text}")
+        self.relay.proc.stdin.write((text + "\n").encode())
+        self.relay.proc.stdin.flush()
+
+    def restart_router(self, i: int) -> None:
+        """Start aircraft ``i``'s router again on the same endpoints; returns once it listens."""
+        old = self.routers[i]
+        stop_children([old], grace_s=1.0)
+        self.routers[i] = spawn(
+            f"router-{i}", "mission.cli.bus", self.router_args[i], self.opts.log_dir, host=self._host(i)
+        )
+        wait_first_line(self.routers[i], STARTUP_TIMEOUT_S, r"listening on")
+
+    def vehicle_port(self, i: int) -> tuple[str, int]:
+        _kind, host, port = self.vehicle_urls[i].split(":")
+        return host, int(port)
 
     def wait_present(self, ids: set[int], timeout_s: float) -> None:
         deadline = time.monotonic() + timeout_s
@@ -190,7 +296,8 @@ class Swarm:
         raise SwarmError(f"agents {missing} did not join the bus within {timeout_s:g} s")
 
     def check_children(self, agents: bool = True) -> None:
-        for child in [self.router, *self.vehicle_processes(), *(self.agents.values() if agents else ())]:
+        members = [*self.routers.values(), *self.vehicle_processes(), *(self.agents.values() if agents else ())]
+        for child in [self.relay, *members]:
             if child is not None and not child.alive():
                 raise SwarmError(f"{child.name} exited with code {child.proc.returncode}: {child.stderr_tail()}")
 
@@ -200,12 +307,44 @@ class Swarm:
         """Vehicle seconds flown under agent control by the aircraft that has flown least."""
         return self.flown_s_excluding(frozenset())
 
+    def clock_s(self) -> float:
+        """The swarm's vehicle time: the latest stamp heard from any aircraft (their clocks all
+        start at arming, together)."""
+        self._update_times()
+        return max(self.last_time.values(), default=0.0)
+
+    def _update_times(self) -> None:
+        self.observer.poll()
+        for i in self.ids:
+            h = self.observer.latest(i)
+            if h is not None:
+                self.first_time.setdefault(i, h.msg.time_s)
+                self.last_time[i] = max(self.last_time.get(i, -math.inf), h.msg.time_s)
+
+    def lost_ids(self) -> set[int]:
+        """Aircraft taken out by a permanent fault (or whose agent died)."""
+        lost = set()
+        if self.injector is not None:
+            lost |= {
+                r.fault.id for r in self.injector.records if r.injected_at_s is not None and r.fault.ends_s is None
+            }
+        lost |= {i for i, c in self.agents.items() if not c.alive()}
+        return lost
+
     def run_for(self, duration_s: float, status=None, ignore: set[int] = frozenset()) -> float:
-        """Block until every aircraft has flown ``duration_s`` vehicle seconds; returns it."""
+        """Block until every aircraft has flown ``duration_s`` vehicle seconds; returns it.
+
+        Aircraft in ``ignore``, those a fault has taken out for good, and those being faulted
+        right now do not hold the clock back; an agent that dies on its own is reported lost and
+        the run goes on without it (its flight log tells what happened)."""
         wall_limit = time.monotonic() + 3.0 * duration_s / self.opts.time_scale + 30.0
         last_status = 0.0
+        reported: set[int] = set()
         while True:
-            flown = self.flown_s_excluding(ignore)
+            if self.injector is not None:
+                self.injector.step(self.clock_s(), self.observer.alive_ids())
+            skip = set(ignore) | self.ignored | self.lost_ids()
+            flown = self.flown_s_excluding(skip)
             if flown >= duration_s:
                 return flown
             if time.monotonic() > wall_limit:
@@ -214,8 +353,14 @@ class Swarm:
                     "(overloaded machine? try a lower --time-scale)"
                 )
             for i, child in self.agents.items():
-                if i not in ignore and not child.alive():
-                    raise SwarmError(f"{child.name} exited with code {child.proc.returncode}: {child.stderr_tail()}")
+                if i not in ignore and i not in reported and not child.alive() and i not in self.ignored:
+                    reported.add(i)
+                    print(
+                        f"mission swarm: aircraft {i} lost: {child.name} exited with code {child.proc.returncode}: "
+                        f"{child.stderr_tail(2)}",
+                        file=sys.stderr,
+                        flush=True,
+                    )
             if status is not None and time.monotonic() - last_status > 0.5:
                 status(self, flown)
                 last_status = time.monotonic()
@@ -223,39 +368,39 @@ class Swarm:
 
     def flown_s_excluding(self, ignore: set[int]) -> float:
         """As :meth:`flown_s`, over the aircraft not in ``ignore`` (e.g. one killed on purpose)."""
-        self.observer.poll()
+        self._update_times()
         worst = math.inf
         for i in self.ids:
             if i in ignore:
                 continue
-            h = self.observer.latest(i)
-            if h is None:
+            if i not in self.last_time:
                 return 0.0
-            t0 = self.first_time.setdefault(i, h.msg.time_s)
-            worst = min(worst, h.msg.time_s - t0)
-        return worst
+            worst = min(worst, self.last_time[i] - self.first_time[i])
+        return 0.0 if worst == math.inf else worst
 
     # -- stop -----------------------------------------------------------------------------------
 
     def stop(self) -> None:
-        """Agents first (they close their logs), then vehicles, then the router; each by pid."""
+        """Agents first (they close their logs), then vehicles, routers, the link emulator and
+        the hosts; each process by pid."""
+        if self.injector is not None:
+            self.fault_rows = self.injector.finish()
         if self.observer is not None:
             self.observer.close()
             self.observer = None
         stop_children(list(self.agents.values()))
         stop_children(self.vehicle_processes())
-        stop_children([c for c in (self.monitor, self.router) if c is not None])
+        stop_children([c for c in (self.monitor, *self.routers.values()) if c is not None])
+        stop_children([self.relay] if self.relay is not None else [])
+        self.hosts.remove()
 
     def vehicle_processes(self) -> list[Child]:
         """Each vehicle process once (with --vehicles-per-process K, one serves K aircraft)."""
         return list({id(c): c for c in self.vehicles.values()}.values())
 
     def pids(self) -> list[int]:
-        return [
-            c.pid
-            for c in [self.router, self.monitor, *self.vehicle_processes(), *self.agents.values()]
-            if c is not None
-        ]
+        members = [self.relay, self.monitor, *self.routers.values(), *self.vehicle_processes(), *self.agents.values()]
+        return [c.pid for c in members if c is not None]
 
 
 _VEHICLE_READY = r"system (\d+) .*udpin:([\d.]+):(\d+)"

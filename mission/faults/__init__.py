@@ -1,0 +1,5 @@
+"""Fault schedules for `mission swarm`: parse, inject, measure what the swarm did (SPEC §12)."""
+
+from mission.faults.schedule import ACTIONS, Fault, FaultError, check_schedule, parse_fault
+
+__all__ = ["ACTIONS", "Fault", "FaultError", "check_schedule", "parse_fault"]

@@ -1,0 +1,6 @@
+"""Link emulation between emulated hosts (SPEC §12): loss and delay per message, partitions."""
+
+from mission.linkemu.relay import Relay, RelayThread, Route
+from mission.linkemu.spec import LinkSpec, LinkSpecError, parse_link_spec
+
+__all__ = ["LinkSpec", "LinkSpecError", "Relay", "RelayThread", "Route", "parse_link_spec"]

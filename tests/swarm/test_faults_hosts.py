@@ -1,0 +1,107 @@
+"""Full stack across emulated hosts (`mission swarm --hosts`): one router per aircraft, bad links,
+and a fault schedule; each judged from the summary JSON the command prints (measured from the
+flight logs). Network namespaces when the tests run as root, else 127.0.0.x addresses.
+
+Time scale 4: Case 1 (turn rates ~1.4 rad/s) at 5x starves on a loaded 2-core machine. Bounds on
+re-selection are the agents' own design figures in vehicle seconds: a killed agent's presence
+ends at once (its links close), so its in-neighbours re-select after the 0.5 s hold-down; a
+frozen or cut-off one is dropped by the 1.5 s stale timeout first (zenoh's lease, 1 s, is wall
+time: 4 vehicle seconds at 4x), then the hold-down.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+CONFIG = Path(__file__).resolve().parents[2] / "config"
+K = 4
+STALE_S, HOLDDOWN_S, TICK_S = 1.5, 0.5, 0.05
+RESELECT_AFTER_LEAVING_S = 2.0  # SPEC §12 / issue 10
+RESELECT_AFTER_SILENCE_S = STALE_S + HOLDDOWN_S + 2 * TICK_S
+
+
+def _swarm(tmp_path, duration, *extra, timeout=420):
+    out = tmp_path / "summary.json"
+    cmd = [sys.executable, "-m", "mission.cli", "swarm", str(CONFIG / "case1.toml"), "--hosts"]
+    cmd += ["--roll-rate", "1000", "--time-scale", str(K), "--duration", str(duration)]
+    cmd += ["--log-dir", str(tmp_path / "logs"), "--json", str(out), *extra]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGTERM)  # its own session: the orchestrator and nothing else
+        proc.communicate(timeout=30)
+        raise
+    assert proc.returncode == 0, err.decode()[-2000:]
+    return json.loads(out.read_text()), err.decode()
+
+
+def _fault(summary, action):
+    return next(f for f in summary["faults"] if f["action"] == action)
+
+
+def _no_hosts_left():
+    if os.geteuid() == 0:
+        listing = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
+        assert "cnv-" not in listing
+
+
+def test_case1_converges_over_lossy_delayed_links(tmp_path):
+    summary, _ = _swarm(tmp_path, 100, "--link", "loss=0.2,delay_ms=50,jitter_ms=20", "--seed", "1")
+    assert summary["converged"], summary
+    # The link emulator's own counters: the impairment was real.
+    relay = (tmp_path / "logs" / "linkemu.stderr").read_text()
+    totals = json.loads(relay.strip().splitlines()[-1].split("linkemu: ", 1)[1])
+    assert sum(p["lost"] for p in totals.values()) > 0 and sum(p["passed"] for p in totals.values()) > 1000
+    _no_hosts_left()
+
+
+def test_partitioned_follower_fails_safe_and_rejoins(tmp_path):
+    summary, _ = _swarm(tmp_path, 100, "--fault", "20:partition:4:10")
+    f = _fault(summary, "partition")
+    assert f["loiter_after_s"] is not None and f["loiter_after_s"] <= RESELECT_AFTER_SILENCE_S, f
+    if f["in_neighbours"]:
+        assert f["reselected_after_s"] is not None and f["reselected_after_s"] <= RESELECT_AFTER_SILENCE_S, f
+    assert f["rejoined"] and f["reconverged_after_s"] is not None, f
+    assert summary["converged"] and not summary["lost"], summary
+    # It held an orbit, never wings-level: the safe-hold event is in its own log.
+    log = (tmp_path / "logs" / "aircraft-4.jsonl").read_text()
+    assert "safe hold: orbiting in place" in log and "safe hold ended" in log
+    _no_hosts_left()
+
+
+def test_router_restart_resumes_and_a_lost_vehicle_is_reported(tmp_path):
+    summary, err = _swarm(tmp_path, 100, "--fault", "15:restart-router:4", "--fault", "45:kill-vehicle:5")
+    restart = _fault(summary, "restart-router")
+    assert restart["rejoined"] and restart["rejoined_after_s"] is not None and restart["rejoined_after_s"] <= 2.0
+    if restart["in_neighbours"]:
+        assert restart["reselected_after_s"] <= RESELECT_AFTER_LEAVING_S + TICK_S, restart
+    lost = _fault(summary, "kill-vehicle")
+    assert lost["rejoined"] is False
+    assert [x["id"] for x in summary["lost"]] == [5] and summary["lost"][0]["why"] == "vehicle link lost"
+    assert summary["converged"], summary  # the four still flying
+    agent5 = (tmp_path / "logs" / "agent-5.stderr").read_text()
+    assert "vehicle link lost" in agent5 and "retrying" in agent5
+    _no_hosts_left()
+
+
+@pytest.mark.parametrize("fault", ["15:kill-agent:4", "15:stop-agent:4:6"])
+def test_agent_fault_vehicle_loiters_at_3_s_and_in_neighbours_reselect(tmp_path, fault):
+    summary, _ = _swarm(tmp_path, 80, "--fault", fault)
+    f = summary["faults"][0]
+    assert f["loiter_after_s"] is not None and 2.8 <= f["loiter_after_s"] <= 3.6, f
+    bound = RESELECT_AFTER_LEAVING_S + TICK_S if f["action"] == "kill-agent" else RESELECT_AFTER_SILENCE_S
+    if f["in_neighbours"]:
+        assert f["reselected_after_s"] is not None and f["reselected_after_s"] <= bound, f
+    if f["action"] == "stop-agent":
+        assert f["presence_ended_after_wall_s"] is not None and f["presence_ended_after_wall_s"] <= 2.0, f
+        assert f["rejoined"], f
+    else:
+        assert [x["id"] for x in summary["lost"]] == [4]
+    _no_hosts_left()
