@@ -12,7 +12,7 @@ from unittest.mock import create_autospec
 import pytest
 
 from mission.agent.core import AgentCore, AgentParams
-from mission.agent.flightlog import FlightLog
+from mission.agent.flightlog import FlightLog, read_flight_log
 from mission.agent.runner import AgentRunner
 from mission.bus import StateMessage, SwarmBus
 from mission.bus.inbox import BusStats, Heard
@@ -158,14 +158,20 @@ def test_gaps_count_as_skipped_and_a_newer_sample_makes_a_tick_late(tmp_path):
     assert (stats.ticks, stats.late, stats.missed) == (2, 2, 2)
 
 
-def test_silence_checks_the_link_and_a_lost_link_ends_the_loop(tmp_path):
+def test_silence_checks_the_link_and_a_lost_link_is_retried_not_fatal(tmp_path):
+    # A lost vehicle (issue 10): the agent keeps its link, says so, and flies on when it is back.
     stop = threading.Event()
-    link = _scripted_link([_state(0.0), LinkTimeout, LinkTimeout], stop, lost_after_timeouts=2)
-    runner = AgentRunner(_leader_core(), link, FakeBus(), FlightLog(tmp_path / "a.jsonl", {}), SPEED)
-    with pytest.raises(LinkLost):
-        runner.run(stop, max_wall_s=30.0)
-    assert link.check.call_count == 2  # once per silent wait
-    assert runner.stats.ticks == 1
+    link = _scripted_link([_state(0.0), LinkTimeout, LinkTimeout, _state(0.05)], stop, lost_after_timeouts=2)
+    log = FlightLog(tmp_path / "a.jsonl", {})
+    runner = AgentRunner(_leader_core(), link, FakeBus(), log, SPEED)
+    runner.run(stop, max_wall_s=30.0)
+    log.close()
+    _, _, events = read_flight_log(tmp_path / "a.jsonl")
+    texts = [e["event"] for e in events]
+    assert link.check.call_count >= 2  # once per silent wait
+    assert runner.stats.ticks == 2
+    assert texts[0].startswith("vehicle link lost: no heartbeat; retrying")
+    assert texts[1].startswith("vehicle link back after")
 
 
 def test_follower_follows_the_neighbour_it_chose_and_steers_on_it(tmp_path):
