@@ -8,6 +8,7 @@ import json
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 
 import zenoh
@@ -62,7 +63,13 @@ def run(args: argparse.Namespace) -> int:
             listening = ", ".join(json.loads(conf.get_json("listen/endpoints")))
             peers = json.loads(conf.get_json("connect/endpoints")) or []
             meshed = f"; peer routers {', '.join(peers)}" if peers else ""
-            print(f"mission bus: zenoh router {session.zid()} listening on {listening}{meshed}", flush=True)
+            # The monotonic stamp (one clock for every process on a host) lets `mission swarm` tell
+            # when this router was back after a restart, whatever its own reading delay.
+            print(
+                f"mission bus: zenoh router {session.zid()} listening on {listening}{meshed} "
+                f"[ready at monotonic {time.monotonic():.3f}]",
+                flush=True,
+            )
             # wait() with a timeout keeps the main thread responsive to signals on every platform.
             while not stop.wait(0.5):
                 pass

@@ -114,22 +114,22 @@ class FaultInjector:
             self._signal(s.routers.get(f.id), signal.SIGKILL)
             s.routers[f.id].proc.wait(5)
             if not f.duration_s:
-                s.restart_router(f.id)
-                self._end(rec, s.clock_s(), restarted=True)
+                ready = s.restart_router(f.id)
+                self._end(rec, s.clock_s(), restarted=True, ready_wall=ready)
         elif f.action == "partition":
             s.relay_command(f"cut {f.id}")
 
-    def _end(self, rec: FaultRecord, now_s: float, restarted: bool = False) -> None:
+    def _end(self, rec: FaultRecord, now_s: float, restarted: bool = False, ready_wall: float | None = None) -> None:
         s, f = self.swarm, rec.fault
         if f.action == "stop-agent":
             self._signal(s.agents.get(f.id), signal.SIGCONT)
         elif f.action == "partition":
             s.relay_command(f"heal {f.id}")
         elif f.action == "restart-router" and not restarted:
-            s.restart_router(f.id)
+            ready_wall = s.restart_router(f.id)
             now_s = s.clock_s()
         rec.ended_at_s = now_s
-        rec.ended_wall = time.monotonic()
+        rec.ended_wall = ready_wall if ready_wall is not None else time.monotonic()
         s.ignored.discard(f.id)
 
     def finish(self) -> list[dict]:

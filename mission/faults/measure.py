@@ -155,6 +155,7 @@ def apply_to_summary(summary: dict, records: list[dict], tracks, plan, time_scal
     for r in rows:
         if r["id"] in lost:
             r["lost"] = True
+            r["converged"] = False  # it did not fly to the end (its row judges the part it flew)
             r["lost_at"] = lost[r["id"]]["at"]
             r["lost_why"] = lost[r["id"]]["why"]
     summary["lost"] = [{"id": i, **v} for i, v in sorted(lost.items())]

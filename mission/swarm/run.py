@@ -272,14 +272,16 @@ class Swarm:
         self.relay.proc.stdin.write((text + "\n").encode())
         self.relay.proc.stdin.flush()
 
-    def restart_router(self, i: int) -> None:
-        """Start aircraft ``i``'s router again on the same endpoints; returns once it listens."""
+    def restart_router(self, i: int) -> float:
+        """Start aircraft ``i``'s router again on the same endpoints; returns once it listens, with
+        the monotonic time it said it was ready."""
         old = self.routers[i]
         stop_children([old], grace_s=1.0)
         self.routers[i] = spawn(
             f"router-{i}", "mission.cli.bus", self.router_args[i], self.opts.log_dir, host=self._host(i)
         )
-        wait_first_line(self.routers[i], STARTUP_TIMEOUT_S, r"listening on")
+        m = wait_first_line(self.routers[i], STARTUP_TIMEOUT_S, r"listening on.*?(?:monotonic ([\d.]+))?\]?$")
+        return float(m.group(1)) if m.group(1) else time.monotonic()
 
     def vehicle_port(self, i: int) -> tuple[str, int]:
         _kind, host, port = self.vehicle_urls[i].split(":")

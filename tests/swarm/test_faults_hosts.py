@@ -63,7 +63,7 @@ def test_case1_converges_over_lossy_delayed_links(tmp_path):
 
 
 def test_partitioned_follower_fails_safe_and_rejoins(tmp_path):
-    summary, _ = _swarm(tmp_path, 100, "--fault", "20:partition:4:10")
+    summary, _ = _swarm(tmp_path, 120, "--fault", "20:partition:4:10")
     f = _fault(summary, "partition")
     assert f["loiter_after_s"] is not None and f["loiter_after_s"] <= RESELECT_AFTER_SILENCE_S, f
     if f["in_neighbours"]:
@@ -77,7 +77,7 @@ def test_partitioned_follower_fails_safe_and_rejoins(tmp_path):
 
 
 def test_router_restart_resumes_and_a_lost_vehicle_is_reported(tmp_path):
-    summary, err = _swarm(tmp_path, 100, "--fault", "15:restart-router:4", "--fault", "45:kill-vehicle:5")
+    summary, err = _swarm(tmp_path, 130, "--fault", "15:restart-router:4", "--fault", "30:kill-vehicle:5")
     restart = _fault(summary, "restart-router")
     assert restart["rejoined"] and restart["rejoined_after_s"] is not None and restart["rejoined_after_s"] <= 2.0
     if restart["in_neighbours"]:
