@@ -71,7 +71,7 @@ def test_partitioned_follower_fails_safe_and_rejoins(tmp_path):
     assert f["rejoined"] and f["reconverged_after_s"] is not None, f
     assert summary["converged"] and not summary["lost"], summary
     # It held an orbit, never wings-level: the safe-hold event is in its own log.
-    log = (tmp_path / "logs" / "aircraft-4.jsonl").read_text()
+    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("aircraft-4-*.jsonl")))
     assert "safe hold: orbiting in place" in log and "safe hold ended" in log
     _no_hosts_left()
 
