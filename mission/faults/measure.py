@@ -34,6 +34,16 @@ def vehicle_time(tr, wall: float, time_scale: float) -> float:
     return float(np.interp(wall, tr.wall, tr.t))
 
 
+def swarm_time(tracks, wall: float, time_scale: float, fallback) -> float:
+    """The swarm's vehicle time at ``wall``: the median over the aircraft whose logs span it. A
+    faulted aircraft's own log can lie just after the fault (a continued agent first works off
+    the telemetry queued while it was frozen), the others' do not."""
+    inside = [
+        vehicle_time(tr, wall, time_scale) for tr in tracks.values() if tr.t.size and tr.wall[0] <= wall <= tr.wall[-1]
+    ]
+    return float(np.median(inside)) if inside else vehicle_time(fallback, wall, time_scale)
+
+
 def _events(tr, prefix: str, after_s: float):
     return [e for e in tr.events if e["t"] > after_s and e["event"].startswith(prefix)]
 
@@ -102,7 +112,7 @@ def measure_faults(
             continue
         at = vehicle_time(mine, wall, time_scale)  # on the faulted aircraft's own clock
         entry["injected_at"] = round(at, 3)
-        end = None if rec.get("ended_wall") is None else vehicle_time(mine, rec["ended_wall"], time_scale)
+        end = None if rec.get("ended_wall") is None else swarm_time(tracks, rec["ended_wall"], time_scale, mine)
         if end is not None:
             entry["ended_at"] = round(end, 3)
         # Safe pattern of the faulted aircraft.
