@@ -98,6 +98,16 @@ def add_parser(subparsers) -> None:
         "partition (needs DUR), restart-router (DUR = downtime, default 0), kill-router",
     )
     parser.add_argument("--seed", type=int, help="seed of the link emulator's random draws")
+    secure = parser.add_mutually_exclusive_group()
+    secure.add_argument(
+        "--secure",
+        dest="secure",
+        action="store_true",
+        default=True,
+        help="authenticated bus (default): a CA and per-aircraft certificates made for the run in <log-dir>/keys, "
+        "mutual TLS between every router and client, each aircraft may put only under its own key",
+    )
+    secure.add_argument("--insecure", dest="secure", action="store_false", help="plain TCP bus, no authentication")
     parser.set_defaults(func=run)
 
 
@@ -152,12 +162,14 @@ def run(args: argparse.Namespace) -> int:
         link=link,
         faults=faults,
         seed=args.seed,
+        secure=args.secure,
     )
     status = status_table(plan) if sys.stderr.isatty() else None
     print(
         f"mission swarm: {scenario.name}: {len(scenario.vehicles)} aircraft, {args.backend} vehicles, "
         f"time scale {args.time_scale:g}, {duration:g} s; logs in {log_dir}; MAVLink signing "
         + ("OFF (--no-signing)" if args.no_signing else f"on (fresh passphrase in {log_dir / 'signing.key'})")
+        + ("; bus: mutual TLS + ACL (keys in the log dir)" if args.secure else "; bus: INSECURE (--insecure)")
         + (f"; link {link}" if link else "")
         + (f"; faults {', '.join(str(f) for f in faults)}" if faults else ""),
         file=sys.stderr,

@@ -28,6 +28,7 @@ stale timeout (vehicle seconds) is what drops a frozen neighbour first.
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -46,15 +47,24 @@ def lease_ms(time_scale: float) -> int:
     return LEASE_MS
 
 
+def _merge(base: dict, extra: dict) -> dict:
+    """``base`` with ``extra``'s keys added (nested dicts merged; ``extra`` wins on leaves)."""
+    out = dict(base)
+    for key, value in extra.items():
+        out[key] = _merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
 @dataclass
 class RouterPlan:
     host: Host
     tcp_port: int
     peers: list[str] = field(default_factory=list)  # endpoints this router connects to
+    scheme: str = "tcp"  # "tls" on a secured bus (the link emulator relays its bytes as they are)
 
     @property
     def client_endpoint(self) -> str:
-        return f"tcp/{self.host.address}:{self.tcp_port}"
+        return f"{self.scheme}/{self.host.address}:{self.tcp_port}"
 
     @property
     def listen(self) -> list[str]:
@@ -67,15 +77,17 @@ class MeshPlan:
     routes: list[Route]  # link emulator routes (empty: routers connect directly)
     lease_ms: int
     swarm: str
+    secure: bool = False
 
     # -- layout ---------------------------------------------------------------------------------
 
     @classmethod
-    def build(cls, hosts, ids, swarm: str, time_scale: float, relay: bool) -> MeshPlan:
+    def build(cls, hosts, ids, swarm: str, time_scale: float, relay: bool, secure: bool = False) -> MeshPlan:
         routers = {}
+        scheme = "tls" if secure else "tcp"
         for i in ids:
             h = hosts[i]
-            routers[i] = RouterPlan(h, NETNS_TCP_PORT if h.netns is not None else free_port(h.address))
+            routers[i] = RouterPlan(h, NETNS_TCP_PORT if h.netns is not None else free_port(h.address), scheme=scheme)
         routes = []
         for k, a in enumerate(ids):
             for b in ids[k + 1 :]:
@@ -84,12 +96,13 @@ class MeshPlan:
                     routes.append(Route((a, b), "tcp", hosts.ground_address, (target.host.address, target.tcp_port)))
                 else:
                     routers[a].peers.append(target.client_endpoint)
-        return cls(routers, routes, lease_ms(time_scale), swarm)
+        return cls(routers, routes, lease_ms(time_scale), swarm, secure)
 
     def connect_through_relay(self, ports: list[int], ground: str) -> None:
         """Point each pair's connecting router at the relay ports (route order of :attr:`routes`)."""
         for route, port in zip(self.routes, ports, strict=True):
-            self.routers[route.pair[0]].peers.append(f"{route.proto}/{ground}:{port}")
+            scheme = self.routers[route.pair[0]].scheme
+            self.routers[route.pair[0]].peers.append(f"{scheme}/{ground}:{port}")
 
     # -- zenoh configs --------------------------------------------------------------------------
 
@@ -113,13 +126,31 @@ class MeshPlan:
         }
         return conf
 
-    def write_configs(self, out_dir: Path) -> tuple[dict[int, Path], Path]:
-        """router-<id>.json5 per router and one client.json5 (agents and the observer)."""
+    def write_configs(self, out_dir: Path, deployment=None, ground: str = "127.0.0.1"):
+        """router-<id>.json5 per router, agent-<id>.json5 per agent and observer.json5, each our
+        settings layered on ``deployment``'s (mission.bus.secure: mTLS + ACL) when given.
+        Returns (routers, agents, observer) paths."""
         out_dir.mkdir(parents=True, exist_ok=True)
-        routers = {}
+
+        def write(name: str, base: dict, ours: dict) -> Path:
+            path = out_dir / name
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)  # may hold a private key
+            with os.fdopen(fd, "w") as fh:
+                json.dump(_merge(base, ours), fh, indent=2)
+            return path
+
+        def load(path) -> dict:
+            return {} if path is None else json.loads(Path(path).read_text())
+
+        routers, agents = {}, {}
         for i in self.routers:
-            routers[i] = out_dir / f"router-{i}.json5"
-            routers[i].write_text(json.dumps(self.router_config(i), indent=2))
-        client = out_dir / "client.json5"
-        client.write_text(json.dumps(self.client_config(), indent=2))
-        return routers, client
+            ours = self.router_config(i)
+            if deployment is not None and self.routes and ground not in ("127.0.0.1", "localhost"):
+                # Routers reach each other at the emulator's address, which no router certificate
+                # names; the peer is still authenticated (its certificate must chain to the swarm
+                # CA and its name is an ACL subject), only the host-name check is off.
+                ours = _merge(ours, {"transport": {"link": {"tls": {"verify_name_on_connect": False}}}})
+            routers[i] = write(f"router-{i}.json5", load(deployment and deployment.router_config(i)), ours)
+            agents[i] = write(f"agent-{i}.json5", load(deployment and deployment.agent_config(i)), self.client_config())
+        observer = write("observer.json5", load(deployment and deployment.monitor_config()), self.client_config())
+        return routers, agents, observer

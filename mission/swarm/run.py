@@ -64,6 +64,7 @@ class SwarmOptions:
     seed: int | None = None  # link emulator's random draws
     vehicles_per_process: int = 1  # mock vehicles served K to a process (one thread, serve_many)
     signing: bool = True  # a fresh MAVLink signing passphrase per run, for every vehicle and agent
+    secure: bool = False  # mutual TLS + access control on the bus (mission.bus.secure), certs made per run
     monitor_port: int | None = None  # `mission monitor` on 127.0.0.1:PORT alongside (0: any free port)
 
 
@@ -110,6 +111,8 @@ class Swarm:
         self.ignored: set[int] = set()
         self.injector: FaultInjector | None = None
         self.fault_rows: list[dict] = []
+        self.deployment = None
+        self.client_config: Path | None = None
         self.signing_key_file: Path | None = None
 
     @property
@@ -143,8 +146,20 @@ class Swarm:
             self.hosts = Hosts()  # everything on this host's 127.0.0.1
             self.hosts.hosts = {i: Host(i, "127.0.0.1") for i in self.ids}
         relay = o.link is not None or any(f.action == "partition" for f in o.faults) or o.hosts is not None
-        self.mesh = MeshPlan.build(self.hosts, self.ids, self.swarm_name, o.time_scale, relay)
-        router_files, client_file = self.mesh.write_configs(o.log_dir / "zenoh")
+        self.mesh = MeshPlan.build(self.hosts, self.ids, self.swarm_name, o.time_scale, relay, secure=o.secure)
+        if o.secure:
+            from mission.bus.secure import make_deployment
+
+            # A CA and per-host certificates for this run (SAN: each router's host address).
+            self.deployment = make_deployment(
+                self.plan.scenario,
+                o.log_dir / "keys",
+                {i: self.hosts[i].address for i in self.ids if self.hosts[i].address != "127.0.0.1"},
+                swarm=self.swarm_name,
+            )
+        router_files, agent_files, client_file = self.mesh.write_configs(
+            o.log_dir / "zenoh", self.deployment, self.hosts.ground_address
+        )
         self.client_config = client_file
         if relay:
             self._start_relay(o.link or LinkSpec())
@@ -220,7 +235,7 @@ class Swarm:
                 "--bus",
                 self.mesh.routers[i].client_endpoint,
                 "--zenoh-config",
-                str(client_file),
+                str(agent_files[i]),
                 "--swarm",
                 self.swarm_name,
                 "--log-dir",
@@ -244,6 +259,8 @@ class Swarm:
         """`mission monitor` on this swarm's bus, with the scenario; ready when it prints its URL."""
         args = ["--bus", self.bus_endpoint, "--swarm", self.swarm_name, "--port", str(port)]
         args += ["--scenario", str(self.opts.scenario_path)]
+        if self.client_config is not None:
+            args += ["--zenoh-config", str(self.client_config)]
         self.monitor = spawn("monitor", "mission.cli.monitor", args, self.opts.log_dir)
         self.monitor_url = wait_first_line(self.monitor, STARTUP_TIMEOUT_S, r"(http://\S+)").group(1)
 
