@@ -6,6 +6,7 @@ Parameter names follow ArduPlane, newest first with the older spelling as fallba
 MAV_SYSID in 4.7); our vehicles also expose the asymmetric ROLL_LIM_LFT_DEG / ROLL_LIM_RGT_DEG.
 """
 
+import math
 from dataclasses import asdict, dataclass
 
 from mission.preflight.facts import BusFacts, VehicleFacts
@@ -70,7 +71,7 @@ def run_checks(vehicle: VehicleFacts, bus: BusFacts | None, scenario, vehicle_id
         check_roll_limit(vehicle, spec.bank_limits_deg),
         check_airspeed(vehicle, spec.speed_mps),
         check_gps(vehicle),
-        check_home(vehicle),
+        check_home(vehicle, scenario.world.origin),
         *check_failsafe(vehicle, scenario.safety),
         *check_fence(vehicle, scenario.safety),
         check_signing(vehicle),
@@ -183,11 +184,25 @@ def check_gps(vehicle: VehicleFacts) -> Check:
     )
 
 
-def check_home(vehicle: VehicleFacts) -> Check:
+def check_home(vehicle: VehicleFacts, origin=None) -> Check:
+    """Any home is a go; its distance from the scenario origin is shown because ArduPlane's fence
+    and RTL are about home while the scenario's fence is about the origin."""
+    expected = "a home position (HOME_POSITION)"
     if vehicle.home is None:
-        return Check("home", False, _absent(vehicle, "HOME_POSITION"), "a home position (HOME_POSITION)")
+        return Check("home", False, _absent(vehicle, "HOME_POSITION"), expected)
     lat, lon, alt = vehicle.home
-    return Check("home", True, f"{lat:.6f}, {lon:.6f}, {alt:.1f} m AMSL", "a home position (HOME_POSITION)")
+    found = f"{lat:.6f}, {lon:.6f}, {alt:.1f} m AMSL"
+    if origin is not None:
+        found += f" ({_ground_distance_m(lat, lon, origin.lat_deg, origin.lon_deg):.0f} m from the scenario origin)"
+    return Check("home", True, found, expected)
+
+
+def _ground_distance_m(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
+    """Haversine on a sphere of the WGS-84 mean radius: plenty for "how far is home" (metres)."""
+    p1, p2 = math.radians(lat1), math.radians(lat2)
+    dp, dl = p2 - p1, math.radians(lon2 - lon1)
+    h = math.sin(dp / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dl / 2) ** 2
+    return 2 * 6371008.8 * math.asin(min(1.0, math.sqrt(h)))
 
 
 def check_failsafe(vehicle: VehicleFacts, safety) -> list[Check]:

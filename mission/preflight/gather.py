@@ -61,7 +61,10 @@ class _Session:
                 return False
             socks = self.channel.sockets()
             wait = min(0.05, deadline - now, max(0.0, self._next_heartbeat - now))
-            ready = select.select(socks, [], [], wait)[0] if socks else (time.sleep(wait) or [])
+            if not socks:  # a serial device gone for the moment: it is looked for again next pass
+                time.sleep(wait)
+                continue
+            ready = select.select(socks, [], [], wait)[0]
             for sock in ready:
                 for msg, _peer in self.channel.receive(sock):
                     self._on(msg)

@@ -163,6 +163,12 @@ def test_a_scenario_without_safety_asks_no_fence_but_still_a_failsafe():
     assert [c.item for c in bad] == ["failsafe"]
 
 
+def test_home_line_says_how_far_home_is_from_the_scenario_origin():
+    away = dataclasses.replace(GOOD, home=(47.397742 + 0.009, 8.545594, 488.0))  # ~1 km north
+    (home,) = [c for c in run_checks(away, BUS, SCENARIO, ID) if c.item == "home"]
+    assert home.ok and "(1001 m from the scenario origin)" in home.found
+
+
 def test_firmware_version_text():
     assert firmware_text((4 << 24) | (6 << 16) | (2 << 8) | 255) == "4.6.2 official"
     assert firmware_text((4 << 24) | (7 << 16) | (0 << 8) | 128) == "4.7.0 beta"
