@@ -188,7 +188,7 @@ def run(args: argparse.Namespace) -> int:
             url, params.rate_hz, signed=key is not None, fixed={mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0}
         )
         if link_budget is not None:
-            print(f"mission start: aircraft {args.id} {link_budget.describe()}", flush=True)
+            print(f"mission start: aircraft {args.id} {link_budget.describe()}", file=sys.stderr, flush=True)
             if link_budget.worst_share > 1.0:
                 print(f"mission start: warning: the link to aircraft {args.id} is too narrow", file=sys.stderr)
         with contextlib.ExitStack() as on_bus:
@@ -274,11 +274,13 @@ def _preflight(args: argparse.Namespace, scenario, url: str, bus_config, key: by
         )
         return
     checks = preflight(scenario, args.id, url, key=key, bus_config=bus_config, heartbeat_timeout_s=args.connect_timeout)
-    for check in checks:
-        print(f"mission start: {check.line()}", flush=True)
+    # stderr: stdout's first line stays "... flying ..." (what scripts and `mission swarm` wait for)
     if not go(checks):
+        for check in checks:
+            if not check.ok:
+                print(f"mission start: {check.line()}", file=sys.stderr, flush=True)
         raise PreflightNoGo(f"{summary(checks, args.id)}; fix them, or --skip-preflight to fly anyway")
-    print(f"mission start: {summary(checks, args.id)}", flush=True)
+    print(f"mission start: {summary(checks, args.id)}", file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":

@@ -88,7 +88,9 @@ class Stack:
             "--scenario", str(self.scenario_path), "--id", str(vehicle_id),
             "--vehicle", f"udpout:127.0.0.1:{self.vehicle_ports[link]}",
             "--bus", self.router.endpoint, "--swarm", self.swarm,
-            "--log-dir", str(self.tmp / log_dir), "--formation-timeout", "1", *extra,
+            "--log-dir", str(self.tmp / log_dir), "--formation-timeout", "1",
+            "--skip-preflight",  # these tests provoke what a preflight would refuse (tests/preflight covers it)
+            *extra,
         ]  # fmt: skip
         proc = spawn(python_cmd("mission.cli.start", *args))
         self.procs.append(proc)

@@ -210,10 +210,11 @@ def test_mission_start_refuses_before_its_first_command(router, tmp_path):
         cmd = [sys.executable, "-m", "mission.cli.start", "--scenario", BUILTIN, "--id", str(ID)]
         cmd += ["--vehicle", url_of(v), "--bus", router.endpoint, "--log-dir", str(tmp_path)]
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
-        assert proc.returncode == 2
-        assert "NO-GO  signing" in proc.stdout.replace("mission start: ", "")
+        assert proc.returncode == 2 and proc.stdout == ""
         err = proc.stderr.strip().splitlines()
-        assert len(err) == 1 and "preflight: NO-GO for aircraft 3" in err[0] and "--skip-preflight" in err[0]
+        assert [line for line in err if "NO-GO " in line and "signing" in line and "found" in line]  # its no-go line
+        assert "preflight: NO-GO for aircraft 3" in err[-1] and "--skip-preflight" in err[-1]  # then the error
+        assert "Traceback" not in proc.stderr
         assert v.mode_name == "FBWA" and not v.armed  # nothing was commanded
         assert v.stats()["link0_received"] > 0  # it did talk to the vehicle (read-only)
     finally:

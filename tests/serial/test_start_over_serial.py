@@ -46,9 +46,7 @@ def test_mission_start_flies_a_signed_vehicle_over_serial(relay_factory, tmp_pat
     agent = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         lines = _read_until(agent, "flying", timeout_s=90.0)
-        text = "\n".join(lines)
-        assert f"preflight: GO for aircraft {ID}" in text, text
-        assert "link budget:" in text and "of 5760 B/s" in text, text
+        assert len(lines) == 1  # stdout's first line is the "flying" one; preflight and budget go to stderr
         deadline = time.monotonic() + 10.0
         while not (vehicle.armed and vehicle.mode_name == "GUIDED") and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -84,7 +82,11 @@ def test_mission_start_flies_a_signed_vehicle_over_serial(relay_factory, tmp_pat
             agent.wait(timeout=5)
         vehicle.stop()
         stop(router.proc)
-    assert agent.returncode == 0, agent.stderr.read()
+    err = agent.stderr.read()
+    assert agent.returncode == 0, err
+    assert f"preflight: GO for aircraft {ID}" in err, err
+    assert "link budget:" in err and "of 5760 B/s" in err, err
+    assert "serial device lost" in err and "serial device back" in err, err
 
 
 def _read_until(proc, marker: str, timeout_s: float) -> list[str]:
