@@ -80,7 +80,7 @@ def test_a_device_in_use_is_refused():
     try:
         first = Channel(f"{os.ttyname(slave)},57600", new_codec(255, 190))
         assert isinstance(first, SerialChannel)
-        with pytest.raises(LinkUrlError, match="in use by another program"):
+        with pytest.raises(LinkUrlError, match="in use by another program that locked it"):
             Channel(f"{os.ttyname(slave)},57600", new_codec(255, 190))
         first.close()
     finally:

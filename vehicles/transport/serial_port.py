@@ -8,7 +8,9 @@ A device that disappears (USB unplugged, pty closed) is reported once on the
 ``circumnav.serial`` logger, counted, and reopened by path from the loop (``sockets()`` tries
 every ``REOPEN_PERIOD_S``) when it comes back; nobody restarts. Meanwhile ``recovering`` is
 True, so the agent's link does not declare the vehicle lost for a missing heartbeat. A device missing at start, or
-not a serial port, or in use by another program, is refused with one line (``LinkUrlError``).
+not a serial port, or locked by another program, is refused with one line (``LinkUrlError``);
+the lock is advisory (pyserial's ``exclusive``): programs that do not lock, MAVProxy among them,
+are not detected, so run one program per port (or a router such as mavlink-router in front).
 Bytes that never decode (a baud mismatch) are reported once with the likely cause.
 """
 
@@ -108,7 +110,7 @@ def _open_port(url: SerialUrl) -> serial.Serial:
         elif errno == 13:
             reason = "permission denied (add the user to the 'dialout' group)"
         elif errno == 11:
-            reason = "in use by another program (MAVProxy, mavlink-router, a second agent?)"
+            reason = "in use by another program that locked it (a second agent or vehicle on this port?)"
         elif "Inappropriate ioctl" in reason:
             reason = "not a serial port"
         raise LinkUrlError(f"cannot open serial device {url.device} at {url.baud} baud: {reason}") from None
@@ -145,10 +147,6 @@ class SerialChannel(Channel):
 
     def describe(self) -> str:
         return str(self.url)
-
-    @property
-    def connected(self) -> bool:
-        return self._port is not None
 
     def sockets(self) -> list:
         """The open port (select()able), after a reopen attempt if the device was lost."""
