@@ -17,6 +17,8 @@ from mission.bus.keys import KeySpace
 from mission.bus.message import DropReason, MessageRejected, StateMessage
 from mission.bus.plausible import Plausibility, Sessions
 
+_NONCE_ENCODER = msgspec.msgpack.Encoder()  # the same canonical encoding as the sender's
+
 
 class Heard(msgspec.Struct, frozen=True, gc=False):
     """A state message and when this process took it in (``time.monotonic()`` clock, s).
@@ -51,6 +53,10 @@ class BusStats:
         return sum(self.dropped.values())
 
 
+FOREIGN_PER_ROUND = 8  # samples per sender and poll decoded in full although not of its session
+KEY_CACHE_MAX = 4096
+
+
 class Inbox:
     """Latest valid state per aircraft of one swarm, as heard by aircraft ``own_id`` (or None).
     ``policy``: the scenario's plausibility limits (None: only the wire and session rules)."""
@@ -66,6 +72,13 @@ class Inbox:
         self.duplicates = 0
         self.ring_full = 0
         self.dropped: Counter[str] = Counter()
+        # Flood defence (cheap before costly): a state key's id, cached for the scenario's keys;
+        # the wire bytes of each sender's current nonce, so a sample without them (another
+        # session: a restart, or a flood) is decoded only ``foreign_budget`` times per round.
+        self._key_ids: dict[str, int] = {}
+        self._nonce_bytes: dict[int, bytes] = {}
+        self._foreign: Counter[int] = Counter()
+        self.foreign_budget = FOREIGN_PER_ROUND
 
     def ingest(
         self, key: str, payload: bytes, now_s: float, echo: bool = False, own_s: float | None = None
@@ -82,10 +95,25 @@ class Inbox:
             self.dropped[reason.value] += 1
         return reason
 
+    def new_round(self) -> None:
+        """Start a poll: the per-sender budget of foreign-session samples is full again."""
+        self._foreign.clear()
+
     def _check(self, key: str, payload: bytes, now_s: float, echo: bool, own_s: float | None) -> DropReason | None:
-        key_id = self.keys.id_of(key, "state")
+        key_id = self._key_ids.get(key)
         if key_id is None:
-            return DropReason.BAD_KEY
+            key_id = self.keys.id_of(key, "state")
+            if key_id is None:
+                return DropReason.BAD_KEY
+            if len(self._key_ids) < KEY_CACHE_MAX:
+                self._key_ids[key] = key_id
+        known = self._nonce_bytes.get(key_id)
+        if known is not None and known not in payload:
+            # Not the sender's session: decode a few per poll (a restart is still noticed),
+            # refuse the rest unread, so a flood costs a byte search per sample, not a decode.
+            self._foreign[key_id] += 1
+            if self._foreign[key_id] > self.foreign_budget:
+                return DropReason.NEW_SESSION
         try:
             msg = wire.decode(payload)
         except MessageRejected as exc:
@@ -103,11 +131,13 @@ class Inbox:
             return reason
         self.latest[msg.id] = Heard(msg, now_s, self.sessions.epoch[msg.id])
         self.accepted += 1
+        self._nonce_bytes[msg.id] = _NONCE_ENCODER.encode(msg.nonce)  # (a restart adopted: the new one)
         return None
 
     def forget(self, aircraft_id: int) -> None:
         """Drop what is known of an aircraft that left (a restarted one starts a new session)."""
         self.latest.pop(aircraft_id, None)
+        self._nonce_bytes.pop(aircraft_id, None)
         self.sessions.forget(aircraft_id)
 
     def stats(self) -> BusStats:

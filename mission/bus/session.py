@@ -7,7 +7,7 @@ Design (why it looks like this):
   The caller drains the rings in :meth:`SwarmBus.poll` on its own thread, which also runs the
   presence callbacks. The class is therefore single-threaded: use it from one thread.
 - Two state subscriptions: all states of the swarm (for neighbour selection; a ring large enough
-  for several control periods) and, once chosen, a narrow ``RingChannel(1)`` on one aircraft
+  for several control periods) and, once chosen, a narrow ``RingChannel(NARROW_RING)`` on one aircraft
   (:meth:`follow`) so that the out-neighbour's latest state survives any flood on the wide one.
 - Presence is liveliness: each aircraft session holds the token ``.../<id>/alive``; a killed
   process's token vanishes within milliseconds, a frozen one after the zenoh lease.
@@ -34,6 +34,9 @@ from mission.errors import BusError
 
 PresenceCallback = Callable[[int, bool], None]
 PRESENCE_RING = 4096
+# The followed aircraft's ring: enough for a few polls of a flood on that one key (a ring of one
+# would hold only the newest sample, which a flooder on the key would always win).
+NARROW_RING = 256
 STATE_ENCODING = zenoh.Encoding(f"application/msgpack;circumnav.state.v{wire.SCHEMA_VERSION}")
 
 
@@ -200,7 +203,9 @@ class SwarmBus:
         self._narrow_id = aircraft_id
         if aircraft_id is not None:
             self._narrow = session.declare_subscriber(
-                self.keys.state(aircraft_id), zenoh.handlers.RingChannel(1), allowed_origin=zenoh.Locality.REMOTE
+                self.keys.state(aircraft_id),
+                zenoh.handlers.RingChannel(NARROW_RING),
+                allowed_origin=zenoh.Locality.REMOTE,
             )
 
     @property
@@ -224,6 +229,7 @@ class SwarmBus:
         if own_time_s is not None:
             self._own_s = float(own_time_s)
         self._drain_presence()
+        self._inbox.new_round()
         now = time.monotonic()
         own = self._own_clock(now)
         # Wide ring first, in arrival order, then the narrow ring's newest sample of the followed
