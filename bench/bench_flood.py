@@ -198,6 +198,7 @@ def main() -> int:
         print(
             f"{name:8}{str(r['converged']):>10} {min(r['deadlines_met'].values()):>20.4f} "
             f"{max(r['skipped_fraction'].values()):>14.4f} {statistics.median(cpu):>17.1f}, {max(cpu):.1f}"
+            f"   router CPU {r['cpu_router_pct']:.1f}%, {r['wall_s']:.1f} s wall"
         )
     same = clean["converged"] == flood["converged"] and clean["graph"] == flood["graph"]
     print(f"graph clean {clean['graph']} flood {flood['graph']}: {'same' if same else 'DIFFERENT'}")

@@ -34,9 +34,10 @@ from mission.errors import BusError
 
 PresenceCallback = Callable[[int, bool], None]
 PRESENCE_RING = 4096
-# The followed aircraft's ring: enough for a few polls of a flood on that one key (a ring of one
+# The followed aircraft's ring: about a second of a 10 000 msgs/s flood spread over its swarm (a ring of one
 # would hold only the newest sample, which a flooder on the key would always win).
-NARROW_RING = 256
+NARROW_RING = 2048
+STATE_PRIORITY = zenoh.Priority.INTERACTIVE_HIGH
 STATE_ENCODING = zenoh.Encoding(f"application/msgpack;circumnav.state.v{wire.SCHEMA_VERSION}")
 
 
@@ -124,7 +125,12 @@ class SwarmBus:
             if self.own_id is not None:
                 # Not express: with express (no batching) the router dropped ~40% of an all-to-all
                 # burst at 50 aircraft x 20 Hz (bench/bench_bus.py); batched, 100%, same latency.
-                self._publisher = session.declare_publisher(self.keys.state(self.own_id), encoding=STATE_ENCODING)
+                # Above zenoh's default priority (DATA): each priority has its own queues on every
+                # link, so a flood of default-priority traffic cannot push aircraft states out of
+                # a busy router's queue towards a slow client (measured: bench/bench_flood.py).
+                self._publisher = session.declare_publisher(
+                    self.keys.state(self.own_id), encoding=STATE_ENCODING, priority=STATE_PRIORITY
+                )
                 self._token = session.liveliness().declare_token(self.keys.alive(self.own_id))
         except zenoh.ZError as exc:
             raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
@@ -197,7 +203,7 @@ class SwarmBus:
             return
         if self._narrow is not None:
             now = time.monotonic()
-            self._drain(self._narrow, now, 0, self.keys.state(self._narrow_id), self._own_clock(now))
+            self._drain(self._narrow, now, NARROW_RING, self.keys.state(self._narrow_id), self._own_clock(now))
             self._narrow.undeclare()
             self._narrow = None
         self._narrow_id = aircraft_id
@@ -238,7 +244,7 @@ class SwarmBus:
         if self._wide is not None:
             self._drain(self._wide, now, self.config.state_ring, echo, own)
         if self._narrow is not None:
-            self._drain(self._narrow, now, 0, echo, own)
+            self._drain(self._narrow, now, NARROW_RING, echo, own)
 
     def _drain(
         self,
@@ -248,8 +254,11 @@ class SwarmBus:
         echo_key: str | None = None,
         own_s: float | None = None,
     ) -> None:
+        # At most one ring's worth per poll: samples arriving as fast as a starved process drains
+        # them (a flood) must not keep it here forever; the rest wait for the next poll.
+        limit = capacity or NARROW_RING
         count = 0
-        while (sample := sub.try_recv()) is not None:
+        while count < limit and (sample := sub.try_recv()) is not None:
             count += 1
             key = str(sample.key_expr)
             self._inbox.ingest(key, sample.payload.to_bytes(), now, echo=key == echo_key, own_s=own_s)
@@ -259,7 +268,7 @@ class SwarmBus:
     def _drain_presence(self) -> None:
         events: list[tuple[int, bool]] = []
         count = 0
-        while (sample := self._presence_sub.try_recv()) is not None:
+        while count < PRESENCE_RING and (sample := self._presence_sub.try_recv()) is not None:
             count += 1
             aircraft_id = self.keys.id_of(str(sample.key_expr), "alive")
             if aircraft_id is not None:
