@@ -111,7 +111,7 @@ def rogue(endpoint: str, swarm: str, rate: float, seconds: float, ids: list[int]
 
 def fly(plan, seconds: float, time_scale: float, work: Path, rate: float) -> dict:
     opts = SwarmOptions(
-        scenario_path=CASE1, time_scale=time_scale, duration_s=seconds, log_dir=work, roll_rate_dps=1000, secure=False
+        scenario_path=CASE1, time_scale=time_scale, duration_s=seconds, log_dir=work, roll_rate_dps=1000
     )
     attacker = None
     with Swarm(plan, opts) as swarm:

@@ -47,8 +47,9 @@ def _restart_agent(swarm: Swarm, aircraft_id: int) -> None:
     o = swarm.opts
     args = [
         "--scenario", str(o.scenario_path), "--id", str(aircraft_id), "--vehicle", swarm.vehicle_urls[aircraft_id],
-        "--bus", swarm.bus_endpoint, "--swarm", swarm.swarm_name, "--log-dir", str(o.log_dir),
-        "--formation-timeout", "1", "--stale-timeout", f"{stale_timeout(o):g}",
+        "--bus", swarm.mesh.routers[aircraft_id].client_endpoint, "--zenoh-config", str(swarm.client_config),
+        "--swarm", swarm.swarm_name, "--log-dir", str(o.log_dir),
+        "--formation-timeout", "1", "--stale-timeout", f"{stale_timeout(o):g}", "--skip-preflight",
     ]  # fmt: skip
     if swarm.signing_key_file is not None:  # the vehicle takes signed frames only
         args += ["--signing-key", str(swarm.signing_key_file)]
