@@ -27,7 +27,7 @@ def bus_config(router, swarm):
 
 def test_router_prints_where_it_listens(router):
     assert router.banner.startswith("mission bus: zenoh router ")
-    assert router.banner.endswith(f"listening on {router.endpoint}")
+    assert f"listening on {router.endpoint}" in router.banner  # (then the monotonic readiness stamp)
 
 
 def test_two_sessions_exchange_states_and_see_each_other(router, swarm):
