@@ -47,7 +47,8 @@ def _restart_agent(swarm: Swarm, aircraft_id: int) -> None:
     o = swarm.opts
     args = [
         "--scenario", str(o.scenario_path), "--id", str(aircraft_id), "--vehicle", swarm.vehicle_urls[aircraft_id],
-        "--bus", swarm.mesh.routers[aircraft_id].client_endpoint, "--zenoh-config", str(swarm.client_config),
+        "--bus", swarm.mesh.routers[aircraft_id].client_endpoint, "--zenoh-config",
+        str(swarm.opts.log_dir / "zenoh" / f"agent-{aircraft_id}.json5"),
         "--swarm", swarm.swarm_name, "--log-dir", str(o.log_dir),
         "--formation-timeout", "1", "--stale-timeout", f"{stale_timeout(o):g}", "--skip-preflight",
     ]  # fmt: skip
