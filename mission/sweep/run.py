@@ -26,7 +26,7 @@ class SweepSettings:
     dt_s: float
     seed: int = 0
     spread_m: float = 10.0  # start positions moved within a disc of this radius
-    heading_spread_rad: float = 3.141592653589793  # headings turned by up to this (pi: any heading)
+    heading_spread_rad: float = math.pi  # headings turned by up to this (pi: any heading)
 
 
 def chunk_jobs(jobs: list, vehicles_per_job: int) -> list[list]:
