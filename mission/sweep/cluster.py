@@ -15,7 +15,7 @@ def dask_client(scheduler: str | None = None, n_workers: int | None = None):
     """Yield a ``distributed.Client``: to ``scheduler`` (``tcp://host:8786``) if given, else to a
     LocalCluster of ``n_workers`` single-threaded worker processes (default: one per core).
 
-    Worker processes, not threads: the kernel holds the GIL. No dashboard (its fixed port would
+    Worker processes, not threads: the kernel holds the GIL. One numba thread each. No dashboard (its fixed port would
     clash between users of one machine); the scheduler binds a free loopback port."""
     from distributed import Client, LocalCluster
 
@@ -37,6 +37,9 @@ def dask_client(scheduler: str | None = None, n_workers: int | None = None):
             scheduler_port=0,
             dashboard_address=None,
             silence_logs=logging.ERROR,
+            # Dask spreads the chunks over the cores; a kernel that also spread each chunk over
+            # every core would run cores x cores threads.
+            env={"NUMBA_NUM_THREADS": "1"},
         ) as cluster,
         Client(cluster) as client,
     ):
