@@ -168,6 +168,17 @@ def run(args: argparse.Namespace) -> int:
     link = TloggedVehicleLink(url, args.id, scenario.world.origin, tlog=tlog, signing_key=key)
     try:
         info = link.connect(args.connect_timeout)
+        # One controller at a time: we have not steered yet, so any owner is someone else (another
+        # agent for this aircraft on another bus, a ground station). Ask before commanding.
+        owner = link.steering_owner()
+        if owner:
+            raise MissionError(
+                f"vehicle {args.id} on {url} is being steered by system {owner // 256} component {owner % 256} "
+                "(its STEER_OWNER parameter): another controller is flying it; refusing to take over (nothing was "
+                "commanded; its ownership ends 3 s after its last setpoint)"
+            )
+        if owner is None:
+            log.event(0.0, "the vehicle does not report STEER_OWNER: steering ownership not checked")
         # Know the vehicle before commanding it: steer within the tighter of its bank limits and
         # the scenario's, and refuse a flight those cannot hold.
         vehicle_bank = link.bank_limits_deg()

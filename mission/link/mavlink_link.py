@@ -397,6 +397,17 @@ class MavlinkVehicleLink:
                 return (float(left), float(right)), "/".join(names)
         return None
 
+    def steering_owner(self, timeout_s: float = 1.0) -> int | None:
+        """Who steers the vehicle now, from its read-only ``STEER_OWNER`` parameter: ``sysid*256 +
+        compid`` of the controller whose setpoints it follows, 0 for nobody (an owner silent for
+        the 3 s setpoint timeout no longer owns). None when the vehicle has no such parameter
+        (ArduPlane does not): then ownership cannot be checked from here."""
+        try:
+            code = self.get_param("STEER_OWNER", timeout_s)
+        except LinkTimeout:
+            return None
+        return int(code) if math.isfinite(code) and code >= 0 else None
+
     def _wait_param(self, name, _unused, timeout_s) -> float:
         with self._cond:
             if not self._cond.wait_for(lambda: name in self._params, timeout=timeout_s):

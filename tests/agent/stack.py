@@ -83,11 +83,11 @@ class Stack:
         assert len(self.vehicle_ports) == 2, line
         return self.vehicle_ports
 
-    def start_agent(self, vehicle_id: int = 1, link: int = 0, log_dir: str = "agent", extra=()):
+    def start_agent(self, vehicle_id: int = 1, link: int = 0, log_dir: str = "agent", extra=(), swarm=None):
         args = [
             "--scenario", str(self.scenario_path), "--id", str(vehicle_id),
             "--vehicle", f"udpout:127.0.0.1:{self.vehicle_ports[link]}",
-            "--bus", self.router.endpoint, "--swarm", self.swarm,
+            "--bus", self.router.endpoint, "--swarm", swarm or self.swarm,
             "--log-dir", str(self.tmp / log_dir), "--formation-timeout", "1",
             "--skip-preflight",  # these tests provoke what a preflight would refuse (tests/preflight covers it)
             *extra,

@@ -97,3 +97,19 @@ def test_second_agent_for_the_same_aircraft_is_refused_before_any_command(stack,
     assert first.poll() is None
     hb = gcs.wait_heartbeat(timeout_s=5.0)
     assert hb.custom_mode == GUIDED
+
+
+def test_second_agent_on_another_bus_is_refused_by_the_vehicles_steering_owner(stack, tmp_path):
+    stack.start_vehicle()
+    first = stack.start_agent()
+    stack.wait_agent_flying(first)
+    gcs = stack.gcs()
+    # Another swarm name: the bus cannot see the first agent, the vehicle's STEER_OWNER can.
+    second = stack.start_agent(link=1, log_dir="second", swarm=stack.swarm + "b")
+    assert second.wait(60.0) != 0
+    err = second.stderr.read()
+    assert "being steered by system 1 component 191" in err and "Traceback" not in err, err
+    sent = [m.get_type() for d, m in agent_tlog(tmp_path / "second" / "aircraft-1.tlog") if d == "out"]
+    assert sent and not set(sent) & {"COMMAND_LONG", "COMMAND_INT", "SET_MODE", "SET_ATTITUDE_TARGET", "PARAM_SET"}
+    assert first.poll() is None
+    assert gcs.wait_heartbeat(timeout_s=5.0).custom_mode == GUIDED
