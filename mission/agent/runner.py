@@ -75,6 +75,7 @@ class AgentRunner:
         self.link_lost_since: float | None = None  # wall time the vehicle link was lost, None = up
         self.lost_report_every_s = 5.0
         self._lost_reported = 0.0
+        self._statustexts_seen = 0
 
     def _due_tick(self, t: float) -> int:
         return math.floor(t * self.core.p.rate_hz + TICK_PHASE)
@@ -83,6 +84,7 @@ class AgentRunner:
         last_t = None
         deadline = time.monotonic() + max_wall_s
         self._heartbeats_at_start = self.link.heartbeat_count
+        _, self._statustexts_seen = self.link.statustexts_since(0)
         while not stop.is_set() and time.monotonic() < deadline and self.stop_reason is None:
             try:
                 st = self.link.wait_state(newer_than_s=last_t, timeout_s=0.5)
@@ -140,6 +142,11 @@ class AgentRunner:
         if verdict.steer:
             self.link.send_bank(cmd.bank_rad)
         sent = time.monotonic()
+        # What the vehicle says (failsafes, fence, someone else owning the steering) goes into our
+        # log too, so an incident reads from the aircraft's side and ours in one place.
+        texts, self._statustexts_seen = self.link.statustexts_since(self._statustexts_seen)
+        for text in texts:
+            self.log.event(st.time_s, f"vehicle says: {text}")
         newer = self.link.state()
         late = newer is not None and newer.time_s > st.time_s
         self.bus.follow(cmd.out_neighbour)

@@ -77,6 +77,9 @@ class VehicleLink(Protocol):
     def heartbeat_count(self) -> int:
         """Heartbeats heard so far (compare with ``VehicleState.heartbeat_seq``)."""
 
+    def statustexts_since(self, count: int) -> tuple[list[str], int]:
+        """The vehicle's STATUSTEXTs received after the first ``count``, and the new count."""
+
     def check(self) -> None:
         """Raise ``LinkLost`` (no heartbeat for 3 s) or ``DuplicateSystemId`` if either happened."""
 

@@ -98,6 +98,7 @@ class MavlinkVehicleLink:
         self._param_count: int | None = None
         self._messages: dict[str, object] = {}
         self.statustexts: collections.deque = collections.deque(maxlen=100)
+        self.statustext_count = 0  # ever received (the deque keeps the last 100)
         self.setpoints_sent = 0
 
     # --- connection -----------------------------------------------------------------------
@@ -481,6 +482,13 @@ class MavlinkVehicleLink:
                 raise LinkTimeout(f"system {self.system_id}: no STATUSTEXT with {contains!r} within {timeout_s:g} s")
             return next(t for t in self.statustexts if contains in t)
 
+    def statustexts_since(self, count: int) -> tuple[list[str], int]:
+        """STATUSTEXTs received after the first ``count`` (at most the last 100), and the new count."""
+        with self._cond:
+            total = self.statustext_count
+            new = min(total - count, len(self.statustexts))
+            return (list(self.statustexts)[-new:] if new > 0 else []), total
+
     def wait_heartbeat(self, predicate=lambda hb: True, timeout_s: float = 3.0):
         """Wait for a heartbeat (newer than now) satisfying ``predicate``."""
         with self._cond:
@@ -581,6 +589,7 @@ class MavlinkVehicleLink:
             elif kind == "STATUSTEXT":
                 text = msg.text if isinstance(msg.text, str) else msg.text.decode("ascii", "replace")
                 self.statustexts.append(text.split("\0", 1)[0])
+                self.statustext_count += 1
             self._messages[kind] = msg
             self._cond.notify_all()
 

@@ -63,6 +63,9 @@ def test_pilot_override_is_not_undone_and_a_disarm_stops_the_agent(stack, tmp_pa
     assert any(t.startswith("pilot override: vehicle switched to LOITER") for t in texts), texts
     assert any(t.startswith("pilot override ended") for t in texts), texts
     assert any("disarmed" in t for t in texts), texts
+    # The vehicle's own words are in the agent's log too (here: it took our setpoints again).
+    back_at = next(e["t"] for e in events if e["event"].startswith("pilot override ended"))
+    assert any(e["event"] == "vehicle says: GUIDED: external attitude control" and e["t"] >= back_at for e in events)
 
     # From the agent's own .tlog: after the first LOITER heartbeat it never asked for a mode, and
     # it sent (almost) no setpoints until the vehicle was in GUIDED again.
