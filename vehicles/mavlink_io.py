@@ -15,7 +15,13 @@ from dataclasses import dataclass, field
 
 from vehicles.errors import LinkUrlError
 from vehicles.mavlink_profile import mavlink
-from vehicles.signing import SIGNING_EPOCH_UNIX, VerifyingMAVLink, key_from_passphrase, now_timestamp  # noqa: F401
+from vehicles.signing import (  # noqa: F401
+    SIGNING_EPOCH_UNIX,
+    VerifyingMAVLink,
+    keep_on_time,
+    key_from_passphrase,
+    now_timestamp,
+)
 
 PEER_TIMEOUT_S = 10.0  # a udpin peer that has been silent this long is no longer sent to
 MAX_TCP_CLIENTS = 8  # tcpin: connections served at once (idle ones must not exhaust descriptors)
@@ -322,6 +328,7 @@ class Channel:
         """Pack ``message`` and send it to ``peer`` or to every live peer of this link."""
         if not self.has_peers():
             return
+        keep_on_time(self.codec)
         buf = message.pack(self.codec)
         self.codec.seq = (self.codec.seq + 1) % 256
         if self.recorder is not None:

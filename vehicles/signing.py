@@ -25,6 +25,20 @@ def now_timestamp() -> int:
     return int((time.time() - SIGNING_EPOCH_UNIX) * 100_000)
 
 
+def keep_on_time(codec) -> None:
+    """Before packing a frame: move a signing codec's timestamp up to real time.
+
+    pymavlink only adds 1 per signed frame from where the link started, so a sender falls
+    behind the clock (a vehicle streaming 50 frames/s loses ~1 s per second): receivers then
+    refuse a stream that is more than a minute old when they first see it (pymavlink does), and a
+    second sender on the same (link, system, component) stream (a pre-flight check, a second
+    agent) is taken for a replay or locks the first out. The signing spec wants the clock near
+    real time; this keeps it there and still strictly increasing."""
+    signing = codec.signing
+    if signing.sign_outgoing:
+        signing.timestamp = max(signing.timestamp, now_timestamp())
+
+
 def key_from_passphrase(passphrase: str) -> bytes:
     """The 32-byte secret for ``passphrase`` (surrounding whitespace ignored), as MAVProxy makes it."""
     text = passphrase.strip()

@@ -44,6 +44,7 @@ from vehicles.mavlink_profile import (
 
 M = mavlink
 RESEND_S = 1.0  # command protocol: resend an unanswered command after this long
+PARAM_RESEND_S = 0.3  # parameter protocol: ask again for a PARAM_VALUE after this long
 DUPLICATE_WINDOW_S = 3.0
 
 
@@ -351,10 +352,19 @@ class MavlinkVehicleLink:
 
     # --- parameters -----------------------------------------------------------------------
     def get_param(self, name: str, timeout_s: float = 3.0) -> float:
+        """PARAM_REQUEST_READ, asked again every ``PARAM_RESEND_S`` until a PARAM_VALUE or the
+        timeout (as ground stations do: one lost frame must not read as "no such parameter")."""
         with self._cond:
             self._params.pop(name, None)
-        self._send(M.MAVLink_param_request_read_message(self.system_id, AUTOPILOT_COMPONENT, name.encode(), -1))
-        return self._wait_param(name, None, timeout_s)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            self._send(M.MAVLink_param_request_read_message(self.system_id, AUTOPILOT_COMPONENT, name.encode(), -1))
+            wait = min(PARAM_RESEND_S, deadline - time.monotonic())
+            with self._cond:
+                if self._cond.wait_for(lambda: name in self._params, timeout=max(0.0, wait)):
+                    return self._params[name]
+            if time.monotonic() >= deadline:
+                raise LinkTimeout(f"system {self.system_id}: no PARAM_VALUE for {name} within {timeout_s:g} s")
 
     def set_param(self, name: str, value: float, timeout_s: float = 3.0) -> float:
         """PARAM_SET; returns the value the vehicle reports back (it may refuse and keep the old)."""
@@ -510,7 +520,7 @@ class MavlinkVehicleLink:
         if self._channel is None:
             raise MissionError(f"link to system {self.system_id} is not connected")
         with self._send_lock:
-            self._channel.send(msg)
+            self._channel.send(msg)  # signed frames stamped on real time (vehicles.signing.keep_on_time)
 
     def _send_heartbeat(self) -> None:
         self._send(

@@ -17,6 +17,7 @@ from mission.preflight.checks import WANTED_PARAMS
 from mission.preflight.facts import BusFacts, VehicleFacts
 from vehicles.mavlink_io import Channel, new_codec
 from vehicles.mavlink_profile import AUTOPILOT_COMPONENT, COMPANION_COMPONENT, mavlink
+from vehicles.signing import keep_on_time
 
 M = mavlink
 ANSWER_S = 1.5  # per round of requests (resent once); a 57600 radio answers well within it
@@ -93,6 +94,7 @@ class _Session:
 
     def send(self, msg, codec=None) -> None:
         codec = codec or self.codec
+        keep_on_time(codec)  # its frames share the agent's signing stream: keep them on real time
         buf = msg.pack(codec)
         codec.seq = (codec.seq + 1) % 256
         self.channel.send_bytes(buf)

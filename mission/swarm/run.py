@@ -179,8 +179,7 @@ class Swarm:
         agent_signing: list[str] = []
         if o.signing:
             self.signing_key_file = write_passphrase(o.log_dir / "signing.key")
-            vehicle_signing = ["--signing-key-file", str(self.signing_key_file)]
-            agent_signing = ["--signing-key", str(self.signing_key_file)]
+            vehicle_signing = agent_signing = ["--signing-key", str(self.signing_key_file)]
         if o.monitor_port is not None:
             self.start_monitor(o.monitor_port)
         k = max(1, o.vehicles_per_process)

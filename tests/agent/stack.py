@@ -1,5 +1,6 @@
 """One aircraft's stack as real processes on 127.0.0.1: a `mission bus` router, a `mission vehicle`
-(mock, two MAVLink links: the agent's and a ground station's) and `mission start` agents.
+(mock, two MAVLink links: the agent's and a ground station's) and `mission start` agents, all
+signed with one passphrase file (as `mission swarm` does; `mission start`'s preflight wants it).
 
 Readiness is what the processes announce (their first stdout line) or what the bus shows, never
 a sleep. Every process is ended by its own pid.
@@ -16,6 +17,7 @@ from mission.bus import BusConfig, SwarmBus
 from mission.link import MavlinkVehicleLink
 from mission.scenario import load_scenario
 from tests.bus.helpers import python_cmd, read_line, spawn, start_router, stop
+from vehicles.signing import read_key_file
 
 SOLO = """
 schema = 1
@@ -66,6 +68,8 @@ class Stack:
         self.scenario_path = self.tmp / "solo.toml"
         self.scenario_path.write_text(self.scenario_text)
         self.scenario = load_scenario(self.scenario_path)
+        self.key_file = self.tmp / "signing.key"
+        self.key_file.write_text("agentsafe test passphrase\n")
         self.router = start_router()
         self.procs.append(self.router.proc)
         self.observer = SwarmBus(BusConfig(swarm=self.swarm, connect=(self.router.endpoint,))).open()
@@ -74,7 +78,8 @@ class Stack:
     def start_vehicle(self, vehicle_id: int = 1) -> list[int]:
         args = ["--scenario", str(self.scenario_path), "--id", str(vehicle_id), "--backend", "mock"]
         args += ["--mavlink", "udpin:127.0.0.1:0", "--mavlink", "udpin:127.0.0.1:0"]
-        args += ["--time-scale", f"{TIME_SCALE:g}", "--hold-until-armed", *self.vehicle_args]
+        args += ["--time-scale", f"{TIME_SCALE:g}", "--hold-until-armed", "--signing-key", str(self.key_file)]
+        args += ["--tlog-dir", str(self.tmp / "vehicle-tlog"), *self.vehicle_args]
         proc = spawn(python_cmd("mission.cli.vehicle", *args))
         self.procs.append(proc)
         line = read_line(proc.stdout, 60.0)
@@ -89,6 +94,7 @@ class Stack:
             "--vehicle", f"udpout:127.0.0.1:{self.vehicle_ports[link]}",
             "--bus", self.router.endpoint, "--swarm", swarm or self.swarm,
             "--log-dir", str(self.tmp / log_dir), "--formation-timeout", "1",
+            "--signing-key", str(self.key_file),
             "--skip-preflight",  # these tests provoke what a preflight would refuse (tests/preflight covers it)
             *extra,
         ]  # fmt: skip
@@ -97,9 +103,16 @@ class Stack:
         return proc
 
     def wait_agent_flying(self, proc, vehicle_id: int = 1) -> str:
-        line = read_line(proc.stdout, 60.0)
-        if not line or "flying" not in line:
-            raise AssertionError(f"agent not flying: {line!r} {proc.stderr.read() if proc.poll() is not None else ''}")
+        """Until the agent's "flying" line (its pre-flight check lines come first)."""
+        seen = []
+        for _ in range(100):
+            line = read_line(proc.stdout, 60.0)
+            if not line or "flying" in line:
+                break
+            seen.append(line.strip())
+        if not line:
+            err = proc.stderr.read() if proc.poll() is not None else ""
+            raise AssertionError(f"agent not flying: {seen} {err}")
         wait_for(lambda: self.state(vehicle_id) is not None, 30.0, "the agent's first state on the bus")
         return line
 
@@ -116,6 +129,7 @@ class Stack:
             self.scenario.world.origin,
             source_system=255,
             source_component=190,
+            signing_key=read_key_file(self.key_file),
         )
         self.gcs_links.append(gcs)
         gcs.connect(10.0)

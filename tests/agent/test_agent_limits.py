@@ -49,7 +49,9 @@ def test_the_vehicles_tighter_bank_limits_are_applied(stack, tmp_path):
     # The airframe's own limit is tighter than the scenario's 30 degrees (a parameter may tighten it).
     assert gcs.set_param("ROLL_LIM_LFT_DEG", 20.0) == pytest.approx(20.0)
     assert gcs.set_param("ROLL_LIM_RGT_DEG", 20.0) == pytest.approx(20.0)
-    agent = stack.start_agent()
+    # `mission start`'s preflight calls a vehicle limit below the scenario's a no-go; past it (as
+    # `mission swarm` goes, with --skip-preflight) the agent still never steers beyond the vehicle's.
+    agent = stack.start_agent(extra=["--skip-preflight"])
     stack.wait_agent_flying(agent)
     log = tmp_path / "agent" / "aircraft-1-1.jsonl"
     wait_for(lambda: len(read_flight_log(log)[1]) >= 200, 60.0, "10 s of ticks")
@@ -57,7 +59,7 @@ def test_the_vehicles_tighter_bank_limits_are_applied(stack, tmp_path):
     agent.terminate()
     agent.wait(20.0)
     err_lines = agent.stderr.read().splitlines()
-    warnings = [line for line in err_lines if "warning" in line]
+    warnings = [line for line in err_lines if "warning:" in line]
     assert len(warnings) == 1 and "20°/20°" in warnings[0] and "30°/30°" in warnings[0], err_lines
     _, ticks, events = read_flight_log(log)
     (limits,) = [e for e in events if e["event"] == "steering limits"]
@@ -74,7 +76,7 @@ def test_vehicle_limits_too_tight_for_the_orbit_refuse_before_any_command(stack,
     stack.start_vehicle()
     gcs = stack.gcs()
     gcs.set_param("ROLL_LIM_LFT_DEG", 5.0)
-    agent = stack.start_agent()
+    agent = stack.start_agent(extra=["--skip-preflight"])  # the agent's own refusal, not the preflight's
     assert agent.wait(60.0) != 0
     err = agent.stderr.read()
     assert "cannot hold the swarm's orbit turn rate" in err and "Traceback" not in err
