@@ -114,7 +114,6 @@ def run(args: argparse.Namespace) -> int:
     from mission.bus import BusConfig, Plausibility, SwarmBus
     from mission.plan import build_plan, require_flyable
     from mission.scenario import load_scenario
-    from vehicles.signing import read_key_file
     from vehicles.transport.budget import agent_stream_rates
 
     scenario = load_scenario(args.scenario)
@@ -127,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
     require_flyable(plan)
     params = params_from_plan(plan, args.id, stale_s=args.stale_timeout, formation_timeout_s=args.formation_timeout)
     spec = scenario.vehicle(args.id)
-    key = read_key_file(args.signing_key) if args.signing_key is not None else None
+    key = read_signing_key(args.signing_key) if args.signing_key is not None else None
     url = args.vehicle or f"udpout:127.0.0.1:{DEFAULT_PORT_BASE + args.id}"
     bus_config = BusConfig(swarm=args.swarm, connect=tuple(args.bus), zenoh_config=args.zenoh_config)
     # One agent per aircraft: ask the bus before opening logs or sending the vehicle anything.
@@ -258,6 +257,14 @@ def run(args: argparse.Namespace) -> int:
         log.close()
         tlog.close()
     return 0
+
+
+def read_signing_key(path: Path) -> bytes:
+    """The 32-byte MAVLink signing secret from a passphrase file (SPEC §6: SHA-256 of it, as MAVProxy's
+    `signing setup`), the same function the vehicle uses; one clear line if unusable."""
+    from vehicles.signing import read_key_file
+
+    return read_key_file(path)
 
 
 def _preflight(args: argparse.Namespace, scenario, url: str, bus_config, key: bytes | None) -> None:

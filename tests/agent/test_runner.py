@@ -84,6 +84,7 @@ def _scripted_link(samples, stop, newer=None, lost_after_timeouts=None):
 
     current = [None]
     link.heartbeat_count = 0  # heartbeats heard before the run: every sample's mode is confirmed
+    link.statustexts_since.return_value = ([], 0)  # the vehicle says nothing
     link.wait_state.side_effect = wait_state
     link.check.side_effect = check
     link.state.side_effect = lambda: newer if newer is not None else current[0]
