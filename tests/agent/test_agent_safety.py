@@ -112,7 +112,7 @@ def test_second_agent_on_another_bus_is_refused_by_the_vehicles_steering_owner(s
     assert second.wait(60.0) != 0
     err = second.stderr.read()
     assert "being steered by system 1 component 191" in err and "Traceback" not in err, err
-    sent = [m.get_type() for d, m in agent_tlog(tmp_path / "second" / "aircraft-1.tlog") if d == "out"]
+    sent = [m.get_type() for d, m in agent_tlog(tmp_path / "second" / "aircraft-1-1.tlog") if d == "out"]
     assert sent and not set(sent) & {"COMMAND_LONG", "COMMAND_INT", "SET_MODE", "SET_ATTITUDE_TARGET", "PARAM_SET"}
     assert first.poll() is None
     assert gcs.wait_heartbeat(timeout_s=5.0).custom_mode == GUIDED
