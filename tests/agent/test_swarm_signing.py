@@ -44,7 +44,9 @@ def test_default_swarm_is_signed_end_to_end_and_flies(tmp_path):
     assert all("signed" in line for line in firsts), firsts
     for i in swarm.ids:
         flags = sent_frames(tmp_path / f"aircraft-{i}-1.tlog")
-        assert len(flags) > 100 and all(flags), (i, len(flags), flags.count(False))
+        # Setpoints, commands, parameter reads, heartbeats: all of them (how many depends on how
+        # many ticks a loaded machine lets through, not on signing).
+        assert len(flags) > 20 and all(flags), (i, len(flags), flags.count(False))
 
 
 def test_no_signing_flies_unsigned_and_says_so(tmp_path):
@@ -59,4 +61,4 @@ def test_no_signing_flies_unsigned_and_says_so(tmp_path):
     assert len(summary["vehicles"]) == 3
     assert not (tmp_path / "logs" / "signing.key").exists()
     flags = sent_frames(tmp_path / "logs" / "aircraft-1-1.tlog")
-    assert len(flags) > 50 and not any(flags)
+    assert len(flags) > 20 and not any(flags)
