@@ -148,7 +148,9 @@ def test_an_exception_in_a_handler_is_logged_and_the_vehicle_keeps_serving(vehic
     def boom(self, link, msg, peer):
         raise RuntimeError("handler bug")
 
-    monkeypatch.setitem(type(vehicle)._HANDLERS, "TIMESYNC", boom)
+    from vehicles.endpoint import messages
+
+    monkeypatch.setitem(messages.HANDLERS, "TIMESYNC", boom)
     station.send(M.MAVLink_timesync_message(0, 12345))
     wait_for(lambda: vehicle.stats()["handler_errors"] == 1)
     assert station.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == M.MAV_RESULT_ACCEPTED

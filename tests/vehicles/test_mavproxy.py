@@ -57,6 +57,7 @@ class MavProxy:
 
 
 def wait_mode(watcher: RawStation, number: int, timeout_s: float = 10.0):
+    watcher.hello()  # a udpin vehicle stops sending to a peer silent for 10 s (MAVProxy may start slowly)
     return watcher.wait_for(lambda m: m.get_type() == "HEARTBEAT" and m.custom_mode == number, timeout_s)
 
 
@@ -78,7 +79,7 @@ def test_mavproxy_sees_the_fence_truthfully_and_switches_rtl_and_back(tmp_path, 
             if signed:
                 mp.send("mode RTL")  # no key yet: refused silently, as ArduPilot does
                 time.sleep(1.5)
-                assert watcher.wait_for(lambda m: m.get_type() == "HEARTBEAT").custom_mode == 5
+                assert watcher.hello().custom_mode == 5
                 mp.send(f"signing key {PASSPHRASE}")
                 mp.expect("Setup signing key")
             mp.send("mode RTL")

@@ -1,7 +1,8 @@
 """The vehicle-side MAVLink endpoint: an ArduPlane-flavoured autopilot around a physics backend.
 
-This module is the loop and the message dispatch; each concern lives in its own module:
-modes and arming (:mod:`.modes`), the command table (:mod:`.commands`), parameters
+This module is the loop, the dispatch and the state; each concern lives in its own module:
+the message handlers (:mod:`.messages`), modes and arming (:mod:`.modes`), the command table
+(:mod:`.commands`), fence and failsafe decisions (:mod:`.safety`), parameters
 (:mod:`.params`), stream scheduling (:mod:`.streams`), telemetry encoders (:mod:`.telemetry`),
 peer bookkeeping (:mod:`.peers`) and the autopilot's own navigation (:mod:`.navigation`).
 Physics only through ``PhysicsBackend``.
@@ -31,9 +32,6 @@ from vehicles.clock import ScaledClock
 from vehicles.errors import VehicleConfigError
 from vehicles.mavlink_io import Channel, new_codec
 from vehicles.mavlink_profile import (
-    ATT_IGNORE_ATTITUDE,
-    ATT_IGNORE_ROLL_RATE,
-    ATT_IGNORE_YAW_RATE,
     AUTOPILOT_COMPONENT,
     DATA_STREAMS,
     DEFAULT_STREAM_HZ,
@@ -44,7 +42,7 @@ from vehicles.mavlink_profile import (
 from vehicles.mavlink_profile import mavlink as M
 from vehicles.tlog import TlogWriter
 
-from . import commands, modes, telemetry
+from . import messages, modes, telemetry
 from .navigation import Navigator
 from .params import FENCE_ACTIONS, FS_LONG_ACTIONS, ParamStore, param_specs
 from .peers import UNSIGNED_ALLOWED, PeerBook, SteeringOwner, addressed_to_us
@@ -353,7 +351,7 @@ class VehicleEndpoint:
     # --- public: what command handlers use ------------------------------------------------
     def statustext(self, severity: int, text: str) -> None:
         """Tell every link (ground stations show these to the operator)."""
-        self._broadcast(telemetry.statustext(severity, text))
+        self.broadcast(telemetry.statustext(severity, text))
 
     def snapshot(self) -> telemetry.Snapshot:
         b = self._breach
@@ -451,7 +449,11 @@ class VehicleEndpoint:
         if self.params["FENCE_ENABLE"] == 1:  # ArduPilot streams FENCE_STATUS while a fence is on
             link.channel.send(telemetry.fence_status(self.snapshot()))
 
-    def _broadcast(self, msg) -> None:
+    @property
+    def links(self) -> list[Link]:
+        return list(self._links)
+
+    def broadcast(self, msg) -> None:
         for link in self._links:
             link.channel.send(msg)
 
@@ -478,38 +480,13 @@ class VehicleEndpoint:
         if not addressed_to_us(msg, self.system_id):
             link.channel.counters.other_system += 1
             return
-        handler = self._HANDLERS.get(msg.get_type())
+        handler = messages.HANDLERS.get(msg.get_type())
         if handler is not None:
             handler(self, link, msg, peer)
 
-    def _on_command(self, link: Link, msg, cmd: commands.VehicleCommand) -> None:
-        reply = commands.run(self, link, cmd)
-        if reply.result in (M.MAV_RESULT_DENIED, M.MAV_RESULT_FAILED):
-            self.counters["commands_refused"] += 1
-        link.channel.send(
-            M.MAVLink_command_ack_message(cmd.command, reply.result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
-        )
-        if reply.followup is not None:
-            link.channel.send(reply.followup)
-
-    def _on_command_long(self, link, msg, peer) -> None:
-        self._on_command(link, msg, commands.VehicleCommand.from_long(msg))
-
-    def _on_command_int(self, link, msg, peer) -> None:
-        self._on_command(link, msg, commands.VehicleCommand.from_int(msg))
-
-    def _on_set_mode(self, link, msg, peer) -> None:
-        result = modes.set_mode_result(msg.base_mode, msg.custom_mode)
-        if result == M.MAV_RESULT_ACCEPTED:
-            self.enter_mode(msg.custom_mode)
-        # ArduPilot acks SET_MODE (a message, not a command) with command = its message id.
-        link.channel.send(
-            M.MAVLink_command_ack_message(
-                M.MAVLINK_MSG_ID_SET_MODE, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
-            )
-        )
-
-    def _on_set_attitude_target(self, link, msg, peer) -> None:
+    def steer(self, sender: tuple[int, int], demand: tuple[str, float] | None) -> None:
+        """A setpoint from ``sender``: ``("bank", rad)``, ``("yaw_rate", rad/s)`` or None (invalid).
+        Only in GUIDED, only from the steering owner; applied setpoints feed the failsafe ladder."""
         if self._mode != modes.GUIDED:
             # ArduPlane ignores external attitude outside GUIDED (no ACK exists for it).
             self.counters["setpoints_outside_guided"] += 1
@@ -517,7 +494,6 @@ class VehicleEndpoint:
                 self._warned_outside_guided_s = self._sim_s
                 self.statustext(M.MAV_SEVERITY_WARNING, f"Attitude target ignored: mode {self.mode_name}, not GUIDED")
             return
-        sender = (msg.get_srcSystem(), msg.get_srcComponent())
         if not self._owner.claim(sender, self._sim_s):
             self.counters["setpoints_not_owner"] += 1
             if self._owner.first_refusal(sender):
@@ -526,22 +502,14 @@ class VehicleEndpoint:
                     M.MAV_SEVERITY_WARNING, f"Steering owned by {o[0]}:{o[1]}; {sender[0]}:{sender[1]} ignored"
                 )
             return
-        mask = msg.type_mask
-        roll = _roll_from_quaternion(msg.q)
-        if not mask & ATT_IGNORE_ATTITUDE or (not mask & ATT_IGNORE_ROLL_RATE and roll is not None):
-            # Full attitude (PX4 form) or ArduPlane's roll-only form: the bank is q's roll.
-            if roll is None:
-                self.counters["setpoints_invalid"] += 1
-                return
-            self.backend.command_bank(roll)
-        elif not mask & ATT_IGNORE_YAW_RATE:
-            if not math.isfinite(msg.body_yaw_rate):
-                self.counters["setpoints_invalid"] += 1
-                return
-            self.backend.command_turn_rate(msg.body_yaw_rate)
-        else:
+        if demand is None:
             self.counters["setpoints_invalid"] += 1
             return
+        kind, value = demand
+        if kind == "bank":
+            self.backend.command_bank(value)
+        else:
+            self.backend.command_turn_rate(value)
         self.counters["setpoints_applied"] += 1
         self._last_setpoint_s = self._sim_s
         self._ladder.steered()
@@ -549,84 +517,6 @@ class VehicleEndpoint:
         if not self._setpoint_active:
             self._setpoint_active = True
             self.statustext(M.MAV_SEVERITY_INFO, "GUIDED: external attitude control")
-
-    def _on_request_data_stream(self, link, msg, peer) -> None:
-        streams = (
-            DATA_STREAMS
-            if msg.req_stream_id == M.MAV_DATA_STREAM_ALL
-            else {k: v for k, v in DATA_STREAMS.items() if k == msg.req_stream_id}
-        )
-        rate = min(msg.req_message_rate, self.params.specs[f"SR{link.index}_POSITION"].maximum) if msg.start_stop else 0
-        for _stream, (suffix, ids) in streams.items():
-            self.params.force(f"SR{link.index}_{suffix}", float(rate))
-            for msgid in ids:
-                self.set_stream_interval(link, msgid, 1.0 / rate if rate > 0 else 0.0)
-
-    def _on_param_request_list(self, link, msg, peer) -> None:
-        for name in self.params.order:
-            link.channel.send(self.params.value_message(name))
-
-    def _on_param_request_read(self, link, msg, peer) -> None:
-        if msg.param_index >= 0:
-            if msg.param_index < len(self.params.order):
-                link.channel.send(self.params.value_message(self.params.order[msg.param_index]))
-            return
-        name = _param_name(msg.param_id)
-        if name in self.params:
-            link.channel.send(self.params.value_message(name))
-
-    def _on_param_set(self, link, msg, peer) -> None:
-        name = _param_name(msg.param_id)
-        if name not in self.params:
-            return  # ArduPilot ignores unknown names
-        reason = self.params.set(name, float(msg.param_value))
-        if reason is not None:
-            self.counters["params_refused"] += 1
-            self.statustext(M.MAV_SEVERITY_WARNING, reason)
-            link.channel.send(self.params.value_message(name))
-            return
-        self._apply_param(name)
-        self._broadcast(self.params.value_message(name))
-
-    def _apply_param(self, name: str) -> None:
-        value = self.params[name]
-        if name in ("ROLL_LIM_LFT_DEG", "ROLL_LIM_RGT_DEG"):
-            self.backend.set_bank_limits(
-                math.radians(self.params["ROLL_LIM_LFT_DEG"]), math.radians(self.params["ROLL_LIM_RGT_DEG"])
-            )
-        elif name == "AIRSPEED_CRUISE":
-            self.backend.command_airspeed(value)
-        elif name.startswith(("RTL_", "FENCE_")) and self._mode == modes.RTL:
-            self.enter_mode(modes.RTL)  # fly the new RTL circle and altitude now
-        elif name.startswith("SR"):
-            index, suffix = name[2:].split("_", 1)
-            link = self._links[int(index)]
-            for _stream, (group, ids) in DATA_STREAMS.items():
-                if group == suffix:
-                    for msgid in ids:
-                        self.set_stream_interval(link, msgid, 1.0 / value if value > 0 else 0.0)
-
-    def _on_mission_request_list(self, link, msg, peer) -> None:
-        link.channel.send(
-            M.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type)
-        )
-
-    def _on_timesync(self, link, msg, peer) -> None:
-        if msg.tc1 == 0:
-            link.channel.send(M.MAVLink_timesync_message(int(self._sim_s * 1e9), msg.ts1))
-
-    _HANDLERS = {
-        "COMMAND_LONG": _on_command_long,
-        "COMMAND_INT": _on_command_int,
-        "SET_MODE": _on_set_mode,
-        "SET_ATTITUDE_TARGET": _on_set_attitude_target,
-        "REQUEST_DATA_STREAM": _on_request_data_stream,
-        "PARAM_REQUEST_LIST": _on_param_request_list,
-        "PARAM_REQUEST_READ": _on_param_request_read,
-        "PARAM_SET": _on_param_set,
-        "MISSION_REQUEST_LIST": _on_mission_request_list,
-        "TIMESYNC": _on_timesync,
-    }
 
     # --- modes and timeouts ---------------------------------------------------------------
     def _release_hold(self) -> None:
@@ -678,7 +568,7 @@ class VehicleEndpoint:
         if breach is None:
             if was is not None:
                 self.statustext(M.MAV_SEVERITY_INFO, "Fence breach cleared")
-                self._broadcast(telemetry.fence_status(self.snapshot()))
+                self.broadcast(telemetry.fence_status(self.snapshot()))
             return
         if was is not None and was.type == breach.type:
             return
@@ -686,7 +576,7 @@ class VehicleEndpoint:
         self._breach_time_ms = int(self._sim_s * 1000)
         action = int(self.params["FENCE_ACTION"])
         self.statustext(M.MAV_SEVERITY_CRITICAL, f"{breach.text}, {FENCE_ACTIONS[action]}")
-        self._broadcast(telemetry.fence_status(self.snapshot()))
+        self.broadcast(telemetry.fence_status(self.snapshot()))
         if action == 1:
             if self._mode != modes.RTL:
                 self.enter_mode(modes.RTL)
@@ -718,18 +608,3 @@ def serve_many(endpoints: list[VehicleEndpoint], stop: threading.Event, max_wait
     finally:
         for endpoint in endpoints:
             endpoint.close()
-
-
-def _roll_from_quaternion(q) -> float | None:
-    """Roll (rad) of a unit quaternion ``(w, x, y, z)``; None if q is not one."""
-    w, x, y, z = q
-    norm2 = w * w + x * x + y * y + z * z
-    if not math.isfinite(norm2) or abs(norm2 - 1.0) > 0.05:
-        return None
-    return math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-
-
-def _param_name(raw) -> str:
-    if isinstance(raw, bytes):
-        raw = raw.decode("ascii", "replace")
-    return raw.split("\0", 1)[0].strip()
