@@ -20,7 +20,6 @@ from aiohttp import WSMsgType, web
 from mission.monitor.feed import SwarmFeed
 
 _CONTENT_TYPES = {".html": "text/html", ".js": "text/javascript", ".css": "text/css", ".svg": "image/svg+xml"}
-FEED_KEY = web.AppKey("feed", SwarmFeed)
 _INITIAL_VIEW = b'<script id="initial-view" type="application/json">null</script>'
 
 
@@ -55,7 +54,6 @@ def make_app(feed: SwarmFeed, push_period_s: float = 0.1) -> web.Application:
     assets = _assets()
     page = _inline_page(assets)
     app = web.Application()
-    app[FEED_KEY] = feed
 
     async def index(request: web.Request) -> web.Response:
         # The current view goes into the page itself, so it draws without waiting for the websocket.
