@@ -89,9 +89,16 @@ def test_the_page_shows_the_swarm_live_and_marks_a_killed_agent_stale(browser, t
     path = builtin_scenario_path()
     plan = build_plan(load_scenario(path))
     roles = {v.id: v.role for v in plan.vehicles}
-    opts = SwarmOptions(scenario_path=path, time_scale=K, duration_s=600.0, log_dir=tmp_path, monitor_port=0)
+    # secure=True as `mission swarm` by default: the monitor joins with the run's monitor credential
+    opts = SwarmOptions(
+        scenario_path=path, time_scale=K, duration_s=600.0, log_dir=tmp_path, monitor_port=0, secure=True
+    )
     with Swarm(plan, opts) as swarm:
         assert swarm.monitor_url.startswith("http://127.0.0.1:")
+        # A browser that has shown the page once (a person's browser is already running): what is
+        # measured is the monitor's page, not Chromium's cold start of a renderer on a busy machine.
+        warm = browser.new_page()
+        warm.goto(swarm.monitor_url)
         page = browser.new_page(viewport={"width": 1400, "height": 800})
         errors = []
         page.on("pageerror", lambda e: errors.append(str(e)))
@@ -179,5 +186,6 @@ def test_the_page_shows_the_swarm_live_and_marks_a_killed_agent_stale(browser, t
         assert not any(rows[i]["stale"] for i in roles if i != 4)
         page.screenshot(path=str(tmp_path / "monitor-stale.png"))
         page.close()
+        warm.close()
         assert errors == []
     assert (tmp_path / "monitor.png").stat().st_size > 10_000
