@@ -90,7 +90,8 @@ def test_quick_run_writes_the_documented_figures(script, check, tmp_path):
 
 
 @pytest.mark.parametrize(
-    "script", ["bench_sim.py", "bench_swarm.py", "bench_jsbsim.py", "bench_bus.py", "bench_mavlink.py"]
+    "script",
+    ["bench_sim.py", "bench_swarm.py", "bench_jsbsim.py", "bench_bus.py", "bench_mavlink.py", "bench_flood.py"],
 )
 def test_unwritable_json_path_is_refused_before_the_run(script, tmp_path):
     res = run_bench(script, "--quick", "--json", str(tmp_path / "missing" / "x.json"), timeout=120)
