@@ -203,8 +203,10 @@ FENCE = {"FENCE_ENABLE": 1, "FENCE_TYPE": 2, "FENCE_RADIUS": 200.0, "FENCE_ACTIO
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_leaving_the_circle_fence_makes_it_return_home(vehicle_factory, link_factory, speed, profile):
-    vehicle = vehicle_factory(
-        initial=make_initial(east=150.0, north=0.0, yaw=math.pi / 2, speed_mps=speed), initial_params=FENCE
+    vehicle = vehicle_factory(  # held until armed: nothing moves before the first SYS_STATUS is read
+        initial=make_initial(east=150.0, north=0.0, yaw=math.pi / 2, speed_mps=speed),
+        initial_params=FENCE,
+        hold_until_armed=True,
     )
     link = link_factory(f"udpout:127.0.0.1:{port_of(vehicle)}")
     link.connect(5.0)
