@@ -22,7 +22,7 @@ import jsbsim  # after .quiet, which sets JSBSIM_DEBUG before the first import  
 from vehicles.backend import BackendState, InitialState
 from vehicles.limits import wrap
 
-from . import c172x
+from . import airframes, c172x
 from .autopilot import AutopilotState, Gains, Sensors, Targets, autopilot_step
 from .errors import SimulatorError
 from .lateral import BankLimits, LateralGains, LateralState
@@ -82,7 +82,9 @@ _WRITE = {
 }
 
 
-def _check_initial(initial: InitialState) -> None:
+def _check_initial(
+    initial: InitialState, tas_range_mps: tuple[float, float] = C172X_TAS_RANGE_MPS, aircraft: str = "c172x"
+) -> None:
     for name in (
         "lat_deg",
         "lon_deg",
@@ -98,10 +100,10 @@ def _check_initial(initial: InitialState) -> None:
             raise SimulatorError(f"JSBSim backend: initial {name} must be finite, got {value!r}")
     if not all(math.isfinite(w) for w in initial.wind_ne_mps) or len(initial.wind_ne_mps) != 2:
         raise SimulatorError(f"JSBSim backend: wind_ne_mps must be two finite numbers, got {initial.wind_ne_mps!r}")
-    lo, hi = C172X_TAS_RANGE_MPS
+    lo, hi = tas_range_mps
     if not lo <= initial.airspeed_mps <= hi:
         raise SimulatorError(
-            f"JSBSim backend: airspeed {initial.airspeed_mps:g} m/s is outside the c172x's range "
+            f"JSBSim backend: airspeed {initial.airspeed_mps:g} m/s is outside the {aircraft}'s range "
             f"{lo:g}..{hi:g} m/s (true airspeed)"
         )
     if initial.alt_m - initial.origin_alt_m < 20.0:
@@ -118,6 +120,11 @@ def _check_limits(left_rad: float, right_rad: float) -> None:
             raise SimulatorError(
                 f"JSBSim backend: bank {side} limit must be in (0, 60] degrees, got {math.degrees(v):g}"
             )
+
+
+def _direct_elevator(elevator_norm: float, pitch_trim_norm: float, elevator_pos_rad: float) -> float:
+    """Airframes without the c172x's elevator backlash: the loop's elevator, on top of the trim."""
+    return elevator_norm
 
 
 class JSBSimBackend:
@@ -146,7 +153,19 @@ class JSBSimBackend:
             raise SimulatorError(f"JSBSim backend: unknown option(s) {', '.join(sorted(unknown))}")
         if wind_ne_mps is not None:
             initial = InitialState(**{**initial.__dict__, "wind_ne_mps": tuple(wind_ne_mps)})
-        _check_initial(initial)
+        if aircraft == "c172x":
+            self._tas_range = C172X_TAS_RANGE_MPS
+            self._elevator_map = c172x.elevator_command  # its actuator's backlash, compensated
+        else:
+            # The trim at the scenario state (below) is the refusal for a speed outside the
+            # envelope; the probe's coarse range only bounds later airspeed commands.
+            _check_initial(initial, (0.0, math.inf), aircraft)
+            airframes.inspect(aircraft)  # one line why not: a jet, a twin, a glider, not in the wheel
+            rng = airframes.trim_range(aircraft, round(initial.alt_m, -1), round(initial.origin_alt_m, -1))
+            v = initial.airspeed_mps
+            self._tas_range = (min(rng[0], v), max(rng[1], v)) if rng else (v, v)
+            self._elevator_map = _direct_elevator
+        _check_initial(initial, self._tas_range, aircraft)
         ratio = jsbsim_rate_hz / control_rate_hz
         if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9):
             raise SimulatorError(
@@ -173,7 +192,8 @@ class JSBSimBackend:
         self._dt_control = self._dt_jsbsim * self._steps_per_tick
         self._limits = BankLimits(initial.bank_left_limit_rad, initial.bank_right_limit_rad)
         self.log = silence_jsbsim()
-        self._fdm = self._load(aircraft)
+        self._aircraft = aircraft
+        self._fdm = self._load(aircraft) if aircraft == "c172x" else airframes.load_model(aircraft, self._dt_jsbsim)
         self._trim()
         pm = self._fdm.get_property_manager()
         self._r = {k: pm.get_node(v) for k, v in _READ.items()}
@@ -250,7 +270,7 @@ class JSBSimBackend:
             f["simulation/do_simple_trim"] = 1
         except jsbsim.TrimFailureError as e:
             raise SimulatorError(
-                f"JSBSim backend: c172x does not trim at {i.airspeed_mps:g} m/s, {i.alt_m:g} m: {e}"
+                f"JSBSim backend: {self._aircraft} does not trim at {i.airspeed_mps:g} m/s, {i.alt_m:g} m: {e}"
             ) from e
 
     # -- PhysicsBackend -----------------------------------------------------------------------
@@ -288,7 +308,7 @@ class JSBSimBackend:
         self._ap, out = autopilot_step(self._ap, m, self._targets, self._limits, self._gains, self._dt_control)
         set_aileron, set_elevator, set_rudder, set_throttle = self._tick_set
         set_aileron(out.aileron)
-        set_elevator(c172x.elevator_command(out.elevator, pitch_trim, elevator_pos))
+        set_elevator(self._elevator_map(out.elevator, pitch_trim, elevator_pos))
         set_rudder(out.rudder)
         set_throttle(out.throttle)
 
@@ -332,10 +352,10 @@ class JSBSimBackend:
         self._targets = Targets(0.0, float(yaw_rate_radps), self._targets.alt_m, self._targets.tas_mps)
 
     def command_airspeed(self, airspeed_mps: float) -> None:
-        """Hold this true airspeed, clipped to the c172x's range :data:`C172X_TAS_RANGE_MPS`."""
+        """Hold this true airspeed, clipped to the airframe's range (c172x: :data:`C172X_TAS_RANGE_MPS`)."""
         if not math.isfinite(airspeed_mps):
             raise SimulatorError(f"JSBSim backend: airspeed command must be finite, got {airspeed_mps!r}")
-        lo, hi = C172X_TAS_RANGE_MPS
+        lo, hi = self._tas_range
         v = min(max(float(airspeed_mps), lo), hi)
         t = self._targets
         self._targets = Targets(t.bank_rad, t.yaw_rate_radps, t.alt_m, v)

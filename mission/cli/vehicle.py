@@ -114,6 +114,8 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
     initial = initial_state(scenario, vid, tuple(args.wind))
     key = read_key_file(args.signing_key) if args.signing_key is not None else None
     opts = {"roll_rate_dps": args.roll_rate} if args.backend == "mock" else {}
+    if args.backend == "jsbsim":
+        opts["aircraft"] = scenario.vehicle(vid).aircraft
     backend = make_backend(args.backend, initial, **opts)
     origin = scenario.world.origin
     urls = args.mavlink or [f"udpin:127.0.0.1:{DEFAULT_PORT_BASE + vid}"]

@@ -242,6 +242,9 @@ def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSp
         raise vw.error("key 'senses': a vehicle cannot list itself")
     if rv.out_neighbour is not None and rv.out_neighbour == rv.id:
         raise vw.error("key 'out_neighbour': a vehicle cannot be its own out-neighbour")
+    if not re.fullmatch(r"[A-Za-z0-9][\w.-]*", rv.aircraft):
+        # Whether the JSBSim backend can fly it is checked where JSBSim is (sim_bridge.airframes).
+        raise vw.error(f"key 'aircraft': expected a JSBSim aircraft folder name such as 'c172x', got {rv.aircraft!r}")
 
     return VehicleSpec(
         id=rv.id,
@@ -256,6 +259,7 @@ def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSp
         orbit_direction=(rv.orbit_direction or "auto") if rv.role == "leader" else "auto",
         senses=None if rv.senses is None else tuple(rv.senses),
         out_neighbour=rv.out_neighbour,
+        aircraft=rv.aircraft,
     )
 
 

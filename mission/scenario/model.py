@@ -75,6 +75,7 @@ class VehicleSpec:
     orbit_direction: str = "auto"  # "ccw" | "cw" | "auto"
     senses: tuple[int, ...] | None = None  # explicit sensing list
     out_neighbour: int | None = None  # fixed communication edge
+    aircraft: str = "c172x"  # JSBSim airframe in the wheel's aircraft folder (SPEC §4, §8)
 
     @property
     def is_leader(self) -> bool:

@@ -55,6 +55,7 @@ class RawVehicle(_Strict, kw_only=True):
     altitude: float = 100.0
     senses: list[int] | None = None
     out_neighbour: int | None = None
+    aircraft: str = "c172x"  # JSBSim airframe (SPEC §8); the mock backend ignores it
 
 
 class RawSafety(_Strict, kw_only=True):

@@ -130,3 +130,15 @@ def test_other_refusals():
 def test_missing_file_is_one_clear_error(tmp_path):
     with pytest.raises(ScenarioError, match="no such scenario file"):
         load_scenario(tmp_path / "nope.toml")
+
+
+def test_aircraft_defaults_to_c172x_and_follows_defaults_and_vehicle():
+    assert load(BASE).vehicle(1).aircraft == "c172x"
+    s = load(
+        BASE.replace("[defaults]", '[defaults]\naircraft = "J3Cub"').replace(
+            "speed = 35.0", 'speed = 35.0\naircraft = "c172p"'
+        )
+    )
+    assert s.vehicle(1).aircraft == "J3Cub" and s.vehicle(2).aircraft == "c172p"
+    refuse(BASE.replace("speed = 35.0", 'speed = 35.0\naircraft = "../etc"'), "vehicle 2", "'aircraft'")
+    refuse(BASE.replace("speed = 35.0", "speed = 35.0\naircraft = 3"), "vehicle 2", "'aircraft'")
