@@ -70,14 +70,27 @@ def _out_at(tr, t_s: float):
     return tr.outs[k] if k >= 0 else None
 
 
-def _reconverged(tracks, rows, survivors, at_wall: float, time_scale: float, target) -> float | None:
+def flight_end_wall(tracks, lost) -> float:
+    """When the swarm stopped flying together: the last tick of the first aircraft to stop
+    normally. Ticks after it are the run breaking up (an aircraft whose neighbour's agent exited
+    first logs a safe hold on its way out), not the flight, so "at the end" is judged before it."""
+    ends = [float(tr.wall[-1]) for i, tr in tracks.items() if i not in lost and tr.t.size]
+    return min(ends) if ends else float("inf")
+
+
+def _last_flown(tr, end_wall: float) -> int:
+    """Index of ``tr``'s last tick at or before ``end_wall`` (-1 if none)."""
+    return int(np.searchsorted(tr.wall, end_wall, side="right")) - 1
+
+
+def _reconverged(tracks, rows, survivors, at_wall: float, time_scale: float, target, end_wall: float) -> float | None:
     worst = 0.0
     for i in survivors:
         tr, row = tracks.get(i), rows.get(i)
         if tr is None or row is None or row.get("radius_expected") is None:
             return None
         at_s = vehicle_time(tr, at_wall, time_scale)
-        keep = tr.t >= at_s
+        keep = (tr.t >= at_s) & (tr.wall <= end_wall)
         if np.count_nonzero(keep) < 10:
             return None
         t = tr.t[keep]
@@ -99,6 +112,7 @@ def measure_faults(
     """One summary entry per fault record (see the module docstring)."""
     by_id = {r["id"]: r for r in rows}
     lost = lost_aircraft(tracks)
+    end_wall = flight_end_wall(tracks, lost)
     out = []
     for rec in records:
         fid, action = rec["id"], rec["action"]
@@ -146,13 +160,19 @@ def measure_faults(
                 after = mine.t[mine.t > end]
                 rejoined_after = float(after[0]) - end if after.size else None
             else:
-                rejoined = mine.roots is not None and mine.roots[-1] is not None and mine.outs[-1] is not None
+                last = _last_flown(mine, end_wall)
+                rejoined = (
+                    last >= 0
+                    and mine.roots is not None
+                    and mine.roots[last] is not None
+                    and mine.outs[last] is not None
+                )
                 k = np.flatnonzero((mine.t > end) & np.array([o is not None for o in mine.outs]))
                 rejoined_after = float(mine.t[k[0]]) - end if k.size else None
         entry["rejoined"] = bool(rejoined)
         entry["rejoined_after_s"] = None if rejoined_after is None else round(max(0.0, rejoined_after), 3)
         survivors = [i for i in by_id if i not in lost and not (action in PERMANENT and i == fid)]
-        entry["reconverged_after_s"] = _reconverged(tracks, by_id, survivors, wall, time_scale, target)
+        entry["reconverged_after_s"] = _reconverged(tracks, by_id, survivors, wall, time_scale, target, end_wall)
         out.append(entry)
     return out
 
