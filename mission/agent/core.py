@@ -34,6 +34,11 @@ from vehicles.limits import bank_from_turn_rate
 # them as its option defaults; ``mission swarm`` widens them for time-scaled runs on a host.
 STALE_TIMEOUT_S = 1.5  # drop an out-neighbour not heard for this long
 FORMATION_TIMEOUT_S = 10.0  # choose from those heard if not every aircraft has been by then
+# After dropping an out-neighbour, wait this long before choosing again, so that our old
+# in-neighbours hear that we have no path (and do not look like a way to a leader to us): five
+# state messages at 20 Hz; at 20% loss all five are lost with probability 3e-4, and a loop that
+# forms anyway is broken by the hop-count check. Stale timeout + hold-down + a tick stays < 2 s.
+HOLDDOWN_S = 0.25
 
 
 @dataclass(frozen=True)
@@ -89,7 +94,7 @@ class AgentParams:
     stale_s: float = STALE_TIMEOUT_S
     formation_timeout_s: float = FORMATION_TIMEOUT_S
     order_timeout_s: float = 1.0
-    holddown_s: float = 0.5
+    holddown_s: float = HOLDDOWN_S
 
     @property
     def is_leader(self) -> bool:

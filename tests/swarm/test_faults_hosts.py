@@ -6,7 +6,7 @@ Time scale 3: Case 1 (turn rates ~1.4 rad/s, 50 m/s on a 36 m circle) misses too
 ticks at 4-5x on a loaded 2-core machine. Bounds on re-selection are the agents' own design
 figures in vehicle seconds: a silent neighbour is dropped by the 1.5 s stale timeout (or sooner,
 when its liveliness token goes: zenoh's lease, 1 s, is wall time, 3 vehicle seconds at 3x), then
-the 0.5 s hold-down, then the next tick; plus a quarter second for ticks a starved agent skips.
+the 0.25 s hold-down, then the next tick; plus 0.2 s for ticks a starved agent skips: 2 s, the issue's bound.
 """
 
 import json
@@ -18,11 +18,14 @@ from pathlib import Path
 
 import pytest
 
+from mission.agent.core import HOLDDOWN_S, STALE_TIMEOUT_S
+
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 CONFIG = Path(__file__).resolve().parents[2] / "config"
 K = 3
-STALE_S, HOLDDOWN_S, TICK_S = 1.5, 0.5, 0.05
+STALE_S, TICK_S = STALE_TIMEOUT_S, 0.05
 RESELECT_S = STALE_S + HOLDDOWN_S + 5 * TICK_S
+assert RESELECT_S <= 2.0
 
 
 def _swarm(tmp_path, duration, *extra, timeout=420):
