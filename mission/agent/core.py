@@ -24,7 +24,7 @@ from mission.agent.neighbours import (
     choose_nearest,
     choose_nearest_connected,
 )
-from mission.agent.safehold import SafeHold, hold_turn_rate
+from mission.agent.safehold import HOLD_TIMEOUT_S, SafeHold, hold_turn_rate
 from mission.guidance.angles import saturate
 from mission.guidance.demand import turn_demand
 from mission.guidance.leader import PHASE_JOIN, leader_next_phase_unit
@@ -95,6 +95,7 @@ class AgentParams:
     formation_timeout_s: float = FORMATION_TIMEOUT_S
     order_timeout_s: float = 1.0
     holddown_s: float = HOLDDOWN_S
+    hold_timeout_s: float = HOLD_TIMEOUT_S  # safe hold this long -> the vehicle's failsafe (safehold.py)
 
     @property
     def is_leader(self) -> bool:
@@ -150,6 +151,7 @@ class Command:
     neighbour_seq: int | None
     phase: float | None  # leaders: 0 join, 1 hold
     events: tuple[str, ...] = ()
+    steer: bool = True  # False: send no setpoint (a long safe hold handed over to the vehicle's failsafe)
 
 
 @dataclass
@@ -186,7 +188,7 @@ class AgentCore:
         self._first_xy: dict[int, tuple[float, float]] = {}
         self._ever_committed = False
         self._offset: dict[int, float] = {}
-        self._hold = SafeHold()
+        self._hold = SafeHold(timeout_s=params.hold_timeout_s)
 
     # -- bookkeeping ----------------------------------------------------------------------------
 
@@ -431,4 +433,5 @@ class AgentCore:
             neighbour_seq=None if nb is None else nb.seq,
             phase=phase,
             events=tuple(events),
+            steer=not self._hold.handed_over,
         )

@@ -48,7 +48,8 @@ class PilotWatch:
                 self.overrides += 1
                 return Verdict(
                     steer=False,
-                    event=f"pilot override: vehicle switched to {mode} by someone else; not steering, "
+                    event=f"pilot override: vehicle switched to {mode} (not by this agent: a pilot, a ground station "
+                    "or its own failsafe); not steering, "
                     "not switching it back",
                 )
             if mode != previous:

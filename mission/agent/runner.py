@@ -139,7 +139,7 @@ class AgentRunner:
             self.log.event(st.time_s, verdict.event, mode=st.mode)
         if verdict.stop:
             self.stop_reason = verdict.event
-        if verdict.steer:
+        if verdict.steer and cmd.steer:
             self.link.send_bank(cmd.bank_rad)
         sent = time.monotonic()
         # What the vehicle says (failsafes, fence, someone else owning the steering) goes into our

@@ -9,6 +9,14 @@ the neighbour is lost (no 3 s of straight flight, no 3 s of stale bank), the age
 steering ownership, and it rejoins on the first tick a valid neighbour is back. A dead or frozen
 agent cannot command anything: that case is the vehicle's own failsafe ladder (SPEC §11).
 
+The agent's orbit is for short outages (a radio partition, a router restart). One that lasts
+``HOLD_TIMEOUT_S`` is no longer short: the agent then hands the aircraft over to the vehicle's
+own failsafe escalation by stopping its setpoints. The vehicle loiters 3 s later (it is already
+orbiting), and after its FS_LONG_TIMEOUT takes FS_LONG_ACTN (RTL by default), as it would for a
+dead agent, so one ladder and the operator's parameters decide what a long outage ends in. If a
+valid neighbour comes back first, the agent steers again at once (the vehicle is still in GUIDED,
+loitering); after an RTL it waits for the operator to put it back into GUIDED (pilot override).
+
 Pure: no I/O, no clocks.
 """
 
@@ -17,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 HOLD_FRACTION = 0.5  # of the turn-rate limit: room to spare for wind and for the inner loops
+HOLD_TIMEOUT_S = 30.0  # vehicle seconds of safe hold before the vehicle's own failsafe takes over
 
 
 def hold_turn_rate(u_min: float, u_max: float, fraction: float = HOLD_FRACTION) -> float:
@@ -26,10 +35,13 @@ def hold_turn_rate(u_min: float, u_max: float, fraction: float = HOLD_FRACTION) 
 
 @dataclass
 class SafeHold:
-    """Tracks whether the follower is holding; :meth:`update` returns the 'why' events."""
+    """Tracks whether the follower is holding and whether it has handed over to the vehicle's
+    failsafe (``handed_over``: send no setpoints); :meth:`update` returns the 'why' events."""
 
+    timeout_s: float = HOLD_TIMEOUT_S
     holding: bool = False
     since_s: float | None = None
+    handed_over: bool = False
 
     def update(self, now_s: float, need_hold: bool, why: str) -> list[str]:
         if need_hold and not self.holding:
@@ -37,6 +49,13 @@ class SafeHold:
             return [f"safe hold: orbiting in place ({why})"]
         if not need_hold and self.holding:
             held = now_s - self.since_s
-            self.holding, self.since_s = False, None
-            return [f"safe hold ended after {held:.2f} s: {why}"]
+            resumed = " (setpoints resume while the vehicle is in GUIDED)" if self.handed_over else ""
+            self.holding, self.since_s, self.handed_over = False, None, False
+            return [f"safe hold ended after {held:.2f} s: {why}{resumed}"]
+        if self.holding and not self.handed_over and now_s - self.since_s >= self.timeout_s:
+            self.handed_over = True
+            return [
+                f"safe hold: no valid out-neighbour for {self.timeout_s:g} s; handing over to the vehicle's "
+                "failsafe (no more setpoints: it loiters, then takes FS_LONG_ACTN)"
+            ]
         return []

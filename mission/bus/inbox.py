@@ -64,6 +64,7 @@ class Inbox:
     def __init__(self, keys: KeySpace, own_id: int | None = None, policy: Plausibility | None = None):
         self.keys = keys
         self.own_id = own_id
+        self.own_nonce: int | None = None  # our current session's (set by the bus on open)
         self.policy = policy
         self.latest: dict[int, Heard] = {}
         self.sessions = Sessions(policy)
@@ -118,8 +119,11 @@ class Inbox:
             msg = wire.decode(payload)
         except MessageRejected as exc:
             return exc.reason
-        if msg.id != key_id or msg.id == self.own_id:
-            # Subscriptions are remote-only, so a sample with our own id is someone else's.
+        if msg.id == self.own_id:
+            # Subscriptions are remote-only, so a sample with our own id is someone else's, unless
+            # it carries our own session nonce: then it is ours, looped back by the routers.
+            return DropReason.ECHO if msg.id == key_id and msg.nonce == self.own_nonce else DropReason.SPOOFED
+        if msg.id != key_id:
             return DropReason.SPOOFED
         if self.policy is not None and (reason := self.policy.check(msg)) is not None:
             return reason

@@ -36,6 +36,10 @@ class DropReason(str, enum.Enum):
     NON_FINITE = "non_finite"  # NaN or infinity in a float field
     INVALID = "invalid"  # finite and well-typed but out of range or inconsistent
     SPOOFED = "spoofed"  # id in the key != id in the payload, or someone else using our own id
+    # Our own sample (our id and session nonce) routed back to us: zenoh's router mesh can loop a
+    # sample back to its origin while its routes re-form (seen after a partition heals). Harmless,
+    # and counted apart so that it never reads as a spoof.
+    ECHO = "echo"
     BAD_KEY = "bad_key"  # key under the swarm prefix that does not name an aircraft id
     OUT_OF_ORDER = "out_of_order"  # sequence number older than one already accepted from that id
     # Plausibility (mission.bus.plausible), against the scenario and the sender's own history:

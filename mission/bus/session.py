@@ -92,6 +92,7 @@ class SwarmBus:
         conf = session_config(self.config)
         # A new session nonce per open: receivers see a restart, not an old sender gone backwards.
         self._nonce, self._seq = secrets.randbelow(NONCE_MAX) + 1, 0
+        self._inbox.own_nonce = self._nonce
         try:
             self._session = zenoh.open(conf)
         except zenoh.ZError as exc:

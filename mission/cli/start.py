@@ -11,6 +11,7 @@ import threading
 from pathlib import Path
 
 from mission.agent.core import FORMATION_TIMEOUT_S, STALE_TIMEOUT_S
+from mission.agent.safehold import HOLD_TIMEOUT_S
 from mission.cli._common import DEFAULT_PORT_BASE
 from mission.errors import MissionError
 from vehicles.mavlink_profile import mavlink
@@ -69,6 +70,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"drop an out-neighbour not heard for S vehicle seconds (default {STALE_TIMEOUT_S:g})",
     )
     parser.add_argument(
+        "--hold-timeout",
+        type=float,
+        default=HOLD_TIMEOUT_S,
+        metavar="S",
+        help="a follower without a valid out-neighbour orbits where it is; after S vehicle seconds of "
+        "that it stops its setpoints and the vehicle's own failsafe takes over (loiter, then "
+        f"FS_LONG_ACTN; default {HOLD_TIMEOUT_S:g})",
+    )
+    parser.add_argument(
         "--formation-timeout",
         type=float,
         default=FORMATION_TIMEOUT_S,
@@ -119,12 +129,18 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     if args.id not in scenario.ids:
         raise MissionError(f"{scenario.source}: no vehicle with id {args.id} (ids: {list(scenario.ids)})")
-    for name in ("stale_timeout", "formation_timeout", "connect_timeout"):
+    for name in ("stale_timeout", "formation_timeout", "hold_timeout", "connect_timeout"):
         if not getattr(args, name) > 0:
             raise MissionError(f"--{name.replace('_', '-')} must be > 0")
     plan = build_plan(scenario)
     require_flyable(plan)
-    params = params_from_plan(plan, args.id, stale_s=args.stale_timeout, formation_timeout_s=args.formation_timeout)
+    params = params_from_plan(
+        plan,
+        args.id,
+        stale_s=args.stale_timeout,
+        formation_timeout_s=args.formation_timeout,
+        hold_timeout_s=args.hold_timeout,
+    )
     spec = scenario.vehicle(args.id)
     key = read_signing_key(args.signing_key) if args.signing_key is not None else None
     url = args.vehicle or f"udpout:127.0.0.1:{DEFAULT_PORT_BASE + args.id}"

@@ -50,6 +50,15 @@ def test_a_sample_claiming_our_own_id_is_spoofed():
     assert 3 not in inbox.latest
 
 
+def test_our_own_sample_looped_back_is_an_echo_and_a_forged_one_still_a_spoof():
+    inbox = Inbox(KEYS, own_id=3)
+    inbox.own_nonce = 77
+    assert inbox.ingest(KEYS.state(3), encode(follower(3, nonce=77)), 0.0) is DropReason.ECHO
+    assert inbox.ingest(KEYS.state(3), encode(follower(3, nonce=78)), 0.0) is DropReason.SPOOFED
+    assert inbox.ingest(KEYS.state(4), encode(follower(3, nonce=77)), 0.0) is DropReason.SPOOFED
+    assert 3 not in inbox.latest and inbox.dropped == {"echo": 1, "spoofed": 2}
+
+
 def test_same_seq_twice_is_a_duplicate_not_a_drop():
     inbox = Inbox(KEYS)
     payload = encode(leader(1, seq=7))

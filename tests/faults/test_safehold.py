@@ -24,7 +24,19 @@ def test_hold_tracker_reports_start_and_end_once():
     assert hold.update(2.0, False, "out-neighbour 3")[0].startswith("safe hold ended after 1.00 s")
 
 
-def _core():
+def test_hold_tracker_hands_over_once_after_its_timeout_and_takes_back_on_rejoin():
+    hold = SafeHold(timeout_s=30.0)
+    hold.update(10.0, True, "x")
+    assert hold.update(39.9, True, "x") == [] and not hold.handed_over
+    assert "handing over to the vehicle's failsafe" in hold.update(40.0, True, "x")[0] and hold.handed_over
+    assert hold.update(41.0, True, "x") == []
+    assert (
+        hold.update(45.0, False, "out-neighbour 3")[0].endswith("(setpoints resume while the vehicle is in GUIDED)")
+        and not hold.handed_over
+    )
+
+
+def _core(**kw):
     return AgentCore(
         AgentParams(
             id=2,
@@ -39,6 +51,7 @@ def _core():
             sense=lambda *_: True,
             stale_s=1.5,
             formation_timeout_s=0.5,
+            **kw,
         )
     )
 
@@ -66,3 +79,18 @@ def test_follower_orbits_when_its_neighbour_goes_and_rejoins_when_it_is_back():
     assert any(e.startswith("safe hold: orbiting in place") for e in events)
     assert any(e.startswith("safe hold ended") for e in events)
     assert cmds[-1].out_neighbour == 1 and cmds[-1].u_cmd != hold_turn_rate(-0.4, 0.2)
+
+
+def test_long_hold_stops_the_setpoints_and_a_neighbour_back_restores_them():
+    # Alone from 5 s to 30 s with a 10 s hold timeout: steering from 5 to 15 s (the orbit), none
+    # after (the vehicle's failsafe flies it), steering again on the first tick the leader is back.
+    core, seq, cmds = _core(hold_timeout_s=10.0), 0, []
+    for k in range(int(35 * RATE)):
+        t = k / RATE
+        gone = 5.0 <= t < 30.0
+        seq += not gone
+        cmds.append(core.step(OwnState(t, 0.0, 0.0, 0.0, 20.0, 0.0), {} if gone else {1: _leader(t, seq)}))
+    steer = {round(c.time_s, 3): c.steer for c in cmds}
+    assert all(v for t, v in steer.items() if t < 14.99)
+    assert not any(v for t, v in steer.items() if 15.0 <= t < 30.0)
+    assert all(v for t, v in steer.items() if t >= 30.0) and cmds[-1].out_neighbour == 1

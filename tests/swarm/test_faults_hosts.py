@@ -78,6 +78,27 @@ def test_partitioned_follower_fails_safe_and_rejoins(tmp_path):
     _no_hosts_left()
 
 
+def test_long_partition_hands_the_follower_over_to_its_vehicles_failsafe(tmp_path):
+    # Cut off for 60 s: the agent orbits for its 30 s hold timeout, then stops its setpoints; the
+    # vehicle loiters 3 s later and takes FS_LONG_ACTN (RTL) after FS_LONG_TIMEOUT (20 s). After
+    # the heal the agent does not steer an aircraft in RTL (only the operator puts it back).
+    summary, _ = _swarm(tmp_path, 85, "--fault", "10:partition:4:60")
+    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("aircraft-4-*.jsonl")))
+    events = [json.loads(line)["event"] for line in log.splitlines() if '"event"' in line]
+    order = [
+        next(k for k, e in enumerate(events) if e.startswith(prefix))
+        for prefix in (
+            "safe hold: orbiting in place",
+            "safe hold: no valid out-neighbour for 30 s; handing over",
+            "vehicle says: GUIDED: no attitude target",
+            "vehicle says: Failsafe long",
+        )
+    ]
+    assert order == sorted(order), events
+    assert not summary["lost"], summary
+    _no_hosts_left()
+
+
 def test_router_restart_resumes_and_a_lost_vehicle_is_reported(tmp_path):
     summary, err = _swarm(tmp_path, 130, "--fault", "15:restart-router:4", "--fault", "30:kill-vehicle:5")
     restart = _fault(summary, "restart-router")
