@@ -22,9 +22,10 @@ import jsbsim  # after .quiet, which sets JSBSIM_DEBUG before the first import  
 from vehicles.backend import BackendState, InitialState
 from vehicles.limits import wrap
 
-from . import airframes, c172x
+from . import airframes, c172x, tuning
 from .autopilot import AutopilotState, Gains, Sensors, Targets, autopilot_step
 from .errors import SimulatorError
+from .identify import identify_cached
 from .lateral import BankLimits, LateralGains, LateralState
 from .longitudinal import LongitudinalState
 from .quiet import silence_jsbsim
@@ -171,7 +172,6 @@ class JSBSimBackend:
             raise SimulatorError(
                 f"JSBSim backend: control_rate_hz {control_rate_hz:g} must divide jsbsim_rate_hz {jsbsim_rate_hz:g}"
             )
-        gains = gains or Gains()
         lat_over = {}
         if damaged_roll_rate_factor is not None:
             if not 0.05 <= damaged_roll_rate_factor <= 1.0:
@@ -183,9 +183,6 @@ class JSBSimBackend:
             if not 1.0 <= roll_rate_dps <= 90.0:
                 raise SimulatorError(f"JSBSim backend: roll_rate_dps must be in [1, 90], got {roll_rate_dps:g}")
             lat_over["roll_rate_radps"] = math.radians(roll_rate_dps)
-        if lat_over:
-            gains = Gains(LateralGains(**{**gains.lateral.__dict__, **lat_over}), gains.longitudinal)
-        self._gains = gains
         self._initial = initial
         self._dt_jsbsim = 1.0 / jsbsim_rate_hz
         self._steps_per_tick = int(round(ratio))
@@ -195,6 +192,13 @@ class JSBSimBackend:
         self._aircraft = aircraft
         self._fdm = self._load(aircraft) if aircraft == "c172x" else airframes.load_model(aircraft, self._dt_jsbsim)
         self._trim()
+        if gains is None:  # from the airframe itself, measured at this trim (sim_bridge.tuning)
+            gains = tuning.gains_from_response(
+                identify_cached(aircraft, initial.airspeed_mps, initial.alt_m, initial.origin_alt_m)
+            )
+        if lat_over:
+            gains = Gains(LateralGains(**{**gains.lateral.__dict__, **lat_over}), gains.longitudinal)
+        self._gains = gains
         pm = self._fdm.get_property_manager()
         self._r = {k: pm.get_node(v) for k, v in _READ.items()}
         self._w = {k: pm.get_node(v) for k, v in _WRITE.items()}

@@ -23,23 +23,27 @@ coordinated_yaw_rate = yaw_rate  # heading rate (rad/s, + clockwise) of a level 
 
 @dataclass(frozen=True)
 class LateralGains:
-    """Gains of the lateral loops (c172x at 30–40 m/s TAS; see sim_bridge/README.md)."""
+    """Gains of the lateral loops. The per-surface ones (``kp_roll_rate``, ``ki_aileron``,
+    ``kp_rudder``, ``ki_rudder``) are derived per airframe by :mod:`sim_bridge.tuning`; these
+    defaults are the c172x's at 33 m/s. The others are per rad of bank and shared."""
 
     roll_rate_radps: float = math.radians(20.0)  # bank setpoint slew, healthy side
     damaged_roll_rate_factor: float = 0.5  # slew factor when rolling toward the lower-limit side
-    kp_bank: float = 2.5  # 1/s: roll-rate demand per rad of bank error
+    kp_bank: float = 3.5  # 1/s: roll-rate demand per rad of bank error (2.5 overshot a limit by 2.4°)
     max_roll_rate_radps: float = math.radians(45.0)
     kp_roll_rate: float = 1.2  # aileron per rad/s of roll-rate error (c172x: ~2 rad/s per unit aileron)
-    ki_aileron: float = 0.1  # aileron per rad*s of bank error: the steady-turn aileron (rudder coupling)
+    ki_aileron: float = 1.5  # aileron per rad*s of bank error: the steady-turn aileron (zero bank error)
     aileron_i_limit: float = 0.5
-    aileron_i_window_rad: float = math.radians(4.0)
-    kp_rudder: float = 2.0  # per rad of sideslip
+    aileron_i_window_rad: float = math.radians(4.0)  # integrate inside this, or when not rolling
+    aileron_i_max_roll_rate_radps: float = math.radians(3.0)
+    kp_rudder: float = 2.0  # per rad of sideslip error (sign: which way the airframe's rudder drives beta)
     ki_rudder: float = 2.0  # per rad*s
     rudder_i_limit: float = 0.5
-    ki_turn_rate: float = 0.2  # 1/s: bank trim per unit of bank-equivalent turn-rate error
-    turn_trim_limit_rad: float = math.radians(6.0)
-    turn_trim_window_rad: float = math.radians(2.0)  # trim only when bank tracks within this
-    turn_trim_max_roll_rate_radps: float = math.radians(2.0)  # ... and the wings are not rolling
+    ki_coordination: float = 0.3  # 1/s: sideslip setpoint per rad of bank-equivalent turn-rate error
+    coordination_error_limit_rad: float = math.radians(0.5)  # a roll's yaw lag is not a trim error
+    coordination_limit_rad: float = math.radians(6.0)
+    settled_window_rad: float = math.radians(2.0)  # trim coordination only when bank tracks within this
+    settled_max_roll_rate_radps: float = math.radians(2.0)  # ... and the wings are not rolling
 
 
 @dataclass(frozen=True)
@@ -61,8 +65,8 @@ class BankLimits:
 
 
 class LateralState(msgspec.Struct, frozen=True, gc=False):
-    bank_sp_rad: float = 0.0  # slewed bank setpoint (before turn trim)
-    turn_trim_rad: float = 0.0  # integral: bank added so that the turn rate is g*tan(phi)/V
+    bank_sp_rad: float = 0.0  # slewed bank setpoint
+    beta_sp_rad: float = 0.0  # integral: the sideslip at which the turn rate is g*tan(phi)/V
     aileron_i: float = 0.0  # bank-error integral: the aileron a steady turn needs
     rudder_i: float = 0.0
 
@@ -91,33 +95,42 @@ def lateral_step(
 ) -> tuple[LateralState, float, float]:
     """One tick of the lateral loops. Returns ``(state, aileron_norm, rudder_norm)``.
 
-    ``bank_cmd_rad`` is the wanted bank, already clipped to ``limits``. The turn trim is an
-    integral on the heading-rate error against ``g*tan(bank_cmd)/V`` (converted to bank by
-    ``d(phi)/du = V*cos²(phi)/g``), so a bank command yields its coordinated turn rate even when
-    the aircraft holds a little sideslip; it never pushes the bank past the physical limits.
+    ``bank_cmd_rad`` is the wanted bank, already clipped to ``limits``. The bank loop tracks
+    it exactly (a bank-error integral), so a bank limit is the bank flown. The turn then has its
+    coordinated rate ``g*tan(phi)/V`` when nothing pushes sideways; what does (prop wash, torque,
+    an airframe's sideslip at zero lateral force) is trimmed by the rudder: the sideslip
+    setpoint integrates the heading-rate error against ``g*tan(phi_measured)/V`` (converted to
+    bank by ``d(phi)/du = V*cos²(phi)/g``) while the bank is settled. Trimming bank instead
+    (the old way) made bank and limit differ by the trim, and beat against the bank loop.
     """
     bank_sp = slew_bank(limits.clip(bank_cmd_rad), s.bank_sp_rad, limits, g, dt_s)
+    err = bank_sp - phi_rad
     settled = (
-        bank_sp == bank_cmd_rad
-        and abs(bank_sp + s.turn_trim_rad - phi_rad) < g.turn_trim_window_rad
-        and abs(p_radps) < g.turn_trim_max_roll_rate_radps
+        bank_sp == bank_cmd_rad and abs(err) < g.settled_window_rad and abs(p_radps) < g.settled_max_roll_rate_radps
     )
-    rate_error = coordinated_yaw_rate(bank_cmd_rad, tas_mps) - psidot_radps
-    bank_error_equiv = rate_error * tas_mps * math.cos(phi_rad) ** 2 / G_MPS2
-    trim = integrate(s.turn_trim_rad, bank_error_equiv, g.ki_turn_rate, dt_s, g.turn_trim_limit_rad, hold=not settled)
-    phi_sp = limits.clip(bank_sp + trim)
-    trim = phi_sp - bank_sp  # keep the integral consistent with what the limits allowed
+    rate_error = coordinated_yaw_rate(phi_rad, tas_mps) - psidot_radps
+    bank_error_equiv = clip(
+        rate_error * tas_mps * math.cos(phi_rad) ** 2 / G_MPS2,
+        -g.coordination_error_limit_rad,
+        g.coordination_error_limit_rad,
+    )
+    # Turning slower than coordinated (rate_error > 0 in a right turn) wants the nose further
+    # into the turn: sideslip toward -sign(phi) ... for either turn direction that is -rate_error.
+    beta_sp = integrate(
+        s.beta_sp_rad, -bank_error_equiv, g.ki_coordination, dt_s, g.coordination_limit_rad, hold=not settled
+    )
 
-    err = phi_sp - phi_rad
-    # Integrate only near the setpoint: during a roll the error is the roll lag, not trim,
-    # and winding it up is what overshoots the bank limit.
+    # Integrate once the setpoint has arrived, near it or once the wings stop rolling: during
+    # a roll the error is the roll lag, not trim, and winding it up overshoots the bank limit.
+    rolling = abs(err) > g.aileron_i_window_rad and abs(p_radps) > g.aileron_i_max_roll_rate_radps
     aileron_i = integrate(
-        s.aileron_i, err, g.ki_aileron, dt_s, g.aileron_i_limit, hold=abs(err) > g.aileron_i_window_rad
+        s.aileron_i, err, g.ki_aileron, dt_s, g.aileron_i_limit, hold=bank_sp != bank_cmd_rad or rolling
     )
     roll_ff = (bank_sp - s.bank_sp_rad) / dt_s  # the setpoint's own slew rate
     p_sp = clip(roll_ff + g.kp_bank * err, -g.max_roll_rate_radps, g.max_roll_rate_radps)
     aileron = clip(g.kp_roll_rate * (p_sp - p_radps) + aileron_i, -1.0, 1.0)
 
-    rudder_i = integrate(s.rudder_i, -beta_rad, g.ki_rudder, dt_s, g.rudder_i_limit)
-    rudder = clip(-g.kp_rudder * beta_rad + rudder_i, -1.0, 1.0)
-    return LateralState(bank_sp, trim, aileron_i, rudder_i), aileron, rudder
+    beta_err = beta_sp - beta_rad
+    rudder_i = integrate(s.rudder_i, beta_err, g.ki_rudder, dt_s, g.rudder_i_limit)
+    rudder = clip(g.kp_rudder * beta_err + rudder_i, -1.0, 1.0)
+    return LateralState(bank_sp, beta_sp, aileron_i, rudder_i), aileron, rudder
