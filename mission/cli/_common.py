@@ -1,5 +1,6 @@
 """Small helpers shared by sub-commands: JSON output, progress on a terminal."""
 
+import argparse
 import json
 import os
 import sys
@@ -10,6 +11,34 @@ from mission.errors import MissionError
 # Local MAVLink ports: `mission vehicle` listens on udpin:127.0.0.1:<base + id> by default and
 # `mission start` sends to udpout:127.0.0.1:<base + id>.
 DEFAULT_PORT_BASE = 14560
+
+
+def add_aircraft_arguments(parser: argparse.ArgumentParser, vehicle_help: str) -> None:
+    """--scenario, --id and --vehicle: which aircraft of which scenario, on which MAVLink link."""
+    parser.add_argument("--scenario", required=True, type=Path, metavar="S", help="scenario TOML file")
+    parser.add_argument("--id", required=True, type=int, metavar="N", help="aircraft id (= MAVLink system id)")
+    parser.add_argument(
+        "--vehicle",
+        metavar="URL",
+        help=f"MAVLink URL of the {vehicle_help}: udpin:/udpout:/tcp:HOST:PORT, or a serial port as "
+        f"serial:DEVICE:BAUD or DEVICE,BAUD (/dev/ttyAMA0,921600) (default udpout:127.0.0.1:{DEFAULT_PORT_BASE}+N, "
+        "where `mission vehicle` listens by default)",
+    )
+
+
+def add_bus_arguments(parser: argparse.ArgumentParser, config_help: str) -> None:
+    """--bus, --zenoh-config and --swarm: how to reach the swarm bus and which swarm on it."""
+    parser.add_argument(
+        "--bus",
+        metavar="ENDPOINT",
+        action="append",
+        default=[],
+        help="zenoh endpoint to connect to, repeatable (default: the config file's, else tcp/127.0.0.1:7447)",
+    )
+    parser.add_argument("--zenoh-config", metavar="FILE", type=Path, help=f"zenoh json5 config ({config_help})")
+    parser.add_argument(
+        "--swarm", default="default", help="swarm name: the key space circumnav/<swarm>/ (default 'default')"
+    )
 
 
 def check_output_file(target: str | None) -> None:

@@ -8,6 +8,7 @@ import signal
 import sys
 from pathlib import Path
 
+from mission.cli._common import add_bus_arguments
 from mission.errors import MissionError
 
 DEFAULT_PORT = 8080
@@ -23,22 +24,7 @@ def add_parser(subparsers) -> None:
         "followers' expected radii, out-neighbour edges and a table with alerts. Prints the page's URL on "
         "stdout when it listens. Stops on SIGINT/SIGTERM.",
     )
-    parser.add_argument(
-        "--bus",
-        metavar="ENDPOINT",
-        action="append",
-        default=[],
-        help="zenoh endpoint to connect to, repeatable (default: the config file's, else tcp/127.0.0.1:7447)",
-    )
-    parser.add_argument(
-        "--zenoh-config",
-        metavar="FILE",
-        type=Path,
-        help="zenoh json5 config, e.g. the monitor's from `mission keys` when the bus is secured",
-    )
-    parser.add_argument(
-        "--swarm", default="default", help="swarm name: the key space circumnav/<swarm>/ (default 'default')"
-    )
+    add_bus_arguments(parser, "e.g. the monitor's from `mission keys` when the bus is secured")
     parser.add_argument(
         "--scenario",
         type=Path,

@@ -6,9 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from mission.cli._common import DEFAULT_PORT_BASE, add_aircraft_arguments, add_bus_arguments
 from mission.errors import MissionError
-
-DEFAULT_PORT_BASE = 14560  # as `mission start`: `mission vehicle` listens on udpin:127.0.0.1:<base + id>
 
 
 def add_parser(subparsers) -> None:
@@ -26,17 +25,8 @@ def add_parser(subparsers) -> None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", required=True, type=Path, metavar="S", help="scenario TOML file")
-    parser.add_argument("--id", required=True, type=int, metavar="N", help="aircraft id (= MAVLink system id)")
-    parser.add_argument(
-        "--vehicle",
-        metavar="URL",
-        help="MAVLink URL of the autopilot: udpin:/udpout:/tcp:HOST:PORT, serial:DEVICE:BAUD or DEVICE,BAUD "
-        f"(default udpout:127.0.0.1:{DEFAULT_PORT_BASE}+N)",
-    )
-    parser.add_argument("--bus", metavar="ENDPOINT", action="append", default=[], help="zenoh endpoint, repeatable")
-    parser.add_argument("--zenoh-config", metavar="FILE", type=Path, help="zenoh json5 config (TLS, ACL ...)")
-    parser.add_argument("--swarm", default="default", help="swarm name (default 'default')")
+    add_aircraft_arguments(parser, "autopilot")
+    add_bus_arguments(parser, "TLS, access control ...")
     parser.add_argument("--signing-key", metavar="FILE", type=Path, help="file holding the MAVLink signing passphrase")
     parser.add_argument(
         "--timeout", type=float, default=10.0, metavar="S", help="wall seconds to wait for a heartbeat (default 10)"

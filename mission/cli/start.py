@@ -12,7 +12,7 @@ from pathlib import Path
 
 from mission.agent.core import FORMATION_TIMEOUT_S, STALE_TIMEOUT_S
 from mission.agent.safehold import HOLD_TIMEOUT_S
-from mission.cli._common import DEFAULT_PORT_BASE
+from mission.cli._common import DEFAULT_PORT_BASE, add_aircraft_arguments, add_bus_arguments
 from mission.errors import MissionError
 from vehicles.mavlink_profile import mavlink
 
@@ -30,31 +30,8 @@ def add_parser(subparsers) -> None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", required=True, type=Path, metavar="S", help="scenario TOML file")
-    parser.add_argument("--id", required=True, type=int, metavar="N", help="aircraft id (= MAVLink system id)")
-    parser.add_argument(
-        "--vehicle",
-        metavar="URL",
-        help="MAVLink URL of the vehicle: udpin:/udpout:/tcp:HOST:PORT, or a serial port as serial:DEVICE:BAUD "
-        f"or DEVICE,BAUD (/dev/ttyAMA0,921600) (default udpout:127.0.0.1:{DEFAULT_PORT_BASE}+N, "
-        "where `mission vehicle` listens by default)",
-    )
-    parser.add_argument(
-        "--bus",
-        metavar="ENDPOINT",
-        action="append",
-        default=[],
-        help="zenoh endpoint to connect to, repeatable (default: the config file's, else tcp/127.0.0.1:7447)",
-    )
-    parser.add_argument(
-        "--zenoh-config",
-        metavar="FILE",
-        type=Path,
-        help="zenoh json5 config (TLS, user/password, access control, lease)",
-    )
-    parser.add_argument(
-        "--swarm", default="default", help="swarm name: the key space circumnav/<swarm>/ (default 'default')"
-    )
+    add_aircraft_arguments(parser, "vehicle")
+    add_bus_arguments(parser, "TLS, user/password, access control, lease")
     parser.add_argument(
         "--log-dir",
         type=Path,
