@@ -3,30 +3,15 @@ on every tick, and the bus's StateMessage taken as a peer state as it is."""
 
 import pytest
 
-from mission.agent.core import AgentCore, AgentParams, OwnState, PeerState
+from mission.agent.core import AgentCore, OwnState, PeerState
 from mission.bus import StateMessage
+from tests.agent.params import agent_params
 
 ORDER = {1: 0, 2: 1, 3: 2}
 
 
 def follower(stale_s=1.5):
-    return AgentCore(
-        AgentParams(
-            id=2,
-            role="follower",
-            order=ORDER,
-            graph="nearest-connected",
-            c1=1.0,
-            c2=1.0,
-            u_min=-1.0,
-            u_max=1.0,
-            rate_hz=20.0,
-            sense=lambda *_: True,
-            stale_s=stale_s,
-            formation_timeout_s=0.0,
-            holddown_s=0.0,
-        )
-    )
+    return AgentCore(agent_params(order=ORDER, stale_s=stale_s, formation_timeout_s=0.0, holddown_s=0.0))
 
 
 def peer(i, t, seq, x=0.0, role=None, hops=None):

@@ -6,9 +6,10 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mission.agent.core import AgentCore, AgentParams
+from mission.agent.core import AgentCore
 from mission.agent.neighbours import Peer, choose_nearest_connected
 from mission.guidance.graph import nearest_connected_graph, nearest_graph, sensing_matrix
+from tests.agent.params import agent_params
 from tests.agent.rounds import run_rounds
 
 
@@ -24,21 +25,7 @@ def _cores(pos, leaders, sense_matrix, graph):
     for k, i in enumerate(ids):
         role = "leader" if k in leaders else "follower"
         extra = dict(target_m=(0.0, 0.0), orbit_radius_m=50.0, orbit_direction=1) if role == "leader" else {}
-        cores[i] = AgentCore(
-            AgentParams(
-                id=i,
-                role=role,
-                order=order,
-                graph=graph,
-                c1=1.0,
-                c2=1.0,
-                u_min=-1.0,
-                u_max=1.0,
-                rate_hz=20.0,
-                sense=sense,
-                **extra,
-            )
-        )
+        cores[i] = AgentCore(agent_params(id=i, role=role, order=order, graph=graph, sense=sense, **extra))
     return cores, {i: tuple(pos[k]) for k, i in enumerate(ids)}
 
 

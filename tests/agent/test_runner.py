@@ -11,13 +11,14 @@ from unittest.mock import create_autospec
 
 import pytest
 
-from mission.agent.core import AgentCore, AgentParams
+from mission.agent.core import AgentCore
 from mission.agent.flightlog import FlightLog, read_flight_log
 from mission.agent.runner import AgentRunner
 from mission.bus import StateMessage, SwarmBus
 from mission.bus.inbox import BusStats, Heard
 from mission.errors import LinkLost, LinkTimeout
 from mission.link.base import VehicleLink, VehicleState
+from tests.agent.params import agent_params, leader_params
 from vehicles.limits import bank_from_turn_rate
 
 RATE_HZ = 20.0
@@ -92,23 +93,7 @@ def _scripted_link(samples, stop, newer=None, lost_after_timeouts=None):
 
 
 def _leader_core():
-    return AgentCore(
-        AgentParams(
-            id=1,
-            role="leader",
-            order={1: 0, 2: 1},
-            graph="nearest-connected",
-            c1=1.0,
-            c2=1.0,
-            u_min=-1.0,
-            u_max=1.0,
-            rate_hz=RATE_HZ,
-            sense=lambda *_: True,
-            target_m=(0.0, 0.0),
-            orbit_radius_m=50.0,
-            orbit_direction=1,
-        )
-    )
+    return AgentCore(leader_params(rate_hz=RATE_HZ))
 
 
 def _records(path):
@@ -193,20 +178,7 @@ def test_follower_follows_the_neighbour_it_chose_and_steers_on_it(tmp_path):
         root_leader=1,
         seq=1,
     )
-    core = AgentCore(
-        AgentParams(
-            id=2,
-            role="follower",
-            order={1: 0, 2: 1},
-            graph="nearest-connected",
-            c1=1.0,
-            c2=1.0,
-            u_min=-1.0,
-            u_max=1.0,
-            rate_hz=RATE_HZ,
-            sense=lambda *_: True,
-        )
-    )
+    core = AgentCore(agent_params(rate_hz=RATE_HZ))
     stop = threading.Event()
     # Own aircraft at (0, -50) heading east; the leader due north of it, also heading east.
     link = _scripted_link([_state(k * 0.05) for k in range(5)], stop)

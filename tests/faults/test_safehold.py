@@ -4,8 +4,9 @@ new one) holds an orbit, never flies wings-level, and rejoins when a neighbour i
 from hypothesis import given
 from hypothesis import strategies as st
 
-from mission.agent.core import AgentCore, AgentParams, OwnState, PeerState
+from mission.agent.core import AgentCore, OwnState, PeerState
 from mission.agent.safehold import SafeHold, hold_turn_rate
+from tests.agent.params import agent_params
 
 RATE = 20.0
 
@@ -37,23 +38,7 @@ def test_hold_tracker_hands_over_once_after_its_timeout_and_takes_back_on_rejoin
 
 
 def _core(**kw):
-    return AgentCore(
-        AgentParams(
-            id=2,
-            role="follower",
-            order={1: 0, 2: 1},
-            graph="nearest-connected",
-            c1=1.0,
-            c2=1.0,
-            u_min=-0.4,
-            u_max=0.2,  # damaged right... left side stronger in magnitude: hold turns right (u < 0)
-            rate_hz=RATE,
-            sense=lambda *_: True,
-            stale_s=1.5,
-            formation_timeout_s=0.5,
-            **kw,
-        )
-    )
+    return AgentCore(agent_params(u_min=-0.4, u_max=0.2, rate_hz=RATE, stale_s=1.5, formation_timeout_s=0.5, **kw))
 
 
 def _leader(t, seq):
