@@ -23,12 +23,13 @@ from vehicles.backend import BackendState, InitialState
 from vehicles.limits import wrap
 
 from . import airframes, c172x, tuning
-from .autopilot import AutopilotState, Gains, Sensors, Targets, autopilot_step
+from .autopilot import AutopilotState, Gains, Targets
 from .errors import SimulatorError
 from .identify import identify_cached
 from .lateral import BankLimits, LateralGains, LateralState
 from .longitudinal import LongitudinalState
 from .quiet import silence_jsbsim
+from .tick import FusedTick
 
 FT_M = 0.3048
 KT_MPS = 1852.0 / 3600.0
@@ -123,11 +124,6 @@ def _check_limits(left_rad: float, right_rad: float) -> None:
             )
 
 
-def _direct_elevator(elevator_norm: float, pitch_trim_norm: float, elevator_pos_rad: float) -> float:
-    """Airframes without the c172x's elevator backlash: the loop's elevator, on top of the trim."""
-    return elevator_norm
-
-
 class JSBSimBackend:
     """A trimmed JSBSim c172x behind the :class:`vehicles.backend.PhysicsBackend` protocol.
 
@@ -156,7 +152,6 @@ class JSBSimBackend:
             initial = InitialState(**{**initial.__dict__, "wind_ne_mps": tuple(wind_ne_mps)})
         if aircraft == "c172x":
             self._tas_range = C172X_TAS_RANGE_MPS
-            self._elevator_map = c172x.elevator_command  # its actuator's backlash, compensated
         else:
             # The trim at the scenario state (below) is the refusal for a speed outside the
             # envelope; the probe's coarse range only bounds later airspeed commands.
@@ -165,7 +160,6 @@ class JSBSimBackend:
             rng = airframes.trim_range(aircraft, round(initial.alt_m, -1), round(initial.origin_alt_m, -1))
             v = initial.airspeed_mps
             self._tas_range = (min(rng[0], v), max(rng[1], v)) if rng else (v, v)
-            self._elevator_map = _direct_elevator
         _check_initial(initial, self._tas_range, aircraft)
         ratio = jsbsim_rate_hz / control_rate_hz
         if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9):
@@ -225,13 +219,16 @@ class JSBSimBackend:
         self._steps = 0
         self._t_target = 0.0
         self._targets = Targets(bank_rad=0.0, alt_m=initial.alt_m, tas_mps=initial.airspeed_mps)
-        self._ap = AutopilotState(
+        start = AutopilotState(
             # Start the integrators at the trimmer's surfaces: the c172x needs ~-0.18 aileron and
             # ~+0.06 rudder straight and level (prop torque, asymmetric aileron throws).
             LateralState(aileron_i=self._fdm["fcs/aileron-cmd-norm"], rudder_i=self._fdm["fcs/rudder-cmd-norm"]),
             LongitudinalState(
                 pitch_trim_rad=self._fdm["attitude/theta-rad"], throttle_trim=self._fdm["fcs/throttle-cmd-norm"]
             ),
+        )
+        self._tick = FusedTick(
+            start, self._targets, self._limits, gains, self._dt_control, backlash=aircraft == "c172x"
         )
 
     # -- set-up -------------------------------------------------------------------------------
@@ -303,18 +300,18 @@ class JSBSimBackend:
         self._steps = steps
 
     def _control(self) -> None:
-        # Getters called one by one, not through a generator: a generator resume per value cost
-        # more than the property reads themselves.
+        # One fused call (sim_bridge.tick) between the reads and the writes: the per-tick cost
+        # beside ~50 µs of JSBSim steps is what decides the bridge's speed vs bare JSBSim.
         g_phi, g_theta, g_p, g_q, g_beta, g_psidot, g_vt, g_h, g_vd, g_trim, g_elev = self._tick_get
-        phi, theta, p, q, beta, psidot = g_phi(), g_theta(), g_p(), g_q(), g_beta(), g_psidot()
-        vt_fps, h_ft, vd_fps, pitch_trim, elevator_pos = g_vt(), g_h(), g_vd(), g_trim(), g_elev()
-        m = Sensors(phi, theta, p, q, beta, psidot, vt_fps * FT_M, h_ft * FT_M, -vd_fps * FT_M)
-        self._ap, out = autopilot_step(self._ap, m, self._targets, self._limits, self._gains, self._dt_control)
+        aileron, elevator, rudder, throttle = self._tick(
+            g_phi(), g_theta(), g_p(), g_q(), g_beta(), g_psidot(),
+            g_vt() * FT_M, g_h() * FT_M, -g_vd() * FT_M, g_trim(), g_elev(),
+        )  # fmt: skip
         set_aileron, set_elevator, set_rudder, set_throttle = self._tick_set
-        set_aileron(out.aileron)
-        set_elevator(self._elevator_map(out.elevator, pitch_trim, elevator_pos))
-        set_rudder(out.rudder)
-        set_throttle(out.throttle)
+        set_aileron(aileron)
+        set_elevator(elevator)
+        set_rudder(rudder)
+        set_throttle(throttle)
 
     def state(self) -> BackendState:
         # Read only here, when asked (10 Hz in the endpoint), never per JSBSim step; unpacked in
@@ -347,13 +344,13 @@ class JSBSimBackend:
         """Hold this bank (rad, + right), clipped to the physical limits."""
         if not math.isfinite(roll_rad):
             raise SimulatorError(f"JSBSim backend: bank command must be finite, got {roll_rad!r}")
-        self._targets = Targets(self._limits.clip(roll_rad), None, self._targets.alt_m, self._targets.tas_mps)
+        self._set_targets(Targets(self._limits.clip(roll_rad), None, self._targets.alt_m, self._targets.tas_mps))
 
     def command_turn_rate(self, yaw_rate_radps: float) -> None:
         """Hold this coordinated heading rate (rad/s, + clockwise) within the bank limits."""
         if not math.isfinite(yaw_rate_radps):
             raise SimulatorError(f"JSBSim backend: turn-rate command must be finite, got {yaw_rate_radps!r}")
-        self._targets = Targets(0.0, float(yaw_rate_radps), self._targets.alt_m, self._targets.tas_mps)
+        self._set_targets(Targets(0.0, float(yaw_rate_radps), self._targets.alt_m, self._targets.tas_mps))
 
     def command_airspeed(self, airspeed_mps: float) -> None:
         """Hold this true airspeed, clipped to the airframe's range (c172x: :data:`C172X_TAS_RANGE_MPS`)."""
@@ -362,14 +359,14 @@ class JSBSimBackend:
         lo, hi = self._tas_range
         v = min(max(float(airspeed_mps), lo), hi)
         t = self._targets
-        self._targets = Targets(t.bank_rad, t.yaw_rate_radps, t.alt_m, v)
+        self._set_targets(Targets(t.bank_rad, t.yaw_rate_radps, t.alt_m, v))
 
     def command_altitude(self, alt_m: float) -> None:
         """Hold this absolute altitude (m)."""
         if not math.isfinite(alt_m):
             raise SimulatorError(f"JSBSim backend: altitude command must be finite, got {alt_m!r}")
         t = self._targets
-        self._targets = Targets(t.bank_rad, t.yaw_rate_radps, float(alt_m), t.tas_mps)
+        self._set_targets(Targets(t.bank_rad, t.yaw_rate_radps, float(alt_m), t.tas_mps))
 
     def physical_bank_limits(self) -> tuple[float, float]:
         return self._initial.bank_left_limit_rad, self._initial.bank_right_limit_rad
@@ -378,8 +375,13 @@ class JSBSimBackend:
         """Change the physical bank limits (both positive, rad); a held bank is re-clipped."""
         _check_limits(left_rad, right_rad)
         self._limits = BankLimits(float(left_rad), float(right_rad))
+        self._tick.set_limits(self._limits)
         t = self._targets
-        self._targets = Targets(self._limits.clip(t.bank_rad), t.yaw_rate_radps, t.alt_m, t.tas_mps)
+        self._set_targets(Targets(self._limits.clip(t.bank_rad), t.yaw_rate_radps, t.alt_m, t.tas_mps))
+
+    def _set_targets(self, targets: Targets) -> None:
+        self._targets = targets
+        self._tick.set_targets(targets)
 
     # -- extras (not in the protocol) ---------------------------------------------------------
 
