@@ -20,7 +20,7 @@ from itertools import repeat
 import jsbsim  # after .quiet, which sets JSBSIM_DEBUG before the first import  # noqa: E402
 
 from vehicles.backend import BackendState, InitialState
-from vehicles.limits import wrap
+from vehicles.limits import wrap_scalar
 
 from . import airframes, c172x, tuning
 from .autopilot import AutopilotState, Gains, Targets
@@ -314,30 +314,29 @@ class JSBSimBackend:
         set_throttle(throttle)
 
     def state(self) -> BackendState:
-        # Read only here, when asked (10 Hz in the endpoint), never per JSBSim step; unpacked in
-        # _STATE_ORDER rather than built into a dict, which cost more than the reads.
-        phi, theta, psi, p, q, r, vt_fps, vg_fps, vn_fps, ve_fps, vd_fps, h_ft, lat, lon, throttle = [
-            g() for g in self._state_get
-        ]
-        vn, ve, vd = vn_fps * FT_M, ve_fps * FT_M, vd_fps * FT_M
+        # Read only here, when asked (10 Hz in the endpoint), never per JSBSim step; getters
+        # called one by one and the fields passed by position (a dict, a list comprehension or
+        # keywords each cost more than the reads).
+        g_phi, g_theta, g_psi, g_p, g_q, g_r, g_vt, g_vg, g_vn, g_ve, g_vd, g_h, g_lat, g_lon, g_thr = self._state_get
+        vd = g_vd() * FT_M
         return BackendState(
-            time_s=self.time_s,
-            lat_deg=lat,
-            lon_deg=lon,
-            alt_m=h_ft * FT_M,
-            roll_rad=phi,
-            pitch_rad=theta,
-            yaw_rad=float(wrap(psi)),
-            rollspeed_radps=p,
-            pitchspeed_radps=q,
-            yawspeed_radps=r,
-            airspeed_mps=vt_fps * FT_M,
-            groundspeed_mps=vg_fps * FT_M,
-            vn_mps=vn,
-            ve_mps=ve,
-            vd_mps=vd,
-            climb_mps=-vd,
-            throttle_pct=100.0 * throttle,
+            self._steps * self._dt_jsbsim,  # time_s
+            g_lat(),
+            g_lon(),
+            g_h() * FT_M,  # alt_m
+            g_phi(),  # roll
+            g_theta(),  # pitch
+            wrap_scalar(g_psi()),  # yaw
+            g_p(),
+            g_q(),
+            g_r(),
+            g_vt() * FT_M,  # airspeed (true)
+            g_vg() * FT_M,  # groundspeed
+            g_vn() * FT_M,
+            g_ve() * FT_M,
+            vd,
+            -vd,  # climb
+            100.0 * g_thr(),  # throttle_pct
         )
 
     def command_bank(self, roll_rad: float) -> None:

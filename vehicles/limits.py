@@ -5,6 +5,8 @@ Bank ``phi`` in rad, MAVLink sign: positive = right wing down = clockwise turn.
 A coordinated turn at airspeed ``V`` has ``u = -g*tan(phi)/V``.
 """
 
+import math
+
 import numpy as np
 
 G_MPS2 = 9.80665
@@ -14,9 +16,15 @@ TWO_PI = 2.0 * np.pi
 def wrap(angle_rad):
     """Wrap an angle (rad) to [-pi, pi). Elementwise, any shape; numba-compilable.
 
-    The one angle wrap of the stack: guidance, kinematics, the JSBSim bridge and both batch
-    engines use it (SPEC §2 frames)."""
+    The one angle wrap of the stack: guidance, kinematics, the JSBSim bridge (through
+    :func:`wrap_scalar`) and both batch engines use it (SPEC §2 frames)."""
     return angle_rad - TWO_PI * np.floor((angle_rad + np.pi) / TWO_PI)
+
+
+def wrap_scalar(angle_rad: float) -> float:
+    """:func:`wrap` for one plain float (the same formula, so the same value): the JSBSim bridge
+    wraps one heading per telemetry read, where a numpy scalar costs more than the arithmetic."""
+    return angle_rad - TWO_PI * math.floor((angle_rad + math.pi) / TWO_PI)
 
 
 def turn_rate_from_bank(phi_rad, speed_mps):
