@@ -2,17 +2,18 @@
 
 Not a test. Prints medians (2 shared cores are noisy):
 
-1. simulated seconds per wall second for one c172x, bare ``FGFDMExec.run()`` (controls
-   frozen at trim) and ``JSBSimBackend.step()`` with our inner loops and 10 Hz telemetry reads,
-   interleaved in the same run, and their ratio (target >= 0.8);
+1. simulated seconds per wall second (and per CPU second) for one c172x, bare
+   ``FGFDMExec.run()`` (controls frozen at trim) and ``JSBSimBackend.step()`` with our inner
+   loops and 10 Hz telemetry reads, flown side by side in alternating 1 s blocks within each
+   rep, and their ratio (target >= 0.85);
 2. aggregate throughput of K unpaced aircraft, one process each, and from it how many
    aircraft this machine flies at real time; then a check that that many *paced* aircraft
    (a spread of the estimate) really keep up.
 
     python bench/bench_jsbsim.py [--reps 7] [--sim-s 60] [--paced-s 10] [--quick] [--json PATH]
 
-``--json`` figures: ``cpu_ratio`` and ``wall_ratio`` (our backend / bare JSBSim, medians of the
-interleaved pairs), ``bare_x`` / ``loops_x`` ``{"wall", "cpu"}`` (times real time),
+``--json`` figures: ``cpu_ratio`` and ``wall_ratio`` (our backend / bare JSBSim, medians over
+the reps), ``bare_x`` / ``loops_x`` ``{"wall", "cpu"}`` (times real time),
 ``turning_x``, ``aggregate_sim_s_per_s`` ``{"K": ...}``, ``realtime_estimate`` and ``paced``
 ``{"aircraft", "kept_up", "worst_lag_ms"}`` (null with --skip-paced or --quick).
 """
@@ -40,6 +41,7 @@ INIT = InitialState(
 )
 CHUNK_S = 0.05  # how the endpoint steps the backend (20 Hz)
 TELEMETRY_EVERY = 2  # state() every other chunk: 10 Hz streams
+BLOCK_S = 1.0  # simulated seconds per side before the paired measurement switches sides
 
 
 def bare_rate(sim_s: float, clock=time.perf_counter) -> float:
@@ -68,6 +70,38 @@ def loops_rate(sim_s: float, bank_deg: float = -25.0, clock=time.perf_counter) -
         if i % TELEMETRY_EVERY == 0:
             b.state()
     return sim_s / (clock() - t0)
+
+
+def paired_rates(sim_s: float, clock, block_s: float = BLOCK_S) -> tuple[float, float]:
+    """``(bare, loops)`` sim-s per clock-s over ``sim_s`` each, flown side by side in alternating
+    blocks of ``block_s`` (order flipped every block), so that a burst of load on this shared
+    machine lands on both sides rather than on one rep of one side. Bare: a trimmed c172x with
+    nothing but run(); loops: JSBSimBackend level from the same trim, 50 ms steps, 10 Hz state()."""
+    from sim_bridge.backend import JSBSimBackend
+
+    bare_run = JSBSimBackend(INIT).fdm.run  # a trimmed FGFDMExec; the backend's loops never run
+    b = JSBSimBackend(INIT)
+    steps = int(round(block_s * 120.0))
+    chunks = int(round(block_s / CHUNK_S))
+
+    def bare_block():
+        for _ in range(steps):
+            bare_run()
+
+    def loops_block():
+        for i in range(chunks):
+            b.step(CHUNK_S)
+            if i % TELEMETRY_EVERY == 0:
+                b.state()
+
+    spent = {bare_block: 0.0, loops_block: 0.0}
+    for k in range(max(1, int(round(sim_s / block_s)))):
+        for side in (bare_block, loops_block) if k % 2 == 0 else (loops_block, bare_block):
+            t0 = clock()
+            side()
+            spent[side] += clock() - t0
+    flown = max(1, int(round(sim_s / block_s))) * block_s
+    return flown / spent[bare_block], flown / spent[loops_block]
 
 
 def _unpaced_worker(sim_s, start, out):
@@ -146,17 +180,17 @@ def main() -> None:
     # noisy machine (another process stealing the core slows one side of a pair, not both).
     for label, clock in (("wall", time.perf_counter), ("cpu", time.process_time)):
         bare, loops, ratios = [], [], []
-        for _ in range(a.reps):  # interleaved so both see the same machine load
+        for _ in range(a.reps):
             # Same flight condition on both sides (level, from the same trim): JSBSim itself costs
             # ~6 % more per step in a turn, which is not overhead of our loops.
-            b_, l_ = bare_rate(a.sim_s, clock), loops_rate(a.sim_s, bank_deg=0.0, clock=clock)
+            b_, l_ = paired_rates(a.sim_s, clock)
             bare.append(b_)
             loops.append(l_)
             ratios.append(l_ / b_)
         print(
             f"  [{label:4s}] bare JSBSim run() {statistics.median(bare):6.1f}x, JSBSimBackend (our loops) "
             f"{statistics.median(loops):6.1f}x, ratio {statistics.median(ratios):.3f} "
-            f"(target >= 0.8; min {min(ratios):.3f}, max {max(ratios):.3f})"
+            f"(target >= 0.85; min {min(ratios):.3f}, max {max(ratios):.3f})"
         )
         fig[f"{label}_ratio"] = statistics.median(ratios)
         fig["bare_x"][label] = statistics.median(bare)
