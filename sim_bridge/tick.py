@@ -55,13 +55,15 @@ class FusedTick:
         "ki_ail",
         "ail_lim",
         "ail_win",
+        "ail_max_rr",
         "kp_rud",
         "ki_rud",
         "rud_lim",
-        "ki_tr",
-        "tr_lim",
-        "tr_win",
-        "tr_max_rr",
+        "ki_coord",
+        "coord_err_lim",
+        "coord_lim",
+        "settled_win",
+        "settled_max_rr",
         "roll_rate",
         "damaged_factor",
         # longitudinal gains
@@ -82,7 +84,7 @@ class FusedTick:
         "v_lim",
         # state
         "bank_sp",
-        "turn_trim",
+        "beta_sp",
         "aileron_i",
         "rudder_i",
         "pitch_trim",
@@ -101,8 +103,10 @@ class FusedTick:
         self.kp_bank, self.max_rr, self.kp_rr = lat.kp_bank, lat.max_roll_rate_radps, lat.kp_roll_rate
         self.ki_ail, self.ail_lim, self.ail_win = lat.ki_aileron, lat.aileron_i_limit, lat.aileron_i_window_rad
         self.kp_rud, self.ki_rud, self.rud_lim = lat.kp_rudder, lat.ki_rudder, lat.rudder_i_limit
-        self.ki_tr, self.tr_lim, self.tr_win = lat.ki_turn_rate, lat.turn_trim_limit_rad, lat.turn_trim_window_rad
-        self.tr_max_rr = lat.turn_trim_max_roll_rate_radps
+        self.ail_max_rr = lat.aileron_i_max_roll_rate_radps
+        self.ki_coord, self.coord_lim = lat.ki_coordination, lat.coordination_limit_rad
+        self.coord_err_lim = lat.coordination_error_limit_rad
+        self.settled_win, self.settled_max_rr = lat.settled_window_rad, lat.settled_max_roll_rate_radps
         self.roll_rate, self.damaged_factor = lat.roll_rate_radps, lat.damaged_roll_rate_factor
         self.kp_alt, self.max_climb, self.max_sink = lon.kp_altitude, lon.max_climb_mps, lon.max_sink_mps
         self.kp_climb, self.ki_climb, self.climb_lim = lon.kp_climb, lon.ki_climb, lon.climb_i_limit_rad
@@ -133,16 +137,16 @@ class FusedTick:
     @property
     def state(self) -> AutopilotState:
         return AutopilotState(
-            LateralState(self.bank_sp, self.turn_trim, self.aileron_i, self.rudder_i),
+            LateralState(self.bank_sp, self.beta_sp, self.aileron_i, self.rudder_i),
             LongitudinalState(self.pitch_trim, self.throttle_trim, self.climb_i, self.pitch_i, self.airspeed_i),
         )
 
     @state.setter
     def state(self, s: AutopilotState) -> None:
         lat, lon = s.lateral, s.longitudinal
-        self.bank_sp, self.turn_trim, self.aileron_i, self.rudder_i = (
+        self.bank_sp, self.beta_sp, self.aileron_i, self.rudder_i = (
             lat.bank_sp_rad,
-            lat.turn_trim_rad,
+            lat.beta_sp_rad,
             lat.aileron_i,
             lat.rudder_i,
         )
@@ -182,22 +186,25 @@ class FusedTick:
         slo, shi = self.slew_lo, self.slew_hi
         bank_sp = prev_sp + (slo if d < slo else shi if d > shi else d)
 
-        # turn-rate trim, gated on a settled bank
-        trim = self.turn_trim
-        if bank_sp == cmd and abs(bank_sp + trim - phi) < self.tr_win and abs(p) < self.tr_max_rr:
-            rate_error = G_MPS2 * math.tan(cmd) / tas - psidot
-            x = trim + self.ki_tr * (rate_error * tas * math.cos(phi) ** 2 / G_MPS2) * dt
-            lim = self.tr_lim
-            trim = -lim if x < -lim else lim if x > lim else x
-        x = bank_sp + trim
-        phi_sp = lo if x < lo else hi if x > hi else x
-        self.turn_trim = phi_sp - bank_sp
+        err = bank_sp - phi
         self.bank_sp = bank_sp
 
-        # bank -> roll rate -> aileron, bank-error integral near the setpoint only
-        err = phi_sp - phi
+        # coordination: the sideslip setpoint integrates the heading-rate error against
+        # g*tan(phi)/V (as bank), only while the bank is settled
+        arrived = bank_sp == cmd
+        if arrived and abs(err) < self.settled_win and abs(p) < self.settled_max_rr:
+            rate_error = G_MPS2 * math.tan(phi) / tas - psidot
+            x = rate_error * tas * math.cos(phi) ** 2 / G_MPS2
+            lim = self.coord_err_lim
+            x = -lim if x < -lim else lim if x > lim else x
+            x = self.beta_sp + self.ki_coord * -x * dt
+            lim = self.coord_lim
+            self.beta_sp = -lim if x < -lim else lim if x > lim else x
+
+        # bank -> roll rate -> aileron; the bank-error integral once the setpoint has arrived
+        # and the wings are near it or not rolling
         ail_i = self.aileron_i
-        if not abs(err) > self.ail_win:
+        if arrived and not (abs(err) > self.ail_win and abs(p) > self.ail_max_rr):
             x = ail_i + self.ki_ail * err * dt
             lim = self.ail_lim
             ail_i = -lim if x < -lim else lim if x > lim else x
@@ -208,12 +215,13 @@ class FusedTick:
         x = self.kp_rr * (p_sp - p) + ail_i
         aileron = -1.0 if x < -1.0 else 1.0 if x > 1.0 else x
 
-        # sideslip -> rudder
-        x = self.rudder_i + self.ki_rud * -beta * dt
+        # sideslip -> rudder, about the coordination setpoint
+        beta_err = self.beta_sp - beta
+        x = self.rudder_i + self.ki_rud * beta_err * dt
         lim = self.rud_lim
         rud_i = -lim if x < -lim else lim if x > lim else x
         self.rudder_i = rud_i
-        x = -self.kp_rud * beta + rud_i
+        x = self.kp_rud * beta_err + rud_i
         rudder = -1.0 if x < -1.0 else 1.0 if x > 1.0 else x
 
         # altitude -> climb -> pitch -> elevator

@@ -67,7 +67,7 @@ def cases(draw):
     s_lon = LongitudinalState(
         draw(f(-0.2, 0.2)), draw(f(0.0, 1.0)), draw(f(-0.2, 0.2)), draw(f(-0.6, 0.6)), draw(f(-0.7, 0.7))
     )
-    near = s_lat.bank_sp_rad + s_lat.turn_trim_rad
+    near = s_lat.bank_sp_rad
     phi = near + draw(f(-0.05, 0.05)) if draw(st.booleans()) else draw(f(-1.2, 1.2))
     p = draw(f(-0.04, 0.04) | f(-1.0, 1.0))
     tas = draw(f(20.0, 60.0))
@@ -128,7 +128,7 @@ def test_a_flight_of_ticks_with_command_and_limit_changes_stays_equal():
         got = tick(*(getattr(m, n) for n in Sensors.__struct_fields__), 0.1, elev_pos)
         assert got == want and tick.state == s, i
         lat = s.lateral
-        settled_ticks += abs(lat.bank_sp_rad + lat.turn_trim_rad - phi) < g.lateral.turn_trim_window_rad
+        settled_ticks += lat.bank_sp_rad == t.bank_rad and abs(lat.bank_sp_rad - phi) < g.lateral.settled_window_rad
         # toy plant: roll rate follows aileron, pitch follows elevator, the rest drifts along
         p += (2.0 * got[0] - p) * 0.5
         phi += p * dt
@@ -137,7 +137,7 @@ def test_a_flight_of_ticks_with_command_and_limit_changes_stays_equal():
         alt += 2.0 * math.sin(theta) * dt
         tas += (got[3] - 0.55) * 2.0 * dt
         elev_pos = c172x.elevator_rad_from_norm(got[1] + 0.1)
-    assert settled_ticks > 50  # the turn-trim branch was really taken
+    assert settled_ticks > 50  # the coordination-trim branch was really taken
 
 
 def test_the_trig_swap_is_an_ulp_at_most():
