@@ -128,11 +128,13 @@ class MavlinkVehicleLink:
         self.open(timeout_s)
         deadline = time.monotonic() + timeout_s
         with self._cond:
-            # The duplicate check needs a little traffic: two heartbeats or a few telemetry frames.
-            # A timeout with one heartbeat and little else is accepted: check() keeps watching
-            # for a duplicate for as long as the link runs.
+            # The duplicate check listens for one heartbeat period: between our vehicle's first two
+            # heartbeats (1 Hz) every other autopilot with its id has sent one too. Telemetry alone
+            # is not enough (it comes at 10-50 Hz; a second vehicle may send only heartbeats until
+            # it hears us). A timeout with one heartbeat is accepted: check() keeps watching for a
+            # duplicate for as long as the link runs.
             self._cond.wait_for(
-                lambda: self._heartbeat is not None and (self._heartbeats >= 2 or self._telemetry_count >= 5),
+                lambda: self._heartbeat is not None and (self._heartbeats >= 2 or len(self._autopilot_sources) > 1),
                 timeout=max(0.0, deadline - time.monotonic()),
             )
             heartbeat = self._heartbeat

@@ -79,10 +79,7 @@ def test_second_autopilot_with_our_id_is_refused_by_the_vehicle(vehicle, link, r
     assert not vehicle.armed
 
 
-# Mock only: the link's duplicate check is backend-independent, and the JSBSim variant races
-# (its second vehicle's first 1 Hz heartbeat can come after connect() has finished; ~1 run in 4
-# under load). Open in the closing note: connect() should listen one heartbeat period longer.
-@pytest.mark.parametrize("backend", ["mock"])
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_two_vehicles_with_one_id_make_the_link_refuse(vehicle_factory, link_factory):
     link = link_factory("udpin:127.0.0.1:0").open()
     port = link.local_address[1]
