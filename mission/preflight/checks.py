@@ -159,6 +159,11 @@ def check_roll_limit(vehicle: VehicleFacts, bank_limits_deg: tuple[float, float]
         expected += f"; per side >= {left:g} left, {right:g} right"
     if not seen:
         return Check("roll limit", False, _absent(vehicle, "ROLL_LIMIT_DEG or LIM_ROLL_CD parameter"), expected)
+    if not ok:
+        # A no-go, although `mission start --skip-preflight` would fly within the tighter limit
+        # (with a warning): the scenario's plan and `mission check`'s certificate assume its own
+        # limits, so either the parameter or the scenario is wrong, and a person decides which.
+        expected += "; tighter limits void the scenario's plan and check: fix the parameter or the scenario"
     return Check("roll limit", ok, ", ".join(found), expected)
 
 
