@@ -200,8 +200,10 @@ def main() -> int:
             f"{max(r['skipped_fraction'].values()):>14.4f} {statistics.median(cpu):>17.1f}, {max(cpu):.1f}"
             f"   router CPU {r['cpu_router_pct']:.1f}%, {r['wall_s']:.1f} s wall"
         )
-    same = clean["converged"] == flood["converged"] and clean["graph"] == flood["graph"]
-    print(f"graph clean {clean['graph']} flood {flood['graph']}: {'same' if same else 'DIFFERENT'}")
+    same_graph = clean["graph"] == flood["graph"]
+    same = clean["converged"] == flood["converged"] and same_graph
+    print(f"graph clean {clean['graph']} flood {flood['graph']}: {'same' if same_graph else 'DIFFERENT'}")
+    print(f"result (convergence and graph): {'same' if same else 'DIFFERENT'}")
     print(f"agents dropped (all), clean: {clean['bus_dropped']}")
     print(f"agents dropped (all), flood: {flood['bus_dropped']}")
     write_report(
