@@ -7,6 +7,7 @@ metrics: a wing); the dynamic check trims a throwaway model at the requested spe
 Both answer with one line a user can act on.
 """
 
+import json
 import math
 import os
 import re
@@ -164,3 +165,63 @@ def trim_range(name: str, alt_m: float = 600.0, terrain_m: float = 500.0) -> tup
     fdm["ic/long-gc-deg"] = 8.0
     ok = [v for v in PROBE_SPEEDS_MPS if trims(fdm, v, alt_m, terrain_m)]
     return (ok[0], ok[-1]) if ok else None
+
+
+# -- the shipped, measured table (python -m sim_bridge.survey) --------------------------------
+TABLE_PATH = Path(__file__).with_name("airframes.json")
+_probing = False  # the survey re-measures: the shipped table must not answer for it
+
+
+@lru_cache(maxsize=1)
+def table() -> dict[str, dict]:
+    """The survey's rows by airframe name ({} if the table is missing or unreadable)."""
+    try:
+        return json.loads(TABLE_PATH.read_text())["airframes"]
+    except (OSError, ValueError, KeyError):
+        return {}
+
+
+class probing:
+    """Context: answer :func:`envelope` by probing, not from the shipped table (the survey)."""
+
+    def __enter__(self):
+        global _probing
+        self._was, _probing = _probing, True
+
+    def __exit__(self, *exc):
+        global _probing
+        _probing = self._was
+
+
+def envelope(name: str, alt_m: float = 600.0, terrain_m: float = 500.0) -> tuple[float, float]:
+    """``(lowest, highest)`` trim speed (m/s TAS) of an airframe the stack flies; else raise
+    :class:`SimulatorError` with the reason in one line. From the shipped table when it has
+    the airframe (cheap), else by probing (slow: up to a minute)."""
+    inspect(name)
+    row = None if _probing else table().get(name)
+    if row is not None:
+        if not row.get("flies"):
+            raise SimulatorError(row.get("reason") or f"aircraft {name!r} is refused (see `mission aircraft`)")
+        lo, hi = row["trim_range_mps"]
+        return float(lo), float(hi)
+    rng = trim_range(name, alt_m, terrain_m)
+    if rng is None:
+        raise SimulatorError(f"aircraft {name!r} trims at no speed of 16..80 m/s at {alt_m:g} m")
+    return rng
+
+
+def check_flyable(name: str, tas_mps: float, bank_left_deg: float, bank_right_deg: float) -> None:
+    """Refuse, in one line, an airframe / speed / bank limits the stack cannot fly (the scenario
+    check; from the shipped table, so cheap)."""
+    lo, hi = envelope(name)
+    if not lo <= tas_mps <= hi:
+        raise SimulatorError(
+            f"aircraft {name!r} does not trim at {tas_mps:g} m/s: it trims {lo:g}..{hi:g} m/s (true airspeed, "
+            "at 600 m; see `mission aircraft`)"
+        )
+    held = (table().get(name) or {}).get("bank_held_deg")
+    if held is not None and max(bank_left_deg, bank_right_deg) > held + 1e-9:
+        raise SimulatorError(
+            f"aircraft {name!r} holds banks up to {held:g}° within the stack's accuracy; bank limits "
+            f"{bank_left_deg:g}/{bank_right_deg:g}° ask for more (see `mission aircraft`)"
+        )

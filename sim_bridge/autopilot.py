@@ -94,6 +94,7 @@ def autopilot_step(
         m.theta_rad,
         m.q_radps,
         m.tas_mps,
+        m.phi_rad,
         g.longitudinal,
         dt_s,
     )

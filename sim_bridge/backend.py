@@ -153,13 +153,18 @@ class JSBSimBackend:
         if aircraft == "c172x":
             self._tas_range = C172X_TAS_RANGE_MPS
         else:
-            # The trim at the scenario state (below) is the refusal for a speed outside the
-            # envelope; the probe's coarse range only bounds later airspeed commands.
             _check_initial(initial, (0.0, math.inf), aircraft)
-            airframes.inspect(aircraft)  # one line why not: a jet, a twin, a glider, not in the wheel
-            rng = airframes.trim_range(aircraft, round(initial.alt_m, -1), round(initial.origin_alt_m, -1))
+            # One line why not: a jet, a twin, a glider, not in the wheel, or refused by the
+            # survey (sim_bridge/airframes.json); the trim at the scenario state (below) is the
+            # final word on the speed, the table's range bounds later airspeed commands.
+            lo, hi = airframes.envelope(aircraft, round(initial.alt_m, -1), round(initial.origin_alt_m, -1))
             v = initial.airspeed_mps
-            self._tas_range = (min(rng[0], v), max(rng[1], v)) if rng else (v, v)
+            if not lo <= v <= hi:
+                raise SimulatorError(
+                    f"JSBSim backend: {aircraft} does not trim at {v:g} m/s: it trims {lo:g}..{hi:g} m/s "
+                    "(true airspeed; see `mission aircraft`)"
+                )
+            self._tas_range = (lo, hi)
         _check_initial(initial, self._tas_range, aircraft)
         ratio = jsbsim_rate_hz / control_rate_hz
         if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9):

@@ -55,6 +55,7 @@ class Response:
     trim_aileron: float
     trim_rudder: float
     trim_pitch_rad: float
+    alpha_margin_rad: float  # alpha above zero lift at trim, from alpha at two trimmed speeds
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -129,11 +130,30 @@ def _derivative(x: np.ndarray) -> np.ndarray:
     return np.gradient(x, 1.0 / RATE_HZ)
 
 
+def _alpha_margin(probe: _Probe, alpha_rad: float) -> float:
+    """alpha - alpha_zero_lift at the probe's speed V: level flight needs CL ~ 1/V², so with
+    alpha2 trimmed at k*V, ``alpha - alpha0 = (alpha - alpha2) / (1 - 1/k²)``. Tries a faster
+    then a slower second speed (the trim range may end at V); 0 if neither trims."""
+    v = probe.tas
+    for k in (1.15, 0.9):
+        probe.tas = v * k
+        try:
+            other = probe.trim()["alpha"]
+        except SimulatorError:
+            continue
+        finally:
+            probe.tas = v
+        return max((alpha_rad - other) / (1.0 - 1.0 / k**2), 0.0)
+    return 0.0
+
+
 def identify(aircraft: str, tas_mps: float, alt_m: float, terrain_m: float) -> Response:
     """Measure ``aircraft``'s :class:`Response` at ``tas_mps`` (true) and ``alt_m`` (above sea)."""
     airframes.inspect(aircraft)
     probe = _Probe(aircraft, tas_mps, alt_m, terrain_m)
 
+    trim = probe.trim()
+    alpha_margin = _alpha_margin(probe, trim["alpha"])
     trim = probe.trim()
     roll = probe.run("aileron", trim["aileron"], [(0.4, AILERON_STEP), (0.4, -AILERON_STEP), (0.4, 0.0)])
     lp, la = _fit(np.column_stack([roll["p"], roll["u"]]).tolist(), _derivative(roll["p"]).tolist())
@@ -171,6 +191,7 @@ def identify(aircraft: str, tas_mps: float, alt_m: float, terrain_m: float) -> R
         trim_aileron=float(trim["aileron"]),
         trim_rudder=float(trim["rudder"]),
         trim_pitch_rad=float(trim["theta"]),
+        alpha_margin_rad=float(alpha_margin),
     )
     bad = [k for k, v in resp.to_dict().items() if not math.isfinite(v)]
     if bad:
@@ -182,7 +203,7 @@ def identify(aircraft: str, tas_mps: float, alt_m: float, terrain_m: float) -> R
 # Identification is cheap (~0.1 s) but runs at every vehicle start; results are kept per
 # (airframe, speed, altitude) in the user's cache. Never required: any failure to read or write
 # it just identifies again. Bump CACHE_VERSION when the experiments or Response change.
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 
 def cache_path() -> Path:

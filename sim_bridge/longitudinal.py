@@ -14,11 +14,15 @@ from .control import clip, integrate
 
 @dataclass(frozen=True)
 class LongitudinalGains:
+    # Angle of attack above zero lift at trim (rad; measured per airframe, sim_bridge.identify):
+    # a bank phi needs 1/cos(phi) of the lift, so the pitch setpoint leads by that much more
+    # alpha instead of waiting for the altitude loop to see the sink.
+    alpha_margin_rad: float = 0.1
     kp_altitude: float = 0.25  # (m/s climb) per m of altitude error
     max_climb_mps: float = 2.5
     max_sink_mps: float = 2.5
-    kp_climb: float = 0.03  # rad of pitch per m/s of climb error
-    ki_climb: float = 0.02  # rad per m of climb error (integral of m/s)
+    kp_climb: float = 0.05  # rad of pitch per m/s of climb error (0.03 let a J3Cub sink 2.9 m rolling in)
+    ki_climb: float = 0.04  # rad per m of climb error (integral of m/s)
     climb_i_limit_rad: float = math.radians(10.0)
     pitch_min_rad: float = math.radians(-10.0)
     pitch_max_rad: float = math.radians(15.0)
@@ -48,6 +52,7 @@ def longitudinal_step(
     theta_rad: float,
     q_radps: float,
     tas_mps: float,
+    phi_rad: float,
     g: LongitudinalGains,
     dt_s: float,
 ) -> tuple[LongitudinalState, float, float]:
@@ -58,7 +63,9 @@ def longitudinal_step(
     climb_sp = clip(g.kp_altitude * (alt_cmd_m - alt_m), -g.max_sink_mps, g.max_climb_mps)
     climb_err = climb_sp - climb_mps
     climb_i = integrate(s.climb_i, climb_err, g.ki_climb, dt_s, g.climb_i_limit_rad)
-    theta_sp = clip(s.pitch_trim_rad + g.kp_climb * climb_err + climb_i, g.pitch_min_rad, g.pitch_max_rad)
+    load_factor = 1.0 / max(math.cos(phi_rad), 0.5)
+    turn_ff = g.alpha_margin_rad * (load_factor - 1.0)
+    theta_sp = clip(s.pitch_trim_rad + turn_ff + g.kp_climb * climb_err + climb_i, g.pitch_min_rad, g.pitch_max_rad)
 
     pitch_err = theta_sp - theta_rad
     pitch_i = integrate(s.pitch_i, pitch_err, g.ki_pitch, dt_s, g.pitch_i_limit)

@@ -70,6 +70,7 @@ class FusedTick:
         "kp_alt",
         "max_climb",
         "max_sink",
+        "alpha_margin",
         "kp_climb",
         "ki_climb",
         "climb_lim",
@@ -110,6 +111,7 @@ class FusedTick:
         self.roll_rate, self.damaged_factor = lat.roll_rate_radps, lat.damaged_roll_rate_factor
         self.kp_alt, self.max_climb, self.max_sink = lon.kp_altitude, lon.max_climb_mps, lon.max_sink_mps
         self.kp_climb, self.ki_climb, self.climb_lim = lon.kp_climb, lon.ki_climb, lon.climb_i_limit_rad
+        self.alpha_margin = lon.alpha_margin_rad
         self.pitch_min, self.pitch_max = lon.pitch_min_rad, lon.pitch_max_rad
         self.kp_pitch, self.ki_pitch, self.kd_pitch = lon.kp_pitch, lon.ki_pitch, lon.kd_pitch
         self.pitch_lim = lon.pitch_i_limit
@@ -233,7 +235,10 @@ class FusedTick:
         lim = self.climb_lim
         climb_i = -lim if x < -lim else lim if x > lim else x
         self.climb_i = climb_i
-        x = self.pitch_trim + self.kp_climb * climb_err + climb_i
+        # longitudinal's turn feed-forward: the alpha margin times (load factor - 1)
+        c = math.cos(phi)
+        turn_ff = self.alpha_margin * (1.0 / (c if c > 0.5 else 0.5) - 1.0)
+        x = self.pitch_trim + turn_ff + self.kp_climb * climb_err + climb_i
         theta_sp = self.pitch_min if x < self.pitch_min else self.pitch_max if x > self.pitch_max else x
         pitch_err = theta_sp - theta
         x = self.pitch_i + self.ki_pitch * pitch_err * dt

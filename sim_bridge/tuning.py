@@ -80,6 +80,7 @@ def gains_from_response(r: Response, base: Gains | None = None) -> Gains:
         ki_pitch=kp_pitch * PITCH_KI_RATIO,
         kd_pitch=kd_pitch,
         kp_airspeed=kp_speed,
+        alpha_margin_rad=_clip(r.alpha_margin_rad, 0.0, 0.3),
         ki_airspeed=kp_speed * AIRSPEED_KI_RATIO,
     )
     return Gains(lateral, longitudinal)

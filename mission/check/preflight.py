@@ -39,6 +39,9 @@ def run_checks(plan: Plan) -> list[Finding]:
     from mission.check.fence import safety_checks  # it builds on this module's Finding
 
     out += safety_checks(plan)
+    from mission.check.airframe import airframe_checks  # likewise
+
+    out += airframe_checks(plan.scenario)
     return out
 
 

@@ -12,7 +12,20 @@ import sys
 from mission.errors import MissionError
 
 # Module names under mission.cli, in the order `mission --help` lists them.
-SUBCOMMANDS = ["sim", "check", "bus", "vehicle", "start", "preflight", "swarm", "monitor", "report", "keys", "sweep"]
+SUBCOMMANDS = [
+    "sim",
+    "check",
+    "bus",
+    "vehicle",
+    "start",
+    "preflight",
+    "swarm",
+    "monitor",
+    "report",
+    "keys",
+    "sweep",
+    "aircraft",
+]
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:

@@ -137,6 +137,13 @@ def run(args: argparse.Namespace) -> int:
     check_schedule(faults, scenario.ids, duration)
     plan = build_plan(scenario)
     require_flyable(plan)
+    if args.backend == "jsbsim":  # an airframe JSBSim cannot fly: refuse before starting anything
+        from mission.check.airframe import refusal
+
+        for v in scenario.vehicles:
+            why = refusal(v.aircraft, v.speed_mps, v.bank_limits_deg)
+            if why:
+                raise MissionError(f"vehicle {v.id}: {why}")
     if plan.gains_source == "certified":
         print(
             f"mission swarm: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",

@@ -1,0 +1,49 @@
+"""Full stack on five different JSBSim airframes (config/jsbsim_mixed.toml): c172x leader, J3Cub,
+c172p (damaged right aileron), c172r and c182 followers, each with the gains identified from its
+own model at start-up. Router, vehicle processes, agents, real zenoh; readiness from
+announcements and liveliness. The swarm must converge (the summary's own judgement) and every
+follower end on its v_i/|omega| orbit behind the right leader."""
+
+import os
+
+import pytest
+
+from mission.plan import build_plan
+from mission.scenario import load_scenario
+from mission.swarm.run import Swarm, SwarmOptions
+from mission.swarm.summary import load_tracks, swarm_summary
+from tests.conftest import CONFIG
+
+pytest.importorskip("jsbsim")
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+K = 10.0
+DURATION_S = 360.0  # vehicle seconds: the chain settles one link after another (last ~265 s in)
+FOLLOWER_TOL = 0.03
+
+
+def test_mixed_airframes_converge_through_the_full_stack(tmp_path):
+    # Arrange
+    path = CONFIG / "jsbsim_mixed.toml"
+    scenario = load_scenario(path)
+    assert len({v.aircraft for v in scenario.vehicles}) >= 4
+    plan = build_plan(scenario)
+    opts = SwarmOptions(scenario_path=path, backend="jsbsim", time_scale=K, duration_s=DURATION_S, log_dir=tmp_path)
+    # Act
+    with Swarm(plan, opts) as swarm:
+        pids = swarm.pids()
+        flown = swarm.run_for(DURATION_S)
+    for pid in pids:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    summary, _ = swarm_summary(plan, load_tracks(tmp_path, swarm.ids), "swarm-jsbsim", flown)
+    # Assert
+    rows = {v["id"]: v for v in summary["vehicles"]}
+    assert set(rows) == {1, 2, 3, 4, 5}
+    assert summary["converged"], [(r["id"], r["radius_final"], r["radius_expected"]) for r in rows.values()]
+    omega = rows[1]["turn_rate_expected"]
+    for vid in (2, 3, 4, 5):
+        v = rows[vid]
+        assert v["root_leader"] == 1
+        assert v["radius_final"] == pytest.approx(v["radius_expected"], rel=FOLLOWER_TOL)
+        assert v["turn_rate_final"] == pytest.approx(omega, rel=FOLLOWER_TOL)
