@@ -18,7 +18,7 @@ pytest.importorskip("jsbsim")
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 K = 10.0
-DURATION_S = 360.0  # vehicle seconds: the chain settles one link after another (last ~265 s in)
+DURATION_S = 240.0  # vehicle seconds: aircraft 4 starts ~40° off its phase; all settle by ~110 s
 FOLLOWER_TOL = 0.03
 
 
