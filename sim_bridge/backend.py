@@ -215,12 +215,15 @@ class JSBSimBackend:
                 "vt_fps",
                 "h_ft",
                 "vd_fps",
-                "pitch_trim",
                 "elevator_pos",
             )
         )
         self._tick_set = tuple(w[k].set_double_value for k in ("aileron", "elevator", "rudder", "throttle"))
         self._state_get = tuple(r[k].get_double_value for k in _STATE_ORDER)
+        # The trimmer's pitch trim: only the trim writes it (the built-in autopilot is off), so
+        # it is read once here rather than every tick.
+        self._pitch_trim_norm = r["pitch_trim"].get_double_value()
+        self._run = self._fdm.run
         self._steps = 0
         self._t_target = 0.0
         self._targets = Targets(bank_rad=0.0, alt_m=initial.alt_m, tas_mps=initial.airspeed_mps)
@@ -288,17 +291,20 @@ class JSBSimBackend:
     def step(self, dt_s: float) -> None:
         """Advance simulated time by ``dt_s`` (rounded to whole JSBSim steps; the remainder
         carries over, so many small steps add up exactly). Not paced to the wall clock."""
-        if not (dt_s >= 0.0 and math.isfinite(dt_s)):
+        if not 0.0 <= dt_s < math.inf:  # NaN fails both comparisons
             raise SimulatorError(f"JSBSim backend: step dt_s must be finite and >= 0, got {dt_s!r}")
         self._t_target += dt_s
-        end = int(round(self._t_target / self._dt_jsbsim))
-        run, k = self._fdm.run, self._steps_per_tick
+        end = round(self._t_target / self._dt_jsbsim)
         steps = self._steps
+        if steps >= end:
+            return
+        run, k, control = self._run, self._steps_per_tick, self._control
         while steps < end:
-            if steps % k == 0:
-                self._control()
+            into_tick = steps % k
+            if into_tick == 0:
+                control()
             # The JSBSim steps up to the next control tick (or the end): nothing but run().
-            n = min(end, steps - steps % k + k) - steps
+            n = min(end - steps, k - into_tick)
             for _ in repeat(None, n):
                 run()
             steps += n
@@ -307,10 +313,10 @@ class JSBSimBackend:
     def _control(self) -> None:
         # One fused call (sim_bridge.tick) between the reads and the writes: the per-tick cost
         # beside ~50 µs of JSBSim steps is what decides the bridge's speed vs bare JSBSim.
-        g_phi, g_theta, g_p, g_q, g_beta, g_psidot, g_vt, g_h, g_vd, g_trim, g_elev = self._tick_get
+        g_phi, g_theta, g_p, g_q, g_beta, g_psidot, g_vt, g_h, g_vd, g_elev = self._tick_get
         aileron, elevator, rudder, throttle = self._tick(
             g_phi(), g_theta(), g_p(), g_q(), g_beta(), g_psidot(),
-            g_vt() * FT_M, g_h() * FT_M, -g_vd() * FT_M, g_trim(), g_elev(),
+            g_vt() * FT_M, g_h() * FT_M, -g_vd() * FT_M, self._pitch_trim_norm, g_elev(),
         )  # fmt: skip
         set_aileron, set_elevator, set_rudder, set_throttle = self._tick_set
         set_aileron(aileron)
