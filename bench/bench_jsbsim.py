@@ -7,8 +7,8 @@ Not a test. Prints medians (2 shared cores are noisy):
    loops and 10 Hz telemetry reads, flown side by side in alternating 1 s blocks within each
    rep, and their ratio (target >= 0.85);
 2. aggregate throughput of K unpaced aircraft, one process each, and from it how many
-   aircraft this machine flies at real time; then a check that that many *paced* aircraft
-   (a spread of the estimate) really keep up.
+   aircraft this machine flies at real time; then a check that half that many *paced*
+   aircraft (at most 8 per core) really keep up.
 
     python bench/bench_jsbsim.py [--reps 7] [--sim-s 60] [--paced-s 10] [--quick] [--json PATH]
 
@@ -41,6 +41,7 @@ INIT = InitialState(
 )
 CHUNK_S = 0.05  # how the endpoint steps the backend (20 Hz)
 TELEMETRY_EVERY = 2  # state() every other chunk: 10 Hz streams
+PACED_PER_CORE = 8
 BLOCK_S = 1.0  # simulated seconds per side before the paired measurement switches sides
 
 
@@ -212,8 +213,10 @@ def main() -> None:
     if a.skip_paced:
         write_report(a.json, "bench_jsbsim", fig, a.quick)
         return
-    # The estimate ignores per-process overheads (memory, scheduler); check it with paced aircraft.
-    k = max(1, int(estimate * 0.5))
+    # The estimate ignores per-process overheads (memory, scheduler); check it with paced aircraft,
+    # at most PACED_PER_CORE per core: at ~600x real time per aircraft the estimate runs to
+    # hundreds, and spawning hundreds of interpreters on a shared box measures the box.
+    k = max(1, min(int(estimate * 0.5), PACED_PER_CORE * cores))
     ok, worst = paced_keeps_up(k, a.paced_s)
     print(
         f"paced check: {k} aircraft at 1x for {a.paced_s:g} s: {'kept up' if ok else 'FELL BEHIND'} "
