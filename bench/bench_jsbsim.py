@@ -13,7 +13,8 @@ Not a test. Prints medians (2 shared cores are noisy):
     python bench/bench_jsbsim.py [--reps 7] [--sim-s 60] [--paced-s 10] [--quick] [--json PATH]
 
 ``--json`` figures: ``cpu_ratio`` and ``wall_ratio`` (our backend / bare JSBSim, medians over
-the reps), ``bare_x`` / ``loops_x`` ``{"wall", "cpu"}`` (times real time),
+the reps; ``*_ratio_best``: each side's fastest rep, the least loaded figure), ``bare_x`` /
+``loops_x`` ``{"wall", "cpu"}`` (times real time),
 ``turning_x``, ``aggregate_sim_s_per_s`` ``{"K": ...}``, ``realtime_estimate`` and ``paced``
 ``{"aircraft", "kept_up", "worst_lag_ms"}`` (null with --skip-paced or --quick).
 """
@@ -191,9 +192,12 @@ def main() -> None:
         print(
             f"  [{label:4s}] bare JSBSim run() {statistics.median(bare):6.1f}x, JSBSimBackend (our loops) "
             f"{statistics.median(loops):6.1f}x, ratio {statistics.median(ratios):.3f} "
-            f"(target >= 0.85; min {min(ratios):.3f}, max {max(ratios):.3f})"
+            f"(target >= 0.85; min {min(ratios):.3f}, max {max(ratios):.3f}); "
+            f"each side's fastest rep {max(loops) / max(bare):.3f}"
         )
         fig[f"{label}_ratio"] = statistics.median(ratios)
+        # Load only ever adds time, so each side's fastest rep is the closest to its own cost.
+        fig[f"{label}_ratio_best"] = max(loops) / max(bare)
         fig["bare_x"][label] = statistics.median(bare)
         fig["loops_x"][label] = statistics.median(loops)
 
