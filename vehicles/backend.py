@@ -8,6 +8,8 @@ MAVLink attitude (roll + right wing down, yaw clockwise from north).
 from dataclasses import dataclass
 from typing import Protocol
 
+import msgspec
+
 
 @dataclass(frozen=True)
 class InitialState:
@@ -24,9 +26,12 @@ class InitialState:
     wind_ne_mps: tuple[float, float] = (0.0, 0.0)  # steady wind (north, east) the air mass moves with
 
 
-@dataclass(frozen=True)
-class BackendState:
-    """What the endpoint needs to fill the SPEC §6 telemetry messages."""
+class BackendState(msgspec.Struct, frozen=True, gc=False):
+    """What the endpoint needs to fill the SPEC §6 telemetry messages.
+
+    A frozen msgspec Struct rather than a frozen dataclass: the endpoint takes one after every
+    physics step (20 Hz per vehicle) and the dataclass's 17 ``object.__setattr__`` calls cost
+    ~10x more, which on the JSBSim backend was ~2 % of the physics."""
 
     time_s: float  # simulated time since start
     lat_deg: float

@@ -25,7 +25,7 @@ def trajectory() -> list[dict]:
     def fly(seconds, dt_s):
         for _ in range(int(round(seconds / dt_s))):
             b.step(dt_s)
-            out.append({k: getattr(b.state(), k) for k in b.state().__dataclass_fields__})
+            out.append({k: getattr(b.state(), k) for k in b.state().__struct_fields__})
 
     fly(1.0, 0.05)
     b.command_bank(math.radians(-25.0))
