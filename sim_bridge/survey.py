@@ -78,13 +78,11 @@ def passes(leg: dict) -> bool:
 
 
 def accuracy_flight(aircraft: str, tas_mps: float) -> dict:
-    """Fly ``aircraft`` at ``tas_mps`` through the survey's legs; the figures per leg, and the
-    backend's speed relative to bare JSBSim over the same number of steps (wall clock)."""
+    """Fly ``aircraft`` at ``tas_mps`` through the survey's legs; the figures per leg."""
     from .backend import JSBSimBackend
 
     with airframes.probing():
         b = JSBSimBackend(_initial(tas_mps), aircraft=aircraft)
-    t0 = time.perf_counter()
     b.step(3.0)
     legs = {
         "left30": _leg(b, -30.0, -30.0),
@@ -93,15 +91,34 @@ def accuracy_flight(aircraft: str, tas_mps: float) -> dict:
     }
     b.set_bank_limits(math.radians(WIDE_LIMIT_DEG), math.radians(WIDE_LIMIT_DEG))
     legs["left45"] = _leg(b, -WIDE_LIMIT_DEG, -WIDE_LIMIT_DEG)
-    ours = time.perf_counter() - t0
-    steps = int(round(b.time_s * 120.0))
-    fdm = airframes.load_model(aircraft, 1.0 / 120.0)
-    airframes.trims(fdm, tas_mps, ALT_M, TERRAIN_M)
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        fdm.run()
-    bare = time.perf_counter() - t0
-    return {"legs": legs, "speed_vs_bare": bare / ours, "sim_s": b.time_s}
+    return {"legs": legs, "sim_s": b.time_s}
+
+
+def speed_vs_bare(aircraft: str, tas_mps: float, sim_s: float = 20.0, reps: int = 5) -> float:
+    """Median over ``reps`` of (bare JSBSim CPU time) / (backend CPU time) for ``sim_s`` of a
+    30° turn: the backend stepped 0.1 s at a time with a state read after each (as the
+    endpoint does), bare JSBSim ``run()`` the same number of steps from the same trim. CPU
+    time of this process, reps interleaved, so a loaded machine slows both sides alike."""
+    from .backend import JSBSimBackend
+
+    ratios = []
+    for _ in range(reps):
+        with airframes.probing():
+            b = JSBSimBackend(_initial(tas_mps), aircraft=aircraft)
+        b.command_bank(math.radians(-30.0))
+        t0 = time.process_time()
+        for _ in range(int(round(sim_s / 0.1))):
+            b.step(0.1)
+            b.state()
+        ours = time.process_time() - t0
+        fdm = b.fdm  # same model, re-trimmed: bare run() from the same state
+        airframes.trims(fdm, tas_mps, ALT_M, TERRAIN_M)
+        run = fdm.run
+        t0 = time.process_time()
+        for _ in range(int(round(sim_s * 120.0))):
+            run()
+        ratios.append((time.process_time() - t0) / ours)
+    return statistics.median(ratios)
 
 
 def survey_one(name: str, progress: Callable[[str], None] = lambda _: None) -> dict:
@@ -124,6 +141,7 @@ def survey_one(name: str, progress: Callable[[str], None] = lambda _: None) -> d
         return {**row, "flies": False, "reason": str(e)}
     legs = flight["legs"]
     row.update(flight)
+    row["speed_vs_bare"] = speed_vs_bare(name, cruise)
     failed = [k for k in ("left30", "right_limit", "left_limit") if not passes(legs[k])]
     if failed:
         worst = legs[failed[0]]
