@@ -124,6 +124,16 @@ def _check_limits(left_rad: float, right_rad: float) -> None:
             )
 
 
+def _c172x_aileron_setter(set_aileron, pm):
+    left_pos = pm.get_node("fcs/left-aileron-pos-rad").get_double_value
+    command = c172x.aileron_command
+
+    def set_compensated(aileron_norm: float) -> None:
+        set_aileron(command(aileron_norm, left_pos()))
+
+    return set_compensated
+
+
 class JSBSimBackend:
     """A trimmed JSBSim c172x behind the :class:`vehicles.backend.PhysicsBackend` protocol.
 
@@ -219,6 +229,8 @@ class JSBSimBackend:
             )
         )
         self._tick_set = tuple(w[k].set_double_value for k in ("aileron", "elevator", "rudder", "throttle"))
+        if aircraft == "c172x":  # its aileron actuators' dead band, compensated (c172x.aileron_command)
+            self._tick_set = (_c172x_aileron_setter(self._tick_set[0], pm),) + self._tick_set[1:]
         self._state_get = tuple(r[k].get_double_value for k in _STATE_ORDER)
         # The trimmer's pitch trim: only the trim writes it (the built-in autopilot is off), so
         # it is read once here rather than every tick.

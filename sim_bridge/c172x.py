@@ -48,3 +48,23 @@ def elevator_command(elevator_norm: float, pitch_trim_norm: float, elevator_pos_
     actual = elevator_pos_rad - ELEVATOR_BIAS_RAD
     lead = backlash_inverse(want, actual, ELEVATOR_HYSTERESIS_RAD)
     return elevator_norm_from_rad(lead) - pitch_trim_norm
+
+
+# Aileron channel: fcs/roll-trim-sum (aileron-cmd + roll-trim, clipped to ±1) is scaled to
+# -20..+15 deg for the left surface (the right one gets its negative), then each actuator has a
+# 0.005 rad hysteresis band. Small, but in a steady turn the bank loop's aileron sits inside it
+# and limit-cycles: a 0.3° bank ripple with a ~6 s period, ±1% of turn rate.
+AILERON_DEG_RANGE = (-20.0, 15.0)
+AILERON_HYSTERESIS_RAD = 0.005
+
+
+def aileron_command(aileron_norm: float, left_aileron_pos_rad: float) -> float:
+    """The ``fcs/aileron-cmd-norm`` that puts the left aileron (and so, mirrored, the right one)
+    where ``aileron_norm`` asks, compensating the actuators' hysteresis (roll trim is 0: the
+    trimmer uses the aileron command itself)."""
+    lo, hi = AILERON_DEG_RANGE
+    n = -1.0 if aileron_norm < -1.0 else 1.0 if aileron_norm > 1.0 else aileron_norm
+    want = n * (hi if n >= 0.0 else -lo) * _DEG
+    lead = backlash_inverse(want, left_aileron_pos_rad, AILERON_HYSTERESIS_RAD)
+    out = lead / ((hi if lead >= 0.0 else -lo) * _DEG)
+    return -1.0 if out < -1.0 else 1.0 if out > 1.0 else out

@@ -108,13 +108,17 @@ class _Probe:
         return each property sampled every step, and the applied offset ``u``."""
         f = self.fdm
         out = {k: [] for k in (*self.PROPS, "u")}
-        backlash = surface == "elevator" and self.aircraft == "c172x"
+        backlash = self.aircraft == "c172x" and surface in ("elevator", "aileron")
         for seconds, offset in schedule:
             f[f"fcs/{surface}-cmd-norm"] = trim_value + offset
             for _ in range(int(round(seconds * RATE_HZ))):
-                if backlash:  # as the backend flies it: the actuator's dead band compensated
+                if backlash and surface == "elevator":  # as the backend flies it: dead bands compensated
                     f["fcs/elevator-cmd-norm"] = c172x.elevator_command(
                         trim_value + offset, f["fcs/pitch-trim-cmd-norm"], f["fcs/elevator-pos-rad"]
+                    )
+                elif backlash:
+                    f["fcs/aileron-cmd-norm"] = c172x.aileron_command(
+                        trim_value + offset, f["fcs/left-aileron-pos-rad"]
                     )
                 f.run()
                 for k, prop in self.PROPS.items():
@@ -203,7 +207,7 @@ def identify(aircraft: str, tas_mps: float, alt_m: float, terrain_m: float) -> R
 # Identification is cheap (~0.1 s) but runs at every vehicle start; results are kept per
 # (airframe, speed, altitude) in the user's cache. Never required: any failure to read or write
 # it just identifies again. Bump CACHE_VERSION when the experiments or Response change.
-CACHE_VERSION = 2
+CACHE_VERSION = 3
 
 
 def cache_path() -> Path:

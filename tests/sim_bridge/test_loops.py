@@ -67,3 +67,15 @@ def test_elevator_scale_round_trip_both_sides():
         assert elevator_norm_from_rad(elevator_rad_from_norm(n)) == pytest.approx(n)
     assert elevator_rad_from_norm(1.0) == pytest.approx(math.radians(23.0), rel=1e-3)
     assert elevator_rad_from_norm(-1.0) == pytest.approx(-math.radians(28.0), rel=1e-3)
+
+
+def test_aileron_command_leads_the_actuator_dead_band_in_the_direction_of_travel():
+    from sim_bridge.c172x import _DEG, AILERON_HYSTERESIS_RAD, aileron_command
+
+    at_rest = 0.1 * 15.0 * _DEG  # the left surface already where +0.1 puts it: no lead
+    assert aileron_command(0.1, at_rest) == pytest.approx(0.1)
+    up = aileron_command(0.1, 0.0)  # moving up: half a band beyond, on the +15° scale
+    assert up == pytest.approx(0.1 + 0.5 * AILERON_HYSTERESIS_RAD / (15.0 * _DEG))
+    down = aileron_command(-0.1, 0.0)  # moving down: on the -20° scale
+    assert down == pytest.approx(-0.1 - 0.5 * AILERON_HYSTERESIS_RAD / (20.0 * _DEG))
+    assert aileron_command(5.0, 0.0) == 1.0 and aileron_command(-5.0, 0.0) == -1.0
