@@ -126,8 +126,11 @@ class FlightLog:
 
     def bus(self, t: float, stats) -> None:
         """Log the bus counters (a ``BusStats``) if they changed and a second has passed."""
+        # Called every tick: the clock first (cheap), the counters (a deep copy) only once it is due.
+        if self._bus_at is not None and t - self._bus_at < BUS_RECORD_PERIOD_S:
+            return
         counters = dataclasses.asdict(stats)
-        if counters == self._bus_last or (self._bus_at is not None and t - self._bus_at < BUS_RECORD_PERIOD_S):
+        if counters == self._bus_last:
             return
         self._bus_at, self._bus_last = t, counters
         self._write({"t": t, "bus": counters})

@@ -99,6 +99,44 @@ def _is_id(value: object) -> bool:
 
 def validate(msg: StateMessage) -> StateMessage:
     """Return ``msg`` if finite, in range and self-consistent; raise MessageRejected otherwise."""
+    # Every sample of every peer comes through here (~1000/s at N = 50), so the common case (a
+    # good message) is one expression of comparisons: the rules of check_fully() for a valid
+    # message, stricter where that is cheaper (``type(x) is int``). Anything it does not pass
+    # goes to check_fully() (also a wrong type), which decides and says why. A finite sum means every term is finite
+    # (a NaN or an infinity makes the sum NaN or infinite; an overflow only sends it the long way).
+    try:
+        ident, out, root, hops = msg.id, msg.out_neighbour, msg.root_leader, msg.hops
+        if (
+            math.isfinite(
+                msg.time_s + msg.x_m + msg.y_m + msg.lat_deg + msg.lon_deg + msg.alt_m + msg.gamma_rad + msg.speed_mps
+                + msg.turn_rate_radps
+            )
+            and type(ident) is int and ID_MIN <= ident <= ID_MAX
+            and -90.0 <= msg.lat_deg <= 90.0 and -180.0 <= msg.lon_deg <= 180.0
+            and msg.speed_mps >= 0.0 and msg.time_s >= 0.0
+            and type(msg.seq) is int and 0 <= msg.seq <= SEQ_MAX
+            and type(msg.nonce) is int and 0 <= msg.nonce <= NONCE_MAX
+            and (
+                (hops == 0 and root == ident and out is None)
+                if msg.role == "leader"
+                else (
+                    (hops is None and root is None and (out is None or (type(out) is int and ID_MIN <= out <= ID_MAX and out != ident)))
+                    or (
+                        type(hops) is int and 1 <= hops <= HOPS_MAX
+                        and type(root) is int and ID_MIN <= root <= ID_MAX and root != ident
+                        and type(out) is int and ID_MIN <= out <= ID_MAX and out != ident
+                    )
+                )
+            )
+        ):  # fmt: skip
+            return msg
+    except TypeError:
+        pass  # a value of the wrong type: check_fully() raises what the rules say
+    return check_fully(msg)
+
+
+def check_fully(msg: StateMessage) -> StateMessage:
+    """:func:`validate`, rule by rule: returns ``msg`` or raises MessageRejected with the first rule broken."""
     for name in _FLOAT_FIELDS:
         if not math.isfinite(getattr(msg, name)):
             raise MessageRejected(DropReason.NON_FINITE, f"{name} is {getattr(msg, name)!r}")

@@ -28,6 +28,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+import msgspec
+
 from mission.bus.message import DropReason, StateMessage
 
 CONFIRM = 3  # consecutive agreeing messages that make a restart real
@@ -76,11 +78,12 @@ class Plausibility:
         return None
 
 
-@dataclass(frozen=True)
-class Mark:
+class Mark(msgspec.Struct, frozen=True, gc=False):
     """A sender's message as remembered: ``heard_s`` this process's monotonic clock, ``own_s``
     the receiver's vehicle clock when heard (None if unknown), ``lag_s`` the least
-    ``own_s - time_s`` of the session (its clock offset plus the least latency; None if unknown)."""
+    ``own_s - time_s`` of the session (its clock offset plus the least latency; None if unknown).
+    A msgspec struct, not a dataclass: one is made per sample accepted (~1000/s at N = 50), and a
+    frozen dataclass costs ~10x as much to make."""
 
     nonce: int
     seq: int

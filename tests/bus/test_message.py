@@ -2,7 +2,7 @@ import math
 
 import msgspec
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mission.bus import MAX_PAYLOAD_BYTES, SCHEMA_VERSION, DropReason, MessageRejected, StateMessage, decode, encode
@@ -135,3 +135,52 @@ def test_random_msgpack_documents_never_raise_anything_but_message_rejected(valu
         decode(payload)
     except MessageRejected as exc:
         assert isinstance(exc.reason, DropReason)
+
+
+# validate() takes a one-expression fast path for good messages; check_fully() is the rule-by-rule
+# reference. They must agree on every message: same accept, same reason and text on a refusal.
+# Messages: a valid one (leader, follower with a path, follower without) with up to three fields
+# replaced by anything, plausible or not (so both paths are taken often).
+_FIELDS = [f for f in StateMessage.__struct_fields__ if f != "pilot_override"]
+_values = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-2, 260),
+    st.sampled_from([0, 1, 2, 3, 250, 251, 2**63 - 1, 2**63, -1]),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0.0, -0.0, 1.0, -1.0, 90.0, -90.0, 180.0, -180.5, 1e308, -1e308, 90.000001]),
+    st.sampled_from(["leader", "follower"]),
+)
+_BASES = [leader(), leader(7), follower(), follower(3, out=2, hops=2, root=1), follower(out=None, hops=None, root=None)]
+
+
+@settings(max_examples=1500, derandomize=True)
+@given(base=st.sampled_from(_BASES), changes=st.dictionaries(st.sampled_from(_FIELDS), _values, max_size=3))
+def test_validate_fast_path_agrees_with_the_full_checks(base, changes):
+    from mission.bus.message import check_fully, validate
+
+    msg = msgspec.structs.replace(base, **changes)
+
+    def verdict(fn):
+        try:
+            return fn(msg) is msg, None
+        except MessageRejected as exc:
+            return False, (exc.reason, str(exc))
+        except TypeError as exc:  # a str where a number goes: both refuse it the same way
+            return False, ("TypeError", str(exc))
+
+    assert verdict(validate) == verdict(check_fully)
+
+
+def test_validate_fast_path_takes_good_messages():
+    from mission.bus import message
+
+    calls = []
+    full = message.check_fully
+    try:
+        message.check_fully = lambda m: calls.append(m) or full(m)
+        for msg in _BASES:
+            assert message.validate(msg) is msg
+    finally:
+        message.check_fully = full
+    assert calls == []  # every one of them took the fast path
