@@ -9,7 +9,9 @@ seconds, then reads the flight logs:
   all processes on one Linux machine); p50 / p99 over every (i, tick);
 - deadlines met: due 20 Hz ticks whose setpoint left before the next telemetry sample arrived
   (a tick with no setpoint at all, "skipped", is missed too; both fractions are reported);
-- CPU per agent and per vehicle: utime + stime from /proc over the flight, as % of one core.
+- CPU per agent and per vehicle: utime + stime from /proc over the flight, as % of one core;
+  the routers' together (one for the host, or one per aircraft when the swarm runs so), and the
+  whole swarm's in cores;
 
 - agent tick: wall time inside an agent from its own telemetry sample taken in to its setpoint
   sent (decode, bus, guidance, encode), p50 / p99 in µs;
@@ -18,7 +20,8 @@ Usage: python bench/bench_swarm.py [--sizes 5 10 20 30 40 50] [--seconds 20] [--
        [--vehicles-per-process K] [--quick] [--json PATH]
 
 ``--json`` figures: ``sizes`` ``{"N": {"deadlines_met", "late_fraction", "skipped_fraction", "tick_us_p50", "tick_us_p99",
-"latency_p50_ms", "latency_p99_ms", "cpu_agent_pct", "cpu_vehicle_pct", "ticks"}}`` (medians of
+"latency_p50_ms", "latency_p99_ms", "cpu_agent_pct", "cpu_vehicle_pct", "routers", "cpu_routers_pct",
+"cpu_total_cores", "ticks"}}`` (medians of
 --repeat) and ``largest_99`` (largest N with >= 99% of deadlines met, null if none).
 """
 
@@ -97,10 +100,13 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1) -> dict:
         agent0 = {i: cpu_s(c.pid) for i, c in swarm.agents.items()}
         procs = swarm.vehicle_processes()
         veh0 = [cpu_s(c.pid) for c in procs]
+        routers = list(swarm.routers.values())
+        router0 = [cpu_s(c.pid) for c in routers]
         w0 = time.monotonic()
         swarm.run_for(seconds)
         wall = time.monotonic() - w0
         agent_cpu = [(cpu_s(c.pid) - agent0[i]) / wall for i, c in swarm.agents.items()]
+        router_cpu = sum(cpu_s(c.pid) - c0 for c, c0 in zip(routers, router0)) / wall
         # per vehicle: a shared process's CPU split over the aircraft it serves
         veh_cpu = [(cpu_s(c.pid) - c0) / wall / (n / len(procs)) for c, c0 in zip(procs, veh0)]
     logs = {i: read_flight_log(latest_log(log_dir, i))[1] for i in swarm.ids}
@@ -131,6 +137,10 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1) -> dict:
         "latency_p99_ms": float(np.percentile(lat_ms, 99)) if lat else math.nan,
         "cpu_agent_pct": 100 * statistics.median(agent_cpu),
         "cpu_vehicle_pct": 100 * statistics.median(veh_cpu),
+        "routers": len(routers),
+        "cpu_routers_pct": 100 * router_cpu,  # all routers together, % of one core
+        # everything the swarm ran on this machine, in cores (agents + vehicles + routers)
+        "cpu_total_cores": sum(agent_cpu) + sum(veh_cpu) * (n / len(procs)) + router_cpu,
     }
 
 
@@ -147,7 +157,7 @@ def main(argv=None) -> int:
         args.sizes, args.seconds, args.repeat = [3], 3.0, 1
     print(
         f"{'N':>4} {'deadl. met':>10} {'tick p50 us':>11} {'tick p99 us':>11} {'lat p50 ms':>10} {'lat p99 ms':>10} "
-        f"{'CPU/agent':>9} {'CPU/veh':>8}  (cores: {os.cpu_count()})"
+        f"{'CPU/agent':>9} {'CPU/veh':>8} {'routers CPU':>12} {'total':>6}  (cores: {os.cpu_count()})"
     )
     best, sizes = None, {}
     with tempfile.TemporaryDirectory(prefix="bench-swarm-") as tmp:
@@ -158,7 +168,8 @@ def main(argv=None) -> int:
             print(
                 f"{n:>4} {100 * med['deadlines_met']:9.2f}% {med['tick_us_p50']:11.0f} {med['tick_us_p99']:11.0f} "
                 f"{med['latency_p50_ms']:10.2f} {med['latency_p99_ms']:10.2f} "
-                f"{med['cpu_agent_pct']:8.1f}% {med['cpu_vehicle_pct']:7.1f}%",
+                f"{med['cpu_agent_pct']:8.1f}% {med['cpu_vehicle_pct']:7.1f}% "
+                f"{med['cpu_routers_pct']:6.1f}% ({med['routers']:2.0f}) {med['cpu_total_cores']:6.2f}",
                 flush=True,
             )
             if med["deadlines_met"] >= 0.99:

@@ -191,7 +191,7 @@ def run(args: argparse.Namespace) -> int:
             where = f" on hosts {swarm.hosts.describe()}" if args.hosts else ""
             print(
                 f"mission swarm: all {len(swarm.ids)} agents on the bus after {time.monotonic() - started:.1f} s"
-                f" (one router per aircraft){where}",
+                f" ({'one router per aircraft' if len(swarm.routers) > 1 else 'one router for this host'}){where}",
                 file=sys.stderr,
                 flush=True,
             )

@@ -82,9 +82,18 @@ class MeshPlan:
     # -- layout ---------------------------------------------------------------------------------
 
     @classmethod
-    def build(cls, hosts, ids, swarm: str, time_scale: float, relay: bool, secure: bool = False) -> MeshPlan:
+    def build(
+        cls, hosts, ids, swarm: str, time_scale: float, relay: bool, secure: bool = False, shared: bool = False
+    ) -> MeshPlan:
+        """``shared``: every aircraft on one host, so one router for all of them (SPEC §13's one
+        router per host): each agent's messages then cross one router instead of two, and no
+        router-to-router links exist (N routers meshed is N(N-1)/2 links)."""
         routers = {}
         scheme = "tls" if secure else "tcp"
+        if shared:
+            h = hosts[ids[0]]
+            one = RouterPlan(h, free_port(h.address), scheme=scheme)
+            return cls(dict.fromkeys(ids, one), [], lease_ms(time_scale), swarm, secure)
         for i in ids:
             h = hosts[i]
             routers[i] = RouterPlan(h, NETNS_TCP_PORT if h.netns is not None else free_port(h.address), scheme=scheme)
@@ -103,6 +112,16 @@ class MeshPlan:
         for route, port in zip(self.routes, ports, strict=True):
             scheme = self.routers[route.pair[0]].scheme
             self.routers[route.pair[0]].peers.append(f"{scheme}/{ground}:{port}")
+
+    @property
+    def router_ids(self) -> list[int]:
+        """The aircraft whose host runs a router: each router once, by the first aircraft it serves."""
+        seen, out = set(), []
+        for i, r in self.routers.items():
+            if id(r) not in seen:
+                seen.add(id(r))
+                out.append(i)
+        return out
 
     # -- zenoh configs --------------------------------------------------------------------------
 
@@ -144,6 +163,8 @@ class MeshPlan:
 
         routers, agents = {}, {}
         for i in self.routers:
+            agents[i] = write(f"agent-{i}.json5", load(deployment and deployment.agent_config(i)), self.client_config())
+        for i in self.router_ids:
             ours = self.router_config(i)
             if deployment is not None and self.routes and ground not in ("127.0.0.1", "localhost"):
                 # Routers reach each other at the emulator's address, which no router certificate
@@ -151,6 +172,5 @@ class MeshPlan:
                 # CA and its name is an ACL subject), only the host-name check is off.
                 ours = _merge(ours, {"transport": {"link": {"tls": {"verify_name_on_connect": False}}}})
             routers[i] = write(f"router-{i}.json5", load(deployment and deployment.router_config(i)), ours)
-            agents[i] = write(f"agent-{i}.json5", load(deployment and deployment.agent_config(i)), self.client_config())
         observer = write("observer.json5", load(deployment and deployment.monitor_config()), self.client_config())
         return routers, agents, observer

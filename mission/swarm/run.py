@@ -1,7 +1,9 @@
-"""Run a whole swarm on this machine: per aircraft a router, a vehicle and an agent process.
+"""Run a whole swarm on this machine: a router per host, per aircraft a vehicle and an agent process.
 
-Topology (SPEC §13, :mod:`mission.swarm.mesh`): one zenoh router per aircraft, the routers meshed,
-each agent a client of its own router, so losing one aircraft's host loses only that aircraft.
+Topology (SPEC §13, :mod:`mission.swarm.mesh`): one zenoh router per aircraft host, the routers
+meshed, each agent a client of its own host's router, so losing one aircraft's host loses only
+that aircraft. With ``hosts``, a link emulator or a router fault each aircraft has its own
+(emulated) host and router; otherwise they all share this host and its one router.
 With ``hosts`` each aircraft's three processes run on their own emulated host (a network
 namespace on a bridge when root, else a loopback address 127.0.0.x); with ``link`` or a
 partition in the schedule the router-to-router links go through the link emulator.
@@ -37,6 +39,7 @@ from mission.swarm.mesh import MeshPlan
 from mission.swarm.procs import Child, SwarmError, spawn, stop_children, wait_first_line
 
 STARTUP_TIMEOUT_S = 60.0
+ROUTER_FAULTS = ("restart-router", "kill-router")  # these need a router per aircraft
 # The agents all arm together (--wait-for-swarm) and the held vehicles start their clocks then,
 # so everyone is normally heard within a few ticks; the formation timeout is only the backstop
 # for a starved host, whose stall of h wall seconds looks like K*h vehicle seconds at time scale
@@ -146,7 +149,11 @@ class Swarm:
             self.hosts = Hosts()  # everything on this host's 127.0.0.1
             self.hosts.hosts = {i: Host(i, "127.0.0.1") for i in self.ids}
         relay = o.link is not None or any(f.action == "partition" for f in o.faults) or o.hosts is not None
-        self.mesh = MeshPlan.build(self.hosts, self.ids, self.swarm_name, o.time_scale, relay, secure=o.secure)
+        # All on this host and no router of its own to fault: one router for the host (SPEC §13).
+        shared = not relay and not any(f.action in ROUTER_FAULTS for f in o.faults)
+        self.mesh = MeshPlan.build(
+            self.hosts, self.ids, self.swarm_name, o.time_scale, relay, secure=o.secure, shared=shared
+        )
         if o.secure:
             from mission.bus.secure import make_deployment
 
@@ -163,7 +170,7 @@ class Swarm:
         self.client_config = client_file
         if relay:
             self._start_relay(o.link or LinkSpec())
-        for i in self.ids:
+        for i in self.mesh.router_ids:
             r = self.mesh.routers[i]
             args = ["--zenoh-config", str(router_files[i])]
             for ep in r.listen:
@@ -172,7 +179,7 @@ class Swarm:
                 args += ["--peer-router", ep]
             self.router_args[i] = args
             self.routers[i] = spawn(f"router-{i}", "mission.cli.bus", args, o.log_dir, host=self._host(i))
-        for i in self.ids:
+        for i in self.mesh.router_ids:
             wait_first_line(self.routers[i], STARTUP_TIMEOUT_S, r"listening on")
         self.bus_endpoint = self.mesh.routers[self.ids[0]].client_endpoint
         vehicle_signing: list[str] = []
@@ -268,7 +275,7 @@ class Swarm:
         reach and fails over to the others when that one goes."""
         touched = {f.id for f in self.opts.faults}
         order = sorted(self.ids, key=lambda i: (i in touched, self.ids.index(i)))
-        return tuple(self.mesh.routers[i].client_endpoint for i in order)
+        return tuple(dict.fromkeys(self.mesh.routers[i].client_endpoint for i in order))  # each router once
 
     def _start_relay(self, link: LinkSpec) -> None:
         routes = [
