@@ -150,6 +150,13 @@ class AgentRunner:
         newer = self.link.state()
         late = newer is not None and newer.time_s > st.time_s
         self.bus.follow(cmd.out_neighbour)
+        # Choosing an out-neighbour needs every aircraft's state, steering only the out-neighbour's
+        # (SPEC §3), and hearing all N - 1 aircraft on every tick is most of an agent's cost in a
+        # large swarm (at N = 50: 49 samples a tick, ~2/3 of its CPU with zenoh's share). So a
+        # follower hears everyone while it has no out-neighbour (forming; after a drop, the
+        # hold-down lets it hear everyone again before it chooses) and only its out-neighbour
+        # once that one's own subscription delivers; a leader steers by the target alone.
+        self.bus.listen_wide(not self.core.p.is_leader and (cmd.out_neighbour is None or not self.bus.followed_heard))
         self.bus.publish_state(self._message(st, own, cmd))
         s = self.stats
         s.ticks += 1

@@ -9,6 +9,9 @@ Design (why it looks like this):
 - Two state subscriptions: all states of the swarm (for neighbour selection; a ring large enough
   for several control periods) and, once chosen, a narrow ``RingChannel(NARROW_RING)`` on one aircraft
   (:meth:`follow`) so that the out-neighbour's latest state survives any flood on the wide one.
+  The wide one can be dropped and taken up again (:meth:`listen_wide`): an agent steering from its
+  out-neighbour needs no one else's state, and hearing N - 1 aircraft every tick is most of its
+  cost in a large swarm.
 - Presence is liveliness: each aircraft session holds the token ``.../<id>/alive``; a killed
   process's token vanishes within milliseconds, a frozen one after the zenoh lease.
 - Every sample goes through an :class:`~mission.bus.inbox.Inbox`: decoded strictly, refused
@@ -75,6 +78,7 @@ class SwarmBus:
         self._wide: zenoh.Subscriber | None = None
         self._narrow: zenoh.Subscriber | None = None
         self._narrow_id: int | None = None
+        self._narrow_heard = False  # the narrow subscription has delivered since follow()
         self._presence_sub: zenoh.Subscriber | None = None
         self._inbox = Inbox(self.keys, self.own_id, plausibility)
         self._alive: set[int] = set()
@@ -118,11 +122,7 @@ class SwarmBus:
                 self.keys.all_alive, zenoh.handlers.RingChannel(PRESENCE_RING), history=True
             )
             if self._listen_all:
-                self._wide = session.declare_subscriber(
-                    self.keys.all_states,
-                    zenoh.handlers.RingChannel(self.config.state_ring),
-                    allowed_origin=zenoh.Locality.REMOTE,
-                )
+                self._declare_wide()
             if self.own_id is not None:
                 # Not express: with express (no batching) the router dropped ~40% of an all-to-all
                 # burst at 50 aircraft x 20 Hz (bench/bench_bus.py); batched, 100%, same latency.
@@ -135,6 +135,13 @@ class SwarmBus:
                 self._token = session.liveliness().declare_token(self.keys.alive(self.own_id))
         except zenoh.ZError as exc:
             raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
+
+    def _declare_wide(self) -> None:
+        self._wide = self._session.declare_subscriber(
+            self.keys.all_states,
+            zenoh.handlers.RingChannel(self.config.state_ring),
+            allowed_origin=zenoh.Locality.REMOTE,
+        )
 
     def _id_taken(self, aircraft_id: int, timeout_s: float = 2.0) -> bool:
         replies = self._session.liveliness().get(self.keys.alive(aircraft_id), timeout=timeout_s)
@@ -208,6 +215,7 @@ class SwarmBus:
             self._narrow.undeclare()
             self._narrow = None
         self._narrow_id = aircraft_id
+        self._narrow_heard = False
         if aircraft_id is not None:
             self._narrow = session.declare_subscriber(
                 self.keys.state(aircraft_id),
@@ -218,6 +226,30 @@ class SwarmBus:
     @property
     def following(self) -> int | None:
         return self._narrow_id
+
+    @property
+    def followed_heard(self) -> bool:
+        """The subscription of :meth:`follow` has delivered a sample since it was made."""
+        return self._narrow_heard
+
+    def listen_wide(self, on: bool) -> None:
+        """Hear every aircraft's state (``on``), or only the followed one's (off). For a bus
+        opened with ``listen_all``; idempotent, so it can be called every tick. Off, the samples
+        already in the wide ring are taken in first."""
+        self._require_open()
+        if not self._listen_all or on == (self._wide is not None):
+            return
+        try:
+            if on:
+                self._declare_wide()
+            else:
+                now = time.monotonic()
+                echo = None if self._narrow_id is None else self.keys.state(self._narrow_id)
+                self._drain(self._wide, now, self.config.state_ring, echo, self._own_clock(now))
+                wide, self._wide = self._wide, None
+                wide.undeclare()
+        except zenoh.ZError as exc:
+            raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
 
     def _own_clock(self, now: float) -> float | None:
         """The receiver's vehicle clock senders are compared with: the aircraft's own time given
@@ -244,8 +276,8 @@ class SwarmBus:
         echo = None if self._narrow_id is None else self.keys.state(self._narrow_id)
         if self._wide is not None:
             self._drain(self._wide, now, self.config.state_ring, echo, own)
-        if self._narrow is not None:
-            self._drain(self._narrow, now, NARROW_RING, echo, own)
+        if self._narrow is not None and self._drain(self._narrow, now, NARROW_RING, echo, own):
+            self._narrow_heard = True
 
     def _drain(
         self,
@@ -254,7 +286,7 @@ class SwarmBus:
         capacity: int = 0,
         echo_key: str | None = None,
         own_s: float | None = None,
-    ) -> None:
+    ) -> int:
         # At most one ring's worth per poll: samples arriving as fast as a starved process drains
         # them (a flood) must not keep it here forever; the rest wait for the next poll.
         limit = capacity or NARROW_RING
@@ -265,6 +297,7 @@ class SwarmBus:
             self._inbox.ingest(key, sample.payload.to_bytes(), now, echo=key == echo_key, own_s=own_s)
         if capacity and count >= capacity:
             self._inbox.ring_full += 1
+        return count
 
     def _drain_presence(self) -> None:
         events: list[tuple[int, bool]] = []
