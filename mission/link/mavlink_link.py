@@ -46,6 +46,9 @@ M = mavlink
 RESEND_S = 1.0  # command protocol: resend an unanswered command after this long
 PARAM_RESEND_S = 0.3  # parameter protocol: ask again for a PARAM_VALUE after this long
 DUPLICATE_WINDOW_S = 3.0
+# Streams only kept as the latest sample (read when the next GLOBAL_POSITION_INT makes a state):
+# no waiter wakes for them once connected, unless request_message() asked for one.
+QUIET_STREAMS = frozenset({"ATTITUDE", "VFR_HUD", "SYS_STATUS", "SYSTEM_TIME", "GPS_RAW_INT"})
 
 
 class MavlinkVehicleLink:
@@ -98,6 +101,7 @@ class MavlinkVehicleLink:
         self._params: dict[str, float] = {}
         self._param_count: int | None = None
         self._messages: dict[str, object] = {}
+        self._requested: dict[str, int] = {}  # message name -> request_message() calls waiting for it
         self.statustexts: collections.deque = collections.deque(maxlen=100)
         self.statustext_count = 0  # ever received (the deque keeps the last 100)
         self.setpoints_sent = 0
@@ -294,11 +298,18 @@ class MavlinkVehicleLink:
         name = M.mavlink_map[msgid].msgname if msgid in M.mavlink_map else str(msgid)
         with self._cond:
             self._messages.pop(name, None)
-        self.command_long(M.MAV_CMD_REQUEST_MESSAGE, (msgid,), f"request_message({name})", timeout_s)
-        with self._cond:
-            if not self._cond.wait_for(lambda: name in self._messages, timeout=timeout_s):
-                raise LinkTimeout(f"system {self.system_id} acked request_message({name}) but sent none")
-            return self._messages[name]
+            self._requested[name] = self._requested.get(name, 0) + 1
+        try:
+            self.command_long(M.MAV_CMD_REQUEST_MESSAGE, (msgid,), f"request_message({name})", timeout_s)
+            with self._cond:
+                if not self._cond.wait_for(lambda: name in self._messages, timeout=timeout_s):
+                    raise LinkTimeout(f"system {self.system_id} acked request_message({name}) but sent none")
+                return self._messages[name]
+        finally:
+            with self._cond:
+                self._requested[name] -= 1
+                if not self._requested[name]:
+                    del self._requested[name]
 
     def command_long(self, command: int, params=(), name: str | None = None, timeout_s: float = 3.0) -> int:
         p = [float(v) for v in params] + [0.0] * (7 - len(params))
@@ -603,7 +614,11 @@ class MavlinkVehicleLink:
                 self.statustexts.append(text.split("\0", 1)[0])
                 self.statustext_count += 1
             self._messages[kind] = msg
-            self._cond.notify_all()
+            # Wake the waiters (the control loop waits on every sample) only for what one of them
+            # can be waiting for: a stream that no one waits on, once connected, wakes nobody
+            # (ATTITUDE at the control rate would wake the control loop twice a tick for nothing).
+            if not self._connected or kind not in QUIET_STREAMS or kind in self._requested:
+                self._cond.notify_all()
 
     def _make_state(self, pos) -> VehicleState:
         lat, lon, alt = pos.lat * 1e-7, pos.lon * 1e-7, pos.alt * 1e-3
