@@ -189,6 +189,9 @@ def test_follower_follows_the_neighbour_it_chose_and_steers_on_it(tmp_path):
 
     assert bus.followed[-1] == 1
     assert all(m.out_neighbour == 1 and m.hops == 1 and m.root_leader == 1 for m in bus.published[1:])
+    # It heard everyone until the out-neighbour's own subscription delivered (the mock's
+    # followed_heard is truthy from the start), then only the out-neighbour.
+    assert [c.args[0] for c in bus.listen_wide.call_args_list] == [False] * 5
     ticks, events = _records(tmp_path / "f.jsonl")
     assert any("out-neighbour 1" in e["event"] for e in events)
     # Bearing to the leader ~+90 deg off the nose (it is extrapolated 1 m east at t = 0.05 s),
@@ -213,3 +216,38 @@ def test_out_of_guided_no_setpoint_goes_out_and_disarmed_ends_the_run(tmp_path):
     assert [m.pilot_override for m in bus.published] == [False, True, True, False, False]
     assert runner.stop_reason is not None and "disarmed" in runner.stop_reason
     assert not stop.is_set()  # it ended on its own, before the script ran out
+
+
+def test_a_follower_hears_everyone_until_its_out_neighbour_is_heard_on_its_own_and_a_leader_no_one(tmp_path):
+    leader_msg = StateMessage(
+        id=1, role="leader", time_s=0.0, x_m=0.0, y_m=0.0, lat_deg=47.0, lon_deg=8.0, alt_m=100.0, gamma_rad=0.0,
+        speed_mps=SPEED, turn_rate_radps=0.0, out_neighbour=None, hops=0, root_leader=1, seq=1,
+    )  # fmt: skip
+    core = AgentCore(
+        AgentParams(
+            id=2, role="follower", order={1: 0, 2: 1}, graph="nearest-connected", c1=1.0, c2=1.0, u_min=-1.0,
+            u_max=1.0, rate_hz=RATE_HZ, sense=lambda *_: True,
+        )
+    )  # fmt: skip
+    stop = threading.Event()
+    link = _scripted_link([_state(k * 0.05) for k in range(5)], stop)
+    bus = FakeBus([leader_msg])
+
+    def follow(j):  # the narrow subscription delivers from the third tick on
+        bus.followed.append(j)
+        bus.followed_heard = len(bus.followed) >= 3
+
+    bus.follow.side_effect = follow
+    runner = AgentRunner(core, link, bus, FlightLog(tmp_path / "f.jsonl", {}), SPEED)
+    runner.run(stop, max_wall_s=30.0)
+    runner.log.close()
+    assert bus.followed == [1] * 5
+    assert [c.args[0] for c in bus.listen_wide.call_args_list] == [True, True, False, False, False]
+
+    stop = threading.Event()
+    bus = FakeBus()
+    runner = AgentRunner(_leader_core(), _scripted_link([_state(k * 0.05) for k in range(3)], stop), bus,
+                         FlightLog(tmp_path / "l.jsonl", {}), SPEED)  # fmt: skip
+    runner.run(stop, max_wall_s=30.0)
+    runner.log.close()
+    assert [c.args[0] for c in bus.listen_wide.call_args_list] == [False] * 3

@@ -66,6 +66,36 @@ def test_narrow_subscription_follows_one_aircraft(router, swarm):
         assert two.following is None
 
 
+def test_listen_wide_off_hears_only_the_followed_aircraft_then_everyone_again(router, swarm):
+    cfg = bus_config(router, swarm)
+    with SwarmBus(cfg, own_id=1) as one, SwarmBus(cfg, own_id=3) as three, SwarmBus(cfg, own_id=2) as two:
+        two.follow(1)
+        assert two.wait_until(lambda b: {1, 3} <= b.alive_ids(), 5.0)
+        for _ in range(50):  # until both are heard, and aircraft 1 on the narrow subscription too
+            one.publish_state(leader(1))
+            three.publish_state(leader(3))
+            if two.wait_until(lambda b: b.latest(3) is not None and b.followed_heard, 0.1):
+                break
+        assert two.latest(3) is not None and two.followed_heard
+
+        two.listen_wide(False)
+        two.listen_wide(False)  # idempotent
+        before = two.latest(3).msg.seq
+        for _ in range(10):
+            three.publish_state(leader(3))
+            last = one.publish_state(leader(1))
+        assert two.wait_until(lambda b: b.latest(1).msg.seq == last, 5.0)  # the followed one: heard
+        assert two.latest(3).msg.seq == before  # nobody else (the wide subscription is gone)
+
+        two.listen_wide(True)
+        for _ in range(50):
+            three.publish_state(leader(3))
+            if two.wait_until(lambda b: b.latest(3).msg.seq > before, 0.1):
+                break
+        assert two.latest(3).msg.seq > before
+        assert two.stats.dropped_total == 0
+
+
 def test_publishing_someone_elses_state_or_nan_is_refused_locally(router, swarm):
     with SwarmBus(bus_config(router, swarm), own_id=1) as one, SwarmBus(bus_config(router, swarm)) as observer:
         with pytest.raises(BusError, match="published by aircraft 1"):
