@@ -4,8 +4,13 @@ Real parts end to end: a zenoh router process, a mock vehicle process (MAVLink, 
 process that plays the other N - 1 aircraft on the bus (plausible states at the control rate on
 their own keys, with liveliness tokens), and in this process one follower's agent built as
 ``mission start`` builds it (flight log, tlog, signed link, plausibility, SwarmBus, AgentRunner).
-The agent flies ``--ticks`` control ticks under cProfile (its main thread) and a phase timer
-(``time.perf_counter`` around each step of a tick); CPU per thread comes from /proc.
+The agent flies ``--ticks`` control ticks with a phase timer (``time.perf_counter`` around each
+step of a tick, and around the link's receive thread's reading and taking in of frames) and CPU
+per thread from /proc (main, the link's receive thread, the rest: zenoh's); then half as many
+under cProfile (its main thread; the receive thread's profile covers its whole life), apart,
+since cProfile multiplies the cost of every Python call. At time scale K the vehicle runs K
+times faster, so a tick's work is the same but what happens once a wall second (the log's
+fsync, heartbeats) is shared by K times more ticks.
 
 ``--old DIR``: also run the same measurement with the code in DIR (e.g. ``git archive`` of main)
 first, side by side in one run.
@@ -15,7 +20,7 @@ Usage: python bench/bench_agent.py [--n 50] [--ticks 2000] [--time-scale 5] [--o
 
 ``--json`` figures: ``{"new": R, "old": R | null}``, R = ``{"tick_us_p50", "tick_us_p99", "cpu_us_per_tick",
 "cpu_us_per_tick_main", "cpu_us_per_tick_link", "cpu_us_per_tick_zenoh", "cpu_agent_pct_at_20hz",
-"phases_us": {phase: mean us per tick}, "ticks", "peers_heard"}``.
+"phases_us": {phase: mean us per tick}, "ticks", "missed", "peers_heard"}``.
 """
 
 from __future__ import annotations
@@ -241,7 +246,7 @@ LINK_PHASES = (("thread: channel.receive", "channel", "receive"), ("thread: link
 
 
 def _measure(runner, args, np) -> dict:
-    """Warm up, then run ``args.ticks`` ticks with the phase timers and cProfile on."""
+    """Warm up, run ``args.ticks`` ticks with the phase timers, then half as many under cProfile."""
     stop = threading.Event()
     warm = max(20, args.ticks // 10)
     spent = {name: 0.0 for name, _, _ in PHASES + LINK_PHASES}

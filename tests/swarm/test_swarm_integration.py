@@ -4,6 +4,7 @@ Readiness comes from the processes' own announcements and liveliness, never from
 Time scale 5 keeps each run to tens of seconds; the paper's toy cases need a fast roll (1000 deg/s).
 """
 
+import collections
 import os
 import signal
 import time
@@ -94,12 +95,22 @@ def test_case1_through_the_full_stack_agrees_with_the_batch_simulator(tmp_path):
         assert abs(s["radius_final"] - b["radius_final"]) <= RADIUS_TOL * b["radius_expected"]
         assert abs(s["turn_rate_final"] - b["turn_rate_final"]) <= RATE_TOL * abs(b["turn_rate_expected"])
         assert s["deadlines_met"] >= 0.95
-    # Nothing the garbage carried reached a decision: no re-selection was ever logged.
+    # Nothing the garbage carried reached a decision: no re-selection was ever logged. An agent
+    # that steers on its out-neighbour hears only that aircraft's key (a leader none), so the
+    # refusals are counted by those whose out-neighbour's key was attacked: 1 (malformed) and
+    # 4 (aircraft 1's state under 4's key: spoofed); they hear it from the start, on the wide
+    # subscription while forming or on the narrow one after.
+    refused = collections.Counter()
     for vid in swarm_v:
         _, _, events = read_flight_log(latest_log(tmp_path, vid))
         assert not [e for e in events if e["event"].startswith("dropped") and e["t"] < 95.0]
         stopped = [e for e in events if e["event"] == "stopped"][0]
-        assert stopped["bus_dropped"].get("spoofed", 0) > 0 and stopped["bus_dropped"].get("malformed", 0) > 0
+        refused.update(stopped["bus_dropped"])
+        if swarm_v[vid]["out_neighbour"] == 1:
+            assert stopped["bus_dropped"].get("malformed", 0) > 0, (vid, stopped)
+        if swarm_v[vid]["out_neighbour"] == 4:
+            assert stopped["bus_dropped"].get("spoofed", 0) > 0, (vid, stopped)
+    assert refused["spoofed"] > 0 and refused["malformed"] > 0, refused
 
 
 def test_case2_converges_with_two_leaders(tmp_path):

@@ -36,7 +36,7 @@ def test_five_aircraft_on_two_vehicle_processes_all_fly_under_their_own_agents(t
     # Assert
     assert [c.name for c in procs] == ["vehicles-1-3", "vehicles-4-5"]
     assert sorted(urls) == [1, 2, 3, 4, 5] and len(set(urls.values())) == 5
-    assert len(set(pids)) == 5 + 2 + 5  # a router per aircraft, two vehicle processes, an agent per aircraft
+    assert len(set(pids)) == 1 + 2 + 5  # the host's router, two vehicle processes, an agent per aircraft
     for pid in pids:
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)
