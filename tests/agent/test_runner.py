@@ -223,12 +223,7 @@ def test_a_follower_hears_everyone_until_its_out_neighbour_is_heard_on_its_own_a
         id=1, role="leader", time_s=0.0, x_m=0.0, y_m=0.0, lat_deg=47.0, lon_deg=8.0, alt_m=100.0, gamma_rad=0.0,
         speed_mps=SPEED, turn_rate_radps=0.0, out_neighbour=None, hops=0, root_leader=1, seq=1,
     )  # fmt: skip
-    core = AgentCore(
-        AgentParams(
-            id=2, role="follower", order={1: 0, 2: 1}, graph="nearest-connected", c1=1.0, c2=1.0, u_min=-1.0,
-            u_max=1.0, rate_hz=RATE_HZ, sense=lambda *_: True,
-        )
-    )  # fmt: skip
+    core = AgentCore(agent_params(rate_hz=RATE_HZ))
     stop = threading.Event()
     link = _scripted_link([_state(k * 0.05) for k in range(5)], stop)
     bus = FakeBus([leader_msg])
