@@ -30,7 +30,7 @@ from mission.sim.run import simulate_many
 
 def python_loop(p, n_steps, dt):
     """The same model, written the obvious way: a Python loop per vehicle per RK4 stage."""
-    from mission.guidance.leader import CC_MAX_RADIUS  # noqa: F401  (same law; constants only)
+    from mission.guidance.leader import CC_MAX_DETOUR  # noqa: F401  (same law; constants only)
 
     n = p.n
     x, y, g = list(p.x0), list(p.y0), list(p.gamma0)

@@ -368,6 +368,8 @@ class AgentCore:
                 ty,
                 p.orbit_radius_m,
                 p.orbit_direction,
+                p.u_min,
+                p.u_max,
             )
         )
 
@@ -384,7 +386,7 @@ class AgentCore:
         return float(
             turn_demand(
                 False, 0.0, own.x_m, own.y_m, g, math.cos(g), math.sin(g), own.speed_mps, xj, yj, gamma_j,
-                self.p.c1, self.p.c2, 0.0, 0.0, 1.0, 1.0,
+                self.p.c1, self.p.c2, 0.0, 0.0, 1.0, 1.0, -1.0, 1.0,
             )
         )  # fmt: skip
 

@@ -15,7 +15,7 @@ arc degenerates into a straight line (d.n = -sR).
 
 import numpy as np
 
-from mission.guidance.angles import wrap
+from mission.guidance.angles import TWO_PI, wrap
 
 # Below this fraction of R^2 the start point is on the orbit circle itself: the CC arc
 # degenerates (radius -> 0 unless already tangent) and the curvature is clamped instead of
@@ -58,41 +58,68 @@ def orbit_turn_rate(speed, radius, direction):
     return direction * speed / radius
 
 
+def cc_junction_normal_unit(x, y, cos_gamma, sin_gamma, target_x, target_y, radius, direction, kappa):
+    """Unit vector from the target along the line of both centres, ``(o_A - T) / (rho - s R)``.
+
+    The junction with the orbit is ``T - s R n_t``; the junction heading h has ``n_t`` as its
+    left normal. Written as ``(kappa d + n) / (1 - s R kappa)`` (``o_A = p + n/kappa``) it stays
+    exact when the first arc is nearly straight (``kappa -> 0``: ``n_t -> n``), where going
+    through the arc's centre loses every digit. Elementwise.
+    """
+    den = 1.0 - direction * radius * kappa
+    floor = _DEGENERATE_FRACTION
+    den_safe = np.copysign(np.maximum(np.abs(den), floor), den)  # 0 only on the orbit itself
+    ntx = (kappa * (x - target_x) - sin_gamma) / den_safe
+    nty = (kappa * (y - target_y) + cos_gamma) / den_safe
+    return ntx, nty
+
+
+def cc_arc_angle_length_unit(x, y, cos_gamma, sin_gamma, target_x, target_y, radius, direction, kappa):
+    """(angle turned in rad, in [0, 2 pi); length in m) of the CC path's first arc of curvature
+    ``kappa`` (:func:`cc_curvature_unit`) from (x, y, heading cos/sin) to the orbit. Elementwise.
+
+    The length is ``angle/|kappa|``, except up to half a turn, where it is taken from the chord
+    (``chord * (a/2)/sin(a/2)``): a near-straight first leg has a tiny angle over a tiny
+    curvature, and the chord keeps its digits. Nothing here branches, so it compiles for numba.
+    """
+    ntx, nty = cc_junction_normal_unit(x, y, cos_gamma, sin_gamma, target_x, target_y, radius, direction, kappa)
+    # Junction heading's unit vector (n_t is its left normal), measured from the start heading.
+    hx, hy = nty, -ntx
+    turn = np.arctan2(cos_gamma * hy - sin_gamma * hx, cos_gamma * hx + sin_gamma * hy)
+    angle = np.mod(np.sign(kappa) * turn, TWO_PI)
+    chord = np.hypot(target_x - direction * radius * ntx - x, target_y - direction * radius * nty - y)
+    half = 0.5 * angle
+    by_chord = chord * (half / np.maximum(np.sin(half), 1e-300) + (half == 0.0))
+    by_angle = angle / np.maximum(np.abs(kappa), 1e-300)
+    short = (angle <= np.pi) * 1.0
+    return angle, short * by_chord + (1.0 - short) * by_angle
+
+
 def cc_path(x, y, gamma, target_x, target_y, radius, direction):
     """Full CC geometry for one or many start points.
 
     Returns a dict of arrays: ``curvature`` (1/m), ``centre_x``/``centre_y`` of the first arc
     (nan when it is a straight line), ``tangent_x``/``tangent_y`` and ``tangent_heading`` where
-    the path joins the orbit, and ``arc_angle`` (rad, >= 0, turned on the first arc; for a
-    straight first leg, the length divided by R is not meaningful, so it is nan).
+    the path joins the orbit, ``arc_angle`` (rad, >= 0, turned on the first arc; nan for a
+    straight first leg) and ``arc_length`` (m, finite for a straight leg too).
     """
-    kappa = cc_curvature(x, y, gamma, target_x, target_y, radius, direction)
+    c, s = np.cos(gamma), np.sin(gamma)
+    kappa = cc_curvature_unit(x, y, c, s, target_x, target_y, radius, direction)
     straight = np.abs(kappa) < 1e-12
     with np.errstate(divide="ignore", invalid="ignore"):
         rho = np.where(straight, np.nan, 1.0 / np.where(straight, 1.0, kappa))
-    nx, ny = -np.sin(gamma), np.cos(gamma)
-    cx, cy = x + rho * nx, y + rho * ny
-    # Tangent point: on the line through both centres, at distance R from the target.
-    ux, uy = cx - target_x, cy - target_y
-    sep = rho - direction * radius  # signed: o_A - T = sep * n_tangent
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ntx, nty = ux / sep, uy / sep
-    tx = target_x - direction * radius * ntx
-    ty = target_y - direction * radius * nty
-    tangent_heading = np.arctan2(-ntx, nty)  # n = (-sin h, cos h)  =>  h = atan2(-n_x, n_y)
-    turn_sign = np.sign(kappa)
-    arc = np.mod(turn_sign * (tangent_heading - gamma), 2.0 * np.pi)
-    # Straight first leg: join where the line meets the orbit tangentially.
-    with np.errstate(invalid="ignore"):
-        arc = np.where(straight, np.nan, arc)
+    cx, cy = x - rho * s, y + rho * c
+    ntx, nty = cc_junction_normal_unit(x, y, c, s, target_x, target_y, radius, direction, kappa)
+    arc, length = cc_arc_angle_length_unit(x, y, c, s, target_x, target_y, radius, direction, kappa)
     return {
         "curvature": kappa,
         "centre_x": cx,
         "centre_y": cy,
-        "tangent_x": tx,
-        "tangent_y": ty,
-        "tangent_heading": wrap(tangent_heading),
-        "arc_angle": arc,
+        "tangent_x": target_x - direction * radius * ntx,
+        "tangent_y": target_y - direction * radius * nty,
+        "tangent_heading": wrap(np.arctan2(-ntx, nty)),  # n = (-sin h, cos h)  =>  h = atan2(-n_x, n_y)
+        "arc_angle": np.where(straight, np.nan, arc),
+        "arc_length": length,
     }
 
 

@@ -31,17 +31,23 @@ def turn_demand(
     target_y,
     radius,
     direction,
+    u_min,
+    u_max,
 ):
     """Unsaturated turn-rate demand (rad/s, + left).
 
     ``is_leader`` is one bool for the whole call (a scalar: the role picks the law). A leader
     flies its phase's law (``phase``: 0 join, 1 hold, 2 approach) about the target
-    ``(target_x, target_y)`` on the orbit ``radius``/``direction``; the neighbour arguments are
+    ``(target_x, target_y)`` on the orbit ``radius``/``direction``, within its turn-rate limits
+    ``u_min``/``u_max`` (it picks which way round to turn by them); the neighbour arguments are
     unused. A follower steers on its out-neighbour j: j's heading ``gamma_j`` and the bearing to
-    j's position ``(x_j, y_j)``; ``c1``/``c2`` are the gains, the target arguments are unused.
+    j's position ``(x_j, y_j)``; ``c1``/``c2`` are the gains, the target and limit arguments are
+    unused.
     ``cos_gamma``/``sin_gamma`` are the own heading's cos/sin. Elementwise in everything else.
     """
     if is_leader:
-        return leader_demand(phase, x, y, gamma, cos_gamma, sin_gamma, speed, target_x, target_y, radius, direction)
+        return leader_demand(
+            phase, x, y, gamma, cos_gamma, sin_gamma, speed, target_x, target_y, radius, direction, u_min, u_max
+        )
     los_cos, los_sin = los_unit(x, y, x_j, y_j)
     return follower_demand_unit(gamma, gamma_j, los_cos, los_sin, cos_gamma, sin_gamma, c1, c2)

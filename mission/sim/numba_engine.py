@@ -87,7 +87,7 @@ def _demands(o, lead, nb, c1, c2, v, x, y, g, c, s, phase, out):
     for a in range(x.shape[0]):
         n = nb[a]
         out[a] = _turn_demand(
-            False, 0.0, x[a], y[a], g[a], c[a], s[a], 0.0, x[n], y[n], g[n], c1[a], c2[a], 0.0, 0.0, 1.0, 1.0
+            False, 0.0, x[a], y[a], g[a], c[a], s[a], 0.0, x[n], y[n], g[n], c1[a], c2[a], 0.0, 0.0, 1.0, 1.0, -1.0, 1.0
         )
     for q in range(lead.shape[0]):
         a = lead[q]
@@ -110,6 +110,8 @@ def _demands(o, lead, nb, c1, c2, v, x, y, g, c, s, phase, out):
             v.target_y[i],
             v.orbit_radius[i],
             v.orbit_direction[i],
+            v.u_min[i],
+            v.u_max[i],
         )
 
 

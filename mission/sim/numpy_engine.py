@@ -27,6 +27,7 @@ class _Roles:
         self.nb = p.neighbour[self.foll]
         L, F = self.lead, self.foll
         self.lead_fixed = (p.speed[L], p.target_x[L], p.target_y[L], p.orbit_radius[L], p.orbit_direction[L])
+        self.lead_limits = (p.u_min[L], p.u_max[L])
         self.foll_fixed = (p.speed[F], p.c1[F], p.c2[F])
 
 
@@ -39,10 +40,13 @@ def demands(p: BatchProblem, phase, x, y, g, cg=None, sg=None, roles: _Roles | N
     L, F, j = r.lead, r.foll, r.nb
     speed, tx, ty, rad, dirn = r.lead_fixed
     xl, yl, gl = x[L], y[L], g[L]
-    out[L] = turn_demand(True, phase[L], xl, yl, gl, cg[L], sg[L], speed, xl, yl, gl, 0.0, 0.0, tx, ty, rad, dirn)
+    lo, hi = r.lead_limits
+    out[L] = turn_demand(
+        True, phase[L], xl, yl, gl, cg[L], sg[L], speed, xl, yl, gl, 0.0, 0.0, tx, ty, rad, dirn, lo, hi
+    )
     speed, c1, c2 = r.foll_fixed
     out[F] = turn_demand(
-        False, 0.0, x[F], y[F], g[F], cg[F], sg[F], speed, x[j], y[j], g[j], c1, c2, 0.0, 0.0, 1.0, 1.0
+        False, 0.0, x[F], y[F], g[F], cg[F], sg[F], speed, x[j], y[j], g[j], c1, c2, 0.0, 0.0, 1.0, 1.0, -1.0, 1.0
     )
     return out
 

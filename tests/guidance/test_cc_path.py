@@ -43,6 +43,25 @@ def test_cc_path_is_tangent_and_continuous(x, y, g, R, s):
     scale = max(R, abs(1 / kappa))
     assert math.hypot(ex - tx, ey - ty) < 1e-6 * scale
     assert abs(math.remainder(eg - th, 2 * math.pi)) < 1e-6
+    # ...and its length is the angle it turns over the curvature.
+    assert math.isclose(float(p["arc_length"]), float(p["arc_angle"]) / abs(kappa), rel_tol=1e-6)
+
+
+@given(coords, coords, headings, radii, dirs, st.floats(-1e-7, 1e-7))
+def test_cc_arc_length_stays_exact_as_the_first_arc_straightens(x, y, g, R, s, tilt):
+    # Start on the line tangent to the orbit ahead (d.n = -s R: a straight first leg), tilted a
+    # hair: the curvature -> 0 and the arc -> the segment to the tangent point, whose length the
+    # angle/curvature quotient would lose.
+    assume(math.hypot(x, y) > R * 1.01)
+    phi, r = math.atan2(y, x), math.hypot(x, y)
+    # Heading such that the left normal n has d.n = -s R: the tangent line's heading.
+    g = phi + s * (math.pi / 2 + math.acos(R / r)) + tilt
+    p = cc_path(x, y, g, 0.0, 0.0, R, s)
+    kappa, length = float(p["curvature"]), float(p["arc_length"])
+    tx, ty = float(p["tangent_x"]), float(p["tangent_y"])
+    assert math.isclose(math.hypot(tx, ty), R, rel_tol=1e-6)
+    assert abs(kappa) < 1e-6 / R  # nearly straight, either way round
+    assert math.isclose(length, math.sqrt(r * r - R * R), rel_tol=1e-5)  # the tangent segment
 
 
 def test_spec_case2_leader6_direction_rates():
