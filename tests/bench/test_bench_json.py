@@ -47,6 +47,15 @@ def check_swarm(r):
     assert r["largest_99"] is None or str(r["largest_99"]) in r["sizes"]
 
 
+def check_agent(r):
+    assert r["old"] is None and r["n"] >= 2
+    new = r["new"]
+    assert positive(new["ticks"]) and positive(new["tick_us_p50"]) and new["tick_us_p99"] >= new["tick_us_p50"]
+    assert positive(new["cpu_us_per_tick"]) and positive(new["cpu_agent_pct_at_20hz"])
+    assert new["peers_heard"] == r["n"] - 1
+    assert positive(new["phases_us"]["bus.poll"]) and positive(new["phases_us"]["core.step"])
+
+
 def check_jsbsim(r):
     assert positive(r["cpu_ratio"]) and positive(r["wall_ratio"])
     assert positive(r["bare_x"]["cpu"]) and positive(r["loops_x"]["wall"])
@@ -74,6 +83,7 @@ def check_mavlink(r):
     [
         ("bench_sim.py", check_sim),
         ("bench_swarm.py", check_swarm),
+        ("bench_agent.py", check_agent),
         ("bench_jsbsim.py", check_jsbsim),
         ("bench_bus.py", check_bus),
         ("bench_mavlink.py", check_mavlink),
@@ -91,7 +101,15 @@ def test_quick_run_writes_the_documented_figures(script, check, tmp_path):
 
 @pytest.mark.parametrize(
     "script",
-    ["bench_sim.py", "bench_swarm.py", "bench_jsbsim.py", "bench_bus.py", "bench_mavlink.py", "bench_flood.py"],
+    [
+        "bench_sim.py",
+        "bench_swarm.py",
+        "bench_agent.py",
+        "bench_jsbsim.py",
+        "bench_bus.py",
+        "bench_mavlink.py",
+        "bench_flood.py",
+    ],  # fmt: skip
 )
 def test_unwritable_json_path_is_refused_before_the_run(script, tmp_path):
     res = run_bench(script, "--quick", "--json", str(tmp_path / "missing" / "x.json"), timeout=120)
