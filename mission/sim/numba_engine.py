@@ -16,9 +16,11 @@ What makes it fast (issue 11):
   on which tile or thread runs it, so results are identical for any ``NUMBA_NUM_THREADS``.
 """
 
+import hashlib
 import os
 import types
 from collections import namedtuple
+from pathlib import Path
 
 # Threads of the OpenMP layer sleep between kernel calls instead of spinning (libgomp reads this
 # when numba first loads it). Spinning workers on a shared 2-core machine made every parallel
@@ -27,6 +29,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numba  # noqa: E402  (after the environment above)
 import numpy as np  # noqa: E402
+from numba.core import caching  # noqa: E402
 
 from mission.guidance import angles, demand, leader  # noqa: E402
 from mission.sim.numpy_engine import BAND  # noqa: E402
@@ -54,20 +57,66 @@ TILE_VEHICLES = 128
 _GUIDANCE_MODULES = ("mission.guidance.", "vehicles.limits")
 
 
-def _compile(fn, _done={}):  # noqa: B006  (the memo of compiled clones)
+_COMPILED = {}  # guidance function -> its jitted clone
+
+
+def _compile(fn):
     """njit ``fn`` with every guidance helper it calls replaced by its jitted clone (recursively).
 
     The clone shares ``fn``'s code object: numba compiles the source the agent runs, not a copy.
     """
-    if fn not in _done:
+    if fn not in _COMPILED:
         env = dict(fn.__globals__)
         for name in fn.__code__.co_names:
             dep = env.get(name)
             if isinstance(dep, types.FunctionType) and dep.__module__.startswith(_GUIDANCE_MODULES):
                 env[name] = _compile(dep)
         clone = types.FunctionType(fn.__code__, env, fn.__name__, fn.__defaults__, fn.__closure__)
-        _done[fn] = numba.njit(inline="always")(clone)
-    return _done[fn]
+        _COMPILED[fn] = numba.njit(inline="always")(clone)
+    return _COMPILED[fn]
+
+
+def guidance_sources() -> list[Path]:
+    """The source files of every guidance function the kernel inlines."""
+    return sorted({Path(fn.__code__.co_filename) for fn in _COMPILED})
+
+
+def sources_digest(paths) -> str:
+    """sha256 over the given files' names and contents."""
+    h = hashlib.sha256()
+    for path in paths:
+        h.update(str(path).encode())
+        h.update(Path(path).read_bytes())
+    return h.hexdigest()
+
+
+def _guidance_keyed(locator):
+    """``locator`` (a numba cache locator) for this file only, its stamp covering the guidance.
+
+    numba invalidates an on-disk cache by the stamp of the file the jitted function is in; the
+    kernel inlines ``mission/guidance`` from other files, so an edited law would otherwise run
+    the stale kernel compiled from the old one (it did, silently, while the leader law changed).
+    """
+
+    class GuidanceKeyed(locator):
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if os.path.abspath(py_file) != os.path.abspath(__file__):
+                return None
+            return super().from_function(py_func, py_file)
+
+        def get_source_stamp(self):
+            return super().get_source_stamp(), sources_digest(guidance_sources())
+
+    GuidanceKeyed.__name__ = GuidanceKeyed.__qualname__ = f"GuidanceKeyed{locator.__name__}"
+    return GuidanceKeyed
+
+
+# Before the cached kernels below are decorated: numba picks a function's locator then.
+caching.CacheImpl._locator_classes[:0] = [
+    _guidance_keyed(caching.InTreeCacheLocator),
+    _guidance_keyed(caching.UserWideCacheLocator),
+]
 
 
 _turn_demand = _compile(demand.turn_demand)

@@ -218,3 +218,23 @@ def test_kernel_falls_back_to_libm_when_a_stage_can_turn_more_than_the_polynomia
     a = integrate_numba(problem, 10.0, 0.05)
     b = integrate_numpy(problem, 10.0, 0.05)
     assert np.allclose(a.x, b.x, rtol=1e-9, atol=1e-9) and np.allclose(a.gamma, b.gamma, rtol=1e-9, atol=1e-9)
+
+
+def test_kernel_cache_is_keyed_on_the_guidance_it_inlines(tmp_path):
+    # numba keys its on-disk cache on the kernel's own file; the law lives in mission/guidance.
+    from mission.sim import numba_engine
+
+    sources = {p.name for p in numba_engine.guidance_sources()}
+    assert {"demand.py", "leader.py", "cc_path.py", "follower.py", "angles.py", "limits.py"} <= sources
+    locator = numba_engine._integrate_tile._cache._impl.locator
+    assert type(locator).__name__.startswith("GuidanceKeyed")
+    assert locator.get_source_stamp()[1] == numba_engine.sources_digest(numba_engine.guidance_sources())
+    # A one-character edit of the law changes the stamp, so the cached kernel is recompiled.
+    copies = []
+    for p in numba_engine.guidance_sources():
+        copies.append(tmp_path / p.name)
+        copies[-1].write_bytes(p.read_bytes())
+    before = numba_engine.sources_digest(copies)
+    leader = tmp_path / "leader.py"
+    leader.write_text(leader.read_text().replace("JOIN_BAND = 0.05", "JOIN_BAND = 0.06"))
+    assert numba_engine.sources_digest(copies) != before
