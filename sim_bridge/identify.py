@@ -1,15 +1,17 @@
 """Identify an airframe's response at trim: short open-loop steps on a throwaway model.
 
-At a trim point (true airspeed, altitude) the bridge needs four numbers per axis to tune its
-loops (:mod:`sim_bridge.tuning`): how hard a unit of surface accelerates the axis, and how the
-axis damps itself. Each is measured by a small doublet about the trimmed surfaces and a
-least-squares fit of a linear model to the recorded response, one axis at a time:
+At a trim point (true airspeed, altitude) the bridge needs one or two numbers per axis to tune
+its loops (:mod:`sim_bridge.tuning`): how hard a unit of surface accelerates the axis, and how
+the axis damps itself. Each is measured by a small step or doublet about the trimmed surfaces
+and a least-squares fit of a linear model to the recorded response, one axis at a time:
 
 - roll:  ``p' = Lp*p + La*da``                     (aileron doublet, 2 x 0.4 s)
 - yaw:   ``beta_ss = Kb*dr``: steady sideslip per unit rudder (rudder step, mean of 1.0–1.5 s)
 - pitch: ``q' = Mq*q + Ma*(alpha - alpha0) + Me*de`` (elevator doublet, 2 x 0.4 s)
 - speed: ``V' + g*(theta - theta0) = Xt*dt`` over the first second of a throttle step (elevator at
   trim; the speed has barely moved then, so the drag change is left out)
+- lift: ``alpha - alpha_zero_lift`` from the trimmed alpha at two speeds (CL ~ 1/V²), for the
+  pitch lead a bank needs (``1/cos(phi)`` of the lift)
 
 ``d*`` are commands relative to the trimmer's (normalised JSBSim units), so actuator lags are
 part of what is measured, as the loops see them. Signs are JSBSim's body axes (p + right wing

@@ -23,6 +23,8 @@ from vehicles.limits import G_MPS2
 
 from . import airframes
 from .errors import SimulatorError
+from .identify import identify_cached
+from .tuning import describe, gains_from_response
 
 TABLE_PATH = Path(__file__).with_name("airframes.json")
 ALT_M, TERRAIN_M = 600.0, 500.0
@@ -142,6 +144,9 @@ def survey_one(name: str, progress: Callable[[str], None] = lambda _: None) -> d
     legs = flight["legs"]
     row.update(flight)
     row["speed_vs_bare"] = speed_vs_bare(name, cruise)
+    response = identify_cached(name, cruise, ALT_M, TERRAIN_M)
+    row["response"] = response.to_dict()
+    row["gains"] = describe(gains_from_response(response))
     failed = [k for k in ("left30", "right_limit", "left_limit") if not passes(legs[k])]
     if failed:
         worst = legs[failed[0]]
@@ -157,11 +162,37 @@ def survey_one(name: str, progress: Callable[[str], None] = lambda _: None) -> d
     return row
 
 
+def markdown(table: dict[str, dict]) -> str:
+    """The README's table of the flown airframes, from a survey table."""
+    lines = [
+        "| airframe | trim range (m/s TAS) | bank held | flown at | turn rate vs g·tan(φ)/V: 30° / +20° limit / "
+        "−35° limit | bank on the limit | altitude excursion | speed vs bare JSBSim |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, r in table.items():
+        if not r.get("flies"):
+            continue
+        legs = r["legs"]
+        rates = " / ".join(f"{100 * legs[k]['turn_rate_error']:+.1f}%" for k in ("left30", "right_limit", "left_limit"))
+        bank = max(abs(legs[k]["bank_error_deg"]) for k in ("right_limit", "left_limit"))
+        alt = max(legs[k]["alt_excursion_m"] for k in ("left30", "right_limit", "left_limit"))
+        lo, hi = r["trim_range_mps"]
+        lines.append(
+            f"| {name} | {lo:g}–{hi:g} | {r['bank_held_deg']:g}° | {r['cruise_mps']:g} m/s | {rates} | {bank:.2f}° | "
+            f"±{alt:.1f} m | {r['speed_vs_bare']:.2f}x |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m sim_bridge.survey", description=__doc__.splitlines()[0])
     p.add_argument("names", nargs="*", help="airframes (default: every one in the wheel)")
     p.add_argument("--out", type=Path, default=TABLE_PATH, help=f"table to write (default {TABLE_PATH})")
+    p.add_argument("--markdown", action="store_true", help="print the README table from --out and exit")
     args = p.parse_args(argv)
+    if args.markdown:
+        print(markdown(json.loads(args.out.read_text())["airframes"]))
+        return 0
     names = args.names or list(airframes.wheel_airframes())
     table = {}
     if args.out.exists() and args.names:  # re-measure some, keep the rest

@@ -31,8 +31,6 @@ from dataclasses import replace
 
 from .autopilot import Gains
 from .identify import Response
-from .lateral import LateralGains
-from .longitudinal import LongitudinalGains
 
 # The c172x at 33 m/s TAS, 600 m (see the module docstring): Lp -2.06 1/s, La 2.24 rad/s² per
 # aileron, Kb 0.155 rad per rudder, Mq ~0, Me -2.78 rad/s² per elevator, Xt 0.43 m/s² per throttle;
@@ -87,7 +85,7 @@ def gains_from_response(r: Response, base: Gains | None = None) -> Gains:
 
 
 def describe(g: Gains) -> dict[str, float]:
-    """The derived gains by name (for logs, ``mission aircraft --json`` and tests)."""
+    """The derived per-airframe gains by name (the survey's table, ``mission aircraft --json``)."""
     lat, lon = g.lateral, g.longitudinal
     return {
         "kp_roll_rate": lat.kp_roll_rate,
@@ -97,7 +95,5 @@ def describe(g: Gains) -> dict[str, float]:
         "ki_pitch": lon.ki_pitch,
         "kd_pitch": lon.kd_pitch,
         "kp_airspeed": lon.kp_airspeed,
+        "alpha_margin_rad": lon.alpha_margin_rad,
     }
-
-
-__all__ = ["LateralGains", "LongitudinalGains", "describe", "gains_from_response"]
