@@ -11,6 +11,7 @@ the 0.25 s hold-down, then the next tick; plus 0.2 s for ticks a starved agent s
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -19,6 +20,7 @@ from pathlib import Path
 import pytest
 
 from mission.agent.core import HOLDDOWN_S, STALE_TIMEOUT_S
+from mission.hosts.netns import LINK_PREFIX, NETNS_PREFIX
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 CONFIG = Path(__file__).resolve().parents[2] / "config"
@@ -48,24 +50,27 @@ def _fault(summary, action):
     return next(f for f in summary["faults"] if f["action"] == action)
 
 
-def _no_hosts_left():
+def _no_hosts_left(err: str) -> None:
+    """This run's namespaces are gone (others', of a test session running alongside, may exist)."""
     if os.geteuid() == 0:
+        m = re.search(rf"on bridge {LINK_PREFIX}([0-9a-f]+)br ", err)
+        assert m, "the run did not say which namespaces it made"
         listing = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
-        assert "cnv-" not in listing
+        assert f"{NETNS_PREFIX}{m.group(1)}-" not in listing
 
 
 def test_case1_converges_over_lossy_delayed_links(tmp_path):
-    summary, _ = _swarm(tmp_path, 100, "--link", "loss=0.2,delay_ms=50,jitter_ms=20", "--seed", "1")
+    summary, err = _swarm(tmp_path, 100, "--link", "loss=0.2,delay_ms=50,jitter_ms=20", "--seed", "1")
     assert summary["converged"], summary
     # The link emulator's own counters: the impairment was real.
     relay = (tmp_path / "logs" / "linkemu.stderr").read_text()
     totals = json.loads(relay.strip().splitlines()[-1].split("linkemu: ", 1)[1])
     assert sum(p["lost"] for p in totals.values()) > 0 and sum(p["passed"] for p in totals.values()) > 1000
-    _no_hosts_left()
+    _no_hosts_left(err)
 
 
 def test_partitioned_follower_fails_safe_and_rejoins(tmp_path):
-    summary, _ = _swarm(tmp_path, 120, "--fault", "20:partition:4:10")
+    summary, err = _swarm(tmp_path, 120, "--fault", "20:partition:4:10")
     f = _fault(summary, "partition")
     assert f["loiter_after_s"] is not None and f["loiter_after_s"] <= RESELECT_S, f
     if f["in_neighbours"]:
@@ -75,14 +80,14 @@ def test_partitioned_follower_fails_safe_and_rejoins(tmp_path):
     # It held an orbit, never wings-level: the safe-hold event is in its own log.
     log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("aircraft-4-*.jsonl")))
     assert "safe hold: orbiting in place" in log and "safe hold ended" in log
-    _no_hosts_left()
+    _no_hosts_left(err)
 
 
 def test_long_partition_hands_the_follower_over_to_its_vehicles_failsafe(tmp_path):
     # Cut off for 60 s: the agent orbits for its 30 s hold timeout, then stops its setpoints; the
     # vehicle loiters 3 s later and takes FS_LONG_ACTN (RTL) after FS_LONG_TIMEOUT (20 s). After
     # the heal the agent does not steer an aircraft in RTL (only the operator puts it back).
-    summary, _ = _swarm(tmp_path, 85, "--fault", "10:partition:4:60")
+    summary, err = _swarm(tmp_path, 85, "--fault", "10:partition:4:60")
     log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("aircraft-4-*.jsonl")))
     events = [json.loads(line)["event"] for line in log.splitlines() if '"event"' in line]
     order = [
@@ -96,7 +101,7 @@ def test_long_partition_hands_the_follower_over_to_its_vehicles_failsafe(tmp_pat
     ]
     assert order == sorted(order), events
     assert not summary["lost"], summary
-    _no_hosts_left()
+    _no_hosts_left(err)
 
 
 def test_router_restart_resumes_and_a_lost_vehicle_is_reported(tmp_path):
@@ -117,12 +122,12 @@ def test_router_restart_resumes_and_a_lost_vehicle_is_reported(tmp_path):
             assert abs(v["turn_rate_final"] - v["turn_rate_expected"]) <= 0.02 * abs(v["turn_rate_expected"]), v
     agent5 = (tmp_path / "logs" / "agent-5.stderr").read_text()
     assert "vehicle link lost" in agent5 and "retrying" in agent5
-    _no_hosts_left()
+    _no_hosts_left(err)
 
 
 @pytest.mark.parametrize("fault", ["15:kill-agent:4", "15:stop-agent:4:6"])
 def test_agent_fault_vehicle_loiters_at_3_s_and_in_neighbours_reselect(tmp_path, fault):
-    summary, _ = _swarm(tmp_path, 80, "--fault", fault)
+    summary, err = _swarm(tmp_path, 80, "--fault", fault)
     f = summary["faults"][0]
     assert f["loiter_after_s"] is not None and 2.8 <= f["loiter_after_s"] <= 3.6, f
     if f["in_neighbours"]:
@@ -132,4 +137,4 @@ def test_agent_fault_vehicle_loiters_at_3_s_and_in_neighbours_reselect(tmp_path,
         assert f["rejoined"], f
     else:
         assert [x["id"] for x in summary["lost"]] == [4]
-    _no_hosts_left()
+    _no_hosts_left(err)
