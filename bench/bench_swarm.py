@@ -87,13 +87,18 @@ def cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLK
 
 
-def fly(n: int, seconds: float, work: Path, per_process: int = 1) -> dict:
+def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bool = True) -> dict:
     path = work / f"bench{n}.toml"
     path.write_text(scenario_text(n))
     plan = build_plan(load_scenario(path))
     log_dir = work / f"logs{n}"
     opts = SwarmOptions(
-        scenario_path=path, time_scale=1.0, duration_s=seconds, log_dir=log_dir, vehicles_per_process=per_process
+        scenario_path=path,
+        time_scale=1.0,
+        duration_s=seconds,
+        log_dir=log_dir,
+        vehicles_per_process=per_process,
+        one_router=one_router,
     )
     with Swarm(plan, opts) as swarm:
         swarm.run_for(2.0)  # formation done, streams at rate
@@ -150,6 +155,12 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--vehicles-per-process", type=int, default=1, metavar="K", help="mock vehicles per process")
+    ap.add_argument(
+        "--router-per-aircraft",
+        action="store_true",
+        help="one router per aircraft, meshed (mission swarm's default); the bench's default is "
+        "mission swarm --one-router: on one machine a mesh of 50 routers measures the routers",
+    )
     add_common_args(ap)
     args = ap.parse_args(argv)
     check_target(args.json)
@@ -162,7 +173,10 @@ def main(argv=None) -> int:
     best, sizes = None, {}
     with tempfile.TemporaryDirectory(prefix="bench-swarm-") as tmp:
         for n in args.sizes:
-            runs = [fly(n, args.seconds, Path(tmp), args.vehicles_per_process) for _ in range(max(1, args.repeat))]
+            runs = [
+                fly(n, args.seconds, Path(tmp), args.vehicles_per_process, not args.router_per_aircraft)
+                for _ in range(max(1, args.repeat))
+            ]
             med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "n"}
             sizes[str(n)] = med
             print(
@@ -185,6 +199,7 @@ def main(argv=None) -> int:
             "largest_99": best,
             "seconds": args.seconds,
             "vehicles_per_process": args.vehicles_per_process,
+            "one_router": not args.router_per_aircraft,
         },
         args.quick,
     )

@@ -64,6 +64,13 @@ def add_parser(subparsers) -> None:
         help="mock vehicles served K to a process, from one thread (default 1); agents stay one process each",
     )
     parser.add_argument(
+        "--one-router",
+        action="store_true",
+        help="one zenoh router for the whole swarm on this machine instead of one per aircraft, meshed "
+        "(the default, as aircraft fly): less CPU for large swarms; not with --hosts, --link, a partition "
+        "or a router fault",
+    )
+    parser.add_argument(
         "--no-signing",
         action="store_true",
         help="unsigned MAVLink between agents and vehicles (default: a fresh signing passphrase per run, "
@@ -163,6 +170,7 @@ def run(args: argparse.Namespace) -> int:
         log_dir=log_dir,
         roll_rate_dps=args.roll_rate,
         vehicles_per_process=args.vehicles_per_process,
+        one_router=args.one_router,
         signing=not args.no_signing,
         monitor_port=args.monitor,
         hosts=args.hosts,

@@ -85,8 +85,8 @@ class MeshPlan:
     def build(
         cls, hosts, ids, swarm: str, time_scale: float, relay: bool, secure: bool = False, shared: bool = False
     ) -> MeshPlan:
-        """``shared``: every aircraft on one host, so one router for all of them (SPEC §13's one
-        router per host): each agent's messages then cross one router instead of two, and no
+        """``shared``: one router for all the aircraft (``mission swarm --one-router``, all on this
+        host): each agent's messages then cross one router instead of two, and no
         router-to-router links exist (N routers meshed is N(N-1)/2 links)."""
         routers = {}
         scheme = "tls" if secure else "tcp"

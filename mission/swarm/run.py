@@ -66,6 +66,10 @@ class SwarmOptions:
     faults: list[Fault] = field(default_factory=list)
     seed: int | None = None  # link emulator's random draws
     vehicles_per_process: int = 1  # mock vehicles served K to a process (one thread, serve_many)
+    # One zenoh router for the whole swarm on this host, instead of one per aircraft meshed (the
+    # deployment's layout, SPEC §13, and the default): N-1 router processes and N(N-1)/2 router
+    # links fewer, for large swarms on one machine. Not with hosts, bad links or router faults.
+    one_router: bool = False
     signing: bool = True  # a fresh MAVLink signing passphrase per run, for every vehicle and agent
     secure: bool = False  # mutual TLS + access control on the bus (mission.bus.secure), certs made per run
     monitor_port: int | None = None  # `mission monitor` on 127.0.0.1:PORT alongside (0: any free port)
@@ -142,15 +146,19 @@ class Swarm:
 
     def start(self) -> None:
         o = self.opts
+        relay = o.link is not None or any(f.action == "partition" for f in o.faults) or o.hosts is not None
+        if o.one_router and (relay or any(f.action in ROUTER_FAULTS for f in o.faults)):
+            raise SwarmError(
+                "one router for the swarm: not with --hosts, --link, a partition or a router fault "
+                "(each needs a router per aircraft)"
+            )
         o.log_dir.mkdir(parents=True, exist_ok=True)
         if o.hosts is not None:
             self.hosts = make_hosts(self.ids, o.hosts).setup()
         else:
             self.hosts = Hosts()  # everything on this host's 127.0.0.1
             self.hosts.hosts = {i: Host(i, "127.0.0.1") for i in self.ids}
-        relay = o.link is not None or any(f.action == "partition" for f in o.faults) or o.hosts is not None
-        # All on this host and no router of its own to fault: one router for the host (SPEC §13).
-        shared = not relay and not any(f.action in ROUTER_FAULTS for f in o.faults)
+        shared = o.one_router
         self.mesh = MeshPlan.build(
             self.hosts, self.ids, self.swarm_name, o.time_scale, relay, secure=o.secure, shared=shared
         )

@@ -26,6 +26,7 @@ def test_five_aircraft_on_two_vehicle_processes_all_fly_under_their_own_agents(t
         log_dir=tmp_path,
         roll_rate_dps=1000.0,
         vehicles_per_process=3,
+        one_router=True,
     )
     # Act
     with Swarm(plan, opts) as swarm:
@@ -36,7 +37,7 @@ def test_five_aircraft_on_two_vehicle_processes_all_fly_under_their_own_agents(t
     # Assert
     assert [c.name for c in procs] == ["vehicles-1-3", "vehicles-4-5"]
     assert sorted(urls) == [1, 2, 3, 4, 5] and len(set(urls.values())) == 5
-    assert len(set(pids)) == 1 + 2 + 5  # the host's router, two vehicle processes, an agent per aircraft
+    assert len(set(pids)) == 1 + 2 + 5  # the one router, two vehicle processes, an agent per aircraft
     for pid in pids:
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)
@@ -74,3 +75,16 @@ def test_swarm_refuses_a_bad_vehicles_per_process():
         timeout=60,
     )
     assert res.returncode == 2 and "--vehicles-per-process must be >= 1" in res.stderr
+
+
+@pytest.mark.parametrize("flags", [["--hosts"], ["--link", "loss=0.1"], ["--fault", "5:restart-router:2"]])
+def test_one_router_is_refused_where_each_aircraft_needs_its_own(flags, tmp_path):
+    res = subprocess.run(
+        [sys.executable, "-m", "mission.cli", "swarm", "--one-router", "--duration", "10", "--log-dir", str(tmp_path)]
+        + flags,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert res.returncode == 2 and "one router for the swarm: not with" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr
