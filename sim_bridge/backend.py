@@ -14,7 +14,6 @@ Airspeed is true airspeed throughout (commands and telemetry), because the guida
 """
 
 import math
-import os
 from itertools import repeat
 
 import jsbsim  # after .quiet, which sets JSBSIM_DEBUG before the first import  # noqa: E402
@@ -199,7 +198,7 @@ class JSBSimBackend:
         self._limits = BankLimits(initial.bank_left_limit_rad, initial.bank_right_limit_rad)
         self.log = silence_jsbsim()
         self._aircraft = aircraft
-        self._fdm = self._load(aircraft) if aircraft == "c172x" else airframes.load_model(aircraft, self._dt_jsbsim)
+        self._fdm = airframes.load_model(aircraft, self._dt_jsbsim)
         self._trim()
         if gains is None:  # from the airframe itself, measured at this trim (sim_bridge.tuning)
             gains = tuning.gains_from_response(
@@ -252,22 +251,6 @@ class JSBSimBackend:
         )
 
     # -- set-up -------------------------------------------------------------------------------
-
-    def _load(self, aircraft: str):
-        fdm = jsbsim.FGFDMExec(None)
-        fdm.set_debug_level(0)
-        try:
-            ok = fdm.load_model(aircraft)
-        except jsbsim.BaseError as e:
-            raise SimulatorError(f"JSBSim backend: cannot load aircraft {aircraft!r}: {e}") from e
-        if not ok:
-            raise SimulatorError(f"JSBSim backend: cannot load aircraft {aircraft!r}")
-        fdm.set_dt(self._dt_jsbsim)
-        # c172x.xml declares a CSV output (JSBout172B.csv in the cwd): point it at the null
-        # device (disable_output alone still creates the file) and switch output off.
-        fdm.set_output_filename(0, os.devnull)
-        fdm.disable_output()
-        return fdm
 
     def _trim(self) -> None:
         i, f = self._initial, self._fdm
