@@ -11,6 +11,17 @@ import sys
 import time
 from pathlib import Path
 
+CLK = os.sysconf("SC_CLK_TCK")
+
+
+def cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) process ``pid`` has used so far; NaN once it is gone."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return math.nan
+    return (int(fields[11]) + int(fields[12])) / CLK
+
 
 def add_common_args(parser) -> None:
     parser.add_argument("--json", metavar="PATH", help="also write the figures as JSON to PATH")

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import secrets
 import signal
@@ -36,7 +35,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _report import add_common_args, check_target, write_report
+from _report import add_common_args, check_target, cpu_s, write_report
 
 from mission.plan import build_plan
 from mission.report import summarise
@@ -46,16 +45,7 @@ from mission.swarm.run import Swarm, SwarmOptions
 ROOT = Path(__file__).resolve().parents[1]
 CASE1 = ROOT / "config" / "case1.toml"
 FORMED_S = 5.0  # vehicle seconds: the flood starts once the graph has formed
-CLK = os.sysconf("SC_CLK_TCK")
 BATCH = 50  # puts per pacing step
-
-
-def cpu_s(pid: int) -> float:
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    except OSError:
-        return math.nan
-    return (int(fields[11]) + int(fields[12])) / CLK
 
 
 # -- the rogue --------------------------------------------------------------------------------------

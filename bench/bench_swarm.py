@@ -37,14 +37,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _report import add_common_args, check_target, write_report
+from _report import add_common_args, check_target, cpu_s, write_report
 
 from mission.agent.flightlog import latest_log, read_flight_log
 from mission.plan import build_plan
 from mission.scenario import load_scenario
 from mission.swarm.run import Swarm, SwarmOptions
-
-CLK = os.sysconf("SC_CLK_TCK")
 
 
 def scenario_text(n: int, seed: int = 1) -> str:
@@ -77,14 +75,6 @@ def scenario_text(n: int, seed: int = 1) -> str:
         if k == 0:
             lines += ["orbit_radius = 300.0", 'orbit_direction = "ccw"']
     return "\n".join(lines) + "\n"
-
-
-def cpu_s(pid: int) -> float:
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    except OSError:
-        return math.nan
-    return (int(fields[11]) + int(fields[12])) / CLK
 
 
 def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bool = True) -> dict:
