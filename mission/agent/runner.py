@@ -18,11 +18,11 @@ from dataclasses import dataclass
 from mission.agent.core import AgentCore, Command, OwnState, PeerState
 from mission.agent.flightlog import FlightLog
 from mission.agent.override import PilotWatch
+from mission.agent.ticks import next_tick
 from mission.bus import StateMessage
 from mission.errors import LinkLost, LinkTimeout
 
 _log = logging.getLogger("mission.agent")  # no handler set: WARNING lines go to stderr as they are
-TICK_PHASE = 0.25  # a sample within a quarter period before a tick counts for that tick
 
 
 @dataclass
@@ -68,6 +68,7 @@ class AgentRunner:
         self.speed_mps = speed_mps
         self.stats = LoopStats()
         self._tick_index: int | None = None
+        self._tick_t: float | None = None  # vehicle time of the sample that ran the last tick
         self.last_time_s = 0.0
         self.watch = PilotWatch()
         self.stop_reason: str | None = None  # why run() ended on its own (the vehicle was disarmed)
@@ -76,9 +77,6 @@ class AgentRunner:
         self.lost_report_every_s = 5.0
         self._lost_reported = 0.0
         self._statustexts_seen = 0
-
-    def _due_tick(self, t: float) -> int:
-        return math.floor(t * self.core.p.rate_hz + TICK_PHASE)
 
     def run(self, stop: threading.Event, max_wall_s: float = math.inf) -> LoopStats:
         last_t = None
@@ -100,9 +98,10 @@ class AgentRunner:
                 self.log.event(st.time_s, f"vehicle link back after {wake - self.link_lost_since:.1f} s (wall)")
                 self.link_lost_since = None
             last_t = self.last_time_s = st.time_s
-            k = self._due_tick(st.time_s)
-            if self._tick_index is not None and k <= self._tick_index:
+            k = next_tick(self._tick_index, self._tick_t, st.time_s, self.core.p.rate_hz)
+            if k is None:
                 continue  # a sample between ticks
+            self._tick_t = st.time_s
             skipped = 0 if self._tick_index is None else k - self._tick_index - 1
             self._tick_index = k
             self._tick(st, wake, skipped)

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from mission.agent.flightlog import LogFile, flight_logs, read_log
+from mission.agent.ticks import next_tick
 from mission.errors import MissionError
 
 MAX_LISTED_GAPS = 8  # runs of missing ticks listed per aircraft (the count covers all)
@@ -83,9 +84,16 @@ def gather(log_dirs, swarm: str | None = None) -> tuple[str | None, dict[int, Ai
     return swarm, per
 
 
-def tick_index(t: float, rate_hz: float) -> int:
-    """The control tick a sample at vehicle time ``t`` ran (the agent's rule, runner.TICK_PHASE)."""
-    return math.floor(t * rate_hz + 0.25)
+def tick_indices(rows: list[dict], rate_hz: float) -> list[int | None]:
+    """The control tick each logged tick line of one agent start ran, replaying the agent's own
+    rule (:func:`mission.agent.ticks.next_tick`) in log order."""
+    out, previous, previous_t = [], None, None
+    for r in rows:
+        k = next_tick(previous, previous_t, r["t"], rate_hz)
+        out.append(k)
+        if k is not None:
+            previous, previous_t = k, r["t"]
+    return out
 
 
 @dataclass
@@ -120,17 +128,22 @@ def completeness(logs: AircraftLogs | None, t_start: float | None, t_end: float 
     ticks = logs.ticks
     if rate is None or not ticks or t_start is None or t_end is None:
         return Completeness(0, issues + ([] if ticks else ["no ticks logged"]))
-    inside = [r for r in ticks if r["t"] <= t_end + 1e-6]
-    logged = {tick_index(r["t"], rate) for r in inside}
-    accounted = set(logged)
-    for r in inside:
-        k, skipped = tick_index(r["t"], rate), int(r.get("skipped") or 0)
-        accounted.update(range(k - skipped, k))
-    k0 = tick_index(t_start, rate)
+    logged: set[int] = set()
+    accounted: set[int] = set()
+    for f in logs.files:  # each start replays the rule from its own first sample
+        inside = [r for r in f.ticks if r["t"] <= t_end + 1e-6]
+        for r, k in zip(inside, tick_indices(inside, rate), strict=True):
+            if k is None:
+                continue
+            logged.add(k)
+            accounted.update(range(k - int(r.get("skipped") or 0), k + 1))
+    if not logged:
+        return Completeness(0, issues + ["no ticks logged"])
+    k0 = next_tick(None, None, t_start, rate)
     last_t = ticks[-1]["t"]
     # A log that runs past the window covers it to its last tick inside; one that ends early
     # (agent killed, not restarted) misses every tick to the window's end.
-    k1 = max(logged) if last_t >= t_end - 1.0 / rate else tick_index(t_end, rate)
+    k1 = max(logged) if last_t >= t_end - 1.0 / rate else next_tick(None, None, t_end, rate)
     missing = sorted(set(range(k0, k1 + 1)) - accounted)
     runs: list[tuple[int, int]] = []
     for k in missing:
