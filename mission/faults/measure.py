@@ -6,7 +6,9 @@ Per fault (times in vehicle seconds after the fault was carried out):
   vehicle's own "loitering" STATUSTEXT (its 3 s setpoint timeout), heard by a ground-station
   watch; otherwise the agent's "safe hold" event (bus or neighbour gone);
 - ``reselected_after_s``: when the last of its in-neighbours (aircraft whose out-neighbour it was
-  at the fault) had committed to a new out-neighbour; null if it had none, or one never did;
+  at the fault) had an out-neighbour again: its first commit after dropping the faulted one (to
+  anyone, the faulted one back included), 0 for one that never dropped it; null if it had no
+  in-neighbours, or one dropped it and never committed again;
 - ``rejoined``: the faulted aircraft flies with the swarm again at the end (a follower with an
   out-neighbour and a root leader); ``rejoined_after_s`` from the end of the fault;
 - ``reconverged_after_s``: when every aircraft still flying was back in the 1% band of SPEC §5
@@ -68,6 +70,22 @@ def _out_at(tr, t_s: float):
         return None
     k = int(np.searchsorted(tr.t, t_s, side="right")) - 1
     return tr.outs[k] if k >= 0 else None
+
+
+def _reselected_after(tr, fid: int, at_s: float, end_s: float) -> float | None:
+    """How long after ``at_s`` in-neighbour ``tr`` flew with a committed out-neighbour again.
+
+    0 when it never dropped ``fid`` (a router restart faster than the stale timeout and the
+    liveliness lease costs it nothing); else its first commit after the drop, to anyone,
+    ``fid`` included (back before the hold-down ran out: re-committing to it is the right
+    choice, not a failure to re-select); None when it dropped ``fid`` and never committed again.
+    Drops after ``end_s`` (the flight's end on this aircraft's clock) are the run breaking up.
+    """
+    drops = [e for e in _events(tr, f"dropped out-neighbour {fid}:", at_s) if e["t"] <= end_s]
+    if not drops:
+        return 0.0
+    commits = _events(tr, "out-neighbour ", drops[0]["t"] - 1e-9)
+    return commits[0]["t"] - at_s if commits else None
 
 
 def flight_end_wall(tracks, lost) -> float:
@@ -143,14 +161,7 @@ def measure_faults(
         # In-neighbours' re-selection.
         ins = sorted(j for j, tr in tracks.items() if j != fid and _out_at(tr, at) == fid)
         entry["in_neighbours"] = ins
-        times = []
-        for j in ins:
-            commits = [
-                e
-                for e in _events(tracks[j], "out-neighbour ", at)
-                if not e["event"].startswith(f"out-neighbour {fid}:")
-            ]
-            times.append(commits[0]["t"] - at if commits else None)
+        times = [_reselected_after(tracks[j], fid, at, vehicle_time(tracks[j], end_wall, time_scale)) for j in ins]
         entry["reselected_after_s"] = round(max(times), 3) if times and all(x is not None for x in times) else None
         # The faulted aircraft back with the swarm.
         rejoined, rejoined_after = False, None

@@ -109,7 +109,7 @@ def test_router_restart_resumes_and_a_lost_vehicle_is_reported(tmp_path):
     restart = _fault(summary, "restart-router")
     assert restart["rejoined"] and restart["rejoined_after_s"] is not None and restart["rejoined_after_s"] <= 2.0
     if restart["in_neighbours"]:
-        assert restart["reselected_after_s"] <= RESELECT_S, restart
+        assert restart["reselected_after_s"] is not None and restart["reselected_after_s"] <= RESELECT_S, restart
     lost = _fault(summary, "kill-vehicle")
     assert lost["rejoined"] is False
     assert [x["id"] for x in summary["lost"]] == [5] and summary["lost"][0]["why"] == "vehicle link lost"

@@ -1,7 +1,11 @@
 """Full stack: router, mock vehicles and agents as real processes on 127.0.0.1, real zenoh.
 
 Readiness comes from the processes' own announcements and liveliness, never from a sleep.
-Time scale 5 keeps each run to tens of seconds; the paper's toy cases need a fast roll (1000 deg/s).
+The paper's toy cases need a fast roll (1000 deg/s). Time scale 3 for the runs that must converge:
+Case 1's 50 m/s aircraft on 13-36 m circles turn at 1.4 rad/s, and at 5x a noisy 2-core CI machine
+starves an agent or a vehicle process for a few ticks now and then (0.2 s without setpoints is a 1%
+radius dip at these rates; seen in CI as a run that missed the 1% band). 5x where only a verdict
+of "not converged" is checked.
 """
 
 import collections
@@ -24,7 +28,8 @@ from mission.swarm.summary import load_tracks, swarm_summary
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 CONFIG = Path(__file__).resolve().parents[2] / "config"
-K = 5.0
+K = 3.0
+K_FAST = 5.0
 RADIUS_TOL = 0.01  # relative: the 1% band of SPEC §5
 RATE_TOL = 0.01
 
@@ -45,6 +50,13 @@ def _fly(name, tmp_path, duration, during=None, time_scale=K):
             os.kill(pid, 0)
     summary, _ = swarm_summary(plan, load_tracks(tmp_path, swarm.ids), "swarm-mock", flown)
     return plan, summary
+
+
+def _why(summary) -> str:
+    """The per-aircraft figures a failed verdict is read from (the summary dict prints cut short)."""
+    keys = ("id", "converged", "radius_final", "radius_expected", "turn_rate_final", "turn_rate_expected")
+    rows = [{k: v.get(k) for k in (*keys, "deadlines_met", "out_neighbour")} for v in summary["vehicles"]]
+    return "\n".join(str(r) for r in rows)
 
 
 def _by_id(summary):
@@ -87,7 +99,7 @@ def test_case1_through_the_full_stack_agrees_with_the_batch_simulator(tmp_path):
     plan, summary = _fly("case1.toml", tmp_path, 100.0, during=_inject_garbage)
     batch, _ = simulate(plan, 100.0, 0.01)
     # Assert: the same graph, the same radii and rates, all converged.
-    assert summary["converged"], summary
+    assert summary["converged"], _why(summary)
     swarm_v, batch_v = _by_id(summary), _by_id(batch)
     for vid, b in batch_v.items():
         s = swarm_v[vid]
@@ -114,13 +126,11 @@ def test_case1_through_the_full_stack_agrees_with_the_batch_simulator(tmp_path):
 
 
 def test_case2_converges_with_two_leaders(tmp_path):
-    # Six aircraft at 1.4-1.8 rad/s: at 5x a 2-core CI machine starves a vehicle process for a
-    # few ticks now and then (0.2 s without setpoints is a 1% radius dip at these rates), so
-    # this one flies at 3x.
-    plan, summary = _fly("case2.toml", tmp_path, 150.0, time_scale=3.0)
+    # Six aircraft at 1.4-1.8 rad/s, at 3x like every run here that must converge.
+    plan, summary = _fly("case2.toml", tmp_path, 150.0)
     batch, _ = simulate(plan, 150.0, 0.01)
     assert batch["converged"]
-    assert summary["converged"], summary
+    assert summary["converged"], _why(summary)
     for v in summary["vehicles"]:
         assert (v["out_neighbour"], v["root_leader"]) == (
             plan.vehicle(v["id"]).out_neighbour,
@@ -129,7 +139,7 @@ def test_case2_converges_with_two_leaders(tmp_path):
 
 
 def test_unstable_gains_report_not_converged(tmp_path):
-    _, summary = _fly("case1_unstable.toml", tmp_path, 60.0)
+    _, summary = _fly("case1_unstable.toml", tmp_path, 60.0, time_scale=K_FAST)
     assert summary["converged"] is False
     assert not all(v["converged"] for v in summary["vehicles"] if v["role"] == "follower")
 
