@@ -27,6 +27,9 @@ PEER_TIMEOUT_S = 10.0  # a udpin peer that has been silent this long is no longe
 MAX_TCP_CLIENTS = 8  # tcpin: connections served at once (idle ones must not exhaust descriptors)
 TCP_IDLE_EVICT_S = 10.0  # at the cap, a connection silent this long makes room for a new one
 _MAX_DATAGRAM = 65535
+# Frames sent together share a datagram up to this size: under a 1500-byte Ethernet MTU with
+# IP/UDP headers, so a batch is never fragmented on a companion computer's network or radio.
+BATCH_BYTES = 1400
 
 
 @dataclass(frozen=True)
@@ -328,15 +331,44 @@ class Channel:
         """Pack ``message`` and send it to ``peer`` or to every live peer of this link."""
         if not self.has_peers():
             return
+        self.send_bytes(self._pack(message), peer)
+
+    def send_many(self, messages, peer: tuple | None = None) -> None:
+        """Pack ``messages`` in order and write them together: on UDP one datagram of up to
+        ``BATCH_BYTES`` per peer instead of one per frame, on TCP one write. Receivers parse a
+        datagram as a byte stream (pymavlink, MAVProxy, QGroundControl; ArduPilot's own UDP
+        ports send several frames per datagram too), so what arrives is the same frames; what
+        is saved is a system call and a receiver wake-up per frame: the telemetry due at one
+        instant (position, attitude, status) was most of a shared vehicle process's CPU."""
+        if not messages or not self.has_peers():
+            return
+        self.send_frames([self._pack(m) for m in messages], peer)
+
+    def send_frames(self, frames: list[bytes], peer: tuple | None = None) -> None:
+        """Write packed ``frames`` in order, joined up to ``BATCH_BYTES`` per write."""
+        self.counters.sent += len(frames)
+        batch = b""
+        for frame in frames:
+            if batch and len(batch) + len(frame) > BATCH_BYTES:
+                self._write(batch, peer)
+                batch = b""
+            batch += frame
+        if batch:
+            self._write(batch, peer)
+
+    def _pack(self, message) -> bytes:
         keep_on_time(self.codec)
-        buf = message.pack(self.codec)
+        buf = bytes(message.pack(self.codec))
         self.codec.seq = (self.codec.seq + 1) % 256
         if self.recorder is not None:
-            self.recorder.record(bytes(buf))
-        self.send_bytes(buf, peer)
+            self.recorder.record(buf)
+        return buf
 
     def send_bytes(self, buf: bytes, peer: tuple | None = None) -> None:
         self.counters.sent += 1
+        self._write(buf, peer)
+
+    def _write(self, buf: bytes, peer: tuple | None) -> None:
         if self._udp is not None:
             if self.url.kind == "udpout":
                 targets = [self._fixed_peer]

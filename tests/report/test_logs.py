@@ -144,3 +144,34 @@ def test_scenario_free_summary_fields_on_empty_input():
     assert completeness(None, None, None).issues == ["no flight log"]
     assert min_separation([1], [np.zeros(3)], [np.zeros((3, 3))], 0.1, 1.0) is None
     assert SimpleNamespace  # (types imported for readability of fixtures above)
+
+
+def test_logs_are_fsynced_by_the_background_thread_never_in_the_tick(tmp_path, monkeypatch):
+    # An fsync on this machine's disk takes up to tens of ms: inline it would cost 20 Hz ticks.
+    import threading
+    import time
+
+    from mission.agent import flightlog
+
+    syncs = []
+    real_fsync = os.fsync
+    monkeypatch.setattr(flightlog, "_SYNC", flightlog._PeriodicSync(0.02))
+    monkeypatch.setattr(
+        flightlog.os, "fsync", lambda fd: (syncs.append((fd, threading.current_thread().name)), real_fsync(fd))
+    )
+    log, tlog = _log(tmp_path), TlogWriter(tmp_path / "x.tlog")
+    fds = {log._fh.fileno(), tlog._fh.fileno()}
+    syncs.clear()  # the header's sync at create is the caller's
+    deadline = time.monotonic() + 10.0
+    k = 0
+    while {fd for fd, who in syncs if who == "log-fsync"} != fds and time.monotonic() < deadline:
+        _ticks(log, [k])
+        tlog.write(SimpleNamespace(get_msgbuf=lambda: b"\xfd\x00"))
+        k += 1
+        time.sleep(0.005)
+    assert {fd for fd, who in syncs if who == "log-fsync"} == fds, syncs
+    assert all(who == "log-fsync" for _, who in syncs)  # none from the writing thread
+    log.close()
+    tlog.close()  # close syncs once more, on the caller's thread, and the files leave the thread
+    assert [who for _, who in syncs[-2:]] == [threading.current_thread().name] * 2
+    assert not flightlog._SYNC._files

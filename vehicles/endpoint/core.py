@@ -137,7 +137,7 @@ class VehicleEndpoint:
             "fence_breaches": 0,
         }
         self._sim_s = 0.0
-        self._state: BackendState = backend.state()
+        self._state_cache: BackendState | None = backend.state()
         self._mode = MODES[initial_mode]
         self._armed = False
         self._setpoint_active = False
@@ -336,17 +336,30 @@ class VehicleEndpoint:
             now = self.clock.now_s()
         stepped = False
         while self._sim_s + self.dt_s <= now:
-            self._nav.step(self._mode, self.loitering, self._sim_s, self._state, self.params)
+            self._nav.step(self._mode, self.loitering, self._sim_s, self._read_state, self.params)
             self.backend.step(self.dt_s)
             self._sim_s += self.dt_s
             stepped = True
         if stepped:
-            self._state = self.backend.state()
+            self._state_cache = None
             self._check_setpoint_timeout()
             self._check_failsafe_long()
             self._check_fence()
             self._check_owner()
         self._send_due()
+
+    @property
+    def _state(self) -> BackendState:
+        """The backend's state after the last physics step, read when first needed after it: the
+        telemetry (20 Hz), the fence (10 Hz) and loiter navigation read it, the 50 Hz physics
+        steps between them do not (a mock's geodetic conversion at every step was a seventh of
+        a shared vehicle process)."""
+        if self._state_cache is None:
+            self._state_cache = self.backend.state()
+        return self._state_cache
+
+    def _read_state(self) -> BackendState:
+        return self._state
 
     # --- public: what command handlers use ------------------------------------------------
     def statustext(self, severity: int, text: str) -> None:
@@ -401,7 +414,7 @@ class VehicleEndpoint:
             now_wall = time.monotonic()
             for link in self._links:
                 if link.channel.has_peers():
-                    self._send_heartbeat(link, now_wall)
+                    link.channel.send_many(self._heartbeat(link, now_wall))
 
     def set_stream_interval(self, link: Link, msgid: int, interval_s: float) -> None:
         link.streams.set_interval(msgid, interval_s, self._sim_s)
@@ -431,23 +444,28 @@ class VehicleEndpoint:
 
     # --- sending --------------------------------------------------------------------------
     def _send_due(self) -> None:
+        """What is due on each link now, written together (``Channel.send_many``)."""
         now_wall = time.monotonic()
         held = self.clock.paused
         snap = None
         for link in self._links:
             if not link.channel.has_peers():
                 continue
+            due = []
             if link.streams.heartbeat_due(self._sim_s, now_wall):
-                self._send_heartbeat(link, now_wall)
+                due += self._heartbeat(link, now_wall)
             for msgid in link.streams.take_due(self._sim_s, now_wall, held):
                 snap = snap or self.snapshot()
-                link.channel.send(telemetry.encode(msgid, snap))
+                due.append(telemetry.encode(msgid, snap))
+            link.channel.send_many(due)
 
-    def _send_heartbeat(self, link: Link, now_wall: float) -> None:
-        link.channel.send(telemetry.heartbeat(self._mode, self._armed, modes.base_mode(self._mode, self._armed)))
+    def _heartbeat(self, link: Link, now_wall: float) -> list:
+        """The heartbeat due on ``link`` (with FENCE_STATUS while a fence is on, as ArduPilot)."""
+        out = [telemetry.heartbeat(self._mode, self._armed, modes.base_mode(self._mode, self._armed))]
         link.streams.heartbeat_sent(self._sim_s, now_wall)
-        if self.params["FENCE_ENABLE"] == 1:  # ArduPilot streams FENCE_STATUS while a fence is on
-            link.channel.send(telemetry.fence_status(self.snapshot()))
+        if self.params["FENCE_ENABLE"] == 1:
+            out.append(telemetry.fence_status(self.snapshot()))
+        return out
 
     @property
     def links(self) -> list[Link]:
@@ -591,20 +609,34 @@ class VehicleEndpoint:
 
 def serve_many(endpoints: list[VehicleEndpoint], stop: threading.Event, max_wait_s: float = MAX_SELECT_S) -> None:
     """Serve several endpoints from one thread (one core): one ``select`` over all their sockets."""
+    # Each endpoint is advanced only when it is due (its own wall wait) or was just served, not
+    # on every wake-up of any of them: ten vehicles whose 50 Hz physics run at ten phases wake
+    # the thread ~500 times a second, and advancing all ten each time was a quarter of the
+    # process's CPU. An endpoint's sockets are re-read whenever it ran (tcp clients come and go
+    # in serve and send), so select never sees a closed socket.
     for endpoint in endpoints:
         endpoint.clock.restart()
+    due_wall = dict.fromkeys(endpoints, -math.inf)
+    sockets = {e: e.sockets() for e in endpoints}
     try:
         while not stop.is_set():
-            for endpoint in endpoints:
+            now = time.monotonic()
+            ran = [e for e in endpoints if due_wall[e] <= now]
+            for endpoint in ran:
                 endpoint.advance()
-            wait = min(endpoint.wall_wait_s(max_wait_s) for endpoint in endpoints)
-            by_socket = {s: e for e in endpoints for s in e.sockets()}
+                sockets[endpoint] = endpoint.sockets()
+                due_wall[endpoint] = time.monotonic() + endpoint.wall_wait_s(max_wait_s)
+            by_socket = {sock: e for e, socks in sockets.items() for sock in socks}
+            wait = max(0.0, min(due_wall.values()) - time.monotonic())
             try:
                 ready, _, _ = select.select(list(by_socket), [], [], wait)
             except (OSError, ValueError):
                 return
             for sock in ready:
-                by_socket[sock].serve([sock])
+                endpoint = by_socket[sock]
+                endpoint.serve([sock])
+                sockets[endpoint] = endpoint.sockets()
+                due_wall[endpoint] = -math.inf  # what it was told may change what is due
     finally:
         for endpoint in endpoints:
             endpoint.close()

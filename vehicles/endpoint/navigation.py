@@ -37,8 +37,9 @@ class Navigator:
         self.radius_m = radius_m
         self.next_s = sim_s
 
-    def step(self, mode: int, loitering: bool, sim_s: float, state: BackendState, params) -> None:
-        """Command the backend for ``mode`` if a navigation period has passed."""
+    def step(self, mode: int, loitering: bool, sim_s: float, read_state, params) -> None:
+        """Command the backend for ``mode`` if a navigation period has passed; ``read_state()``
+        gives the backend's state (read only when a loiter needs it)."""
         if sim_s < self.next_s:
             return
         self.next_s = sim_s + NAV_PERIOD_S
@@ -53,6 +54,7 @@ class Navigator:
             return
         if not loitering:
             return
+        state = read_state()
         radius = self.radius_m if self.radius_m is not None else params["WP_LOITER_RAD"]
         direction, radius = loiter.loiter_plan(radius, state.airspeed_mps, left, right)
         lat0, lon0, alt0 = self.centre

@@ -200,6 +200,11 @@ class SerialChannel(Channel):
         return out
 
     # --- send -----------------------------------------------------------------------------
+    def send_frames(self, frames: list[bytes], peer: tuple | None = None) -> None:
+        # Frame by frame: a full UART drops whole frames (below), never a joined batch at once.
+        for frame in frames:
+            self.send_bytes(frame, peer)
+
     def send_bytes(self, buf: bytes, peer: tuple | None = None) -> None:
         with self._lock:
             if self._port is None:
