@@ -73,12 +73,17 @@ def make_initial(east=0.0, north=0.0, up=100.0, yaw=0.0, wind_ne=(0.0, 0.0), spe
 
 
 def start_vehicle(system_id=7, urls=("udpin:127.0.0.1:0",), backend="mock", **kwargs) -> VehicleEndpoint:
+    return make_vehicle(system_id, urls, backend, **kwargs).start()
+
+
+def make_vehicle(system_id=7, urls=("udpin:127.0.0.1:0",), backend="mock", **kwargs) -> VehicleEndpoint:
+    """A vehicle not yet served (``start()`` it, or serve it with others: ``serve_many``)."""
     profile = PROFILES[backend]
     initial = kwargs.pop("initial", None) or make_initial(speed_mps=profile.speed_mps)
     options = profile.kwargs
     if "roll_rate_dps" in kwargs:
         options["roll_rate_dps"] = kwargs.pop("roll_rate_dps")
-    endpoint = VehicleEndpoint(
+    return VehicleEndpoint(
         make_backend(backend, initial, **options),
         system_id=system_id,
         urls=list(urls),
@@ -86,7 +91,6 @@ def start_vehicle(system_id=7, urls=("udpin:127.0.0.1:0",), backend="mock", **kw
         time_scale=kwargs.pop("time_scale", profile.time_scale),
         **kwargs,
     )
-    return endpoint.start()
 
 
 def port_of(endpoint: VehicleEndpoint, index: int = 0) -> int:

@@ -304,11 +304,16 @@ class VehicleEndpoint:
         return [s for link in self._links for s in link.channel.sockets()]
 
     def wall_wait_s(self, max_wait_s: float = MAX_SELECT_S) -> float:
-        """Wall seconds until the next thing is due (physics step, heartbeat, stream), capped."""
-        deadline = self._sim_s + self.dt_s
-        for link in self._links:
-            deadline = link.streams.next_deadline_s(deadline)
-        return min(max_wait_s, max(0.0, self.clock.wall_delay_s(deadline)))
+        """Wall seconds until the next physics step, capped at ``max_wait_s``.
+
+        Nothing else can be due sooner: streams and heartbeats go out from :meth:`advance` on
+        the physics clock (a frame due between two steps goes with the next one). Waiting for a
+        stream's own due time instead woke the loop to find nothing to send, again and again
+        until the step came: a busy loop for 10 of every 50 ms of a 20 Hz stream on the 50 Hz
+        grid, and for good on a link with no peer or a stream turned off (a vehicle waiting for
+        its agent spun a whole core). While the clock is held, the cap paces the wall-clock
+        streams."""
+        return min(max_wait_s, max(0.0, self.clock.wall_delay_s(self._sim_s + self.dt_s)))
 
     def serve(self, ready) -> None:
         """Read and handle what is waiting on those of ``ready`` that are ours."""

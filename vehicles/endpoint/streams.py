@@ -65,10 +65,6 @@ class LinkStreams:
                 self.next_due_s[msgid] = max(due + interval, sim_s)  # keep the phase, no burst after a stall
         return due_ids
 
-    def next_deadline_s(self, default_s: float) -> float:
-        """Earliest simulated time something is due (heartbeat or stream), at most ``default_s``."""
-        return min(default_s, self.next_heartbeat_s, *self.next_due_s.values())
-
     def release_hold(self, sim_s: float) -> None:
         """The clock starts: streams go back onto simulated time, all due now."""
         self.held_due_wall.clear()
