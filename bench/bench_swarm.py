@@ -17,11 +17,11 @@ seconds, then reads the flight logs:
   sent (decode, bus, guidance, encode), p50 / p99 in µs;
 
 Usage: python bench/bench_swarm.py [--sizes 5 10 20 30 40 50] [--seconds 20] [--repeat 1]
-       [--vehicles-per-process K] [--quick] [--json PATH]
+       [--vehicles-per-process K] [--vehicle-nice N] [--quick] [--json PATH]
 
 ``--json`` figures: ``sizes`` ``{"N": {"deadlines_met", "late_fraction", "skipped_fraction", "tick_us_p50", "tick_us_p99",
 "latency_p50_ms", "latency_p99_ms", "cpu_agent_pct", "cpu_vehicle_pct", "routers", "cpu_routers_pct",
-"cpu_total_cores", "ticks"}}`` (medians of
+"cpu_total_cores", "ticks", "vehicle_nice"}}`` (medians of
 --repeat) and ``largest_99`` (largest N with >= 99% of deadlines met, null if none).
 """
 
@@ -77,7 +77,22 @@ def scenario_text(n: int, seed: int = 1) -> str:
     return "\n".join(lines) + "\n"
 
 
-def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bool = True) -> dict:
+def prioritise(procs, nice: int) -> bool:
+    """Run the vehicle processes at ``nice`` (negative: ahead of the agents). On aircraft the
+    autopilot has its own processor, the agent's load never delays it; on one shared 2-core
+    machine a vehicle process serving ten aircraft, held up behind fifty agents, skips a tick on
+    all ten. False if not permitted (needs root or CAP_SYS_NICE)."""
+    try:
+        for c in procs:
+            os.setpriority(os.PRIO_PROCESS, c.pid, nice)
+            for tid in os.listdir(f"/proc/{c.pid}/task"):  # every thread of it
+                os.setpriority(os.PRIO_PROCESS, int(tid), nice)
+    except (PermissionError, FileNotFoundError):
+        return False
+    return True
+
+
+def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bool = True, nice: int = 0) -> dict:
     path = work / f"bench{n}.toml"
     path.write_text(scenario_text(n))
     plan = build_plan(load_scenario(path))
@@ -94,6 +109,7 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bo
         swarm.run_for(2.0)  # formation done, streams at rate
         agent0 = {i: cpu_s(c.pid) for i, c in swarm.agents.items()}
         procs = swarm.vehicle_processes()
+        prioritised = bool(nice) and prioritise(procs, nice)
         veh0 = [cpu_s(c.pid) for c in procs]
         routers = list(swarm.routers.values())
         router0 = [cpu_s(c.pid) for c in routers]
@@ -136,6 +152,7 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bo
         "cpu_routers_pct": 100 * router_cpu,  # all routers together, % of one core
         # everything the swarm ran on this machine, in cores (agents + vehicles + routers)
         "cpu_total_cores": sum(agent_cpu) + sum(veh_cpu) * (n / len(procs)) + router_cpu,
+        "vehicle_nice": nice if prioritised else 0,
     }
 
 
@@ -151,6 +168,14 @@ def main(argv=None) -> int:
         help="one router per aircraft, meshed (mission swarm's default); the bench's default is "
         "mission swarm --one-router: on one machine a mesh of 50 routers measures the routers",
     )
+    ap.add_argument(
+        "--vehicle-nice",
+        type=int,
+        default=0,
+        metavar="N",
+        help="run the mock vehicle processes at nice N (e.g. -5: ahead of the agents, as an "
+        "autopilot on its own processor would be; needs root). Default 0: all equal",
+    )
     add_common_args(ap)
     args = ap.parse_args(argv)
     check_target(args.json)
@@ -164,7 +189,14 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="bench-swarm-") as tmp:
         for n in args.sizes:
             runs = [
-                fly(n, args.seconds, Path(tmp), args.vehicles_per_process, not args.router_per_aircraft)
+                fly(
+                    n,
+                    args.seconds,
+                    Path(tmp),
+                    args.vehicles_per_process,
+                    not args.router_per_aircraft,
+                    args.vehicle_nice,
+                )
                 for _ in range(max(1, args.repeat))
             ]
             med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "n"}
