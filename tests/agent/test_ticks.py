@@ -10,14 +10,19 @@ from mission.agent.ticks import next_tick
 RATE = 20.0
 
 
-def _run(times):
+def _ran(times):
+    """(tick, sample time) of every sample that ran a tick, in order."""
     prev, prev_t, ran = None, None, []
     for t in times:
         k = next_tick(prev, prev_t, t, RATE)
         if k is not None:
-            ran.append(k)
+            ran.append((k, t))
             prev, prev_t = k, t
     return ran
+
+
+def _run(times):
+    return [k for k, _ in _ran(times)]
 
 
 def test_the_stream_phase_that_used_to_halve_the_control_rate_runs_every_tick():
@@ -40,25 +45,16 @@ def test_any_phase_of_a_20_hz_stream_on_a_50_hz_grid_runs_one_tick_per_period(of
 @given(st.integers(0, 9))
 def test_faster_telemetry_gives_one_tick_a_period_never_more_than_half_a_period_early(offset_ms):
     times = [5.0 + offset_ms / 1000.0 + 0.01 * n for n in range(1000)]  # 100 Hz
-    prev, prev_t, ran = None, None, []
-    for t in times:
-        k = next_tick(prev, prev_t, t, RATE)
-        if k is not None:
-            assert k / RATE - t <= 0.5 / RATE + 1e-9  # at most half a period before its grid time
-            ran.append(k)
-            prev, prev_t = k, t
+    pairs = _ran(times)
+    assert all(k / RATE - t <= 0.5 / RATE + 1e-9 for k, t in pairs)  # at most half a period before its grid time
+    ran = [k for k, _ in pairs]
     assert ran == list(range(ran[0], ran[0] + len(ran)))
     assert abs(len(ran) - 10.0 * RATE) <= 1
 
 
 def test_twice_the_control_rate_runs_the_grid_samples_as_before():
     times = [0.025 * n for n in range(40)]
-    prev, prev_t, ran_at = None, None, []
-    for t in times:
-        k = next_tick(prev, prev_t, t, RATE)
-        if k is not None:
-            ran_at.append(t)
-            prev, prev_t = k, t
+    ran_at = [t for _, t in _ran(times)]
     assert ran_at == [0.05 * n for n in range(20)] or ran_at == times[::2]
 
 
