@@ -21,6 +21,7 @@ skips a torn last line and counts it.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import os
 import re
 import struct
@@ -46,17 +47,22 @@ _encoder = msgspec.json.Encoder()
 class _PeriodicSync:
     """fsync of every open log once a period, from one daemon thread. Inline in the tick it cost
     the control loop whole ticks: an fsync of a second's lines on this machine's disk took 1.7 ms
-    median, 27 ms p90 and 82 ms at worst (measured), against a 50 ms period at 20 Hz."""
+    median, 27 ms p90 and 82 ms at worst (measured), against a 50 ms period at 20 Hz.
+
+    A failed fsync (a full or failing disk) never stops the flight, and is never silent: it is
+    logged as it happens (once per file) and again when the file is closed (``remove``). Linux
+    reports a write-back error to one fsync only, so the close's own fsync may not see it."""
 
     def __init__(self, period_s: float):
         self.period_s = period_s
-        self._files: set = set()
+        self._files: dict = {}  # file -> its path (for the messages)
+        self._failed: dict = {}  # file -> the first OSError its fsync gave
         self._lock = threading.Lock()  # held while syncing: a file is never closed mid-fsync
         self._thread: threading.Thread | None = None
 
-    def add(self, fh) -> None:
+    def add(self, fh, path) -> None:
         with self._lock:
-            self._files.add(fh)
+            self._files[fh] = path
             if self._thread is None:
                 self._thread = threading.Thread(target=self._run, name="log-fsync", daemon=True)
                 self._thread.start()
@@ -64,19 +70,25 @@ class _PeriodicSync:
     def remove(self, fh) -> None:
         """Stop syncing ``fh`` (waits for an fsync under way); the caller syncs and closes it."""
         with self._lock:
-            self._files.discard(fh)
+            path = self._files.pop(fh, None)
+            err = self._failed.pop(fh, None)
+        if err is not None:
+            _log.error("log %s: an fsync failed while it was written (%s): its end may not be on the disk", path, err)
 
     def _run(self) -> None:
         while True:
             time.sleep(self.period_s)
             with self._lock:
-                for fh in self._files:
+                for fh, path in self._files.items():
                     try:
                         os.fsync(fh.fileno())
-                    except (OSError, ValueError):  # a full disk, a closed file: the writer reports
-                        pass
+                    except (OSError, ValueError) as exc:
+                        if fh not in self._failed:
+                            self._failed[fh] = exc
+                            _log.warning("log %s: fsync failed (%s); flying on, writing on", path, exc)
 
 
+_log = logging.getLogger("mission.agent")
 _SYNC = _PeriodicSync(FSYNC_PERIOD_S)
 
 
@@ -120,7 +132,7 @@ class FlightLog:
         self._bus_last = None
         self._write({"header": header})
         self.sync()
-        _SYNC.add(self._fh)
+        _SYNC.add(self._fh, self.path)
 
     @classmethod
     def create(cls, log_dir: Path, aircraft_id: int, header: dict) -> FlightLog:
@@ -188,7 +200,7 @@ class TlogWriter:
         self._fh = _exclusive(self.path)
         self._lock = threading.Lock()  # the link's receive thread and the control loop both write
         self.count = 0
-        _SYNC.add(self._fh)
+        _SYNC.add(self._fh, self.path)
 
     def write(self, msg) -> None:
         """Log one pymavlink message that was received or packed for sending."""

@@ -174,4 +174,33 @@ def test_logs_are_fsynced_by_the_background_thread_never_in_the_tick(tmp_path, m
     log.close()
     tlog.close()  # close syncs once more, on the caller's thread, and the files leave the thread
     assert [who for _, who in syncs[-2:]] == [threading.current_thread().name] * 2
-    assert not flightlog._SYNC._files
+    assert not flightlog._SYNC._files and not flightlog._SYNC._failed
+
+
+def test_a_failing_fsync_is_reported_as_it_happens_and_at_close_and_logging_goes_on(tmp_path, monkeypatch, caplog):
+    import errno
+    import time
+
+    from mission.agent import flightlog
+
+    monkeypatch.setattr(flightlog, "_SYNC", flightlog._PeriodicSync(0.02))
+    log = _log(tmp_path)  # its header synced before the disk "fails"
+
+    def failing(fd):
+        raise OSError(errno.EIO, "Input/output error")
+
+    monkeypatch.setattr(flightlog.os, "fsync", failing)
+    deadline = time.monotonic() + 10.0
+    while not any("fsync failed" in r.message for r in caplog.records) and time.monotonic() < deadline:
+        _ticks(log, [1])
+        time.sleep(0.01)
+    warned = [r for r in caplog.records if "fsync failed" in r.message]
+    assert len(warned) == 1 and warned[0].levelname == "WARNING" and str(log.path) in warned[0].message
+    _ticks(log, [2, 3])  # the flight goes on and so does the log
+    time.sleep(0.1)
+    assert len([r for r in caplog.records if "fsync failed" in r.message]) == 1  # once per file
+    monkeypatch.setattr(flightlog.os, "fsync", lambda fd: None)  # the close's own fsync sees nothing
+    log.close()
+    closing = [r for r in caplog.records if "its end may not be on the disk" in r.message]
+    assert len(closing) == 1 and closing[0].levelname == "ERROR"
+    assert [t["skipped"] for t in read_log(log.path).ticks][-2:] == [0, 0]
