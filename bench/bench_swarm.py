@@ -110,6 +110,9 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bo
         agent0 = {i: cpu_s(c.pid) for i, c in swarm.agents.items()}
         procs = swarm.vehicle_processes()
         prioritised = bool(nice) and prioritise(procs, nice)
+        if nice and not prioritised:
+            print(f"bench_swarm: --vehicle-nice {nice} not permitted here (needs root); vehicles at nice 0",
+                  file=sys.stderr)  # fmt: skip
         veh0 = [cpu_s(c.pid) for c in procs]
         routers = list(swarm.routers.values())
         router0 = [cpu_s(c.pid) for c in routers]
@@ -178,6 +181,8 @@ def main(argv=None) -> int:
     )
     add_common_args(ap)
     args = ap.parse_args(argv)
+    if not -20 <= args.vehicle_nice <= 19:
+        ap.error(f"--vehicle-nice must be in [-20, 19] (a nice value), got {args.vehicle_nice}")
     check_target(args.json)
     if args.quick:
         args.sizes, args.seconds, args.repeat = [3], 3.0, 1

@@ -24,8 +24,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if not 0.0 <= args.share <= 1.0:
         ap.error(f"--share must be in [0, 1], got {args.share:g}")
-    if not args.seconds > 0:
-        ap.error(f"--seconds must be > 0, got {args.seconds:g}")
+    if not 0 < args.seconds < 86400:  # bounded: never a hog left running for good (nan, inf refused)
+        ap.error(f"--seconds must be in (0, 86400), got {args.seconds:g}")
     end = time.monotonic() + args.seconds
     busy = args.share * PERIOD_S
     while time.monotonic() < end:
