@@ -156,11 +156,14 @@ def test_logs_are_fsynced_by_the_background_thread_never_in_the_tick(tmp_path, m
     syncs = []
     real_fsync = os.fsync
     monkeypatch.setattr(flightlog, "_SYNC", flightlog._PeriodicSync(0.02))
+    fds = set()  # only our two files' fsyncs are recorded (logs other tests left open are synced too)
     monkeypatch.setattr(
-        flightlog.os, "fsync", lambda fd: (syncs.append((fd, threading.current_thread().name)), real_fsync(fd))
+        flightlog.os,
+        "fsync",
+        lambda fd: (fd in fds and syncs.append((fd, threading.current_thread().name)), real_fsync(fd)),
     )
     log, tlog = _log(tmp_path), TlogWriter(tmp_path / "x.tlog")
-    fds = {log._fh.fileno(), tlog._fh.fileno()}
+    fds |= {log._fh.fileno(), tlog._fh.fileno()}
     syncs.clear()  # the header's sync at create is the caller's
     deadline = time.monotonic() + 10.0
     k = 0
@@ -175,6 +178,7 @@ def test_logs_are_fsynced_by_the_background_thread_never_in_the_tick(tmp_path, m
     tlog.close()  # close syncs once more, on the caller's thread, and the files leave the thread
     assert [who for _, who in syncs[-2:]] == [threading.current_thread().name] * 2
     assert not flightlog._SYNC._files and not flightlog._SYNC._failed
+    fds.clear()
 
 
 def test_a_failing_fsync_is_reported_as_it_happens_and_at_close_and_logging_goes_on(tmp_path, monkeypatch, caplog):
@@ -191,16 +195,21 @@ def test_a_failing_fsync_is_reported_as_it_happens_and_at_close_and_logging_goes
 
     monkeypatch.setattr(flightlog.os, "fsync", failing)
     deadline = time.monotonic() + 10.0
-    while not any("fsync failed" in r.message for r in caplog.records) and time.monotonic() < deadline:
+    while not any(str(log.path) in r.message for r in caplog.records) and time.monotonic() < deadline:
         _ticks(log, [1])
         time.sleep(0.01)
-    warned = [r for r in caplog.records if "fsync failed" in r.message]
-    assert len(warned) == 1 and warned[0].levelname == "WARNING" and str(log.path) in warned[0].message
+
+    # (only this log's lines: logs other tests left open are synced by the module's own thread)
+    def ours(text):
+        return [r for r in caplog.records if text in r.message and str(log.path) in r.message]
+
+    warned = ours("fsync failed")
+    assert len(warned) == 1 and warned[0].levelname == "WARNING"
     _ticks(log, [2, 3])  # the flight goes on and so does the log
     time.sleep(0.1)
-    assert len([r for r in caplog.records if "fsync failed" in r.message]) == 1  # once per file
+    assert len(ours("fsync failed")) == 1  # once per file
     monkeypatch.setattr(flightlog.os, "fsync", lambda fd: None)  # the close's own fsync sees nothing
     log.close()
-    closing = [r for r in caplog.records if "its end may not be on the disk" in r.message]
+    closing = ours("its end may not be on the disk")
     assert len(closing) == 1 and closing[0].levelname == "ERROR"
     assert [t["skipped"] for t in read_log(log.path).ticks][-2:] == [0, 0]

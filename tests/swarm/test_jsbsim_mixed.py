@@ -17,7 +17,7 @@ from tests.conftest import CONFIG
 pytest.importorskip("jsbsim")
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
-K = 10.0
+K = 5.0  # 10x failed now and then on a busy 2-core machine (every radius within 0.3%, not converged)
 DURATION_S = 240.0  # vehicle seconds: aircraft 4 starts ~40° off its phase; all settle by ~110 s
 FOLLOWER_TOL = 0.03
 
@@ -40,7 +40,16 @@ def test_mixed_airframes_converge_through_the_full_stack(tmp_path):
     # Assert
     rows = {v["id"]: v for v in summary["vehicles"]}
     assert set(rows) == {1, 2, 3, 4, 5}
-    assert summary["converged"], [(r["id"], r["radius_final"], r["radius_expected"]) for r in rows.values()]
+    keys = (
+        "id",
+        "converged",
+        "radius_final",
+        "radius_expected",
+        "turn_rate_final",
+        "turn_rate_expected",
+        "t_converged",
+    )
+    assert summary["converged"], [{k: r.get(k) for k in (*keys, "deadlines_met")} for r in rows.values()]
     omega = rows[1]["turn_rate_expected"]
     for vid in (2, 3, 4, 5):
         v = rows[vid]
