@@ -18,7 +18,10 @@ pytest.importorskip("jsbsim")
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 K = 5.0  # 10x failed now and then on a busy 2-core machine (every radius within 0.3%, not converged)
-DURATION_S = 240.0  # vehicle seconds: aircraft 4 starts ~40° off its phase; all settle by ~110 s
+# Vehicle seconds. Aircraft 4 starts ~40° off its phase and 5 settles behind it: 5 took 119 s in
+# one lone run here and 181 s in the next, so 240 s (judged on its last 24 s) was marginal and
+# failed now and then; 360 s leaves the settle test (last 36 s) a margin of 140 s or more.
+DURATION_S = 360.0
 FOLLOWER_TOL = 0.03
 
 
