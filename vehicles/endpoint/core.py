@@ -254,12 +254,10 @@ class VehicleEndpoint:
         stop = stop or self._stop
         if self._sim_s == 0.0:
             self.clock.restart()
+        loop = _ServeLoop([self])
         try:
             while not stop.is_set() and not self._stop.is_set():
-                try:
-                    self.poll()
-                except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, SPEC §11)
-                    self._unexpected(exc, "serving")
+                loop.once()
         finally:
             self.close()
 
@@ -289,19 +287,18 @@ class VehicleEndpoint:
         elif n % 1000 == 0:
             log.error("vehicle %d: %d unexpected errors so far; latest %s: %r", self.system_id, n, context, exc)
 
-    def poll(self, max_wait_s: float = MAX_SELECT_S) -> None:
-        """One pass: physics up to now, timeouts, due telemetry, then wait for input."""
-        self.advance()
-        try:
-            ready, _, _ = select.select(self.sockets(), [], [], self.wall_wait_s(max_wait_s))
-        except (OSError, ValueError):  # a socket closed under us (shutdown)
-            return
-        if ready:
-            self.serve(ready)
-
     def sockets(self) -> list:
         """Every socket this endpoint reads (for one ``select`` over many endpoints)."""
         return [s for link in self._links for s in link.channel.sockets()]
+
+    @property
+    def reads_on_arrival(self) -> bool:
+        """True while held: input is then handled as it arrives (a ground station or an agent
+        setting up waits for each answer). A flying vehicle reads its links once per physics
+        step, just before the step, as an autopilot's scheduler loop does: what arrived since
+        the last step is used by the next one either way, and a thread serving ten vehicles is
+        then not woken by each of their setpoints (200 a second)."""
+        return self.clock.paused
 
     def wall_wait_s(self, max_wait_s: float = MAX_SELECT_S) -> float:
         """Wall seconds until the next physics step, capped at ``max_wait_s``.
@@ -613,35 +610,75 @@ class VehicleEndpoint:
 
 
 def serve_many(endpoints: list[VehicleEndpoint], stop: threading.Event, max_wait_s: float = MAX_SELECT_S) -> None:
-    """Serve several endpoints from one thread (one core): one ``select`` over all their sockets."""
-    # Each endpoint is advanced only when it is due (its own wall wait) or was just served, not
-    # on every wake-up of any of them: ten vehicles whose 50 Hz physics run at ten phases wake
-    # the thread ~500 times a second, and advancing all ten each time was a quarter of the
-    # process's CPU. An endpoint's sockets are re-read whenever it ran (tcp clients come and go
-    # in serve and send), so select never sees a closed socket.
+    """Serve several endpoints from one thread (one core); closes them on the way out.
+
+    Their clocks start together on one wall-clock grid of their physics step
+    (``ScaledClock.set_grid``), so the thread wakes once per step for all of them: ten vehicles
+    on ten phases of a 50 Hz step woke it ~500 times a second, each time for one."""
+    anchor = time.monotonic()
     for endpoint in endpoints:
         endpoint.clock.restart()
-    due_wall = dict.fromkeys(endpoints, -math.inf)
-    sockets = {e: e.sockets() for e in endpoints}
+        endpoint.clock.set_grid(anchor, endpoint.dt_s)
+    loop = _ServeLoop(endpoints, max_wait_s)
     try:
         while not stop.is_set():
-            now = time.monotonic()
-            ran = [e for e in endpoints if due_wall[e] <= now]
-            for endpoint in ran:
-                endpoint.advance()
-                sockets[endpoint] = endpoint.sockets()
-                due_wall[endpoint] = time.monotonic() + endpoint.wall_wait_s(max_wait_s)
-            by_socket = {sock: e for e, socks in sockets.items() for sock in socks}
-            wait = max(0.0, min(due_wall.values()) - time.monotonic())
-            try:
-                ready, _, _ = select.select(list(by_socket), [], [], wait)
-            except (OSError, ValueError):
-                return
-            for sock in ready:
-                endpoint = by_socket[sock]
-                endpoint.serve([sock])
-                sockets[endpoint] = endpoint.sockets()
-                due_wall[endpoint] = -math.inf  # what it was told may change what is due
+            loop.once()
     finally:
         for endpoint in endpoints:
             endpoint.close()
+
+
+def _sleep_until_input(sockets: list, timeout_s: float) -> list:
+    """The loop's one blocking wait: until one of ``sockets`` is readable or the timeout."""
+    try:
+        ready, _, _ = select.select(sockets, [], [], timeout_s)
+    except (OSError, ValueError):  # a socket closed under us: the next pass reads them afresh
+        time.sleep(min(timeout_s, 0.01))
+        return []
+    return ready
+
+
+def _readable_now(sockets: list) -> list:
+    try:
+        return select.select(sockets, [], [], 0.0)[0]
+    except (OSError, ValueError):
+        return []
+
+
+class _ServeLoop:
+    """One pass (:meth:`once`) serves the endpoints that are due: reads what waits on their
+    sockets, then advances them (physics, timeouts, telemetry); then sleeps until the next one is
+    due, waking early only for input to an endpoint that reads on arrival (a held vehicle)."""
+
+    def __init__(self, endpoints: list[VehicleEndpoint], max_wait_s: float = MAX_SELECT_S):
+        self.endpoints = list(endpoints)
+        self.max_wait_s = max_wait_s
+        self._due_wall = dict.fromkeys(self.endpoints, -math.inf)
+
+    def once(self) -> None:
+        try:
+            self._once()
+        except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, SPEC §11)
+            self.endpoints[0]._unexpected(exc, "serving")
+            time.sleep(0.001)  # what failed may fail again: never spin on it
+
+    def _once(self) -> None:
+        now = time.monotonic()
+        due = [e for e in self.endpoints if self._due_wall[e] <= now]
+        if due:
+            # Sockets are read afresh every pass (tcp clients come and go in serve and send), so
+            # select never sees a closed one.
+            sockets = [sock for e in due for sock in e.sockets()]
+            ready = _readable_now(sockets) if sockets else []
+            for endpoint in due:
+                if ready:
+                    try:
+                        endpoint.serve(ready)
+                    except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, SPEC §11)
+                        endpoint._unexpected(exc, "serving")
+                endpoint.advance()
+                self._due_wall[endpoint] = time.monotonic() + endpoint.wall_wait_s(self.max_wait_s)
+        listening = {sock: e for e in self.endpoints if e.reads_on_arrival for sock in e.sockets()}
+        wait = max(0.0, min(self._due_wall.values()) - time.monotonic())
+        for sock in _sleep_until_input(list(listening), wait):
+            self._due_wall[listening[sock]] = -math.inf  # served (and what it was told acted on) next pass
