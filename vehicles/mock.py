@@ -1,19 +1,19 @@
 """The loopback mock vehicle: :mod:`vehicles.kinematics` behind the ``PhysicsBackend`` seam.
 
 Integrates in a local ENU frame tangent at the start point and reports geodetic positions
-through pymap3d. Inner loops are ideal: the bank follows its command at the roll-rate limit,
+through :mod:`vehicles.geodesy`. Inner loops are ideal: the bank follows its command at the roll-rate limit,
 airspeed and altitude slew to theirs.
 """
 
 import math
 
 import numpy as np
-import pymap3d
 
 from vehicles import kinematics as kin
 from vehicles.backend import BackendState, InitialState
 from vehicles.errors import VehicleConfigError
-from vehicles.limits import wrap
+from vehicles.geodesy import LocalFrame
+from vehicles.limits import wrap, wrap_scalar
 from vehicles.registry import MOCK_ROLL_RATE_DPS as DEFAULT_ROLL_RATE_DPS
 
 
@@ -24,6 +24,7 @@ class MockBackend:
         if not initial.airspeed_mps > 0:
             raise VehicleConfigError(f"airspeed_mps must be > 0, got {initial.airspeed_mps!r}")
         self._initial = initial
+        self._frame = LocalFrame(initial.lat_deg, initial.lon_deg, initial.alt_m)
         self._physical = (initial.bank_left_limit_rad, initial.bank_right_limit_rad)
         self._limits = kin.AirframeLimits(
             bank_left_rad=initial.bank_left_limit_rad,
@@ -54,7 +55,7 @@ class MockBackend:
         self._x = kin.step(previous, bank_cmd, self._airspeed_cmd, self._up_cmd, dt_s, self._limits, self._wind_en)
         self._rates = (
             (self._x[kin.PHI] - previous[kin.PHI]) / dt_s,
-            float(wrap(self._x[kin.PSI] - previous[kin.PSI])) / dt_s,
+            wrap_scalar(float(self._x[kin.PSI] - previous[kin.PSI])) / dt_s,
         )
         self._climb = (self._x[kin.U] - previous[kin.U]) / dt_s
         self._time_s += dt_s
@@ -94,8 +95,7 @@ class MockBackend:
 
     def _make_state(self) -> BackendState:
         x = self._x
-        init = self._initial
-        lat, lon, alt = pymap3d.enu2geodetic(x[kin.E], x[kin.N], x[kin.U], init.lat_deg, init.lon_deg, init.alt_m)
+        lat, lon, alt = self._frame.to_geodetic(float(x[kin.E]), float(x[kin.N]), float(x[kin.U]))
         ve, vn = kin.ground_velocity_enu(x, self._wind_en)
         phi = float(x[kin.PHI])
         airspeed = float(x[kin.V])

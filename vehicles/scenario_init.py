@@ -1,11 +1,10 @@
-"""Initial state of one scenario vehicle for a physics backend (geodetic via pymap3d)."""
+"""Initial state of one scenario vehicle for a physics backend (geodetic via :mod:`vehicles.geodesy`)."""
 
 import math
 
-import pymap3d
-
 from vehicles.backend import InitialState
 from vehicles.errors import VehicleConfigError
+from vehicles.geodesy import LocalFrame
 
 
 def initial_state(scenario, vehicle_id: int, wind_ne_mps: tuple[float, float] = (0.0, 0.0)) -> InitialState:
@@ -22,7 +21,8 @@ def initial_state(scenario, vehicle_id: int, wind_ne_mps: tuple[float, float] = 
         ) from None
     origin = scenario.world.origin
     east, north = spec.position_m
-    lat, lon, alt = pymap3d.enu2geodetic(east, north, spec.altitude_m, origin.lat_deg, origin.lon_deg, origin.alt_m)
+    frame = LocalFrame(float(origin.lat_deg), float(origin.lon_deg), float(origin.alt_m))
+    lat, lon, alt = frame.to_geodetic(float(east), float(north), float(spec.altitude_m))
     left_deg, right_deg = spec.bank_limits_deg
     return InitialState(
         lat_deg=float(lat),

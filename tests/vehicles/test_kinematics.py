@@ -111,3 +111,34 @@ def test_loiter_field_brings_a_damaged_aircraft_onto_its_circle():
         distances.append(math.hypot(s[0], s[1]))
     tail = np.array(distances[-1000:])
     assert np.all(np.abs(tail - radius) < 0.05 * radius)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    psi=st.floats(-4.0, 4.0),
+    phi=st.floats(-0.6, 0.6),
+    v=st.floats(10.0, 60.0),
+    up=st.floats(0.0, 300.0),
+    bank_cmd=st.floats(-1.5, 1.5),
+    v_cmd=st.floats(10.0, 60.0),
+    up_cmd=st.floats(0.0, 300.0),
+    dt=st.sampled_from([0.005, 0.02, 0.1]),
+    wind=st.tuples(st.floats(-10.0, 10.0), st.floats(-10.0, 10.0)),
+)
+def test_one_aircraft_steps_as_a_batch_of_one_does(psi, phi, v, up, bank_cmd, v_cmd, up_cmd, dt, wind):
+    # One aircraft takes the plain-float arithmetic, a batch numpy's: the same formula, so the
+    # same numbers (to rounding: numpy's and libm's sin/cos may differ in the last bit).
+    state = np.array([120.0, -40.0, up, psi, phi, v])
+    one = kin.step(state, bank_cmd, v_cmd, up_cmd, dt, LIMITS, wind)
+    batch = kin.step(state[None, :], np.array([bank_cmd]), np.array([v_cmd]), np.array([up_cmd]), dt, LIMITS, wind)
+    assert one.shape == (kin.STATE_SIZE,)
+    np.testing.assert_allclose(one, batch[0], rtol=0.0, atol=1e-12)
+
+
+@given(
+    psi=st.floats(-4.0, 4.0), v=st.floats(10.0, 60.0), wind=st.tuples(st.floats(-10.0, 10.0), st.floats(-10.0, 10.0))
+)
+def test_one_aircraft_has_the_ground_velocity_of_a_batch_of_one(psi, v, wind):
+    state = np.array([0.0, 0.0, 100.0, psi, 0.0, v])
+    one = kin.ground_velocity_enu(state, wind)
+    np.testing.assert_allclose(one, kin.ground_velocity_enu(state[None, :], wind)[0], rtol=0.0, atol=1e-12)

@@ -25,11 +25,10 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import pymap3d
-
 from vehicles.backend import BackendState, PhysicsBackend
 from vehicles.clock import ScaledClock
 from vehicles.errors import VehicleConfigError
+from vehicles.geodesy import LocalFrame
 from vehicles.mavlink_io import Channel, new_codec
 from vehicles.mavlink_profile import (
     AUTOPILOT_COMPONENT,
@@ -117,6 +116,7 @@ class VehicleEndpoint:
         self.system_id = system_id
         self.backend = backend
         self.home = tuple(float(v) for v in home)
+        self._home_frame = LocalFrame(*self.home)  # the fence is tested in ENU about home
         self.clock = ScaledClock(time_scale, paused=hold_until_armed)
         self.dt_s = 1.0 / physics_hz
         self.signing_key = signing_key
@@ -580,9 +580,9 @@ class VehicleEndpoint:
         if self.params["FENCE_ENABLE"] != 1:
             self._breach = None
             return
-        s, (lat0, lon0, alt0) = self._state, self.home
-        east, north, up = pymap3d.geodetic2enu(s.lat_deg, s.lon_deg, s.alt_m, lat0, lon0, alt0)
-        breach = fence_breach(float(east), float(north), float(up), self.params)
+        s = self._state
+        east, north, up = self._home_frame.to_enu(s.lat_deg, s.lon_deg, s.alt_m)
+        breach = fence_breach(east, north, up, self.params)
         was = self._breach
         self._breach = breach
         if breach is None:

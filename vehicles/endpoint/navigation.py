@@ -7,10 +7,9 @@ pure functions of :mod:`vehicles.loiter`; this module keeps the centre and picks
 
 import math
 
-import pymap3d
-
 from vehicles import loiter
 from vehicles.backend import BackendState, PhysicsBackend
+from vehicles.geodesy import LocalFrame
 
 from . import modes
 
@@ -24,6 +23,7 @@ class Navigator:
         self.centre = (state.lat_deg, state.lon_deg, state.alt_m)
         self.radius_m: float | None = None  # None: WP_LOITER_RAD
         self.next_s = 0.0
+        self._frame: LocalFrame | None = None  # ENU about the centre, made when first needed
 
     def loiter_here(self, state: BackendState, sim_s: float) -> None:
         """Circle where the aircraft is now (LOITER, GUIDED timeout)."""
@@ -57,8 +57,9 @@ class Navigator:
         state = read_state()
         radius = self.radius_m if self.radius_m is not None else params["WP_LOITER_RAD"]
         direction, radius = loiter.loiter_plan(radius, state.airspeed_mps, left, right)
-        lat0, lon0, alt0 = self.centre
-        east, north, _ = pymap3d.geodetic2enu(state.lat_deg, state.lon_deg, state.alt_m, lat0, lon0, alt0)
+        if self._frame is None or (self._frame.lat_deg, self._frame.lon_deg, self._frame.alt_m) != self.centre:
+            self._frame = LocalFrame(*self.centre)
+        east, north, _ = self._frame.to_enu(state.lat_deg, state.lon_deg, state.alt_m)
         course = math.atan2(state.vn_mps, state.ve_mps)
         u = float(loiter.loiter_turn_rate((east, north), course, state.groundspeed_mps, radius, direction))
         self.backend.command_turn_rate(-u)  # MAVLink yaw rate is + clockwise
