@@ -9,6 +9,7 @@ when a newer sample had already arrived before our setpoint went out.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import threading
@@ -79,6 +80,13 @@ class AgentRunner:
         self._statustexts_seen = 0
 
     def run(self, stop: threading.Event, max_wall_s: float = math.inf) -> LoopStats:
+        # A link that can be read on this thread (MavlinkVehicleLink.inline) is, while we fly: one
+        # thread wakes per telemetry datagram instead of its receive thread and then this one.
+        inline = getattr(self.link, "inline", None)
+        with inline() if callable(inline) else contextlib.nullcontext():
+            return self._run(stop, max_wall_s)
+
+    def _run(self, stop: threading.Event, max_wall_s: float) -> LoopStats:
         last_t = None
         deadline = time.monotonic() + max_wall_s
         self._heartbeats_at_start = self.link.heartbeat_count

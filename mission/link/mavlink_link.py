@@ -1,7 +1,11 @@
 """``VehicleLink`` over MAVLink (pymavlink codec, our sockets), for ArduPlane-like vehicles.
 
 A receive thread keeps the latest telemetry, COMMAND_ACKs, parameters and STATUSTEXTs and
-sends our own 1 Hz HEARTBEAT (a vehicle on ``udpin`` learns our address from it). Commands
+sends our own 1 Hz HEARTBEAT (a vehicle on ``udpin`` learns our address from it). Inside
+``with link.inline():`` (the agent's control loop) there is no receive thread: every wait of the
+link reads the sockets itself on the caller's thread, and sends the heartbeat when due, so one
+telemetry datagram wakes one thread instead of two (on a busy 2-core machine the wake-ups, not
+the decoding, are the link's cost). Commands
 follow the MAVLink command protocol: resend with ``confirmation + 1`` until an ACK or the
 timeout. Link loss is judged on the wall clock (no HEARTBEAT for 3 s), everything else uses
 the vehicle's own time stamps.
@@ -15,6 +19,7 @@ move the agent's state, acknowledge its commands or answer its parameter reads.
 """
 
 import collections
+import contextlib
 import math
 import select
 import socket
@@ -49,6 +54,9 @@ DUPLICATE_WINDOW_S = 3.0
 # Streams only kept as the latest sample (read when the next GLOBAL_POSITION_INT makes a state):
 # no waiter wakes for them once connected, unless request_message() asked for one.
 QUIET_STREAMS = frozenset({"ATTITUDE", "VFR_HUD", "SYS_STATUS", "SYSTEM_TIME", "GPS_RAW_INT"})
+HEARTBEAT_PERIOD_S = 1.0  # our own HEARTBEAT (the vehicle's link-loss check counts on it)
+POLL_S = 0.1  # longest select: sockets() is asked again this often (a serial device comes back)
+STOP_RECEIVER_S = 2.0  # inline(): how long the receive thread may take to finish its select
 
 
 class MavlinkVehicleLink:
@@ -82,6 +90,9 @@ class MavlinkVehicleLink:
         self._send_lock = threading.Lock()
         self._cond = threading.Condition()
         self._thread: threading.Thread | None = None
+        self._thread_stop: threading.Event | None = None  # set to end the current receive thread
+        self._inline_owner: int | None = None  # thread ident reading the sockets itself (inline())
+        self._next_heartbeat = 0.0  # monotonic; shared by the thread and inline reads (one cadence)
         self._closed = threading.Event()
         self._t0 = time.monotonic()
         # Everything below is written by the receive thread under self._cond.
@@ -116,9 +127,33 @@ class MavlinkVehicleLink:
                 # We know where the vehicle is: the address we send to. Pin it before anything
                 # arrives, so a spoofer that speaks first cannot become "the vehicle".
                 self._pinned = (socket.gethostbyname(self.url.host), self.url.port)
-            self._thread = threading.Thread(target=self._receive_loop, name=f"link-{self.system_id}", daemon=True)
-            self._thread.start()
+            self._start_receiver()
         return self
+
+    @contextlib.contextmanager
+    def inline(self):
+        """Read the link on this thread while the block runs: the receive thread is stopped and
+        every wait (``wait_state``, commands, parameters, STATUSTEXTs, heartbeats) reads the
+        sockets itself and sends our HEARTBEAT when due; ``state()`` takes in what has already
+        arrived. Other threads may still read the state and counters, and their waits are woken
+        by this thread's reads. On exit the receive thread runs again."""
+        if self._channel is None:
+            raise MissionError(f"link to system {self.system_id} is not open")
+        if self._inline_owner is not None:
+            raise MissionError(f"link to system {self.system_id} is already read inline")
+        self._stop_receiver()
+        self._inline_owner = threading.get_ident()
+        try:
+            yield self
+        finally:
+            self._inline_owner = None
+            if not self._closed.is_set():
+                self._start_receiver()
+
+    @property
+    def receiving_thread(self) -> threading.Thread | None:
+        """The receive thread, None while the link is read inline (or not open)."""
+        return self._thread
 
     @property
     def local_address(self) -> tuple[str, int]:
@@ -131,16 +166,16 @@ class MavlinkVehicleLink:
         """Open the link and wait for the vehicle's heartbeat; check id, type and uniqueness."""
         self.open(timeout_s)
         deadline = time.monotonic() + timeout_s
+        # The duplicate check listens for one heartbeat period: between our vehicle's first two
+        # heartbeats (1 Hz) every other autopilot with its id has sent one too. Telemetry alone
+        # is not enough (it comes at 10-50 Hz; a second vehicle may send only heartbeats until
+        # it hears us). A timeout with one heartbeat is accepted: check() keeps watching for a
+        # duplicate for as long as the link runs.
+        self._wait_for(
+            lambda: self._heartbeat is not None and (self._heartbeats >= 2 or len(self._autopilot_sources) > 1),
+            max(0.0, deadline - time.monotonic()),
+        )
         with self._cond:
-            # The duplicate check listens for one heartbeat period: between our vehicle's first two
-            # heartbeats (1 Hz) every other autopilot with its id has sent one too. Telemetry alone
-            # is not enough (it comes at 10-50 Hz; a second vehicle may send only heartbeats until
-            # it hears us). A timeout with one heartbeat is accepted: check() keeps watching for a
-            # duplicate for as long as the link runs.
-            self._cond.wait_for(
-                lambda: self._heartbeat is not None and (self._heartbeats >= 2 or len(self._autopilot_sources) > 1),
-                timeout=max(0.0, deadline - time.monotonic()),
-            )
             heartbeat = self._heartbeat
             others = sorted(self._other_systems)
         if heartbeat is None:
@@ -166,8 +201,9 @@ class MavlinkVehicleLink:
 
     def close(self) -> None:
         self._closed.set()
-        if self._thread is not None:
-            self._thread.join(1.0)
+        thread = self._thread
+        if thread is not None and thread is not threading.current_thread():
+            thread.join(1.0)
         if self._channel is not None:
             self._channel.close()
 
@@ -301,10 +337,10 @@ class MavlinkVehicleLink:
             self._requested[name] = self._requested.get(name, 0) + 1
         try:
             self.command_long(M.MAV_CMD_REQUEST_MESSAGE, (msgid,), f"request_message({name})", timeout_s)
-            with self._cond:
-                if not self._cond.wait_for(lambda: name in self._messages, timeout=timeout_s):
-                    raise LinkTimeout(f"system {self.system_id} acked request_message({name}) but sent none")
-                return self._messages[name]
+            found = self._wait_for(lambda: name in self._messages and (self._messages[name],), timeout_s)
+            if not found:
+                raise LinkTimeout(f"system {self.system_id} acked request_message({name}) but sent none")
+            return found[0]
         finally:
             with self._cond:
                 self._requested[name] -= 1
@@ -347,12 +383,12 @@ class MavlinkVehicleLink:
         while True:
             self._send(build(confirmation))
             resend_at = min(deadline, time.monotonic() + RESEND_S)
+            self._wait_for(lambda: command in self._acks, max(0.0, resend_at - time.monotonic()))
             with self._cond:
-                self._cond.wait_for(lambda: command in self._acks, timeout=max(0.0, resend_at - time.monotonic()))
                 ack = self._acks.pop(command, None)
             while ack is not None and ack.result == M.MAV_RESULT_IN_PROGRESS:
+                self._wait_for(lambda: command in self._acks, max(0.0, deadline - time.monotonic()))
                 with self._cond:
-                    self._cond.wait_for(lambda: command in self._acks, timeout=max(0.0, deadline - time.monotonic()))
                     ack = self._acks.pop(command, None)
             if ack is not None:
                 if ack.result == M.MAV_RESULT_ACCEPTED:
@@ -373,9 +409,9 @@ class MavlinkVehicleLink:
         while True:
             self._send(M.MAVLink_param_request_read_message(self.system_id, AUTOPILOT_COMPONENT, name.encode(), -1))
             wait = min(PARAM_RESEND_S, deadline - time.monotonic())
-            with self._cond:
-                if self._cond.wait_for(lambda: name in self._params, timeout=max(0.0, wait)):
-                    return self._params[name]
+            found = self._wait_for(lambda: name in self._params and (self._params[name],), max(0.0, wait))
+            if found:
+                return found[0]
             if time.monotonic() >= deadline:
                 raise LinkTimeout(f"system {self.system_id}: no PARAM_VALUE for {name} within {timeout_s:g} s")
 
@@ -395,12 +431,13 @@ class MavlinkVehicleLink:
             self._params.clear()
             self._param_count = None
         self._send(M.MAVLink_param_request_list_message(self.system_id, AUTOPILOT_COMPONENT))
-        with self._cond:
-            if not self._cond.wait_for(
-                lambda: self._param_count is not None and len(self._params) >= self._param_count, timeout=timeout_s
-            ):
-                raise LinkTimeout(f"system {self.system_id}: parameter list incomplete after {timeout_s:g} s")
-            return dict(self._params)
+        found = self._wait_for(
+            lambda: self._param_count is not None and len(self._params) >= self._param_count and (dict(self._params),),
+            timeout_s,
+        )
+        if not found:
+            raise LinkTimeout(f"system {self.system_id}: parameter list incomplete after {timeout_s:g} s")
+        return found[0]
 
     def bank_limits_deg(self, timeout_s: float = 1.0) -> tuple[tuple[float, float], str] | None:
         """The vehicle's own bank limits ``((left, right) degrees, parameter names)``, or None.
@@ -433,10 +470,10 @@ class MavlinkVehicleLink:
         return int(code) if math.isfinite(code) and code >= 0 else None
 
     def _wait_param(self, name, _unused, timeout_s) -> float:
-        with self._cond:
-            if not self._cond.wait_for(lambda: name in self._params, timeout=timeout_s):
-                raise LinkTimeout(f"system {self.system_id}: no PARAM_VALUE for {name} within {timeout_s:g} s")
-            return self._params[name]
+        found = self._wait_for(lambda: name in self._params and (self._params[name],), timeout_s)
+        if not found:
+            raise LinkTimeout(f"system {self.system_id}: no PARAM_VALUE for {name} within {timeout_s:g} s")
+        return found[0]
 
     # --- setpoints ------------------------------------------------------------------------
     def send_bank(self, bank_rad: float) -> None:
@@ -478,20 +515,24 @@ class MavlinkVehicleLink:
 
     # --- telemetry ------------------------------------------------------------------------
     def state(self) -> VehicleState | None:
+        if self._inline_owner == threading.get_ident():
+            # What has arrived meanwhile, as the receive thread would have taken it in (the agent
+            # judges a tick late by it), and our HEARTBEAT if due (a caller may poll, not wait).
+            self._heartbeat_if_due(time.monotonic())
+            self._read(0.0)
         return self._state
 
     def wait_state(self, newer_than_s: float | None = None, timeout_s: float = 1.0) -> VehicleState:
         """Block until a state stamped later than ``newer_than_s`` (vehicle time) arrives."""
-        with self._cond:
-            ok = self._cond.wait_for(
-                lambda: (
-                    self._state is not None
-                    and (newer_than_s is None or self._state.time_s > newer_than_s)
-                    or self._closed.is_set()
-                ),
-                timeout=timeout_s,
-            )
-            state = self._state
+        ok = self._wait_for(
+            lambda: (
+                self._state is not None
+                and (newer_than_s is None or self._state.time_s > newer_than_s)
+                or self._closed.is_set()
+            ),
+            timeout_s,
+        )
+        state = self._state
         if not ok or state is None:
             self.check()
             raise LinkTimeout(f"system {self.system_id}: no telemetry newer than {newer_than_s} within {timeout_s:g} s")
@@ -499,11 +540,10 @@ class MavlinkVehicleLink:
 
     def wait_statustext(self, contains: str, timeout_s: float = 5.0) -> str:
         """Wait for a STATUSTEXT containing ``contains`` (seen since the link opened)."""
-        with self._cond:
-            found = self._cond.wait_for(lambda: any(contains in t for t in self.statustexts), timeout=timeout_s)
-            if not found:
-                raise LinkTimeout(f"system {self.system_id}: no STATUSTEXT with {contains!r} within {timeout_s:g} s")
-            return next(t for t in self.statustexts if contains in t)
+        found = self._wait_for(lambda: next(((t,) for t in self.statustexts if contains in t), None), timeout_s)
+        if not found:
+            raise LinkTimeout(f"system {self.system_id}: no STATUSTEXT with {contains!r} within {timeout_s:g} s")
+        return found[0]
 
     def statustexts_since(self, count: int) -> tuple[list[str], int]:
         """STATUSTEXTs received after the first ``count`` (at most the last 100), and the new count."""
@@ -516,10 +556,12 @@ class MavlinkVehicleLink:
         """Wait for a heartbeat (newer than now) satisfying ``predicate``."""
         with self._cond:
             start = self._heartbeats
-            ok = self._cond.wait_for(lambda: self._heartbeats > start and predicate(self._heartbeat), timeout=timeout_s)
-            if not ok:
-                raise LinkTimeout(f"system {self.system_id}: no matching heartbeat within {timeout_s:g} s")
-            return self._heartbeat
+        found = self._wait_for(
+            lambda: self._heartbeats > start and predicate(self._heartbeat) and (self._heartbeat,), timeout_s
+        )
+        if not found:
+            raise LinkTimeout(f"system {self.system_id}: no matching heartbeat within {timeout_s:g} s")
+        return found[0]
 
     @property
     def counters(self) -> dict:
@@ -542,26 +584,72 @@ class MavlinkVehicleLink:
             )
         )
 
-    def _receive_loop(self) -> None:
-        channel = self._channel
-        next_heartbeat = 0.0
-        while not self._closed.is_set():
-            now = time.monotonic()
-            if now >= next_heartbeat:
-                try:
-                    self._send_heartbeat()
-                except OSError:
-                    pass
-                next_heartbeat = now + 1.0
+    def _heartbeat_if_due(self, now: float) -> float:
+        """Send our HEARTBEAT if one is due; the seconds until the next is."""
+        if now >= self._next_heartbeat:
             try:
-                ready, _, _ = select.select(channel.sockets(), [], [], 0.1)
-            except (OSError, ValueError):
-                return
-            for sock in ready:
-                for msg, peer in channel.receive(sock):
-                    self._on_message(msg, peer)
+                self._send_heartbeat()
+            except OSError:
+                pass
+            self._next_heartbeat = now + HEARTBEAT_PERIOD_S
+        return self._next_heartbeat - now
+
+    def _read(self, wait_s: float) -> bool:
+        """Wait up to ``wait_s`` for the sockets, take in what arrived; False if the channel is closed."""
+        channel = self._channel
+        try:
+            ready, _, _ = select.select(channel.sockets(), [], [], wait_s)
+        except (OSError, ValueError):
+            return False
+        for sock in ready:
+            for msg, peer in channel.receive(sock):
+                self._on_message(msg, peer)
+        return True
+
+    def _start_receiver(self) -> None:
+        stop = self._thread_stop = threading.Event()
+        self._thread = threading.Thread(
+            target=self._receive_loop, args=(stop,), name=f"link-{self.system_id}", daemon=True
+        )
+        self._thread.start()
+
+    def _stop_receiver(self) -> None:
+        thread, self._thread = self._thread, None
+        if thread is None:
+            return
+        self._thread_stop.set()
+        thread.join(STOP_RECEIVER_S)  # it notices within one POLL_S select
+        if thread.is_alive():  # two readers of one socket would split its datagrams between them
+            self._thread = thread
+            raise MissionError(f"link to system {self.system_id}: the receive thread did not stop")
+
+    def _receive_loop(self, stop: threading.Event) -> None:
+        while not self._closed.is_set() and not stop.is_set():
+            self._heartbeat_if_due(time.monotonic())
+            if not self._read(POLL_S):
+                break
         with self._cond:
             self._cond.notify_all()
+
+    def _wait_for(self, predicate, timeout_s: float):
+        """``predicate()`` (evaluated under the lock) once true, or its last value after ``timeout_s``.
+
+        Inline on this thread, the wait reads the sockets itself: one select per datagram (no
+        thread to wake, no condition to signal) and the HEARTBEAT when due. Any other thread
+        waits on the condition, woken by whoever takes the messages in."""
+        if self._inline_owner != threading.get_ident():
+            with self._cond:
+                return self._cond.wait_for(predicate, timeout=timeout_s)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            now = time.monotonic()
+            until_heartbeat = self._heartbeat_if_due(now)
+            with self._cond:
+                result = predicate()
+            if result or now >= deadline or self._closed.is_set():
+                return result
+            if not self._read(min(deadline - now, until_heartbeat, POLL_S)):
+                self._closed.wait(min(deadline - now, POLL_S))  # closed under us: no busy loop
 
     def _on_message(self, msg, peer) -> None:
         src = msg.get_srcSystem()
