@@ -1,7 +1,9 @@
 """The seam between an agent and its vehicle: ``VehicleLink`` and the typed ``VehicleState``.
 
 The MAVLink implementation is :class:`mission.link.mavlink_link.MavlinkVehicleLink`; a test
-double or another autopilot's link implements the same protocol.
+double or another autopilot's link implements the same protocol. A link may also offer
+``inline()``, a context manager that has it read on the caller's thread while the block runs
+(``AgentRunner.run`` flies inside it when the link has one; it is optional, not in the protocol).
 Frames and signs (SPEC §2): ENU metres about the scenario origin, ``gamma`` CCW from east,
 turn rate ``u`` + left, bank ``phi`` + right wing down.
 """

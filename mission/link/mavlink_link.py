@@ -95,7 +95,8 @@ class MavlinkVehicleLink:
         self._next_heartbeat = 0.0  # monotonic; shared by the thread and inline reads (one cadence)
         self._closed = threading.Event()
         self._t0 = time.monotonic()
-        # Everything below is written by the receive thread under self._cond.
+        # Everything below is written under self._cond by whoever reads the link (the receive thread,
+        # or the inline() owner).
         self._heartbeat = None
         self._heartbeat_wall = -math.inf
         self._heartbeats = 0
@@ -607,10 +608,8 @@ class MavlinkVehicleLink:
         return True
 
     def _start_receiver(self) -> None:
-        stop = self._thread_stop = threading.Event()
-        self._thread = threading.Thread(
-            target=self._receive_loop, args=(stop,), name=f"link-{self.system_id}", daemon=True
-        )
+        self._thread_stop = threading.Event()  # the new thread's own: taken as it starts
+        self._thread = threading.Thread(target=self._receive_loop, name=f"link-{self.system_id}", daemon=True)
         self._thread.start()
 
     def _stop_receiver(self) -> None:
@@ -623,7 +622,8 @@ class MavlinkVehicleLink:
             self._thread = thread
             raise MissionError(f"link to system {self.system_id}: the receive thread did not stop")
 
-    def _receive_loop(self, stop: threading.Event) -> None:
+    def _receive_loop(self) -> None:
+        stop = self._thread_stop  # _stop_receiver joins this thread before another is started
         while not self._closed.is_set() and not stop.is_set():
             self._heartbeat_if_due(time.monotonic())
             if not self._read(POLL_S):
