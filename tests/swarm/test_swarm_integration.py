@@ -54,7 +54,15 @@ def _fly(name, tmp_path, duration, during=None, time_scale=K):
 
 def _why(summary) -> str:
     """The per-aircraft figures a failed verdict is read from (the summary dict prints cut short)."""
-    keys = ("id", "converged", "radius_final", "radius_expected", "turn_rate_final", "turn_rate_expected")
+    keys = (
+        "id",
+        "converged",
+        "t_converged",
+        "radius_final",
+        "radius_expected",
+        "turn_rate_final",
+        "turn_rate_expected",
+    )
     rows = [{k: v.get(k) for k in (*keys, "deadlines_met", "out_neighbour")} for v in summary["vehicles"]]
     return "\n".join(str(r) for r in rows)
 
@@ -153,7 +161,9 @@ def test_killing_an_agent_makes_its_in_neighbours_reselect(tmp_path):
         swarm.agents[4].proc.wait(5)
         swarm.ignored = {4}
 
-    _, summary = _fly("case1.toml", tmp_path, 110.0, during=kill_four)
+    # 150 s: after the re-selection at ~12 s aircraft 2 settled at 92.5 s in one run here (on a
+    # machine shared with another test session), and 110 s judged it on its last 11 s.
+    _, summary = _fly("case1.toml", tmp_path, 150.0, during=kill_four)
     _, ticks, events = read_flight_log(latest_log(tmp_path, 2))
     dropped = [e for e in events if e["event"].startswith("dropped out-neighbour 4")]
     # Liveliness loss or the 1.5 s stale timeout, whichever the agent notices first.
@@ -161,4 +171,4 @@ def test_killing_an_agent_makes_its_in_neighbours_reselect(tmp_path):
     chosen = [e for e in events if e["event"].startswith("out-neighbour") and e["t"] > dropped[0]["t"]]
     assert chosen and chosen[0]["t"] - dropped[0]["t"] <= 2.0
     two = _by_id(summary)[2]
-    assert two["out_neighbour"] != 4 and two["root_leader"] == 1 and two["converged"], two
+    assert two["out_neighbour"] != 4 and two["root_leader"] == 1 and two["converged"], _why(summary)
