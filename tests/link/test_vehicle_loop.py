@@ -42,12 +42,17 @@ def _bound(sim_s: float) -> float:
     return 1.2 * PHYSICS_HZ * sim_s + 5
 
 
+def _over_a_second(passes, vehicles) -> tuple[float, int]:
+    """(simulated seconds flown, loop passes) over one wall second of serving ``vehicles``."""
+    t0, n0 = max(v.clock.now_s() for v in vehicles), passes[0]
+    time.sleep(1.0)
+    return max(v.clock.now_s() for v in vehicles) - t0, passes[0] - n0
+
+
 def test_a_vehicle_with_no_peer_wakes_once_per_physics_step(passes):
     vehicle = start_vehicle(time_scale=1.0)
     try:
-        t0, n0 = vehicle.clock.now_s(), passes[0]
-        time.sleep(1.0)
-        sim_s, n = vehicle.clock.now_s() - t0, passes[0] - n0
+        sim_s, n = _over_a_second(passes, [vehicle])
     finally:
         vehicle.stop()
     assert sim_s > 0.5 and n <= _bound(sim_s), (n, sim_s)
@@ -60,10 +65,8 @@ def test_streams_on_and_off_do_not_wake_it_between_steps(passes, link_factory):
         link.connect(timeout_s=5.0)
         link.set_message_interval(M.MAVLINK_MSG_ID_ATTITUDE, 20.0)  # 20 Hz on the 50 Hz grid
         link.set_message_interval(M.MAVLINK_MSG_ID_VFR_HUD, -1.0)  # off (MAVLink: -1 disables)
-        t0, n0 = vehicle.clock.now_s(), passes[0]
         received0 = _received(vehicle)
-        time.sleep(1.0)
-        sim_s, n = vehicle.clock.now_s() - t0, passes[0] - n0
+        sim_s, n = _over_a_second(passes, [vehicle])
         received = _received(vehicle) - received0
     finally:
         vehicle.stop()
@@ -86,9 +89,7 @@ def test_vehicles_sharing_a_thread_wake_it_together_once_per_step(passes, link_f
             time.sleep(0.007)  # a phase apart, not a wait for anything
         assert not any(v.held for v in vehicles)
         # Act
-        t0, n0 = max(v.clock.now_s() for v in vehicles), passes[0]
-        time.sleep(1.0)
-        sim_s, n = max(v.clock.now_s() for v in vehicles) - t0, passes[0] - n0
+        sim_s, n = _over_a_second(passes, vehicles)
     finally:
         stop.set()
         thread.join(5.0)
