@@ -130,3 +130,25 @@ def test_streams_keep_phase_and_cap_the_rate():
     assert M.MAVLINK_MSG_ID_ATTITUDE not in s.take_due(0.01, 0.0, held=False)
     assert M.MAVLINK_MSG_ID_ATTITUDE in s.take_due(0.02, 0.0, held=False)
     assert MODES["GUIDED"] == modes.GUIDED
+
+
+def test_streams_of_commensurate_rates_go_out_on_the_same_steps():
+    # Arrange: the agent's 20 Hz position and attitude with the 10 Hz and 1 Hz defaults, on the
+    # 50 Hz physics clock (a sum of steps, as the endpoint keeps it), started after the hold
+    s = LinkStreams()
+    for msgid in (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_ATTITUDE):
+        s.set_interval(msgid, 0.05, 0.0)
+    s.release_hold(0.0)
+    sim_s, sends = 0.0, []
+    # Act: 100 simulated seconds
+    for _ in range(5000):
+        sim_s += 0.02
+        due = s.take_due(sim_s, 0.0, held=False)
+        if due:
+            sends.append(set(due))
+    # Assert: 20 datagrams a second, each with the 20 Hz pair; every stream at its own rate
+    assert len(sends) == pytest.approx(2000, abs=2)
+    assert all({M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_ATTITUDE} <= due for due in sends[1:])
+    count = {m: sum(m in due for due in sends) for m in (M.MAVLINK_MSG_ID_VFR_HUD, M.MAVLINK_MSG_ID_SYSTEM_TIME)}
+    assert count[M.MAVLINK_MSG_ID_VFR_HUD] == pytest.approx(1000, abs=2)
+    assert count[M.MAVLINK_MSG_ID_SYSTEM_TIME] == pytest.approx(100, abs=2)

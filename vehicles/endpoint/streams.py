@@ -1,7 +1,7 @@
 """Telemetry stream scheduling for one link: which messages are due now, and when the next one is.
 
-Streams run on simulated time (SPEC §9) and keep their phase, but never queue a burst after a
-stall. While the clock is held (``hold_until_armed``) they run on the wall clock instead, so a
+Streams run on simulated time (SPEC §9), due at whole multiples of their interval (a new or
+re-timed stream goes out at once, then on that grid), and never queue a burst after a stall. While the clock is held (``hold_until_armed``) they run on the wall clock instead, so a
 ground station keeps seeing the waiting aircraft. Heartbeats go out once per simulated second
 but at least once per wall second, so link-loss detection never depends on the time scale.
 """
@@ -15,6 +15,18 @@ from .params import MAX_STREAM_HZ
 
 MIN_INTERVAL_S = 1.0 / MAX_STREAM_HZ
 MAX_INTERVAL_S = 60.0
+# Streams are due at whole multiples of their interval on the simulated clock, so streams of
+# commensurate rates go out on the same physics steps, in one datagram (Channel.send_many): the
+# 10 Hz defaults had started at the first step and went on their own steps between the agent's
+# 20 Hz position and attitude, 30 datagrams (and wake-ups of the agent) a second instead of 20.
+# A stream is due this close before its time (the step clock is a sum of 0.02 s steps, the
+# multiples are products: they differ in the last bits).
+DUE_EPS_S = 1e-6
+
+
+def next_multiple_s(t_s: float, interval_s: float) -> float:
+    """The first whole multiple of ``interval_s`` after ``t_s`` (by more than ``DUE_EPS_S``)."""
+    return (math.floor((t_s + DUE_EPS_S) / interval_s) + 1) * interval_s
 
 
 def capped_interval_s(interval_s: float) -> float:
@@ -41,10 +53,10 @@ class LinkStreams:
         return self.intervals_s.get(msgid, 0.0)
 
     def heartbeat_due(self, sim_s: float, now_wall: float) -> bool:
-        return sim_s >= self.next_heartbeat_s or now_wall - self.last_heartbeat_wall >= 1.0
+        return sim_s >= self.next_heartbeat_s - DUE_EPS_S or now_wall - self.last_heartbeat_wall >= 1.0
 
     def heartbeat_sent(self, sim_s: float, now_wall: float) -> None:
-        self.next_heartbeat_s = sim_s + 1.0
+        self.next_heartbeat_s = next_multiple_s(sim_s, 1.0)  # whole seconds: with the streams
         self.last_heartbeat_wall = now_wall
 
     def take_due(self, sim_s: float, now_wall: float, held: bool) -> list[int]:
@@ -60,9 +72,9 @@ class LinkStreams:
                     self.held_due_wall[msgid] = max(due + interval, now_wall)
                 continue
             due = self.next_due_s.get(msgid, sim_s)
-            if sim_s >= due:
+            if sim_s >= due - DUE_EPS_S:
                 due_ids.append(msgid)
-                self.next_due_s[msgid] = max(due + interval, sim_s)  # keep the phase, no burst after a stall
+                self.next_due_s[msgid] = next_multiple_s(sim_s, interval)  # on the grid, no burst after a stall
         return due_ids
 
     def release_hold(self, sim_s: float) -> None:
