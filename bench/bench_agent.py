@@ -10,7 +10,9 @@ per thread from /proc (main, the link's receive thread, the rest: zenoh's); then
 under cProfile (its main thread; the receive thread's profile covers its whole life), apart,
 since cProfile multiplies the cost of every Python call. At time scale K the vehicle runs K
 times faster, so a tick's work is the same but what happens once a wall second (the log's
-fsync, heartbeats) is shared by K times more ticks.
+fsync, heartbeats) is shared by K times more ticks. Since the link is read on the control loop's
+thread while the agent flies (``MavlinkVehicleLink.inline``), the link's reading is in the main
+thread's figure and its receive thread's (setup only) reads ~0; the phase timers still separate it.
 
 ``--old DIR``: also run the same measurement with the code in DIR (e.g. ``git archive`` of main)
 first, side by side in one run.
