@@ -91,6 +91,8 @@ class MavlinkVehicleLink:
         self._cond = threading.Condition()
         self._thread: threading.Thread | None = None
         self._thread_stop: threading.Event | None = None  # set to end the current receive thread
+        self._wake_r, self._wake_w = socket.socketpair()  # wakes the receive thread's select to stop it
+        self._wake_r.setblocking(False)
         self._inline_owner: int | None = None  # thread ident reading the sockets itself (inline())
         self._next_heartbeat = 0.0  # monotonic; shared by the thread and inline reads (one cadence)
         self._closed = threading.Event()
@@ -204,9 +206,15 @@ class MavlinkVehicleLink:
         self._closed.set()
         thread = self._thread
         if thread is not None and thread is not threading.current_thread():
+            try:
+                self._wake_w.send(b"\0")
+            except OSError:
+                pass
             thread.join(1.0)
         if self._channel is not None:
             self._channel.close()
+        for sock in (self._wake_r, self._wake_w):
+            sock.close()
 
     def __enter__(self):
         return self
@@ -595,14 +603,17 @@ class MavlinkVehicleLink:
             self._next_heartbeat = now + HEARTBEAT_PERIOD_S
         return self._next_heartbeat - now
 
-    def _read(self, wait_s: float) -> bool:
-        """Wait up to ``wait_s`` for the sockets, take in what arrived; False if the channel is closed."""
+    def _read(self, wait_s: float, wake=None) -> bool:
+        """Wait up to ``wait_s`` for the sockets (or ``wake``), take in what arrived; False if the
+        channel is closed."""
         channel = self._channel
         try:
-            ready, _, _ = select.select(channel.sockets(), [], [], wait_s)
+            ready, _, _ = select.select(channel.sockets() + ([wake] if wake is not None else []), [], [], wait_s)
         except (OSError, ValueError):
             return False
         for sock in ready:
+            if sock is wake:
+                continue
             for msg, peer in channel.receive(sock):
                 self._on_message(msg, peer)
         return True
@@ -617,7 +628,14 @@ class MavlinkVehicleLink:
         if thread is None:
             return
         self._thread_stop.set()
-        thread.join(STOP_RECEIVER_S)  # it notices within one POLL_S select
+        # Wake its select at once: waiting out a datagram or POLL_S delayed the agent's first tick
+        # by up to 0.1 s wall, and the first position it publishes is the one the others' formation
+        # snapshot takes (a 0.3 s later start at 3x put an 87 m/s leader 26 m from its t = 0 spot).
+        try:
+            self._wake_w.send(b"\0")
+        except OSError:
+            pass
+        thread.join(STOP_RECEIVER_S)
         if thread.is_alive():  # two readers of one socket would split its datagrams between them
             self._thread = thread
             raise MissionError(f"link to system {self.system_id}: the receive thread did not stop")
@@ -626,8 +644,13 @@ class MavlinkVehicleLink:
         stop = self._thread_stop  # _stop_receiver joins this thread before another is started
         while not self._closed.is_set() and not stop.is_set():
             self._heartbeat_if_due(time.monotonic())
-            if not self._read(POLL_S):
+            if not self._read(POLL_S, wake=self._wake_r):
                 break
+        try:
+            while self._wake_r.recv(64):  # drain the wake-up (non-blocking)
+                pass
+        except OSError:
+            pass
         with self._cond:
             self._cond.notify_all()
 
