@@ -184,7 +184,8 @@ class AgentCore:
         self._heard_ever: set[int] = set()
         # First heard positions: the formation snapshot. Vehicles that start together (mission
         # swarm holds each clock until arming) then all choose from the same positions, the
-        # planner's t = 0 ones, whatever the order in which the agents came up.
+        # planner's t = 0 ones, whatever the order in which the agents came up. Positions given
+        # to seed_formation (exchanged before arming) take precedence over the first heard here.
         self._first_xy: dict[int, tuple[float, float]] = {}
         self._ever_committed = False
         self._offset: dict[int, float] = {}
@@ -195,6 +196,13 @@ class AgentCore:
     @property
     def out_neighbour(self) -> int | None:
         return self._sel.neighbour
+
+    def seed_formation(self, positions: Mapping[int, tuple[float, float]]) -> None:
+        """Take ``positions`` (id -> (x, y), own included) as the formation snapshot: where each
+        aircraft was before any of them moved. Call before the first :meth:`step`."""
+        if self._start_s is not None:
+            raise ValueError("seed_formation after the first step: the snapshot is already taken")
+        self._first_xy.update({int(pid): (float(x), float(y)) for pid, (x, y) in positions.items()})
 
     def _fresh(self, peers: Mapping[int, PeerState], now_s: float) -> dict[int, PeerState]:
         fresh = {}
@@ -395,7 +403,7 @@ class AgentCore:
         now = own.time_s
         if self._start_s is None:
             self._start_s = now
-            self._first_xy[self.p.id] = (own.x_m, own.y_m)
+            self._first_xy.setdefault(self.p.id, (own.x_m, own.y_m))
         events: list[str] = []
         fresh = self._fresh(peers, now)
         if not self.p.is_leader:

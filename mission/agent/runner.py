@@ -16,7 +16,7 @@ import threading
 import time
 from dataclasses import dataclass
 
-from mission.agent.core import AgentCore, Command, OwnState, PeerState
+from mission.agent.core import AgentCore, OwnState, PeerState
 from mission.agent.flightlog import FlightLog
 from mission.agent.override import PilotWatch
 from mission.agent.ticks import next_tick
@@ -54,6 +54,37 @@ def peer_state(msg: StateMessage) -> PeerState:
         msg.root_leader,
         msg.seq,
         msg.nonce,
+    )
+
+
+def own_state(st) -> OwnState:
+    """The guidance's view of a vehicle state (a ``VehicleState``)."""
+    x, y, _ = st.position_enu_m
+    # Dubins heading = direction of motion: the course from GLOBAL_POSITION_INT velocity is from the
+    # same instant as the position, while ATTITUDE yaw may be a stream period older.
+    return OwnState(st.time_s, x, y, st.course_rad, st.airspeed_mps, st.turn_rate_radps)
+
+
+def state_message(
+    aircraft_id: int, role: str, st, own: OwnState, out: int | None, hops: int | None, root: int | None, override: bool
+) -> StateMessage:
+    """This aircraft's state on the bus: the vehicle state ``st`` as guidance sees it (``own``)."""
+    return StateMessage(
+        id=aircraft_id,
+        role=role,
+        time_s=st.time_s,
+        x_m=own.x_m,
+        y_m=own.y_m,
+        lat_deg=st.lat_deg,
+        lon_deg=st.lon_deg,
+        alt_m=st.alt_m,
+        gamma_rad=own.gamma_rad,
+        speed_mps=st.airspeed_mps,
+        turn_rate_radps=st.turn_rate_radps,
+        out_neighbour=out,
+        hops=hops,
+        root_leader=root,
+        pilot_override=override,
     )
 
 
@@ -135,9 +166,7 @@ class AgentRunner:
         # peer per tick (~2.5 us each, an eighth of the tick at N = 50).
         peers = {pid: h.msg for pid, h in self.bus.latest_all().items()}
         x, y, z = st.position_enu_m
-        # Dubins heading = direction of motion: the course from GLOBAL_POSITION_INT velocity is from the
-        # same instant as the position, while ATTITUDE yaw may be a stream period older.
-        own = OwnState(st.time_s, x, y, st.course_rad, st.airspeed_mps, st.turn_rate_radps)
+        own = own_state(st)
         cmd = self.core.step(own, peers)
         # The pilot wins: out of GUIDED (anyone else's doing) no setpoint goes out, and nothing
         # here ever switches the vehicle back; disarmed ends the flight.
@@ -164,7 +193,12 @@ class AgentRunner:
         # hold-down lets it hear everyone again before it chooses) and only its out-neighbour
         # once that one's own subscription delivers; a leader steers by the target alone.
         self.bus.listen_wide(not self.core.p.is_leader and (cmd.out_neighbour is None or not self.bus.followed_heard))
-        self.bus.publish_state(self._message(st, own, cmd))
+        self.bus.publish_state(
+            state_message(
+                self.core.p.id, self.core.p.role, st, own, cmd.out_neighbour, cmd.hops, cmd.root_leader,
+                self.watch.overridden,
+            )
+        )  # fmt: skip
         s = self.stats
         s.ticks += 1
         s.skipped += skipped
@@ -200,22 +234,3 @@ class AgentRunner:
             }
         )
         self.log.bus(st.time_s, self.bus.stats)
-
-    def _message(self, st, own: OwnState, cmd: Command) -> StateMessage:
-        return StateMessage(
-            id=self.core.p.id,
-            role=self.core.p.role,
-            time_s=st.time_s,
-            x_m=own.x_m,
-            y_m=own.y_m,
-            lat_deg=st.lat_deg,
-            lon_deg=st.lon_deg,
-            alt_m=st.alt_m,
-            gamma_rad=own.gamma_rad,
-            speed_mps=st.airspeed_mps,
-            turn_rate_radps=st.turn_rate_radps,
-            out_neighbour=cmd.out_neighbour,
-            hops=cmd.hops,
-            root_leader=cmd.root_leader,
-            pilot_override=self.watch.overridden,
-        )

@@ -67,6 +67,7 @@ class Inbox:
         self.own_nonce: int | None = None  # our current session's (set by the bus on open)
         self.policy = policy
         self.latest: dict[int, Heard] = {}
+        self.first: dict[int, Heard] = {}  # the first accepted state of each sender's current session
         self.sessions = Sessions(policy)
         self.received = 0
         self.accepted = 0
@@ -133,7 +134,10 @@ class Inbox:
             return None
         if verdict == "drop":
             return reason
-        self.latest[msg.id] = Heard(msg, now_s, self.sessions.epoch[msg.id])
+        heard = self.latest[msg.id] = Heard(msg, now_s, self.sessions.epoch[msg.id])
+        first = self.first.get(msg.id)
+        if first is None or first.session != heard.session:
+            self.first[msg.id] = heard
         self.accepted += 1
         self._nonce_bytes[msg.id] = _NONCE_ENCODER.encode(msg.nonce)  # (a restart adopted: the new one)
         return None
@@ -141,6 +145,7 @@ class Inbox:
     def forget(self, aircraft_id: int) -> None:
         """Drop what is known of an aircraft that left (a restarted one starts a new session)."""
         self.latest.pop(aircraft_id, None)
+        self.first.pop(aircraft_id, None)
         self._nonce_bytes.pop(aircraft_id, None)
         self.sessions.forget(aircraft_id)
 

@@ -359,6 +359,12 @@ class SwarmBus:
         """Latest valid state of every other aircraft heard so far (a copy). Does not poll."""
         return dict(self._inbox.latest)
 
+    def first_heard_all(self) -> dict[int, Heard]:
+        """The first valid state heard from each other aircraft in its current session (a copy):
+        one sender's samples arrive in order, so this is the first it published after we
+        subscribed. Does not poll."""
+        return dict(self._inbox.first)
+
     def wait_until(self, predicate: Callable[[SwarmBus], bool], timeout_s: float, period_s: float = 0.005) -> bool:
         """Poll until ``predicate(self)`` is true (True) or ``timeout_s`` passes (False)."""
         deadline = time.monotonic() + timeout_s

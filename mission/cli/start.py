@@ -94,6 +94,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from mission.agent.core import AgentCore, params_from_plan
     from mission.agent.flightlog import FlightLog, TlogWriter
+    from mission.agent.formation import FORMATION_EXCHANGE_S, exchange_start_positions
     from mission.agent.presence import id_present
     from mission.agent.runner import AgentRunner
     from mission.agent.tlog_link import TloggedVehicleLink
@@ -199,6 +200,8 @@ def run(args: argparse.Namespace) -> int:
             # Peers' clocks may run ahead of ours by as much as our own stale timeout tolerates.
             plausible = Plausibility.from_scenario(scenario, clock_slack_s=max(1.0, args.stale_timeout))
 
+            formation: dict[int, tuple[float, float]] = {}
+
             def join_swarm() -> SwarmBus:
                 # Presence (the liveliness token) appears only now: a present agent has its vehicle.
                 bus = on_bus.enter_context(SwarmBus(bus_config, own_id=args.id, plausibility=plausible))
@@ -209,6 +212,12 @@ def run(args: argparse.Namespace) -> int:
                         raise MissionError(
                             f"aircraft {missing} did not join the swarm within {args.wait_for_swarm:g} s"
                         )
+                    # Everyone is here: where each one stands, before anyone moves (the formation
+                    # snapshot; mission.agent.formation says why it is not taken in flight).
+                    exchanged = exchange_start_positions(link, bus, params, everyone, FORMATION_EXCHANGE_S)
+                    formation.update(exchanged.positions)
+                    if exchanged.missing:
+                        log.event(0.0, f"formation exchange: not heard {list(exchanged.missing)} before arming")
                 return bus
 
             bus = link.prepare_guided(spec.speed_mps, spec.altitude_m, stream_rates_hz=rates, before_arm=join_swarm)
@@ -222,7 +231,9 @@ def run(args: argparse.Namespace) -> int:
                 f"on swarm {args.swarm!r}; log {jsonl}",
                 flush=True,
             )
-            runner = AgentRunner(AgentCore(params), link, bus, log, spec.speed_mps)
+            core = AgentCore(params)
+            core.seed_formation(formation)
+            runner = AgentRunner(core, link, bus, log, spec.speed_mps)
             stats = runner.run(stop)
             bus_stats = bus.stats
         why = f" ({runner.stop_reason})" if runner.stop_reason else ""

@@ -86,3 +86,27 @@ def test_bus_state_messages_steer_exactly_as_peer_states():
             for i, p in ps.items()
         }
         assert a.step(own(t), ps) == b.step(own(t), msgs)
+
+
+def test_seeded_start_positions_are_the_formation_snapshot_whatever_is_heard_in_flight():
+    # Arrange: follower 3 at (0, 0), leaders 1 and 2. At the start 1 is nearer (10 m against 15 m);
+    # by the time 1's first state is heard in flight it has flown 20 m away.
+    def nearest_follower():
+        return AgentCore(
+            agent_params(id=3, order={1: 0, 2: 1, 3: 2}, graph="nearest", formation_timeout_s=0.0, holddown_s=0.0)
+        )
+
+    def lead(i, x, y):
+        return PeerState(i, "leader", 0.3, x, y, 0.0, 20.0, 0.0, None, 0, i, 1)
+
+    heard = {1: lead(1, 30.0, 0.0), 2: lead(2, 0.0, 15.0)}
+    at_start = OwnState(0.3, 0.0, 0.0, 1.0, 20.0, 0.0)
+    unseeded, seeded = nearest_follower(), nearest_follower()
+    seeded.seed_formation({1: (10.0, 0.0), 2: (0.0, 15.0), 3: (0.0, 0.0)})
+    # Act
+    late = unseeded.step(at_start, heard)
+    exchanged = seeded.step(at_start, heard)
+    # Assert: in flight the late first state would choose 2; the exchanged start positions choose 1
+    assert (late.out_neighbour, exchanged.out_neighbour) == (2, 1)
+    with pytest.raises(ValueError, match="after the first step"):
+        seeded.seed_formation({1: (0.0, 0.0)})

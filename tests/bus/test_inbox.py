@@ -97,3 +97,19 @@ def test_garbage_never_raises_and_every_sample_is_accounted_for(samples):
     for aircraft_id, heard in inbox.latest.items():
         assert heard.msg.id == aircraft_id
         encode(heard.msg)  # raises if anything invalid got in
+
+
+def test_the_first_state_of_each_session_is_kept_beside_the_latest():
+    inbox = Inbox(KEYS)
+    inbox.ingest(KEYS.state(1), encode(leader(1, seq=1, x_m=0.0, nonce=5)), 0.0)
+    inbox.ingest(KEYS.state(1), encode(leader(1, seq=2, x_m=3.0, nonce=5, time_s=12.6)), 0.1)
+
+    assert (inbox.first[1].msg.x_m, inbox.latest[1].msg.x_m) == (0.0, 3.0)
+
+    # a restart (a new session, confirmed): its first state replaces the old session's
+    for k in range(3):
+        inbox.ingest(KEYS.state(1), encode(leader(1, seq=k + 1, x_m=10.0 + k, nonce=6, time_s=1.0 + k)), 1.0 + k)
+    assert inbox.first[1].msg.nonce == 6 and inbox.first[1].msg.x_m == 12.0 == inbox.latest[1].msg.x_m
+
+    inbox.forget(1)
+    assert 1 not in inbox.first
