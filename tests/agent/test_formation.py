@@ -13,18 +13,8 @@ from mission.agent.runner import own_state, state_message
 from mission.bus import BusConfig, SwarmBus
 from mission.link.base import VehicleState
 from tests.agent.params import agent_params
-from tests.bus.helpers import start_router, stop
 
 pytestmark = pytest.mark.integration
-
-
-@pytest.fixture(scope="module")
-def router():
-    r = start_router()
-    try:
-        yield r
-    finally:
-        assert stop(r.proc) == 0
 
 
 class HeldVehicle:

@@ -22,7 +22,6 @@ from mission.cli.vehicle import safety_params
 from mission.link import MavlinkVehicleLink
 from mission.link.frames import EnuFrame
 from mission.scenario import load_scenario
-from tests.bus.helpers import start_router, stop
 from tests.conftest import ROOT
 from tests.serial.relay import PtyRelay
 from vehicles.endpoint import VehicleEndpoint
@@ -36,13 +35,6 @@ SCENARIO = load_scenario(BUILTIN)
 ID = 3
 PASSPHRASE = "preflight test passphrase"
 SAFETY_PARAMS = ("FENCE_ENABLE", "FENCE_TYPE", "FENCE_RADIUS", "FS_LONG_ACTN", "FS_LONG_TIMEOUT")
-
-
-@pytest.fixture(scope="module")
-def router():
-    r = start_router()
-    yield r
-    stop(r.proc)
 
 
 @pytest.fixture
