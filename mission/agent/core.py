@@ -188,6 +188,7 @@ class AgentCore:
         # to seed_formation (exchanged before arming) take precedence over the first heard here.
         self._first_xy: dict[int, tuple[float, float]] = {}
         self._ever_committed = False
+        self._seeded = False
         self._offset: dict[int, float] = {}
         self._hold = SafeHold(timeout_s=params.hold_timeout_s)
 
@@ -203,6 +204,7 @@ class AgentCore:
         if self._start_s is not None:
             raise ValueError("seed_formation after the first step: the snapshot is already taken")
         self._first_xy.update({int(pid): (float(x), float(y)) for pid, (x, y) in positions.items()})
+        self._seeded = bool(positions)
 
     def _fresh(self, peers: Mapping[int, PeerState], now_s: float) -> dict[int, PeerState]:
         fresh = {}
@@ -329,7 +331,8 @@ class AgentCore:
         self._commit(choice.neighbour, choice.why, now_s, events)
 
     def _commit(self, j: int, why: str, now_s: float, events: list[str]) -> None:
-        snapshot = "" if self._ever_committed else " [formation snapshot: first heard positions]"
+        source = "start positions exchanged before arming" if self._seeded else "first heard positions"
+        snapshot = "" if self._ever_committed else f" [formation snapshot: {source}]"
         events.append(f"out-neighbour {j}: {why}{snapshot}")
         self._sel = _Selection(neighbour=j)
         self._ever_committed = True

@@ -31,10 +31,12 @@ POLL_PERIOD_S = 0.002
 @dataclass(frozen=True)
 class Exchanged:
     """What the exchange heard: ``positions`` id -> (x, y) in the scenario's ENU frame, own
-    included; ``missing``: the scenario's aircraft not heard before the timeout."""
+    included; ``missing``: the scenario's aircraft not heard before the timeout; ``elapsed_s``:
+    how long the exchange took (wall)."""
 
     positions: dict[int, tuple[float, float]]
     missing: tuple[int, ...]
+    elapsed_s: float = 0.0
 
 
 def exchange_start_positions(link, bus, params: AgentParams, ids: Iterable[int], timeout_s: float) -> Exchanged:
@@ -47,7 +49,8 @@ def exchange_start_positions(link, bus, params: AgentParams, ids: Iterable[int],
     positions = {params.id: (own.x_m, own.y_m)}
     wanted = set(ids) | {params.id}
     leader = params.is_leader
-    deadline = time.monotonic() + timeout_s
+    start = time.monotonic()
+    deadline = start + timeout_s
     next_publish = 0.0
     while True:
         now = time.monotonic()
@@ -66,5 +69,5 @@ def exchange_start_positions(link, bus, params: AgentParams, ids: Iterable[int],
                 positions.setdefault(pid, (heard.msg.x_m, heard.msg.y_m))
         missing = tuple(sorted(wanted - positions.keys()))
         if not missing or now >= deadline:
-            return Exchanged(positions, missing)
+            return Exchanged(positions, missing, now - start)
         time.sleep(POLL_PERIOD_S)

@@ -216,8 +216,13 @@ def run(args: argparse.Namespace) -> int:
                     # snapshot; mission.agent.formation says why it is not taken in flight).
                     exchanged = exchange_start_positions(link, bus, params, everyone, FORMATION_EXCHANGE_S)
                     formation.update(exchanged.positions)
-                    if exchanged.missing:
-                        log.event(0.0, f"formation exchange: not heard {list(exchanged.missing)} before arming")
+                    heard = {str(i): [round(x, 2), round(y, 2)] for i, (x, y) in sorted(exchanged.positions.items())}
+                    missing = f"; not heard {list(exchanged.missing)}" if exchanged.missing else ""
+                    log.event(
+                        0.0,
+                        f"formation exchange: {len(heard)} start positions in {exchanged.elapsed_s:.2f} s{missing}",
+                        positions=heard,
+                    )
                 return bus
 
             bus = link.prepare_guided(spec.speed_mps, spec.altitude_m, stream_rates_hz=rates, before_arm=join_swarm)
