@@ -218,17 +218,22 @@ class AgentCore:
                 seen = self._seen[pid] = _Seen(st.seq, now_s, st.nonce, st.time_s)
                 self._heard_ever.add(pid)
                 self._first_xy.setdefault(pid, (st.x_m, st.y_m))
-                new = True
+                running = False
             elif st.seq != seen.seq or st.nonce != seen.nonce:
+                # The clock offset is learnt only from a stamp later than the one before: a clock
+                # standing still (a vehicle held before arming, its state republished during the
+                # formation exchange) has no offset to ours, and its stamp, heard as we start,
+                # would fix the minimum below any lag the peer has in flight.
+                running = st.time_s > seen.time_s
                 if st.nonce != seen.nonce or st.time_s < seen.time_s - self.p.stale_s:
                     # A restart the bus adopted (a new session, or a clock that went back): what
                     # was learnt of this peer's clock is void, never extrapolate with it.
                     self._offset.pop(pid, None)
+                    running = False
                 seen.seq, seen.at_s, seen.nonce, seen.time_s = st.seq, now_s, st.nonce, st.time_s
-                new = True
             else:
-                new = False
-            if new:
+                running = False
+            if running:
                 # Peer clock offset (own - peer) plus the least latency seen: constant while both
                 # clocks run at the same rate, so the minimum converges on it.
                 lag = now_s - st.time_s

@@ -56,18 +56,22 @@ def exchange_start_positions(link, bus, params: AgentParams, ids: Iterable[int],
         now = time.monotonic()
         if now >= next_publish:
             st = link.state() or st
-            bus.publish_state(
-                state_message(
-                    params.id, params.role, st, own_state(st), None, 0 if leader else None,
-                    params.id if leader else None, False,
-                )
+            held = state_message(
+                params.id, params.role, st, own_state(st), None, 0 if leader else None, params.id if leader else None,
+                False,
             )  # fmt: skip
+            bus.publish_state(held)
             next_publish = now + PUBLISH_PERIOD_S
-        bus.poll(own_time_s=st.time_s)  # peers' clocks are judged against ours, as in flight
+        # Without our own time: held clocks stand still, and a lag learnt from two stamps that
+        # both stand at 0 would make a peer that arms before us look like a clock jump.
+        bus.poll()
         for pid, heard in bus.first_heard_all().items():
             if pid in wanted:
                 positions.setdefault(pid, (heard.msg.x_m, heard.msg.y_m))
         missing = tuple(sorted(wanted - positions.keys()))
         if not missing or now >= deadline:
+            # Once more before we go: the last of us to come up may otherwise have published only
+            # once, and a receiver that missed it would take its first state in flight instead.
+            bus.publish_state(held)
             return Exchanged(positions, missing, now - start)
         time.sleep(POLL_PERIOD_S)

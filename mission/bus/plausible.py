@@ -81,7 +81,10 @@ class Plausibility:
 class Mark(msgspec.Struct, frozen=True, gc=False):
     """A sender's message as remembered: ``heard_s`` this process's monotonic clock, ``own_s``
     the receiver's vehicle clock when heard (None if unknown), ``lag_s`` the least
-    ``own_s - time_s`` of the session (its clock offset plus the least latency; None if unknown).
+    ``own_s - time_s`` of the session (its clock offset plus the least latency; None if unknown),
+    learnt only from messages whose stamp advanced: a clock standing still (a vehicle held before
+    arming, its state republished in the formation exchange) has no offset to ours, and the lag
+    of its stamp would make the sender look far ahead once it flies.
     A msgspec struct, not a dataclass: one is made per sample accepted (~1000/s at N = 50), and a
     frozen dataclass costs ~10x as much to make."""
 
@@ -95,15 +98,16 @@ class Mark(msgspec.Struct, frozen=True, gc=False):
     lag_s: float | None
 
     def then(self, msg: StateMessage, heard_s: float, own_s: float | None) -> Mark:
-        lag = None if own_s is None else own_s - msg.time_s
-        if self.lag_s is not None:
-            lag = self.lag_s if lag is None else min(self.lag_s, lag)
+        lag = self.lag_s
+        if own_s is not None and msg.time_s > self.time_s:
+            here = own_s - msg.time_s
+            lag = here if lag is None else min(lag, here)
         return Mark(msg.nonce, msg.seq, msg.time_s, msg.x_m, msg.y_m, heard_s, own_s, lag)
 
     @staticmethod
     def first(msg: StateMessage, heard_s: float, own_s: float | None) -> Mark:
-        lag = None if own_s is None else own_s - msg.time_s
-        return Mark(msg.nonce, msg.seq, msg.time_s, msg.x_m, msg.y_m, heard_s, own_s, lag)
+        # No lag yet: one stamp does not say whether its clock runs.
+        return Mark(msg.nonce, msg.seq, msg.time_s, msg.x_m, msg.y_m, heard_s, own_s, None)
 
 
 class Sessions:

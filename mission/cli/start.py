@@ -213,7 +213,13 @@ def run(args: argparse.Namespace) -> int:
                             f"aircraft {missing} did not join the swarm within {args.wait_for_swarm:g} s"
                         )
                     # Everyone is here: where each one stands, before anyone moves (the formation
-                    # snapshot; mission.agent.formation says why it is not taken in flight).
+                    # snapshot; mission.agent.formation says why it is not taken in flight). Not
+                    # for a vehicle already flying (an agent restarted in flight): there is no
+                    # start to exchange, and the in-flight snapshot is the right one.
+                    held = link.state()
+                    if held is not None and held.armed:
+                        log.event(0.0, "formation exchange skipped: the vehicle is already armed")
+                        return bus
                     exchanged = exchange_start_positions(link, bus, params, everyone, FORMATION_EXCHANGE_S)
                     formation.update(exchanged.positions)
                     heard = {str(i): [round(x, 2), round(y, 2)] for i, (x, y) in sorted(exchanged.positions.items())}

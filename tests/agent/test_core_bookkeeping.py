@@ -110,3 +110,15 @@ def test_seeded_start_positions_are_the_formation_snapshot_whatever_is_heard_in_
     assert (late.out_neighbour, exchanged.out_neighbour) == (2, 1)
     with pytest.raises(ValueError, match="after the first step"):
         seeded.seed_formation({1: (0.0, 0.0)})
+
+
+def test_a_clock_standing_still_teaches_no_offset():
+    # Arrange: the peer's vehicle is held at t = 0 (its state republished before arming) while
+    # ours already flies; it arms 0.09 s of our time later, then its stamps run 0.09 s behind ours
+    core = follower()
+    heard = [(0.0, 0.0), (0.05, 0.0), (0.10, 0.01), (0.15, 0.06), (0.20, 0.11)]
+    # Act
+    for seq, (t, peer_t) in enumerate(heard, start=1):
+        core.step(own(t), {1: peer(1, peer_t, seq)})
+    # Assert: the offset is the running clock's, not the 0 of the stamps that stood still
+    assert core._offset[1] == pytest.approx(0.09)

@@ -59,6 +59,33 @@ def test_the_first_state_each_aircraft_published_is_its_start_position(router):
         assert one.stats.dropped_total == two.stats.dropped_total == 0
 
 
+def test_a_peer_that_arms_first_is_not_taken_for_a_clock_jump(router):
+    # Arrange: both held at t = 0 exchange their starts; then 1 arms 0.6 s wall before 2 at 3x, so
+    # its clock runs 1.8 s ahead of 2's, beyond the bus's 1 s clock slack
+    config = BusConfig(swarm="t" + uuid.uuid4().hex[:10], connect=(router.endpoint,))
+    one_v, two_v = HeldVehicle(10.0, 0.0), HeldVehicle(0.0, 15.0)
+    with SwarmBus(config, own_id=1) as one, SwarmBus(config, own_id=2) as two:
+        assert one.wait_until(lambda b: b.alive_ids() == {1, 2}, 5.0)
+        st = two_v.state()
+        two.publish_state(state_message(2, "follower", st, own_state(st), None, None, None, False))
+        exchange_start_positions(one_v, one, agent_params(id=1, role="leader"), [1, 2], timeout_s=5.0)
+        exchange_start_positions(two_v, two, agent_params(id=2), [1, 2], timeout_s=5.0)
+        # Act: 1 flies; 2's clock has just started
+        for k in range(3):
+            one_v.sample = dataclasses.replace(
+                one_v.sample, time_s=1.8 + 0.05 * k, position_enu_m=(40.0 + k, 0.0, 100.0)
+            )
+            st = one_v.state()
+            one.publish_state(state_message(1, "leader", st, own_state(st), None, 0, 1, False))
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and (two.latest(1) is None or two.latest(1).msg.time_s < 1.85):
+            two.poll(own_time_s=0.0)  # as its ticks do, on its own clock
+            time.sleep(0.002)
+        # Assert: 2 takes every one of them as they come
+        assert two.latest(1).msg.time_s == pytest.approx(1.9)
+        assert two.stats.dropped_total == 0 and two.stats.restarts == 0
+
+
 def test_an_aircraft_not_heard_is_reported_missing_after_the_timeout(router):
     config = BusConfig(swarm="t" + uuid.uuid4().hex[:10], connect=(router.endpoint,))
     with SwarmBus(config, own_id=2) as two:

@@ -119,6 +119,20 @@ def test_a_clock_jump_is_never_news():
     assert inbox.latest[1].session == 1
 
 
+def test_a_clock_standing_still_teaches_no_lag():
+    # Arrange: the sender's vehicle held at t = 10 (its state republished before arming), heard
+    # while our clock reads 10 too; it then arms 1.8 s (ours) before we do
+    inbox = Inbox(KEYS, own_id=2)
+    for k in range(4):
+        assert _feed(inbox, k, _leader_at(0, seq=k + 1), own_s=10.0) is None
+    # Act / Assert: flying, it is 1.8 s ahead of our just-started clock: not a jump
+    for k in range(4, 8):
+        assert _feed(inbox, k, _leader_at(k + 36, seq=k + 1), own_s=10.0 + 0.05 * (k - 4)) is None
+    # ... and from its running clock on, a real jump is still one
+    assert _feed(inbox, 8, _leader_at(80, seq=9), own_s=10.2) is DropReason.CLOCK_JUMP
+    assert inbox.stats().restarts == 0
+
+
 def test_a_restart_is_adopted_after_confirmation_and_bumps_the_session():
     inbox = Inbox(KEYS, own_id=2)
     for k in range(5):

@@ -102,6 +102,7 @@ class LinkStreams:
         return due_ids
 
     def release_hold(self, sim_s: float) -> None:
-        """The clock starts: streams go back onto simulated time, all due now."""
+        """The clock starts: streams go back onto simulated time, all due now (the agent's first
+        tick comes at arming; the next sample may follow a step later, on the vehicle's grid)."""
         self.held_due_wall.clear()
         self.next_due_s = {msgid: sim_s for msgid in self.next_due_s}
