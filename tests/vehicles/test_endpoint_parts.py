@@ -1,14 +1,13 @@
 """The endpoint's parts without sockets: telemetry encoders, mode/arm results, parameters, streams."""
 
 import math
-from collections import Counter
 
 import pytest
 
 from vehicles.backend import BackendState
 from vehicles.endpoint import modes, telemetry
 from vehicles.endpoint.params import ParamStore, param_specs
-from vehicles.endpoint.streams import LinkStreams, stream_phase_s
+from vehicles.endpoint.streams import LinkStreams
 from vehicles.mavlink_profile import FORCE_DISARM_MAGIC, MODES
 from vehicles.mavlink_profile import mavlink as M
 
@@ -133,12 +132,10 @@ def test_streams_keep_phase_and_cap_the_rate():
     assert MODES["GUIDED"] == modes.GUIDED
 
 
-@pytest.mark.parametrize("system_id", [1, 2, 7, 50])
-def test_streams_of_commensurate_rates_go_out_on_the_same_steps(system_id):
+def test_streams_of_commensurate_rates_go_out_on_the_same_steps():
     # Arrange: the agent's 20 Hz position and attitude with the 10 Hz and 1 Hz defaults, on the
-    # 50 Hz physics clock (a sum of steps, as the endpoint keeps it), started after the hold,
-    # on the grid of vehicle `system_id`
-    s = LinkStreams(phase_s=stream_phase_s(system_id))
+    # 50 Hz physics clock (a sum of steps, as the endpoint keeps it), started after the hold
+    s = LinkStreams()
     for msgid in (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_ATTITUDE):
         s.set_interval(msgid, 0.05, 0.0)
     s.release_hold(0.0)
@@ -155,36 +152,3 @@ def test_streams_of_commensurate_rates_go_out_on_the_same_steps(system_id):
     count = {m: sum(m in due for due in sends) for m in (M.MAVLINK_MSG_ID_VFR_HUD, M.MAVLINK_MSG_ID_SYSTEM_TIME)}
     assert count[M.MAVLINK_MSG_ID_VFR_HUD] == pytest.approx(1000, abs=2)
     assert count[M.MAVLINK_MSG_ID_SYSTEM_TIME] == pytest.approx(100, abs=2)
-
-
-def _send_steps(system_id: int, seconds: float = 10.0) -> list[int]:
-    """The 50 Hz physics steps (counted from the start) on which vehicle ``system_id`` sends its
-    20 Hz position."""
-    s = LinkStreams(phase_s=stream_phase_s(system_id))
-    s.set_interval(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0.05, 0.0)
-    s.release_hold(0.0)
-    sim_s, steps = 0.0, []
-    for k in range(1, round(seconds * 50) + 1):
-        sim_s += 0.02
-        if M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT in s.take_due(sim_s, 0.0, held=False):
-            steps.append(k)
-    return steps
-
-
-def test_a_swarms_telemetry_is_spread_over_the_physics_steps():
-    # Arrange: fifty vehicles armed in the same instant on one wall-clock grid (one process, or
-    # processes on the same grid); with one phase for all, every one of them sent on the same
-    # two of each five steps and all fifty agents woke at once
-    per_step = Counter()
-    for system_id in range(1, 51):
-        # Act
-        steps = _send_steps(system_id)
-        # Assert: each vehicle still sends 20 times a second, on its grid never two steps in a row
-        # (the first send is at once, on the first step)
-        assert len(steps) == pytest.approx(200, abs=1)
-        assert min(b - a for a, b in zip(steps[1:], steps[2:], strict=False)) >= 2
-        per_step.update(k % 5 for k in steps[5:])
-    # Assert: each step of the 100 ms cycle carries two fifths of the swarm's sends
-    assert set(per_step) == set(range(5))
-    assert max(per_step.values()) <= 1.05 * min(per_step.values())
-    assert 0.0 <= min(stream_phase_s(i) for i in range(1, 251)) < max(stream_phase_s(i) for i in range(1, 251)) < 0.05

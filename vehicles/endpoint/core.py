@@ -46,7 +46,7 @@ from .navigation import Navigator
 from .params import FENCE_ACTIONS, FS_LONG_ACTIONS, ParamStore, param_specs
 from .peers import UNSIGNED_ALLOWED, PeerBook, SteeringOwner, addressed_to_us
 from .safety import FailsafeLadder, fence_breach
-from .streams import LinkStreams, stream_phase_s
+from .streams import LinkStreams
 
 log = logging.getLogger(__name__)
 
@@ -168,7 +168,7 @@ class VehicleEndpoint:
                 allow_unsigned=self._allow_unsigned,
                 stream_timestamps=stream_timestamps,
             )
-            self._links.append(Link(index, Channel(url, codec), LinkStreams(phase_s=stream_phase_s(system_id))))
+            self._links.append(Link(index, Channel(url, codec)))
         left_deg, right_deg = (math.degrees(a) for a in backend.physical_bank_limits())
         values = {
             **DEFAULT_PARAMS,

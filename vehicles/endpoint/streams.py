@@ -1,8 +1,7 @@
 """Telemetry stream scheduling for one link: which messages are due now, and when the next one is.
 
-Streams run on simulated time (SPEC §9), due at whole multiples of their interval past the
-vehicle's own phase (a new or re-timed stream goes out at the grid's next point), and never
-queue a burst after a stall. While the clock is held (``hold_until_armed``) they run on the wall clock instead, so a
+Streams run on simulated time (SPEC §9), due at whole multiples of their interval (a new or
+re-timed stream goes out at once, then on that grid), and never queue a burst after a stall. While the clock is held (``hold_until_armed``) they run on the wall clock instead, so a
 ground station keeps seeing the waiting aircraft. Heartbeats go out once per simulated second
 but at least once per wall second, so link-loss detection never depends on the time scale.
 """
@@ -23,25 +22,11 @@ MAX_INTERVAL_S = 60.0
 # A stream is due this close before its time (the step clock is a sum of 0.02 s steps, the
 # multiples are products: they differ in the last bits).
 DUE_EPS_S = 1e-6
-# Each vehicle's grid is offset by its own phase, a fraction of the control period spread by
-# system id. A real autopilot's streams run on its own boot clock, so a swarm's telemetry is spread
-# over the period; mock vehicles armed in the same instant, on one wall-clock grid, all sent at the
-# same instant instead, and every agent of the swarm woke at once (50 agents, ~1 ms of CPU each, on
-# 2 cores: the last one ran ~25 ms late, every 50 ms). The golden ratio spreads any number of ids
-# evenly: consecutive ids land far apart, and no two of the first hundreds coincide. Heartbeats
-# stay on whole seconds (one datagram of their own a second).
-PHASE_SPAN_S = 0.05  # the 20 Hz control period (the fastest stream an agent asks for)
-_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 
 
-def stream_phase_s(system_id: int) -> float:
-    """The offset of vehicle ``system_id``'s stream grid, in [0, PHASE_SPAN_S)."""
-    return math.fmod((system_id - 1) * _GOLDEN, 1.0) * PHASE_SPAN_S
-
-
-def next_multiple_s(t_s: float, interval_s: float, phase_s: float = 0.0) -> float:
-    """The first ``phase_s`` + whole multiple of ``interval_s`` after ``t_s`` (by more than ``DUE_EPS_S``)."""
-    return phase_s + (math.floor((t_s - phase_s + DUE_EPS_S) / interval_s) + 1) * interval_s
+def next_multiple_s(t_s: float, interval_s: float) -> float:
+    """The first whole multiple of ``interval_s`` after ``t_s`` (by more than ``DUE_EPS_S``)."""
+    return (math.floor((t_s + DUE_EPS_S) / interval_s) + 1) * interval_s
 
 
 def capped_interval_s(interval_s: float) -> float:
@@ -58,16 +43,11 @@ class LinkStreams:
     next_heartbeat_s: float = 0.0
     last_heartbeat_wall: float = -math.inf
     held_due_wall: dict[int, float] = field(default_factory=dict)  # msgid -> wall time (while held)
-    phase_s: float = 0.0  # the grid's offset (stream_phase_s of the vehicle)
 
     def set_interval(self, msgid: int, interval_s: float, sim_s: float) -> None:
-        """Send ``msgid`` every ``interval_s`` simulated seconds from now on (0: stop), first at
-        the next point of the vehicle's grid (now, if now is on it): going out at once and then on
-        a grid with a phase sent two samples a step apart."""
-        interval = self.intervals_s[msgid] = capped_interval_s(interval_s)
-        self.next_due_s[msgid] = (
-            sim_s if interval <= 0 else next_multiple_s(sim_s - 2 * DUE_EPS_S, interval, self.phase_s)
-        )
+        """Send ``msgid`` every ``interval_s`` simulated seconds from now on (0: stop)."""
+        self.intervals_s[msgid] = capped_interval_s(interval_s)
+        self.next_due_s[msgid] = sim_s
 
     def interval_s(self, msgid: int) -> float:
         return self.intervals_s.get(msgid, 0.0)
@@ -76,9 +56,7 @@ class LinkStreams:
         return sim_s >= self.next_heartbeat_s - DUE_EPS_S or now_wall - self.last_heartbeat_wall >= 1.0
 
     def heartbeat_sent(self, sim_s: float, now_wall: float) -> None:
-        # Whole seconds, not on the phase: the first grid point after a heartbeat at sim 0 would then
-        # come a phase later, and the link's duplicate-id check listens between two heartbeats.
-        self.next_heartbeat_s = next_multiple_s(sim_s, 1.0)
+        self.next_heartbeat_s = next_multiple_s(sim_s, 1.0)  # whole seconds: with the streams
         self.last_heartbeat_wall = now_wall
 
     def take_due(self, sim_s: float, now_wall: float, held: bool) -> list[int]:
@@ -96,13 +74,10 @@ class LinkStreams:
             due = self.next_due_s.get(msgid, sim_s)
             if sim_s >= due - DUE_EPS_S:
                 due_ids.append(msgid)
-                self.next_due_s[msgid] = next_multiple_s(
-                    sim_s, interval, self.phase_s
-                )  # on the grid, no burst after a stall
+                self.next_due_s[msgid] = next_multiple_s(sim_s, interval)  # on the grid, no burst after a stall
         return due_ids
 
     def release_hold(self, sim_s: float) -> None:
-        """The clock starts: streams go back onto simulated time, all due now (the agent's first
-        tick comes at arming; the next sample may follow a step later, on the vehicle's grid)."""
+        """The clock starts: streams go back onto simulated time, all due now."""
         self.held_due_wall.clear()
         self.next_due_s = {msgid: sim_s for msgid in self.next_due_s}
