@@ -203,7 +203,11 @@ class AgentCore:
         aircraft was before any of them moved. Call before the first :meth:`step`."""
         if self._start_s is not None:
             raise ValueError("seed_formation after the first step: the snapshot is already taken")
-        self._first_xy.update({int(pid): (float(x), float(y)) for pid, (x, y) in positions.items()})
+        seeded = {int(pid): (float(x), float(y)) for pid, (x, y) in positions.items()}
+        bad = sorted(pid for pid, xy in seeded.items() if not all(map(math.isfinite, xy)))
+        if bad:
+            raise ValueError(f"seed_formation: non-finite start position of aircraft {bad}")
+        self._first_xy.update(seeded)
         self._seeded = bool(positions)
 
     def _fresh(self, peers: Mapping[int, PeerState], now_s: float) -> dict[int, PeerState]:

@@ -110,6 +110,9 @@ def test_seeded_start_positions_are_the_formation_snapshot_whatever_is_heard_in_
     assert (late.out_neighbour, exchanged.out_neighbour) == (2, 1)
     with pytest.raises(ValueError, match="after the first step"):
         seeded.seed_formation({1: (0.0, 0.0)})
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(ValueError, match=r"non-finite start position of aircraft \[2\]"):
+            nearest_follower().seed_formation({1: (10.0, 0.0), 2: (bad, 15.0)})
 
 
 def test_a_clock_standing_still_teaches_no_offset():
