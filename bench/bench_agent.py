@@ -135,6 +135,7 @@ def run_agent(args) -> int:
     from mission.agent.runner import AgentRunner
     from mission.agent.tlog_link import TloggedVehicleLink
     from mission.bus import BusConfig, Plausibility, SwarmBus
+    from mission.bus import config as bus_config
     from mission.plan import build_plan
     from mission.scenario import load_scenario
     from mission.swarm.procs import spawn, stop_children, wait_first_line
@@ -191,6 +192,9 @@ def run_agent(args) -> int:
                 mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
             }
             plausible = Plausibility.from_scenario(scenario, clock_slack_s=max(1.0, params.stale_s))
+            # zenoh's runtime as `mission start` sets it (after the helper processes were spawned,
+            # so only this agent has it); code from before the setting (--old) has no such call.
+            getattr(bus_config, "use_one_runtime_thread", lambda: None)()
             with SwarmBus(BusConfig(swarm=swarm, connect=(bus_ep,)), own_id=own, plausibility=plausible) as bus:
                 link.prepare_guided(spec.speed_mps, spec.altitude_m, stream_rates_hz=rates)
                 runner = AgentRunner(AgentCore(params), link, bus, log, spec.speed_mps)

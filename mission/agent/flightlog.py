@@ -42,6 +42,7 @@ _LOG_NAME = re.compile(r"^aircraft-(\d+)-(\d+)\.jsonl$")
 _MAX_STARTS = 100_000
 
 _encoder = msgspec.json.Encoder()
+_TLOG_STAMP = struct.Struct(">Q")  # a .tlog record's prefix: microseconds since the Unix epoch
 
 
 class _PeriodicSync:
@@ -204,17 +205,23 @@ class TlogWriter:
 
     def write(self, msg) -> None:
         """Log one pymavlink message that was received or packed for sending."""
-        fh = self._fh
-        if fh is None:
+        self.write_many((msg,))
+
+    def write_many(self, msgs) -> None:
+        """Log pymavlink messages that arrived together (one datagram), stamped with one time, in
+        one ``write()``: a telemetry datagram holds two or three frames, and a system call per
+        frame was a tenth of the control loop's receiving."""
+        if self._fh is None:
             return
-        buf = msg.get_msgbuf()
-        if not buf:
+        stamp = _TLOG_STAMP.pack(int(time.time() * 1e6))
+        records = [stamp + bytes(buf) for buf in (m.get_msgbuf() for m in msgs) if buf]
+        if not records:
             return
         with self._lock:
             if self._fh is None:
                 return
-            fh.write(struct.pack(">Q", int(time.time() * 1e6)) + bytes(buf))
-            self.count += 1
+            self._fh.write(b"".join(records))
+            self.count += len(records)
 
     def close(self) -> None:
         with self._lock:

@@ -17,10 +17,10 @@ class TloggedVehicleLink(MavlinkVehicleLink):
         self.tlog = tlog
         super().__init__(*args, **kwargs)
 
-    def _on_message(self, msg, peer) -> None:
-        if self.tlog is not None:
-            self.tlog.write(msg)
-        super()._on_message(msg, peer)
+    def _on_received(self, received: list) -> None:
+        if self.tlog is not None and received:
+            self.tlog.write_many([msg for msg, _ in received])  # one write per datagram
+        super()._on_received(received)
 
     def _send(self, msg) -> None:
         super()._send(msg)

@@ -15,6 +15,7 @@ so security is switched on without code changes.
 from __future__ import annotations
 
 import json
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +27,14 @@ from mission.errors import BusError
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 SESSION_MODES = ("client", "peer")
+
+# zenoh's Rust runtimes for one aircraft session: everything on one worker thread (handed over to
+# "app"), instead of five runtimes with six workers (app, acc, tx, net, and rx with two). An agent
+# puts one state and hears one neighbour per tick; with the defaults each of those woke two or three
+# zenoh threads, and on a 2-core machine flying 50 agents the wake-ups are the cost (measured with
+# bench/bench_swarm.py, see the README). RON syntax of zenoh-runtime's ZENOH_RUNTIME variable.
+ONE_RUNTIME_THREAD = "(rx: (handover: app), tx: (handover: app), net: (handover: app), acc: (handover: app))"
+ZENOH_RUNTIME_ENV = "ZENOH_RUNTIME"
 
 # zenoh error texts end in " at /root/.cargo/...rs:NN." source locations; users need only the message.
 _SOURCE_LOCATION = re.compile(r"\s+at /\S+\.rs:\d+\.?")
@@ -39,6 +48,16 @@ def zenoh_error_text(exc: BaseException) -> str:
     text = _SOURCE_LOCATION.sub("", str(exc))
     inner = _INNER_MESSAGE.search(text)
     return " ".join((inner.group(1) if inner else text).split())
+
+
+def use_one_runtime_thread() -> str:
+    """Make this process's zenoh run on one worker thread (``ONE_RUNTIME_THREAD``), unless the
+    user set ``ZENOH_RUNTIME`` (an empty value counts as unset: zenoh refuses it). zenoh reads the
+    variable once, when its first session opens, so call this before that. Returns the value in
+    force."""
+    if not os.environ.get(ZENOH_RUNTIME_ENV, "").strip():
+        os.environ[ZENOH_RUNTIME_ENV] = ONE_RUNTIME_THREAD
+    return os.environ[ZENOH_RUNTIME_ENV]
 
 
 @dataclass(frozen=True)

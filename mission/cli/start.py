@@ -100,10 +100,12 @@ def run(args: argparse.Namespace) -> int:
     from mission.agent.tlog_link import TloggedVehicleLink
     from mission.agent.vehicle_limits import require_holdable, steering_limits
     from mission.bus import BusConfig, Plausibility, SwarmBus
+    from mission.bus.config import use_one_runtime_thread
     from mission.plan import build_plan, require_flyable
     from mission.scenario import load_scenario
     from vehicles.transport.budget import agent_stream_rates
 
+    use_one_runtime_thread()  # before any zenoh session (pre-flight's included) opens
     scenario = load_scenario(args.scenario)
     if args.id not in scenario.ids:
         raise MissionError(f"{scenario.source}: no vehicle with id {args.id} (ids: {list(scenario.ids)})")

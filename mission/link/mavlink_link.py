@@ -614,9 +614,13 @@ class MavlinkVehicleLink:
         for sock in ready:
             if sock is wake:
                 continue
-            for msg, peer in channel.receive(sock):
-                self._on_message(msg, peer)
+            self._on_received(channel.receive(sock))
         return True
+
+    def _on_received(self, received: list) -> None:
+        """Take in the ``(message, peer)`` pairs of one read (one datagram on UDP)."""
+        for msg, peer in received:
+            self._on_message(msg, peer)
 
     def _start_receiver(self) -> None:
         self._thread_stop = threading.Event()  # the new thread's own: taken as it starts

@@ -213,3 +213,32 @@ def test_a_failing_fsync_is_reported_as_it_happens_and_at_close_and_logging_goes
     closing = ours("its end may not be on the disk")
     assert len(closing) == 1 and closing[0].levelname == "ERROR"
     assert [t["skipped"] for t in read_log(log.path).ticks][-2:] == [0, 0]
+
+
+def test_a_datagram_of_frames_goes_into_the_tlog_in_one_write_and_reads_back_with_pymavlink(tmp_path):
+    from pymavlink import mavutil
+
+    from vehicles.mavlink_io import new_codec
+    from vehicles.mavlink_profile import mavlink as M
+
+    codec = new_codec(7, 1, key=b"k" * 32)
+    msgs = [
+        M.MAVLink_attitude_message(1000, 0.1, 0.0, 1.5, 0.0, 0.0, 0.05),
+        M.MAVLink_global_position_int_message(1000, 473977420, 85455940, 588000, 100000, 300, 0, 0, 9000),
+        M.MAVLink_vfr_hud_message(30.0, 30.0, 90, 50, 100.0, 0.0),
+    ]
+    for m in msgs:
+        m.pack(codec)  # what a received message holds: its signed frame (get_msgbuf)
+    tlog = TlogWriter(tmp_path / "x.tlog")
+    writes = []
+    real = tlog._fh
+    tlog._fh = SimpleNamespace(write=lambda b: (writes.append(len(b)), real.write(b))[1], fileno=real.fileno)
+    tlog.write_many(msgs)
+    tlog.write_many([SimpleNamespace(get_msgbuf=lambda: b"")])  # nothing to record: no write at all
+    tlog._fh = real
+    tlog.close()
+    assert len(writes) == 1 and tlog.count == 3
+    log = mavutil.mavlink_connection(str(tmp_path / "x.tlog"))
+    got = [log.recv_match(blocking=False) for _ in range(4)]
+    assert [m.get_type() for m in got[:3]] == ["ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD"] and got[3] is None
+    assert got[1].lat == 473977420 and got[0].yaw == pytest.approx(1.5)
