@@ -1,4 +1,5 @@
 import json
+import os
 
 import pytest
 
@@ -104,3 +105,41 @@ def test_router_refuses_a_client_config(tmp_path):
 def test_bad_bus_config_is_refused(kwargs):
     with pytest.raises(BusError):
         BusConfig(**kwargs)
+
+
+def test_one_runtime_thread_is_the_default_and_the_users_zenoh_runtime_wins(monkeypatch):
+    from mission.bus.config import ONE_RUNTIME_THREAD, ZENOH_RUNTIME_ENV, use_one_runtime_thread
+
+    monkeypatch.delenv(ZENOH_RUNTIME_ENV, raising=False)
+    assert use_one_runtime_thread() == ONE_RUNTIME_THREAD == os.environ[ZENOH_RUNTIME_ENV]
+    monkeypatch.setenv(ZENOH_RUNTIME_ENV, "  ")  # empty: zenoh would refuse it, so it counts as unset
+    assert use_one_runtime_thread() == ONE_RUNTIME_THREAD
+    monkeypatch.setenv(ZENOH_RUNTIME_ENV, "(rx: (worker_threads: 2))")
+    assert use_one_runtime_thread() == "(rx: (worker_threads: 2))"
+
+
+def test_a_zenoh_process_on_one_runtime_thread_opens_a_session_and_has_no_other_zenoh_workers(router):
+    endpoint = router.endpoint
+    # In a child (zenoh reads the variable once per process): the setting is valid RON and zenoh
+    # runs every runtime on the "app" workers.
+    import ast
+    import subprocess
+    import sys
+
+    code = (
+        "import os, zenoh\n"
+        "from mission.bus.config import use_one_runtime_thread\n"
+        "use_one_runtime_thread()\n"
+        "conf = zenoh.Config()\n"
+        "conf.insert_json5('mode', '\"client\"')\n"
+        f"conf.insert_json5('connect/endpoints', '[\"{endpoint}\"]')\n"
+        "s = zenoh.open(conf)\n"
+        "s.put('circumnav/test/x', b'1')\n"
+        "names = {open(f'/proc/self/task/{t}/comm').read().strip() for t in os.listdir('/proc/self/task')}\n"
+        "s.close()\n"
+        "print(sorted(n.split('-')[0] for n in names if '-' in n))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "ZENOH_RUNTIME"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env)
+    assert out.returncode == 0, out.stderr
+    assert set(ast.literal_eval(out.stdout)) == {"app"}, out.stdout
