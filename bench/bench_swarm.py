@@ -15,13 +15,15 @@ seconds, then reads the flight logs:
 
 - agent tick: wall time inside an agent from its own telemetry sample taken in to its setpoint
   sent (decode, bus, guidance, encode), p50 / p99 in µs;
+- the machine over the flight (``/proc/stat``, every process on it): idle and steal, % of all
+  cores. Near 0% idle the swarm is starved: its CPU figures then say what it got, not what it needs;
 
 Usage: python bench/bench_swarm.py [--sizes 5 10 20 30 40 50] [--seconds 20] [--repeat 1]
        [--vehicles-per-process K] [--vehicle-nice N] [--quick] [--json PATH]
 
 ``--json`` figures: ``sizes`` ``{"N": {"deadlines_met", "late_fraction", "skipped_fraction", "tick_us_p50", "tick_us_p99",
 "latency_p50_ms", "latency_p99_ms", "cpu_agent_pct", "cpu_vehicle_pct", "routers", "cpu_routers_pct",
-"cpu_total_cores", "ticks", "vehicle_nice"}}`` (medians of
+"cpu_total_cores", "machine_idle_pct", "machine_steal_pct", "ticks", "vehicle_nice"}}`` (medians of
 --repeat) and ``largest_99`` (largest N with >= 99% of deadlines met, null if none).
 """
 
@@ -77,6 +79,19 @@ def scenario_text(n: int, seed: int = 1) -> str:
     return "\n".join(lines) + "\n"
 
 
+def machine_times() -> list[int]:
+    """The machine's CPU time counters (all cores, clock ticks): user nice system idle iowait irq
+    softirq steal, from the first line of ``/proc/stat``."""
+    return [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:9]]
+
+
+def idle_steal_pct(before: list[int], after: list[int]) -> tuple[float, float]:
+    """Idle (idle + iowait) and steal between two ``machine_times``, % of all the cores' time."""
+    d = [b - a for a, b in zip(before, after)]
+    total = sum(d) or 1
+    return 100.0 * (d[3] + d[4]) / total, 100.0 * d[7] / total
+
+
 def prioritise(procs, nice: int) -> bool:
     """Run the vehicle processes at ``nice`` (negative: ahead of the agents). On aircraft the
     autopilot has its own processor, the agent's load never delays it; on one shared 2-core
@@ -116,9 +131,9 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bo
         veh0 = [cpu_s(c.pid) for c in procs]
         routers = list(swarm.routers.values())
         router0 = [cpu_s(c.pid) for c in routers]
-        w0 = time.monotonic()
+        w0, m0 = time.monotonic(), machine_times()
         swarm.run_for(seconds)
-        wall = time.monotonic() - w0
+        wall, m1 = time.monotonic() - w0, machine_times()
         agent_cpu = [(cpu_s(c.pid) - agent0[i]) / wall for i, c in swarm.agents.items()]
         router_cpu = sum(cpu_s(c.pid) - c0 for c, c0 in zip(routers, router0)) / wall
         # per vehicle: a shared process's CPU split over the aircraft it serves
@@ -155,6 +170,8 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bo
         "cpu_routers_pct": 100 * router_cpu,  # all routers together, % of one core
         # everything the swarm ran on this machine, in cores (agents + vehicles + routers)
         "cpu_total_cores": sum(agent_cpu) + sum(veh_cpu) * (n / len(procs)) + router_cpu,
+        "machine_idle_pct": idle_steal_pct(m0, m1)[0],
+        "machine_steal_pct": idle_steal_pct(m0, m1)[1],
         "vehicle_nice": nice if prioritised else 0,
     }
 
@@ -188,7 +205,7 @@ def main(argv=None) -> int:
         args.sizes, args.seconds, args.repeat = [3], 3.0, 1
     print(
         f"{'N':>4} {'deadl. met':>10} {'tick p50 us':>11} {'tick p99 us':>11} {'lat p50 ms':>10} {'lat p99 ms':>10} "
-        f"{'CPU/agent':>9} {'CPU/veh':>8} {'routers CPU':>12} {'total':>6}  (cores: {os.cpu_count()})"
+        f"{'CPU/agent':>9} {'CPU/veh':>8} {'routers CPU':>12} {'total':>6} {'idle':>5} {'steal':>5}  (cores: {os.cpu_count()})"
     )
     best, sizes = None, {}
     with tempfile.TemporaryDirectory(prefix="bench-swarm-") as tmp:
@@ -210,7 +227,8 @@ def main(argv=None) -> int:
                 f"{n:>4} {100 * med['deadlines_met']:9.2f}% {med['tick_us_p50']:11.0f} {med['tick_us_p99']:11.0f} "
                 f"{med['latency_p50_ms']:10.2f} {med['latency_p99_ms']:10.2f} "
                 f"{med['cpu_agent_pct']:8.1f}% {med['cpu_vehicle_pct']:7.1f}% "
-                f"{med['cpu_routers_pct']:6.1f}% ({med['routers']:2.0f}) {med['cpu_total_cores']:6.2f}",
+                f"{med['cpu_routers_pct']:6.1f}% ({med['routers']:2.0f}) {med['cpu_total_cores']:6.2f} "
+                f"{med['machine_idle_pct']:4.1f}% {med['machine_steal_pct']:4.1f}%",
                 flush=True,
             )
             if med["deadlines_met"] >= 0.99:
