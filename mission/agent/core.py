@@ -14,6 +14,8 @@ leader (``AgentParams.target_m`` is None for followers).
 from __future__ import annotations
 
 import math
+import statistics
+from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -39,6 +41,10 @@ FORMATION_TIMEOUT_S = 10.0  # choose from those heard if not every aircraft has 
 # state messages at 20 Hz; at 20% loss all five are lost with probability 3e-4, and a loop that
 # forms anyway is broken by the hop-count check. Stale timeout + hold-down + a tick stays < 2 s.
 HOLDDOWN_S = 0.25
+# The clock offset from relay times: the median of the last HEARD_LAGS states of a peer (2 s at
+# 20 Hz), once MIN_HEARD_LAGS are in; a few late ticks among them move it by nothing.
+HEARD_LAGS = 41
+MIN_HEARD_LAGS = 5
 
 
 @dataclass(frozen=True)
@@ -189,7 +195,8 @@ class AgentCore:
         self._first_xy: dict[int, tuple[float, float]] = {}
         self._ever_committed = False
         self._seeded = False
-        self._offset: dict[int, float] = {}
+        self._offset: dict[int, float] = {}  # least own - peer stamp seen (no relay times to go by)
+        self._heard_lags: dict[int, deque] = {}  # own time the peer's state was relayed - its stamp
         self._hold = SafeHold(timeout_s=params.hold_timeout_s)
 
     # -- bookkeeping ----------------------------------------------------------------------------
@@ -210,7 +217,28 @@ class AgentCore:
         self._first_xy.update(seeded)
         self._seeded = bool(positions)
 
-    def _fresh(self, peers: Mapping[int, PeerState], now_s: float) -> dict[int, PeerState]:
+    def _forget_clock(self, pid: int) -> None:
+        self._offset.pop(pid, None)
+        self._heard_lags.pop(pid, None)
+
+    def _clock_offset(self, pid: int, default: float) -> float:
+        """Own clock minus peer ``pid``'s (own seconds), as far as it is known; ``default`` if not.
+
+        With relay times (the runner's ``heard_own_s``): the median of ``own time when its state
+        passed the router - its stamp``. That is the offset plus the sender's few milliseconds of
+        publishing, whatever the two vehicles' telemetry phases, and a tick of ours run late (its
+        own sample older than the neighbour's state) is one sample of the window, not the new
+        value. Without them, the least ``own stamp - peer stamp`` seen: exact when the two sample
+        on the same instant (vehicles on one grid), but one late tick of ours under any other
+        phase lowers it for good (the neighbour is then extrapolated too far ahead)."""
+        lags = self._heard_lags.get(pid)
+        if lags is not None and len(lags) >= MIN_HEARD_LAGS:
+            return statistics.median(lags)
+        return self._offset.get(pid, default)
+
+    def _fresh(
+        self, peers: Mapping[int, PeerState], now_s: float, heard_own_s: Mapping[int, float] | None = None
+    ) -> dict[int, PeerState]:
         fresh = {}
         for pid, st in peers.items():
             if pid == self.p.id:
@@ -232,7 +260,7 @@ class AgentCore:
                 if st.nonce != seen.nonce or st.time_s < seen.time_s - self.p.stale_s:
                     # A restart the bus adopted (a new session, or a clock that went back): what
                     # was learnt of this peer's clock is void, never extrapolate with it.
-                    self._offset.pop(pid, None)
+                    self._forget_clock(pid)
                     running = False
                 seen.seq, seen.at_s, seen.nonce, seen.time_s = st.seq, now_s, st.nonce, st.time_s
             else:
@@ -242,13 +270,19 @@ class AgentCore:
                 # clocks run at the same rate, so the minimum converges on it.
                 lag = now_s - st.time_s
                 self._offset[pid] = min(self._offset.get(pid, lag), lag)
+                heard = heard_own_s.get(pid) if heard_own_s else None
+                if heard is not None:
+                    lags = self._heard_lags.get(pid)
+                    if lags is None:
+                        lags = self._heard_lags[pid] = deque(maxlen=HEARD_LAGS)
+                    lags.append(heard - st.time_s)
             if now_s - seen.at_s <= self.p.stale_s:
                 fresh[pid] = st
         # Every peer heard now is in _seen, so only a longer _seen holds some that left.
         if len(self._seen) > len(peers) - (self.p.id in peers):
             for pid in [pid for pid in self._seen if pid not in peers]:
                 del self._seen[pid]  # left the bus (liveliness lost): forget its clock
-                self._offset.pop(pid, None)
+                self._forget_clock(pid)
         return fresh
 
     def _hops_root(self, fresh: Mapping[int, PeerState]) -> tuple[int | None, int | None]:
@@ -396,7 +430,7 @@ class AgentCore:
     def _follower_demand(self, own: OwnState, nb: PeerState, now_s: float) -> float:
         # Bring the neighbour's broadcast state to now (own clock) along its current turn: the
         # bearing a sensor on this aircraft would measure now, not one message period ago.
-        age = max(0.0, now_s - nb.time_s - self._offset.get(nb.id, now_s - nb.time_s))
+        age = max(0.0, now_s - nb.time_s - self._clock_offset(nb.id, now_s - nb.time_s))
         gamma_j = nb.gamma_rad + nb.turn_rate_radps * age
         mid = nb.gamma_rad + 0.5 * nb.turn_rate_radps * age
         xj = nb.x_m + nb.speed_mps * age * math.cos(mid)
@@ -410,14 +444,18 @@ class AgentCore:
             )
         )  # fmt: skip
 
-    def step(self, own: OwnState, peers: Mapping[int, PeerState]) -> Command:
-        """One control tick at own vehicle time ``own.time_s``; ``peers`` = latest state per peer id."""
+    def step(
+        self, own: OwnState, peers: Mapping[int, PeerState], heard_own_s: Mapping[int, float] | None = None
+    ) -> Command:
+        """One control tick at own vehicle time ``own.time_s``; ``peers`` = latest state per peer id;
+        ``heard_own_s`` (optional, per peer id): our own clock's time when that state passed its
+        router, from the bus's relay time stamps (see ``_clock_offset``)."""
         now = own.time_s
         if self._start_s is None:
             self._start_s = now
             self._first_xy.setdefault(self.p.id, (own.x_m, own.y_m))
         events: list[str] = []
-        fresh = self._fresh(peers, now)
+        fresh = self._fresh(peers, now, heard_own_s)
         if not self.p.is_leader:
             self._supervise(fresh, peers, now, events)
             self._select(own, fresh, now, events)

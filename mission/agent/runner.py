@@ -16,6 +16,7 @@ import threading
 import time
 from dataclasses import dataclass
 
+from mission.agent.clock_rate import ClockRate
 from mission.agent.core import AgentCore, OwnState, PeerState
 from mission.agent.flightlog import FlightLog
 from mission.agent.override import PilotWatch
@@ -55,6 +56,16 @@ def peer_state(msg: StateMessage) -> PeerState:
         msg.seq,
         msg.nonce,
     )
+
+
+def heard_own_times(latest, own_t: float, own_utc: float, rate: float | None) -> dict[int, float] | None:
+    """Per peer: our vehicle clock's time when its latest state passed its first router
+    (``Heard.relayed_utc``), from our own sample (stamp ``own_t``, taken in at Unix time
+    ``own_utc``) and our clock's ``rate``; None while the rate is unknown. The router's clock and
+    ours are the same on one host, NTP-close across hosts (SPEC §13)."""
+    if rate is None:
+        return None
+    return {pid: own_t - rate * (own_utc - h.relayed_utc) for pid, h in latest.items() if h.relayed_utc is not None}
 
 
 def own_state(st) -> OwnState:
@@ -109,6 +120,7 @@ class AgentRunner:
         self.lost_report_every_s = 5.0
         self._lost_reported = 0.0
         self._statustexts_seen = 0
+        self.clock_rate = ClockRate()
 
     def run(self, stop: threading.Event, max_wall_s: float = math.inf) -> LoopStats:
         # A link that can be read on this thread (MavlinkVehicleLink.inline) is, while we fly: one
@@ -132,18 +144,19 @@ class AgentRunner:
                     self._vehicle_lost(str(exc))
                     stop.wait(0.2)  # wait_state raises at once while the link is lost: pace the retries
                 continue
-            wake = time.monotonic()
+            wake, wake_utc = time.monotonic(), time.time()
             if self.link_lost_since is not None:
                 self.log.event(st.time_s, f"vehicle link back after {wake - self.link_lost_since:.1f} s (wall)")
                 self.link_lost_since = None
             last_t = self.last_time_s = st.time_s
+            self.clock_rate.update(st.time_s, wake_utc)
             k = next_tick(self._tick_index, self._tick_t, st.time_s, self.core.p.rate_hz)
             if k is None:
                 continue  # a sample between ticks
             self._tick_t = st.time_s
             skipped = 0 if self._tick_index is None else k - self._tick_index - 1
             self._tick_index = k
-            self._tick(st, wake, skipped)
+            self._tick(st, wake, skipped, wake_utc)
         return self.stats
 
     def _vehicle_lost(self, why: str) -> None:
@@ -160,14 +173,15 @@ class AgentRunner:
                 f"mission start: aircraft {self.core.p.id}: still no vehicle after {now - self.link_lost_since:.0f} s; retrying"
             )
 
-    def _tick(self, st, wake: float, skipped: int) -> None:
+    def _tick(self, st, wake: float, skipped: int, wake_utc: float) -> None:
         self.bus.poll(own_time_s=st.time_s)  # peers' clocks are judged against ours
         # The bus's StateMessage has every PeerState field: handing it over as it is saves a copy per
         # peer per tick (~2.5 us each, an eighth of the tick at N = 50).
-        peers = {pid: h.msg for pid, h in self.bus.latest_all().items()}
+        latest = self.bus.latest_all()
+        peers = {pid: h.msg for pid, h in latest.items()}
         x, y, z = st.position_enu_m
         own = own_state(st)
-        cmd = self.core.step(own, peers)
+        cmd = self.core.step(own, peers, heard_own_times(latest, st.time_s, wake_utc, self.clock_rate.rate))
         # The pilot wins: out of GUIDED (anyone else's doing) no setpoint goes out, and nothing
         # here ever switches the vehicle back; disarmed ends the flight.
         verdict = self.watch.update(st.mode, st.armed, confirmed=st.heartbeat_seq > self._heartbeats_at_start)

@@ -23,11 +23,14 @@ _NONCE_ENCODER = msgspec.msgpack.Encoder()  # the same canonical encoding as the
 class Heard(msgspec.Struct, frozen=True, gc=False):
     """A state message and when this process took it in (``time.monotonic()`` clock, s).
     ``session``: the sender's session epoch here (1, 2, ...: it changes when the sender
-    restarted, so whatever was learnt of its clock must be forgotten)."""
+    restarted, so whatever was learnt of its clock must be forgotten). ``relayed_utc``: when the
+    first router on its way stamped it (zenoh's timestamp, Unix seconds of that router's clock;
+    NTP-synchronised across hosts), None if no router did (peer-to-peer sessions)."""
 
     msg: StateMessage
     heard_at_s: float
     session: int = 0
+    relayed_utc: float | None = None
 
     def age_s(self, now_s: float) -> float:
         return now_s - self.heard_at_s
@@ -83,16 +86,23 @@ class Inbox:
         self.foreign_budget = FOREIGN_PER_ROUND
 
     def ingest(
-        self, key: str, payload: bytes, now_s: float, echo: bool = False, own_s: float | None = None
+        self,
+        key: str,
+        payload: bytes,
+        now_s: float,
+        echo: bool = False,
+        own_s: float | None = None,
+        stamp=None,
     ) -> DropReason | None:
         """Take in one sample; returns why it was dropped, or None. Never raises on bad input.
 
         ``now_s``: this process's monotonic clock; ``own_s``: the receiver's vehicle clock (the
         time a sender's clock is compared with; None: unknown). ``echo``: the sample came through
         a second subscription to the same key, so an older seq is an expected copy (a duplicate),
-        not an out-of-order sample."""
+        not an out-of-order sample. ``stamp``: the sample's zenoh timestamp (anything with
+        ``get_time()`` giving an aware datetime), or None; read only for a sample kept."""
         self.received += 1
-        reason = self._check(key, payload, now_s, echo, own_s)
+        reason = self._check(key, payload, now_s, echo, own_s, stamp)
         if reason is not None:
             self.dropped[reason.value] += 1
         return reason
@@ -101,7 +111,9 @@ class Inbox:
         """Start a poll: the per-sender budget of foreign-session samples is full again."""
         self._foreign.clear()
 
-    def _check(self, key: str, payload: bytes, now_s: float, echo: bool, own_s: float | None) -> DropReason | None:
+    def _check(
+        self, key: str, payload: bytes, now_s: float, echo: bool, own_s: float | None, stamp
+    ) -> DropReason | None:
         key_id = self._key_ids.get(key)
         if key_id is None:
             key_id = self.keys.id_of(key, "state")
@@ -134,7 +146,8 @@ class Inbox:
             return None
         if verdict == "drop":
             return reason
-        heard = self.latest[msg.id] = Heard(msg, now_s, self.sessions.epoch[msg.id])
+        relayed = None if stamp is None else stamp.get_time().timestamp()
+        heard = self.latest[msg.id] = Heard(msg, now_s, self.sessions.epoch[msg.id], relayed)
         first = self.first.get(msg.id)
         if first is None or first.session != heard.session:
             self.first[msg.id] = heard

@@ -294,7 +294,9 @@ class SwarmBus:
         while count < limit and (sample := sub.try_recv()) is not None:
             count += 1
             key = str(sample.key_expr)
-            self._inbox.ingest(key, sample.payload.to_bytes(), now, echo=key == echo_key, own_s=own_s)
+            self._inbox.ingest(
+                key, sample.payload.to_bytes(), now, echo=key == echo_key, own_s=own_s, stamp=sample.timestamp
+            )
         if capacity and count >= capacity:
             self._inbox.ring_full += 1
         return count

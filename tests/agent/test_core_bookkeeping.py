@@ -125,3 +125,46 @@ def test_a_clock_standing_still_teaches_no_offset():
         core.step(own(t), {1: peer(1, peer_t, seq)})
     # Assert: the offset is the running clock's, not the 0 of the stamps that stood still
     assert core._offset[1] == pytest.approx(0.09)
+
+
+def _phased_run(late_tick=None, relay_times=True, ticks=90):
+    """Follower 2 behind leader 1 whose telemetry is sampled 40 ms before ours (another phase), its
+    clock 7 s behind ours. Wall = vehicle time (rate 1). Our tick k takes in our sample 0.5 ms after
+    it came, except ``late_tick``: 13 ms, when the leader's next state has already been relayed.
+    Returns the demand of every tick, and the core."""
+    from types import SimpleNamespace
+
+    from mission.agent.runner import heard_own_times
+
+    offset, phase, period = 7.0, 0.04, 0.05
+    core = follower()
+    demands = []
+    for k in range(ticks):
+        sampled = k * period + phase  # wall time of our sample k
+        read = sampled + (0.013 if k == late_tick else 0.0005)
+        j = int((read - 0.001) // period)  # the leader's latest state relayed (1 ms after it was sampled)
+        nb = PeerState(1, "leader", j * period, 30.0 * j * period, 0.0, 0.0, 30.0, 0.0, None, 0, 1, j + 1)
+        heard = heard_own_times({1: SimpleNamespace(relayed_utc=j * period + 0.001)}, sampled + offset, read, 1.0)
+        cmd = core.step(OwnState(sampled + offset, 0.0, 60.0, 0.0, 30.0, 0.0), {1: nb}, heard if relay_times else None)
+        demands.append(cmd.u_demand)
+    return demands, core
+
+
+def test_with_relay_times_a_late_tick_under_another_phase_leaves_the_neighbours_clock_offset_alone():
+    on_time, core = _phased_run()
+    late, late_core = _phased_run(late_tick=60)
+    # The offset is the truth (7 s) plus the leader's 1 ms to its router less our 0.5 ms of reading,
+    # before and after the late tick (one sample 12.5 ms off in a window of 41).
+    assert core._clock_offset(1, 0.0) == pytest.approx(7.0005, abs=1e-9)
+    assert late_core._clock_offset(1, 0.0) == pytest.approx(7.0005, abs=1e-9)
+    assert late[61:] == pytest.approx(on_time[61:], abs=1e-12)  # nothing of it stays
+
+
+def test_without_relay_times_one_late_tick_under_another_phase_moves_the_offset_for_good():
+    # The stamp-only estimate (the fallback, e.g. peer-to-peer sessions without a router): why the
+    # relay times are there. Its least lag is 40 ms off (the phase) and one late tick moves it 50 ms.
+    on_time, core = _phased_run(relay_times=False)
+    late, late_core = _phased_run(late_tick=60, relay_times=False)
+    assert core._clock_offset(1, 0.0) == pytest.approx(7.04, abs=1e-9)
+    assert late_core._clock_offset(1, 0.0) == pytest.approx(6.99, abs=1e-9)
+    assert max(abs(a - b) for a, b in zip(late[61:], on_time[61:])) > 1e-3

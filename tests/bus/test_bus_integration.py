@@ -1,6 +1,7 @@
 """Real zenoh on 127.0.0.1: a `mission bus` router subprocess, client sessions, agent processes."""
 
 import signal
+import time
 import uuid
 
 import msgspec
@@ -34,11 +35,16 @@ def test_two_sessions_exchange_states_and_see_each_other(router, swarm):
     with SwarmBus(bus_config(router, swarm), own_id=1) as one, SwarmBus(bus_config(router, swarm), own_id=2) as two:
         assert one.wait_until(lambda b: b.alive_ids() == {1, 2}, 5.0)
 
+        put_utc = time.time()
         seq_one = one.publish_state(leader(1))
         seq_two = two.publish_state(follower(2, out=1))
 
         assert two.wait_until(lambda b: b.latest(1) is not None, 5.0)
         assert one.wait_until(lambda b: b.latest(2) is not None, 5.0)
+        # The router stamped each as it passed (zenoh's timestamp, this host's clock): the agents
+        # learn their neighbours' clock offsets from it (AgentCore._clock_offset).
+        for heard in (two.latest(1), one.latest(2)):
+            assert put_utc <= heard.relayed_utc <= time.time()
         heard_one, heard_two = two.latest(1).msg, one.latest(2).msg
         assert heard_one.nonce != heard_two.nonce and heard_one.nonce > 0  # random per session
         assert heard_one == leader(1, seq=seq_one, nonce=heard_one.nonce)

@@ -16,6 +16,18 @@ def test_valid_state_is_kept_as_latest():
     assert inbox.latest[1].msg == leader(1, seq=3)
     assert inbox.latest[1].heard_at_s == 5.0
     assert inbox.latest[1].age_s(6.5) == 1.5
+    assert inbox.latest[1].relayed_utc is None  # no router's time stamp given
+
+
+def test_the_routers_time_stamp_of_a_kept_sample_is_kept_in_unix_seconds():
+    import datetime
+    from types import SimpleNamespace
+
+    when = datetime.datetime(2026, 12, 16, 21, 0, 0, 250000, tzinfo=datetime.UTC)
+    stamp = SimpleNamespace(get_time=lambda: when)  # what zenoh's Timestamp gives
+    inbox = Inbox(KEYS, own_id=9)
+    assert inbox.ingest(KEYS.state(1), encode(leader(1, seq=3)), 5.0, stamp=stamp) is None
+    assert inbox.latest[1].relayed_utc == when.timestamp()
 
 
 def test_each_refusal_is_counted_under_its_reason_and_does_not_touch_latest():
