@@ -45,6 +45,9 @@ HOLDDOWN_S = 0.25
 # 20 Hz), once MIN_HEARD_LAGS are in; a few late ticks among them move it by nothing.
 HEARD_LAGS = 41
 MIN_HEARD_LAGS = 5
+# ... and only while it is within this many control periods of the least-lag estimate (the phase
+# between the two vehicles' telemetry, under a period, plus late ticks of ours, a period or two).
+RELAY_AGREEMENT_PERIODS = 5.0
 
 
 @dataclass(frozen=True)
@@ -232,9 +235,16 @@ class AgentCore:
         on the same instant (vehicles on one grid), but one late tick of ours under any other
         phase lowers it for good (the neighbour is then extrapolated too far ahead)."""
         lags = self._heard_lags.get(pid)
-        if lags is not None and len(lags) >= MIN_HEARD_LAGS:
-            return statistics.median(lags)
-        return self._offset.get(pid, default)
+        least = self._offset.get(pid)
+        if lags is not None and len(lags) >= MIN_HEARD_LAGS and least is not None:
+            relayed = statistics.median(lags)
+            # The two agree within a period or two whatever the phases. Further apart, the relay
+            # stamps are not to be trusted (a router's clock off: NTP down across hosts; a sender
+            # stamping its own samples): extrapolating by them would put the neighbour where it is
+            # not, by their error times its speed; the stamps alone bound the error to the phase.
+            if abs(relayed - least) <= RELAY_AGREEMENT_PERIODS / self.p.rate_hz:
+                return relayed
+        return default if least is None else least
 
     def _fresh(
         self, peers: Mapping[int, PeerState], now_s: float, heard_own_s: Mapping[int, float] | None = None

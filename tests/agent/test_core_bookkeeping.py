@@ -168,3 +168,23 @@ def test_without_relay_times_one_late_tick_under_another_phase_moves_the_offset_
     assert core._clock_offset(1, 0.0) == pytest.approx(7.04, abs=1e-9)
     assert late_core._clock_offset(1, 0.0) == pytest.approx(6.99, abs=1e-9)
     assert max(abs(a - b) for a, b in zip(late[61:], on_time[61:])) > 1e-3
+
+
+def test_relay_times_far_from_what_the_stamps_allow_are_not_trusted():
+    # A router's clock 2 s off (NTP down between hosts): its relay times say the neighbour's states
+    # are 2 s older than they are. The least-lag estimate (40 ms off here: the phase) is used instead.
+    from types import SimpleNamespace
+
+    from mission.agent.runner import heard_own_times
+
+    core = follower()
+    for k in range(60):
+        sampled = k * 0.05 + 0.04
+        nb = PeerState(1, "leader", k * 0.05, 0.0, 0.0, 0.0, 30.0, 0.0, None, 0, 1, k + 1)
+        relayed = SimpleNamespace(relayed_utc=k * 0.05 + 0.001 - 2.0)
+        core.step(
+            OwnState(sampled + 7.0, 0.0, 60.0, 0.0, 30.0, 0.0),
+            {1: nb},
+            heard_own_times({1: relayed}, sampled + 7.0, sampled + 0.0005, 1.0),
+        )
+    assert core._clock_offset(1, 0.0) == pytest.approx(7.04, abs=1e-9)
