@@ -279,9 +279,9 @@ def _measure(runner, args, np) -> dict:
         target = runner.link if obj == "link" else runner.link._channel
         setattr(target, attr, timed(name, getattr(target, attr)))
 
-    def tick(st, wake, skipped):
+    def tick(*args):  # whatever the runner's tick takes (--old code may differ)
         t = time.perf_counter()
-        orig_tick(st, wake, skipped)
+        orig_tick(*args)
         if state["on"]:
             tick_wall.append(time.perf_counter() - t)
         if runner.stats.ticks >= state["target"]:
