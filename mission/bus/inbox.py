@@ -8,6 +8,7 @@ it is tested without a network and shared by every subscription of a session.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections import Counter
 
 import msgspec
@@ -18,6 +19,18 @@ from mission.bus.message import DropReason, MessageRejected, StateMessage
 from mission.bus.plausible import Plausibility, Sessions
 
 _NONCE_ENCODER = msgspec.msgpack.Encoder()  # the same canonical encoding as the sender's
+
+
+def _unix_s(stamp) -> float | None:
+    """A zenoh timestamp in Unix seconds; None if there is none or it is not a time at all (a
+    sender may stamp its own samples: a year 30 000 must not raise out of the bus)."""
+    if stamp is None:
+        return None
+    try:
+        value = stamp.get_time().timestamp()
+    except (OverflowError, ValueError, OSError, AttributeError, TypeError):
+        return None
+    return value if math.isfinite(value) else None
 
 
 class Heard(msgspec.Struct, frozen=True, gc=False):
@@ -146,7 +159,7 @@ class Inbox:
             return None
         if verdict == "drop":
             return reason
-        relayed = None if stamp is None else stamp.get_time().timestamp()
+        relayed = _unix_s(stamp)
         heard = self.latest[msg.id] = Heard(msg, now_s, self.sessions.epoch[msg.id], relayed)
         first = self.first.get(msg.id)
         if first is None or first.session != heard.session:

@@ -29,6 +29,12 @@ def test_the_routers_time_stamp_of_a_kept_sample_is_kept_in_unix_seconds():
     assert inbox.ingest(KEYS.state(1), encode(leader(1, seq=3)), 5.0, stamp=stamp) is None
     assert inbox.latest[1].relayed_utc == when.timestamp()
 
+    def overflow():
+        raise OverflowError("date value out of range")
+
+    assert inbox.ingest(KEYS.state(1), encode(leader(1, seq=4)), 5.1, stamp=SimpleNamespace(get_time=overflow)) is None
+    assert inbox.latest[1].msg.seq == 4 and inbox.latest[1].relayed_utc is None  # kept, without the stamp
+
 
 def test_each_refusal_is_counted_under_its_reason_and_does_not_touch_latest():
     inbox = Inbox(KEYS, own_id=9)

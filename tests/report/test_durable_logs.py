@@ -84,6 +84,14 @@ def test_kill_9_keeps_every_tick_and_a_restart_starts_a_new_file(tmp_path):
         restarted = tmp_path / "aircraft-3-2.jsonl"
         _wait(lambda: len(read_log(restarted).ticks) >= 20, 60.0, "the restarted agent 3 does not fly")
         flown = swarm.flown_s()
+        # The others' logs up to there before the swarm stops (a starved agent runs a few ticks
+        # behind its vehicle's clock; stopped then, its log would end before the window does).
+        others = [i for i in swarm.ids if i != 3]
+        _wait(
+            lambda: all(read_log(flight_logs(tmp_path, i)[-1]).ticks[-1]["t"] >= flown - period for i in others),
+            30.0,
+            "the other agents did not log up to the flown time",
+        )
     # The killed agent's log: every tick up to at most one control period before the kill.
     assert last_published is not None
     assert killed.ticks[-1]["t"] >= last_published - period - 1e-9, (killed.ticks[-1]["t"], last_published)
