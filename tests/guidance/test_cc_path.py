@@ -60,8 +60,12 @@ def test_cc_arc_length_stays_exact_as_the_first_arc_straightens(x, y, g, R, s, t
     kappa, length = float(p["curvature"]), float(p["arc_length"])
     tx, ty = float(p["tangent_x"]), float(p["tangent_y"])
     assert math.isclose(math.hypot(tx, ty), R, rel_tol=1e-6)
-    assert abs(kappa) < 1e-6 / R  # nearly straight, either way round
-    assert math.isclose(length, math.sqrt(r * r - R * R), rel_tol=1e-5)  # the tangent segment
+    seg = math.sqrt(r * r - R * R)  # the tangent segment
+    # Nearly straight, either way round: a first arc from a heading tilted by t off the tangent
+    # turns ~2t over the segment, so its curvature is ~2t/seg (not bounded by 1/R: a start just
+    # outside the orbit has a short segment).
+    assert abs(kappa) < 4.0 * abs(tilt) / seg + 1e-6 / R
+    assert math.isclose(length, seg, rel_tol=1e-5)
 
 
 def test_spec_case2_leader6_direction_rates():
