@@ -22,7 +22,8 @@ Usage: python bench/bench_agent.py [--n 50] [--ticks 2000] [--time-scale 5] [--o
 
 ``--json`` figures: ``{"new": R, "old": R | null}``, R = ``{"tick_us_p50", "tick_us_p99", "cpu_us_per_tick",
 "cpu_us_per_tick_main", "cpu_us_per_tick_link", "cpu_us_per_tick_zenoh", "cpu_agent_pct_at_20hz",
-"phases_us": {phase: mean us per tick}, "ticks", "missed", "peers_heard"}``.
+"phases_us": {phase: mean wall us per tick}, "phases_cpu_us": {phase: mean CPU us per tick}, "tick_cpu_us",
+"ticks", "missed", "peers_heard"}``.
 """
 
 from __future__ import annotations
@@ -256,18 +257,21 @@ def _measure(runner, args, np) -> dict:
     stop = threading.Event()
     warm = max(20, args.ticks // 10)
     spent = {name: 0.0 for name, _, _ in PHASES + LINK_PHASES}
+    spent_cpu = {name: 0.0 for name, _, _ in PHASES + LINK_PHASES}  # this thread's CPU: preemption left out
     tick_wall: list[float] = []
+    tick_cpu = [0.0]
     state = {"on": False, "target": warm}
     orig_tick = runner._tick
 
     def timed(name, fn):
         def wrapper(*a, **kw):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.thread_time()
             try:
                 return fn(*a, **kw)
             finally:
                 if state["on"]:
                     spent[name] += time.perf_counter() - t
+                    spent_cpu[name] += time.thread_time() - c
 
         return wrapper
 
@@ -280,10 +284,11 @@ def _measure(runner, args, np) -> dict:
         setattr(target, attr, timed(name, getattr(target, attr)))
 
     def tick(*args):  # whatever the runner's tick takes (--old code may differ)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         orig_tick(*args)
         if state["on"]:
             tick_wall.append(time.perf_counter() - t)
+            tick_cpu[0] += time.thread_time() - c
         if runner.stats.ticks >= state["target"]:
             stop.set()
 
@@ -326,6 +331,8 @@ def _measure(runner, args, np) -> dict:
         # at 20 Hz the same work is 20 ticks a second (the fsync once a second costs the same per second)
         "cpu_agent_pct_at_20hz": 100 * total / max(1, n) * 20.0,
         "phases_us": {k: v * per for k, v in spent.items()},
+        "phases_cpu_us": {k: v * per for k, v in spent_cpu.items()},
+        "tick_cpu_us": tick_cpu[0] * per,
         "profile": text.getvalue(),
     }
 
@@ -403,8 +410,20 @@ def main(argv=None) -> int:
             "cpu_us_per_tick_zenoh", "cpu_agent_pct_at_20hz", "missed", "peers_heard"]  # fmt: skip
     for row in rows:
         print(f"{row:28}" + "".join(f"{r[row]:12.1f}" for r in results.values()))
+    print(f"{'phases, us per tick':28}" + "".join(f"{s + ' wall':>12}{s + ' cpu':>12}" for s in results))
     for phase, _, _ in PHASES + LINK_PHASES:
-        print(f"  {phase + ' us':26}" + "".join(f"{r['phases_us'][phase]:12.1f}" for r in results.values()))
+        print(
+            f"  {phase:26}"
+            + "".join(f"{r['phases_us'][phase]:12.1f}{r['phases_cpu_us'][phase]:12.1f}" for r in results.values())
+        )
+    # The tick's CPU outside the timed phases (the runner's own code, the log record's dict), and
+    # the main thread's CPU between ticks (waiting on the link: select, recvfrom, decoding).
+    print(f"  {'rest of the tick':26}" + "".join(
+        f"{'':12}{r['tick_cpu_us'] - sum(r['phases_cpu_us'][p] for p, _, _ in PHASES):12.1f}" for r in results.values()
+    ))  # fmt: skip
+    print(f"  {'main thread between ticks':26}" + "".join(
+        f"{'':12}{r['cpu_us_per_tick_main'] - r['tick_cpu_us']:12.1f}" for r in results.values()
+    ))  # fmt: skip
     write_report(
         args.json,
         "bench_agent",

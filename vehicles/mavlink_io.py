@@ -143,6 +143,9 @@ class Channel:
         return super().__new__(cls)
 
     recorder = None  # optional: an object whose .record(frame) gets every frame received or sent
+    # optional: a vehicles.mavlink_fastpath.FastPath for the datagrams a control loop reads every
+    # tick; whatever it does not take goes to pymavlink as before
+    fast_path = None
 
     def __init__(self, url: str | LinkUrl, codec, *, connect_timeout_s: float = 5.0):
         self.url = parse_url(url) if isinstance(url, str) else url
@@ -281,6 +284,15 @@ class Channel:
 
     def _decode(self, data: bytes, peer, out: list, datagram: bool) -> None:
         parser = self._parser(peer)
+        if datagram and self.fast_path is not None:
+            fast = self.fast_path.decode(data, parser)  # None: not all ours, nothing changed
+            if fast is not None:
+                self.counters.received += len(fast)
+                for msg in fast:
+                    if self.recorder is not None:
+                        self.recorder.record(bytes(msg.get_msgbuf()))
+                    out.append((msg, peer))
+                return
         messages = parser.parse_buffer(data) or []
         if datagram and parser.buf_len() > 0:
             # A datagram is a unit: a frame cut short must not swallow the next datagram.
@@ -358,7 +370,9 @@ class Channel:
 
     def _pack(self, message) -> bytes:
         keep_on_time(self.codec)
-        buf = bytes(message.pack(self.codec))
+        buf = self.fast_path.pack(message, self.codec) if self.fast_path is not None else None
+        if buf is None:
+            buf = bytes(message.pack(self.codec))
         self.codec.seq = (self.codec.seq + 1) % 256
         if self.recorder is not None:
             self.recorder.record(buf)

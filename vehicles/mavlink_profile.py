@@ -62,6 +62,13 @@ DATA_STREAMS: dict[int, tuple[str, tuple[int, ...]]] = {
     mavlink.MAV_DATA_STREAM_EXTRA3: ("EXTRA3", (mavlink.MAVLINK_MSG_ID_SYSTEM_TIME,)),
 }
 
+# What goes both ways at the control rate (the streams, the setpoints, the heartbeats and the
+# fence status that rides with them): encoded and decoded on vehicles.mavlink_fastpath.
+FAST_PATH_MESSAGES = (
+    "HEARTBEAT", "ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD", "SYS_STATUS", "SYSTEM_TIME", "GPS_RAW_INT",
+    "FENCE_STATUS", "SET_ATTITUDE_TARGET",
+)  # fmt: skip
+
 # SET_ATTITUDE_TARGET type_mask bits ("ignore" flags).
 ATT_IGNORE_ROLL_RATE = mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
 ATT_IGNORE_PITCH_RATE = mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE

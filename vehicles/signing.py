@@ -65,20 +65,36 @@ class VerifyingMAVLink(mavlink.MAVLink):
 
     def check_signature(self, msgbuf: bytearray, srcSystem: int, srcComponent: int) -> bool:
         sig = self.signing
-        if len(msgbuf) < 13 or sig.secret_key is None:
+        if sig.secret_key is None:
             return False
-        expected = hashlib.sha256(sig.secret_key + bytes(msgbuf[:-6])).digest()[:6]
-        if not hmac.compare_digest(expected, bytes(msgbuf[-6:])):
+        stamp = verified_stamp(sig.secret_key, msgbuf)
+        if stamp is None:
             return False
-        link_id = msgbuf[-13]
-        timestamp = int.from_bytes(msgbuf[-12:-6], "little")
+        link_id, timestamp = stamp
         stream = (link_id, srcSystem, srcComponent)
-        last = sig.stream_timestamps.get(stream)
-        if last is not None:
-            if timestamp <= last:
-                return False  # a replay, or an old frame
-        elif timestamp + NEW_STREAM_WINDOW < max(sig.timestamp, now_timestamp()):
-            return False  # a new stream must not start in the past
+        if not stamp_is_new(sig.stream_timestamps.get(stream), timestamp, sig.timestamp):
+            return False
         sig.stream_timestamps[stream] = timestamp
         sig.timestamp = max(sig.timestamp, timestamp)
         return True
+
+
+def verified_stamp(key: bytes, frame) -> tuple[int, int] | None:
+    """``(link id, timestamp)`` of a signed MAVLink 2 ``frame`` whose signature is right under
+    ``key``; None if it is not. Nothing is judged about the timestamp here (:func:`stamp_is_new`)."""
+    if len(frame) < 13:
+        return None
+    expected = hashlib.sha256(key + bytes(frame[:-6])).digest()[:6]
+    if not hmac.compare_digest(expected, bytes(frame[-6:])):
+        return None
+    return frame[-13], int.from_bytes(frame[-12:-6], "little")
+
+
+def stamp_is_new(last: int | None, timestamp: int, ours: int, now: int | None = None) -> bool:
+    """May a stream whose last accepted timestamp is ``last`` (None: a new stream) take a frame
+    stamped ``timestamp``? Only later than the last (else a replay or an old frame); a new stream
+    at most ``NEW_STREAM_WINDOW`` behind the later of our own signing clock ``ours`` and real
+    time ``now`` (read here if not given)."""
+    if last is not None:
+        return timestamp > last
+    return timestamp + NEW_STREAM_WINDOW >= max(ours, now_timestamp() if now is None else now)

@@ -27,10 +27,17 @@ from mission.agent.neighbours import (
     choose_nearest_connected,
 )
 from mission.agent.safehold import HOLD_TIMEOUT_S, SafeHold, hold_turn_rate
-from mission.guidance.angles import saturate
-from mission.guidance.demand import turn_demand
-from mission.guidance.leader import PHASE_JOIN, leader_next_phase_unit
-from vehicles.limits import bank_from_turn_rate
+from mission.guidance import angles, demand, leader
+from mission.guidance.leader import PHASE_JOIN
+from mission.guidance.rebind import scalar
+from vehicles import limits
+
+# The guidance's own functions, run on this aircraft's plain floats (mission.guidance.rebind):
+# numpy ufuncs on scalars were most of the control step's CPU.
+saturate = scalar(angles.saturate)
+turn_demand = scalar(demand.turn_demand)
+leader_next_phase_unit = scalar(leader.leader_next_phase_unit)
+bank_from_turn_rate = scalar(limits.bank_from_turn_rate)
 
 # Defaults of the agent's timeouts, in vehicle seconds (SPEC §7, §9). ``mission start`` offers
 # them as its option defaults; ``mission swarm`` widens them for time-scaled runs on a host.

@@ -30,11 +30,13 @@ from mission.errors import CommandRejected, DuplicateSystemId, LinkLost, LinkTim
 from mission.link.base import VehicleInfo, VehicleState
 from mission.link.frames import EnuFrame
 from vehicles.limits import bank_from_turn_rate, wrap
+from vehicles.mavlink_fastpath import FastPath
 from vehicles.mavlink_io import Channel, new_codec, parse_url
 from vehicles.mavlink_profile import (
     AUTOPILOT_COMPONENT,
     BANK_SETPOINT_MASK,
     COMPANION_COMPONENT,
+    FAST_PATH_MESSAGES,
     FORCE_DISARM_MAGIC,
     FULL_ATTITUDE_MASK,
     HEARTBEAT_TIMEOUT_S,
@@ -126,6 +128,7 @@ class MavlinkVehicleLink:
         if self._channel is None:
             codec = new_codec(*self._source, key=self._key)
             self._channel = Channel(self.url, codec, connect_timeout_s=timeout_s)
+            self._channel.fast_path = FastPath(FAST_PATH_MESSAGES)
             if self.url.kind == "udpout":
                 # We know where the vehicle is: the address we send to. Pin it before anything
                 # arrives, so a spoofer that speaks first cannot become "the vehicle".

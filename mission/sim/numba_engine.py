@@ -18,7 +18,6 @@ What makes it fast (issue 11):
 
 import hashlib
 import os
-import types
 from collections import namedtuple
 from pathlib import Path
 
@@ -32,6 +31,7 @@ import numpy as np  # noqa: E402
 from numba.core import caching  # noqa: E402
 
 from mission.guidance import angles, demand, leader  # noqa: E402
+from mission.guidance.rebind import rebound  # noqa: E402
 from mission.sim.numpy_engine import BAND  # noqa: E402
 from mission.sim.problem import BatchProblem  # noqa: E402
 from mission.sim.result import BatchResult  # noqa: E402
@@ -54,9 +54,6 @@ Trace = namedtuple("Trace", "t x y u demand")
 # Vehicles per tile, in whole scenarios: big enough that the per-tile overhead vanishes, small
 # enough that the tile's ~30 arrays stay in L1/L2 and that the tiles share out evenly.
 TILE_VEHICLES = 128
-_GUIDANCE_MODULES = ("mission.guidance.", "vehicles.limits")
-
-
 _COMPILED = {}  # guidance function -> its jitted clone
 
 
@@ -66,13 +63,7 @@ def _compile(fn):
     The clone shares ``fn``'s code object: numba compiles the source the agent runs, not a copy.
     """
     if fn not in _COMPILED:
-        env = dict(fn.__globals__)
-        for name in fn.__code__.co_names:
-            dep = env.get(name)
-            if isinstance(dep, types.FunctionType) and dep.__module__.startswith(_GUIDANCE_MODULES):
-                env[name] = _compile(dep)
-        clone = types.FunctionType(fn.__code__, env, fn.__name__, fn.__defaults__, fn.__closure__)
-        _COMPILED[fn] = numba.njit(inline="always")(clone)
+        _COMPILED[fn] = numba.njit(inline="always")(rebound(fn, _compile))
     return _COMPILED[fn]
 
 

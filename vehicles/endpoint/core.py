@@ -29,11 +29,13 @@ from vehicles.backend import BackendState, PhysicsBackend
 from vehicles.clock import ScaledClock
 from vehicles.errors import VehicleConfigError
 from vehicles.geodesy import LocalFrame
+from vehicles.mavlink_fastpath import FastPath
 from vehicles.mavlink_io import Channel, new_codec
 from vehicles.mavlink_profile import (
     AUTOPILOT_COMPONENT,
     DATA_STREAMS,
     DEFAULT_STREAM_HZ,
+    FAST_PATH_MESSAGES,
     MODE_NAMES,
     MODES,
     SETPOINT_TIMEOUT_S,
@@ -168,7 +170,9 @@ class VehicleEndpoint:
                 allow_unsigned=self._allow_unsigned,
                 stream_timestamps=stream_timestamps,
             )
-            self._links.append(Link(index, Channel(url, codec)))
+            channel = Channel(url, codec)
+            channel.fast_path = FastPath(FAST_PATH_MESSAGES)
+            self._links.append(Link(index, channel))
         left_deg, right_deg = (math.degrees(a) for a in backend.physical_bank_limits())
         values = {
             **DEFAULT_PARAMS,
