@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import statistics
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 from mission.agent.neighbours import (
@@ -178,6 +178,28 @@ class _Seen:
     time_s: float = -math.inf  # the peer's own stamp of that seq
 
 
+class _Fresh(Mapping):
+    """The peers heard from within the stale timeout at one tick, judged when asked: a follower
+    flying on its out-neighbour asks about that one alone; choosing a neighbour lists them all."""
+
+    __slots__ = ("_peers", "_seen", "_now_s", "_stale_s", "_own")
+
+    def __init__(self, peers: Mapping[int, PeerState], seen: dict, now_s: float, stale_s: float, own: int):
+        self._peers, self._seen, self._now_s, self._stale_s, self._own = peers, seen, now_s, stale_s, own
+
+    def __getitem__(self, pid: int) -> PeerState:
+        seen = self._seen.get(pid)
+        if pid == self._own or seen is None or self._now_s - seen.at_s > self._stale_s:
+            raise KeyError(pid)
+        return self._peers[pid]
+
+    def __iter__(self):
+        return (pid for pid in self._peers if pid in self)
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
+
+
 @dataclass
 class _Selection:
     neighbour: int | None = None
@@ -254,14 +276,19 @@ class AgentCore:
         return default if least is None else least
 
     def _fresh(
-        self, peers: Mapping[int, PeerState], now_s: float, heard_own_s: Mapping[int, float] | None = None
-    ) -> dict[int, PeerState]:
-        fresh = {}
-        for pid, st in peers.items():
-            if pid == self.p.id:
+        self,
+        peers: Mapping[int, PeerState],
+        now_s: float,
+        heard_own_s: Mapping[int, float] | None = None,
+        changed: Iterable[int] | None = None,
+    ) -> Mapping[int, PeerState]:
+        # The per-peer bookkeeping, for the peers whose state may have changed since the last tick
+        # (``changed``; None: every one). A follower flying on its out-neighbour hears only that
+        # one, so at N = 50 this was 49 unchanged peers looked at on every tick.
+        for pid in peers.keys() if changed is None else changed:
+            st = peers.get(pid)
+            if pid == self.p.id or st is None:
                 continue
-            # This loop runs for every peer on every tick (N - 1 of them): no allocation per peer
-            # once it is known, the per-peer bookkeeping only when something changed.
             seen = self._seen.get(pid)
             if seen is None:
                 seen = self._seen[pid] = _Seen(st.seq, now_s, st.nonce, st.time_s)
@@ -293,14 +320,12 @@ class AgentCore:
                     if lags is None:
                         lags = self._heard_lags[pid] = deque(maxlen=HEARD_LAGS)
                     lags.append(heard - st.time_s)
-            if now_s - seen.at_s <= self.p.stale_s:
-                fresh[pid] = st
         # Every peer heard now is in _seen, so only a longer _seen holds some that left.
         if len(self._seen) > len(peers) - (self.p.id in peers):
             for pid in [pid for pid in self._seen if pid not in peers]:
                 del self._seen[pid]  # left the bus (liveliness lost): forget its clock
                 self._forget_clock(pid)
-        return fresh
+        return _Fresh(peers, self._seen, now_s, self.p.stale_s, self.p.id)
 
     def _hops_root(self, fresh: Mapping[int, PeerState]) -> tuple[int | None, int | None]:
         if self.p.is_leader:
@@ -462,17 +487,23 @@ class AgentCore:
         )  # fmt: skip
 
     def step(
-        self, own: OwnState, peers: Mapping[int, PeerState], heard_own_s: Mapping[int, float] | None = None
+        self,
+        own: OwnState,
+        peers: Mapping[int, PeerState],
+        heard_own_s: Mapping[int, float] | None = None,
+        changed: Iterable[int] | None = None,
     ) -> Command:
         """One control tick at own vehicle time ``own.time_s``; ``peers`` = latest state per peer id;
         ``heard_own_s`` (optional, per peer id): our own clock's time when that state passed its
-        router, from the bus's relay time stamps (see ``_clock_offset``)."""
+        router, from the bus's relay time stamps (see ``_clock_offset``). ``changed`` (optional):
+        the peers whose state may differ from the last step's (at least every one that does);
+        None: any may."""
         now = own.time_s
         if self._start_s is None:
             self._start_s = now
             self._first_xy.setdefault(self.p.id, (own.x_m, own.y_m))
         events: list[str] = []
-        fresh = self._fresh(peers, now, heard_own_s)
+        fresh = self._fresh(peers, now, heard_own_s, changed)
         if not self.p.is_leader:
             self._supervise(fresh, peers, now, events)
             self._select(own, fresh, now, events)

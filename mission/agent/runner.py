@@ -14,6 +14,7 @@ import logging
 import math
 import threading
 import time
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 from mission.agent.clock_rate import ClockRate
@@ -58,14 +59,37 @@ def peer_state(msg: StateMessage) -> PeerState:
     )
 
 
-def heard_own_times(latest, own_t: float, own_utc: float, rate: float | None) -> dict[int, float] | None:
-    """Per peer: our vehicle clock's time when its latest state passed its first router
-    (``Heard.relayed_utc``), from our own sample (stamp ``own_t``, taken in at Unix time
-    ``own_utc``) and our clock's ``rate``; None while the rate is unknown. The router's clock and
-    ours are the same on one host, NTP-close across hosts (SPEC §13)."""
+def heard_own_times(
+    latest, own_t: float, own_utc: float, rate: float | None, only: Iterable[int] | None = None
+) -> dict[int, float] | None:
+    """Per peer (of ``only``, if given): our vehicle clock's time when its latest state passed its
+    first router (``Heard.relayed_utc``), from our own sample (stamp ``own_t``, taken in at Unix
+    time ``own_utc``) and our clock's ``rate``; None while the rate is unknown. The router's clock
+    and ours are the same on one host, NTP-close across hosts (SPEC §13)."""
     if rate is None:
         return None
-    return {pid: own_t - rate * (own_utc - h.relayed_utc) for pid, h in latest.items() if h.relayed_utc is not None}
+    heard = latest.items() if only is None else ((pid, latest[pid]) for pid in only if pid in latest)
+    return {pid: own_t - rate * (own_utc - h.relayed_utc) for pid, h in heard if h.relayed_utc is not None}
+
+
+class PeerMessages(Mapping):
+    """The bus's latest ``Heard`` per peer seen as the core's ``PeerState`` per peer: the
+    ``StateMessage`` has every ``PeerState`` field, so it is handed over as it is, and only the
+    peers the core asks about are looked at (a follower on its neighbour asks about one of 49)."""
+
+    __slots__ = ("_latest",)
+
+    def __init__(self, latest: Mapping):
+        self._latest = latest
+
+    def __getitem__(self, pid: int) -> StateMessage:
+        return self._latest[pid].msg
+
+    def __iter__(self):
+        return iter(self._latest)
+
+    def __len__(self) -> int:
+        return len(self._latest)
 
 
 def own_state(st) -> OwnState:
@@ -121,6 +145,7 @@ class AgentRunner:
         self._lost_reported = 0.0
         self._statustexts_seen = 0
         self.clock_rate = ClockRate()
+        self._ticked = False  # a tick has run: the bus's changed set is ours to take
 
     def run(self, stop: threading.Event, max_wall_s: float = math.inf) -> LoopStats:
         # A link that can be read on this thread (MavlinkVehicleLink.inline) is, while we fly: one
@@ -175,13 +200,15 @@ class AgentRunner:
 
     def _tick(self, st, wake: float, skipped: int, wake_utc: float) -> None:
         self.bus.poll(own_time_s=st.time_s)  # peers' clocks are judged against ours
-        # The bus's StateMessage has every PeerState field: handing it over as it is saves a copy per
-        # peer per tick (~2.5 us each, an eighth of the tick at N = 50).
         latest = self.bus.latest_all()
-        peers = {pid: h.msg for pid, h in latest.items()}
+        # Only the peers heard (or gone) since the last tick can have news for the core; on the
+        # first tick, any can (the bus heard them before the loop ran).
+        changed = self.bus.take_changed() if self._ticked else None
+        self._ticked = True
         x, y, z = st.position_enu_m
         own = own_state(st)
-        cmd = self.core.step(own, peers, heard_own_times(latest, st.time_s, wake_utc, self.clock_rate.rate))
+        heard = heard_own_times(latest, st.time_s, wake_utc, self.clock_rate.rate, only=changed)
+        cmd = self.core.step(own, PeerMessages(latest), heard, changed=changed)
         # The pilot wins: out of GUIDED (anyone else's doing) no setpoint goes out, and nothing
         # here ever switches the vehicle back; disarmed ends the flight.
         verdict = self.watch.update(st.mode, st.armed, confirmed=st.heartbeat_seq > self._heartbeats_at_start)

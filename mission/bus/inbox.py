@@ -83,6 +83,7 @@ class Inbox:
         self.own_nonce: int | None = None  # our current session's (set by the bus on open)
         self.policy = policy
         self.latest: dict[int, Heard] = {}
+        self.changed: set[int] = set()  # ids whose latest was set or dropped since the owner last took them
         self.first: dict[int, Heard] = {}  # the first accepted state of each sender's current session
         self.sessions = Sessions(policy)
         self.received = 0
@@ -161,6 +162,7 @@ class Inbox:
             return reason
         relayed = _unix_s(stamp)
         heard = self.latest[msg.id] = Heard(msg, now_s, self.sessions.epoch[msg.id], relayed)
+        self.changed.add(msg.id)
         first = self.first.get(msg.id)
         if first is None or first.session != heard.session:
             self.first[msg.id] = heard
@@ -171,6 +173,7 @@ class Inbox:
     def forget(self, aircraft_id: int) -> None:
         """Drop what is known of an aircraft that left (a restarted one starts a new session)."""
         self.latest.pop(aircraft_id, None)
+        self.changed.add(aircraft_id)
         self.first.pop(aircraft_id, None)
         self._nonce_bytes.pop(aircraft_id, None)
         self.sessions.forget(aircraft_id)

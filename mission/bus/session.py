@@ -357,6 +357,12 @@ class SwarmBus:
         """The latest valid state of ``aircraft_id`` heard so far, or None. Does not poll."""
         return self._inbox.latest.get(aircraft_id)
 
+    def take_changed(self) -> set[int]:
+        """The aircraft whose latest state was set (or forgotten) since the last call; empties the
+        set. Does not poll."""
+        changed, self._inbox.changed = self._inbox.changed, set()
+        return changed
+
     def latest_all(self) -> dict[int, Heard]:
         """Latest valid state of every other aircraft heard so far (a copy). Does not poll."""
         return dict(self._inbox.latest)
