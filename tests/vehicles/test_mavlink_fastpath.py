@@ -96,7 +96,10 @@ class Pair:
         assert fs.stream_timestamps == ss.stream_timestamps and fs.timestamp == ss.timestamp
         return fast_out
 
-    def close(self):
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
         self.fast.close()
         self.slow.close()
 
@@ -130,14 +133,11 @@ def test_a_vehicles_setpoints_with_their_quaternion_array_decode_exactly_as_pyma
 def _fly_good(batches, signed, sysid, compid, msgids):
     key = KEY if signed else None
     tx = new_codec(sysid, compid, key=key)
-    pair = Pair(key, msgids)
-    try:
+    with Pair(key, msgids) as pair:
         for batch in batches:
             out = pair.feed(b"".join(_pack(tx, m) for m in batch))
             assert [m.get_type() for m, _ in out] == [m.get_type() for m in batch]
         assert pair.fast.fast_path.taken == len(batches) and pair.fast.fast_path.passed == 0
-    finally:
-        pair.close()
 
 
 @st.composite
@@ -169,52 +169,40 @@ def hostile_datagrams(draw):
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(datagrams=hostile_datagrams(), signing=st.booleans())
 def test_whatever_arrives_the_channel_with_the_fast_path_gives_what_pymavlink_gives(datagrams, signing):
-    pair = Pair(KEY if signing else None)
-    try:
+    with Pair(KEY if signing else None) as pair:
         for data in datagrams:
             pair.feed(data)
-    finally:
-        pair.close()
 
 
 def test_a_replayed_datagram_is_refused_as_pymavlink_refuses_it():
     tx = new_codec(7, 1, key=KEY)
-    pair = Pair(KEY)
-    try:
+    with Pair(KEY) as pair:
         msg = M.MAVLink_attitude_message(1000, 0.1, 0.0, 1.0, 0.0, 0.0, 0.0)
         data = _pack(tx, msg)
         assert len(pair.feed(data)) == 1
         assert pair.feed(data) == []  # the same timestamp again: a replay
         assert pair.fast.counters.bad_signature == 1
         assert pair.fast.fast_path.taken == 1 and pair.fast.fast_path.passed == 1
-    finally:
-        pair.close()
 
 
 def test_frames_in_one_datagram_from_one_stream_must_each_move_its_timestamp_on():
     """Two copies of one signed frame in a datagram: pymavlink takes the first, refuses the second."""
     tx = new_codec(7, 1, key=KEY)
-    pair = Pair(KEY)
-    try:
+    with Pair(KEY) as pair:
         frame = _pack(tx, M.MAVLink_vfr_hud_message(20.0, 20.0, 90, 50, 100.0, 0.0))
         out = pair.feed(frame + frame)
         assert len(out) == 1 and pair.fast.counters.bad_signature == 1
-    finally:
-        pair.close()
 
 
 def test_truncated_payload_zeros_come_back_as_zeros():
     """MAVLink 2 drops a payload's trailing zeros; the fast path pads them back as pymavlink does."""
     tx = new_codec(7, 1)
-    pair = Pair(None)
-    try:
+    with Pair(None) as pair:
         data = _pack(tx, M.MAVLink_global_position_int_message(5, 1, 0, 0, 0, 0, 0, 0, 0))
         assert data[1] < struct.calcsize("<IiiiihhhH")  # the length byte: zeros were dropped
         (msg, _), = pair.feed(data)  # fmt: skip
         assert (msg.time_boot_ms, msg.lat, msg.hdg) == (5, 1, 0)
         assert pair.fast.fast_path.taken == 1
-    finally:
-        pair.close()
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
