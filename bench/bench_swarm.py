@@ -96,15 +96,29 @@ def prioritise(procs, nice: int) -> bool:
     """Run the vehicle processes at ``nice`` (negative: ahead of the agents). On aircraft the
     autopilot has its own processor, the agent's load never delays it; on one shared 2-core
     machine a vehicle process serving ten aircraft, held up behind fifty agents, skips a tick on
-    all ten. False if not permitted (needs root or CAP_SYS_NICE)."""
+    all ten. False if not permitted (needs root or CAP_SYS_NICE).
+
+    With the kernel's autogroups on (``/proc/sys/kernel/sched_autogroup_enabled``), every process
+    ``mission swarm`` starts is in a session, and so a scheduling group, of its own, and a nice
+    value only ranks threads within their group: the group's own nice (``/proc/PID/autogroup``)
+    is what ranks a vehicle process against the agents, so both are set."""
     try:
         for c in procs:
             os.setpriority(os.PRIO_PROCESS, c.pid, nice)
             for tid in os.listdir(f"/proc/{c.pid}/task"):  # every thread of it
                 os.setpriority(os.PRIO_PROCESS, int(tid), nice)
-    except (PermissionError, FileNotFoundError):
+            if autogroups_on():
+                Path(f"/proc/{c.pid}/autogroup").write_text(str(nice))
+    except OSError:  # not permitted, or the process is gone
         return False
     return True
+
+
+def autogroups_on() -> bool:
+    try:
+        return Path("/proc/sys/kernel/sched_autogroup_enabled").read_text().strip() == "1"
+    except OSError:
+        return False
 
 
 def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bool = True, nice: int = 0) -> dict:

@@ -8,13 +8,19 @@ import dataclasses
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 
 from mission.agent.core import FORMATION_TIMEOUT_S, STALE_TIMEOUT_S
 from mission.agent.safehold import HOLD_TIMEOUT_S
 from mission.cli._common import DEFAULT_PORT_BASE, add_aircraft_arguments, add_bus_arguments
 from mission.errors import MissionError
-from vehicles.mavlink_profile import mavlink
+from vehicles.mavlink_profile import COMPANION_COMPONENT, SETPOINT_TIMEOUT_S, mavlink
+
+# An agent of this aircraft that died (a crash, kill -9) still owns the vehicle's steering for the
+# setpoint timeout after its last setpoint (simulated seconds): a restart waits this long (wall
+# seconds; enough down to time scale 0.5) for that to end rather than refuse at once.
+OWN_LAPSE_WAIT_S = 2.0 * SETPOINT_TIMEOUT_S
 
 
 def add_parser(subparsers) -> None:
@@ -89,6 +95,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="S",
         help="wall seconds to wait for the vehicle's heartbeat (default 10)",
     )
+
+
+def _steering_owner_after_own_lapse(link, aircraft_id: int, log) -> int | None:
+    """The vehicle's steering owner (``MavlinkVehicleLink.steering_owner``). If the owner has our
+    own ids it may be our previous life: wait, bounded, for its ownership to end; a live twin
+    (another agent for this aircraft) keeps it, and is then refused like any other owner."""
+    owner = link.steering_owner()
+    if owner != aircraft_id * 256 + COMPANION_COMPONENT:
+        return owner
+    log.event(0.0, f"the vehicle is steered by our own ids (an earlier agent?): waiting up to {OWN_LAPSE_WAIT_S:g} s")
+    print(
+        f"mission start: aircraft {aircraft_id}: the vehicle is steered by this aircraft's own ids (an agent that just "
+        f"stopped owns it for {SETPOINT_TIMEOUT_S:g} s after its last setpoint); waiting up to {OWN_LAPSE_WAIT_S:g} s",
+        file=sys.stderr,
+    )
+    deadline = time.monotonic() + OWN_LAPSE_WAIT_S
+    while owner and time.monotonic() < deadline:
+        time.sleep(0.2)
+        owner = link.steering_owner()
+    return owner
 
 
 def run(args: argparse.Namespace) -> int:
@@ -166,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
         info = link.connect(args.connect_timeout)
         # One controller at a time: we have not steered yet, so any owner is someone else (another
         # agent for this aircraft on another bus, a ground station). Ask before commanding.
-        owner = link.steering_owner()
+        owner = _steering_owner_after_own_lapse(link, args.id, log)
         if owner:
             raise MissionError(
                 f"vehicle {args.id} on {url} is being steered by system {owner // 256} component {owner % 256} "

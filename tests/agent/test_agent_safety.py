@@ -3,10 +3,14 @@ the agent, a second agent for one aircraft is refused before it sends anything."
 
 from __future__ import annotations
 
+import os
+import signal
+
 import pytest
 from pymavlink import mavutil
 
 from mission.agent.flightlog import read_flight_log
+from tests.bus.helpers import read_line
 from vehicles.mavlink_profile import COMPANION_COMPONENT, MODES
 
 from .stack import Stack, wait_for
@@ -116,3 +120,34 @@ def test_second_agent_on_another_bus_is_refused_by_the_vehicles_steering_owner(s
     assert sent and not set(sent) & {"COMMAND_LONG", "COMMAND_INT", "SET_MODE", "SET_ATTITUDE_TARGET", "PARAM_SET"}
     assert first.poll() is None
     assert gcs.wait_heartbeat(timeout_s=5.0).custom_mode == GUIDED
+
+
+def test_a_restart_while_its_own_ids_still_own_the_steering_waits_for_that_to_end(stack, tmp_path):
+    """A killed agent owns the vehicle's steering for 3 s (vehicle time) after its last setpoint: a
+    restart inside that window (kill -9, restarted at once) waits for it to end, then flies. The
+    first agent here is still alive and steering when the second asks, so the wait is sure to be
+    seen; it is killed once the second says it waits. (A twin that keeps steering: refused, above.)"""
+    stack.start_vehicle()
+    first = stack.start_agent()
+    stack.wait_agent_flying(first)
+    # Another swarm name: the bus cannot see the first agent, only the vehicle's STEER_OWNER can.
+    second = stack.start_agent(link=1, log_dir="second", swarm=stack.swarm + "b")
+    lines = []
+    for _ in range(20):
+        line = read_line(second.stderr, 60.0)
+        lines.append(line)
+        if not line or "waiting up to" in line:
+            break
+    assert line and "own ids" in line, lines
+    os.kill(first.pid, signal.SIGKILL)
+    seen = []
+    for _ in range(100):
+        out = read_line(second.stdout, 60.0)
+        seen.append(out)
+        if not out or "flying" in out:
+            break
+    assert out and "flying" in out, (seen, second.poll())
+    assert second.poll() is None
+    _, _, records = read_flight_log(next((tmp_path / "second").glob("aircraft-1-*.jsonl")))
+    events = [e["event"] for e in records]
+    assert any("steered by our own ids" in e for e in events), events
