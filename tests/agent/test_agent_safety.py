@@ -122,6 +122,17 @@ def test_second_agent_on_another_bus_is_refused_by_the_vehicles_steering_owner(s
     assert gcs.wait_heartbeat(timeout_s=5.0).custom_mode == GUIDED
 
 
+def _line_with(stream, text: str, max_lines: int):
+    """The first line of ``stream`` holding ``text`` (None if it ends or goes quiet first), and all read."""
+    lines = []
+    for _ in range(max_lines):
+        line = read_line(stream, 60.0)
+        lines.append(line)
+        if not line or text in line:
+            return line or None, lines
+    return None, lines
+
+
 def test_a_restart_while_its_own_ids_still_own_the_steering_waits_for_that_to_end(stack, tmp_path):
     """A killed agent owns the vehicle's steering for 3 s (vehicle time) after its last setpoint: a
     restart inside that window (kill -9, restarted at once) waits for it to end, then flies. The
@@ -132,21 +143,11 @@ def test_a_restart_while_its_own_ids_still_own_the_steering_waits_for_that_to_en
     stack.wait_agent_flying(first)
     # Another swarm name: the bus cannot see the first agent, only the vehicle's STEER_OWNER can.
     second = stack.start_agent(link=1, log_dir="second", swarm=stack.swarm + "b")
-    lines = []
-    for _ in range(20):
-        line = read_line(second.stderr, 60.0)
-        lines.append(line)
-        if not line or "waiting up to" in line:
-            break
+    line, lines = _line_with(second.stderr, "waiting up to", 20)
     assert line and "own ids" in line, lines
     os.kill(first.pid, signal.SIGKILL)
-    seen = []
-    for _ in range(100):
-        out = read_line(second.stdout, 60.0)
-        seen.append(out)
-        if not out or "flying" in out:
-            break
-    assert out and "flying" in out, (seen, second.poll())
+    out, seen = _line_with(second.stdout, "flying", 100)
+    assert out, (seen, second.poll())
     assert second.poll() is None
     _, _, records = read_flight_log(next((tmp_path / "second").glob("aircraft-1-*.jsonl")))
     events = [e["event"] for e in records]
