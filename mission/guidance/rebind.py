@@ -7,13 +7,13 @@ need it in another form without a second copy of any formula:
 - the live agent runs it on one aircraft's plain floats (:func:`scalar`): the same code with
   ``np`` bound to :data:`SCALAR_NP`, a stand-in built on :mod:`math`. A numpy ufunc on a Python
   float costs 0.3-2 us even with warm caches; on a busy machine an agent's tick runs with cold
-  ones, and the follower's demand (a dozen ufuncs) took ~65 us of it, against ~10 us for the
+  ones, and the follower's demand (a dozen ufuncs) took ~55-65 us of it, against ~30 us for the
   same arithmetic in plain floats.
 
 The stand-in gives what numpy gives for scalars, non-finite values included (NaN propagates
 through ``maximum``/``minimum``; ``cos(inf)`` is NaN, not an error). ``math`` and numpy may
-round a transcendental function (and ``hypot``) differently in the last place; a property test holds every
-scalar clone to its numpy original within a few ulps.
+round a transcendental function (and ``hypot``) differently in the last place; a property test
+holds every scalar clone to its numpy original within a few ulps.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ GUIDANCE_MODULES = ("mission.guidance.", "vehicles.limits")  # whose helpers are
 _NAN = math.nan
 
 
-def rebound(fn, helper, env_extra: dict | None = None, cache: dict | None = None):
+def rebound(fn, helper, env_extra: dict | None = None):
     """A function with ``fn``'s code object whose globals have every guidance helper it calls
     replaced by ``helper(that helper)`` (recursively: the caller's ``helper`` usually rebinds
     again), and the names in ``env_extra`` replaced by their values."""
