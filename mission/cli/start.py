@@ -113,7 +113,9 @@ def _steering_owner_after_own_lapse(link, aircraft_id: int, log) -> int | None:
     deadline = time.monotonic() + OWN_LAPSE_WAIT_S
     while owner and time.monotonic() < deadline:
         time.sleep(0.2)
-        owner = link.steering_owner()
+        now = link.steering_owner()
+        if now is not None:  # a read lost on the link is no news: the vehicle does report an owner
+            owner = now
     return owner
 
 
