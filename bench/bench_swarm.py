@@ -8,7 +8,9 @@ seconds, then reads the flight logs:
   setpoint of its in-neighbour i that used j's state with stamp t (monotonic clock, shared by
   all processes on one Linux machine); p50 / p99 over every (i, tick);
 - deadlines met: due 20 Hz ticks whose setpoint left before the next telemetry sample arrived
-  (a tick with no setpoint at all, "skipped", is missed too; both fractions are reported);
+  (a tick with no setpoint at all, "skipped", is missed too; both fractions are reported), over
+  the whole flight (what ``largest_99`` is judged on), and "steady" over the measured window only,
+  after the 2 s warm-up (the formation, when every follower hears all N - 1 aircraft);
 - CPU per agent and per vehicle: utime + stime from /proc over the flight, as % of one core;
   the routers' together (one for the host, or one per aircraft when the swarm runs so), and the
   whole swarm's in cores;
@@ -19,11 +21,11 @@ seconds, then reads the flight logs:
   cores. Near 0% idle the swarm is starved: its CPU figures then say what it got, not what it needs;
 
 Usage: python bench/bench_swarm.py [--sizes 5 10 20 30 40 50] [--seconds 20] [--repeat 1]
-       [--vehicles-per-process K] [--vehicle-nice N] [--quick] [--json PATH]
+       [--vehicles-per-process K] [--vehicle-nice N] [--rt-priority N] [--quick] [--json PATH]
 
-``--json`` figures: ``sizes`` ``{"N": {"deadlines_met", "late_fraction", "skipped_fraction", "tick_us_p50", "tick_us_p99",
+``--json`` figures: ``sizes`` ``{"N": {"deadlines_met", "deadlines_met_steady", "late_fraction", "skipped_fraction", "tick_us_p50", "tick_us_p99",
 "latency_p50_ms", "latency_p99_ms", "cpu_agent_pct", "cpu_vehicle_pct", "routers", "cpu_routers_pct",
-"cpu_total_cores", "machine_idle_pct", "machine_steal_pct", "ticks", "vehicle_nice"}}`` (medians of
+"cpu_total_cores", "machine_idle_pct", "machine_steal_pct", "ticks", "vehicle_nice", "rt_priority"}}`` (medians of
 --repeat) and ``largest_99`` (largest N with >= 99% of deadlines met, null if none).
 """
 
@@ -42,9 +44,10 @@ import numpy as np
 from _report import add_common_args, check_target, cpu_s, write_report
 
 from mission.agent.flightlog import latest_log, read_flight_log
+from mission.errors import MissionError
 from mission.plan import build_plan
 from mission.scenario import load_scenario
-from mission.swarm.run import Swarm, SwarmOptions
+from mission.swarm.run import Swarm, SwarmOptions, require_swarm_rt
 
 
 def scenario_text(n: int, seed: int = 1) -> str:
@@ -121,7 +124,15 @@ def autogroups_on() -> bool:
         return False
 
 
-def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bool = True, nice: int = 0) -> dict:
+def fly(
+    n: int,
+    seconds: float,
+    work: Path,
+    per_process: int = 1,
+    one_router: bool = True,
+    nice: int = 0,
+    rt_priority: int | None = None,
+) -> dict:
     path = work / f"bench{n}.toml"
     path.write_text(scenario_text(n))
     plan = build_plan(load_scenario(path))
@@ -133,6 +144,7 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bo
         log_dir=log_dir,
         vehicles_per_process=per_process,
         one_router=one_router,
+        rt_priority=rt_priority,
     )
     with Swarm(plan, opts) as swarm:
         swarm.run_for(2.0)  # formation done, streams at rate
@@ -155,6 +167,7 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bo
     logs = {i: read_flight_log(latest_log(log_dir, i))[1] for i in swarm.ids}
     taken_in = {i: {r["t"]: r["wall"] for r in ticks} for i, ticks in logs.items()}
     lat, tick_s, ticks_n, late, skipped = [], [], 0, 0, 0
+    steady_n = steady_missed = 0  # the same, for the ticks of the measured window (after formation)
     for ticks in logs.values():
         for r in ticks:
             # a deadline per due tick: a tick skipped (no setpoint in its 50 ms) is missed as much as a
@@ -162,6 +175,9 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bo
             ticks_n += 1 + r["skipped"]
             late += bool(r["late"])
             skipped += r["skipped"]
+            if r["wall"] >= w0:  # the agents' clock is this host's monotonic one
+                steady_n += 1 + r["skipped"]
+                steady_missed += bool(r["late"]) + r["skipped"]
             tick_s.append(r["sent"] - r["wall"])
             j, t = r["out"], r["nbr_t"]
             if j is not None and t is not None and t in taken_in.get(j, {}):
@@ -172,6 +188,9 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bo
         "n": n,
         "ticks": ticks_n,
         "deadlines_met": 1.0 - (late + skipped) / max(1, ticks_n),
+        # the whole flight above (formation included: every follower hears all N - 1 then); here only
+        # from the end of the 2 s warm-up, the window the CPU figures are from
+        "deadlines_met_steady": 1.0 - steady_missed / max(1, steady_n),
         "late_fraction": late / max(1, ticks_n),
         "skipped_fraction": skipped / max(1, ticks_n),
         "tick_us_p50": float(np.percentile(tick_us, 50)) if tick_s else math.nan,
@@ -187,6 +206,7 @@ def fly(n: int, seconds: float, work: Path, per_process: int = 1, one_router: bo
         "machine_idle_pct": idle_steal_pct(m0, m1)[0],
         "machine_steal_pct": idle_steal_pct(m0, m1)[1],
         "vehicle_nice": nice if prioritised else 0,
+        "rt_priority": rt_priority,
     }
 
 
@@ -210,15 +230,27 @@ def main(argv=None) -> int:
         help="run the mock vehicle processes at nice N (e.g. -5: ahead of the agents, as an "
         "autopilot on its own processor would be; needs root). Default 0: all equal",
     )
+    ap.add_argument(
+        "--rt-priority",
+        type=int,
+        metavar="N",
+        help="mission swarm --rt-priority N: agents SCHED_FIFO N, vehicles above them, routers normal "
+        "(needs root). Default: the normal scheduler",
+    )
     add_common_args(ap)
     args = ap.parse_args(argv)
     if not -20 <= args.vehicle_nice <= 19:
         ap.error(f"--vehicle-nice must be in [-20, 19] (a nice value), got {args.vehicle_nice}")
     check_target(args.json)
+    if args.rt_priority is not None:
+        try:
+            require_swarm_rt(args.rt_priority)  # one line now, not a traceback from the first flight
+        except MissionError as exc:
+            ap.error(str(exc))
     if args.quick:
         args.sizes, args.seconds, args.repeat = [3], 3.0, 1
     print(
-        f"{'N':>4} {'deadl. met':>10} {'tick p50 us':>11} {'tick p99 us':>11} {'lat p50 ms':>10} {'lat p99 ms':>10} "
+        f"{'N':>4} {'deadl. met':>10} {'steady':>7} {'tick p50 us':>11} {'tick p99 us':>11} {'lat p50 ms':>10} {'lat p99 ms':>10} "
         f"{'CPU/agent':>9} {'CPU/veh':>8} {'routers CPU':>12} {'total':>6} {'idle':>5} {'steal':>5}  (cores: {os.cpu_count()})"
     )
     best, sizes = None, {}
@@ -232,13 +264,16 @@ def main(argv=None) -> int:
                     args.vehicles_per_process,
                     not args.router_per_aircraft,
                     args.vehicle_nice,
+                    args.rt_priority,
                 )
                 for _ in range(max(1, args.repeat))
             ]
-            med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "n"}
+            med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k not in ("n", "rt_priority")}
+            med["rt_priority"] = args.rt_priority
             sizes[str(n)] = med
             print(
-                f"{n:>4} {100 * med['deadlines_met']:9.2f}% {med['tick_us_p50']:11.0f} {med['tick_us_p99']:11.0f} "
+                f"{n:>4} {100 * med['deadlines_met']:9.2f}% {100 * med['deadlines_met_steady']:6.2f}% "
+                f"{med['tick_us_p50']:11.0f} {med['tick_us_p99']:11.0f} "
                 f"{med['latency_p50_ms']:10.2f} {med['latency_p99_ms']:10.2f} "
                 f"{med['cpu_agent_pct']:8.1f}% {med['cpu_vehicle_pct']:7.1f}% "
                 f"{med['cpu_routers_pct']:6.1f}% ({med['routers']:2.0f}) {med['cpu_total_cores']:6.2f} "
@@ -259,6 +294,7 @@ def main(argv=None) -> int:
             "seconds": args.seconds,
             "vehicles_per_process": args.vehicles_per_process,
             "one_router": not args.router_per_aircraft,
+            "rt_priority": args.rt_priority,
         },
         args.quick,
     )

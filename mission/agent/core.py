@@ -17,10 +17,13 @@ import math
 import statistics
 from collections import deque
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+import numpy as np
 
 from mission.agent.neighbours import (
     NEAREST,
+    Choice,
     Peer,
     SenseFn,
     choose_nearest,
@@ -28,6 +31,7 @@ from mission.agent.neighbours import (
 )
 from mission.agent.safehold import HOLD_TIMEOUT_S, SafeHold, hold_turn_rate
 from mission.guidance import angles, demand, leader
+from mission.guidance.graph import NO_NEIGHBOUR, nearest_connected_graph
 from mission.guidance.leader import PHASE_JOIN
 from mission.guidance.rebind import scalar
 from vehicles import limits
@@ -104,6 +108,8 @@ class AgentParams:
     rate_hz: float
     sense: SenseFn
     fixed_out: int | None = None
+    fixed_edges: Mapping[int, int] = field(default_factory=dict)  # every aircraft's fixed out-neighbour, by id
+    leaders: frozenset[int] = frozenset()  # the scenario's leaders (for the snapshot's tree; empty: no tree)
     target_m: tuple[float, float] | None = None  # leaders only
     orbit_radius_m: float | None = None  # leaders only
     orbit_direction: int | None = None  # leaders only, +1 CCW / -1 CW
@@ -143,6 +149,8 @@ def params_from_plan(plan, vehicle_id: int, **overrides) -> AgentParams:
         rate_hz=scenario.guidance.rate_hz,
         sense=sensing_model(scenario),
         fixed_out=spec.out_neighbour,
+        fixed_edges={v.id: v.out_neighbour for v in scenario.vehicles if v.out_neighbour is not None},
+        leaders=frozenset(v.id for v in scenario.vehicles if v.is_leader),
         target_m=tuple(scenario.world.target_m) if leader else None,
         orbit_radius_m=vp.orbit_radius if leader else None,
         orbit_direction=vp.orbit_direction if leader else None,
@@ -227,6 +235,7 @@ class AgentCore:
         self._first_xy: dict[int, tuple[float, float]] = {}
         self._ever_committed = False
         self._seeded = False
+        self._tree_edge: int | None = None  # our edge of the seeded snapshot's tree (None: no tree)
         self._offset: dict[int, float] = {}  # least own - peer stamp seen (no relay times to go by)
         self._heard_lags: dict[int, deque] = {}  # own time the peer's state was relayed - its stamp
         self._hold = SafeHold(timeout_s=params.hold_timeout_s)
@@ -248,6 +257,7 @@ class AgentCore:
             raise ValueError(f"seed_formation: non-finite start position of aircraft {bad}")
         self._first_xy.update(seeded)
         self._seeded = bool(positions)
+        self._tree_edge = self._snapshot_tree_edge(seeded)
 
     def _forget_clock(self, pid: int) -> None:
         self._offset.pop(pid, None)
@@ -401,7 +411,11 @@ class AgentCore:
             if self._sel.waiting_since_s is None:
                 self._sel.waiting_since_s = now_s
             patient = now_s - self._sel.waiting_since_s < self.p.order_timeout_s
-            choice = choose_nearest_connected(me, view, self.p.sense, self.p.order, wait_for_order=patient)
+            tree = self._tree_edge if snapshot and patient else None
+            if tree is not None:
+                choice = self._tree_choice(tree, view)
+            else:
+                choice = choose_nearest_connected(me, view, self.p.sense, self.p.order, wait_for_order=patient)
             if not patient and choice.neighbour is not None:
                 choice = type(choice)(
                     choice.neighbour,
@@ -414,6 +428,41 @@ class AgentCore:
                 self._sel.last_why = choice.why
             return
         self._commit(choice.neighbour, choice.why, now_s, events)
+
+    def _snapshot_tree_edge(self, seeded: Mapping[int, tuple[float, float]]) -> int | None:
+        """Our out-neighbour in the planner's nearest-connected tree of the exchanged snapshot
+        ``seeded``, if it holds every aircraft of the scenario (None otherwise, or if the tree has
+        no edge for us). Computed here, before arming: ~8 ms at N = 50, a missed tick in flight.
+
+        All agents hold the same snapshot (start positions exchanged before arming) and the same
+        mission file, so each computes the same tree (:func:`mission.guidance.graph.
+        nearest_connected_graph`, as ``mission sim``), and each waits only for its own edge's far
+        end to have a path: the tree grows a level a round. The distributed Prim round reaches
+        the same tree an edge a round: at N = 50 it waited out its order timeout (1 s) with every
+        follower hearing all 49 others. Positions first heard in flight differ from agent to
+        agent, and two trees of different snapshots can make a loop: exchanged positions only."""
+        p = self.p
+        ids = sorted(p.order, key=p.order.__getitem__)
+        if p.graph == NEAREST or p.is_leader or not p.leaders or any(i not in seeded for i in ids):
+            return None
+        index = {i: k for k, i in enumerate(ids)}
+        if any(j not in index for j in p.fixed_edges.values()):
+            return None
+        xy = [seeded[i] for i in ids]
+        sense = np.array([[p.sense(a, xy[ka], b, xy[kb]) for kb, b in enumerate(ids)] for ka, a in enumerate(ids)])
+        np.fill_diagonal(sense, False)
+        leader = np.array([i in p.leaders for i in ids])
+        fixed = np.array([index[p.fixed_edges[i]] if i in p.fixed_edges else NO_NEIGHBOUR for i in ids])
+        k = int(nearest_connected_graph(np.array(xy), leader, sense, fixed)[index[p.id]])
+        return None if k == NO_NEIGHBOUR else ids[k]
+
+    def _tree_choice(self, j: int, view: Mapping[int, Peer]) -> Choice:
+        """Take ``j``, our edge of the snapshot's tree, once it has a path to a leader."""
+        (xa, ya), (xb, yb) = self._first_xy[self.p.id], self._first_xy[j]
+        d = math.hypot(xa - xb, ya - yb)
+        if j in view and view[j].connected:
+            return Choice(j, d, f"nearest-connected tree of the formation snapshot ({d:.1f} m)")
+        return Choice(None, d, f"waiting: {j}, our edge of the formation snapshot's tree, has no path to a leader yet")
 
     def _commit(self, j: int, why: str, now_s: float, events: list[str]) -> None:
         source = "start positions exchanged before arming" if self._seeded else "first heard positions"

@@ -155,7 +155,12 @@ class AgentRunner:
             return self._run(stop, max_wall_s)
 
     def _run(self, stop: threading.Event, max_wall_s: float) -> LoopStats:
-        last_t = None
+        # The first tick is on a sample taken in after the loop began: the one held from before
+        # it (taken in while arming and setting speed and altitude, ~0.1 s of vehicle time earlier
+        # on a busy machine) is stale, and ticking on it made the next sample look like skipped
+        # ticks (one to three for most of 50 agents starting at once).
+        held = self.link.state()
+        last_t = None if held is None else held.time_s
         deadline = time.monotonic() + max_wall_s
         self._heartbeats_at_start = self.link.heartbeat_count
         _, self._statustexts_seen = self.link.statustexts_since(0)

@@ -41,6 +41,18 @@ def add_bus_arguments(parser: argparse.ArgumentParser, config_help: str) -> None
     )
 
 
+def add_realtime_argument(parser: argparse.ArgumentParser, what: str) -> None:
+    """--rt-priority N: SCHED_FIFO for the whole process (mission.realtime)."""
+    parser.add_argument(
+        "--rt-priority",
+        type=int,
+        metavar="N",
+        help=f"run {what} under real-time scheduling, SCHED_FIFO at priority N (1-99; ArduPilot's Linux main "
+        "loop uses 12), so other work on its cores cannot time-slice it; needs root, CAP_SYS_NICE or "
+        "`ulimit -r N`. Default: the normal scheduler",
+    )
+
+
 def check_output_file(target: str | None) -> None:
     """Refuse an unwritable --json PATH before any work is done ('-' is stdout)."""
     if not target or target == "-":

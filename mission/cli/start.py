@@ -13,7 +13,7 @@ from pathlib import Path
 
 from mission.agent.core import FORMATION_TIMEOUT_S, STALE_TIMEOUT_S
 from mission.agent.safehold import HOLD_TIMEOUT_S
-from mission.cli._common import DEFAULT_PORT_BASE, add_aircraft_arguments, add_bus_arguments
+from mission.cli._common import DEFAULT_PORT_BASE, add_aircraft_arguments, add_bus_arguments, add_realtime_argument
 from mission.errors import MissionError
 from vehicles.mavlink_profile import COMPANION_COMPONENT, SETPOINT_TIMEOUT_S, mavlink
 
@@ -95,6 +95,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="S",
         help="wall seconds to wait for the vehicle's heartbeat (default 10)",
     )
+    add_realtime_argument(parser, "the agent (control loop, bus and link threads)")
 
 
 def _steering_owner_after_own_lapse(link, aircraft_id: int, log) -> int | None:
@@ -130,9 +131,12 @@ def run(args: argparse.Namespace) -> int:
     from mission.bus import BusConfig, Plausibility, SwarmBus
     from mission.bus.config import use_one_runtime_thread
     from mission.plan import build_plan, require_flyable
+    from mission.realtime import run_realtime, scheduling_of
     from mission.scenario import load_scenario
     from vehicles.transport.budget import agent_stream_rates
 
+    if args.rt_priority is not None:  # first: every thread started from here on inherits it
+        run_realtime(args.rt_priority)
     use_one_runtime_thread()  # before any zenoh session (pre-flight's included) opens
     scenario = load_scenario(args.scenario)
     if args.id not in scenario.ids:
@@ -184,6 +188,7 @@ def run(args: argparse.Namespace) -> int:
             "vehicle": url,
             "swarm": args.swarm,
             "signed": key is not None,
+            "scheduling": " ".join(map(str, scheduling_of())),  # "other 0", "fifo 20"
             "scenario_toml": Path(args.scenario).read_text(encoding="utf-8"),
         },
     )

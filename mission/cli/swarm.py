@@ -105,6 +105,14 @@ def add_parser(subparsers) -> None:
         "partition (needs DUR), restart-router (DUR = downtime, default 0), kill-router",
     )
     parser.add_argument("--seed", type=int, help="seed of the link emulator's random draws")
+    parser.add_argument(
+        "--rt-priority",
+        type=int,
+        metavar="N",
+        help="real-time scheduling (SCHED_FIFO) for the swarm on this machine: agents at priority N (1-98), "
+        "vehicles above them (an autopilot on its own processor never waits for its agent), routers on the "
+        "normal scheduler; needs root or CAP_SYS_NICE. Default: the normal scheduler for all",
+    )
     secure = parser.add_mutually_exclusive_group()
     secure.add_argument(
         "--secure",
@@ -125,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
     from mission.plan import build_plan, require_flyable
     from mission.report import summarise, write_run_record
     from mission.scenario import load_scenario
-    from mission.swarm.run import Swarm, SwarmOptions, status_table
+    from mission.swarm.run import Swarm, SwarmOptions, require_swarm_rt, status_table, vehicle_rt_priority
     from mission.swarm.summary import common_traces
 
     path = args.scenario or builtin_scenario_path()
@@ -158,6 +166,8 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.monitor is not None and not 0 <= args.monitor <= 65535:
         raise MissionError(f"--monitor must be a port in 0..65535, got {args.monitor}")
+    if args.rt_priority is not None:
+        require_swarm_rt(args.rt_priority)
     check_output_file(args.json)
     prepare_output_dir(args.plot)
     prepare_output_dir(args.log_dir)
@@ -178,6 +188,7 @@ def run(args: argparse.Namespace) -> int:
         faults=faults,
         seed=args.seed,
         secure=args.secure,
+        rt_priority=args.rt_priority,
     )
     status = status_table(plan) if sys.stderr.isatty() else None
     print(
@@ -186,6 +197,11 @@ def run(args: argparse.Namespace) -> int:
         + ("OFF (--no-signing)" if args.no_signing else f"on (fresh passphrase in {log_dir / 'signing.key'})")
         + ("; bus: mutual TLS + ACL (keys in the log dir)" if args.secure else "; bus: INSECURE (--insecure)")
         + (f"; link {link}" if link else "")
+        + (
+            f"; real-time: agents SCHED_FIFO {args.rt_priority}, vehicles {vehicle_rt_priority(args.rt_priority)}"
+            if args.rt_priority is not None
+            else ""
+        )
         + (f"; faults {', '.join(str(f) for f in faults)}" if faults else ""),
         file=sys.stderr,
         flush=True,

@@ -8,7 +8,7 @@ import sys
 import threading
 from pathlib import Path
 
-from mission.cli._common import DEFAULT_PORT_BASE
+from mission.cli._common import DEFAULT_PORT_BASE, add_realtime_argument
 from mission.errors import MissionError
 from vehicles.registry import MOCK_ROLL_RATE_DPS as DEFAULT_ROLL_RATE_DPS
 from vehicles.registry import backend_names
@@ -89,6 +89,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="simulated clock and physics stand still at the scenario state until the first ARM "
         "(like SITL on the ground; heartbeats, commands and telemetry carry on)",
     )
+    add_realtime_argument(parser, "the vehicle process (an autopilot runs its loop real-time)")
 
 
 def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
@@ -183,8 +184,11 @@ def _check_shared_process(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from mission.realtime import run_realtime
     from vehicles.endpoint import serve_many
 
+    if args.rt_priority is not None:  # first: threads started from here on inherit it
+        run_realtime(args.rt_priority)
     if len(args.id) > 1:
         _check_shared_process(args)
     built = [build_endpoint(args, vid) for vid in args.id]

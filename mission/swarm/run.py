@@ -35,6 +35,7 @@ from mission.faults.inject import FaultInjector
 from mission.hosts import Host, Hosts, make_hosts
 from mission.hosts.loopback import LoopbackHosts
 from mission.linkemu import LinkSpec
+from mission.realtime import MAX_PRIORITY, check_priority, require_permitted
 from mission.swarm.mesh import MeshPlan
 from mission.swarm.procs import Child, SwarmError, spawn, stop_children, wait_first_line
 
@@ -73,6 +74,25 @@ class SwarmOptions:
     signing: bool = True  # a fresh MAVLink signing passphrase per run, for every vehicle and agent
     secure: bool = False  # mutual TLS + access control on the bus (mission.bus.secure), certs made per run
     monitor_port: int | None = None  # `mission monitor` on 127.0.0.1:PORT alongside (0: any free port)
+    # SCHED_FIFO (mission.realtime): agents at this priority, vehicles VEHICLE_RT_ABOVE above them
+    # (an autopilot on its own processor never waits for its companion computer); routers stay
+    # on the normal scheduler (measured: a real-time router took twice the CPU and did worse).
+    rt_priority: int | None = None
+
+
+VEHICLE_RT_ABOVE = 10  # a vehicle's SCHED_FIFO priority above its agent's
+
+
+def vehicle_rt_priority(agent_priority: int) -> int:
+    """The vehicles' SCHED_FIFO priority for agents at ``agent_priority`` (1-98): above them."""
+    return min(MAX_PRIORITY, agent_priority + VEHICLE_RT_ABOVE)
+
+
+def require_swarm_rt(agent_priority: int) -> None:
+    """Agents at ``agent_priority`` leave room above for their vehicles, and this machine grants
+    SCHED_FIFO: asked before any child starts (each would fail on its own)."""
+    require_permitted(check_priority(agent_priority, highest=MAX_PRIORITY - 1))
+    require_permitted(vehicle_rt_priority(agent_priority))
 
 
 def stale_timeout(opts: SwarmOptions) -> float:
@@ -113,6 +133,10 @@ class Swarm:
         self.vehicle_urls: dict[int, str] = {}
         self.bus_endpoint = ""
         self.observer: SwarmBus | None = None
+        # Per aircraft: the stamp it was first heard at (the formation exchange publishes each
+        # vehicle's state as it is held before arming), and the first stamp after that one: its
+        # agent's control loop, whose first tick waits for a sample taken in after it began.
+        self.held_time: dict[int, float] = {}
         self.first_time: dict[int, float] = {}
         self.last_time: dict[int, float] = {}
         self.ignored: set[int] = set()
@@ -152,6 +176,8 @@ class Swarm:
                 "one router for the swarm: not with --hosts, --link, a partition or a router fault "
                 "(each needs a router per aircraft)"
             )
+        if o.rt_priority is not None:
+            require_swarm_rt(o.rt_priority)
         o.log_dir.mkdir(parents=True, exist_ok=True)
         if o.hosts is not None:
             self.hosts = make_hosts(self.ids, o.hosts).setup()
@@ -221,6 +247,8 @@ class Swarm:
             ]
             if o.roll_rate_dps is not None and o.backend == "mock":
                 args += ["--roll-rate", f"{o.roll_rate_dps:g}"]
+            if o.rt_priority is not None:
+                args += ["--rt-priority", str(vehicle_rt_priority(o.rt_priority))]
             name = f"vehicle-{group[0]}" if len(group) == 1 else f"vehicles-{group[0]}-{group[-1]}"
             child = spawn(name, "mission.cli.vehicle", args, o.log_dir, host=self._host(group[0]))
             self.vehicles.update({i: child for i in group})
@@ -261,6 +289,7 @@ class Swarm:
                 "--wait-for-swarm",
                 f"{STARTUP_TIMEOUT_S:g}",
                 *agent_signing,
+                *(["--rt-priority", str(o.rt_priority)] if o.rt_priority is not None else []),
                 "--skip-preflight",  # simulated vehicles made from this scenario; see `mission preflight`
                 *o.extra_agent_args.get(i, []),
             ]
@@ -351,8 +380,10 @@ class Swarm:
         for i in self.ids:
             h = self.observer.latest(i)
             if h is not None:
-                self.first_time.setdefault(i, h.msg.time_s)
-                self.last_time[i] = max(self.last_time.get(i, -math.inf), h.msg.time_s)
+                t = h.msg.time_s
+                if t > self.held_time.setdefault(i, t):
+                    self.first_time.setdefault(i, t)
+                self.last_time[i] = max(self.last_time.get(i, -math.inf), t)
 
     def lost_ids(self) -> set[int]:
         """Aircraft taken out by a permanent fault (or whose agent died)."""
@@ -406,7 +437,7 @@ class Swarm:
         for i in self.ids:
             if i in ignore:
                 continue
-            if i not in self.last_time:
+            if i not in self.first_time:
                 return 0.0
             worst = min(worst, self.last_time[i] - self.first_time[i])
         return 0.0 if worst == math.inf else worst

@@ -1,6 +1,7 @@
 """Distributed neighbour choice == the planner's graph (Prim-style nearest-connected, nearest)."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from hypothesis import given, settings
@@ -8,7 +9,7 @@ from hypothesis import strategies as st
 
 from mission.agent.core import AgentCore
 from mission.agent.neighbours import Peer, choose_nearest_connected
-from mission.guidance.graph import nearest_connected_graph, nearest_graph, sensing_matrix
+from mission.guidance.graph import hops_to_leader, nearest_connected_graph, nearest_graph, sensing_matrix
 from tests.agent.params import agent_params
 from tests.agent.rounds import run_rounds
 
@@ -25,7 +26,10 @@ def _cores(pos, leaders, sense_matrix, graph):
     for k, i in enumerate(ids):
         role = "leader" if k in leaders else "follower"
         extra = dict(target_m=(0.0, 0.0), orbit_radius_m=50.0, orbit_direction=1) if role == "leader" else {}
-        cores[i] = AgentCore(agent_params(id=i, role=role, order=order, graph=graph, sense=sense, **extra))
+        leader_ids = frozenset(ids[k] for k in leaders)
+        cores[i] = AgentCore(
+            agent_params(id=i, role=role, order=order, graph=graph, sense=sense, leaders=leader_ids, **extra)
+        )
     return cores, {i: tuple(pos[k]) for k, i in enumerate(ids)}
 
 
@@ -85,3 +89,62 @@ def test_a_follower_waits_for_a_shorter_edge_elsewhere():
     peers[3] = Peer(3, "follower", 6.4, 4.8, 1, 1)
     assert choose_nearest_connected(me, peers, always, order).neighbour == 3
     assert math.isclose(choose_nearest_connected(me, peers, always, order).distance_m, math.hypot(3.6, 4.8))
+
+
+def _seeded_cores(pos, leaders, can_sense, fixed_edges=None, seed=None):
+    cores, positions = _cores(pos, leaders, can_sense, "nearest-connected")
+    if fixed_edges:
+        cores = {
+            i: AgentCore(replace(c.p, fixed_edges=fixed_edges, fixed_out=fixed_edges.get(i))) for i, c in cores.items()
+        }
+    for core in cores.values():
+        core.seed_formation(positions if seed is None else seed)
+    return cores, positions
+
+
+@settings(max_examples=60, deadline=None)
+@given(scenes, st.booleans())
+def test_with_the_whole_snapshot_the_planners_tree_grows_a_level_a_round(scene, fix_one):
+    # Arrange: every agent seeded with every start position (exchanged before arming); maybe the
+    # last aircraft, a follower, has its out-neighbour fixed to the first leader in the mission file
+    pts, n_leaders, reach = scene
+    pos = np.array(pts)
+    n = len(pos)
+    leaders = set(range(n_leaders))
+    is_leader = np.array([k in leaders for k in range(n)])
+    can_sense = sensing_matrix(pos, reach)
+    fixed = np.full(n, -1)
+    fixed_edges = {}
+    if fix_one and n - 1 not in leaders:
+        fixed[n - 1], fixed_edges = 0, {n: 1}
+    expected = nearest_connected_graph(pos, is_leader, can_sense, fixed)
+    depth = hops_to_leader(expected, is_leader)[0]
+    cores, positions = _seeded_cores(pos, leaders, can_sense, fixed_edges)
+    # Act: one round at a time (round 0 hears nobody yet), noting when each follower commits
+    committed, states, events = {}, None, {}
+    for r in range(n + 2):
+        commands, states = run_rounds(cores, positions, rounds=1, start_round=r, states=states)
+        for i, cmd in commands.items():
+            events.setdefault(i, []).extend(cmd.events)
+            if cmd.out_neighbour is not None:
+                committed.setdefault(i, r)
+    # Assert: the planner's graph, each follower of it in the round of its depth in the tree
+    got = [-1 if commands[i].out_neighbour is None else commands[i].out_neighbour - 1 for i in cores]
+    assert got == expected.tolist()
+    for i in cores:
+        if expected[i - 1] != -1 and i not in fixed_edges:
+            assert committed[i] == depth[i - 1], (i, committed[i], depth[i - 1])  # round d for depth d
+            assert any("nearest-connected tree of the formation snapshot" in e for e in events[i])
+
+
+def test_a_snapshot_without_every_aircraft_leaves_the_choice_to_the_rounds():
+    # Leader 1 at 0; 3 is 8 m from it, 2 is 10 m from it and 5 m from 3: Prim joins 3 first, then 2 -> 3.
+    pos = np.array([(0.0, 0.0), (10.0, 0.0), (6.4, 4.8)])
+    can_sense = sensing_matrix(pos, 100.0)
+    partial = {1: (0.0, 0.0), 2: (10.0, 0.0)}  # 3's start position was never exchanged
+    cores, positions = _seeded_cores(pos, {0}, can_sense, seed=partial)
+    commands, _ = run_rounds(cores, positions, rounds=2)
+    assert commands[2].out_neighbour is None  # waits for 3's shorter edge, as the rounds do
+    assert not any("tree of the formation snapshot" in e for c in commands.values() for e in c.events)
+    commands, _ = run_rounds(cores, positions, rounds=10, start_round=2)
+    assert [commands[i].out_neighbour for i in (2, 3)] == [3, 1]  # and the rounds reach the tree

@@ -88,7 +88,8 @@ def _scripted_link(samples, stop, newer=None, lost_after_timeouts=None):
     link.statustexts_since.return_value = ([], 0)  # the vehicle says nothing
     link.wait_state.side_effect = wait_state
     link.check.side_effect = check
-    link.state.side_effect = lambda: newer if newer is not None else current[0]
+    # Before the first sample nothing has arrived (the runner asks as its loop begins).
+    link.state.side_effect = lambda: newer if newer is not None and current[0] is not None else current[0]
     return link
 
 
@@ -246,3 +247,31 @@ def test_a_follower_hears_everyone_until_its_out_neighbour_is_heard_on_its_own_a
     runner.run(stop, max_wall_s=30.0)
     runner.log.close()
     assert [c.args[0] for c in bus.listen_wide.call_args_list] == [False] * 3
+
+
+def test_the_first_tick_is_on_a_sample_taken_in_after_the_loop_began(tmp_path):
+    # Arrange: a link holding a sample from before the loop (taken in while the agent armed and set
+    # speed and altitude), and samples 0.1 s of vehicle time later; waiting, it gives the first
+    # sample newer than asked, as a real link does
+    stop = threading.Event()
+    held, fresh = _state(0.0), [_state(0.1 + k * 0.05) for k in range(6)]
+    link = _scripted_link([], stop)
+    current = [held]
+
+    def wait_state(newer_than_s=None, timeout_s=1.0):
+        for st in [current[0], *fresh]:
+            if newer_than_s is None or st.time_s > newer_than_s:
+                current[0] = st
+                return st
+        stop.set()
+        raise LinkTimeout("script done")
+
+    link.wait_state.side_effect = wait_state
+    link.state.side_effect = lambda: current[0]
+    runner = AgentRunner(_leader_core(), link, FakeBus(), FlightLog(tmp_path / "h.jsonl", {}), SPEED)
+    # Act
+    stats = runner.run(stop)
+    # Assert: no tick on the held sample, so none skipped after it
+    ticks, _ = _records(tmp_path / "h.jsonl")
+    assert [round(r["t"], 2) for r in ticks] == [0.1, 0.15, 0.2, 0.25, 0.3, 0.35]
+    assert stats.skipped == 0 and stats.missed == 0

@@ -6,28 +6,17 @@ import sys
 
 import pytest
 
-from mission.plan import build_plan
-from mission.scenario import load_scenario
-from mission.swarm.run import Swarm, SwarmOptions
+from mission.swarm.run import Swarm
 from mission.swarm.summary import load_tracks
 from tests.conftest import CONFIG
+from tests.swarm.shared import case1_sharing_processes
 
 pytestmark = [pytest.mark.integration]
 
 
 def test_five_aircraft_on_two_vehicle_processes_all_fly_under_their_own_agents(tmp_path):
     # Arrange: case 1's five pursuers, vehicles 3 to a process -> [1, 2, 3] and [4, 5]
-    path = CONFIG / "case1.toml"
-    plan = build_plan(load_scenario(path))
-    opts = SwarmOptions(
-        scenario_path=path,
-        time_scale=5.0,
-        duration_s=10.0,
-        log_dir=tmp_path,
-        roll_rate_dps=1000.0,
-        vehicles_per_process=3,
-        one_router=True,
-    )
+    plan, opts = case1_sharing_processes(tmp_path)
     # Act
     with Swarm(plan, opts) as swarm:
         procs = swarm.vehicle_processes()
