@@ -236,6 +236,7 @@ class AgentCore:
         self._ever_committed = False
         self._seeded = False
         self._tree_edge: int | None = None  # our edge of the seeded snapshot's tree (None: no tree)
+        self._tree_patient = True  # the order wait has not timed out: the tree is still what we wait on
         self._offset: dict[int, float] = {}  # least own - peer stamp seen (no relay times to go by)
         self._heard_lags: dict[int, deque] = {}  # own time the peer's state was relayed - its stamp
         self._hold = SafeHold(timeout_s=params.hold_timeout_s)
@@ -245,6 +246,20 @@ class AgentCore:
     @property
     def out_neighbour(self) -> int | None:
         return self._sel.neighbour
+
+    @property
+    def waiting_on(self) -> int | None:
+        """The one aircraft whose state our choice waits for: our edge of the formation
+        snapshot's tree, until we first commit or the order wait times out. None: we have an
+        out-neighbour, or choosing one needs every aircraft's state."""
+        if self._sel.neighbour is not None or self._ever_committed or not self._tree_patient:
+            return None
+        return self._tree_edge
+
+    @property
+    def tree_edge(self) -> int | None:
+        """Our out-neighbour in the seeded snapshot's tree (None: no tree; see seed_formation)."""
+        return self._tree_edge
 
     def seed_formation(self, positions: Mapping[int, tuple[float, float]]) -> None:
         """Take ``positions`` (id -> (x, y), own included) as the formation snapshot: where each
@@ -411,6 +426,7 @@ class AgentCore:
             if self._sel.waiting_since_s is None:
                 self._sel.waiting_since_s = now_s
             patient = now_s - self._sel.waiting_since_s < self.p.order_timeout_s
+            self._tree_patient = self._tree_patient and patient
             tree = self._tree_edge if snapshot and patient else None
             if tree is not None:
                 choice = self._tree_choice(tree, view)

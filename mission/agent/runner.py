@@ -231,14 +231,18 @@ class AgentRunner:
             self.log.event(st.time_s, f"vehicle says: {text}")
         newer = self.link.state()
         late = newer is not None and newer.time_s > st.time_s
-        self.bus.follow(cmd.out_neighbour)
+        waiting_on = self.core.waiting_on if cmd.out_neighbour is None else None
+        self.bus.follow(cmd.out_neighbour if waiting_on is None else waiting_on)
         # Choosing an out-neighbour needs every aircraft's state, steering only the out-neighbour's
         # (SPEC §3), and hearing all N - 1 aircraft on every tick is most of an agent's cost in a
         # large swarm (at N = 50: 49 samples a tick, ~2/3 of its CPU with zenoh's share). So a
         # follower hears everyone while it has no out-neighbour (forming; after a drop, the
         # hold-down lets it hear everyone again before it chooses) and only its out-neighbour
-        # once that one's own subscription delivers; a leader steers by the target alone.
-        self.bus.listen_wide(not self.core.p.is_leader and (cmd.out_neighbour is None or not self.bus.followed_heard))
+        # once that one's own subscription delivers; a leader steers by the target alone. A
+        # follower that waits on its edge of the formation snapshot's tree needs that one only:
+        # forming, all 49 followers hearing everyone was ~1 s of 50 x 43 samples a tick.
+        needs_everyone = cmd.out_neighbour is None and waiting_on is None
+        self.bus.listen_wide(not self.core.p.is_leader and (needs_everyone or not self.bus.followed_heard))
         self.bus.publish_state(
             state_message(
                 self.core.p.id, self.core.p.role, st, own, cmd.out_neighbour, cmd.hops, cmd.root_leader,

@@ -235,7 +235,7 @@ def run(args: argparse.Namespace) -> int:
             # Peers' clocks may run ahead of ours by as much as our own stale timeout tolerates.
             plausible = Plausibility.from_scenario(scenario, clock_slack_s=max(1.0, args.stale_timeout))
 
-            formation: dict[int, tuple[float, float]] = {}
+            core = AgentCore(params)
 
             def join_swarm() -> SwarmBus:
                 # Presence (the liveliness token) appears only now: a present agent has its vehicle.
@@ -256,7 +256,10 @@ def run(args: argparse.Namespace) -> int:
                         log.event(0.0, "formation exchange skipped: the vehicle is already armed")
                         return bus
                     exchanged = exchange_start_positions(link, bus, params, everyone, FORMATION_EXCHANGE_S)
-                    formation.update(exchanged.positions)
+                    core.seed_formation(exchanged.positions)
+                    # Subscribed now, before arming, so that it delivers from our first tick: one
+                    # declared at that tick, on a busy router, took up to ~1 s to (see the runner).
+                    bus.follow(core.tree_edge)
                     heard = {str(i): [round(x, 2), round(y, 2)] for i, (x, y) in sorted(exchanged.positions.items())}
                     missing = f"; not heard {list(exchanged.missing)}" if exchanged.missing else ""
                     log.event(
@@ -277,8 +280,6 @@ def run(args: argparse.Namespace) -> int:
                 f"on swarm {args.swarm!r}; log {jsonl}",
                 flush=True,
             )
-            core = AgentCore(params)
-            core.seed_formation(formation)
             runner = AgentRunner(core, link, bus, log, spec.speed_mps)
             stats = runner.run(stop)
             bus_stats = bus.stats

@@ -11,9 +11,11 @@ def run_rounds(
     drop: set[int] = frozenset(),
     start_round: int = 0,
     states=None,
+    hears=None,
 ):
     """Step every core ``rounds`` times with stationary positions; each sees the others' states
-    of the previous round. Returns (last commands by id, published states by id)."""
+    of the previous round (only those ``hears(core)`` names, if it names any: what a narrow
+    subscription delivers). Returns (last commands by id, published states by id)."""
     states = dict(states or {})
     commands = {}
     seq = {i: start_round for i in cores}
@@ -23,7 +25,8 @@ def run_rounds(
         for i, core in cores.items():
             x, y = positions[i]
             own = OwnState(t, x, y, 0.0, 20.0, 0.0)
-            heard = {j: s for j, s in states.items() if j != i and j not in drop}
+            only = hears(core) if hears is not None else None
+            heard = {j: s for j, s in states.items() if j != i and j not in drop and (only is None or j in only)}
             cmd = core.step(own, heard)
             commands[i] = cmd
             seq[i] += 1

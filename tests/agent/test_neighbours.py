@@ -148,3 +148,56 @@ def test_a_snapshot_without_every_aircraft_leaves_the_choice_to_the_rounds():
     assert not any("tree of the formation snapshot" in e for c in commands.values() for e in c.events)
     commands, _ = run_rounds(cores, positions, rounds=10, start_round=2)
     assert [commands[i].out_neighbour for i in (2, 3)] == [3, 1]  # and the rounds reach the tree
+
+
+def _narrow(core):
+    """What the runner listens to: the out-neighbour, else the tree edge waited on, else everyone."""
+    one = core.out_neighbour if core.out_neighbour is not None else core.waiting_on
+    return None if one is None else {one}
+
+
+@settings(max_examples=40, deadline=None)
+@given(scenes)
+def test_waiting_on_the_tree_edge_alone_gives_the_same_tree_as_fast(scene):
+    # Arrange: seeded cores; after round 1 (whose states, everyone's, stand for the exchange's,
+    # which the first tick takes in) each follower hears only the one aircraft it waits on
+    pts, n_leaders, reach = scene
+    pos = np.array(pts)
+    n = len(pos)
+    leaders = set(range(n_leaders))
+    is_leader = np.array([k in leaders for k in range(n)])
+    can_sense = sensing_matrix(pos, reach)
+    expected = nearest_connected_graph(pos, is_leader, can_sense, np.full(n, -1))
+    depth = hops_to_leader(expected, is_leader)[0]
+    cores, positions = _seeded_cores(pos, leaders, can_sense)
+    # Act
+    committed, states = {}, None
+    for r in range(n + 2):
+        hears = _narrow if r > 1 else None
+        commands, states = run_rounds(cores, positions, rounds=1, start_round=r, states=states, hears=hears)
+        for i, cmd in commands.items():
+            if cmd.out_neighbour is not None:
+                committed.setdefault(i, r)
+    # Assert: the planner's graph, in the same rounds as hearing everyone; the wait is over
+    got = [-1 if commands[i].out_neighbour is None else commands[i].out_neighbour - 1 for i in cores]
+    assert got == expected.tolist()
+    for i, core in cores.items():
+        assert core.waiting_on is None
+        if expected[i - 1] != -1:
+            assert core.tree_edge == expected[i - 1] + 1
+            assert committed[i] == depth[i - 1]
+
+
+def test_a_silent_tree_edge_is_waited_on_for_the_order_timeout_then_everyone_counts():
+    # Leader 1, followers 2 (5 m from 3) and 3 (8 m from 1): the tree is 2 -> 3 -> 1
+    pos = np.array([(0.0, 0.0), (10.0, 0.0), (6.4, 4.8)])
+    cores, positions = _seeded_cores(pos, {0}, sensing_matrix(pos, 100.0))
+    assert (cores[2].tree_edge, cores[3].tree_edge) == (3, 1)
+    assert cores[2].waiting_on == 3
+    # 3 is heard in the exchange (rounds 0-1), then never again: 2 waits on it for its order
+    # timeout (1 s = 20 rounds), then chooses among everyone heard
+    _, states = run_rounds(cores, positions, rounds=2)
+    commands, states = run_rounds(cores, positions, rounds=10, drop={3}, start_round=2, states=states)
+    assert commands[2].out_neighbour is None and cores[2].waiting_on == 3
+    commands, _ = run_rounds(cores, positions, rounds=20, drop={3}, start_round=12, states=states)
+    assert cores[2].waiting_on is None and cores[2].out_neighbour == 1  # Prim's choice among those heard
