@@ -10,7 +10,8 @@ seconds, then reads the flight logs:
 - deadlines met: due 20 Hz ticks whose setpoint left before the next telemetry sample arrived
   (a tick with no setpoint at all, "skipped", is missed too; both fractions are reported), over
   the whole flight (what ``largest_99`` is judged on), and "steady" over the measured window only,
-  after the 2 s warm-up (the formation, when every follower hears all N - 1 aircraft);
+  after the 2 s warm-up (the formation); both end when the swarm is told to stop (the ticks due
+  while 50 agents shut down together, and those of them missed, are reported apart: "stopping");
 - CPU per agent and per vehicle: utime + stime from /proc over the flight, as % of one core;
   the routers' together (one for the host, or one per aircraft when the swarm runs so), and the
   whole swarm's in cores;
@@ -25,7 +26,8 @@ Usage: python bench/bench_swarm.py [--sizes 5 10 20 30 40 50] [--seconds 20] [--
 
 ``--json`` figures: ``sizes`` ``{"N": {"deadlines_met", "deadlines_met_steady", "late_fraction", "skipped_fraction", "tick_us_p50", "tick_us_p99",
 "latency_p50_ms", "latency_p99_ms", "cpu_agent_pct", "cpu_vehicle_pct", "routers", "cpu_routers_pct",
-"cpu_total_cores", "machine_idle_pct", "machine_steal_pct", "ticks", "vehicle_nice", "rt_priority"}}`` (medians of
+"cpu_total_cores", "machine_idle_pct", "machine_steal_pct", "ticks", "stopping_ticks", "stopping_missed", "vehicle_nice",
+"rt_priority"}}`` (medians of
 --repeat) and ``largest_99`` (largest N with >= 99% of deadlines met, null if none).
 """
 
@@ -159,7 +161,8 @@ def fly(
         router0 = [cpu_s(c.pid) for c in routers]
         w0, m0 = time.monotonic(), machine_times()
         swarm.run_for(seconds)
-        wall, m1 = time.monotonic() - w0, machine_times()
+        w1, m1 = time.monotonic(), machine_times()
+        wall = w1 - w0
         agent_cpu = [(cpu_s(c.pid) - agent0[i]) / wall for i, c in swarm.agents.items()]
         router_cpu = sum(cpu_s(c.pid) - c0 for c, c0 in zip(routers, router0)) / wall
         # per vehicle: a shared process's CPU split over the aircraft it serves
@@ -168,8 +171,15 @@ def fly(
     taken_in = {i: {r["t"]: r["wall"] for r in ticks} for i, ticks in logs.items()}
     lat, tick_s, ticks_n, late, skipped = [], [], 0, 0, 0
     steady_n = steady_missed = 0  # the same, for the ticks of the measured window (after formation)
+    stop_n = stop_missed = 0  # ticks after the flight, while the swarm is being stopped: not counted
     for ticks in logs.values():
         for r in ticks:
+            if r["wall"] > w1:
+                # 50 agents closing their sessions and logs at once starve the ones not yet
+                # stopped (measured: 50-160 skipped ticks in the last 0.3 s of an 8 s flight)
+                stop_n += 1 + r["skipped"]
+                stop_missed += bool(r["late"]) + r["skipped"]
+                continue
             # a deadline per due tick: a tick skipped (no setpoint in its 50 ms) is missed as much as a
             # late one, whoever caused it (an agent too slow, or a vehicle process lagging)
             ticks_n += 1 + r["skipped"]
@@ -188,9 +198,11 @@ def fly(
         "n": n,
         "ticks": ticks_n,
         "deadlines_met": 1.0 - (late + skipped) / max(1, ticks_n),
-        # the whole flight above (formation included: every follower hears all N - 1 then); here only
-        # from the end of the 2 s warm-up, the window the CPU figures are from
+        # the whole flight above (formation included), up to the moment the swarm is told to stop;
+        # here only from the end of the 2 s warm-up, the window the CPU figures are from
         "deadlines_met_steady": 1.0 - steady_missed / max(1, steady_n),
+        "stopping_ticks": stop_n,  # due while the swarm was being stopped (left out of both above)
+        "stopping_missed": stop_missed,
         "late_fraction": late / max(1, ticks_n),
         "skipped_fraction": skipped / max(1, ticks_n),
         "tick_us_p50": float(np.percentile(tick_us, 50)) if tick_s else math.nan,

@@ -31,7 +31,7 @@ from mission.agent.neighbours import (
 )
 from mission.agent.safehold import HOLD_TIMEOUT_S, SafeHold, hold_turn_rate
 from mission.guidance import angles, demand, leader
-from mission.guidance.graph import NO_NEIGHBOUR, nearest_connected_graph
+from mission.guidance.graph import NO_NEIGHBOUR, hops_to_leader, nearest_connected_graph
 from mission.guidance.leader import PHASE_JOIN
 from mission.guidance.rebind import scalar
 from vehicles import limits
@@ -116,6 +116,7 @@ class AgentParams:
     stale_s: float = STALE_TIMEOUT_S
     formation_timeout_s: float = FORMATION_TIMEOUT_S
     order_timeout_s: float = 1.0
+    tree_level_s: float = 0.25  # the snapshot tree's wait: order_timeout_s + this per level of our depth
     holddown_s: float = HOLDDOWN_S
     hold_timeout_s: float = HOLD_TIMEOUT_S  # safe hold this long -> the vehicle's failsafe (safehold.py)
 
@@ -236,7 +237,8 @@ class AgentCore:
         self._ever_committed = False
         self._seeded = False
         self._tree_edge: int | None = None  # our edge of the seeded snapshot's tree (None: no tree)
-        self._tree_patient = True  # the order wait has not timed out: the tree is still what we wait on
+        self._tree_patient = True  # the tree's wait has not timed out: it is still what we wait on
+        self._tree_patience_s = params.order_timeout_s  # grows with our depth in the tree (seed_formation)
         self._offset: dict[int, float] = {}  # least own - peer stamp seen (no relay times to go by)
         self._heard_lags: dict[int, deque] = {}  # own time the peer's state was relayed - its stamp
         self._hold = SafeHold(timeout_s=params.hold_timeout_s)
@@ -271,8 +273,12 @@ class AgentCore:
         if bad:
             raise ValueError(f"seed_formation: non-finite start position of aircraft {bad}")
         self._first_xy.update(seeded)
+        # Heard in the exchange: a follower that then listens to its tree edge alone may not hear
+        # the others again before it chooses (one that did not wait here for the formation timeout).
+        self._heard_ever.update(pid for pid in seeded if pid != self.p.id)
         self._seeded = bool(positions)
-        self._tree_edge = self._snapshot_tree_edge(seeded)
+        self._tree_edge, depth = self._snapshot_tree(seeded)
+        self._tree_patience_s = self.p.order_timeout_s + depth * self.p.tree_level_s
 
     def _forget_clock(self, pid: int) -> None:
         self._offset.pop(pid, None)
@@ -410,34 +416,38 @@ class AgentCore:
         if now_s - self._sel.dropped_at_s < self.p.holddown_s:
             return  # let our old in-neighbours see that we have no path before we pick (no loops)
         snapshot = not self._ever_committed
-        me_xy = self._first_xy[self.p.id] if snapshot else (own.x_m, own.y_m)
-        me = Peer(self.p.id, self.p.role, *me_xy, None, None)
-        view = {
-            pid: Peer(pid, s.role, *(self._first_xy[pid] if snapshot else (s.x_m, s.y_m)), s.hops, s.out_neighbour)
-            for pid, s in fresh.items()
-        }
         if self.p.fixed_out is not None:
-            if self.p.fixed_out in view:
+            if self.p.fixed_out in fresh:
                 self._commit(self.p.fixed_out, "out_neighbour fixed in the scenario", now_s, events)
             return
-        if self.p.graph == NEAREST:
-            choice = choose_nearest(me, view, self.p.sense, self.p.order)
-        else:
+        tree = None
+        if self.p.graph != NEAREST:
             if self._sel.waiting_since_s is None:
                 self._sel.waiting_since_s = now_s
-            patient = now_s - self._sel.waiting_since_s < self.p.order_timeout_s
-            self._tree_patient = self._tree_patient and patient
-            tree = self._tree_edge if snapshot and patient else None
-            if tree is not None:
-                choice = self._tree_choice(tree, view)
+            waited = now_s - self._sel.waiting_since_s
+            # The tree is waited on for longer than the order: it grows a level a round, and a
+            # round is a couple of control periods of bus latency (measured at N = 50: 21 levels
+            # in ~2.5 s), so an edge deep in it is connected well after the order timeout.
+            self._tree_patient = self._tree_patient and waited < self._tree_patience_s
+            tree = self._tree_edge if snapshot and self._tree_patient else None
+        if tree is not None:
+            choice = self._tree_choice(tree, fresh)  # needs the tree edge's state alone
+        else:
+            me_xy = self._first_xy[self.p.id] if snapshot else (own.x_m, own.y_m)
+            me = Peer(self.p.id, self.p.role, *me_xy, None, None)
+            view = {
+                pid: Peer(pid, s.role, *(self._first_xy[pid] if snapshot else (s.x_m, s.y_m)), s.hops, s.out_neighbour)
+                for pid, s in fresh.items()
+            }
+            if self.p.graph == NEAREST:
+                choice = choose_nearest(me, view, self.p.sense, self.p.order)
             else:
+                patient = waited < self.p.order_timeout_s
                 choice = choose_nearest_connected(me, view, self.p.sense, self.p.order, wait_for_order=patient)
-            if not patient and choice.neighbour is not None:
-                choice = type(choice)(
-                    choice.neighbour,
-                    choice.distance_m,
-                    choice.why + f" (order wait timed out after {self.p.order_timeout_s:g} s)",
-                )
+                if not patient and choice.neighbour is not None:
+                    choice = Choice(
+                        choice.neighbour, choice.distance_m, choice.why + f" (order wait timed out after {waited:.3g} s)"
+                    )
         if choice.neighbour is None:
             if choice.why != self._sel.last_why:
                 events.append(f"no out-neighbour yet: {choice.why}")
@@ -445,10 +455,11 @@ class AgentCore:
             return
         self._commit(choice.neighbour, choice.why, now_s, events)
 
-    def _snapshot_tree_edge(self, seeded: Mapping[int, tuple[float, float]]) -> int | None:
+    def _snapshot_tree(self, seeded: Mapping[int, tuple[float, float]]) -> tuple[int | None, int]:
         """Our out-neighbour in the planner's nearest-connected tree of the exchanged snapshot
         ``seeded``, if it holds every aircraft of the scenario (None otherwise, or if the tree has
-        no edge for us). Computed here, before arming: ~8 ms at N = 50, a missed tick in flight.
+        no edge for us), and our depth in it (hops to a leader; 0 without a tree). Computed here,
+        before arming: ~8 ms at N = 50, a missed tick in flight.
 
         All agents hold the same snapshot (start positions exchanged before arming) and the same
         mission file, so each computes the same tree (:func:`mission.guidance.graph.
@@ -460,23 +471,27 @@ class AgentCore:
         p = self.p
         ids = sorted(p.order, key=p.order.__getitem__)
         if p.graph == NEAREST or p.is_leader or not p.leaders or any(i not in seeded for i in ids):
-            return None
+            return None, 0
         index = {i: k for k, i in enumerate(ids)}
         if any(j not in index for j in p.fixed_edges.values()):
-            return None
+            return None, 0
         xy = [seeded[i] for i in ids]
         sense = np.array([[p.sense(a, xy[ka], b, xy[kb]) for kb, b in enumerate(ids)] for ka, a in enumerate(ids)])
         np.fill_diagonal(sense, False)
         leader = np.array([i in p.leaders for i in ids])
         fixed = np.array([index[p.fixed_edges[i]] if i in p.fixed_edges else NO_NEIGHBOUR for i in ids])
-        k = int(nearest_connected_graph(np.array(xy), leader, sense, fixed)[index[p.id]])
-        return None if k == NO_NEIGHBOUR else ids[k]
+        tree = nearest_connected_graph(np.array(xy), leader, sense, fixed)
+        me = index[p.id]
+        if tree[me] == NO_NEIGHBOUR:
+            return None, 0
+        return ids[int(tree[me])], max(0, int(hops_to_leader(tree, leader)[0][me]))
 
-    def _tree_choice(self, j: int, view: Mapping[int, Peer]) -> Choice:
+    def _tree_choice(self, j: int, fresh: Mapping[int, PeerState]) -> Choice:
         """Take ``j``, our edge of the snapshot's tree, once it has a path to a leader."""
         (xa, ya), (xb, yb) = self._first_xy[self.p.id], self._first_xy[j]
         d = math.hypot(xa - xb, ya - yb)
-        if j in view and view[j].connected:
+        st = fresh.get(j)
+        if st is not None and st.hops is not None:
             return Choice(j, d, f"nearest-connected tree of the formation snapshot ({d:.1f} m)")
         return Choice(None, d, f"waiting: {j}, our edge of the formation snapshot's tree, has no path to a leader yet")
 

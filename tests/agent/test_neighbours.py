@@ -188,16 +188,18 @@ def test_waiting_on_the_tree_edge_alone_gives_the_same_tree_as_fast(scene):
             assert committed[i] == depth[i - 1]
 
 
-def test_a_silent_tree_edge_is_waited_on_for_the_order_timeout_then_everyone_counts():
-    # Leader 1, followers 2 (5 m from 3) and 3 (8 m from 1): the tree is 2 -> 3 -> 1
+def test_a_silent_tree_edge_is_waited_on_longer_the_deeper_it_is_then_everyone_counts():
+    # Leader 1, followers 2 (5 m from 3) and 3 (8 m from 1): the tree is 2 -> 3 -> 1, 2 two deep
     pos = np.array([(0.0, 0.0), (10.0, 0.0), (6.4, 4.8)])
     cores, positions = _seeded_cores(pos, {0}, sensing_matrix(pos, 100.0))
     assert (cores[2].tree_edge, cores[3].tree_edge) == (3, 1)
     assert cores[2].waiting_on == 3
-    # 3 is heard in the exchange (rounds 0-1), then never again: 2 waits on it for its order
-    # timeout (1 s = 20 rounds), then chooses among everyone heard
+    # 3 is heard in the exchange (rounds 0-1), then never again: 2 waits on it for the order
+    # timeout plus a tree level's allowance per level of its depth (1 + 2 x 0.25 s = 30 rounds)
+    p = cores[2].p
+    patience_rounds = round((p.order_timeout_s + 2 * p.tree_level_s) / 0.05)
     _, states = run_rounds(cores, positions, rounds=2)
-    commands, states = run_rounds(cores, positions, rounds=10, drop={3}, start_round=2, states=states)
-    assert commands[2].out_neighbour is None and cores[2].waiting_on == 3
-    commands, _ = run_rounds(cores, positions, rounds=20, drop={3}, start_round=12, states=states)
+    commands, states = run_rounds(cores, positions, rounds=patience_rounds - 2, drop={3}, start_round=2, states=states)
+    assert commands[2].out_neighbour is None and cores[2].waiting_on == 3  # past the order timeout, still waiting
+    run_rounds(cores, positions, rounds=5, drop={3}, start_round=patience_rounds, states=states)
     assert cores[2].waiting_on is None and cores[2].out_neighbour == 1  # Prim's choice among those heard

@@ -44,6 +44,7 @@ def check_swarm(r):
         assert int(n) > 0 and fraction(size["deadlines_met"]) and fraction(size["deadlines_met_steady"])
         assert positive(size["tick_us_p50"]) and size["tick_us_p99"] >= size["tick_us_p50"]
         assert positive(size["ticks"]) and positive(size["cpu_agent_pct"])
+        assert 0 <= size["stopping_missed"] <= size["stopping_ticks"]
         assert 0.0 <= size["machine_idle_pct"] <= 100.0 and 0.0 <= size["machine_steal_pct"] <= 100.0
     assert r["largest_99"] is None or str(r["largest_99"]) in r["sizes"]
 
