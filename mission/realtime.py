@@ -7,13 +7,18 @@ every agent wakes on the same physics step of its vehicle, and its 0.3 ms tick w
 15-40 ms at p99 by the others (bench_swarm, 2026-12-17). Under SCHED_FIFO a tick, once it runs,
 runs to its end unless something of a higher priority wakes (2.4-5 ms p99, the same hours).
 
-The policy is set for every thread of the process at the call, and threads started later
-inherit it (Linux's default), so call it before the zenoh session, the link's receive thread and
-the log's fsync thread exist: they all serve the control loop and must not wait behind it.
+The policy is set for every thread of the process at the call (the zenoh session's, the link's
+receive thread, the log's fsync thread: they all serve the control loop and must not wait behind
+it), and threads started later inherit it (Linux's default). So it can be taken late, once the
+start-up is over: `mission start` takes it once armed, just before its control loop.
 
 A SCHED_FIFO thread runs until it blocks: every loop of ours blocks in a select with a timeout.
 If one ever did not, the kernel's real-time throttling (``/proc/sys/kernel/sched_rt_runtime_us``,
-95% of each second by default) still leaves the rest of the machine some time. Memory is not
+95% of each second by default) still leaves the rest of the machine some time. It is also why the
+agents' start-up runs on the normal scheduler: 50 agents starting under SCHED_FIFO (imports, the
+formation exchange's 2 ms polling) used that budget up, and the kernel then stopped every
+real-time thread for 0.2-0.3 s in the swarm's first second of flight ("RT throttling activated";
+gone with the throttling off, which we do not ask of anyone). Memory is not
 locked (ArduPilot also calls ``mlockall``): Python allocates as it runs, and a page fault on a
 machine that does not swap costs microseconds.
 """

@@ -446,7 +446,9 @@ class AgentCore:
                 choice = choose_nearest_connected(me, view, self.p.sense, self.p.order, wait_for_order=patient)
                 if not patient and choice.neighbour is not None:
                     choice = Choice(
-                        choice.neighbour, choice.distance_m, choice.why + f" (order wait timed out after {waited:.3g} s)"
+                        choice.neighbour,
+                        choice.distance_m,
+                        choice.why + f" (order wait timed out after {waited:.3g} s)",
                     )
         if choice.neighbour is None:
             if choice.why != self._sel.last_why:

@@ -95,7 +95,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="S",
         help="wall seconds to wait for the vehicle's heartbeat (default 10)",
     )
-    add_realtime_argument(parser, "the agent (control loop, bus and link threads)")
+    add_realtime_argument(parser, "the agent (control loop, bus and link threads; taken once armed)")
 
 
 def _steering_owner_after_own_lapse(link, aircraft_id: int, log) -> int | None:
@@ -131,12 +131,12 @@ def run(args: argparse.Namespace) -> int:
     from mission.bus import BusConfig, Plausibility, SwarmBus
     from mission.bus.config import use_one_runtime_thread
     from mission.plan import build_plan, require_flyable
-    from mission.realtime import run_realtime, scheduling_of
+    from mission.realtime import check_priority, require_permitted, run_realtime, scheduling_of
     from mission.scenario import load_scenario
     from vehicles.transport.budget import agent_stream_rates
 
-    if args.rt_priority is not None:  # first: every thread started from here on inherits it
-        run_realtime(args.rt_priority)
+    if args.rt_priority is not None:  # asked now, taken once armed (below)
+        require_permitted(check_priority(args.rt_priority))
     use_one_runtime_thread()  # before any zenoh session (pre-flight's included) opens
     scenario = load_scenario(args.scenario)
     if args.id not in scenario.ids:
@@ -188,7 +188,10 @@ def run(args: argparse.Namespace) -> int:
             "vehicle": url,
             "swarm": args.swarm,
             "signed": key is not None,
-            "scheduling": " ".join(map(str, scheduling_of())),  # "other 0", "fifo 20"
+            # the control loop's: "other 0", or "fifo 20" (taken once armed, before the loop)
+            "scheduling": f"fifo {args.rt_priority}"
+            if args.rt_priority is not None
+            else " ".join(map(str, scheduling_of())),
             "scenario_toml": Path(args.scenario).read_text(encoding="utf-8"),
         },
     )
@@ -275,6 +278,14 @@ def run(args: argparse.Namespace) -> int:
                 f"vehicle {info.system_id} at {info.address}: GUIDED, armed, {spec.speed_mps:g} m/s, "
                 f"{spec.altitude_m:g} m",
             )
+            if args.rt_priority is not None:
+                # Only now: the start-up (imports, the formation exchange's 2 ms polling) does not
+                # need it, and 50 agents doing it under SCHED_FIFO used up the kernel's real-time
+                # budget (95% of each second) so that the whole swarm was throttled for 0.2-0.3 s
+                # in its first second of flight. Every thread there is now is set, and later ones
+                # inherit it.
+                run_realtime(args.rt_priority)
+                log.event(0.0, f"real-time: SCHED_FIFO {args.rt_priority} for the control loop")
             print(
                 f"mission start: aircraft {args.id} ({spec.role}) flying {url}{', signed' if key else ''}, "
                 f"on swarm {args.swarm!r}; log {jsonl}",
