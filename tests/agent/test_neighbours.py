@@ -102,17 +102,21 @@ def _seeded_cores(pos, leaders, can_sense, fixed_edges=None, seed=None):
     return cores, positions
 
 
+def _scene_arrays(scene):
+    """A drawn scene as (positions, leader indices, leader mask, sensing matrix)."""
+    pts, n_leaders, reach = scene
+    pos = np.array(pts)
+    leaders = set(range(n_leaders))
+    return pos, leaders, np.array([k in leaders for k in range(len(pos))]), sensing_matrix(pos, reach)
+
+
 @settings(max_examples=60, deadline=None)
 @given(scenes, st.booleans())
 def test_with_the_whole_snapshot_the_planners_tree_grows_a_level_a_round(scene, fix_one):
     # Arrange: every agent seeded with every start position (exchanged before arming); maybe the
     # last aircraft, a follower, has its out-neighbour fixed to the first leader in the mission file
-    pts, n_leaders, reach = scene
-    pos = np.array(pts)
+    pos, leaders, is_leader, can_sense = _scene_arrays(scene)
     n = len(pos)
-    leaders = set(range(n_leaders))
-    is_leader = np.array([k in leaders for k in range(n)])
-    can_sense = sensing_matrix(pos, reach)
     fixed = np.full(n, -1)
     fixed_edges = {}
     if fix_one and n - 1 not in leaders:
@@ -161,12 +165,8 @@ def _narrow(core):
 def test_waiting_on_the_tree_edge_alone_gives_the_same_tree_as_fast(scene):
     # Arrange: seeded cores; after round 1 (whose states, everyone's, stand for the exchange's,
     # which the first tick takes in) each follower hears only the one aircraft it waits on
-    pts, n_leaders, reach = scene
-    pos = np.array(pts)
+    pos, leaders, is_leader, can_sense = _scene_arrays(scene)
     n = len(pos)
-    leaders = set(range(n_leaders))
-    is_leader = np.array([k in leaders for k in range(n)])
-    can_sense = sensing_matrix(pos, reach)
     expected = nearest_connected_graph(pos, is_leader, can_sense, np.full(n, -1))
     depth = hops_to_leader(expected, is_leader)[0]
     cores, positions = _seeded_cores(pos, leaders, can_sense)
