@@ -261,7 +261,7 @@ def run(args: argparse.Namespace) -> int:
                     exchanged = exchange_start_positions(link, bus, params, everyone, FORMATION_EXCHANGE_S)
                     core.seed_formation(exchanged.positions)
                     # Subscribed now, before arming, so that it delivers from our first tick: one
-                    # declared at that tick, on a busy router, took up to ~1 s to (see the runner).
+                    # declared at that tick took up to ~1 s to deliver on a busy router.
                     bus.follow(core.tree_edge)
                     heard = {str(i): [round(x, 2), round(y, 2)] for i, (x, y) in sorted(exchanged.positions.items())}
                     missing = f"; not heard {list(exchanged.missing)}" if exchanged.missing else ""
