@@ -17,7 +17,11 @@ from tests.conftest import CONFIG
 pytest.importorskip("jsbsim")
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
-K = 5.0  # 10x failed now and then on a busy 2-core machine (every radius within 0.3%, not converged)
+# 10x failed now and then on a busy 2-core machine (every radius within 0.3%, not converged), and
+# so did 5x once in CI (2026-12-17): a 16 s wall burst of load on the machine near the end made
+# every aircraft miss 1-3% of its ticks for 80 vehicle seconds, and aircraft 5 was thrown off its
+# orbit inside the settle window. At 3x the same burst covers 48 vehicle seconds with more CPU to spare.
+K = 3.0
 # Vehicle seconds. Aircraft 4 starts ~40° off its phase and 5 settles behind it: 5 took 119 s in
 # one lone run here and 181 s in the next, so 240 s (judged on its last 24 s) was marginal and
 # failed now and then; 360 s leaves the settle test (last 36 s) a margin of 140 s or more.
