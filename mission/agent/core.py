@@ -252,8 +252,9 @@ class AgentCore:
     @property
     def waiting_on(self) -> int | None:
         """The one aircraft whose state our choice waits for: our edge of the formation
-        snapshot's tree, until we first commit or the order wait times out. None: we have an
-        out-neighbour, or choosing one needs every aircraft's state."""
+        snapshot's tree, until we first commit or the tree's wait (``order_timeout_s`` +
+        ``tree_level_s`` per level of our depth) is over. None: we have an out-neighbour, or
+        choosing one needs every aircraft's state."""
         if self._sel.neighbour is not None or self._ever_committed or not self._tree_patient:
             return None
         return self._tree_edge

@@ -275,3 +275,33 @@ def test_the_first_tick_is_on_a_sample_taken_in_after_the_loop_began(tmp_path):
     ticks, _ = _records(tmp_path / "h.jsonl")
     assert [round(r["t"], 2) for r in ticks] == [0.1, 0.15, 0.2, 0.25, 0.3, 0.35]
     assert stats.skipped == 0 and stats.missed == 0
+
+
+def test_a_follower_waiting_on_its_tree_edge_hears_it_alone_until_the_wait_is_over(tmp_path):
+    # Leader 1 at (0, 50), followers 3 at (0, -40) and we (2) at (0, -50): the snapshot's tree is
+    # 3 -> 1, 2 -> 3. Aircraft 3 never gets a path (hops None): we wait on it, hearing it alone,
+    # for 0.1 s + 2 levels x 0.05 s, then choose among everyone heard (the leader, at once).
+    def msg(i, role, y, hops):
+        return StateMessage(
+            id=i, role=role, time_s=0.0, x_m=0.0, y_m=y, lat_deg=47.0, lon_deg=8.0, alt_m=100.0, gamma_rad=0.0,
+            speed_mps=SPEED, turn_rate_radps=0.0, out_neighbour=None, hops=hops, root_leader=None, seq=1,
+        )  # fmt: skip
+
+    params = agent_params(
+        rate_hz=RATE_HZ, order={1: 0, 2: 1, 3: 2}, leaders=frozenset({1}), order_timeout_s=0.1, tree_level_s=0.05
+    )
+    core = AgentCore(params)
+    core.seed_formation({1: (0.0, 50.0), 2: (0.0, -50.0), 3: (0.0, -40.0)})
+    assert (core.tree_edge, core.waiting_on) == (3, 3)
+    stop = threading.Event()
+    link = _scripted_link([_state(k * 0.05) for k in range(8)], stop)
+    bus = FakeBus([msg(1, "leader", 50.0, 0), msg(3, "follower", -40.0, None)])  # followed_heard: truthy
+    runner = AgentRunner(core, link, bus, FlightLog(tmp_path / "f.jsonl", {}), SPEED)
+    runner.run(stop, max_wall_s=30.0)
+    runner.log.close()
+    wide = [c.args[0] for c in bus.listen_wide.call_args_list]
+    # ticks 0-3 (t < 0.2 s): 3 alone; tick 4: the wait is over, the leader chosen and heard alone
+    assert bus.followed[:4] == [3] * 4 and wide[:4] == [False] * 4
+    assert bus.followed[4:] == [1] * 4 and wide[4:] == [False] * 4
+    _, events = _records(tmp_path / "f.jsonl")
+    assert any("out-neighbour 1" in e["event"] and "order wait timed out" in e["event"] for e in events)
