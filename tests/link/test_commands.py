@@ -65,8 +65,8 @@ def test_set_mode_message_is_acked_with_its_message_id(link):
     link._send(M.MAVLink_set_mode_message(7, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 12))
     link.wait_heartbeat(lambda hb: hb.custom_mode == 12)
     with link._cond:
-        assert link._cond.wait_for(lambda: M.MAVLINK_MSG_ID_SET_MODE in link._acks, timeout=2.0)
-        assert link._acks[M.MAVLINK_MSG_ID_SET_MODE].result == M.MAV_RESULT_ACCEPTED
+        assert link._cond.wait_for(lambda: M.MAVLINK_MSG_ID_SET_MODE in link.commands._acks, timeout=2.0)
+        assert link.commands._acks[M.MAVLINK_MSG_ID_SET_MODE].result == M.MAV_RESULT_ACCEPTED
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

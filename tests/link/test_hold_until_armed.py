@@ -20,7 +20,7 @@ def test_held_vehicle_streams_its_initial_state_at_t0_and_flies_from_there_when_
     # Act / Assert: while held, telemetry keeps coming (a fresh sample each time), all at t = 0
     # and at the initial position, and a wall second passes without a step of physics.
     for _ in range(12):
-        link._state = None  # only a newly received sample satisfies the next wait
+        link.telemetry.state = None  # only a newly received sample satisfies the next wait
         s = link.wait_state(timeout_s=2.0)
         assert s.time_s == 0.0
         assert s.position_enu_m[0] == pytest.approx(-400.0, abs=0.05)
