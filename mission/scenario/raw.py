@@ -72,3 +72,17 @@ class RawSafety(_Strict, kw_only=True):
 
 VEHICLE_KEYS = frozenset(RawVehicle.__struct_fields__)
 TOP_LEVEL_KEYS = frozenset({"schema", "name", "world", "guidance", "sim", "leaders", "defaults", "vehicle", "safety"})
+
+# Every key the loader accepts, per table ("" is the top level; "world.origin" the inline table),
+# as the structs above declare them: docs/reference/scenario.md is checked against this.
+SECTION_KEYS: dict[str, frozenset[str]] = {
+    "": TOP_LEVEL_KEYS,
+    "world": frozenset(RawWorld.__struct_fields__),
+    "world.origin": frozenset(RawOrigin.__struct_fields__),
+    "guidance": frozenset(RawGuidance.__struct_fields__),
+    "sim": frozenset(RawSim.__struct_fields__),
+    "leaders": frozenset(RawLeaders.__struct_fields__),
+    "safety": frozenset(RawSafety.__struct_fields__),
+    "defaults": VEHICLE_KEYS - {"id"},
+    "vehicle": VEHICLE_KEYS,
+}
