@@ -1,4 +1,4 @@
-"""The zenoh swarm bus: key space, state message, session. Schema: ``mission/bus/SCHEMA.md``."""
+"""The zenoh swarm bus: key space, state message, session. Schema: ``docs/reference/bus.md``."""
 
 from mission.bus.config import DEFAULT_ENDPOINT, BusConfig, router_config, session_config
 from mission.bus.inbox import BusStats, Heard, Inbox

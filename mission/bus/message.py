@@ -1,8 +1,8 @@
 """The swarm state message (schema 1): one aircraft's state as its neighbours need it.
 
 Wire form: a MessagePack array in the field order below, the schema version first (a msgspec
-array-like tagged struct; the tag *is* the version). See ``SCHEMA.md`` next to this file for the
-table a third party needs. Decoding is strict: anything that is not a well-formed, finite,
+array-like tagged struct; the tag *is* the version). See ``docs/reference/bus.md`` for the table a
+third party needs. Decoding is strict: anything that is not a well-formed, finite,
 self-consistent schema-1 state raises :class:`MessageRejected` carrying a :class:`DropReason`.
 """
 
