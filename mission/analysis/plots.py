@@ -1,139 +1,144 @@
 """The paper's figures: trajectories, distance from target, turn-rate inputs, communication graph.
 
-Inputs are plain arrays (time ``(K,)``, positions/commands ``(K, N)``), so the batch simulator
-and the swarm's flight logs draw the same figures. Leaders blue, followers orange (as the paper).
+Inputs are plain arrays (time ``(K,)``, positions/commands ``(K, N)``, NaN where an aircraft has
+no log yet), so the batch simulator and the swarm's flight logs draw the same figures. Colours,
+markers and labels per aircraft come from :mod:`mission.analysis.style`; the summary (when
+given) supplies when each aircraft converged.
 """
+
+from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.patheffects as pe
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.lines import Line2D
 
-matplotlib.use("Agg")  # files only; never needs a screen
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from mission.analysis.direct_labels import label_line_ends, text_colour_kwargs
+from mission.analysis.graph import graph_figure
+from mission.analysis.marks import converged_times, first_sample, orbit_label_angles, sample_at
+from mission.analysis.style import (
+    aircraft_handles,
+    aircraft_styles,
+    encoding_handles,
+    figure_style,
+    legend_beside,
+    marker_kwargs,
+    save,
+)
+from mission.analysis.turn_rates import turn_rate_figure
 
-LEADER_COLOUR = "tab:blue"
-# Leaders in blues, followers in warm colours (as the paper), each vehicle distinguishable.
-LEADER_SHADES = ["tab:blue", "navy", "tab:cyan", "slateblue"]
-FOLLOWER_SHADES = [
-    "tab:orange",
-    "tab:red",
-    "tab:brown",
-    "goldenrod",
-    "tab:pink",
-    "darkorange",
-    "firebrick",
-    "peru",
-    "orchid",
-    "olive",
-]
-
-
-def _colours(plan):
-    out, nl, nf = [], 0, 0
-    for v in plan.vehicles:
-        if v.role == "leader":
-            out.append(LEADER_SHADES[nl % len(LEADER_SHADES)])
-            nl += 1
-        else:
-            out.append(FOLLOWER_SHADES[nf % len(FOLLOWER_SHADES)])
-            nf += 1
-    return out
+ORBIT_HALO = [pe.Stroke(linewidth=4.2, foreground="white"), pe.Normal()]
 
 
-def write_figures(plan, t, x, y, u, out_dir, title_suffix="") -> list[Path]:
-    """Write the four PNGs into ``out_dir``; return their paths."""
+def write_figures(plan, t, x, y, u, out_dir, title_suffix="", summary=None) -> list[Path]:
+    """Write the four PNGs into ``out_dir``; return their paths. ``summary``: the run's summary
+    JSON (``mission sim``/``swarm``/``report``), for the convergence markers."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    sc = plan.scenario
-    name = sc.name
-    colours = _colours(plan)
-    labels = [f"{v.id} ({'L' if v.role == 'leader' else 'F'})" for v in plan.vehicles]
-    tx, ty = sc.world.target_m
-    paths = []
-
-    fig, ax = plt.subplots(figsize=(6.4, 6.0))
-    for k, v in enumerate(plan.vehicles):
-        ax.plot(x[:, k], y[:, k], color=colours[k], lw=1.0, label=labels[k])
-        ax.plot(x[0, k], y[0, k], "o", color=colours[k], ms=4)
-        if v.radius_expected:
-            th = np.linspace(0, 2 * np.pi, 361)
-            ax.plot(
-                tx + v.radius_expected * np.cos(th),
-                ty + v.radius_expected * np.sin(th),
-                ls=":",
-                color=colours[k],
-                lw=0.8,
-            )
-    ax.plot(tx, ty, "k*", ms=12, label="target")
-    ax.set_aspect("equal")
-    ax.set_xlabel("east x (m)")
-    ax.set_ylabel("north y (m)")
-    ax.set_title(f"{name}: trajectories (dotted: expected orbits){title_suffix}")
-    ax.legend(fontsize=7, loc="best")
-    paths.append(_save(fig, out_dir / f"{name}_trajectories.png"))
-
-    fig, ax = plt.subplots(figsize=(7.0, 4.2))
-    r = np.hypot(x - tx, y - ty)
-    for k, v in enumerate(plan.vehicles):
-        ax.plot(t, r[:, k], color=colours[k], lw=1.0, label=labels[k])
-        if v.radius_expected:
-            ax.axhline(v.radius_expected, color=colours[k], ls=":", lw=0.8)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("distance from target (m)")
-    ax.set_title(f"{name}: distance from target (dotted: v_i/|omega_root|){title_suffix}")
-    ax.legend(fontsize=7, loc="upper right")
-    paths.append(_save(fig, out_dir / f"{name}_distance.png"))
-
-    fig, ax = plt.subplots(figsize=(7.0, 4.2))
-    for k in range(len(plan.vehicles)):
-        ax.plot(t, u[:, k], color=colours[k], lw=0.9, label=labels[k])
-    limits = sorted({lim for s in sc.vehicles for lim in s.turn_rate_limits})
-    for lim in limits:
-        ax.axhline(lim, color="red", ls="--", lw=0.8)
-    span = max(limits) - min(limits)
-    ax.set_ylim(min(limits) - 0.08 * span, max(limits) + 0.08 * span)
-    ax.text(t[-1], max(limits), " u_max", color="red", va="bottom", ha="right", fontsize=7)
-    ax.text(t[-1], min(limits), " u_min", color="red", va="top", ha="right", fontsize=7)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("turn rate u (rad/s, + left)")
-    ax.set_title(f"{name}: turn-rate inputs (dashed: limits){title_suffix}")
-    ax.legend(fontsize=7, loc="upper right")
-    paths.append(_save(fig, out_dir / f"{name}_turn_rates.png"))
-
-    paths.append(write_graph_figure(plan, out_dir / f"{name}_graph.png"))
-    return paths
+    name = plan.scenario.name
+    t, x, y, u = (np.asarray(a, dtype=float) for a in (t, x, y, u))
+    t_conv = converged_times(plan, t, x, summary)
+    with figure_style():
+        return [
+            save(trajectory_figure(plan, x, y, t, t_conv, title_suffix), out_dir / f"{name}_trajectories.png"),
+            save(distance_figure(plan, t, x, y, t_conv, title_suffix), out_dir / f"{name}_distance.png"),
+            save(turn_rate_figure(plan, t, u, t_conv, title_suffix), out_dir / f"{name}_turn_rates.png"),
+            save(graph_figure(plan), out_dir / f"{name}_graph.png"),
+        ]
 
 
 def write_graph_figure(plan, path) -> Path:
-    """Communication graph at t = 0: arrows i -> out-neighbour, leaders blue, followers orange."""
+    """The communication graph at t = 0 alone (one PNG at ``path``)."""
+    with figure_style():
+        return save(graph_figure(plan), Path(path))
+
+
+def _converged_suffix(t_conv_by_id, sep=", "):
+    def suffix(style):
+        at = t_conv_by_id.get(style.id)
+        return f"{sep}converged {at:.0f} s" if at is not None else f"{sep}not converged"
+
+    return suffix
+
+
+def trajectory_figure(plan, x, y, t, t_conv, title_suffix=""):
+    """Tracks (thin), expected orbits (dashed, on top, labelled R_i), start and convergence marks."""
     sc = plan.scenario
-    pos = {v.id: v.position_m for v in sc.vehicles}
-    fig, ax = plt.subplots(figsize=(5.5, 5.0))
-    for v in plan.vehicles:
-        if v.out_neighbour is not None:
-            (x0, y0), (x1, y1) = pos[v.id], pos[v.out_neighbour]
-            ax.annotate(
-                "",
-                xy=(x1, y1),
-                xytext=(x0, y0),
-                arrowprops=dict(arrowstyle="-|>", color="0.3", lw=1.2, shrinkA=9, shrinkB=9),
-            )
-    for v in plan.vehicles:
-        colour = LEADER_COLOUR if v.role == "leader" else "tab:orange"
-        ax.scatter(*pos[v.id], s=380, color=colour, zorder=3, edgecolors="k")
-        ax.text(*pos[v.id], str(v.id), ha="center", va="center", color="white", weight="bold", zorder=4)
-    ax.plot(*sc.world.target_m, "k*", ms=10)
-    ax.set_aspect("equal")
-    ax.margins(0.15)
+    styles = aircraft_styles(plan)
+    tx, ty = sc.world.target_m
+    fig, ax = plt.subplots(figsize=(8.0, 6.2))
+    theta = np.linspace(0.0, 2.0 * np.pi, 361)
+    for k, s in enumerate(styles):
+        ax.plot(x[:, k], y[:, k], color=s.colour, ls=s.linestyle, lw=1.0, alpha=0.55, zorder=2, gid=f"track-{s.id}")
+    marks = [(tx, ty)]
+    for k, s in enumerate(styles):
+        start = first_sample(x[:, k])
+        if start is None:
+            continue
+        ax.plot(x[start, k], y[start, k], zorder=6, gid=f"start-{s.id}", **marker_kwargs(s, filled=True, size=10))
+        ax.annotate(str(s.id), (x[start, k], y[start, k]), xytext=(7, 5), textcoords="offset points",
+                    fontsize=10, weight="bold", zorder=7, **text_colour_kwargs(s.colour))  # fmt: skip
+        marks.append((x[start, k], y[start, k]))
+        if t_conv[k] is not None:
+            cx, cy = sample_at(t, x[:, k], t_conv[k]), sample_at(t, y[:, k], t_conv[k])
+            ax.plot(cx, cy, zorder=6, gid=f"converged-{s.id}", **marker_kwargs(s, filled=False, size=10))
+            marks.append((cx, cy))
+    radii = [vp.radius_expected for vp in plan.vehicles]
+    for vp, s, angle in zip(plan.vehicles, styles, orbit_label_angles((tx, ty), radii, marks)):
+        if vp.radius_expected:
+            r = vp.radius_expected
+            ax.plot(tx + r * np.cos(theta), ty + r * np.sin(theta), color=s.colour, ls="--", lw=2.0,
+                    zorder=4, path_effects=ORBIT_HALO, gid=f"orbit-{s.id}")  # fmt: skip
+            _orbit_label(ax, tx, ty, r, angle, f"R{s.id} = {r:.0f} m", s.colour)
+    ax.plot(tx, ty, marker="+", ms=14, mew=2.2, color="black", ls="none", zorder=5)
+    ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("east x (m)")
     ax.set_ylabel("north y (m)")
-    ax.set_title(f"{sc.name}: communication graph ({sc.guidance.graph})")
-    return _save(fig, Path(path))
+    ax.set_title(f"{sc.name}: trajectories{title_suffix}")
+    t_by_id = {s.id: tc for s, tc in zip(styles, t_conv)}
+    target = Line2D([], [], marker="+", ms=12, mew=2.2, color="black", ls="none", label="target")
+    legend_beside(ax, aircraft_handles(styles, _converged_suffix(t_by_id, "\n")) + encoding_handles(with_orbit=True)
+                  + [target], title="aircraft (track, marker)")  # fmt: skip
+    return fig
 
 
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+def _orbit_label(ax, tx, ty, r, angle, text, colour):
+    ax.text(tx + r * np.cos(angle), ty + r * np.sin(angle), text, ha="center", va="center", fontsize=9.5,
+            zorder=8, bbox=dict(boxstyle="round,pad=0.2", fc="white", ec=colour, lw=1.0, alpha=0.9),
+            **text_colour_kwargs(colour))  # fmt: skip
+
+
+def distance_figure(plan, t, x, y, t_conv, title_suffix=""):
+    """Distance from the target over time, each expected radius dashed and labelled at its end."""
+    sc = plan.scenario
+    styles = aircraft_styles(plan)
+    tx, ty = sc.world.target_m
+    r = np.hypot(x - tx, y - ty)
+    fig, ax = plt.subplots(figsize=(8.0, 4.4))
+    for k, (vp, s) in enumerate(zip(plan.vehicles, styles)):
+        ax.plot(t, r[:, k], color=s.colour, ls=s.linestyle, lw=1.4, zorder=3, gid=f"track-{s.id}")
+        if vp.radius_expected:
+            ax.axhline(vp.radius_expected, color=s.colour, ls="--", lw=1.2, zorder=2, gid=f"orbit-{s.id}",
+                       label=f"R{s.id} = {vp.radius_expected:.0f} m")  # fmt: skip
+        start = first_sample(r[:, k])
+        if start is not None:
+            ax.plot(t[start], r[start, k], zorder=5, gid=f"start-{s.id}", **marker_kwargs(s, filled=True))
+        if t_conv[k] is not None:
+            ax.plot(t_conv[k], sample_at(t, r[:, k], t_conv[k]), zorder=5, gid=f"converged-{s.id}",
+                    **marker_kwargs(s, filled=False))  # fmt: skip
+    ax.set_xlim(t[0], t[-1])
+    ax.set_ylim(0.0, max(1.0, float(np.nanmax(r))) * 1.05)
+    label_line_ends(
+        ax, [(vp.radius_expected, f"R{s.id} {vp.radius_expected:.0f} m", s.colour)
+             for vp, s in zip(plan.vehicles, styles) if vp.radius_expected],
+    )  # fmt: skip
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("distance from target (m)")
+    ax.set_title(f"{sc.name}: distance from target{title_suffix}")
+    t_by_id = {s.id: tc for s, tc in zip(styles, t_conv)}
+    expected = Line2D([], [], color="#4D4D4D", ls="--", lw=1.2, label="dashed: its expected radius R_i")
+    ax.legend(handles=aircraft_handles(styles, _converged_suffix(t_by_id)) + encoding_handles() + [expected],
+              loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)  # fmt: skip
+    return fig

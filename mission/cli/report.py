@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
         from mission.swarm.summary import common_traces
 
         t, x, y, u = common_traces(rep.flown_plan, rep.tracks, rep.time_scale)
-        paths = write_figures(rep.flown_plan, t, x, y, u, args.plot, title_suffix=" (flight logs)")
+        paths = write_figures(rep.flown_plan, t, x, y, u, args.plot, " (flight logs)", rep.summary)
         print(f"figures: {', '.join(str(p) for p in paths)}", file=sys.stderr)
     return 0
 

@@ -56,7 +56,9 @@ def run(args) -> int:
     if args.plot:
         from mission.analysis.plots import write_figures
 
-        paths = write_figures(plan, result.trace_t, result.trace_x, result.trace_y, result.trace_u, args.plot)
+        paths = write_figures(
+            plan, result.trace_t, result.trace_x, result.trace_y, result.trace_u, args.plot, summary=summary
+        )
         print(f"figures: {', '.join(str(p) for p in paths)}", file=sys.stderr)
     return 0
 

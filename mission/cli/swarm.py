@@ -241,6 +241,6 @@ def run(args: argparse.Namespace) -> int:
         from mission.analysis.plots import write_figures
 
         t, x, y, u = common_traces(flown_plan, tracks, args.time_scale)
-        paths = write_figures(flown_plan, t, x, y, u, args.plot, title_suffix=f" (swarm, {args.backend})")
+        paths = write_figures(flown_plan, t, x, y, u, args.plot, f" (swarm, {args.backend})", summary)
         print(f"figures: {', '.join(str(p) for p in paths)}", file=sys.stderr)
     return 130 if interrupted else 0

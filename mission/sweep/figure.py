@@ -3,15 +3,17 @@ on top, the paper's (1, 2) marked."""
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.patheffects as pe
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")  # files only; never needs a screen
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from mission.analysis.style import PALETTE, figure_style, save
+from mission.sweep.aggregate import grid_of
 
-from mission.sweep.aggregate import grid_of  # noqa: E402
-
-PAPER_GAINS = (1.0, 2.0)  # the paper's choice for Table 1 (SPEC §3: unstable for Case 1)
+# The paper's choice for Table 1, unstable for Case 1 (docs/guides/guidance.md, the findings).
+PAPER_GAINS = (1.0, 2.0)
+PAPER_COLOUR = PALETTE[5]  # vermillion: stands out on viridis's blues, greens and yellows
+BOUNDARY_HALO = [pe.Stroke(linewidth=4.0, foreground="black"), pe.Normal()]  # white reads on yellow too
 FIGURE_NAME = "sweep_converged.png"
 
 
@@ -27,11 +29,18 @@ def write_sweep_figure(result: dict, out_dir, boundary=None) -> Path:
     """Write ``FIGURE_NAME`` into ``out_dir``. ``boundary``: optional (c1 (K,), c2 (L,), worst
     max Re(lambda) (L, K)) of the nominal scenario; its zero level is the certificate's boundary.
     Without it, the boundary drawn is where half of the sweep's scenes are certified."""
+    with figure_style():
+        return save(sweep_figure(result, boundary), Path(out_dir) / FIGURE_NAME)
+
+
+def sweep_figure(result: dict, boundary=None):
+    """The figure itself (see :func:`write_sweep_figure`); the legend sits under the axes."""
     c1, c2 = np.asarray(result["c1"]), np.asarray(result["c2"])
     conv = grid_of(result["cells"], "converged_fraction", c1.size, c2.size)
-    fig, ax = plt.subplots(figsize=(7.0, 5.6))
+    fig, ax = plt.subplots(figsize=(7.0, 6.2))
+    ax.grid(False)
     mesh = ax.pcolormesh(_edges(c1), _edges(c2), conv, cmap="viridis", vmin=0.0, vmax=1.0, shading="flat")
-    fig.colorbar(mesh, ax=ax, label="fraction of scenes converged (1% band, SPEC §5)")
+    fig.colorbar(mesh, ax=ax, label="fraction of scenes converged (1% band)")
     if boundary is not None:
         b1, b2, worst = boundary
         label = "certificate boundary (nominal scene: max Re λ = 0)"
@@ -42,9 +51,12 @@ def write_sweep_figure(result: dict, out_dir, boundary=None) -> Path:
         finite = 0.5 - grid_of(result["cells"], "certified_fraction", c1.size, c2.size)
         label = "certificate boundary (half of the scenes certified)"
     if b1.size > 1 and b2.size > 1 and np.nanmin(finite) < 0 < np.nanmax(finite):
-        ax.contour(b1, b2, finite, levels=[0.0], colors="white", linewidths=2.0, linestyles="--")
-        ax.plot([], [], "w--", lw=2.0, label=label)  # contour sets carry no legend entry
-    ax.plot(*PAPER_GAINS, marker="*", ms=16, color="red", mec="black", ls="none", label="paper's (C1, C2) = (1, 2)")
+        cs = ax.contour(b1, b2, finite, levels=[0.0], colors="white", linewidths=2.0, linestyles="--")
+        cs.set_path_effects(BOUNDARY_HALO)
+        # contour sets carry no legend entry
+        ax.plot([], [], color="white", ls="--", lw=2.0, path_effects=BOUNDARY_HALO, label=label)
+    ax.plot(*PAPER_GAINS, marker="*", ms=18, color=PAPER_COLOUR, mec="black", mew=1.0, ls="none",
+            label="the paper's (C1, C2) = (1, 2)")  # fmt: skip
     lo1, hi1 = _edges(c1)[[0, -1]]
     lo2, hi2 = _edges(c2)[[0, -1]]
     ax.set_xlim(min(lo1, PAPER_GAINS[0] - 0.1), max(hi1, PAPER_GAINS[0] + 0.1))
@@ -53,13 +65,9 @@ def write_sweep_figure(result: dict, out_dir, boundary=None) -> Path:
     ax.set_ylabel("C2 (1/s)")
     sc = result["scenes"]
     ax.set_title(
-        f"{result['scenario']}: {sc['flown']} perturbed scenes per cell, {result['duration']:g} s "
-        f"(±{result['perturbation']['spread_m']:g} m, ±{result['perturbation']['heading_spread_deg']:g}°)",
-        fontsize=10,
+        f"{result['scenario']}: converged fraction over the gains\n{sc['flown']} perturbed scenes per cell, "
+        f"{result['duration']:g} s each (±{result['perturbation']['spread_m']:g} m, "
+        f"±{result['perturbation']['heading_spread_deg']:g}°)"
     )
-    ax.legend(loc="upper right", fontsize=8, facecolor="lightgrey")
-    path = Path(out_dir) / FIGURE_NAME
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=1, frameon=False, facecolor="white")
+    return fig

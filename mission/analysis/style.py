@@ -1,0 +1,175 @@
+"""One look for every figure: the colour-blind-safe palette, one colour and marker per aircraft,
+the font sizes, and legends that sit outside the data.
+
+Every figure of the stack (sim, swarm, report, sweep) takes its colours from here, so aircraft 3
+is the same colour on its track, its start and convergence markers, its expected orbit, its
+turn-rate limits and its labels, in every figure.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; never needs a screen
+import matplotlib.pyplot as plt  # noqa: E402
+
+from mission.analysis.marks import bank_label, damaged_ids  # noqa: E402
+
+# Okabe & Ito (2008), "Color Universal Design": distinguishable under the common colour-vision
+# deficiencies. The order is the order aircraft take them.
+PALETTE = (
+    "#0072B2",  # blue
+    "#E69F00",  # orange
+    "#009E73",  # green
+    "#CC79A7",  # purple
+    "#56B4E9",  # sky
+    "#D55E00",  # vermillion
+    "#F0E442",  # yellow
+    "#000000",  # black
+)
+# Beyond eight aircraft the colours repeat: the k-th round of the palette changes the track's
+# linestyle and the marker, so no two aircraft share both.
+LINESTYLES = ("-", (0, (5, 1.5)), (0, (1, 1)), (0, (5, 1.5, 1, 1.5)))
+MARKERS = ("o", "s", "^", "v", "P", "h", "<", ">")
+DAMAGED_MARKER = "X"  # reserved: never in MARKERS, so "X" always means "damaged"
+NEUTRAL = "#4D4D4D"  # legend keys that explain an encoding rather than name an aircraft
+
+FONT_PT = 10.0
+LEGEND_PT = 9.5  # >= 9 pt: readable when the figure is shown at ~800 px wide
+DPI = 150
+
+
+@dataclass(frozen=True)
+class AircraftStyle:
+    id: int
+    colour: str
+    linestyle: object
+    marker: str
+    label: str  # "3 follower (damaged: 35°/12°)"
+    damaged: bool
+
+
+def aircraft_styles(plan) -> list[AircraftStyle]:
+    """One style per aircraft, in plan order (the order of the traces' columns)."""
+    broken = damaged_ids(plan.scenario.vehicles)
+    out = []
+    for k, vp in enumerate(plan.vehicles):
+        spec = plan.scenario.vehicle(vp.id)
+        colour = PALETTE[k % len(PALETTE)]
+        rnd = k // len(PALETTE)
+        damaged = vp.id in broken
+        label = f"{vp.id} {vp.role}"
+        if damaged:
+            label += f" (damaged: {bank_label(spec.bank_limits_deg)})"
+        out.append(
+            AircraftStyle(
+                id=vp.id,
+                colour=colour,
+                linestyle=LINESTYLES[rnd % len(LINESTYLES)],
+                marker=DAMAGED_MARKER if damaged else MARKERS[rnd % len(MARKERS)],
+                label=label,
+                damaged=damaged,
+            )
+        )
+    return out
+
+
+@contextlib.contextmanager
+def figure_style():
+    """The fonts and spines every figure shares."""
+    rc = {
+        "font.size": FONT_PT,
+        "axes.titlesize": FONT_PT + 1,
+        "axes.labelsize": FONT_PT,
+        "xtick.labelsize": FONT_PT - 0.5,
+        "ytick.labelsize": FONT_PT - 0.5,
+        "legend.fontsize": LEGEND_PT,
+        "legend.title_fontsize": LEGEND_PT,
+        "axes.spines.top": False,
+        "axes.spines.right": False,
+        "axes.grid": True,
+        "grid.color": "#E5E5E5",
+        "grid.linewidth": 0.6,
+        "axes.axisbelow": True,
+        "axes.prop_cycle": matplotlib.cycler(color=list(PALETTE)),
+    }
+    with plt.rc_context(rc):
+        yield
+
+
+def marker_kwargs(style: AircraftStyle, filled: bool, size: float = 9.0) -> dict:
+    """Start markers are filled in the aircraft's colour, convergence markers hollow (white face,
+    thick coloured edge), so "filled = start, hollow = converged" reads the same in every figure."""
+    if filled:
+        return dict(marker=style.marker, ms=size, mfc=style.colour, mec="black", mew=0.8, ls="none", clip_on=False)
+    return dict(marker=style.marker, ms=size, mfc="white", mec=style.colour, mew=2.0, ls="none", clip_on=False)
+
+
+def encoding_handles(with_orbit: bool = False, with_limits: bool = False) -> list:
+    """Legend keys for what the marks mean (not which aircraft), drawn in a neutral grey."""
+    from matplotlib.lines import Line2D
+
+    keys = [
+        Line2D([], [], marker="o", ms=8, mfc=NEUTRAL, mec="black", mew=0.8, ls="none", label="start"),
+        Line2D([], [], marker="o", ms=8, mfc="white", mec=NEUTRAL, mew=2.0, ls="none", label="converged (1% band)"),
+        Line2D([], [], marker=DAMAGED_MARKER, ms=8, mfc=NEUTRAL, mec="black", ls="none", label="damaged aircraft"),
+    ]
+    if with_orbit:
+        keys.append(Line2D([], [], color=NEUTRAL, ls="--", lw=2.0, label="expected orbit R_i"))
+    if with_limits:
+        keys.append(Line2D([], [], color=NEUTRAL, ls="--", lw=1.4, label="dashed: that aircraft's limits"))
+    return keys
+
+
+def legend_beside(ax, handles, title: str | None = None):
+    """A legend to the right of ``ax``, outside its data area (the figure is saved 'tight')."""
+    return ax.legend(
+        handles=handles,
+        title=title,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        borderaxespad=0.0,
+        frameon=False,
+        alignment="left",
+    )
+
+
+def aircraft_handles(styles, suffix=None) -> list:
+    """One legend key per aircraft: its line and its marker, with ``suffix(style)`` appended."""
+    from matplotlib.lines import Line2D
+
+    return [
+        Line2D(
+            [],
+            [],
+            color=s.colour,
+            ls=s.linestyle,
+            lw=2.0,
+            marker=s.marker,
+            ms=7,
+            mfc=s.colour,
+            mec="black",
+            label=s.label + (suffix(s) if suffix else ""),
+        )  # fmt: skip
+        for s in styles
+    ]
+
+
+def save(fig, path: Path) -> Path:
+    """PNG at :data:`DPI`; 'tight' so legends and direct labels outside the axes are kept."""
+    path = Path(path)
+    fig.savefig(path, dpi=DPI, bbox_inches="tight", pad_inches=0.15, facecolor="white")
+    plt.close(fig)
+    return path
+
+
+def distinct(colours) -> bool:
+    """No two colours the same (after normalising their spelling)."""
+    from matplotlib.colors import to_hex
+
+    hexes = [to_hex(c) for c in colours]
+    return len(set(hexes)) == len(hexes)
