@@ -109,26 +109,28 @@ def _centre_clusters(want: np.ndarray, placed: np.ndarray, min_gap: float) -> np
     return out
 
 
-LABEL_ASPECT = 2.5  # an orbit label is about this many times wider than tall
+def orbit_label_angles(centre, radii, avoid, label_size, steps: int = 36) -> list[float | None]:
+    """Where on its orbit each R_i label goes (rad, CCW from east; None: no orbit).
 
-
-def orbit_label_angles(centre, radii, avoid, steps: int = 36) -> list[float | None]:
-    """Where on its orbit each R_i label goes (rad, CCW from east; None: no orbit). Greedy, largest
-    orbit first: the angle farthest from every point in ``avoid`` (start and convergence markers,
-    the target) and from the labels already placed, distances stretched vertically because a label
-    is wider than tall. Concentric orbits so get labels that neither stack nor hide a marker."""
+    Greedy, largest orbit first: the angle whose label box is farthest from the marks in ``avoid``
+    (start and convergence markers, the target) and from the labels already placed. Distances are
+    box distances, ``max(|dx|/width, |dy|/height)`` with ``label_size = (width, height)`` in data
+    units: >= 1 between two labels means they do not overlap. Concentric orbits so get labels
+    that neither stack nor hide a marker."""
     cx, cy = centre
+    w, h = label_size
     angles = np.linspace(0.0, 2.0 * np.pi, steps, endpoint=False) + np.radians(40.0)
-    taken = [tuple(p) for p in avoid]
+    # (x, y, half-width, half-height) that a label's centre must keep away from
+    keep_off = [(float(px), float(py), 0.6 * w, 0.6 * h + 0.5 * h) for px, py in avoid]
     out: list[float | None] = [None] * len(radii)
     for k in sorted((i for i, r in enumerate(radii) if r), key=lambda i: -radii[i]):
         px, py = cx + radii[k] * np.cos(angles), cy + radii[k] * np.sin(angles)
-        if taken:
-            pts = np.asarray(taken, dtype=float)
-            d = np.hypot((px[:, None] - pts[None, :, 0]) / LABEL_ASPECT, py[:, None] - pts[None, :, 1]).min(axis=1)
-            best = int(np.argmax(d))  # the first of equals: the 40° start keeps a stable layout
-        else:
-            best = 0
+        best = 0  # the 40° start when nothing is in the way: a stable layout
+        if keep_off:
+            ko = np.asarray(keep_off, dtype=float)
+            dx = np.abs(px[:, None] - ko[None, :, 0]) / ko[None, :, 2]
+            dy = np.abs(py[:, None] - ko[None, :, 1]) / ko[None, :, 3]
+            best = int(np.argmax(np.maximum(dx, dy).min(axis=1)))  # the first of equals
         out[k] = float(angles[best])
-        taken.append((float(px[best]), float(py[best])))
+        keep_off.append((float(px[best]), float(py[best]), w, h))
     return out

@@ -23,7 +23,7 @@ from mission.analysis.style import (
     aircraft_styles,
     encoding_handles,
     figure_style,
-    legend_beside,
+    legend_below,
     marker_kwargs,
     save,
 )
@@ -68,7 +68,7 @@ def trajectory_figure(plan, x, y, t, t_conv, title_suffix=""):
     sc = plan.scenario
     styles = aircraft_styles(plan)
     tx, ty = sc.world.target_m
-    fig, ax = plt.subplots(figsize=(8.0, 6.2))
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
     theta = np.linspace(0.0, 2.0 * np.pi, 361)
     for k, s in enumerate(styles):
         ax.plot(x[:, k], y[:, k], color=s.colour, ls=s.linestyle, lw=1.0, alpha=0.55, zorder=2, gid=f"track-{s.id}")
@@ -86,7 +86,7 @@ def trajectory_figure(plan, x, y, t, t_conv, title_suffix=""):
             ax.plot(cx, cy, zorder=6, gid=f"converged-{s.id}", **marker_kwargs(s, filled=False, size=10))
             marks.append((cx, cy))
     radii = [vp.radius_expected for vp in plan.vehicles]
-    for vp, s, angle in zip(plan.vehicles, styles, orbit_label_angles((tx, ty), radii, marks)):
+    for vp, s, angle in zip(plan.vehicles, styles, orbit_label_angles((tx, ty), radii, marks, _label_size(x, y))):
         if vp.radius_expected:
             r = vp.radius_expected
             ax.plot(tx + r * np.cos(theta), ty + r * np.sin(theta), color=s.colour, ls="--", lw=2.0,
@@ -99,9 +99,14 @@ def trajectory_figure(plan, x, y, t, t_conv, title_suffix=""):
     ax.set_title(f"{sc.name}: trajectories{title_suffix}")
     t_by_id = {s.id: tc for s, tc in zip(styles, t_conv)}
     target = Line2D([], [], marker="+", ms=12, mew=2.2, color="black", ls="none", label="target")
-    legend_beside(ax, aircraft_handles(styles, _converged_suffix(t_by_id, "\n")) + encoding_handles(with_orbit=True)
-                  + [target], title="aircraft (track, marker)")  # fmt: skip
+    legend_below(ax, aircraft_handles(styles, _converged_suffix(t_by_id, "\n")), encoding_handles(True) + [target])
     return fig
+
+
+def _label_size(x, y):
+    """An "R3 = 250 m" box in data units (the axes span the tracks, at equal aspect)."""
+    span = max(float(np.nanmax(x) - np.nanmin(x)), float(np.nanmax(y) - np.nanmin(y)), 1.0)
+    return 0.15 * span, 0.05 * span
 
 
 def _orbit_label(ax, tx, ty, r, angle, text, colour):
@@ -139,6 +144,5 @@ def distance_figure(plan, t, x, y, t_conv, title_suffix=""):
     ax.set_title(f"{sc.name}: distance from target{title_suffix}")
     t_by_id = {s.id: tc for s, tc in zip(styles, t_conv)}
     expected = Line2D([], [], color="#4D4D4D", ls="--", lw=1.2, label="dashed: its expected radius R_i")
-    ax.legend(handles=aircraft_handles(styles, _converged_suffix(t_by_id)) + encoding_handles() + [expected],
-              loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)  # fmt: skip
+    legend_below(ax, aircraft_handles(styles, _converged_suffix(t_by_id)), encoding_handles() + [expected], ncol=2)
     return fig

@@ -138,6 +138,30 @@ def legend_beside(ax, handles, title: str | None = None):
     )
 
 
+def legend_below(ax, aircraft, keys=(), ncol: int = 3):
+    """Legends under ``ax`` (below its x label), outside its data area: the aircraft in ``ncol``
+    columns read across (1, 2, 3 on the first row), then the keys of the marks in one row under
+    them. Returns the aircraft legend (``ax.get_legend()``); the keys' is an extra artist."""
+    from matplotlib.legend import Legend
+
+    ordered = [h for i in range(ncol) for h in aircraft[i::ncol]]  # matplotlib fills column-major
+    first = ax.legend(
+        handles=ordered, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=ncol, frameon=False,
+        columnspacing=1.4, handletextpad=0.5,
+    )  # fmt: skip
+    if keys:
+        fig = ax.figure
+        fig.canvas.draw()  # the first legend's height is known only once drawn
+        box = first.get_window_extent().transformed(ax.transAxes.inverted())
+        second = Legend(
+            ax, list(keys), [h.get_label() for h in keys], loc="upper center", bbox_to_anchor=(0.5, box.y0 - 0.01),
+            ncol=min(len(keys), 3), frameon=False, columnspacing=1.4, handletextpad=0.5,
+        )  # fmt: skip
+        ax.add_artist(second)
+        second.set_clip_on(False)  # add_artist clips to the axes, and this legend is outside them
+    return first
+
+
 def aircraft_handles(styles, suffix=None) -> list:
     """One legend key per aircraft: its line and its marker, with ``suffix(style)`` appended."""
     from matplotlib.lines import Line2D

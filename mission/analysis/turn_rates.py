@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
-from mission.analysis.direct_labels import label_line_ends
+from mission.analysis.direct_labels import label_line_ends, text_colour_kwargs
 from mission.analysis.marks import first_sample, sample_at
 from mission.analysis.style import NEUTRAL, aircraft_styles, encoding_handles, marker_kwargs
 
@@ -77,6 +77,6 @@ def _panel(ax, t, u, style, spec, omega, t_conv):
     pad = 0.12 * (hi - lo)
     ax.set_ylim(lo - pad, hi + pad)
     ax.set_title(style.label + (f", converged {t_conv:.0f} s" if t_conv is not None else ", not converged"),
-                 loc="left", fontsize=9.5, pad=3)  # fmt: skip
+                 loc="left", fontsize=9.5, pad=3, weight="bold", **text_colour_kwargs(style.colour))  # fmt: skip
     label_line_ends(ax, [(u_max, f"{u_max:+.2f} ({left:.0f}° L)", style.colour),
                          (u_min, f"{u_min:+.2f} ({right:.0f}° R)", style.colour)])  # fmt: skip

@@ -13,7 +13,7 @@ from mission.sweep.aggregate import grid_of
 # The paper's choice for Table 1, unstable for Case 1 (docs/guides/guidance.md, the findings).
 PAPER_GAINS = (1.0, 2.0)
 PAPER_COLOUR = PALETTE[5]  # vermillion: stands out on viridis's blues, greens and yellows
-BOUNDARY_HALO = [pe.Stroke(linewidth=4.0, foreground="black"), pe.Normal()]  # white reads on yellow too
+BOUNDARY_HALO = [pe.Stroke(linewidth=4.5, foreground="black"), pe.Normal()]  # white reads on yellow too
 FIGURE_NAME = "sweep_converged.png"
 
 

@@ -9,6 +9,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.colors import to_hex  # noqa: E402
+from matplotlib.legend import Legend  # noqa: E402
 
 from mission.analysis.graph import graph_figure  # noqa: E402
 from mission.analysis.marks import converged_times  # noqa: E402
@@ -97,7 +98,7 @@ def test_every_limit_line_has_its_aircrafts_colour_and_a_label(flown, figures):
 
 def test_legends_sit_outside_the_data_and_are_at_least_9_pt(figures):
     for name, fig in figures.items():
-        legends = fig.legends + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+        legends = fig.legends + [a for ax in fig.axes for a in ax.get_children() if isinstance(a, Legend)]
         assert legends, name
         renderer = fig.canvas.get_renderer()
         for legend in legends:

@@ -66,9 +66,11 @@ def test_spread_stays_inside_its_bounds_when_there_is_room():
 
 def test_orbit_labels_of_concentric_orbits_do_not_stack():
     radii = [300.0, 310.0, 320.0, None]
-    angles = orbit_label_angles((0.0, 0.0), radii, avoid=[(0.0, 0.0)])
+    w, h = 120.0, 40.0
+    angles = orbit_label_angles((0.0, 0.0), radii, avoid=[(0.0, 0.0), (300.0, 0.0)], label_size=(w, h))
     assert angles[3] is None
     pts = [(r * math.cos(a), r * math.sin(a)) for r, a in zip(radii[:3], angles[:3])]
     for i in range(3):
-        for j in range(i):
-            assert math.dist(pts[i], pts[j]) > 100.0
+        assert abs(pts[i][0] - 300.0) > w / 2 or abs(pts[i][1]) > h / 2  # the marker at (300, 0) stays visible
+        for j in range(i):  # label boxes apart
+            assert abs(pts[i][0] - pts[j][0]) >= w or abs(pts[i][1] - pts[j][1]) >= h
