@@ -4,6 +4,7 @@ in its own colour (leaders square, followers round, a damaged one marked)."""
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.colors import to_rgb
 from matplotlib.lines import Line2D
 from matplotlib.transforms import offset_copy
@@ -29,11 +30,7 @@ def graph_figure(plan):
         ink = "black" if 0.2126 * r + 0.7152 * g + 0.0722 * b > 0.45 else "white"
         ax.text(*pos[v.id], str(v.id), ha="center", va="center", color=ink, weight="bold", zorder=4)
         if s.damaged:
-            badge = offset_copy(ax.transData, fig=fig, x=13, y=13, units="points")
-            ax.plot(*pos[v.id], marker=DAMAGED_MARKER, ms=10, mfc=NEUTRAL, mec="black", ls="none", zorder=5,
-                    transform=badge)  # fmt: skip
-            ax.annotate("damaged", pos[v.id], xytext=(0, -20), textcoords="offset points", ha="center",
-                        va="top", fontsize=9, color=NEUTRAL)  # fmt: skip
+            _damaged_badge(ax, pos, v)
     ax.plot(*sc.world.target_m, marker="+", ms=14, mew=2.2, color="black", ls="none")
     ax.set_aspect("equal", adjustable="datalim")
     ax.margins(0.18)
@@ -48,3 +45,17 @@ def graph_figure(plan):
     ]
     legend_beside(ax, aircraft_handles(styles) + keys, title="aircraft")
     return fig
+
+
+def _damaged_badge(ax, pos, v):
+    """An X and "damaged" beside the node, on the side away from its out-going arrow."""
+    dx, dy = 1.0, 1.0
+    if v.out_neighbour is not None:
+        (x0, y0), (x1, y1) = pos[v.id], pos[v.out_neighbour]
+        norm = max(1e-9, float(np.hypot(x1 - x0, y1 - y0)))
+        dx, dy = -(x1 - x0) / norm, -(y1 - y0) / norm
+    badge = offset_copy(ax.transData, fig=ax.figure, x=18 * dx, y=18 * dy, units="points")
+    ax.plot(*pos[v.id], marker=DAMAGED_MARKER, ms=10, mfc=NEUTRAL, mec="black", ls="none", zorder=5, transform=badge)
+    ax.annotate("damaged", pos[v.id], xytext=(30 * dx, 30 * dy), textcoords="offset points", fontsize=9,
+                ha="left" if dx > 0.3 else "right" if dx < -0.3 else "center",
+                va="bottom" if dy > 0.3 else "top" if dy < -0.3 else "center", color=NEUTRAL)  # fmt: skip

@@ -99,7 +99,9 @@ def trajectory_figure(plan, x, y, t, t_conv, title_suffix=""):
     ax.set_title(f"{sc.name}: trajectories{title_suffix}")
     t_by_id = {s.id: tc for s, tc in zip(styles, t_conv)}
     target = Line2D([], [], marker="+", ms=12, mew=2.2, color="black", ls="none", label="target")
-    legend_below(ax, aircraft_handles(styles, _converged_suffix(t_by_id, "\n")), encoding_handles(True) + [target])
+    legend_below(
+        ax, aircraft_handles(styles, _converged_suffix(t_by_id, "\n")), encoding_handles(styles, True) + [target]
+    )
     return fig
 
 
@@ -144,5 +146,7 @@ def distance_figure(plan, t, x, y, t_conv, title_suffix=""):
     ax.set_title(f"{sc.name}: distance from target{title_suffix}")
     t_by_id = {s.id: tc for s, tc in zip(styles, t_conv)}
     expected = Line2D([], [], color="#4D4D4D", ls="--", lw=1.2, label="dashed: its expected radius R_i")
-    legend_below(ax, aircraft_handles(styles, _converged_suffix(t_by_id)), encoding_handles() + [expected], ncol=2)
+    legend_below(
+        ax, aircraft_handles(styles, _converged_suffix(t_by_id)), encoding_handles(styles) + [expected], ncol=2
+    )
     return fig

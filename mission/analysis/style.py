@@ -109,19 +109,21 @@ def marker_kwargs(style: AircraftStyle, filled: bool, size: float = 9.0) -> dict
     return dict(marker=style.marker, ms=size, mfc="white", mec=style.colour, mew=2.0, ls="none", clip_on=False)
 
 
-def encoding_handles(with_orbit: bool = False, with_limits: bool = False) -> list:
-    """Legend keys for what the marks mean (not which aircraft), drawn in a neutral grey."""
+def encoding_handles(styles, with_orbit: bool = False) -> list:
+    """Legend keys for what the marks mean (not which aircraft), drawn in a neutral grey; the
+    damaged-aircraft key only when one of ``styles`` is."""
     from matplotlib.lines import Line2D
 
     keys = [
         Line2D([], [], marker="o", ms=8, mfc=NEUTRAL, mec="black", mew=0.8, ls="none", label="start"),
         Line2D([], [], marker="o", ms=8, mfc="white", mec=NEUTRAL, mew=2.0, ls="none", label="converged (1% band)"),
-        Line2D([], [], marker=DAMAGED_MARKER, ms=8, mfc=NEUTRAL, mec="black", ls="none", label="damaged aircraft"),
     ]
+    if any(s.damaged for s in styles):
+        keys.append(
+            Line2D([], [], marker=DAMAGED_MARKER, ms=8, mfc=NEUTRAL, mec="black", ls="none", label="damaged aircraft")
+        )
     if with_orbit:
         keys.append(Line2D([], [], color=NEUTRAL, ls="--", lw=2.0, label="expected orbit R_i"))
-    if with_limits:
-        keys.append(Line2D([], [], color=NEUTRAL, ls="--", lw=1.4, label="dashed: that aircraft's limits"))
     return keys
 
 

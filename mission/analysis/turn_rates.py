@@ -46,7 +46,7 @@ def turn_rate_figure(plan, t, u, t_conv, title_suffix=""):
         Line2D([], [], color=NEUTRAL, lw=1.4, label="solid: command u"),
         Line2D([], [], color=NEUTRAL, ls="--", lw=1.4, label="dashed: that aircraft's limits"),
         Line2D([], [], color=NEUTRAL, ls=":", lw=1.2, label="dotted: expected rate ω"),
-        *encoding_handles(),
+        *encoding_handles(styles),
     ]
     fig.legend(handles=key, loc="upper center", bbox_to_anchor=(0.5, 1 - 0.42 / height), ncol=3, frameon=False)
     return fig
