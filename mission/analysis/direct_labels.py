@@ -8,7 +8,7 @@ from matplotlib.colors import to_rgb
 from matplotlib.transforms import blended_transform_factory
 
 from mission.analysis.marks import spread
-from mission.analysis.style import FONT_PT, NEUTRAL
+from mission.analysis.style import FONT_PT
 
 LINE_GAP = 1.25  # label spacing, in lines of text
 LIGHT_LUMINANCE = 0.75  # only the palette's yellow is this light
@@ -19,7 +19,7 @@ def text_colour_kwargs(colour) -> dict:
     so it stays readable on white."""
     r, g, b = to_rgb(colour)
     if 0.2126 * r + 0.7152 * g + 0.0722 * b > LIGHT_LUMINANCE:
-        return dict(color=colour, path_effects=[pe.withStroke(linewidth=1.6, foreground=NEUTRAL)])
+        return dict(color=colour, path_effects=[pe.withStroke(linewidth=1.0, foreground="#333333")])
     return dict(color=colour)
 
 

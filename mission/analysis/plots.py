@@ -29,6 +29,9 @@ from mission.analysis.style import (
 )
 from mission.analysis.turn_rates import turn_rate_figure
 
+# More orbit labels than this crowd the rings (concentric, tens of metres apart): beyond it each
+# aircraft's R_i goes into its legend entry instead.
+MAX_ORBIT_LABELS = 8
 ORBIT_HALO = [pe.Stroke(linewidth=4.2, foreground="white"), pe.Normal()]
 
 
@@ -55,10 +58,12 @@ def write_graph_figure(plan, path) -> Path:
         return save(graph_figure(plan), Path(path))
 
 
-def _converged_suffix(t_conv_by_id, sep=", "):
+def _converged_suffix(t_conv_by_id, sep=", ", radius_by_id=None):
     def suffix(style):
         at = t_conv_by_id.get(style.id)
-        return f"{sep}converged {at:.0f} s" if at is not None else f"{sep}not converged"
+        r = (radius_by_id or {}).get(style.id)
+        orbit = f", R{style.id} = {r:.0f} m" if r else ""
+        return f"{sep}converged {at:.0f} s{orbit}" if at is not None else f"{sep}not converged{orbit}"
 
     return suffix
 
@@ -86,12 +91,14 @@ def trajectory_figure(plan, x, y, t, t_conv, title_suffix=""):
             ax.plot(cx, cy, zorder=6, gid=f"converged-{s.id}", **marker_kwargs(s, filled=False, size=10))
             marks.append((cx, cy))
     radii = [vp.radius_expected for vp in plan.vehicles]
+    direct = sum(1 for r in radii if r) <= MAX_ORBIT_LABELS
     for vp, s, angle in zip(plan.vehicles, styles, orbit_label_angles((tx, ty), radii, marks, _label_size(x, y))):
         if vp.radius_expected:
             r = vp.radius_expected
             ax.plot(tx + r * np.cos(theta), ty + r * np.sin(theta), color=s.colour, ls="--", lw=2.0,
                     zorder=4, path_effects=ORBIT_HALO, gid=f"orbit-{s.id}")  # fmt: skip
-            _orbit_label(ax, tx, ty, r, angle, f"R{s.id} = {r:.0f} m", s.colour)
+            if direct:
+                _orbit_label(ax, tx, ty, r, angle, f"R{s.id} = {r:.0f} m", s.colour)
     ax.plot(tx, ty, marker="+", ms=14, mew=2.2, color="black", ls="none", zorder=5)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("east x (m)")
@@ -100,7 +107,9 @@ def trajectory_figure(plan, x, y, t, t_conv, title_suffix=""):
     t_by_id = {s.id: tc for s, tc in zip(styles, t_conv)}
     target = Line2D([], [], marker="+", ms=12, mew=2.2, color="black", ls="none", label="target")
     legend_below(
-        ax, aircraft_handles(styles, _converged_suffix(t_by_id, "\n")), encoding_handles(styles, True) + [target]
+        ax,
+        aircraft_handles(styles, _converged_suffix(t_by_id, "\n", None if direct else dict(zip(t_by_id, radii)))),
+        encoding_handles(styles, True) + [target],
     )
     return fig
 

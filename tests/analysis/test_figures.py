@@ -166,3 +166,43 @@ def test_a_log_that_starts_late_still_gets_its_start_marker(flown, tmp_path):
     paths = write_figures(plan, t, x, y, u, tmp_path, summary=summary)
     assert [p.name for p in paths] == [f"builtin_{n}.png" for n in ("trajectories", "distance", "turn_rates", "graph")]
     assert all(p.read_bytes()[:4] == b"\x89PNG" for p in paths)
+
+
+def _ring_scenario(n: int) -> str:
+    """``n`` aircraft on a ring round the target, one leader, aircraft n with a damaged aileron."""
+    head = (
+        'schema = 1\nname = "ring"\n[world]\ntarget = [0.0, 0.0]\norigin = { lat = 47.397742, lon = 8.545594, alt = 488.0 }\n[guidance]\ngraph = "nearest-connected"\n'
+        "rate_hz = 20.0\n[sim]\nduration = 30.0\ndt = 0.01\n[defaults]\nbank_limits_deg = [30.0, 30.0]\n"
+        "altitude = 120.0\n"
+    )
+    body = []
+    for k in range(1, n + 1):
+        angle = 2 * np.pi * k / n
+        role = 'role = "leader"\norbit_radius = 300.0\n' if k == 1 else 'role = "follower"\n'
+        damaged = "bank_limits_deg = [35.0, 12.0]\n" if k == n else ""
+        body.append(
+            f"[[vehicle]]\nid = {k}\n{role}position = [{400 * np.cos(angle):.1f}, {400 * np.sin(angle):.1f}]\n"
+            f"course_deg = {(90 * k) % 360}\nspeed = {25 + k % 7}\n{damaged}"
+        )
+    return head + "\n".join(body)
+
+
+def test_beyond_eight_aircraft_the_figures_wrap_and_still_label_every_limit(tmp_path):
+    from mission.scenario import scenario_from_toml
+
+    plan = build_plan(scenario_from_toml(_ring_scenario(12), "ring.toml"))
+    summary, result = simulate(plan, 30.0, 0.02, traces=True)
+    t, x, u = result.trace_t, result.trace_x, result.trace_u
+    t_conv = converged_times(plan, t, x, summary)
+    with figure_style():
+        fig = turn_rate_figure(plan, t, u, t_conv)
+        fig.canvas.draw()
+    limits = _lines(fig, "limit-")
+    assert len(limits) == 24 and all(not line.get_label().startswith("_") for line in limits.values())
+    styles = aircraft_styles(plan)
+    assert len({(s.colour, str(s.linestyle), s.marker) for s in styles}) == 12
+    assert [s.id for s in styles if s.damaged] == [12] and styles[-1].marker == "X"
+    box = fig.legends[0].get_window_extent()
+    assert not any(box.overlaps(ax.get_window_extent()) for ax in fig.axes if ax.get_visible())
+    paths = write_figures(plan, t, x, result.trace_y, u, tmp_path, summary=summary)
+    assert len(paths) == 4
