@@ -103,7 +103,7 @@ def trajectory_figure(plan, x, y, t, t_conv, title_suffix=""):
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("east x (m)")
     ax.set_ylabel("north y (m)")
-    ax.set_title(f"{sc.name}: trajectories{title_suffix}")
+    ax.set_title(f"{sc.name}: {len(styles)} aircraft round the target, {t[-1] - t[0]:.0f} s{title_suffix}")
     t_by_id = {s.id: tc for s, tc in zip(styles, t_conv)}
     target = Line2D([], [], marker="+", ms=12, mew=2.2, color="black", ls="none", label="target")
     legend_below(
