@@ -1,1 +1,6 @@
-"""Analysis and figures (matplotlib, files): the edge of the stack, never imported by guidance."""
+"""The figures of a run (sim, swarm, report): one style (:mod:`.style`), what they mark
+(:mod:`.marks`), the figures themselves (:mod:`.plots`, :mod:`.turn_rates`, :mod:`.graph`)."""
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; never needs a screen (set before any submodule loads pyplot)

@@ -13,11 +13,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
+import matplotlib.pyplot as plt  # the package's __init__ has chosen Agg
 
-matplotlib.use("Agg")  # files only; never needs a screen
-import matplotlib.pyplot as plt  # noqa: E402
-
-from mission.analysis.marks import bank_label, damaged_ids  # noqa: E402
+from mission.analysis.marks import bank_label, damaged_ids
 
 # Okabe & Ito (2008), "Color Universal Design": distinguishable under the common colour-vision
 # deficiencies. The order is the order aircraft take them.

@@ -3,12 +3,15 @@ on top, the paper's (1, 2) marked."""
 
 from pathlib import Path
 
-import matplotlib.patheffects as pe
-import matplotlib.pyplot as plt
-import numpy as np
+import matplotlib
 
-from mission.analysis.style import PALETTE, figure_style, save
-from mission.sweep.aggregate import grid_of
+matplotlib.use("Agg")  # files only; never needs a screen
+import matplotlib.patheffects as pe  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from mission.analysis.style import PALETTE, figure_style, save  # noqa: E402
+from mission.sweep.aggregate import grid_of  # noqa: E402
 
 # The paper's choice for Table 1, unstable for Case 1 (docs/guides/guidance.md, the findings).
 PAPER_GAINS = (1.0, 2.0)
