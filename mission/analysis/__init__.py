@@ -1,5 +1,6 @@
 """The figures of a run (sim, swarm, report): one style (:mod:`.style`), what they mark
-(:mod:`.marks`), the figures themselves (:mod:`.plots`, :mod:`.turn_rates`, :mod:`.graph`)."""
+(:mod:`.marks`), the figures themselves (:mod:`.plots`, :mod:`.turn_rates`, :mod:`.graph`).
+The edge of the stack (matplotlib, files): never imported by guidance."""
 
 import matplotlib
 
