@@ -1,5 +1,8 @@
-"""Pre-flight check: what the paper's theory assumes, verified for one scenario."""
+"""`mission check`: what the paper's theory assumes and whether each leader joins its orbit under
+the law it flies, verified for one scenario before flight. (The aircraft's own go/no-go before
+take-off is ``mission.preflight``.)"""
 
-from mission.check.preflight import Finding, run_checks
+from mission.check.certify import certify, failed
+from mission.check.finding import Finding
 
-__all__ = ["Finding", "run_checks"]
+__all__ = ["Finding", "certify", "failed"]

@@ -7,7 +7,7 @@ is checked by its backend at start-up. The answer comes from the shipped survey 
 same check on every vehicle before it starts one.
 """
 
-from mission.check.preflight import FAIL, INFO, OK, Finding
+from mission.check.finding import FAIL, INFO, OK, Finding
 from mission.errors import MissionError
 from mission.scenario.model import Scenario
 

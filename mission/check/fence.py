@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from mission.check.preflight import FAIL, INFO, OK, Finding
+from mission.check.finding import FAIL, INFO, OK, Finding
 from mission.guidance.cc_path import cc_path
 from mission.plan import Plan
 

@@ -2,6 +2,7 @@
 
 import argparse
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -51,6 +52,15 @@ def add_realtime_argument(parser: argparse.ArgumentParser, what: str) -> None:
         "loop uses 12), so other work on its cores cannot time-slice it; needs root, CAP_SYS_NICE or "
         "`ulimit -r N`. Default: the normal scheduler",
     )
+
+
+def run_length(scenario, duration: float | None, dt: float | None) -> tuple[float, float]:
+    """--duration/--dt, else the scenario's [sim] values; refused unless 0 < dt <= duration, finite."""
+    duration = scenario.sim.duration_s if duration is None else duration
+    dt = scenario.sim.dt_s if dt is None else dt
+    if not (math.isfinite(duration) and math.isfinite(dt) and duration > 0 and 0 < dt <= duration):
+        raise MissionError("need --duration > 0 and 0 < --dt <= duration")
+    return duration, dt
 
 
 def check_output_file(target: str | None) -> None:

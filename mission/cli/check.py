@@ -1,7 +1,7 @@
-"""`mission check`: pre-flight findings, one line each; exit 1 if any fails."""
+"""`mission check`: the theory and each leader's flown law for a scenario, one line each; exit 1 if any fails."""
 
-from mission.check import run_checks
-from mission.cli._common import check_output_file, write_json
+from mission.check import certify, failed
+from mission.cli._common import check_output_file, run_length, write_json
 from mission.plan import build_plan
 from mission.scenario import load_scenario
 
@@ -9,29 +9,37 @@ from mission.scenario import load_scenario
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "check",
-        help="pre-flight: graph, Assumption 1, orbit feasibility, saturation, gain stability",
-        description="Check a scenario before flight: the communication graph and Assumption 1, "
-        "each leader's CC arc and orbit rates against its limits, Theorem 3 (u_min < omega_root < "
-        "u_max) for every follower, the local stability of every follower edge under the chosen "
-        "gains (linearised with the follower-neighbour range, which the paper's proof drops), and "
-        "gains that make every edge stable. Exit 0 if all pass, 1 if any fails.",
+        help="before flight: graph, Assumption 1, each leader's orbit under its flown law, saturation, gain stability",
+        description="Check a scenario before flight: the communication graph and Assumption 1; each "
+        "leader's CC arc and orbit rates against its limits and whether the law it flies (the CC path, "
+        "or its vector-field approach where the CC arc does not fit) brings it onto its orbit within "
+        "the run, flown alone through the batch kernel; Theorem 3 (u_min < omega_root < u_max) for "
+        "every follower; the local stability of every follower edge under the chosen gains (linearised "
+        "with the follower-neighbour range, which the paper's proof drops); and gains that make every "
+        "edge stable. A leader whose CC arc does not fit but whose approach joins is INFO, not a failure. "
+        "Exit 0 if all pass, 1 if any fails.",
     )
     p.add_argument("scenario", help="scenario TOML file")
+    p.add_argument(
+        "--duration", type=float, help="run length the leaders must join within, s (default: [sim] duration)"
+    )
+    p.add_argument("--dt", type=float, help="integration step of the leaders' flight, s (default: [sim] dt)")
     p.add_argument("--json", metavar="PATH|-", help="write the findings as JSON to PATH, or stdout with '-'")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     scenario = load_scenario(args.scenario)
+    duration, dt = run_length(scenario, args.duration, args.dt)
     check_output_file(args.json)
     plan = build_plan(scenario)
-    findings = run_checks(plan)
-    failed = any(f.status == "fail" for f in findings)
+    findings = certify(plan, duration, dt)
+    bad = failed(findings)
     if args.json:
         write_json(
             {
                 "scenario": scenario.name,
-                "ok": not failed,
+                "ok": not bad,
                 "gains": {"c1": plan.c1, "c2": plan.c2, "source": plan.gains_source},
                 "findings": [
                     {
@@ -49,5 +57,5 @@ def run(args) -> int:
     if args.json != "-":
         for f in findings:
             print(f.line())
-        print(f"{scenario.name}: {'FAILED' if failed else 'all checks passed'}")
-    return 1 if failed else 0
+        print(f"{scenario.name}: {'FAILED' if bad else 'all checks passed'}")
+    return 1 if bad else 0

@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from mission.check import run_checks
+from mission.check import certify
 from mission.check.fence import cc_arc_max_distance, safety_checks
 from mission.cli.swarm import builtin_scenario_path
 from mission.guidance.cc_path import cc_path
@@ -139,5 +139,5 @@ def test_mission_check_exits_1_and_names_the_pair(tmp_path):
 
 def test_safety_findings_are_part_of_mission_check():
     plan = build_plan(scenario_from_toml(with_gains(FENCED), source="t.toml"))
-    kinds = {f.check for f in run_checks(plan)}
+    kinds = {f.check for f in certify(plan)}
     assert {"fence", "separation", "stability"} <= kinds

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from mission.check import run_checks
+from mission.check import certify
 from mission.plan import build_plan
 from mission.scenario import load_scenario
 from mission.sim.run import simulate
@@ -50,7 +50,7 @@ def test_certificate_is_mission_checks_stability_verdict(case1):
 
     for c2 in (1.0, 2.0):
         plan = replace(build_plan(case1), c2=c2)
-        stab = [f for f in run_checks(plan) if f.check == "stability"]
+        stab = [f for f in certify(plan) if f.check == "stability"]
         assert (worst_edge_max_real(plan, plan.c1, c2) < 0) == all(f.status == "ok" for f in stab)
         assert worst_edge_max_real(plan, plan.c1, c2) == pytest.approx(max(f.data["max_real"] for f in stab))
 

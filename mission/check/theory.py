@@ -1,48 +1,22 @@
-"""Pre-flight findings for a plan (SPEC §5 `mission check`). Pure: returns findings, prints nothing.
+"""What the paper's theory assumes, checked for one plan. Pure: returns findings, prints nothing.
 
-Checks: the communication graph and Assumption 1; leader feasibility (CC arc rate and orbit
-rate inside the leader's limits); Theorem 3's u_min < omega_root < u_max for every follower;
-local stability of every follower edge under the chosen gains (3-state linearisation that
-keeps r_ij); a suggested (C1, C2) that makes every edge stable; and the ``[safety]`` fence and
-separation (``mission.check.fence``).
+Checks: the communication graph and Assumption 1; Theorem 3's u_min < omega_root < u_max for
+every follower; local stability of every follower edge under the chosen gains (3-state
+linearisation that keeps r_ij, which the paper's proof drops); and a suggested (C1, C2) that
+makes every edge stable. The leaders' lines come from ``mission.check.leader`` (the law that
+flies), the ``[safety]`` lines from ``mission.check.fence``; ``mission.check.certify`` runs
+them all.
 """
 
-from dataclasses import dataclass, field
-
-from mission.guidance.cc_path import direction_feasibility
+from mission.check.finding import FAIL, INFO, OK, Finding
 from mission.guidance.stability import edge_stability
 from mission.plan import Plan
-from mission.plan.gains import suggest_gains
-
-OK, WARN, FAIL, INFO = "ok", "warn", "fail", "info"
+from mission.plan.gains import suggest_gains, worst_decay
 
 
-@dataclass(frozen=True)
-class Finding:
-    status: str  # ok | warn | fail | info
-    check: str  # graph | assumption1 | leader | saturation | stability | gains | fence | separation
-    message: str
-    vehicle: int | None = None
-    data: dict = field(default_factory=dict)
-
-    def line(self) -> str:
-        who = f" vehicle {self.vehicle}" if self.vehicle is not None else ""
-        return f"{self.status.upper():4} {self.check}{who}: {self.message}"
-
-
-def run_checks(plan: Plan) -> list[Finding]:
-    out: list[Finding] = []
-    out += _graph(plan)
-    out += _leaders(plan)
-    out += _saturation(plan)
-    out += _stability(plan)
-    from mission.check.fence import safety_checks  # it builds on this module's Finding
-
-    out += safety_checks(plan)
-    from mission.check.airframe import airframe_checks  # likewise
-
-    out += airframe_checks(plan.scenario)
-    return out
+def theory_findings(plan: Plan) -> list[Finding]:
+    """The graph and Assumption 1, Theorem 3 per follower, edge stability and gains."""
+    return _graph(plan) + _saturation(plan) + _stability(plan)
 
 
 def _graph(plan):
@@ -62,45 +36,6 @@ def _graph(plan):
                 "senses a connected vehicle reaches a leader",
             )
         )
-    return out
-
-
-def _leaders(plan):
-    sc = plan.scenario
-    tx, ty = sc.world.target_m
-    out = []
-    for vp in plan.vehicles:
-        if vp.role != "leader":
-            continue
-        spec = sc.vehicle(vp.id)
-        lo, hi = spec.turn_rate_limits
-        feas = direction_feasibility(*spec.position_m, spec.gamma_rad, spec.speed_mps, tx, ty, vp.orbit_radius, lo, hi)
-        arc, omega, ok, util = feas[vp.orbit_direction]
-        name = "CCW" if vp.orbit_direction > 0 else "CW"
-        data = {
-            "orbit_radius": vp.orbit_radius,
-            "direction": name.lower(),
-            "arc_rate": arc,
-            "orbit_rate": omega,
-            "limits": [lo, hi],
-            "radius_source": vp.radius_source,
-        }
-        desc = (
-            f"orbit R = {vp.orbit_radius:.2f} m ({vp.radius_source}), {name} "
-            f"({vp.direction_source}): CC arc {arc:+.3f} rad/s, orbit {omega:+.3f} rad/s, "
-            f"limits [{lo:+.3f}, {hi:+.3f}]"
-        )
-        if ok:
-            out.append(Finding(OK, "leader", desc, vp.id, data))
-        else:
-            other = feas[-vp.orbit_direction]
-            hint = (
-                f"; the {'CW' if vp.orbit_direction > 0 else 'CCW'} orbit would need arc {other[0]:+.3f}, "
-                f"orbit {other[1]:+.3f}" + (" (feasible: set orbit_direction)" if other[2] else " (also infeasible)")
-            )
-            if vp.direction_source == "auto" and not other[2]:
-                hint = "; no orbit direction is feasible: change orbit_radius or the start"
-            out.append(Finding(FAIL, "leader", desc + " — outside the limits" + hint, vp.id, data))
     return out
 
 
@@ -163,7 +98,11 @@ def _stability(plan):
             )
     source = "given in the scenario" if plan.gains_source == "scenario" else "not given: chosen by the stack"
     out.append(Finding(INFO, "gains", f"C1 = {plan.c1:g}, C2 = {plan.c2:g} ({source})"))
-    suggestion = suggest_gains(edges)
+    # The plan already searched the grid when it chose the gains itself: do not search it twice.
+    if plan.gains_source == "certified" and edges:
+        suggestion = (plan.c1, plan.c2, worst_decay(edges, plan.c1, plan.c2))
+    else:
+        suggestion = suggest_gains(edges)
     if suggestion is not None:
         c1, c2, decay = suggestion
         status = INFO if decay > 0 else FAIL
