@@ -50,12 +50,15 @@ def test_sim_json_case1():
     summary = json.loads(r.stdout)
     assert summary["scenario"] == "case1" and summary["backend"] == "batch" and summary["duration"] == 60.0
     assert summary["converged"] is True
+    last = max(v["t_converged"] for v in summary["vehicles"])
+    assert r.stderr.strip().splitlines()[-1] == f"converged: 5/5 aircraft within 1% of their radius by t={last:.0f} s"
     assert {v["id"] for v in summary["vehicles"]} == {1, 2, 3, 4, 5}
 
 
 def test_sim_writes_figures(tmp_path):
     r = mission("sim", str(CONFIG / "case2.toml"), "--duration", "10", "--plot", str(tmp_path))
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 1, r.stderr  # 10 s is too short to converge: figures anyway, and exit 1
+    assert r.stderr.strip().splitlines()[-1].startswith("NOT converged: ")
     names = sorted(p.name for p in tmp_path.glob("*.png"))
     assert names == ["case2_distance.png", "case2_graph.png", "case2_trajectories.png", "case2_turn_rates.png"]
 
@@ -124,3 +127,31 @@ def test_unwritable_outputs_fail_before_any_work(tmp_path):
     blocker.write_text("")
     r = mission("sim", str(CONFIG / "case1.toml"), "--plot", str(blocker / "figs"))
     assert r.returncode == 2 and "cannot create directory" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_sim_that_does_not_converge_exits_1_and_names_the_aircraft():
+    r = mission("sim", str(CONFIG / "case1_unstable.toml"), "--json", "-")
+    assert r.returncode == 1, r.stderr
+    summary = json.loads(r.stdout)
+    assert summary["converged"] is False
+    line = r.stderr.strip().splitlines()[-1]
+    missing = [v["id"] for v in summary["vehicles"] if not v["converged"]]
+    assert line.startswith(f"NOT converged: {5 - len(missing)}/5 aircraft within 1% of their radius; ")
+    assert f"aircraft {missing[0]} ends " in line
+
+
+def test_version_comes_from_the_package_metadata():
+    from importlib.metadata import version
+
+    r = mission("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"mission {version('circumnav')}"
+
+
+def test_help_texts_say_percent_once_and_document_the_exit_codes():
+    for command in ("sim", "sweep", "swarm", "check"):
+        r = mission(command, "--help")
+        assert r.returncode == 0 and "%%" not in r.stdout, (command, r.stdout)
+    assert "1% of both over the last 10% of the run" in " ".join(mission("sim", "--help").stdout.split())
+    for command in ("sim", "swarm"):
+        text = " ".join(mission(command, "--help").stdout.split())
+        assert "Exit 0 if all converged, 1 if any did not" in text, (command, text)

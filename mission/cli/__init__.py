@@ -2,11 +2,12 @@
 
 Each sub-command module exposes ``add_parser(subparsers)`` (registers its arguments and sets
 ``func``). Errors of the ``MissionError`` family become one line on stderr and exit code 2
-(user input) or 1 (a check or run that failed); no tracebacks for user mistakes.
+(user input) or 1 (a check that failed, a run that did not converge); no tracebacks for user mistakes.
 """
 
 import argparse
 import importlib
+import importlib.metadata
 import sys
 
 from mission.errors import MissionError
@@ -28,12 +29,21 @@ SUBCOMMANDS = [
 ]
 
 
+def package_version() -> str:
+    """The installed distribution's version (pyproject.toml), or say plainly that it is not installed."""
+    try:
+        return importlib.metadata.version("circumnav")
+    except importlib.metadata.PackageNotFoundError:
+        return "(not installed: run `pip install -e .`)"
+
+
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="mission",
         description="circumnav: bearing-only distributed circumnavigation of a target by "
         "fixed-wing aircraft with asymmetric turn limits (MAVLink + zenoh).",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in SUBCOMMANDS if only is None else [only]:
         importlib.import_module(f"mission.cli.{name}").add_parser(sub)

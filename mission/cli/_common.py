@@ -111,3 +111,26 @@ class Progress:
     def done(self) -> None:
         if self.enabled:
             sys.stderr.write("\n")
+
+
+def result_line(summary: dict) -> str:
+    """One human line for a summary JSON: did every aircraft converge, and if not, which did not.
+
+    `mission sim` and `mission swarm` print it on stderr and exit 1 when it says NOT.
+    """
+    vehicles = summary.get("vehicles", [])
+    done = [v for v in vehicles if v.get("converged")]
+    head = f"{len(done)}/{len(vehicles)} aircraft within 1% of their radius"
+    if summary.get("converged") and vehicles:
+        last = max((v["t_converged"] or 0.0) for v in vehicles)
+        return f"converged: {head} by t={last:.0f} s"
+    missing = [v for v in vehicles if not v.get("converged")]
+    details = []
+    for v in missing[:3]:
+        r, e = v.get("radius_final"), v.get("radius_expected")
+        if r is None or e is None:
+            details.append(f"aircraft {v['id']} has no expected orbit")
+        else:
+            details.append(f"aircraft {v['id']} ends {r:.1f} m from the target, expected {e:.1f} m")
+    more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
+    return f"NOT converged: {head}; " + ", ".join(details) + more

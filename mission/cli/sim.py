@@ -2,8 +2,7 @@
 
 import sys
 
-from mission.cli._common import Progress, check_output_file, prepare_output_dir, write_json
-from mission.errors import MissionError
+from mission.cli._common import Progress, check_output_file, prepare_output_dir, result_line, run_length, write_json
 from mission.plan import build_plan, require_flyable
 from mission.scenario import load_scenario
 from mission.sim.run import simulate
@@ -15,7 +14,9 @@ def add_parser(sub) -> None:
         help="batch (pure maths) simulation of a scenario",
         description="Integrate the closed loop (RK4, guidance evaluated at every stage) for one "
         "scenario and report, per vehicle, the final radius and turn rate against the expected "
-        "v_i/|omega_root| and omega_root, and whether it converged (1%% band over the last 10%% of the run).",
+        "v_i/|omega_root| and omega_root, and whether it converged (within 1% of both over the last 10% of the run). Prints one line on "
+        "stderr saying whether every aircraft converged. Exit 0 if all converged, 1 if any did not, 2 on "
+        "bad input.",
     )
     p.add_argument("scenario", help="scenario TOML file (see config/)")
     p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's [sim] duration)")
@@ -33,10 +34,7 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     scenario = load_scenario(args.scenario)
-    duration = args.duration if args.duration is not None else scenario.sim.duration_s
-    dt = args.dt if args.dt is not None else scenario.sim.dt_s
-    if not (duration > 0 and 0 < dt <= duration):
-        raise MissionError("need --duration > 0 and 0 < --dt <= duration")
+    duration, dt = run_length(scenario, args.duration, args.dt)
     check_output_file(args.json)
     prepare_output_dir(args.plot)
     plan = build_plan(scenario)
@@ -58,7 +56,8 @@ def run(args) -> int:
 
         paths = write_figures(plan, result.trace_t, result.trace_x, result.trace_y, result.trace_u, args.plot)
         print(f"figures: {', '.join(str(p) for p in paths)}", file=sys.stderr)
-    return 0
+    print(result_line(summary), file=sys.stderr)
+    return 0 if summary["converged"] else 1
 
 
 def _table(summary) -> str:

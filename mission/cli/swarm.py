@@ -28,7 +28,10 @@ def add_parser(subparsers) -> None:
         description="Start a zenoh router, one `mission vehicle` and one `mission start` per aircraft (separate "
         "processes, ready when each agent's liveliness token appears), fly for DURATION vehicle seconds with a "
         "live status table on a terminal, stop everything (also on Ctrl-C), then print the summary JSON "
-        "computed from the flight logs and write the figures. With no SCENARIO, flies the built-in one.",
+        "computed from the flight logs and write the figures. With no SCENARIO, flies the built-in one. Prints "
+        "one line on stderr saying whether every aircraft converged (within 1% of its expected radius and rate "
+        "over the last 10% of the flight). Exit 0 if all converged, 1 if any did not, 2 on bad input, 130 if "
+        "interrupted.",
     )
     parser.add_argument("scenario", nargs="?", type=Path, help="scenario TOML file (default: built in)")
     parser.add_argument("--backend", default="mock", choices=backend_names(), help="vehicle physics (default mock)")
@@ -127,7 +130,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from mission.cli._common import check_output_file, prepare_output_dir, write_json
+    from mission.cli._common import check_output_file, prepare_output_dir, result_line, write_json
     from mission.faults import check_schedule, parse_fault
     from mission.linkemu import parse_link_spec
     from mission.plan import build_plan, require_flyable
@@ -243,4 +246,7 @@ def run(args: argparse.Namespace) -> int:
         t, x, y, u = common_traces(flown_plan, tracks, args.time_scale)
         paths = write_figures(flown_plan, t, x, y, u, args.plot, title_suffix=f" (swarm, {args.backend})")
         print(f"figures: {', '.join(str(p) for p in paths)}", file=sys.stderr)
-    return 130 if interrupted else 0
+    print(result_line(summary), file=sys.stderr)
+    if interrupted:
+        return 130
+    return 0 if summary["converged"] else 1

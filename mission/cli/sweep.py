@@ -15,7 +15,7 @@ def add_parser(sub) -> None:
         "sweep",
         help="gains x perturbed scenes through the batch kernel on Dask (local cluster by default)",
         description="Perturb the scenario's start states (seeded), fly every (C1, C2, scene) through "
-        "the batch kernel and report per grid cell: fraction converged (SPEC §5's 1%% band), median "
+        "the batch kernel and report per grid cell: fraction converged (within 1% of the expected radius and rate over the last 10% of the run), median "
         "and p95 settling time, fraction certified by `mission check`'s per-edge stability, and the "
         "worst edge's max Re(lambda). Runs on an in-process Dask LocalCluster of this machine's cores, "
         "or on a real cluster with --scheduler.",

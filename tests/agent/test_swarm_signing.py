@@ -55,9 +55,11 @@ def test_no_signing_flies_unsigned_and_says_so(tmp_path):
          "--no-signing", "--log-dir", str(tmp_path / "logs")],
         cwd=ROOT, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
-    assert run.returncode == 0, run.stderr
-    assert "MAVLink signing OFF (--no-signing)" in run.stderr
+    assert run.returncode in (0, 1), run.stderr
     summary = json.loads(run.stdout)
+    # A 10 s flight need not converge: the exit code says whether it did (0) or not (1).
+    assert run.returncode == (0 if summary["converged"] else 1), run.stderr
+    assert "MAVLink signing OFF (--no-signing)" in run.stderr
     assert len(summary["vehicles"]) == 3
     assert not (tmp_path / "logs" / "signing.key").exists()
     flags = sent_frames(tmp_path / "logs" / "aircraft-1-1.tlog")

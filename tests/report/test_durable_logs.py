@@ -120,7 +120,9 @@ def test_mission_report_on_a_swarm_log_dir_equals_the_swarm_summary(tmp_path):
          "--log-dir", str(logs), "--json", str(swarm_json)],
         capture_output=True, text=True, cwd=ROOT, env=env, timeout=240,
     )  # fmt: skip
-    assert flown.returncode == 0, flown.stderr
+    assert flown.returncode in (0, 1), flown.stderr
+    converged = json.loads(swarm_json.read_text())["converged"]
+    assert flown.returncode == (0 if converged else 1), flown.stderr  # 20 s need not converge
     rep = subprocess.run(
         [*cmd, "report", str(logs), "--json", "-", "--plot", str(tmp_path / "fig")],
         capture_output=True, text=True, cwd=ROOT, env=env, timeout=240,

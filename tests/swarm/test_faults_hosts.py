@@ -42,8 +42,11 @@ def _swarm(tmp_path, duration, *extra, timeout=420):
         os.killpg(proc.pid, signal.SIGTERM)  # its own session: the orchestrator and nothing else
         proc.communicate(timeout=30)
         raise
-    assert proc.returncode == 0, err.decode()[-2000:]
-    return json.loads(out.read_text()), err.decode()
+    assert proc.returncode in (0, 1), err.decode()[-2000:]
+    summary = json.loads(out.read_text())
+    # Exit 1 means "flew, but not every aircraft converged": the tests judge the summary themselves.
+    assert proc.returncode == (0 if summary["converged"] else 1), err.decode()[-2000:]
+    return summary, err.decode()
 
 
 def _fault(summary, action):
