@@ -93,6 +93,21 @@ def test_two_cycle_refused_by_check_and_sim_fixed_by_connected_rule(tmp_path):
     assert r.returncode == 0, r.stdout
 
 
+def test_advice_for_a_follower_with_no_path_fits_the_graph_rule(tmp_path):
+    raw = tmp_path / "two_cycle.toml"
+    raw.write_text(BROKEN_GRAPH.replace("GRAPH", "nearest"))
+    r = mission("sim", str(raw))
+    assert r.returncode == 2 and 'graph = "nearest-connected" avoids this' in r.stderr
+    # Already nearest-connected, but nobody in range: the advice is about sensing, not the rule.
+    far = tmp_path / "far.toml"
+    far.write_text(
+        BROKEN_GRAPH.replace("GRAPH", "nearest-connected").replace("c2 = 0.7", "c2 = 0.7\nsensing_range = 50.0")
+    )
+    r = mission("sim", str(far))
+    assert r.returncode == 2 and "Assumption 1" in r.stderr, r.stderr
+    assert "avoids this" not in r.stderr and "sensing_range" in r.stderr
+
+
 def test_check_flags_infeasible_leader_and_theorem3(tmp_path):
     text = BROKEN_GRAPH.replace("GRAPH", "nearest-connected").replace(
         "orbit_radius = 30.0", 'orbit_radius = 30.0\norbit_direction = "ccw"\nturn_rate_limits = [-8.0, 0.5]'
@@ -116,8 +131,11 @@ def test_bad_scenario_is_one_line_no_traceback(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("schema = 1\n[world]\ntarget = [0, 0]\n")
     r = mission("sim", str(bad))
-    assert r.returncode == 2
-    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr and str(bad) in r.stderr
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    # Two problems, one line each, each naming the command and the file.
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 2 and all(line.startswith(f"mission sim: error: {bad}: ") for line in lines), lines
+    assert "[world]: missing key 'origin'" in lines[0] and "no [[vehicle]] tables" in lines[1]
 
 
 def test_unwritable_outputs_fail_before_any_work(tmp_path):

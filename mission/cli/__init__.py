@@ -55,7 +55,8 @@ def main(argv: list[str] | None = None, only: str | None = None) -> int:
     try:
         code = args.func(args)
     except MissionError as exc:
-        print(f"mission {args.command}: error: {exc}", file=sys.stderr)
+        for line in str(exc).splitlines() or [""]:  # a scenario with several problems: one line each
+            print(f"mission {args.command}: error: {line}", file=sys.stderr)
         return 2
     except OSError as exc:  # files and sockets at the edges: still one line, not a traceback
         where = f" {exc.filename}" if getattr(exc, "filename", None) else ""

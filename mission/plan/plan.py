@@ -144,9 +144,17 @@ def require_flyable(plan: Plan) -> None:
     """Refuse a plan in which some follower has no path to a leader (Assumption 1)."""
     if plan.no_path:
         details = "; ".join(f"follower {vid}: {why}" for vid, why in plan.no_path)
+        graph = plan.scenario.guidance.graph
+        if graph == "nearest":
+            advice = 'graph = "nearest-connected" avoids this where each follower senses a connected vehicle'
+        else:  # already the connected rule: only what the followers can sense can change it
+            advice = (
+                "each must sense a vehicle that has a path to a leader: raise [guidance] sensing_range, "
+                "list one in its 'senses', or move it"
+            )
         raise GraphError(
-            f'{plan.scenario.source}: Assumption 1 fails under graph = "{plan.scenario.guidance.graph}": '
-            f'{details} (run `mission check`; graph = "nearest-connected" avoids this)'
+            f'{plan.scenario.source}: Assumption 1 fails under graph = "{graph}": {details} '
+            f"(run `mission check`; {advice})"
         )
 
 

@@ -1,12 +1,16 @@
-"""Load and validate a scenario file (SPEC §4). Every refusal names the file, vehicle and key.
+"""Load and validate a scenario file (docs/reference/scenario.md). Every refusal names the file,
+vehicle and key.
 
 Nothing downstream ever sees a half-valid scenario: either a complete ``Scenario`` comes back
-or a ``ScenarioError`` with one line a user can act on.
+or a ``ScenarioError`` with one line per problem a user can act on (up to ``MAX_REPORTED``). Each
+section and each vehicle is validated on its own, so one mistake does not hide the next: a step
+that fails adds its line to ``_Problems`` and the steps that do not depend on it still run.
 """
 
 import math
 import re
 import tomllib
+import typing
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +44,7 @@ MAX_VEHICLE_ID = 250  # MAVLink system ids 251..255 are conventionally ground st
 LEADER_ONLY_KEYS = ("orbit_radius", "orbit_direction")
 _HEADING_KEYS = ("gamma", "course_deg")
 _LIMIT_KEYS = ("turn_rate_limits", "bank_limits_deg")
+MAX_REPORTED = 10  # problems listed per file; the rest are counted
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -65,62 +70,117 @@ def scenario_from_toml(text: str, source: str, default_name: str = "scenario") -
 def scenario_from_dict(raw: dict[str, Any], source: str, default_name: str = "scenario") -> Scenario:
     """Validate an already-parsed scenario mapping (as TOML gives it)."""
     where = _Where(source)
-    _refuse_non_finite(raw, where)
-    unknown = sorted(set(raw) - TOP_LEVEL_KEYS)
-    if unknown:
-        raise where.error(f"unknown top-level key {unknown[0]!r} (allowed: {', '.join(sorted(TOP_LEVEL_KEYS))})")
+    problems = _Problems(source)
+    _refuse_non_finite(raw, raw, where, problems)
+    for key in sorted(set(raw) - TOP_LEVEL_KEYS):
+        problems.add(where.error(f"unknown top-level key {key!r} (allowed: {', '.join(sorted(TOP_LEVEL_KEYS))})"))
     if "schema" not in raw:
-        raise where.error("missing key 'schema' (this version reads schema = 1)")
-    if raw["schema"] != SCHEMA_VERSION or isinstance(raw["schema"], bool):
+        problems.add(where.error("missing key 'schema' (this version reads schema = 1)"))
+    elif raw["schema"] != SCHEMA_VERSION or isinstance(raw["schema"], bool):
+        # Another schema's keys mean other things: listing them as errors would only mislead.
         raise where.error(f"key 'schema': unsupported schema {raw['schema']!r} (this version reads schema = 1)")
     name = raw.get("name", default_name)
     if not isinstance(name, str) or not name:
-        raise where.error("key 'name': expected a non-empty string")
+        problems.add(where.error("key 'name': expected a non-empty string"))
 
     if "world" not in raw:
-        raise where.error("missing section [world] (needs target and origin)")
-    world_raw = _convert(raw["world"], RawWorld, where, "[world]")
-    guidance_raw = _convert(raw.get("guidance", {}), RawGuidance, where, "[guidance]")
-    sim_raw = _convert(raw.get("sim", {}), RawSim, where, "[sim]")
-    leaders_raw = _convert(raw["leaders"], RawLeaders, where, "[leaders]") if "leaders" in raw else None
-    safety = _safety(_convert(raw.get("safety", {}), RawSafety, where, "[safety]"), where)
-
-    defaults = raw.get("defaults", {})
-    if not isinstance(defaults, dict):
-        raise where.error("[defaults] must be a table")
-    bad = sorted(set(defaults) - VEHICLE_KEYS) or (["id"] if "id" in defaults else [])
-    if bad:
-        raise where.error(f"[defaults]: key {bad[0]!r} cannot be a default (allowed: any [[vehicle]] key but id)")
+        problems.add(where.error("missing section [world] (needs target and origin)"))
+        world = None
+    else:
+        world = problems.attempt(_world, raw["world"], where)
+    guidance = problems.attempt(_guidance, raw.get("guidance", {}), where)
+    sim = problems.attempt(_sim, raw.get("sim", {}), where)
+    leaders = problems.attempt(_leaders, raw["leaders"], where) if "leaders" in raw else None
+    safety = problems.attempt(_safety, raw.get("safety", {}), where)
+    defaults = problems.attempt(_defaults, raw.get("defaults", {}), where)
 
     vehicle_tables = raw.get("vehicle", [])
     if not isinstance(vehicle_tables, list) or not vehicle_tables:
-        raise where.error("no [[vehicle]] tables: a scenario needs at least one leader")
-    vehicles = tuple(_vehicle(t, defaults, k, where) for k, t in enumerate(vehicle_tables))
+        problems.add(where.error("no [[vehicle]] tables: a scenario needs at least one leader"))
+        vehicle_tables = []
+    loaded = [problems.attempt(_vehicle, t, defaults or {}, k, where) for k, t in enumerate(vehicle_tables)]
+    vehicles = tuple(v for v in loaded if v is not None)
+    if vehicle_tables:
+        _check_cross_vehicle(vehicles, len(loaded) == len(vehicles), "leaders" in raw, where, problems)
 
-    world = World(
-        target_m=world_raw.target,
-        origin=Origin(lat_deg=world_raw.origin.lat, lon_deg=world_raw.origin.lon, alt_m=world_raw.origin.alt),
-    )
-    if not (-90.0 <= world.origin.lat_deg <= 90.0 and -180.0 <= world.origin.lon_deg <= 180.0):
-        raise where.error("[world] key 'origin': lat must be in [-90, 90] and lon in [-180, 180]")
-    guidance = _guidance(guidance_raw, where)
-    if sim_raw.duration <= 0 or sim_raw.dt <= 0 or sim_raw.dt > sim_raw.duration:
-        raise where.error("[sim]: need duration > 0 and 0 < dt <= duration")
-    if leaders_raw is not None and leaders_raw.beta <= 0:
-        raise where.error("[leaders] key 'beta': must be > 0 (Proposition 1)")
-    leaders = LeaderRule(beta=leaders_raw.beta, alpha=leaders_raw.alpha) if leaders_raw else None
-
-    _check_cross_vehicle(vehicles, leaders, where)
+    problems.raise_if_any()
     return Scenario(
         name=name,
         source=source,
         world=world,
         guidance=guidance,
-        sim=SimSettings(duration_s=sim_raw.duration, dt_s=sim_raw.dt),
+        sim=sim,
         leaders=leaders,
         vehicles=vehicles,
         safety=safety,
     )
+
+
+class _Problems:
+    """Collects one line per problem; raises them together, as one ScenarioError, at the end."""
+
+    def __init__(self, source: str):
+        self.source = source
+        self.lines: list[str] = []
+        self._non_finite: list[str] = []  # "file: vehicle 2: key 'speed'" already refused as NaN/inf
+
+    def add(self, error: ScenarioError) -> None:
+        line = str(error)
+        # A NaN fails every later rule on its key too ("must be > 0, got nan"): say it once.
+        if not any(line.startswith(where) for where in self._non_finite):
+            self.lines.append(line)
+
+    def add_non_finite(self, where_key: ScenarioError, value: float) -> None:
+        self.lines.append(f"{where_key}: non-finite number {value}")
+        self._non_finite.append(str(where_key))
+
+    def attempt(self, step, *args):
+        """``step(*args)``, or None with its refusal noted."""
+        try:
+            return step(*args)
+        except ScenarioError as exc:
+            self.add(exc)
+            return None
+
+    def raise_if_any(self) -> None:
+        if not self.lines:
+            return
+        shown = self.lines[:MAX_REPORTED]
+        if len(self.lines) > MAX_REPORTED:
+            shown.append(f"{self.source}: and {len(self.lines) - MAX_REPORTED} more problems")
+        raise ScenarioError("\n".join(shown))
+
+
+def _world(table: Any, where: "_Where") -> World:
+    raw = _convert(table, RawWorld, where, "[world]")
+    if not (-90.0 <= raw.origin.lat <= 90.0 and -180.0 <= raw.origin.lon <= 180.0):
+        raise where.error("[world] key 'origin': lat must be in [-90, 90] and lon in [-180, 180]")
+    return World(
+        target_m=raw.target, origin=Origin(lat_deg=raw.origin.lat, lon_deg=raw.origin.lon, alt_m=raw.origin.alt)
+    )
+
+
+def _sim(table: Any, where: "_Where") -> SimSettings:
+    raw = _convert(table, RawSim, where, "[sim]")
+    if raw.duration <= 0 or raw.dt <= 0 or raw.dt > raw.duration:
+        raise where.error("[sim]: need duration > 0 and 0 < dt <= duration")
+    return SimSettings(duration_s=raw.duration, dt_s=raw.dt)
+
+
+def _leaders(table: Any, where: "_Where") -> LeaderRule:
+    raw = _convert(table, RawLeaders, where, "[leaders]")
+    if raw.beta <= 0:
+        raise where.error("[leaders] key 'beta': must be > 0 (Proposition 1)")
+    return LeaderRule(beta=raw.beta, alpha=raw.alpha)
+
+
+def _defaults(table: Any, where: "_Where") -> dict:
+    if not isinstance(table, dict):
+        raise where.error("[defaults] must be a table")
+    bad = sorted(set(table) - VEHICLE_KEYS) or (["id"] if "id" in table else [])
+    if bad:
+        raise where.error(f"[defaults]: key {bad[0]!r} cannot be a default (allowed: any [[vehicle]] key but id)")
+    return table
 
 
 class _Where:
@@ -160,30 +220,51 @@ def _convert(obj: Any, struct: type, where: _Where, section: str):
             raise where.error(f"{lead}missing key {missing.group(1)!r}") from None
         key = path.lstrip(".").split(".")[0].split("[")[0] if path else "?"
         lead = f"{section} " if section else ""
+        if msg.startswith("Invalid enum value"):
+            msg += f" (allowed: {', '.join(repr(v) for v in _allowed_values(struct, key))})"
         raise where.error(f"{lead}key {key!r}: {msg[0].lower() + msg[1:]}") from None
 
 
-def _refuse_non_finite(obj: Any, where: _Where, path: str = "") -> None:
+def _allowed_values(struct: type, key: str) -> list:
+    """The values a ``Literal[...]`` field of ``struct`` accepts (``Optional`` unwrapped)."""
+    hint = typing.get_type_hints(struct).get(key)
+    literals = [hint] if typing.get_origin(hint) is typing.Literal else list(typing.get_args(hint))
+    return [v for lit in literals if typing.get_origin(lit) is typing.Literal for v in typing.get_args(lit)]
+
+
+def _refuse_non_finite(obj: Any, raw: dict, where: _Where, problems: _Problems, path: str = "") -> None:
+    """One line per non-finite number anywhere in the file; a vehicle's is named by its id."""
     if isinstance(obj, float) and not math.isfinite(obj):
-        label = path
         vm = re.match(r"vehicle\[(\d+)\]\.?(.*)", path)
         if vm:
-            raise where.error(f"vehicle #{int(vm.group(1)) + 1}: key {vm.group(2)!r}: non-finite number {obj}")
-        raise where.error(f"key {label!r}: non-finite number {obj}")
+            label = _vehicle_label(raw["vehicle"][int(vm.group(1))], int(vm.group(1)))
+            key = re.split(r"[.\[]", vm.group(2))[0]
+            problems.add_non_finite(where.at_vehicle(label).error(f"key {key!r}"), obj)
+        else:
+            head, _, rest = path.partition(".")
+            key = re.split(r"[.\[]", rest)[0]
+            in_section = rest and isinstance(raw.get(head), dict)
+            problems.add_non_finite(
+                where.error(f"[{head}] key {key!r}" if in_section else f"key {head.split('[')[0]!r}"), obj
+            )
     if isinstance(obj, dict):
         for k, v in obj.items():
-            _refuse_non_finite(v, where, f"{path}.{k}" if path else str(k))
+            _refuse_non_finite(v, raw, where, problems, f"{path}.{k}" if path else str(k))
     elif isinstance(obj, list):
         for i, v in enumerate(obj):
-            _refuse_non_finite(v, where, f"{path}[{i}]")
+            _refuse_non_finite(v, raw, where, problems, f"{path}[{i}]")
+
+
+def _vehicle_label(table: Any, index: int) -> str:
+    """ "vehicle 3" by its id, or "[[vehicle]] #2" (its place in the file) when it has no usable id."""
+    vid = table.get("id") if isinstance(table, dict) else None
+    return f"vehicle {vid}" if isinstance(vid, int) and not isinstance(vid, bool) else f"[[vehicle]] #{index + 1}"
 
 
 def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSpec:
     if not isinstance(table, dict):
         raise where.error(f"[[vehicle]] #{index + 1} must be a table")
-    vid = table.get("id")
-    label = f"vehicle {vid}" if isinstance(vid, int) and not isinstance(vid, bool) else f"vehicle #{index + 1}"
-    vw = where.at_vehicle(label)
+    vw = where.at_vehicle(_vehicle_label(table, index))
     if "gamma" in table and "course_deg" in table:
         raise vw.error("keys 'gamma' and 'course_deg' both given: give one heading")
     if "turn_rate_limits" in table and "bank_limits_deg" in table:
@@ -263,7 +344,8 @@ def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSp
     )
 
 
-def _guidance(g: RawGuidance, where: _Where) -> GuidanceSettings:
+def _guidance(table: Any, where: _Where) -> GuidanceSettings:
+    g = _convert(table, RawGuidance, where, "[guidance]")
     if (g.c1 is None) != (g.c2 is None):
         raise where.error("[guidance]: give both 'c1' and 'c2', or neither (then certified gains are chosen)")
     if g.c1 is not None and g.c1 <= 0:
@@ -294,7 +376,8 @@ SAFETY_RANGES = {
 }
 
 
-def _safety(s: RawSafety, where: _Where) -> SafetySettings:
+def _safety(table: Any, where: _Where) -> SafetySettings:
+    s = _convert(table, RawSafety, where, "[safety]")
     for key, (lo, hi, unit) in SAFETY_RANGES.items():
         value = getattr(s, key)
         if value is not None and not lo <= value <= hi:
@@ -308,20 +391,26 @@ def _safety(s: RawSafety, where: _Where) -> SafetySettings:
     )
 
 
-def _check_cross_vehicle(vehicles: tuple[VehicleSpec, ...], leaders: LeaderRule | None, where: _Where) -> None:
+def _check_cross_vehicle(
+    vehicles: tuple[VehicleSpec, ...], all_loaded: bool, has_leaders: bool, where: _Where, problems: _Problems
+) -> None:
+    """Rules between vehicles, over those that loaded (``all_loaded``: none was refused; else a
+    missing leader or id may be one that was refused, and saying so would mislead)."""
     seen: set[int] = set()
     for v in vehicles:
         if v.id in seen:
-            raise where.at_vehicle(f"vehicle {v.id}").error("key 'id': duplicate id (ids are MAVLink system ids)")
+            problems.add(
+                where.at_vehicle(f"vehicle {v.id}").error("key 'id': duplicate id (ids are MAVLink system ids)")
+            )
         seen.add(v.id)
-    if not any(v.is_leader for v in vehicles):
-        raise where.error('no leader: at least one [[vehicle]] needs role = "leader"')
+    if all_loaded and not any(v.is_leader for v in vehicles):
+        problems.add(where.error('no leader: at least one [[vehicle]] needs role = "leader"'))
     for v in vehicles:
         vw = where.at_vehicle(f"vehicle {v.id}")
         for other in v.senses or ():
-            if other not in seen:
-                raise vw.error(f"key 'senses': no vehicle with id {other}")
-        if v.out_neighbour is not None and v.out_neighbour not in seen:
-            raise vw.error(f"key 'out_neighbour': no vehicle with id {v.out_neighbour}")
-        if v.is_leader and v.orbit_radius_m is None and leaders is None:
-            raise vw.error("no 'orbit_radius' and no [leaders] section for Proposition 1: give one")
+            if other not in seen and all_loaded:
+                problems.add(vw.error(f"key 'senses': no vehicle with id {other}"))
+        if v.out_neighbour is not None and v.out_neighbour not in seen and all_loaded:
+            problems.add(vw.error(f"key 'out_neighbour': no vehicle with id {v.out_neighbour}"))
+        if v.is_leader and v.orbit_radius_m is None and not has_leaders:
+            problems.add(vw.error("no 'orbit_radius' and no [leaders] section for Proposition 1: give one"))

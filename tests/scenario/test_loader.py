@@ -1,4 +1,5 @@
-"""Every refusal of SPEC §4: one ScenarioError naming the file, the vehicle and the key."""
+"""Every refusal of the scenario loader (docs/reference/scenario.md): one line per problem naming
+the file, the vehicle and the key, all problems of a file at once (up to ten)."""
 
 import math
 
@@ -35,14 +36,14 @@ def load(text):
     return scenario_from_toml(text, source="bad.toml")
 
 
-def refuse(text, *fragments):
+def refuse(text, *fragments, lines=1):
     with pytest.raises(ScenarioError) as info:
         load(text)
     msg = str(info.value)
-    assert msg.startswith("bad.toml: "), msg
+    assert all(line.startswith("bad.toml: ") for line in msg.splitlines()), msg
     for f in fragments:
         assert f in msg, (f, msg)
-    assert "\n" not in msg
+    assert len(msg.splitlines()) == lines, msg
     return msg
 
 
@@ -104,8 +105,12 @@ def test_limit_signs(limits):
 
 @pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
 def test_non_finite_numbers(value):
-    refuse(BASE.replace("speed = 35.0", f"speed = {value}"), "vehicle #2", "'speed'", "non-finite")
-    refuse(BASE.replace("target = [0.0, 0.0]", f"target = [{value}, 0.0]"), "world.target", "non-finite")
+    # Named by the vehicle's id, like every other refusal; said once, not again by the "> 0" rule.
+    msg = refuse(BASE.replace("speed = 35.0", f"speed = {value}"), "non-finite")
+    assert msg == f"bad.toml: vehicle 2: key 'speed': non-finite number {float(value)}"
+    refuse(BASE.replace("target = [0.0, 0.0]", f"target = [{value}, 0.0]"), "[world] key 'target'", "non-finite")
+    # A vehicle without a usable id is named by its place in the file.
+    refuse(BASE.replace("id = 2", "").replace("speed = 35.0", f"speed = {value}"), "[[vehicle]] #2", lines=2)
 
 
 def test_missing_required_pieces():
@@ -113,7 +118,8 @@ def test_missing_required_pieces():
     refuse(BASE.replace('role = "leader"', 'role = "follower"').replace("orbit_radius = 20.0", ""), "no leader")
     refuse(BASE.replace("speed = 35.0", ""), "vehicle 2", "'speed'")
     refuse(BASE.replace("gamma = -1.57", ""), "vehicle 2", "heading")
-    refuse(BASE.replace("[defaults]\nturn_rate_limits = [-8.0, 4.0]", ""), "vehicle 1", "limits")
+    both = refuse(BASE.replace("[defaults]\nturn_rate_limits = [-8.0, 4.0]", ""), "limits", lines=2)
+    assert "vehicle 1: missing limits" in both and "vehicle 2: missing limits" in both
 
 
 def test_other_refusals():
@@ -142,3 +148,43 @@ def test_aircraft_defaults_to_c172x_and_follows_defaults_and_vehicle():
     assert s.vehicle(1).aircraft == "J3Cub" and s.vehicle(2).aircraft == "c172p"
     refuse(BASE.replace("speed = 35.0", 'speed = 35.0\naircraft = "../etc"'), "vehicle 2", "'aircraft'")
     refuse(BASE.replace("speed = 35.0", "speed = 35.0\naircraft = 3"), "vehicle 2", "'aircraft'")
+
+
+def test_enum_errors_list_the_allowed_values():
+    msg = refuse(BASE + '\n[guidance]\ngraph = "all"\n', "[guidance] key 'graph'")
+    assert "(allowed: 'nearest', 'nearest-connected')" in msg
+    msg = refuse(BASE.replace("orbit_radius = 20.0", 'orbit_radius = 20.0\norbit_direction = "left"'), "vehicle 1")
+    assert "key 'orbit_direction'" in msg and "(allowed: 'ccw', 'cw', 'auto')" in msg
+    msg = refuse(BASE + '\n[safety]\nfence_action = "land"\n', "[safety] key 'fence_action'")
+    assert "(allowed: 'rtl', 'report')" in msg
+
+
+def test_every_problem_of_a_file_is_reported_one_line_each():
+    text = (
+        BASE.replace("schema = 1", "schema = 1\nfoo = 2")
+        .replace("gamma = -2.53", 'gamma = -2.53\norbit_direction = "up"')
+        .replace("speed = 35.0", "speed = -35.0")
+        + '\n[guidance]\ngraph = "all"\n[sim]\nduration = -1.0\n'
+    )
+    msg = refuse(text, lines=5)
+    for fragment in (
+        "'foo'",
+        "[guidance] key 'graph'",
+        "[sim]",
+        "vehicle 1: key 'orbit_direction'",
+        "vehicle 2: key 'speed'",
+    ):
+        assert fragment in msg, (fragment, msg)
+
+
+def test_more_than_ten_problems_are_counted_not_listed():
+    text = "".join(f"extra{k} = 1\n" for k in range(13)) + BASE
+    msg = refuse(text, lines=11)
+    assert msg.splitlines()[-1] == "bad.toml: and 3 more problems"
+
+
+def test_refused_vehicle_does_not_make_up_a_missing_leader_or_id():
+    # Vehicle 1 (the leader) is refused for its speed: no "no leader" line, no "no vehicle 1" line.
+    text = BASE.replace("speed = 28.0", 'speed = "fast"').replace("speed = 35.0", "speed = 35.0\nout_neighbour = 1")
+    msg = refuse(text, "vehicle 1: key 'speed'")
+    assert "no leader" not in msg and "no vehicle with id" not in msg
