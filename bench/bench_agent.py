@@ -132,9 +132,9 @@ def run_agent(args) -> int:
     import numpy as np
 
     from mission.agent.core import AgentCore, params_from_plan
-    from mission.agent.flightlog import FlightLog, TlogWriter
+    from mission.agent.flightlog import FlightLog
     from mission.agent.runner import AgentRunner
-    from mission.agent.tlog_link import TloggedVehicleLink
+    from mission.agent.tlog_link import TloggedVehicleLink, agent_tlog
     from mission.bus import BusConfig, Plausibility, SwarmBus
     from mission.bus import config as bus_config
     from mission.plan import build_plan
@@ -182,7 +182,7 @@ def run_agent(args) -> int:
             params = params_from_plan(plan, own, stale_s=max(1.5, 0.25 * args.time_scale))
             spec = scenario.vehicle(own)
             log = FlightLog.create(work / "logs", own, {"id": own, "scenario": scenario.name})
-            tlog = TlogWriter(log.tlog_path)
+            tlog = agent_tlog(log.tlog_path, own)
             key = read_key_file(keyfile)
             link = TloggedVehicleLink(url, own, scenario.world.origin, tlog=tlog, signing_key=key)
             link_prof = _profile_thread(link)

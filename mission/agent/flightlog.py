@@ -8,9 +8,10 @@
   lost line shows as a gap), ``{"t": ..., "event": "..."}`` lines for every 'why', and
   ``{"t": ..., "bus": {...}}`` lines with the bus counters (about once a second when they change).
   A log that ends with the ``stopped`` event was closed by its agent; one that does not, was not.
-- ``<dir>/aircraft-<id>-<n>.tlog``: MAVLink telemetry log in the usual ground-station form (8-byte
-  big-endian microseconds since the Unix epoch, then the raw MAVLink packet), readable by
-  pymavlink's ``mavutil.mavlink_connection(path)`` and its tools (mavlogdump.py, MAVExplorer).
+- ``<dir>/agent-<id>-<n>.tlog`` (same ``n``): the agent's side of its MAVLink link in the usual
+  ground-station form, stamped on the vehicle's clock (``vehicles.tlog``, whose naming scheme
+  ``<role>-<id>-<n>.tlog`` every .tlog of the stack follows), readable by pymavlink's
+  ``mavutil.mavlink_connection(path)`` and its tools (mavlogdump.py, MAVExplorer).
 
 Durability: every line is one unbuffered ``write()`` (in the kernel at once: a ``kill -9`` loses
 nothing written), and the file is ``fsync``-ed at least once a second (by a background thread,
@@ -31,6 +32,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import msgspec
+
+from vehicles.tlog import TlogWriter, VehicleClock, tlog_name
 
 TICK_FIELDS = (
     "t", "n", "wall", "x", "y", "gamma", "speed", "u", "u_cmd", "u_dem", "bank", "sat", "out", "hops", "root",
@@ -144,7 +147,7 @@ class FlightLog:
         log_dir.mkdir(parents=True, exist_ok=True)
         for start in range(1, _MAX_STARTS):
             stem = log_stem(aircraft_id, start)
-            tlog = log_dir / f"{stem}.tlog"
+            tlog = log_dir / tlog_name("agent", aircraft_id, start)
             if tlog.exists():
                 continue
             try:
@@ -192,44 +195,12 @@ class FlightLog:
             fh.close()
 
 
-class TlogWriter:
-    """Raw MAVLink packets with their wall time stamps (the ``.tlog`` format); exclusive create."""
-
-    def __init__(self, path: Path):
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._fh = _exclusive(self.path)
-        self._lock = threading.Lock()  # the link's receive thread and the control loop both write
-        self.count = 0
-        _SYNC.add(self._fh, self.path)
-
-    def write(self, msg) -> None:
-        """Log one pymavlink message that was received or packed for sending."""
-        self.write_many((msg,))
-
-    def write_many(self, msgs) -> None:
-        """Log pymavlink messages that arrived together (one datagram), stamped with one time, in
-        one ``write()``: a telemetry datagram holds two or three frames, and a system call per
-        frame was a tenth of the control loop's receiving."""
-        if self._fh is None:
-            return
-        stamp = _TLOG_STAMP.pack(int(time.time() * 1e6))
-        records = [stamp + bytes(buf) for buf in (m.get_msgbuf() for m in msgs) if buf]
-        if not records:
-            return
-        with self._lock:
-            if self._fh is None:
-                return
-            self._fh.write(b"".join(records))
-            self.count += len(records)
-
-    def close(self) -> None:
-        with self._lock:
-            fh, self._fh = self._fh, None
-        if fh is not None:
-            _SYNC.remove(fh)
-            os.fsync(fh.fileno())
-            fh.close()
+def open_agent_tlog(path: Path, clock: VehicleClock | None = None) -> TlogWriter:
+    """The agent's .tlog at ``path`` (``FlightLog.tlog_path``): the one ``vehicles.tlog`` writer,
+    unbuffered (every datagram one ``write()``) and fsync-ed once a second like the flight log."""
+    writer = TlogWriter(path, clock, buffered=False, before_close=lambda w: _SYNC.remove(w.file))
+    _SYNC.add(writer.file, writer.path)
+    return writer
 
 
 # -- reading ------------------------------------------------------------------------------------

@@ -29,7 +29,7 @@ def add_parser(subparsers) -> None:
         help="one aircraft's agent: steer a vehicle over MAVLink, cooperate over the swarm bus",
         description="Connect to the vehicle (GUIDED, arm, speed, altitude), join the swarm bus, choose an "
         "out-neighbour under the scenario's graph rule from what is heard, and stream bank setpoints at the "
-        "control rate. Writes <log-dir>/aircraft-N-K.jsonl and .tlog (K: this start, never overwritten). Stops on SIGINT/SIGTERM.",
+        "control rate. Writes <log-dir>/aircraft-N-K.jsonl and agent-N-K.tlog (K: this start, never overwritten). Stops on SIGINT/SIGTERM.",
     )
     add_arguments(parser)
     parser.set_defaults(func=run)
@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         default=Path("logs"),
         metavar="DIR",
-        help="where aircraft-N-K.jsonl and .tlog go, K = 1, 2, ... per start (default ./logs)",
+        help="where aircraft-N-K.jsonl and agent-N-K.tlog go, K = 1, 2, ... per start (default ./logs)",
     )
     parser.add_argument(
         "--stale-timeout",
@@ -122,11 +122,11 @@ def _steering_owner_after_own_lapse(link, aircraft_id: int, log) -> int | None:
 
 def run(args: argparse.Namespace) -> int:
     from mission.agent.core import AgentCore, params_from_plan
-    from mission.agent.flightlog import FlightLog, TlogWriter
+    from mission.agent.flightlog import FlightLog
     from mission.agent.formation import FORMATION_EXCHANGE_S, exchange_start_positions
     from mission.agent.presence import id_present
     from mission.agent.runner import AgentRunner
-    from mission.agent.tlog_link import TloggedVehicleLink
+    from mission.agent.tlog_link import TloggedVehicleLink, agent_tlog
     from mission.agent.vehicle_limits import require_holdable, steering_limits
     from mission.bus import BusConfig, Plausibility, SwarmBus
     from mission.bus.config import use_one_runtime_thread
@@ -196,7 +196,7 @@ def run(args: argparse.Namespace) -> int:
         },
     )
     jsonl = log.path
-    tlog = TlogWriter(log.tlog_path)
+    tlog = agent_tlog(log.tlog_path, args.id)
     link = TloggedVehicleLink(url, args.id, scenario.world.origin, tlog=tlog, signing_key=key)
     try:
         info = link.connect(args.connect_timeout)

@@ -73,7 +73,7 @@ def test_pilot_override_is_not_undone_and_a_disarm_stops_the_agent(stack, tmp_pa
 
     # From the agent's own .tlog: after the first LOITER heartbeat it never asked for a mode, and
     # it sent (almost) no setpoints until the vehicle was in GUIDED again.
-    tlog = agent_tlog(tmp_path / "agent" / "aircraft-1-1.tlog")
+    tlog = agent_tlog(tmp_path / "agent" / "agent-1-1.tlog")
     first_loiter = next(
         k for k, (d, m) in enumerate(tlog) if d == "in" and m.get_type() == "HEARTBEAT" and m.custom_mode == LOITER
     )
@@ -100,7 +100,7 @@ def test_second_agent_for_the_same_aircraft_is_refused_before_any_command(stack,
     assert second.wait(60.0) != 0
     err = second.stderr.read()
     assert "already has an agent" in err and "nothing was sent" in err and "Traceback" not in err
-    assert not list((tmp_path / "second").glob("aircraft-1*.tlog"))  # it never opened the vehicle link
+    assert not list((tmp_path / "second").glob("agent-1-*.tlog"))  # it never opened the vehicle link
     assert first.poll() is None
     hb = gcs.wait_heartbeat(timeout_s=5.0)
     assert hb.custom_mode == GUIDED
@@ -116,7 +116,7 @@ def test_second_agent_on_another_bus_is_refused_by_the_vehicles_steering_owner(s
     assert second.wait(60.0) != 0
     err = second.stderr.read()
     assert "being steered by system 1 component 191" in err and "Traceback" not in err, err
-    sent = [m.get_type() for d, m in agent_tlog(tmp_path / "second" / "aircraft-1-1.tlog") if d == "out"]
+    sent = [m.get_type() for d, m in agent_tlog(tmp_path / "second" / "agent-1-1.tlog") if d == "out"]
     assert sent and not set(sent) & {"COMMAND_LONG", "COMMAND_INT", "SET_MODE", "SET_ATTITUDE_TARGET", "PARAM_SET"}
     assert first.poll() is None
     assert gcs.wait_heartbeat(timeout_s=5.0).custom_mode == GUIDED

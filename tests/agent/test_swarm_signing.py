@@ -43,7 +43,7 @@ def test_default_swarm_is_signed_end_to_end_and_flies(tmp_path):
     assert key_file.stat().st_mode & 0o077 == 0  # owner-only
     assert all("signed" in line for line in firsts), firsts
     for i in swarm.ids:
-        flags = sent_frames(tmp_path / f"aircraft-{i}-1.tlog")
+        flags = sent_frames(tmp_path / f"agent-{i}-1.tlog")
         # Setpoints, commands, parameter reads, heartbeats: all of them (how many depends on how
         # many ticks a loaded machine lets through, not on signing).
         assert len(flags) > 20 and all(flags), (i, len(flags), flags.count(False))
@@ -62,5 +62,5 @@ def test_no_signing_flies_unsigned_and_says_so(tmp_path):
     assert "MAVLink signing OFF (--no-signing)" in run.stderr
     assert len(summary["vehicles"]) == 3
     assert not (tmp_path / "logs" / "signing.key").exists()
-    flags = sent_frames(tmp_path / "logs" / "aircraft-1-1.tlog")
+    flags = sent_frames(tmp_path / "logs" / "agent-1-1.tlog")
     assert len(flags) > 20 and not any(flags)

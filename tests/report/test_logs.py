@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from mission.agent.flightlog import FlightLog, TlogWriter, flight_logs, latest_log, read_log
+from mission.agent.flightlog import FlightLog, flight_logs, latest_log, open_agent_tlog, read_log
 from mission.bus import BusStats
 from mission.report.logs import AircraftLogs, completeness, gather
 from mission.report.separation import min_separation
@@ -31,17 +31,17 @@ def test_each_start_gets_a_new_file_and_never_overwrites(tmp_path):
     _ticks(first, range(3))
     first.close()
     before = first.path.read_bytes()
-    (tmp_path / "aircraft-2-2.tlog").write_bytes(b"someone else's")  # a taken number is skipped
+    (tmp_path / "agent-2-2.tlog").write_bytes(b"someone else's")  # a taken number is skipped
     second = _log(tmp_path)
     second.close()
     assert [p.name for p in flight_logs(tmp_path, 2)] == ["aircraft-2-1.jsonl", "aircraft-2-3.jsonl"]
-    assert second.tlog_path.name == "aircraft-2-3.tlog" and latest_log(tmp_path, 2) == second.path
+    assert second.tlog_path.name == "agent-2-3.tlog" and latest_log(tmp_path, 2) == second.path
     assert first.path.read_bytes() == before
     assert read_log(second.path).header["start"] == 3
     with pytest.raises(FileExistsError):
         FlightLog(first.path, {})  # exclusive create, even when asked by name
     with pytest.raises(FileExistsError):
-        TlogWriter(tmp_path / "aircraft-2-2.tlog")
+        open_agent_tlog(tmp_path / "agent-2-2.tlog")
 
 
 def test_lines_are_written_through_and_synced(tmp_path, monkeypatch):
@@ -162,8 +162,8 @@ def test_logs_are_fsynced_by_the_background_thread_never_in_the_tick(tmp_path, m
         "fsync",
         lambda fd: (fd in fds and syncs.append((fd, threading.current_thread().name)), real_fsync(fd)),
     )
-    log, tlog = _log(tmp_path), TlogWriter(tmp_path / "x.tlog")
-    fds |= {log._fh.fileno(), tlog._fh.fileno()}
+    log, tlog = _log(tmp_path), open_agent_tlog(tmp_path / "x.tlog")
+    fds |= {log._fh.fileno(), tlog.file.fileno()}
     syncs.clear()  # the header's sync at create is the caller's
     deadline = time.monotonic() + 10.0
     k = 0
@@ -229,15 +229,15 @@ def test_a_datagram_of_frames_goes_into_the_tlog_in_one_write_and_reads_back_wit
     ]
     for m in msgs:
         m.pack(codec)  # what a received message holds: its signed frame (get_msgbuf)
-    tlog = TlogWriter(tmp_path / "x.tlog")
+    tlog = open_agent_tlog(tmp_path / "x.tlog")
     writes = []
-    real = tlog._fh
-    tlog._fh = SimpleNamespace(write=lambda b: (writes.append(len(b)), real.write(b))[1], fileno=real.fileno)
+    real = tlog._file
+    tlog._file = SimpleNamespace(write=lambda b: (writes.append(len(b)), real.write(b))[1], fileno=real.fileno)
     tlog.write_many(msgs)
     tlog.write_many([SimpleNamespace(get_msgbuf=lambda: b"")])  # nothing to record: no write at all
-    tlog._fh = real
+    tlog._file = real
     tlog.close()
-    assert len(writes) == 1 and tlog.count == 3
+    assert len(writes) == 1 and tlog.frames == 3
     log = mavutil.mavlink_connection(str(tmp_path / "x.tlog"))
     got = [log.recv_match(blocking=False) for _ in range(4)]
     assert [m.get_type() for m in got[:3]] == ["ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD"] and got[3] is None

@@ -68,13 +68,13 @@ def test_signing_key_file_and_a_numbered_tlog_per_start(tmp_path):
     for run in (1, 2):
         args = ("--signing-key", str(key_file), "--tlog-dir", str(logs))
         with vehicle_process(*args) as (proc, port, line):
-            assert "signed" in line and f"vehicle2-{run:04d}.tlog" in line
+            assert "signed" in line and f"vehicle-2-{run}.tlog" in line
             s = RawStation(port, key=key_from_passphrase("a passphrase"))
             s.hello()
             assert s.command(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 12, target=2) == 0
             s.close()
     files = sorted(p.name for p in logs.iterdir())
-    assert files == ["vehicle2-0001.tlog", "vehicle2-0002.tlog"]
+    assert files == ["vehicle-2-1.tlog", "vehicle-2-2.tlog"]
     log = mavutil.mavlink_connection(str(logs / files[0]))
     seen = set()
     while (msg := log.recv_match()) is not None:

@@ -41,7 +41,7 @@ from vehicles.mavlink_profile import (
     SETPOINT_TIMEOUT_S,
 )
 from vehicles.mavlink_profile import mavlink as M
-from vehicles.tlog import TlogWriter
+from vehicles.tlog import TlogWriter, VehicleClock
 
 from . import messages, modes, telemetry
 from .navigation import Navigator
@@ -194,7 +194,9 @@ class VehicleEndpoint:
                 self.close()
                 raise VehicleConfigError(f"vehicle {system_id} parameters: {reason}")
         if tlog_dir is not None:
-            self.tlog = TlogWriter(tlog_dir, f"vehicle{system_id}")
+            # Stamped like its SYSTEM_TIME: boot epoch + simulated seconds (vehicles.tlog).
+            clock = VehicleClock(lambda: self._sim_s, epoch_s=self._boot_unix_s)
+            self.tlog = TlogWriter.numbered(tlog_dir, "vehicle", system_id, clock)
             for link in self._links:
                 link.channel.recorder = self.tlog
         self.enter_mode(self._mode)
