@@ -4,13 +4,12 @@ vehicle and key.
 Nothing downstream ever sees a half-valid scenario: either a complete ``Scenario`` comes back
 or a ``ScenarioError`` with one line per problem a user can act on (up to ``MAX_REPORTED``). Each
 section and each vehicle is validated on its own, so one mistake does not hide the next: a step
-that fails adds its line to ``_Problems`` and the steps that do not depend on it still run.
+that fails adds its line to ``Problems`` and the steps that do not depend on it still run.
 """
 
 import math
 import re
 import tomllib
-import typing
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +26,7 @@ from mission.scenario.model import (
     VehicleSpec,
     World,
 )
+from mission.scenario.problems import Problems, Where, convert
 from mission.scenario.raw import (
     TOP_LEVEL_KEYS,
     VEHICLE_KEYS,
@@ -44,7 +44,6 @@ MAX_VEHICLE_ID = 250  # MAVLink system ids 251..255 are conventionally ground st
 LEADER_ONLY_KEYS = ("orbit_radius", "orbit_direction")
 _HEADING_KEYS = ("gamma", "course_deg")
 _LIMIT_KEYS = ("turn_rate_limits", "bank_limits_deg")
-MAX_REPORTED = 10  # problems listed per file; the rest are counted
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -69,8 +68,8 @@ def scenario_from_toml(text: str, source: str, default_name: str = "scenario") -
 
 def scenario_from_dict(raw: dict[str, Any], source: str, default_name: str = "scenario") -> Scenario:
     """Validate an already-parsed scenario mapping (as TOML gives it)."""
-    where = _Where(source)
-    problems = _Problems(source)
+    where = Where(source)
+    problems = Problems(source)
     _refuse_non_finite(raw, raw, where, problems)
     for key in sorted(set(raw) - TOP_LEVEL_KEYS):
         problems.add(where.error(f"unknown top-level key {key!r} (allowed: {', '.join(sorted(TOP_LEVEL_KEYS))})"))
@@ -116,43 +115,8 @@ def scenario_from_dict(raw: dict[str, Any], source: str, default_name: str = "sc
     )
 
 
-class _Problems:
-    """Collects one line per problem; raises them together, as one ScenarioError, at the end."""
-
-    def __init__(self, source: str):
-        self.source = source
-        self.lines: list[str] = []
-        self._non_finite: list[str] = []  # "file: vehicle 2: key 'speed'" already refused as NaN/inf
-
-    def add(self, error: ScenarioError) -> None:
-        line = str(error)
-        # A NaN fails every later rule on its key too ("must be > 0, got nan"): say it once.
-        if not any(line.startswith(where) for where in self._non_finite):
-            self.lines.append(line)
-
-    def add_non_finite(self, where_key: ScenarioError, value: float) -> None:
-        self.lines.append(f"{where_key}: non-finite number {value}")
-        self._non_finite.append(str(where_key))
-
-    def attempt(self, step, *args):
-        """``step(*args)``, or None with its refusal noted."""
-        try:
-            return step(*args)
-        except ScenarioError as exc:
-            self.add(exc)
-            return None
-
-    def raise_if_any(self) -> None:
-        if not self.lines:
-            return
-        shown = self.lines[:MAX_REPORTED]
-        if len(self.lines) > MAX_REPORTED:
-            shown.append(f"{self.source}: and {len(self.lines) - MAX_REPORTED} more problems")
-        raise ScenarioError("\n".join(shown))
-
-
-def _world(table: Any, where: "_Where") -> World:
-    raw = _convert(table, RawWorld, where, "[world]")
+def _world(table: Any, where: "Where") -> World:
+    raw = convert(table, RawWorld, where, "[world]")
     if not (-90.0 <= raw.origin.lat <= 90.0 and -180.0 <= raw.origin.lon <= 180.0):
         raise where.error("[world] key 'origin': lat must be in [-90, 90] and lon in [-180, 180]")
     return World(
@@ -160,21 +124,21 @@ def _world(table: Any, where: "_Where") -> World:
     )
 
 
-def _sim(table: Any, where: "_Where") -> SimSettings:
-    raw = _convert(table, RawSim, where, "[sim]")
+def _sim(table: Any, where: "Where") -> SimSettings:
+    raw = convert(table, RawSim, where, "[sim]")
     if raw.duration <= 0 or raw.dt <= 0 or raw.dt > raw.duration:
         raise where.error("[sim]: need duration > 0 and 0 < dt <= duration")
     return SimSettings(duration_s=raw.duration, dt_s=raw.dt)
 
 
-def _leaders(table: Any, where: "_Where") -> LeaderRule:
-    raw = _convert(table, RawLeaders, where, "[leaders]")
+def _leaders(table: Any, where: "Where") -> LeaderRule:
+    raw = convert(table, RawLeaders, where, "[leaders]")
     if raw.beta <= 0:
         raise where.error("[leaders] key 'beta': must be > 0 (Proposition 1)")
     return LeaderRule(beta=raw.beta, alpha=raw.alpha)
 
 
-def _defaults(table: Any, where: "_Where") -> dict:
+def _defaults(table: Any, where: "Where") -> dict:
     if not isinstance(table, dict):
         raise where.error("[defaults] must be a table")
     bad = sorted(set(table) - VEHICLE_KEYS) or (["id"] if "id" in table else [])
@@ -183,56 +147,7 @@ def _defaults(table: Any, where: "_Where") -> dict:
     return table
 
 
-class _Where:
-    """Builds error messages that start with the file (and vehicle) they are about."""
-
-    def __init__(self, source: str, vehicle: str | None = None):
-        self.source = source
-        self.vehicle = vehicle
-
-    def at_vehicle(self, label: str) -> "_Where":
-        return _Where(self.source, label)
-
-    def error(self, message: str) -> ScenarioError:
-        prefix = f"{self.source}: {self.vehicle}: " if self.vehicle else f"{self.source}: "
-        return ScenarioError(prefix + message)
-
-
-_MSGSPEC_PATH = re.compile(r"^(?P<msg>.*?)(?: - at `\$(?P<path>[^`]*)`)?$")
-
-
-def _convert(obj: Any, struct: type, where: _Where, section: str):
-    """msgspec conversion with its error rewritten as 'section key 'x': problem'."""
-    if not isinstance(obj, dict):
-        raise where.error(f"{section} must be a table")
-    try:
-        return msgspec.convert(obj, struct)
-    except msgspec.ValidationError as exc:
-        match = _MSGSPEC_PATH.match(str(exc))
-        msg, path = match.group("msg"), (match.group("path") or "")
-        unknown = re.match(r"Object contains unknown field `(.+)`", msg)
-        missing = re.match(r"Object missing required field `(.+)`", msg)
-        lead = f"{section}: " if section else ""
-        if unknown:
-            allowed = ", ".join(struct.__struct_fields__)
-            raise where.error(f"{lead}unknown key {unknown.group(1)!r} (allowed: {allowed})") from None
-        if missing:
-            raise where.error(f"{lead}missing key {missing.group(1)!r}") from None
-        key = path.lstrip(".").split(".")[0].split("[")[0] if path else "?"
-        lead = f"{section} " if section else ""
-        if msg.startswith("Invalid enum value"):
-            msg += f" (allowed: {', '.join(repr(v) for v in _allowed_values(struct, key))})"
-        raise where.error(f"{lead}key {key!r}: {msg[0].lower() + msg[1:]}") from None
-
-
-def _allowed_values(struct: type, key: str) -> list:
-    """The values a ``Literal[...]`` field of ``struct`` accepts (``Optional`` unwrapped)."""
-    hint = typing.get_type_hints(struct).get(key)
-    literals = [hint] if typing.get_origin(hint) is typing.Literal else list(typing.get_args(hint))
-    return [v for lit in literals if typing.get_origin(lit) is typing.Literal for v in typing.get_args(lit)]
-
-
-def _refuse_non_finite(obj: Any, raw: dict, where: _Where, problems: _Problems, path: str = "") -> None:
+def _refuse_non_finite(obj: Any, raw: dict, where: Where, problems: Problems, path: str = "") -> None:
     """One line per non-finite number anywhere in the file; a vehicle's is named by its id."""
     if isinstance(obj, float) and not math.isfinite(obj):
         vm = re.match(r"vehicle\[(\d+)\]\.?(.*)", path)
@@ -261,15 +176,48 @@ def _vehicle_label(table: Any, index: int) -> str:
     return f"vehicle {vid}" if isinstance(vid, int) and not isinstance(vid, bool) else f"[[vehicle]] #{index + 1}"
 
 
-def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSpec:
+def _vehicle(table: Any, defaults: dict, index: int, where: Where) -> VehicleSpec:
+    """One [[vehicle]] with its defaults: every rule it breaks, one line each."""
     if not isinstance(table, dict):
         raise where.error(f"[[vehicle]] #{index + 1} must be a table")
     vw = where.at_vehicle(_vehicle_label(table, index))
+    rv: RawVehicle = convert(_merged(table, defaults, vw), RawVehicle, vw, "")
+    errors = _vehicle_rules(rv, table, vw)
+    gamma = _collect(errors, _heading, rv, vw)
+    limits = _collect(errors, _limits, rv, vw)
+    if errors:
+        raise ScenarioError("\n".join(str(e) for e in errors))
+    return VehicleSpec(
+        id=rv.id,
+        role=rv.role,
+        position_m=(float(rv.position[0]), float(rv.position[1])),
+        gamma_rad=float(wrap(gamma)),
+        speed_mps=float(rv.speed),
+        turn_rate_limits=limits[0],
+        bank_limits_deg=limits[1],
+        altitude_m=float(rv.altitude),
+        orbit_radius_m=None if rv.orbit_radius is None else float(rv.orbit_radius),
+        orbit_direction=(rv.orbit_direction or "auto") if rv.role == "leader" else "auto",
+        senses=None if rv.senses is None else tuple(rv.senses),
+        out_neighbour=rv.out_neighbour,
+        aircraft=rv.aircraft,
+    )
+
+
+def _collect(errors: list, step, *args):
+    try:
+        return step(*args)
+    except ScenarioError as exc:
+        errors.append(exc)
+        return None
+
+
+def _merged(table: dict, defaults: dict, vw: Where) -> dict:
+    """The vehicle's table with the [defaults] it does not override."""
     if "gamma" in table and "course_deg" in table:
         raise vw.error("keys 'gamma' and 'course_deg' both given: give one heading")
     if "turn_rate_limits" in table and "bank_limits_deg" in table:
         raise vw.error("keys 'turn_rate_limits' and 'bank_limits_deg' both given: give one kind of limit")
-
     merged = dict(table)
     is_follower = table.get("role") == "follower"
     for key, value in defaults.items():
@@ -284,68 +232,59 @@ def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSp
         merged[key] = value
     if "gamma" in merged and "course_deg" in merged:
         raise vw.error("keys 'gamma' and 'course_deg' both given (one through [defaults]): give one heading")
+    return merged
 
-    rv: RawVehicle = _convert(merged, RawVehicle, vw, "")
-    if isinstance(rv.id, bool) or not 1 <= rv.id <= MAX_VEHICLE_ID:
-        raise vw.error(f"key 'id': must be an integer 1..{MAX_VEHICLE_ID} (it is also the MAVLink system id)")
+
+def _heading(rv: RawVehicle, vw: Where) -> float:
     if rv.gamma is None and rv.course_deg is None:
         raise vw.error("missing heading: give 'gamma' (rad, CCW from east) or 'course_deg' (clockwise from north)")
-    gamma = rv.gamma if rv.gamma is not None else math.pi / 2 - math.radians(rv.course_deg)
-    if rv.speed <= 0:
-        raise vw.error(f"key 'speed': must be > 0 m/s, got {rv.speed}")
+    return rv.gamma if rv.gamma is not None else math.pi / 2 - math.radians(rv.course_deg)
 
+
+def _limits(rv: RawVehicle, vw: Where) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((u_min, u_max) rad/s, (left, right) bank degrees) from whichever kind the vehicle gives."""
     if rv.turn_rate_limits is not None:
         lower, upper = rv.turn_rate_limits
         if lower >= 0 or upper <= 0:
             raise vw.error(f"key 'turn_rate_limits': need lower < 0 < upper (rad/s, + = left), got [{lower}, {upper}]")
         left, right = bank_limits_from_turn_rate(lower, upper, rv.speed)
-        limits = (float(lower), float(upper))
-        bank = (float(left), float(right))
-    elif rv.bank_limits_deg is not None:
+        return (float(lower), float(upper)), (float(left), float(right))
+    if rv.bank_limits_deg is not None:
         left, right = rv.bank_limits_deg
         if not (0 < left < 90 and 0 < right < 90):
             raise vw.error(f"key 'bank_limits_deg': need 0 < left, right < 90 degrees, got [{left}, {right}]")
         u_min, u_max = turn_rate_limits_from_bank(left, right, rv.speed)
-        limits = (float(u_min), float(u_max))
-        bank = (float(left), float(right))
-    else:
-        raise vw.error("missing limits: give 'turn_rate_limits' or 'bank_limits_deg' (here or in [defaults])")
+        return (float(u_min), float(u_max)), (float(left), float(right))
+    raise vw.error("missing limits: give 'turn_rate_limits' or 'bank_limits_deg' (here or in [defaults])")
 
+
+def _vehicle_rules(rv: RawVehicle, table: dict, vw: Where) -> list[ScenarioError]:
+    """The vehicle's own rules that do not depend on one another: every one it breaks."""
+    bad = []
+    if isinstance(rv.id, bool) or not 1 <= rv.id <= MAX_VEHICLE_ID:
+        bad.append(f"key 'id': must be an integer 1..{MAX_VEHICLE_ID} (it is also the MAVLink system id)")
+    if rv.speed <= 0:
+        bad.append(f"key 'speed': must be > 0 m/s, got {rv.speed}")
     if rv.role == "follower":
         for key in LEADER_ONLY_KEYS:
             if key in table:
-                raise vw.error(f"key {key!r}: only leaders have an orbit (followers take theirs from the graph)")
+                bad.append(f"key {key!r}: only leaders have an orbit (followers take theirs from the graph)")
     if rv.role == "leader" and rv.out_neighbour is not None:
-        raise vw.error("key 'out_neighbour': leaders are sinks of the communication graph")
+        bad.append("key 'out_neighbour': leaders are sinks of the communication graph")
     if rv.orbit_radius is not None and rv.orbit_radius <= 0:
-        raise vw.error(f"key 'orbit_radius': must be > 0 m, got {rv.orbit_radius}")
+        bad.append(f"key 'orbit_radius': must be > 0 m, got {rv.orbit_radius}")
     if rv.senses is not None and rv.id in rv.senses:
-        raise vw.error("key 'senses': a vehicle cannot list itself")
+        bad.append("key 'senses': a vehicle cannot list itself")
     if rv.out_neighbour is not None and rv.out_neighbour == rv.id:
-        raise vw.error("key 'out_neighbour': a vehicle cannot be its own out-neighbour")
+        bad.append("key 'out_neighbour': a vehicle cannot be its own out-neighbour")
     if not re.fullmatch(r"[A-Za-z0-9][\w.-]*", rv.aircraft):
         # Whether the JSBSim backend can fly it is checked where JSBSim is (sim_bridge.airframes).
-        raise vw.error(f"key 'aircraft': expected a JSBSim aircraft folder name such as 'c172x', got {rv.aircraft!r}")
-
-    return VehicleSpec(
-        id=rv.id,
-        role=rv.role,
-        position_m=(float(rv.position[0]), float(rv.position[1])),
-        gamma_rad=float(wrap(gamma)),
-        speed_mps=float(rv.speed),
-        turn_rate_limits=limits,
-        bank_limits_deg=bank,
-        altitude_m=float(rv.altitude),
-        orbit_radius_m=None if rv.orbit_radius is None else float(rv.orbit_radius),
-        orbit_direction=(rv.orbit_direction or "auto") if rv.role == "leader" else "auto",
-        senses=None if rv.senses is None else tuple(rv.senses),
-        out_neighbour=rv.out_neighbour,
-        aircraft=rv.aircraft,
-    )
+        bad.append(f"key 'aircraft': expected a JSBSim aircraft folder name such as 'c172x', got {rv.aircraft!r}")
+    return [vw.error(b) for b in bad]
 
 
-def _guidance(table: Any, where: _Where) -> GuidanceSettings:
-    g = _convert(table, RawGuidance, where, "[guidance]")
+def _guidance(table: Any, where: Where) -> GuidanceSettings:
+    g = convert(table, RawGuidance, where, "[guidance]")
     if (g.c1 is None) != (g.c2 is None):
         raise where.error("[guidance]: give both 'c1' and 'c2', or neither (then certified gains are chosen)")
     if g.c1 is not None and g.c1 <= 0:
@@ -376,8 +315,8 @@ SAFETY_RANGES = {
 }
 
 
-def _safety(table: Any, where: _Where) -> SafetySettings:
-    s = _convert(table, RawSafety, where, "[safety]")
+def _safety(table: Any, where: Where) -> SafetySettings:
+    s = convert(table, RawSafety, where, "[safety]")
     for key, (lo, hi, unit) in SAFETY_RANGES.items():
         value = getattr(s, key)
         if value is not None and not lo <= value <= hi:
@@ -392,7 +331,7 @@ def _safety(table: Any, where: _Where) -> SafetySettings:
 
 
 def _check_cross_vehicle(
-    vehicles: tuple[VehicleSpec, ...], all_loaded: bool, has_leaders: bool, where: _Where, problems: _Problems
+    vehicles: tuple[VehicleSpec, ...], all_loaded: bool, has_leaders: bool, where: Where, problems: Problems
 ) -> None:
     """Rules between vehicles, over those that loaded (``all_loaded``: none was refused; else a
     missing leader or id may be one that was refused, and saying so would mislead)."""

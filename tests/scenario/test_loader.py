@@ -188,3 +188,12 @@ def test_refused_vehicle_does_not_make_up_a_missing_leader_or_id():
     text = BASE.replace("speed = 28.0", 'speed = "fast"').replace("speed = 35.0", "speed = 35.0\nout_neighbour = 1")
     msg = refuse(text, "vehicle 1: key 'speed'")
     assert "no leader" not in msg and "no vehicle with id" not in msg
+
+
+def test_every_rule_a_vehicle_breaks_is_its_own_line():
+    text = BASE.replace("speed = 35.0", 'speed = -35.0\norbit_radius = 5.0\naircraft = "../x"').replace(
+        "gamma = -1.57", ""
+    )
+    msg = refuse(text, lines=4)
+    for fragment in ("key 'speed'", "key 'orbit_radius'", "key 'aircraft'", "missing heading"):
+        assert f"bad.toml: vehicle 2: {fragment}" in msg, (fragment, msg)
