@@ -23,7 +23,7 @@ def certify(plan: Plan, duration_s: float | None = None, dt_s: float | None = No
         graph
         + leader_findings(plan, flown, duration)
         + rest
-        + follower_findings(plan, flown, duration)
+        + follower_findings(plan, flown, duration, frozenset(f.vehicle for f in rest if f.status == "fail"))
         + safety_checks(plan)
         + airframe_checks(plan.scenario)
     )

@@ -42,8 +42,11 @@ def fly(plan: Plan, duration_s: float, dt_s: float) -> dict[int, Flown]:
     }
 
 
-def follower_findings(plan: Plan, flown: dict[int, Flown], duration_s: float) -> list[Finding]:
-    """One line per follower that has a leader to follow: did it reach its orbit in the run?"""
+def follower_findings(
+    plan: Plan, flown: dict[int, Flown], duration_s: float, theory_failed: frozenset[int] = frozenset()
+) -> list[Finding]:
+    """One line per follower that has a leader to follow: did it reach its orbit in the run?
+    ``theory_failed``: followers a theory line already fails (the flight line then points there)."""
     out = []
     for vp in plan.vehicles:
         if vp.role != "follower" or vp.omega_root is None:
@@ -58,14 +61,16 @@ def follower_findings(plan: Plan, flown: dict[int, Flown], duration_s: float) ->
         msg = (
             f"flown from its start, it is not within 1% of its orbit over the last 10% of the {duration_s:g} s run "
             f"(ends {end} m from the target, expected {vp.radius_expected:.1f} m; command clipped "
-            f"{f.saturated_s:.0f} s){_why(plan, vp)}"
+            f"{f.saturated_s:.0f} s){_why(plan, vp, vp.id in theory_failed)}"
         )
         out.append(Finding(FAIL, "flight", msg, vp.id, data))
     return out
 
 
-def _why(plan: Plan, vp) -> str:
+def _why(plan: Plan, vp, theory_says: bool) -> str:
     """The likeliest reason, from the plan's own numbers (a hint, not a proof)."""
+    if theory_says:
+        return ": as its failed stability or saturation line above predicts"
     lo, hi = plan.scenario.vehicle(vp.id).turn_rate_limits
     w = vp.omega_root
     used = w / hi if w > 0 else w / lo
