@@ -173,3 +173,17 @@ def test_help_texts_say_percent_once_and_document_the_exit_codes():
     for command in ("sim", "swarm"):
         text = " ".join(mission(command, "--help").stdout.split())
         assert "Exit 0 if all converged, 1 if any did not" in text, (command, text)
+
+
+def test_check_and_sim_agree_on_a_run_too_short_to_converge():
+    # The same scenario, judged over the same 10 s: sim does not converge, so check must not pass.
+    sim = mission("sim", str(CONFIG / "case2.toml"), "--duration", "10", "--json", "-")
+    check = mission("check", str(CONFIG / "case2.toml"), "--duration", "10", "--json", "-")
+    assert sim.returncode == 1 and check.returncode == 1, (sim.stderr, check.stdout)
+    not_converged = {v["id"] for v in json.loads(sim.stdout)["vehicles"] if not v["converged"]}
+    failed_flights = {
+        f["vehicle"] for f in json.loads(check.stdout)["findings"] if f["check"] == "flight" and f["status"] == "fail"
+    }
+    assert failed_flights == not_converged - {1, 6}  # the leaders' lines are "leader", not "flight"
+    r = mission("check", str(CONFIG / "case2.toml"), "--duration", "nan")
+    assert r.returncode == 2 and "--duration" in r.stderr
