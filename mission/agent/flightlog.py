@@ -1,6 +1,6 @@
 """Per-aircraft logs that survive: one pair of files per agent start, never overwritten.
 
-- ``<dir>/aircraft-<id>-<n>.jsonl``: JSON lines. ``n`` = 1, 2, ... is the agent start: each start
+- ``<dir>/agent-<id>-<n>.jsonl``: JSON lines. ``n`` = 1, 2, ... is the agent start: each start
   takes the next free number with an exclusive create (``open(..., "x")``), so a restarted (or a
   second) agent can never wipe an earlier log. The first line is a header (``{"header": {...}}``,
   with the scenario file's text, so logs gathered from hosts are enough for ``mission report``);
@@ -41,7 +41,7 @@ TICK_FIELDS = (
 )  # fmt: skip
 FSYNC_PERIOD_S = 1.0  # wall seconds between fsyncs of a log being written
 BUS_RECORD_PERIOD_S = 1.0  # vehicle seconds between bus-counter lines (when they changed)
-_LOG_NAME = re.compile(r"^aircraft-(\d+)-(\d+)\.jsonl$")
+_LOG_NAME = re.compile(r"^agent-(\d+)-(\d+)\.jsonl$")
 _MAX_STARTS = 100_000
 
 _encoder = msgspec.json.Encoder()
@@ -97,13 +97,14 @@ _SYNC = _PeriodicSync(FSYNC_PERIOD_S)
 
 
 def log_stem(aircraft_id: int, start: int) -> str:
-    return f"aircraft-{aircraft_id}-{start}"
+    """``agent-<id>-<n>``: the stack's one naming scheme for logs, ``<role>-<id>-<n>`` (``vehicles.tlog``)."""
+    return f"agent-{aircraft_id}-{start}"
 
 
 def flight_logs(log_dir: Path, aircraft_id: int | None = None) -> list[Path]:
     """The flight logs (``.jsonl``) in ``log_dir``, of one aircraft or all, by (id, start)."""
     found = []
-    for path in Path(log_dir).glob("aircraft-*-*.jsonl"):
+    for path in Path(log_dir).glob("agent-*-*.jsonl"):
         m = _LOG_NAME.match(path.name)
         if m and (aircraft_id is None or int(m.group(1)) == aircraft_id):
             found.append((int(m.group(1)), int(m.group(2)), path))
@@ -140,7 +141,7 @@ class FlightLog:
 
     @classmethod
     def create(cls, log_dir: Path, aircraft_id: int, header: dict) -> FlightLog:
-        """The log of a new agent start: ``aircraft-<id>-<n>.jsonl`` with the first ``n`` whose
+        """The log of a new agent start: ``agent-<id>-<n>.jsonl`` with the first ``n`` whose
         ``.jsonl`` and ``.tlog`` are both free (taken by exclusive create, so two agents starting
         at once get different numbers). ``.tlog_path`` is the matching, still free, tlog name."""
         log_dir = Path(log_dir)

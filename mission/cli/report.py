@@ -11,7 +11,7 @@ def add_parser(subparsers) -> None:
     parser = subparsers.add_parser(
         "report",
         help="summary and figures from flight logs gathered from hosts",
-        description="Read every aircraft-N-K.jsonl in the LOGDIRs (one per host, or one swarm's log directory), "
+        description="Read every agent-N-K.jsonl in the LOGDIRs (one per host, or one swarm's log directory), "
         "compute the summary JSON that `mission swarm` prints (convergence, min_separation_m, per-aircraft "
         "ticks_missing and bus drop counters, logs_complete) and write the figures. Incomplete logs (missing "
         "ticks, torn lines, an agent killed) are flagged and each gap is said on stderr.",

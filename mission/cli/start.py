@@ -29,7 +29,7 @@ def add_parser(subparsers) -> None:
         help="one aircraft's agent: steer a vehicle over MAVLink, cooperate over the swarm bus",
         description="Connect to the vehicle (GUIDED, arm, speed, altitude), join the swarm bus, choose an "
         "out-neighbour under the scenario's graph rule from what is heard, and stream bank setpoints at the "
-        "control rate. Writes <log-dir>/aircraft-N-K.jsonl and agent-N-K.tlog (K: this start, never overwritten). Stops on SIGINT/SIGTERM.",
+        "control rate. Writes <log-dir>/agent-N-K.jsonl and agent-N-K.tlog (K: this start, never overwritten). Stops on SIGINT/SIGTERM.",
     )
     add_arguments(parser)
     parser.set_defaults(func=run)
@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         default=Path("logs"),
         metavar="DIR",
-        help="where aircraft-N-K.jsonl and agent-N-K.tlog go, K = 1, 2, ... per start (default ./logs)",
+        help="where agent-N-K.jsonl and agent-N-K.tlog go, K = 1, 2, ... per start (default ./logs)",
     )
     parser.add_argument(
         "--stale-timeout",

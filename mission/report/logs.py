@@ -66,7 +66,7 @@ def gather(log_dirs, swarm: str | None = None) -> tuple[str | None, dict[int, Ai
             seen.add(key)
             files.append(log)
     if not files:
-        raise ReportError(f"no flight logs (aircraft-N-K.jsonl) in {', '.join(str(d) for d in log_dirs)}")
+        raise ReportError(f"no flight logs (agent-N-K.jsonl) in {', '.join(str(d) for d in log_dirs)}")
     swarms = sorted({str(f.header.get("swarm")) for f in files})
     if swarm is None:
         if len(swarms) > 1:

@@ -53,7 +53,7 @@ def test_the_vehicles_tighter_bank_limits_are_applied(stack, tmp_path):
     # `mission swarm` goes, with --skip-preflight) the agent still never steers beyond the vehicle's.
     agent = stack.start_agent(extra=["--skip-preflight"])
     stack.wait_agent_flying(agent)
-    log = tmp_path / "agent" / "aircraft-1-1.jsonl"
+    log = tmp_path / "agent" / "agent-1-1.jsonl"
     wait_for(lambda: len(read_flight_log(log)[1]) >= 200, 60.0, "10 s of ticks")
     err_lines = []
     agent.terminate()

@@ -62,7 +62,7 @@ def test_pilot_override_is_not_undone_and_a_disarm_stops_the_agent(stack, tmp_pa
     assert agent.wait(20.0) == 0
     assert "disarmed" in agent.stderr.read()
 
-    _, _, events = read_flight_log(tmp_path / "agent" / "aircraft-1-1.jsonl")
+    _, _, events = read_flight_log(tmp_path / "agent" / "agent-1-1.jsonl")
     texts = [e["event"] for e in events]
     assert any(t.startswith("pilot override: vehicle switched to LOITER") for t in texts), texts
     assert any(t.startswith("pilot override ended") for t in texts), texts
@@ -149,6 +149,6 @@ def test_a_restart_while_its_own_ids_still_own_the_steering_waits_for_that_to_en
     out, seen = _line_with(second.stdout, "flying", 100)
     assert out, (seen, second.poll())
     assert second.poll() is None
-    _, _, records = read_flight_log(next((tmp_path / "second").glob("aircraft-1-*.jsonl")))
+    _, _, records = read_flight_log(next((tmp_path / "second").glob("agent-1-*.jsonl")))
     events = [e["event"] for e in records]
     assert any("steered by our own ids" in e for e in events), events

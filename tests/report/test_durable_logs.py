@@ -76,12 +76,12 @@ def test_kill_9_keeps_every_tick_and_a_restart_starts_a_new_file(tmp_path):
                 last_published = decode(sample.payload.to_bytes()).time_s
             sub.undeclare()
         old = flight_logs(tmp_path, 3)
-        assert [p.name for p in old] == ["aircraft-3-1.jsonl"]
+        assert [p.name for p in old] == ["agent-3-1.jsonl"]
         digest = _digest(old[0])
         killed = read_log(old[0])
         _restart_agent(swarm, 3)
         _wait(lambda: 3 in swarm.observer.alive_ids(), STARTUP_TIMEOUT_S, "agent 3 did not come back")
-        restarted = tmp_path / "aircraft-3-2.jsonl"
+        restarted = tmp_path / "agent-3-2.jsonl"
         _wait(lambda: len(read_log(restarted).ticks) >= 20, 60.0, "the restarted agent 3 does not fly")
         flown = swarm.flown_s()
         # The others' logs up to there before the swarm stops (a starved agent runs a few ticks
@@ -97,9 +97,9 @@ def test_kill_9_keeps_every_tick_and_a_restart_starts_a_new_file(tmp_path):
     assert killed.ticks[-1]["t"] >= last_published - period - 1e-9, (killed.ticks[-1]["t"], last_published)
     assert killed.line_gaps == [] and killed.torn <= 1 and not killed.stopped
     # The restart: a new file; the old one byte for byte as it was.
-    assert [p.name for p in flight_logs(tmp_path, 3)] == ["aircraft-3-1.jsonl", "aircraft-3-2.jsonl"]
+    assert [p.name for p in flight_logs(tmp_path, 3)] == ["agent-3-1.jsonl", "agent-3-2.jsonl"]
     assert _digest(old[0]) == digest
-    assert read_log(tmp_path / "aircraft-3-2.jsonl").header["start"] == 2
+    assert read_log(tmp_path / "agent-3-2.jsonl").header["start"] == 2
     # The report says what is missing: the ticks between the kill and the restart.
     rep = summarise(plan, [tmp_path], swarm.swarm_name, "swarm-mock", flown)
     three = {v["id"]: v for v in rep.summary["vehicles"]}[3]

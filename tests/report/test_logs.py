@@ -34,7 +34,7 @@ def test_each_start_gets_a_new_file_and_never_overwrites(tmp_path):
     (tmp_path / "agent-2-2.tlog").write_bytes(b"someone else's")  # a taken number is skipped
     second = _log(tmp_path)
     second.close()
-    assert [p.name for p in flight_logs(tmp_path, 2)] == ["aircraft-2-1.jsonl", "aircraft-2-3.jsonl"]
+    assert [p.name for p in flight_logs(tmp_path, 2)] == ["agent-2-1.jsonl", "agent-2-3.jsonl"]
     assert second.tlog_path.name == "agent-2-3.tlog" and latest_log(tmp_path, 2) == second.path
     assert first.path.read_bytes() == before
     assert read_log(second.path).header["start"] == 3
@@ -102,7 +102,7 @@ def test_a_restart_gap_is_said_and_both_starts_are_used(tmp_path):
     _, per = gather([tmp_path])
     done = completeness(per[2], 0.0, 59 / RATE)
     assert done.ticks_missing == 10
-    assert any("aircraft-2-1.jsonl: ends at t 0.95 s without a stop record" in i for i in done.issues)
+    assert any("agent-2-1.jsonl: ends at t 0.95 s without a stop record" in i for i in done.issues)
     assert len(per[2].ticks) == 50
 
 

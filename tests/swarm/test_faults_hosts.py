@@ -81,7 +81,7 @@ def test_partitioned_follower_fails_safe_and_rejoins(tmp_path):
     assert f["rejoined"] and f["reconverged_after_s"] is not None, f
     assert summary["converged"] and not summary["lost"], summary
     # It held an orbit, never wings-level: the safe-hold event is in its own log.
-    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("aircraft-4-*.jsonl")))
+    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("agent-4-*.jsonl")))
     assert "safe hold: orbiting in place" in log and "safe hold ended" in log
     _no_hosts_left(err)
 
@@ -91,7 +91,7 @@ def test_long_partition_hands_the_follower_over_to_its_vehicles_failsafe(tmp_pat
     # vehicle loiters 3 s later and takes FS_LONG_ACTN (RTL) after FS_LONG_TIMEOUT (20 s). After
     # the heal the agent does not steer an aircraft in RTL (only the operator puts it back).
     summary, err = _swarm(tmp_path, 85, "--fault", "10:partition:4:60")
-    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("aircraft-4-*.jsonl")))
+    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("agent-4-*.jsonl")))
     events = [json.loads(line)["event"] for line in log.splitlines() if '"event"' in line]
     order = [
         next(k for k, e in enumerate(events) if e.startswith(prefix))
