@@ -9,21 +9,22 @@ from mission.scenario import load_scenario
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "check",
-        help="before flight: graph, Assumption 1, each leader's orbit under its flown law, saturation, gain stability",
+        help="before flight: graph, Assumption 1, leader orbits, Theorem 3, gain stability, and the plan flown",
         description="Check a scenario before flight: the communication graph and Assumption 1; each "
-        "leader's CC arc and orbit rates against its limits and whether the law it flies (the CC path, "
-        "or its vector-field approach where the CC arc does not fit) brings it onto its orbit within "
-        "the run, flown alone through the batch kernel; Theorem 3 (u_min < omega_root < u_max) for "
-        "every follower; the local stability of every follower edge under the chosen gains (linearised "
-        "with the follower-neighbour range, which the paper's proof drops); and gains that make every "
-        "edge stable. A leader whose CC arc does not fit but whose approach joins is INFO, not a failure. "
-        "Exit 0 if all pass, 1 if any fails.",
+        "leader's CC arc and orbit rates against its limits; Theorem 3 (u_min < omega_root < u_max) for every "
+        "follower; the local stability of every follower edge under the chosen gains (linearised with the "
+        "follower-neighbour range, which the paper's proof drops); gains that make every edge stable; and, "
+        "because those certificates are local, the plan flown from its start through the batch kernel of "
+        "`mission sim`, each aircraft judged by the same rule (within 1% of its expected radius and rate "
+        "over the last 10% of the run). A leader whose CC arc does not fit but whose vector-field approach "
+        "brings it onto its orbit is INFO, not a failure. What this passes converges in `mission sim` over "
+        "the same run; what it fails does not. Exit 0 if all pass, 1 if any fails, 2 on bad input.",
     )
     p.add_argument("scenario", help="scenario TOML file")
     p.add_argument(
-        "--duration", type=float, help="run length the leaders must join within, s (default: [sim] duration)"
+        "--duration", type=float, help="the run the aircraft must converge within, s (default: [sim] duration)"
     )
-    p.add_argument("--dt", type=float, help="integration step of the leaders' flight, s (default: [sim] dt)")
+    p.add_argument("--dt", type=float, help="integration step of the flight, s (default: [sim] dt)")
     p.add_argument("--json", metavar="PATH|-", help="write the findings as JSON to PATH, or stdout with '-'")
     p.set_defaults(func=run)
 
