@@ -18,7 +18,8 @@ def add_parser(sub) -> None:
         "`mission sim`, each aircraft judged by the same rule (within 1% of its expected radius and rate "
         "over the last 10% of the run). A leader whose CC arc does not fit but whose vector-field approach "
         "brings it onto its orbit is INFO, not a failure. What this passes converges in `mission sim` over "
-        "the same run; what it fails does not. Exit 0 if all pass, 1 if any fails, 2 on bad input.",
+        "the same run; what it fails on graph, leader, saturation, stability or flight does not (fence, "
+        "separation and airframe failures are about safety). Exit 0 if all pass, 1 if any fails, 2 on bad input.",
     )
     p.add_argument("scenario", help="scenario TOML file")
     p.add_argument(
