@@ -8,7 +8,7 @@ flies), the ``[safety]`` lines from ``mission.check.fence``; ``mission.check.cer
 them all.
 """
 
-from mission.check.finding import FAIL, INFO, OK, Finding
+from mission.check.finding import FAIL, INFO, OK, WARN, Finding
 from mission.guidance.stability import edge_stability
 from mission.plan import Plan
 from mission.plan.gains import suggest_gains, worst_decay
@@ -105,7 +105,8 @@ def _stability(plan):
         suggestion = suggest_gains(edges)
     if suggestion is not None:
         c1, c2, decay = suggestion
-        status = INFO if decay > 0 else FAIL
+        # Not a failure of its own: if the gains flown are unstable, their edges already fail above.
+        status = INFO if decay > 0 else WARN
         msg = (
             f"suggested C1 = {c1:g}, C2 = {c2:g}: every edge stable, slowest decays at {decay:.3f} 1/s"
             if decay > 0
