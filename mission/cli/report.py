@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     write_json(rep.summary, args.json or "-")
     if args.plot:
         from mission.analysis.plots import write_figures
-        from mission.swarm.summary import common_traces
+        from mission.report.summary import common_traces
 
         t, x, y, u = common_traces(rep.flown_plan, rep.tracks, rep.time_scale)
         paths = write_figures(rep.flown_plan, t, x, y, u, args.plot, title_suffix=" (flight logs)")

@@ -132,9 +132,9 @@ def run(args: argparse.Namespace) -> int:
     from mission.linkemu import parse_link_spec
     from mission.plan import build_plan, require_flyable
     from mission.report import summarise, write_run_record
+    from mission.report.summary import common_traces
     from mission.scenario import load_scenario
     from mission.swarm.run import Swarm, SwarmOptions, require_swarm_rt, status_table, vehicle_rt_priority
-    from mission.swarm.summary import common_traces
 
     path = args.scenario or builtin_scenario_path()
     scenario = load_scenario(path)

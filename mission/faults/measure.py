@@ -20,8 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from mission.faults.schedule import PERMANENT
-from mission.sim.summary import convergence_from_trace
-from mission.swarm.summary import RATE_WINDOW_S, _smooth
+from mission.sim.summary import convergence_from_log
 
 
 def vehicle_time(tr, wall: float, time_scale: float) -> float:
@@ -112,12 +111,8 @@ def _reconverged(tracks, rows, survivors, at_wall: float, time_scale: float, tar
         if np.count_nonzero(keep) < 10:
             return None
         t = tr.t[keep]
-        step = float(np.median(np.diff(t)))
-        window = max(1, int(round(RATE_WINDOW_S / max(1e-3, step))))
         radius = np.hypot(tr.x[keep] - target[0], tr.y[keep] - target[1])
-        ok, t_in = convergence_from_trace(
-            t, _smooth(radius, window), _smooth(tr.u[keep], window), row["radius_expected"], row["turn_rate_expected"]
-        )
+        ok, t_in = convergence_from_log(t, radius, tr.u[keep], row["radius_expected"], row["turn_rate_expected"])
         if not ok:
             return None
         worst = max(worst, t_in - at_s)

@@ -14,7 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
+from mission.faults.inject import read_fault_records
+from mission.faults.measure import apply_to_summary
 from mission.report.logs import ReportError, gather
+from mission.report.summary import load_tracks, swarm_summary
 
 RUN_RECORD = "swarm.json"
 
@@ -48,8 +51,6 @@ def read_run_records(log_dirs) -> list[dict]:
 
 def summarise(plan, log_dirs, swarm: str | None, backend: str, duration_s: float, interrupted: bool = False) -> Report:
     """The summary of one swarm run from its flight logs (what `mission swarm` prints)."""
-    from mission.swarm.summary import load_tracks, swarm_summary
-
     tracks = load_tracks(log_dirs, [v.id for v in plan.vehicles], swarm)
     summary, flown_plan = swarm_summary(plan, tracks, backend, duration_s)
     _faults(summary, log_dirs, tracks, plan)
@@ -60,9 +61,6 @@ def summarise(plan, log_dirs, swarm: str | None, backend: str, duration_s: float
 
 def _faults(summary: dict, log_dirs, tracks, plan) -> None:
     """``faults`` (from the runs' fault records, ``faults.jsonl``) and ``lost`` (SPEC §12)."""
-    from mission.faults.inject import read_fault_records
-    from mission.faults.measure import apply_to_summary
-
     dirs = [Path(d) for d in (log_dirs if isinstance(log_dirs, (list, tuple)) else [log_dirs])]
     records = [r for d in dirs for r in read_fault_records(d)]
     apply_to_summary(summary, records, tracks, plan, _time_scale(tracks))

@@ -70,3 +70,41 @@ def convergence_from_trace(t, radius, turn_rate, radius_expected, rate_expected,
     last_out = t[out[-1]]
     converged = bool(last_out < t_start + 0.9 * (t_end - t_start) and out[-1] + 1 < t.size)
     return converged, (float(t[out[-1] + 1]) if converged else None)
+
+
+# Flight logs are judged on trailing means over this many vehicle seconds: a 20 Hz loop makes the
+# measured rate ripple tick to tick (course from GLOBAL_POSITION_INT's cm/s velocities), and a
+# JSBSim aircraft's own inner loops wobble its turn rate by ~1-2% with a ~6 s period while its
+# radius holds within 0.1%. The batch simulator has neither, so its traces are judged raw.
+RATE_WINDOW_S = 5.0
+
+
+def trailing_mean(values: np.ndarray, window: int) -> np.ndarray:
+    """Trailing moving average over ``window`` samples (partial windows at the start), so the last
+    samples — the ones convergence is judged on — are averaged over a full window too."""
+    if window <= 1 or values.size == 0:
+        return values
+    c = np.cumsum(np.insert(values.astype(float), 0, 0.0))
+    k = np.arange(1, values.size + 1)
+    lo = np.maximum(0, k - window)
+    return (c[k] - c[lo]) / (k - lo)
+
+
+def rate_window(t: np.ndarray) -> int:
+    """How many samples of trace ``t`` (vehicle seconds) span :data:`RATE_WINDOW_S`."""
+    step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    return max(1, int(round(RATE_WINDOW_S / max(1e-3, step))))
+
+
+def convergence_from_log(t, radius, turn_rate, radius_expected, rate_expected):
+    """:func:`convergence_from_trace` of a logged trace, judged on its trailing means over
+    :data:`RATE_WINDOW_S` (see there why)."""
+    t = np.asarray(t, dtype=float)
+    window = rate_window(t)
+    return convergence_from_trace(
+        t,
+        trailing_mean(np.asarray(radius, dtype=float), window),
+        trailing_mean(np.asarray(turn_rate, dtype=float), window),
+        radius_expected,
+        rate_expected,
+    )

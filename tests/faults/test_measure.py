@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mission.faults.measure import flight_end_wall, measure_faults
-from mission.swarm.summary import Track
+from mission.report.summary import Track
 
 DT = 0.05
 RADIUS = {1: 20.0, 2: 25.0, 3: 30.0}

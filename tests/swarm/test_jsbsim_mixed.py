@@ -9,9 +9,9 @@ import os
 import pytest
 
 from mission.plan import build_plan
+from mission.report.summary import load_tracks, swarm_summary
 from mission.scenario import load_scenario
 from mission.swarm.run import Swarm, SwarmOptions
-from mission.swarm.summary import load_tracks, swarm_summary
 from tests.conftest import CONFIG
 
 pytest.importorskip("jsbsim")

@@ -21,10 +21,10 @@ import zenoh
 from mission.agent.flightlog import latest_log, read_flight_log
 from mission.bus import encode
 from mission.plan import build_plan
+from mission.report.summary import load_tracks, swarm_summary
 from mission.scenario import load_scenario
 from mission.sim.run import simulate
 from mission.swarm.run import Swarm, SwarmOptions
-from mission.swarm.summary import load_tracks, swarm_summary
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 CONFIG = Path(__file__).resolve().parents[2] / "config"

@@ -6,8 +6,8 @@ import sys
 
 import pytest
 
+from mission.report.summary import load_tracks
 from mission.swarm.run import Swarm
-from mission.swarm.summary import load_tracks
 from tests.conftest import CONFIG
 from tests.swarm.shared import case1_sharing_processes
 

@@ -1,4 +1,4 @@
-"""The SPEC §5 summary and the figures' arrays, computed from the agents' flight logs.
+"""The swarm's summary (docs/reference/summary.md) and the figures' arrays, computed from the agents' flight logs.
 
 Expected values follow the graph the swarm actually flew (read from the logs), not the plan's:
 ``omega_root`` is the final root leader's orbit rate ``s*v_L/R_L``, ``radius_expected`` is R for
@@ -15,9 +15,7 @@ import numpy as np
 
 from mission.report.logs import AircraftLogs, bus_counters, completeness, gather
 from mission.report.separation import min_separation
-from mission.sim.summary import convergence_from_trace, vehicle_summary
-
-RATE_WINDOW_S = 5.0
+from mission.sim.summary import RATE_WINDOW_S, convergence_from_log, vehicle_summary
 
 
 @dataclasses.dataclass
@@ -123,17 +121,6 @@ def truncated(tr: Track, duration_s: float) -> Track:
     )
 
 
-def _smooth(values: np.ndarray, window: int) -> np.ndarray:
-    """Trailing moving average (partial windows at the start), so the last samples — the ones
-    convergence is judged on — are averaged over a full window too."""
-    if window <= 1 or values.size == 0:
-        return values
-    c = np.cumsum(np.insert(values.astype(float), 0, 0.0))
-    k = np.arange(1, values.size + 1)
-    lo = np.maximum(0, k - window)
-    return (c[k] - c[lo]) / (k - lo)
-
-
 def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: float) -> tuple[dict, object]:
     """(summary dict, plan with the flown graph) for ``tracks``."""
     tx, ty = plan.scenario.world.target_m
@@ -172,15 +159,7 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
         )
         flown.append(fv)
         radius = np.hypot(tr.x - tx, tr.y - ty)
-        # Judged on moving averages over RATE_WINDOW_S of vehicle time: a 20 Hz loop makes the
-        # measured rate ripple tick to tick (course from GLOBAL_POSITION_INT's cm/s velocities),
-        # and a JSBSim aircraft's own inner loops wobble its turn rate by ~1-2% with a ~6 s
-        # period while its radius holds within 0.1%. The batch simulator has neither.
-        step = float(np.median(np.diff(tr.t))) if tr.t.size > 1 else 1.0
-        window = max(1, int(round(RATE_WINDOW_S / max(1e-3, step))))
-        conv, t_conv = convergence_from_trace(
-            tr.t - tr.t[0], _smooth(radius, window), _smooth(tr.u, window), r_exp, omega
-        )
+        conv, t_conv = convergence_from_log(tr.t - tr.t[0], radius, tr.u, r_exp, omega)
         dt = np.diff(tr.t, append=tr.t[-1])
         tail = tr.t >= tr.t[-1] - RATE_WINDOW_S  # final values: the same window as the judgement
         row = vehicle_summary(
