@@ -139,8 +139,8 @@ def run_agent(args) -> int:
     from mission.bus import config as bus_config
     from mission.plan import build_plan
     from mission.scenario import load_scenario
-    from mission.swarm.procs import spawn, stop_children, wait_first_line
-    from mission.swarm.run import _readiness, write_passphrase
+    from mission.swarm.procs import readiness, spawn, stop_children, wait_first_line
+    from mission.swarm.run import STARTUP_TIMEOUT_S, VEHICLE_READY, write_passphrase
     from vehicles.mavlink_profile import mavlink
     from vehicles.signing import read_key_file
 
@@ -165,7 +165,7 @@ def run_agent(args) -> int:
             work,
         )  # fmt: skip
         children.append(vehicle)
-        m = _readiness(vehicle, 1)[0]
+        m = readiness(vehicle, 1, VEHICLE_READY, STARTUP_TIMEOUT_S)[0]
         t0 = time.monotonic()  # the vehicle's clock started about now (no --hold-until-armed)
         url = f"udpout:{m.group(2)}:{m.group(3)}"
         peers = subprocess.Popen(

@@ -49,7 +49,8 @@ from mission.agent.flightlog import latest_log, read_flight_log
 from mission.errors import MissionError
 from mission.plan import build_plan
 from mission.scenario import load_scenario
-from mission.swarm.run import Swarm, SwarmOptions, require_swarm_rt
+from mission.swarm.options import SwarmOptions, require_swarm_rt
+from mission.swarm.run import Swarm
 
 
 def scenario_text(n: int, seed: int = 1) -> str:

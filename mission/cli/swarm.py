@@ -134,7 +134,9 @@ def run(args: argparse.Namespace) -> int:
     from mission.report import summarise, write_run_record
     from mission.report.summary import common_traces
     from mission.scenario import load_scenario
-    from mission.swarm.run import Swarm, SwarmOptions, require_swarm_rt, status_table, vehicle_rt_priority
+    from mission.swarm.options import SwarmOptions, require_swarm_rt, vehicle_rt_priority
+    from mission.swarm.run import Swarm
+    from mission.swarm.status import status_table
 
     path = args.scenario or builtin_scenario_path()
     scenario = load_scenario(path)

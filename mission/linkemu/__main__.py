@@ -15,7 +15,7 @@ from mission.linkemu.relay import Relay, RelayThread, Route
 from mission.linkemu.spec import parse_link_spec
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m mission.linkemu")
     ap.add_argument("--link", required=True)
     ap.add_argument("--time-scale", type=float, default=1.0)
@@ -23,7 +23,11 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--routes", required=True, help='JSON [{"pair": [a, b], "proto": "udp", "listen": H, "target": [H, P]}]'
     )
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
     routes = [
         Route(tuple(r["pair"]), r["proto"], r["listen"], (r["target"][0], int(r["target"][1])))
         for r in json.loads(args.routes)

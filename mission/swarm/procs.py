@@ -112,3 +112,18 @@ def stop_children(children: list[Child], sig=signal.SIGTERM, grace_s: float = 5.
             c.proc.stdout.close()
         if c._stderr is not None:
             c._stderr.close()
+
+
+def readiness(child: Child, n: int, pattern: str, timeout_s: float) -> list[re.Match]:
+    """The ``n`` readiness lines of a child that serves ``n`` things (a vehicle process serving
+    several aircraft prints one each). It prints them together once all are bound, so after the
+    first the rest are already on their way (or the pipe closes): a plain readline, not select,
+    which cannot see Python's read buffer."""
+    out = [wait_first_line(child, timeout_s, pattern)]
+    for _ in range(n - 1):
+        line = child.proc.stdout.readline().decode(errors="replace").strip()
+        m = re.search(pattern, line)
+        if m is None:
+            raise SwarmError(f"{child.name}: expected a readiness line, got {line!r}: {child.stderr_tail()}")
+        out.append(m)
+    return out

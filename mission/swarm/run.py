@@ -1,6 +1,6 @@
 """Run a whole swarm on this machine: a router per host, per aircraft a vehicle and an agent process.
 
-Topology (SPEC §13, :mod:`mission.swarm.mesh`): one zenoh router per aircraft host, the routers
+Topology (:mod:`mission.swarm.mesh`, docs/reference/bus.md): one zenoh router per aircraft host, the routers
 meshed, each agent a client of its own host's router, so losing one aircraft's host loses only
 that aircraft. With ``hosts``, a link emulator or a router fault each aircraft has its own
 (emulated) host and router; otherwise they all share this host and its one router.
@@ -20,97 +20,39 @@ import json
 import math
 import os
 import random
-import re
 import secrets
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
-from mission.agent.core import STALE_TIMEOUT_S
 from mission.bus import BusConfig, Plausibility, SwarmBus
-from mission.faults import Fault
 from mission.faults.inject import FaultInjector
 from mission.hosts import Host, Hosts, make_hosts
 from mission.hosts.loopback import LoopbackHosts
 from mission.linkemu import LinkSpec
-from mission.realtime import MAX_PRIORITY, check_priority, require_permitted
+from mission.swarm.commands import (
+    AgentPlace,
+    ChildCommand,
+    agent_command,
+    monitor_command,
+    relay_command,
+    router_command,
+    vehicle_command,
+)
 from mission.swarm.mesh import MeshPlan
-from mission.swarm.procs import Child, SwarmError, spawn, stop_children, wait_first_line
+from mission.swarm.options import (
+    ROUTER_FAULTS,
+    STARTUP_TIMEOUT_S,
+    SwarmOptions,
+    formation_timeout,
+    require_swarm_rt,
+    stale_timeout,
+)
+from mission.swarm.procs import Child, SwarmError, readiness, spawn, stop_children, wait_first_line
 
-STARTUP_TIMEOUT_S = 60.0
-ROUTER_FAULTS = ("restart-router", "kill-router")  # these need a router per aircraft
-# The agents all arm together (--wait-for-swarm) and the held vehicles start their clocks then,
-# so everyone is normally heard within a few ticks; the formation timeout is only the backstop
-# for a starved host, whose stall of h wall seconds looks like K*h vehicle seconds at time scale
-# K. This is that allowance in wall seconds (the agent's own default is FORMATION_TIMEOUT_S).
-FORMATION_STALL_WALL_S = 30.0
-# Likewise the stale timeout: a host stall the harness tolerates, in wall seconds.
-STALE_STALL_WALL_S = 0.25
-
-
-@dataclass
-class SwarmOptions:
-    scenario_path: Path
-    backend: str = "mock"
-    time_scale: float = 1.0
-    duration_s: float = 120.0
-    log_dir: Path = Path("swarm-logs")
-    roll_rate_dps: float | None = None
-    status: bool = False  # live table on stderr
-    formation_timeout_s: float | None = None
-    stale_timeout_s: float | None = None  # None: see stale_timeout()
-    extra_agent_args: dict[int, list[str]] = field(default_factory=dict)
-    hosts: str | None = None  # None: everything on 127.0.0.1; "auto" | "netns" | "loopback"
-    link: LinkSpec | None = None  # router-to-router link impairment (needs the relay)
-    faults: list[Fault] = field(default_factory=list)
-    seed: int | None = None  # link emulator's random draws
-    vehicles_per_process: int = 1  # mock vehicles served K to a process (one thread, serve_many)
-    # One zenoh router for the whole swarm on this host, instead of one per aircraft meshed (the
-    # deployment's layout, SPEC §13, and the default): N-1 router processes and N(N-1)/2 router
-    # links fewer, for large swarms on one machine. Not with hosts, bad links or router faults.
-    one_router: bool = False
-    signing: bool = True  # a fresh MAVLink signing passphrase per run, for every vehicle and agent
-    secure: bool = False  # mutual TLS + access control on the bus (mission.bus.secure), certs made per run
-    monitor_port: int | None = None  # `mission monitor` on 127.0.0.1:PORT alongside (0: any free port)
-    # SCHED_FIFO (mission.realtime): agents at this priority, vehicles VEHICLE_RT_ABOVE above them
-    # (an autopilot on its own processor never waits for its companion computer); routers stay
-    # on the normal scheduler (measured: a real-time router took twice the CPU and did worse).
-    rt_priority: int | None = None
-
-
-VEHICLE_RT_ABOVE = 10  # a vehicle's SCHED_FIFO priority above its agent's
-
-
-def vehicle_rt_priority(agent_priority: int) -> int:
-    """The vehicles' SCHED_FIFO priority for agents at ``agent_priority`` (1-98): above them."""
-    return min(MAX_PRIORITY, agent_priority + VEHICLE_RT_ABOVE)
-
-
-def require_swarm_rt(agent_priority: int) -> None:
-    """Agents at ``agent_priority`` leave room above for their vehicles, and this machine grants
-    SCHED_FIFO: asked before any child starts (each would fail on its own)."""
-    require_permitted(check_priority(agent_priority, highest=MAX_PRIORITY - 1))
-    require_permitted(vehicle_rt_priority(agent_priority))
-
-
-def stale_timeout(opts: SwarmOptions) -> float:
-    """The agents' stale-neighbour timeout (vehicle seconds) for a swarm on this machine.
-
-    1.5 s as SPEC §7 says — but at time scale K a host stall of h wall seconds (a starved
-    process on a 2-core machine) looks like K*h vehicle seconds of silence, so the harness
-    tolerates a 0.25 s stall: max(1.5, 0.25*K). Real aircraft fly at K = 1, i.e. 1.5 s.
-    """
-    if opts.stale_timeout_s is not None:
-        return opts.stale_timeout_s
-    return max(STALE_TIMEOUT_S, STALE_STALL_WALL_S * opts.time_scale)
-
-
-def formation_timeout(opts: SwarmOptions) -> float:
-    """The agents' formation timeout (vehicle seconds): FORMATION_STALL_WALL_S of host stall at
-    the swarm's time scale (never less than at K = 1)."""
-    return FORMATION_STALL_WALL_S * max(1.0, opts.time_scale)
+# What `mission vehicle` prints once per aircraft it serves, when its endpoint is bound.
+VEHICLE_READY = r"system (\d+) .*udpin:([\d.]+):(\d+)"
 
 
 class Swarm:
@@ -127,7 +69,7 @@ class Swarm:
         self.routers: dict[int, Child] = {}
         self.monitor: Child | None = None
         self.monitor_url = ""
-        self.router_args: dict[int, list[str]] = {}
+        self.router_commands: dict[int, ChildCommand] = {}
         self.vehicles: dict[int, Child] = {}
         self.agents: dict[int, Child] = {}
         self.vehicle_urls: dict[int, str] = {}
@@ -169,24 +111,60 @@ class Swarm:
         return self.hosts[i] if self.hosts.kind == "netns" else None
 
     def start(self) -> None:
+        """Routers, then vehicles, then agents, each waited for; raises SwarmError on the first
+        child that fails (the caller's ``with`` stops what did start)."""
         o = self.opts
-        relay = o.link is not None or any(f.action == "partition" for f in o.faults) or o.hosts is not None
-        if o.one_router and (relay or any(f.action in ROUTER_FAULTS for f in o.faults)):
+        self._check_layout()
+        o.log_dir.mkdir(parents=True, exist_ok=True)
+        self._make_hosts()
+        router_files, agent_files, client_file = self._write_bus_configs()
+        self.client_config = client_file
+        if o.needs_relay:
+            self._start_relay(o.link or LinkSpec())
+        self._start_routers(router_files)
+        if o.signing:
+            self.signing_key_file = write_passphrase(o.log_dir / "signing.key")
+        if o.monitor_port is not None:
+            self.start_monitor(o.monitor_port)
+        groups = self._start_vehicles()
+        self._open_observer(client_file)
+        for group in groups:
+            for m in readiness(self.vehicles[group[0]], len(group), VEHICLE_READY, STARTUP_TIMEOUT_S):
+                self.vehicle_urls[int(m.group(1))] = f"udpout:{m.group(2)}:{m.group(3)}"
+        self._start_agents(agent_files)
+        self.wait_present(set(self.ids), STARTUP_TIMEOUT_S)
+        if o.faults:
+            self.injector = FaultInjector(self, o.faults, o.log_dir)
+
+    def _check_layout(self) -> None:
+        """Refuse, before anything starts, what these options cannot run together."""
+        o = self.opts
+        if o.one_router and (o.needs_relay or any(f.action in ROUTER_FAULTS for f in o.faults)):
             raise SwarmError(
                 "one router for the swarm: not with --hosts, --link, a partition or a router fault "
                 "(each needs a router per aircraft)"
             )
+        if o.vehicles_per_process > 1 and o.hosts is not None:
+            raise SwarmError(
+                "--vehicles-per-process > 1 cannot go with --hosts: each aircraft's vehicle is on its own host"
+            )
         if o.rt_priority is not None:
             require_swarm_rt(o.rt_priority)
-        o.log_dir.mkdir(parents=True, exist_ok=True)
+
+    def _make_hosts(self) -> None:
+        o = self.opts
         if o.hosts is not None:
             self.hosts = make_hosts(self.ids, o.hosts).setup()
         else:
             self.hosts = Hosts()  # everything on this host's 127.0.0.1
             self.hosts.hosts = {i: Host(i, "127.0.0.1") for i in self.ids}
-        shared = o.one_router
+
+    def _write_bus_configs(self):
+        """The mesh plan, the run's certificates when secure, and every zenoh config file:
+        (router files, agent files, the ground client's file)."""
+        o = self.opts
         self.mesh = MeshPlan.build(
-            self.hosts, self.ids, self.swarm_name, o.time_scale, relay, secure=o.secure, shared=shared
+            self.hosts, self.ids, self.swarm_name, o.time_scale, o.needs_relay, secure=o.secure, shared=o.one_router
         )
         if o.secure:
             from mission.bus.secure import make_deployment
@@ -198,113 +176,57 @@ class Swarm:
                 {i: self.hosts[i].address for i in self.ids if self.hosts[i].address != "127.0.0.1"},
                 swarm=self.swarm_name,
             )
-        router_files, agent_files, client_file = self.mesh.write_configs(
-            o.log_dir / "zenoh", self.deployment, self.hosts.ground_address
-        )
-        self.client_config = client_file
-        if relay:
-            self._start_relay(o.link or LinkSpec())
+        return self.mesh.write_configs(o.log_dir / "zenoh", self.deployment, self.hosts.ground_address)
+
+    def _spawn(self, name: str, command: ChildCommand, host_of: int | None = None, **kwargs) -> Child:
+        host = self._host(host_of) if host_of is not None else None
+        return spawn(name, command.module, command.argv(), self.opts.log_dir, host=host, **kwargs)
+
+    def _start_routers(self, router_files: dict[int, Path]) -> None:
         for i in self.mesh.router_ids:
             r = self.mesh.routers[i]
-            args = ["--zenoh-config", str(router_files[i])]
-            for ep in r.listen:
-                args += ["--listen", ep]
-            for ep in r.peers:
-                args += ["--peer-router", ep]
-            self.router_args[i] = args
-            self.routers[i] = spawn(f"router-{i}", "mission.cli.bus", args, o.log_dir, host=self._host(i))
+            self.router_commands[i] = router_command(router_files[i], list(r.listen), list(r.peers))
+            self.routers[i] = self._spawn(f"router-{i}", self.router_commands[i], i)
         for i in self.mesh.router_ids:
             wait_first_line(self.routers[i], STARTUP_TIMEOUT_S, r"listening on")
         self.bus_endpoint = self.mesh.routers[self.ids[0]].client_endpoint
-        vehicle_signing: list[str] = []
-        agent_signing: list[str] = []
-        if o.signing:
-            self.signing_key_file = write_passphrase(o.log_dir / "signing.key")
-            vehicle_signing = agent_signing = ["--signing-key", str(self.signing_key_file)]
-        if o.monitor_port is not None:
-            self.start_monitor(o.monitor_port)
-        k = max(1, o.vehicles_per_process)
-        if k > 1 and o.hosts is not None:
-            raise SwarmError(
-                "--vehicles-per-process > 1 cannot go with --hosts: each aircraft's vehicle is on its own host"
-            )
+
+    def _start_vehicles(self) -> list[list[int]]:
+        """Vehicle processes, K aircraft each (--vehicles-per-process); returns the groups."""
+        k = max(1, self.opts.vehicles_per_process)
         groups = [self.ids[n : n + k] for n in range(0, len(self.ids), k)]
         for group in groups:
-            args = [
-                "--scenario",
-                str(o.scenario_path),
-                *(a for i in group for a in ("--id", str(i))),
-                "--backend",
-                o.backend,
-                "--mavlink",
-                f"udpin:{self.hosts[group[0]].address}:0",
-                "--time-scale",
-                f"{o.time_scale:g}",
-                "--hold-until-armed",
-                "--tlog-dir",  # the vehicle's own .tlog (SPEC §11) beside the agents' logs
-                str(o.log_dir),
-                *vehicle_signing,
-            ]
-            if o.roll_rate_dps is not None and o.backend == "mock":
-                args += ["--roll-rate", f"{o.roll_rate_dps:g}"]
-            if o.rt_priority is not None:
-                args += ["--rt-priority", str(vehicle_rt_priority(o.rt_priority))]
+            command = vehicle_command(self.opts, group, self.hosts[group[0]].address, self.signing_key_file)
             name = f"vehicle-{group[0]}" if len(group) == 1 else f"vehicles-{group[0]}-{group[-1]}"
-            child = spawn(name, "mission.cli.vehicle", args, o.log_dir, host=self._host(group[0]))
+            child = self._spawn(name, command, group[0])
             self.vehicles.update({i: child for i in group})
+        return groups
+
+    def _open_observer(self, client_file: Path) -> None:
         # The observer judges the aircraft's clocks at the time scale (flown_s trusts them).
         self.observer = SwarmBus(
             BusConfig(
                 swarm=self.swarm_name,
                 connect=self._observer_endpoints(),
                 zenoh_config=client_file,
-                clock_rate=o.time_scale,
+                clock_rate=self.opts.time_scale,
             ),
-            plausibility=Plausibility.from_scenario(self.plan.scenario, clock_slack_s=stale_timeout(o)),
+            plausibility=Plausibility.from_scenario(self.plan.scenario, clock_slack_s=stale_timeout(self.opts)),
         ).open()
-        for group in groups:
-            for m in _readiness(self.vehicles[group[0]], len(group)):
-                self.vehicle_urls[int(m.group(1))] = f"udpout:{m.group(2)}:{m.group(3)}"
-        formation = o.formation_timeout_s if o.formation_timeout_s is not None else formation_timeout(o)
+
+    def _start_agents(self, agent_files: dict[int, Path]) -> None:
+        o = self.opts
         for i in self.ids:
-            args = [
-                "--scenario",
-                str(o.scenario_path),
-                "--id",
-                str(i),
-                "--vehicle",
-                self.vehicle_urls[i],
-                "--bus",
-                self.mesh.routers[i].client_endpoint,
-                "--zenoh-config",
-                str(agent_files[i]),
-                "--swarm",
-                self.swarm_name,
-                "--log-dir",
-                str(o.log_dir),
-                "--formation-timeout",
-                f"{formation:g}",
-                "--stale-timeout",
-                f"{stale_timeout(o):g}",
-                "--wait-for-swarm",
-                f"{STARTUP_TIMEOUT_S:g}",
-                *agent_signing,
-                *(["--rt-priority", str(o.rt_priority)] if o.rt_priority is not None else []),
-                "--skip-preflight",  # simulated vehicles made from this scenario; see `mission preflight`
-                *o.extra_agent_args.get(i, []),
-            ]
-            self.agents[i] = spawn(f"agent-{i}", "mission.cli.start", args, o.log_dir, host=self._host(i))
-        self.wait_present(set(self.ids), STARTUP_TIMEOUT_S)
-        if o.faults:
-            self.injector = FaultInjector(self, o.faults, o.log_dir)
+            place = AgentPlace(
+                i, self.vehicle_urls[i], self.mesh.routers[i].client_endpoint, agent_files[i], self.swarm_name
+            )
+            command = agent_command(o, place, formation_timeout(o), stale_timeout(o), self.signing_key_file)
+            self.agents[i] = self._spawn(f"agent-{i}", command, i)
 
     def start_monitor(self, port: int) -> None:
         """`mission monitor` on this swarm's bus, with the scenario; ready when it prints its URL."""
-        args = ["--bus", self.bus_endpoint, "--swarm", self.swarm_name, "--port", str(port)]
-        args += ["--scenario", str(self.opts.scenario_path)]
-        if self.client_config is not None:
-            args += ["--zenoh-config", str(self.client_config)]
-        self.monitor = spawn("monitor", "mission.cli.monitor", args, self.opts.log_dir)
+        command = monitor_command(self.bus_endpoint, self.swarm_name, port, self.opts.scenario_path, self.client_config)
+        self.monitor = self._spawn("monitor", command)
         self.monitor_url = wait_first_line(self.monitor, STARTUP_TIMEOUT_S, r"(http://\S+)").group(1)
 
     def _observer_endpoints(self) -> tuple[str, ...]:
@@ -320,9 +242,8 @@ class Swarm:
             for r in self.mesh.routes
         ]
         seed = self.opts.seed if self.opts.seed is not None else random.SystemRandom().randrange(2**31)
-        args = ["--link", str(link), "--time-scale", f"{self.opts.time_scale:g}", "--seed", str(seed)]
-        args += ["--routes", json.dumps(routes)]
-        self.relay = spawn("linkemu", "mission.linkemu", args, self.opts.log_dir, stdin=subprocess.PIPE)
+        command = relay_command(str(link), self.opts.time_scale, seed, routes)
+        self.relay = self._spawn("linkemu", command, stdin=subprocess.PIPE)
         line = wait_first_line(self.relay, STARTUP_TIMEOUT_S, r"linkemu: ready (\[.*\])")
         self.mesh.connect_through_relay(json.loads(line.group(1)), self.hosts.ground_address)
 
@@ -337,9 +258,7 @@ class Swarm:
         the monotonic time it said it was ready."""
         old = self.routers[i]
         stop_children([old], grace_s=1.0)
-        self.routers[i] = spawn(
-            f"router-{i}", "mission.cli.bus", self.router_args[i], self.opts.log_dir, host=self._host(i)
-        )
+        self.routers[i] = self._spawn(f"router-{i}", self.router_commands[i], i)
         m = wait_first_line(self.routers[i], STARTUP_TIMEOUT_S, r"listening on.*?(?:monotonic ([\d.]+))?\]?$")
         return float(m.group(1)) if m.group(1) else time.monotonic()
 
@@ -467,66 +386,9 @@ class Swarm:
         return [c.pid for c in members if c is not None]
 
 
-_VEHICLE_READY = r"system (\d+) .*udpin:([\d.]+):(\d+)"
-
-
-def _readiness(child: Child, n: int) -> list[re.Match]:
-    """The ``n`` readiness lines of a vehicle process (one per vehicle it serves). It prints them
-    together once every endpoint is bound, so after the first the rest are already on their way
-    (or the pipe closes): a plain readline, not select, which cannot see Python's read buffer."""
-    first = wait_first_line(child, STARTUP_TIMEOUT_S, _VEHICLE_READY)
-    out = [first]
-    for _ in range(n - 1):
-        line = child.proc.stdout.readline().decode(errors="replace").strip()
-        m = re.search(_VEHICLE_READY, line)
-        if m is None:
-            raise SwarmError(f"{child.name}: expected a readiness line, got {line!r}: {child.stderr_tail()}")
-        out.append(m)
-    return out
-
-
 def write_passphrase(path: Path) -> Path:
     """A fresh random MAVLink signing passphrase in ``path`` (owner-only), as MAVProxy users type one."""
     fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
     with os.fdopen(fd, "w", encoding="ascii") as fh:
         fh.write(secrets.token_urlsafe(32) + "\n")
     return path
-
-
-def status_table(plan):
-    """A status printer for :meth:`Swarm.run_for`: one table on stderr, redrawn in place."""
-    tx, ty = plan.scenario.world.target_m
-    omega = {
-        v.id: v.orbit_direction * plan.scenario.vehicle(v.id).speed_mps / v.orbit_radius
-        for v in plan.vehicles
-        if v.role == "leader"
-    }
-    drawn = [0]
-
-    def show(swarm: Swarm, flown: float) -> None:
-        lines = [
-            f"t = {flown:7.1f} s (vehicle time)  swarm {swarm.swarm_name}",
-            f"{'id':>3} {'role':8} {'out':>4} {'root':>4} {'dist m':>9} {'expect m':>9} {'rate':>8} {'sat':>4} {'pilot':>8}",
-        ]
-        for v in plan.vehicles:
-            h = swarm.observer.latest(v.id)
-            if h is None:
-                lines.append(f"{v.id:>3} {v.role:8} {'(not heard)':>20}")
-                continue
-            m = h.msg
-            spec = plan.scenario.vehicle(v.id)
-            w = omega.get(m.root_leader) if m.root_leader is not None else None
-            exp = "-" if w is None else f"{(v.orbit_radius if v.role == 'leader' else spec.speed_mps / abs(w)):9.1f}"
-            lo, hi = spec.turn_rate_limits
-            sat = "yes" if (m.turn_rate_radps <= 0.99 * lo or m.turn_rate_radps >= 0.99 * hi) else ""
-            lines.append(
-                f"{v.id:>3} {v.role:8} {m.out_neighbour or '-':>4} {m.root_leader or '-':>4} "
-                f"{math.hypot(m.x_m - tx, m.y_m - ty):9.1f} {exp:>9} {m.turn_rate_radps:8.3f} {sat:>4} "
-                f"{'OVERRIDE' if m.pilot_override else '':>8}"
-            )
-        out = (f"\x1b[{drawn[0]}F" if drawn[0] else "") + "\n".join(line + "\x1b[K" for line in lines) + "\n"
-        sys.stderr.write(out)
-        sys.stderr.flush()
-        drawn[0] = len(lines)
-
-    return show

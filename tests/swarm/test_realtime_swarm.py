@@ -7,7 +7,8 @@ import pytest
 
 from mission.agent.flightlog import latest_log
 from mission.realtime import scheduling_of
-from mission.swarm.run import Swarm, vehicle_rt_priority
+from mission.swarm.options import vehicle_rt_priority
+from mission.swarm.run import Swarm
 from tests.swarm.shared import case1_sharing_processes
 from tests.test_realtime import needs_rt
 
