@@ -22,6 +22,7 @@ from vehicles.backend import BackendState, InitialState
 from vehicles.limits import wrap_scalar
 
 from . import airframes, c172x, tuning
+from .airframes import FT_M
 from .autopilot import AutopilotState, Gains, Targets
 from .errors import SimulatorError
 from .identify import identify_cached
@@ -30,7 +31,6 @@ from .longitudinal import LongitudinalState
 from .quiet import silence_jsbsim
 from .tick import FusedTick
 
-FT_M = 0.3048
 KT_MPS = 1852.0 / 3600.0
 
 C172X_TAS_RANGE_MPS = c172x.TAS_RANGE_MPS

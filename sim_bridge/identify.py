@@ -27,10 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
+from vehicles.limits import G_MPS2
+
 from . import airframes, c172x
 from .errors import SimulatorError
 
-G_MPS2 = 9.80665
 RATE_HZ = 120.0
 # Doublet sizes: large enough to stand out of the model's own noise (rotary engines, gusty
 # trims), small enough that the aircraft stays near the trim point and the fit stays linear.

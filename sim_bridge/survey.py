@@ -22,11 +22,11 @@ from vehicles.backend import InitialState
 from vehicles.limits import G_MPS2
 
 from . import airframes
+from .airframes import TABLE_PATH
 from .errors import SimulatorError
 from .identify import identify_cached
 from .tuning import describe, gains_from_response
 
-TABLE_PATH = Path(__file__).with_name("airframes.json")
 ALT_M, TERRAIN_M = 600.0, 500.0
 LEG_S, TAIL_S = 30.0, 12.0
 LEFT_LIMIT_DEG, RIGHT_LIMIT_DEG, WIDE_LIMIT_DEG = 35.0, 20.0, 45.0

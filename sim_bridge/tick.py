@@ -14,12 +14,13 @@ gains, limits and targets, so one without the other fails.
 
 import math
 
+from vehicles.limits import G_MPS2
+
 from .autopilot import AutopilotState, Gains, Targets
 from .c172x import _DEG, ELEVATOR_BIAS_RAD, ELEVATOR_DEG_RANGE, ELEVATOR_HYSTERESIS_RAD
 from .lateral import BankLimits, LateralState
 from .longitudinal import LongitudinalState
 
-G_MPS2 = 9.80665
 # c172x elevator scale (c172x.elevator_rad_from_norm; degrees then the file's own gain, in that
 # order, so the product rounds the same) and hysteresis lead (c172x.backlash_inverse).
 _ELEV_UP_DEG = ELEVATOR_DEG_RANGE[1]  # 0 <= norm

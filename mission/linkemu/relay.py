@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 
 from mission.linkemu.spec import LinkSpec
 
-_MAX_DATAGRAM = 65535
 # zenoh transport message ids (low 5 bits of a message's first byte) and the R flag (reliable
 # channel) of FRAME/FRAGMENT. Only best-effort data may be lost: zenoh 1.10 also sends some
 # reliable frames (declarations: key-expression mappings, subscriptions, liveliness tokens) and
