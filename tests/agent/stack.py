@@ -17,6 +17,7 @@ from mission.bus import BusConfig, SwarmBus
 from mission.link import MavlinkVehicleLink
 from mission.scenario import load_scenario
 from tests.bus.helpers import python_cmd, read_line, spawn, start_router, stop
+from tests.waiting import wait_for
 from vehicles.signing import read_key_file
 
 SOLO = """
@@ -43,17 +44,6 @@ orbit_direction = "ccw"
 """
 
 TIME_SCALE = 4.0
-
-
-def wait_for(predicate, timeout_s: float, what: str, period_s: float = 0.02):
-    deadline = time.monotonic() + timeout_s
-    while True:
-        value = predicate()
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(period_s)
 
 
 @dataclass

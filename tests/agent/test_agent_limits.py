@@ -9,9 +9,10 @@ import pytest
 from mission.agent.flightlog import read_flight_log
 from mission.agent.vehicle_limits import require_holdable, steering_limits
 from mission.errors import InfeasibleError
+from tests.waiting import wait_for
 from vehicles.limits import turn_rate_limits_from_bank
 
-from .stack import SOLO, Stack, wait_for
+from .stack import SOLO, Stack
 
 # The solo leader starts on its orbit heading the wrong way: it must turn hard to join.
 WRONG_WAY = SOLO.replace("course_deg = 0.0", "course_deg = 180.0")

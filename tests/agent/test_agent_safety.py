@@ -11,9 +11,10 @@ from pymavlink import mavutil
 
 from mission.agent.flightlog import read_flight_log
 from tests.bus.helpers import read_line
+from tests.waiting import wait_for
 from vehicles.mavlink_profile import COMPANION_COMPONENT, MODES
 
-from .stack import Stack, wait_for
+from .stack import Stack
 
 pytestmark = [pytest.mark.integration]
 GUIDED, LOITER = MODES["GUIDED"], MODES["LOITER"]

@@ -9,7 +9,6 @@ import socket
 import subprocess
 import sys
 import threading
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -93,12 +92,3 @@ def start_router(
             return Router(proc, endpoint, banner.strip())
         stop(proc)  # most likely the port was taken between free_port() and bind: try another
     raise RuntimeError("mission bus did not start")
-
-
-def wait_for(predicate, timeout_s: float, period_s: float = 0.01) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(period_s)
-    return True

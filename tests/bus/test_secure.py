@@ -18,7 +18,8 @@ from mission.bus.config import session_config
 from mission.bus.keys import KeySpace
 from mission.bus.secure import access_control, make_deployment, parse_hosts
 from mission.errors import BusError
-from tests.bus.helpers import REPO, follower, leader, start_router, stop, wait_for
+from tests.bus.helpers import REPO, follower, leader, start_router, stop
+from tests.waiting import wait_for
 
 SWARM = "hbussec"
 
@@ -167,8 +168,10 @@ def test_routers_mesh_over_mtls(deployment):
         a2 = _bus(deployment, peer.endpoint, deployment.agent_config(2), own_id=2)
         try:
             assert a3.wait_until(lambda b: 2 in b.alive_ids(), 15.0)
-            assert wait_for(
-                lambda: (a2.publish_state(follower(2, out=1)), a3.poll(), a3.latest(2))[-1] is not None, 15.0
+            wait_for(
+                lambda: (a2.publish_state(follower(2, out=1)), a3.poll(), a3.latest(2))[-1] is not None,
+                15.0,
+                "aircraft 3 hearing aircraft 2 across the meshed routers",
             )
         finally:
             a2.close()

@@ -5,8 +5,8 @@ not, MAVLink 1 or 2) and reads every frame the vehicle sends back, signed or not
 """
 
 import socket
-import time
 
+from tests.waiting import wait_for
 from vehicles.mavlink_io import new_codec
 from vehicles.mavlink_profile import mavlink as M
 
@@ -36,16 +36,20 @@ class RawStation:
 
     def wait_for(self, predicate, timeout_s=3.0):
         """The first message from the vehicle with ``predicate(msg)`` true; AssertionError on timeout."""
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            try:
-                data, _ = self.sock.recvfrom(65535)
-            except TimeoutError:
-                continue
-            for msg in self.parser.parse_buffer(data) or []:
-                if not isinstance(msg, M.MAVLink_bad_data) and predicate(msg):
-                    return msg
-        raise AssertionError("no such message from the vehicle")
+        # Each poll blocks up to the socket's timeout for one datagram, so no sleep between polls.
+        found = wait_for(lambda: self._matching(predicate), timeout_s, "such a message from the vehicle", period_s=0.0)
+        return found[0]
+
+    def _matching(self, predicate) -> tuple | None:
+        """(message,) for the first message of the next datagram with ``predicate`` true, else None."""
+        try:
+            data, _ = self.sock.recvfrom(65535)
+        except TimeoutError:
+            return None
+        for msg in self.parser.parse_buffer(data) or []:
+            if not isinstance(msg, M.MAVLink_bad_data) and predicate(msg):
+                return (msg,)
+        return None
 
     def hello(self):
         """Announce ourselves (the vehicle sends to peers it has heard) and wait for a heartbeat."""

@@ -3,11 +3,11 @@ address are ignored and counted, and never move the agent's idea of where it is.
 
 import math
 import socket
-import time
 
 import pytest
 
 from mission.link import DuplicateSystemId
+from tests.waiting import wait_for
 from vehicles.mavlink_io import new_codec
 from vehicles.mavlink_profile import MODES
 from vehicles.mavlink_profile import mavlink as M
@@ -21,14 +21,6 @@ def pack(codec, msg) -> bytes:
     buf = msg.pack(codec)
     codec.seq = (codec.seq + 1) % 256
     return bytes(buf)
-
-
-def wait_for(predicate, timeout_s=5.0):
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError("condition not reached")
-        time.sleep(0.01)
 
 
 @pytest.fixture
@@ -59,7 +51,7 @@ def test_spoofed_telemetry_from_another_port_does_not_move_the_agent(vehicle, li
         spoofer(
             M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, MODES["RTL"], 4, 3)
         )
-    wait_for(lambda: link.counters.get("foreign_source", 0) >= 40)
+    wait_for(lambda: link.counters.get("foreign_source", 0) >= 40, 5.0, "40 foreign-source frames counted")
     # Several genuine samples after the spoof: every one is where the vehicle really is.
     t = before.time_s
     for _ in range(5):
@@ -78,7 +70,7 @@ def test_spoofed_ack_does_not_confirm_a_command(vehicle, link, spoofer):
     # must not turn that into a success.
     for _ in range(5):
         spoofer(M.MAVLink_command_ack_message(43000, M.MAV_RESULT_ACCEPTED))
-    wait_for(lambda: link.counters.get("foreign_source", 0) >= 5)
+    wait_for(lambda: link.counters.get("foreign_source", 0) >= 5, 5.0, "5 foreign-source frames counted")
     with pytest.raises(Exception, match="rejected"):
         link.set_airspeed(20.0)
 

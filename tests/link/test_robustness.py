@@ -8,6 +8,7 @@ import pytest
 
 from mission.errors import LinkLost, LinkTimeout
 from mission.link import DuplicateSystemId
+from tests.waiting import wait_for
 from vehicles.mavlink_io import new_codec, signing_key
 from vehicles.mavlink_profile import mavlink as M
 
@@ -32,15 +33,6 @@ def pack(codec, msg) -> bytes:
     return bytes(buf)
 
 
-def wait_for(predicate, timeout_s=3.0):
-    """Poll a condition of the vehicle's counters (they have no event to wait on)."""
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError("condition not reached")
-        time.sleep(0.01)
-
-
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_garbage_and_bad_crc_are_counted_and_the_vehicle_keeps_serving(vehicle, link, raw):
     send, codec = raw
@@ -52,7 +44,11 @@ def test_garbage_and_bad_crc_are_counted_and_the_vehicle_keeps_serving(vehicle, 
     frame[12] ^= 0xFF  # corrupt the payload: CRC no longer matches
     send(bytes(frame))
     stats = vehicle.stats()
-    wait_for(lambda: vehicle.stats()["link0_bad_crc"] >= 1 and vehicle.stats()["link0_garbage"] >= 2)
+    wait_for(
+        lambda: vehicle.stats()["link0_bad_crc"] >= 1 and vehicle.stats()["link0_garbage"] >= 2,
+        3.0,
+        "a bad CRC and two garbage frames counted",
+    )
     assert not vehicle.armed  # the corrupted ARM did nothing
     link.arm()  # and real commands still work
     assert vehicle.armed
@@ -64,7 +60,7 @@ def test_commands_for_another_system_are_ignored_and_counted(vehicle, link, raw)
     send, codec = raw
     send(pack(codec, M.MAVLink_command_long_message(99, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)))
     send(pack(codec, M.MAVLink_command_long_message(7, 42, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)))
-    wait_for(lambda: vehicle.stats()["link0_other_system"] >= 2)
+    wait_for(lambda: vehicle.stats()["link0_other_system"] >= 2, 3.0, "two frames for another system counted")
     assert not vehicle.armed
 
 
@@ -75,7 +71,7 @@ def test_second_autopilot_with_our_id_is_refused_by_the_vehicle(vehicle, link, r
     send(pack(impostor, M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0, 3)))
     assert "Duplicate SYSID 7" in link.wait_statustext("Duplicate SYSID")
     send(pack(impostor, M.MAVLink_command_long_message(7, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)))
-    wait_for(lambda: vehicle.stats()["link0_duplicate_system"] >= 2)
+    wait_for(lambda: vehicle.stats()["link0_duplicate_system"] >= 2, 3.0, "two duplicate-system frames counted")
     assert not vehicle.armed
 
 
@@ -102,10 +98,10 @@ def test_signed_vehicle_ignores_unsigned_setpoints_and_obeys_signed_ones(vehicle
     signed.prepare_guided(speed, 100.0)
     for _ in range(5):
         unsigned.send_bank(math.radians(-30))
-    wait_for(lambda: vehicle.counters["unsigned_setpoints"] >= 5)
+    wait_for(lambda: vehicle.counters["unsigned_setpoints"] >= 5, 3.0, "five unsigned setpoints counted")
     assert vehicle.counters["setpoints_applied"] == 0
     signed.send_bank(math.radians(-30))
-    wait_for(lambda: vehicle.counters["setpoints_applied"] == 1)
+    wait_for(lambda: vehicle.counters["setpoints_applied"] == 1, 3.0, "the signed setpoint applied")
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

@@ -7,6 +7,7 @@ import time
 
 import pytest
 
+from tests.waiting import wait_for
 from vehicles.endpoint.params import param_specs
 from vehicles.mavlink_profile import MAV_CMD_GUIDED_CHANGE_ALTITUDE, MAV_CMD_GUIDED_CHANGE_SPEED
 from vehicles.mavlink_profile import mavlink as M
@@ -24,13 +25,6 @@ def station(vehicle):
     s.hello()
     yield s
     s.close()
-
-
-def wait_for(predicate, timeout_s=5.0):
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, "condition not reached"
-        time.sleep(0.01)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -119,7 +113,7 @@ def test_stream_rates_are_capped_at_50_hz(vehicle, link, station):
     reply = station.wait_for(lambda m: m.get_type() == "MESSAGE_INTERVAL")
     assert reply.interval_us == 20_000
     station.send(M.MAVLink_request_data_stream_message(7, 1, M.MAV_DATA_STREAM_POSITION, 65535, 1))
-    wait_for(lambda: vehicle.params["SR0_POSITION"] == 50.0)
+    wait_for(lambda: vehicle.params["SR0_POSITION"] == 50.0, 5.0, "SR0_POSITION = 50")
     assert link.get_param("SR0_POSITION") == 50.0
 
 
@@ -130,7 +124,9 @@ def test_tcpin_connections_are_capped_and_idle_ones_make_room(vehicle_factory, m
     port = port_of(vehicle)
     idle = [socket.create_connection(("127.0.0.1", port), timeout=2.0) for _ in range(mavlink_io.MAX_TCP_CLIENTS + 6)]
     try:
-        wait_for(lambda: vehicle.stats().get("link0_tcp_refused", 0) >= 6)  # full of (idle) clients
+        wait_for(
+            lambda: vehicle.stats().get("link0_tcp_refused", 0) >= 6, 5.0, "six TCP clients refused"
+        )  # full of (idle) clients
         monkeypatch.setattr(mavlink_io, "TCP_IDLE_EVICT_S", 0.2)  # instead of waiting 10 s
         time.sleep(0.3)
         late = socket.create_connection(("127.0.0.1", port), timeout=2.0)
@@ -152,7 +148,7 @@ def test_an_exception_in_a_handler_is_logged_and_the_vehicle_keeps_serving(vehic
 
     monkeypatch.setitem(messages.HANDLERS, "TIMESYNC", boom)
     station.send(M.MAVLink_timesync_message(0, 12345))
-    wait_for(lambda: vehicle.stats()["handler_errors"] == 1)
+    wait_for(lambda: vehicle.stats()["handler_errors"] == 1, 5.0, "one handler error counted")
     assert station.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == M.MAV_RESULT_ACCEPTED
     assert any("TIMESYNC" in r.getMessage() for r in caplog.records)
 
@@ -163,20 +159,20 @@ def test_the_first_controller_owns_guided_steering_until_silent(vehicle, guided_
     other.connect(5.0)
     for _ in range(3):
         guided_link.send_bank(math.radians(-10))
-    wait_for(lambda: vehicle.counters["setpoints_applied"] >= 3)
+    wait_for(lambda: vehicle.counters["setpoints_applied"] >= 3, 5.0, "three setpoints applied")
     owner = vehicle.steering_owner
     assert owner is not None and owner[0] != 255
     assert other.get_param("STEER_OWNER") == owner[0] * 256 + owner[1]  # readable before any command
     for _ in range(5):
         other.send_bank(math.radians(25))
-    wait_for(lambda: vehicle.counters["setpoints_not_owner"] >= 5)
+    wait_for(lambda: vehicle.counters["setpoints_not_owner"] >= 5, 5.0, "five setpoints refused (not the owner)")
     assert "ignored" in other.wait_statustext("Steering owned by")
     # The owner goes silent: after 3 s (the setpoint timeout) another controller may steer.
     t0 = guided_link.wait_state().time_s
     guided_link.wait_state(newer_than_s=t0 + 3.2)
     applied = vehicle.counters["setpoints_applied"]
     other.send_bank(math.radians(5))
-    wait_for(lambda: vehicle.counters["setpoints_applied"] == applied + 1)
+    wait_for(lambda: vehicle.counters["setpoints_applied"] == applied + 1, 5.0, "one more setpoint applied")
     assert vehicle.steering_owner == (255, 190)
 
 

@@ -12,8 +12,9 @@ import aiohttp
 import pytest
 
 from mission.bus import BusConfig, SwarmBus
-from tests.bus.helpers import REPO, follower, free_port, leader, python_cmd, read_line, spawn, stop, wait_for
+from tests.bus.helpers import REPO, follower, free_port, leader, python_cmd, read_line, spawn, stop
 from tests.monitor.helpers import start_monitor
+from tests.waiting import wait_for
 
 pytestmark = pytest.mark.integration
 
@@ -66,7 +67,7 @@ def test_page_assets_and_a_bus_that_comes_and_goes():
             rows = _rows(monitor)
             return set(rows) == {1, 2} and not any(r["stale"] for r in rows.values())
 
-        assert wait_for(fresh, 30.0, 0.05), monitor.state()
+        wait_for(fresh, 30.0, lambda: f"both rows fresh: {monitor.state()}", period_s=0.05)
         state = monitor.state()
         assert state["bus"]["state"] == "connected" and state["bus"]["alive"] == 2
         assert [(r["id"], r["role"], r["out_neighbour"]) for r in state["aircraft"]] == [
@@ -77,12 +78,12 @@ def test_page_assets_and_a_bus_that_comes_and_goes():
         # The router dies: every row turns stale, none disappears.
         stop(router, signal.SIGKILL)
         router = None
-        assert wait_for(lambda: all(r["stale"] for r in _rows(monitor).values()), 15.0, 0.05)
+        wait_for(lambda: all(r["stale"] for r in _rows(monitor).values()), 15.0, "every row stale", period_s=0.05)
         assert set(_rows(monitor)) == {1, 2}
 
         # Back on the same endpoint: zenoh clients reconnect; rows are fresh again.
         router = _router_on(endpoint)
-        assert wait_for(fresh, 30.0, 0.05), monitor.state()
+        wait_for(fresh, 30.0, lambda: f"both rows fresh: {monitor.state()}", period_s=0.05)
         assert monitor.proc.poll() is None
     finally:
         for bus in publisher or []:
@@ -99,7 +100,9 @@ def test_websocket_hello_then_views(router):
         with SwarmBus(BusConfig(swarm=swarm, connect=(router.endpoint,)), own_id=7, listen_all=False) as bus:
             for k in range(1, 4):  # three points of a trail, 0.5 vehicle s apart
                 bus.publish_state(leader(7, time_s=0.5 * k, x_m=10.0 * k))
-                assert wait_for(lambda: _rows(monitor).get(7, {}).get("x") == 10.0 * k, 20.0, 0.02)
+                wait_for(
+                    lambda: _rows(monitor).get(7, {}).get("x") == 10.0 * k, 20.0, f"trail point {k}", period_s=0.02
+                )
 
             async def listen() -> list[dict]:
                 async with aiohttp.ClientSession() as http, http.ws_connect(monitor.url + "ws") as ws:
@@ -185,7 +188,7 @@ def test_on_a_secured_bus_with_the_monitor_credential(tmp_path):
             rows = _rows(monitor)
             return 2 in rows and not rows[2]["stale"]
 
-        assert wait_for(heard, 30.0, 0.05), monitor.state()
+        wait_for(heard, 30.0, lambda: f"aircraft 2 heard, fresh: {monitor.state()}", period_s=0.05)
         assert monitor.state()["bus"]["state"] == "connected"
     finally:
         if aircraft is not None:
