@@ -4,7 +4,12 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from tests.conftest import CONFIG
+
+# each test runs `mission sim` or `mission check` as a process
+pytestmark = pytest.mark.integration
 
 BROKEN_GRAPH = """
 schema = 1

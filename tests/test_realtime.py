@@ -54,6 +54,7 @@ def test_the_permission_probe_leaves_this_process_as_it_was():
     assert (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority) == before
 
 
+@pytest.mark.integration
 @needs_rt
 def test_every_thread_before_and_after_the_call_runs_fifo_at_the_priority():
     # In a child process: this test process must stay on the normal scheduler.
@@ -107,6 +108,7 @@ def test_where_it_is_not_permitted_the_command_says_so_and_starts_nothing(comman
     assert not (tmp_path / "logs").exists() or not any((tmp_path / "logs").iterdir())
 
 
+@pytest.mark.integration
 def test_swarm_refuses_99_since_its_vehicles_go_above_the_agents():
     res = subprocess.run(
         [sys.executable, "-m", "mission.cli", "swarm", "--rt-priority", "99", "--duration", "1"],

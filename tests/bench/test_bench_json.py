@@ -101,6 +101,7 @@ def test_quick_run_writes_the_documented_figures(script, check, tmp_path):
     check(report)
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize(
     "script",
     [

@@ -118,6 +118,7 @@ def test_one_runtime_thread_is_the_default_and_the_users_zenoh_runtime_wins(monk
     assert use_one_runtime_thread() == "(rx: (worker_threads: 2))"
 
 
+@pytest.mark.integration
 def test_a_zenoh_process_on_one_runtime_thread_opens_a_session_and_has_no_other_zenoh_workers(router):
     endpoint = router.endpoint
     # In a child (zenoh reads the variable once per process): the setting is valid RON and zenoh

@@ -80,6 +80,7 @@ def test_deployment_refuses_unknown_ids(deployment, tmp_path):
         deployment.agent_config(9)
 
 
+@pytest.mark.integration
 def test_cli_keys_makes_a_deployment_once(tmp_path):
     out = tmp_path / "keys"
     cmd = [sys.executable, "-m", "mission.cli.keys", str(REPO / "mission/scenario/builtin.toml"), "--out", str(out)]

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -126,6 +127,7 @@ def test_shared_radius_band_without_vertical_separation_names_the_pair():
     assert {tuple(f.data["pair"]) for f in wide} >= {(2, 4)}
 
 
+@pytest.mark.integration
 def test_mission_check_exits_1_and_names_the_pair(tmp_path):
     path = tmp_path / "close.toml"
     path.write_text(FENCED.replace("altitude = 145.0", "altitude = 125.0"))

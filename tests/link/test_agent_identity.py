@@ -12,6 +12,9 @@ from vehicles.mavlink_profile import mavlink as M
 
 from .conftest import port_of
 
+# a vehicle endpoint and a link over real UDP sockets on loopback, on the wall clock
+pytestmark = pytest.mark.integration
+
 
 def announce(link, mav_type, autopilot, system_id=7):
     """Heartbeats as ``system_id``/1 into a udpin link from a socket of our own."""

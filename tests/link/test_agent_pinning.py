@@ -14,6 +14,9 @@ from vehicles.mavlink_profile import mavlink as M
 
 from .conftest import ORIGIN, port_of
 
+# a vehicle endpoint and a link over real UDP sockets on loopback, on the wall clock
+pytestmark = pytest.mark.integration
+
 FAR_EAST_M = 10_000.0
 
 

@@ -3,10 +3,15 @@ long-running signed vehicle, or a second sender on the agent's signing stream, i
 
 import time
 
+import pytest
+
 from vehicles.mavlink_io import new_codec, signing_key
 from vehicles.signing import keep_on_time, now_timestamp
 
 from .conftest import port_of
+
+# a vehicle endpoint and a link over real UDP sockets on loopback, on the wall clock
+pytestmark = pytest.mark.integration
 
 KEY = signing_key("clock test passphrase")
 MINUTE = 6_000_000  # signing timestamp units (10 us)

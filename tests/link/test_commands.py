@@ -8,6 +8,9 @@ from vehicles.mavlink_profile import mavlink as M
 
 from .conftest import BACKENDS, port_of
 
+# a vehicle endpoint and a link over real UDP sockets on loopback, on the wall clock
+pytestmark = pytest.mark.integration
+
 
 def rejected(fn, *args, **kwargs) -> int:
     with pytest.raises(CommandRejected) as info:

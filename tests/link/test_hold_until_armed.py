@@ -8,6 +8,9 @@ from mission.link import MavlinkVehicleLink
 
 from .conftest import PROFILES, make_initial, port_of
 
+# a vehicle endpoint and a link over real UDP sockets on loopback, on the wall clock
+pytestmark = pytest.mark.integration
+
 SPEED = PROFILES["mock"].speed_mps
 
 

@@ -21,6 +21,9 @@ from tests.link.conftest import ORIGIN, port_of, start_vehicle
 from tests.serial.relay import PtyRelay
 from vehicles.mavlink_profile import COMPANION_COMPONENT, MODES
 
+# a vehicle endpoint and a link over real UDP sockets on loopback, on the wall clock
+pytestmark = pytest.mark.integration
+
 SYSTEM_ID = 7  # conftest's vehicle
 
 

@@ -14,6 +14,9 @@ from vehicles.mavlink_profile import mavlink as M
 
 from .conftest import BACKENDS, bank_limits_rad, port_of
 
+# a vehicle endpoint and a link over real UDP sockets on loopback, on the wall clock
+pytestmark = pytest.mark.integration
+
 KEY = signing_key("circumnav test key")
 
 

@@ -11,6 +11,9 @@ from vehicles.mavlink_profile import mavlink as M
 
 from .conftest import BACKENDS, LEFT_DEG, ORIGIN, PROFILES, RIGHT_DEG, make_initial, port_of
 
+# a vehicle endpoint and a link over real UDP sockets on loopback, on the wall clock
+pytestmark = pytest.mark.integration
+
 SPEED = PROFILES["mock"].speed_mps  # the mock-only tests below
 
 

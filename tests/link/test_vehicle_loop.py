@@ -15,6 +15,9 @@ from tests.link.conftest import make_vehicle, port_of, start_vehicle
 from vehicles.endpoint import core, serve_many
 from vehicles.mavlink_profile import mavlink as M
 
+# a vehicle endpoint and a link over real UDP sockets on loopback, on the wall clock
+pytestmark = pytest.mark.integration
+
 PHYSICS_HZ = 50.0
 
 

@@ -15,6 +15,9 @@ from vehicles.mavlink_profile import mavlink as M
 from .conftest import BACKENDS, LEFT_DEG, RIGHT_DEG, bank_limits_rad, make_initial, port_of
 from .raw_station import RawStation
 
+# a vehicle endpoint and a link over real UDP sockets on loopback, on the wall clock
+pytestmark = pytest.mark.integration
+
 NAN, INF = math.nan, math.inf
 CUSTOM = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 

@@ -11,6 +11,9 @@ from vehicles.signing import key_from_passphrase, now_timestamp, read_key_file
 from .conftest import BACKENDS, port_of
 from .raw_station import RawStation
 
+# a vehicle endpoint and a link over real UDP sockets on loopback, on the wall clock
+pytestmark = pytest.mark.integration
+
 PASSPHRASE = "correct horse battery staple"
 KEY = key_from_passphrase(PASSPHRASE)
 CUSTOM = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED

@@ -94,6 +94,7 @@ def test_agent_link_refuses_a_missing_device_before_anything_else():
         link.open()
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize(
     "url, says",
     [

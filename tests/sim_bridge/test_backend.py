@@ -175,6 +175,7 @@ def test_bad_commands_and_options_are_refused():
         b.step(-1.0)
 
 
+@pytest.mark.integration
 def test_no_jsbsim_output_on_stdout(tmp_path):
     code = (
         "import math\n"

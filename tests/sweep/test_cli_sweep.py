@@ -8,6 +8,9 @@ import pytest
 
 from tests.conftest import CONFIG
 
+# each test runs `mission sweep` as a process
+pytestmark = pytest.mark.integration
+
 
 def mission(*args):
     return subprocess.run([sys.executable, "-m", "mission.cli", *args], capture_output=True, text=True, timeout=300)

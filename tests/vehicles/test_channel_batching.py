@@ -10,6 +10,9 @@ from vehicles.endpoint import telemetry
 from vehicles.mavlink_io import BATCH_BYTES, Channel, new_codec, signing_key
 from vehicles.mavlink_profile import mavlink as M
 
+# real UDP sockets on loopback
+pytestmark = pytest.mark.integration
+
 KEY = signing_key("batching test")
 
 

@@ -9,6 +9,7 @@ telemetry, other messages mixed in, flipped bytes, cut or padded datagrams, repl
 import math
 import struct
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -17,6 +18,9 @@ from vehicles.mavlink_io import Channel, new_codec
 from vehicles.mavlink_profile import FAST_PATH_MESSAGES
 from vehicles.mavlink_profile import mavlink as M
 from vehicles.signing import key_from_passphrase
+
+# real UDP sockets on loopback
+pytestmark = pytest.mark.integration
 
 KEY = key_from_passphrase("fast path test")
 OTHER_KEY = key_from_passphrase("someone else")
