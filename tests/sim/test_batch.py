@@ -173,6 +173,7 @@ def test_closed_loop_is_invariant_under_rotating_the_whole_scene():
     assert np.allclose(ra.turn_rate, rb.turn_rate, rtol=1e-6, atol=1e-6)
 
 
+@pytest.mark.slow  # the numpy reference over the whole Case 1 run: ~10 s alone
 def test_kernel_agrees_with_numpy_reference_over_case1():
     # Issue 11's bound: <= 1e-9 rad / 1e-6 m over the whole Case 1 run, sampled every 0.1 s.
     # (The kernel carries heading cos/sin by small-angle rotations; the reference calls libm.)

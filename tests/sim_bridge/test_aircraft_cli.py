@@ -33,6 +33,7 @@ def test_an_unknown_name_is_one_line_exit_2(capsys):
     assert err.count("\n") == 1 and "not in the jsbsim wheel" in err
 
 
+@pytest.mark.slow  # JSBSim loads and trims each airframe: 5-10 s a case
 @pytest.mark.parametrize(
     "swap, why",
     [
@@ -56,6 +57,7 @@ def test_swarm_and_check_refuse_a_scenario_naming_what_jsbsim_cannot_fly(tmp_pat
     assert any(line.startswith("FAIL airframe vehicle 5") and why in line for line in out.splitlines())
 
 
+@pytest.mark.slow  # JSBSim trims five airframes
 def test_the_mixed_swarm_passes_its_checks(capsys):
     assert main(["check", str(CONFIG / "jsbsim_mixed.toml")]) == 0
     assert "OK   airframe vehicle 5: c182" in capsys.readouterr().out
