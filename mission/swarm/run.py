@@ -1,8 +1,8 @@
 """Run a whole swarm on this machine: a router per host, per aircraft a vehicle and an agent process.
 
-Topology (:mod:`mission.swarm.mesh`, docs/reference/bus.md): one zenoh router per aircraft host, the routers
-meshed, each agent a client of its own host's router, so losing one aircraft's host loses only
-that aircraft. With ``hosts``, a link emulator or a router fault each aircraft has its own
+Topology (:mod:`mission.swarm.mesh`, docs/reference/bus.md): one zenoh router per aircraft
+host, the routers meshed, each agent a client of its own host's router, so losing one aircraft's
+host loses only that aircraft. With ``hosts``, a link emulator or a router fault each aircraft has its own
 (emulated) host and router; otherwise they all share this host and its one router.
 With ``hosts`` each aircraft's three processes run on their own emulated host (a network
 namespace on a bridge when root, else a loopback address 127.0.0.x); with ``link`` or a
@@ -31,6 +31,7 @@ from mission.faults.inject import FaultInjector
 from mission.hosts import Host, Hosts, make_hosts
 from mission.hosts.loopback import LoopbackHosts
 from mission.linkemu import LinkSpec
+from mission.plan import Plan
 from mission.swarm.commands import (
     AgentPlace,
     ChildCommand,
@@ -58,7 +59,7 @@ VEHICLE_READY = r"system (\d+) .*udpin:([\d.]+):(\d+)"
 class Swarm:
     """Processes of one swarm. Use as a context manager: everything is stopped on exit."""
 
-    def __init__(self, plan, opts: SwarmOptions):
+    def __init__(self, plan: Plan, opts: SwarmOptions):
         self.plan = plan
         self.opts = opts
         self.ids = [v.id for v in plan.vehicles]
@@ -159,7 +160,7 @@ class Swarm:
             self.hosts = Hosts()  # everything on this host's 127.0.0.1
             self.hosts.hosts = {i: Host(i, "127.0.0.1") for i in self.ids}
 
-    def _write_bus_configs(self):
+    def _write_bus_configs(self) -> tuple[dict[int, Path], dict[int, Path], Path]:
         """The mesh plan, the run's certificates when secure, and every zenoh config file:
         (router files, agent files, the ground client's file)."""
         o = self.opts

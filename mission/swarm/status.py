@@ -4,9 +4,16 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from mission.plan import Plan
+
+if TYPE_CHECKING:
+    from mission.swarm.run import Swarm
 
 
-def status_table(plan):
+def status_table(plan: Plan) -> Callable[[Swarm, float], None]:
     """A status printer for :meth:`Swarm.run_for`: one table on stderr, redrawn in place."""
     tx, ty = plan.scenario.world.target_m
     omega = {
@@ -16,7 +23,7 @@ def status_table(plan):
     }
     drawn = [0]
 
-    def show(swarm, flown: float) -> None:
+    def show(swarm: Swarm, flown: float) -> None:
         lines = [
             f"t = {flown:7.1f} s (vehicle time)  swarm {swarm.swarm_name}",
             f"{'id':>3} {'role':8} {'out':>4} {'root':>4} {'dist m':>9} {'expect m':>9} {'rate':>8} {'sat':>4} {'pilot':>8}",
