@@ -12,7 +12,7 @@ from mission.cli._common import add_bus_arguments
 from mission.errors import MissionError
 
 DEFAULT_PORT = 8080
-DEFAULT_STALE_S = 1.5  # SPEC §7's stale-neighbour timeout: what the agents themselves use
+DEFAULT_STALE_S = 1.5  # the agents' own stale-neighbour timeout (docs/reference/scenario.md)
 
 
 def add_parser(subparsers) -> None:

@@ -12,9 +12,11 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
+from datetime import UTC, datetime
 
 from mission.bus import BusConfig, Heard, SwarmBus
 from mission.errors import BusError
+from mission.monitor.events import EVENT_LOG, Event, changes
 from mission.monitor.view import Observed, ScenarioFacts, build_view
 
 RETRY_S = 1.0
@@ -46,7 +48,11 @@ class SwarmFeed:
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self._view: dict = self._empty_view("connecting", "")
+        self._rows: dict[int, dict] = {}  # the previous view's rows: what the events compare with
+        self._events: deque[dict] = deque(maxlen=EVENT_LOG)
+        self._bus_state = "connecting"
+        self._view: dict = {}
+        self._publish(self._empty_view("connecting", ""))
         self.opened = threading.Event()  # set once the bus session is open
 
     # -- lifecycle ------------------------------------------------------------------------------
@@ -100,6 +106,24 @@ class SwarmFeed:
                 bus.close()  # an unclosed zenoh session hangs the process at exit
 
     def _publish(self, view: dict) -> None:
+        rows = {r["id"]: r for r in view["aircraft"]}
+        found = changes(self._rows, rows)
+        state = view["bus"]["state"]
+        if state != self._bus_state:
+            level = "info" if state == "connected" else "bad"
+            found.insert(
+                0, Event(None, level, f"bus {state}{': ' + view['bus']['detail'] if view['bus']['detail'] else ''}")
+            )
+            self._bus_state = state
+        self._rows = rows
+        utc = datetime.now(UTC)
+        stamp = utc.strftime("%H:%M:%S")
+        for e in found:
+            self._events.append(
+                {"utc": stamp, "vehicle_s": view["vehicle_time_s"], "id": e.aircraft, "level": e.level, "text": e.text}
+            )
+        view["utc"] = utc.isoformat(timespec="seconds").replace("+00:00", "Z")
+        view["events"] = list(self._events)
         with self._lock:
             self._view = view
 
@@ -111,7 +135,8 @@ class SwarmFeed:
                 self._last[aircraft_id] = heard
                 self._add_trail_point(heard)
         observed = {i: Observed(h.msg, max(0.0, now - h.heard_at_s), i in alive) for i, h in self._last.items()}
-        view = build_view(observed, self.facts, self.stale_after_s)
+        raised = {i: frozenset(a["kind"] for a in r["alerts"]) for i, r in self._rows.items()}
+        view = build_view(observed, self.facts, self.stale_after_s, raised)
         newest = min((o.age_s for o in observed.values()), default=None)
         stats = bus.stats
         view["bus"] = {

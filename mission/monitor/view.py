@@ -3,7 +3,7 @@
 ``build_view`` turns the latest state messages (and, when a scenario is given, what was planned
 from it) into one JSON-ready dict: the target, each leader's orbit, and a row per aircraft with
 its expected radius and turn rate, the errors against them and its alerts. Expectations come from
-the scenario when it is given (SPEC §5: ``radius_expected`` is R for a leader and
+the scenario when it is given (docs/reference/guidance.md: ``radius_expected`` is R for a leader and
 ``v_i/|omega_root|`` for a follower; ``turn_rate_expected`` is ``omega_root``), else from what the
 messages carry (the root leader's own turn rate, the leaders' circles of curvature for the
 target). Frames: ENU metres, radians, rad/s (+ = left); ages in wall seconds.
@@ -17,15 +17,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from mission.bus import StateMessage
+from mission.monitor import alerts as A
+from mission.monitor.colours import aircraft_colour
 from mission.monitor.geometry import MIN_TURN_RATE_RADPS, curvature_circle, estimate_target
 
-# ArduPlane modes in which the vehicle, not the agent, is flying: the failsafe ladder's (SPEC §11).
-FAILSAFE_MODES = frozenset({"LOITER", "RTL", "CIRCLE"})
+FAILSAFE_MODES = A.FAILSAFE_MODES  # importable from here as before
 
 
 @dataclass(frozen=True)
 class Fence:
-    """The scenario's geofence (SPEC §4 [safety]); altitudes in m above the origin, None = unset."""
+    """The scenario's geofence (``[safety]``, docs/reference/scenario.md); altitudes in m above the origin, None = unset."""
 
     radius_m: float | None = None
     alt_min_m: float | None = None
@@ -43,6 +44,7 @@ class ScenarioFacts:
     speed_mps: dict[int, float]
     orbits: dict[int, tuple[float, int]]  # leader id -> (radius m, direction +1 CCW / -1 CW)
     fence: Fence | None = None
+    min_vertical_separation_m: float | None = None  # [safety]; None: alerts.SEPARATION_V_M
 
     def leader_omega(self, leader_id: int) -> float | None:
         """The planned orbit turn rate of ``leader_id`` (rad/s, + = CCW), None if not a leader."""
@@ -71,6 +73,7 @@ def facts_from_plan(plan) -> ScenarioFacts:
             if v.role == "leader" and v.orbit_radius is not None and v.orbit_direction is not None
         },
         fence=None if fence == Fence() else fence,
+        min_vertical_separation_m=safety.min_vertical_separation,
     )
 
 
@@ -121,33 +124,57 @@ def _circles(observed: dict[int, Observed]) -> dict[int, tuple[tuple[float, floa
     return {m.id: ((float(c[0]), float(c[1])), float(r)) for m, c, r in zip(leaders, centre, radius) if np.isfinite(r)}
 
 
-def alerts_of(msg: StateMessage, stale: bool, facts: ScenarioFacts | None) -> list[str]:
-    """Alerts of one aircraft, in the order the page shows them."""
-    out = []
-    if stale:
-        out.append("stale")
+def alerts_of(
+    msg: StateMessage,
+    stale: bool,
+    facts: ScenarioFacts | None,
+    *,
+    radius_error: float | None = None,
+    radius_expected: float | None = None,
+    stale_ids: frozenset[int] | set[int] = frozenset(),
+    heard_ids: frozenset[int] | set[int] | None = None,
+    separation: tuple[int, float] | None = None,
+    raised: frozenset[str] | set[str] = frozenset(),
+) -> list[A.Alert]:
+    """Alerts of one aircraft, in the order the page shows them (worst first). ``raised``: the
+    kinds it had in the previous view (the off-radius hysteresis). Thresholds: ``alerts``."""
+    out = [A.Alert("stale", "bad", "stale: not heard")] if stale else []
     mode = _extra(msg, "mode")
-    if _extra(msg, "failsafe") or (isinstance(mode, str) and mode.upper() in FAILSAFE_MODES):
-        out.append("failsafe")
-    if _extra(msg, "pilot_override", "override"):
-        out.append("pilot override")
+    out += A.mode_alerts(mode if isinstance(mode, str) else None, bool(_extra(msg, "failsafe")),
+                         bool(_extra(msg, "pilot_override", "override")))  # fmt: skip
     fence = facts.fence if facts is not None else None
-    if fence is not None:
-        alt = msg.alt_m - facts.origin_alt_m
-        if (
-            (fence.radius_m is not None and math.hypot(msg.x_m, msg.y_m) > fence.radius_m)
-            or (fence.alt_min_m is not None and alt < fence.alt_min_m)
-            or (fence.alt_max_m is not None and alt > fence.alt_max_m)
-        ):
-            out.append("fence")
-    if msg.role == "follower" and msg.hops is None:
-        out.append("no path")
+    limits = None if fence is None else A.FenceLimits(fence.radius_m, fence.alt_min_m, fence.alt_max_m)
+    origin_alt = facts.origin_alt_m if facts is not None else 0.0
+    heard = {msg.id} | set(stale_ids) if heard_ids is None else heard_ids
+    for alert in (
+        A.fence_alert(msg.x_m, msg.y_m, msg.alt_m - origin_alt, limits),
+        A.separation_alert(separation),
+        A.neighbour_alert(msg.role, msg.out_neighbour, msg.hops, set(stale_ids), set(heard)),
+        A.off_radius_alert(radius_error, radius_expected, "off radius" in raised),
+    ):
+        if alert is not None:
+            out.append(alert)
     return out
 
 
-def build_view(observed: dict[int, Observed], facts: ScenarioFacts | None, stale_after_s: float) -> dict:
-    """The page's model of the swarm (JSON-ready). ``observed``: latest state per aircraft id."""
+def _separations(observed: dict[int, Observed], facts: ScenarioFacts | None) -> dict[int, tuple[int, float]]:
+    ids = sorted(observed)
+    msgs = [observed[i].msg for i in ids]
+    vertical = facts.min_vertical_separation_m if facts is not None else None
+    return A.separation_pairs(ids, [(m.x_m, m.y_m) for m in msgs], [m.alt_m for m in msgs], vertical)
+
+
+def build_view(
+    observed: dict[int, Observed],
+    facts: ScenarioFacts | None,
+    stale_after_s: float,
+    raised: dict[int, frozenset[str]] | None = None,
+) -> dict:
+    """The page's model of the swarm (JSON-ready). ``observed``: latest state per aircraft id;
+    ``raised``: each aircraft's alert kinds in the previous view (for hysteresis)."""
     circles = _circles(observed)
+    stale_ids = {i for i, o in observed.items() if (not o.alive) or o.age_s > stale_after_s}
+    separations = _separations({i: o for i, o in observed.items() if i not in stale_ids}, facts)
     if facts is not None:
         target, target_source = facts.target_m, "scenario"
     else:
@@ -167,17 +194,19 @@ def build_view(observed: dict[int, Observed], facts: ScenarioFacts | None, stale
     orbits = []
     if facts is not None and target is not None:
         for leader_id, (radius, direction) in sorted(facts.orbits.items()):
-            orbits.append({"leader": leader_id, "x": target[0], "y": target[1], "r": radius, "direction": direction})
+            orbits.append({"leader": leader_id, "x": target[0], "y": target[1], "r": radius, "direction": direction,
+                           "colour": aircraft_colour(leader_id)})  # fmt: skip
     else:
         for leader_id, ((cx, cy), radius) in sorted(circles.items()):
             direction = 1 if observed[leader_id].msg.turn_rate_radps > 0 else -1
-            orbits.append({"leader": leader_id, "x": cx, "y": cy, "r": radius, "direction": direction})
+            orbits.append({"leader": leader_id, "x": cx, "y": cy, "r": radius, "direction": direction,
+                           "colour": aircraft_colour(leader_id)})  # fmt: skip
 
     rows = []
     for aircraft_id in sorted(observed):
         o = observed[aircraft_id]
         m = o.msg
-        stale = (not o.alive) or o.age_s > stale_after_s
+        stale = aircraft_id in stale_ids
         if m.role == "leader":
             omega = omega_of(m.id) if facts is not None else None
             radius_expected = facts.orbits[m.id][0] if facts is not None and m.id in facts.orbits else None
@@ -187,10 +216,16 @@ def build_view(observed: dict[int, Observed], facts: ScenarioFacts | None, stale
             radius_expected = None if omega is None else speed / abs(omega)
         radius = None if target is None else math.hypot(m.x_m - target[0], m.y_m - target[1])
         error = None if radius is None or radius_expected is None else radius - radius_expected
+        alerts = alerts_of(
+            m, stale, facts, radius_error=_finite_or_none(error), radius_expected=_finite_or_none(radius_expected),
+            stale_ids=stale_ids, heard_ids=set(observed), separation=separations.get(aircraft_id),
+            raised=(raised or {}).get(aircraft_id, frozenset()),
+        )  # fmt: skip
         rows.append(
             {
                 "id": m.id,
                 "role": m.role,
+                "colour": aircraft_colour(m.id),
                 "mode": mode_of(m),
                 "out_neighbour": m.out_neighbour,
                 "root_leader": m.root_leader,
@@ -211,7 +246,7 @@ def build_view(observed: dict[int, Observed], facts: ScenarioFacts | None, stale
                 "last_heard_s": o.age_s,
                 "alive": o.alive,
                 "stale": stale,
-                "alerts": alerts_of(m, stale, facts),
+                "alerts": [a.as_json() for a in alerts],
             }
         )
     heard = {r["id"] for r in rows}
@@ -223,5 +258,7 @@ def build_view(observed: dict[int, Observed], facts: ScenarioFacts | None, stale
         "aircraft": rows,
         "not_heard": [{"id": i, "role": facts.roles[i]} for i in missing],
         "fence_radius_m": None if facts is None or facts.fence is None else facts.fence.radius_m,
+        "origin_alt_m": None if facts is None else facts.origin_alt_m,
+        "vehicle_time_s": max((r["time_s"] for r in rows if not r["stale"]), default=None),
         "stale_after_s": stale_after_s,
     }

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from mission.monitor.colours import OKABE_ITO
 from mission.monitor.geometry import MIN_TURN_RATE_RADPS, curvature_circle, estimate_target
 from mission.monitor.view import Fence, Observed, ScenarioFacts, alerts_of, build_view, facts_from_plan, mode_of
 from mission.plan import build_plan
@@ -81,7 +82,7 @@ def test_rows_against_the_scenario():
     view = build_view(_swarm_on_orbits(), FACTS, 1.5)
     rows = {r["id"]: r for r in view["aircraft"]}
     assert view["target"] == {"x": 40.0, "y": -25.0, "source": "scenario"}
-    assert view["orbits"] == [{"leader": 1, "x": 40.0, "y": -25.0, "r": 100.0, "direction": 1}]
+    assert view["orbits"] == [{"leader": 1, "x": 40.0, "y": -25.0, "r": 100.0, "direction": 1, "colour": OKABE_ITO[0]}]
     assert rows[1]["radius_expected"] == 100.0 and rows[1]["radius_error"] == pytest.approx(0.0, abs=1e-9)
     assert rows[1]["turn_rate_expected"] == pytest.approx(0.2)
     # follower: v_i/|omega_root| = 30/0.2 = 150 m, and it is at 120 m
@@ -110,26 +111,30 @@ def test_a_row_is_stale_when_its_aircraft_left_or_fell_silent():
     observed[1] = Observed(observed[1].msg, 0.1, alive=False)  # liveliness token gone
     observed[2] = Observed(observed[2].msg, 2.0, alive=True)  # token there, but silent for 2 s
     rows = build_view(observed, FACTS, 1.5)["aircraft"]
-    assert [(r["stale"], r["alerts"][:1]) for r in rows] == [(True, ["stale"]), (True, ["stale"])]
+    assert [(r["stale"], r["alerts"][0]["kind"]) for r in rows] == [(True, "stale"), (True, "stale")]
     fresh = build_view(_swarm_on_orbits(), FACTS, 1.5)["aircraft"]
     assert not any(r["stale"] for r in fresh)
+
+
+def kinds(alerts) -> list[str]:
+    return [a.kind for a in alerts]
 
 
 def test_alerts_fence_no_path_failsafe_and_override():
     fenced = ScenarioFacts(**{**FACTS.__dict__, "fence": Fence(radius_m=500.0, alt_min_m=30.0, alt_max_m=400.0)})
     inside = leader(1, x_m=100.0, y_m=100.0, alt_m=588.0)  # 100 m above the origin, 141 m out
-    assert alerts_of(inside, False, fenced) == []
-    assert alerts_of(msgspec.structs.replace(inside, x_m=600.0), False, fenced) == ["fence"]
-    assert alerts_of(msgspec.structs.replace(inside, alt_m=500.0), False, fenced) == ["fence"]  # 12 m up
+    assert kinds(alerts_of(inside, False, fenced)) == []
+    assert kinds(alerts_of(msgspec.structs.replace(inside, x_m=600.0), False, fenced)) == ["fence"]
+    assert kinds(alerts_of(msgspec.structs.replace(inside, alt_m=500.0), False, fenced)) == ["fence"]  # 12 m up
     lost = follower(2, out=None, hops=None, root=None)
-    assert alerts_of(lost, True, fenced) == ["stale", "no path"]
+    assert kinds(alerts_of(lost, True, fenced)) == ["stale", "no path"]
     # fields a newer sender appends to schema 1 (mode, pilot override) are read when present
     overridden = msgspec.structs.replace(inside, pilot_override=True)  # schema 1's appended field
-    assert alerts_of(overridden, False, None) == ["pilot override"]
+    assert kinds(alerts_of(overridden, False, None)) == ["pilot override"]
     assert (mode_of(inside), mode_of(overridden)) == ("GUIDED", "not GUIDED")
     # a mode string, should a sender append one, names the mode and flags the failsafe ones
     newer = SimpleNamespace(**msgspec.structs.asdict(overridden), mode="RTL")
-    assert alerts_of(newer, False, None) == ["failsafe", "pilot override"] and mode_of(newer) == "RTL"
+    assert kinds(alerts_of(newer, False, None)) == ["failsafe", "pilot override"] and mode_of(newer) == "RTL"
 
 
 def test_facts_from_the_builtin_plan():

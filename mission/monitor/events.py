@@ -1,0 +1,53 @@
+"""The monitor's event log: what changed between two views, as lines an operator reads.
+
+Pure: ``changes(before, after)`` compares two views' rows (``{id: row}`` as ``build_view``
+makes them) and returns the events, oldest cause first. The feed stamps them with UTC and the
+vehicle clock and keeps the last ``EVENT_LOG`` of them. Everything here is derived from the bus
+(state messages and liveliness): the vehicle's own STATUSTEXT does not reach the bus in schema 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+EVENT_LOG = 300  # lines kept (the page shows the newest first and scrolls)
+
+
+@dataclass(frozen=True)
+class Event:
+    aircraft: int | None  # None: about the bus or the monitor itself
+    level: str  # "info" | "warn" | "bad"
+    text: str
+
+
+def _kinds(row: dict) -> dict[str, dict]:
+    return {a["kind"]: a for a in row.get("alerts", [])}
+
+
+def row_changes(before: dict | None, after: dict) -> list[Event]:
+    """Events of one aircraft between two of its rows (``before`` None: first heard)."""
+    i = after["id"]
+    if before is None:
+        return [Event(i, "info", f"{i} heard ({after['role']}, {after['mode']})")]
+    out = []
+    if after["stale"] != before["stale"]:
+        out.append(Event(i, "bad", f"{i} stale") if after["stale"] else Event(i, "info", f"{i} heard again"))
+    if after["mode"] != before["mode"]:
+        level = "info" if after["mode"] == "GUIDED" else "warn"
+        out.append(Event(i, level, f"{i} mode {before['mode']} -> {after['mode']}"))
+    old, new = _kinds(before), _kinds(after)
+    for kind, alert in new.items():
+        if kind not in old and kind != "stale":
+            out.append(Event(i, alert["level"], f"{i} {alert['text']}"))
+    for kind in old:
+        if kind not in new and kind != "stale":
+            out.append(Event(i, "info", f"{i} {kind} cleared"))
+    return out
+
+
+def changes(before: dict[int, dict], after: dict[int, dict]) -> list[Event]:
+    """Events of every aircraft, by id, between two views' rows."""
+    out = []
+    for i in sorted(after):
+        out.extend(row_changes(before.get(i), after[i]))
+    return out
