@@ -27,9 +27,11 @@ def _kinds(row: dict) -> dict[str, dict]:
 def row_changes(before: dict | None, after: dict) -> list[Event]:
     """Events of one aircraft between two of its rows (``before`` None: first heard)."""
     i = after["id"]
-    if before is None:
-        return [Event(i, "info", f"{i} heard ({after['role']}, {after['mode']})")]
-    out = []
+    if before is None:  # first heard, with whatever it is already alerting about
+        before = {**after, "stale": after["stale"], "mode": after["mode"], "alerts": []}
+        out = [Event(i, "info", f"{i} heard ({after['role']}, {after['mode']})")]
+    else:
+        out = []
     if after["stale"] != before["stale"]:
         out.append(Event(i, "bad", f"{i} stale") if after["stale"] else Event(i, "info", f"{i} heard again"))
     if after["mode"] != before["mode"]:

@@ -51,6 +51,7 @@ class SwarmFeed:
         self._rows: dict[int, dict] = {}  # the previous view's rows: what the events compare with
         self._events: deque[dict] = deque(maxlen=EVENT_LOG)
         self._bus_state = "connecting"
+        self._event_seq = 0
         self._view: dict = {}
         self._publish(self._empty_view("connecting", ""))
         self.opened = threading.Event()  # set once the bus session is open
@@ -119,9 +120,11 @@ class SwarmFeed:
         utc = datetime.now(UTC)
         stamp = utc.strftime("%H:%M:%S")
         for e in found:
+            self._event_seq += 1  # the page appends only the lines it has not shown yet
             self._events.append(
-                {"utc": stamp, "vehicle_s": view["vehicle_time_s"], "id": e.aircraft, "level": e.level, "text": e.text}
-            )
+                {"seq": self._event_seq, "utc": stamp, "vehicle_s": view["vehicle_time_s"], "id": e.aircraft,
+                 "level": e.level, "text": e.text}
+            )  # fmt: skip
         view["utc"] = utc.isoformat(timespec="seconds").replace("+00:00", "Z")
         view["events"] = list(self._events)
         with self._lock:

@@ -44,9 +44,11 @@ def _inline_page(assets: dict[str, tuple[bytes, str]]) -> bytes:
     loaded machine every round trip to a starved process costs), and still no external asset."""
     page = assets["index.html"][0].decode()
     css = assets["monitor.css"][0].decode()
-    js = assets["monitor.js"][0].decode()
     page = page.replace('<link rel="stylesheet" href="/static/monitor.css">', f"<style>\n{css}</style>")
-    return page.replace('<script src="/static/monitor.js"></script>', f"<script>\n{js}</script>").encode()
+    for name, (body, kind) in sorted(assets.items()):
+        if kind == "text/javascript":
+            page = page.replace(f'<script src="/static/{name}"></script>', f"<script>\n{body.decode()}</script>")
+    return page.encode()
 
 
 def make_app(feed: SwarmFeed, push_period_s: float = 0.1) -> web.Application:

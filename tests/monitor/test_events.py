@@ -13,6 +13,7 @@ STALE = {"kind": "stale", "level": "bad", "text": "stale: not heard"}
 
 def test_first_heard_stale_and_back():
     assert row_changes(None, _row()) == [Event(2, "info", "2 heard (follower, GUIDED)")]
+    assert row_changes(None, _row(alerts=[OFF]))[1:] == [Event(2, "warn", "2 off radius +805 m (limit 50 m)")]
     assert row_changes(_row(), _row(stale=True, alerts=[STALE])) == [Event(2, "bad", "2 stale")]
     assert row_changes(_row(stale=True, alerts=[STALE]), _row()) == [Event(2, "info", "2 heard again")]
 
