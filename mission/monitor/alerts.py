@@ -82,7 +82,7 @@ def off_radius_alert(radius_error_m: float | None, radius_expected_m: float | No
     limit = threshold * OFF_RADIUS_CLEAR if was_raised else threshold
     if abs(radius_error_m) <= limit:
         return None
-    return Alert("off radius", "warn", f"off radius {radius_error_m:+.0f} m (limit {threshold:.0f} m)")
+    return Alert("off radius", "warn", f"off radius {radius_error_m:+.0f} m (> {threshold:.0f})")
 
 
 def neighbour_alert(role: str, out_neighbour: int | None, hops: int | None, stale_ids: set[int], heard_ids: set[int]):
@@ -132,4 +132,4 @@ def separation_alert(pair: tuple[int, float] | None) -> Alert | None:
     if pair is None:
         return None
     other, distance = pair
-    return Alert("separation", "bad", f"separation: {distance:.0f} m from {other} (< {SEPARATION_H_M:.0f} m)")
+    return Alert("separation", "bad", f"separation {distance:.0f} m from {other}")

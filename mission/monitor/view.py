@@ -164,6 +164,52 @@ def _separations(observed: dict[int, Observed], facts: ScenarioFacts | None) -> 
     return A.separation_pairs(ids, [(m.x_m, m.y_m) for m in msgs], [m.alt_m for m in msgs], vertical)
 
 
+def _orbits(observed, facts, target, circles) -> list[dict]:
+    """Each leader's orbit: planned about the target with a scenario, else its circle of curvature."""
+    orbits = []
+    if facts is not None and target is not None:
+        for leader_id, (radius, direction) in sorted(facts.orbits.items()):
+            orbits.append({"leader": leader_id, "x": target[0], "y": target[1], "r": radius, "direction": direction,
+                           "colour": aircraft_colour(leader_id)})  # fmt: skip
+    else:
+        for leader_id, ((cx, cy), radius) in sorted(circles.items()):
+            direction = 1 if observed[leader_id].msg.turn_rate_radps > 0 else -1
+            orbits.append({"leader": leader_id, "x": cx, "y": cy, "r": radius, "direction": direction,
+                           "colour": aircraft_colour(leader_id)})  # fmt: skip
+    return orbits
+
+
+def _row(o: Observed, stale: bool, omega, radius, radius_expected, error, alerts) -> dict:
+    """One aircraft's row of the table (JSON-ready)."""
+    m = o.msg
+    return {
+        "id": m.id,
+        "role": m.role,
+        "colour": aircraft_colour(m.id),
+        "mode": mode_of(m),
+        "out_neighbour": m.out_neighbour,
+        "root_leader": m.root_leader,
+        "hops": m.hops,
+        "x": m.x_m,
+        "y": m.y_m,
+        "lat": m.lat_deg,
+        "lon": m.lon_deg,
+        "alt": m.alt_m,
+        "gamma": m.gamma_rad,
+        "speed": m.speed_mps,
+        "time_s": m.time_s,
+        "turn_rate": m.turn_rate_radps,
+        "turn_rate_expected": _finite_or_none(omega),
+        "radius": _finite_or_none(radius),
+        "radius_expected": _finite_or_none(radius_expected),
+        "radius_error": _finite_or_none(error),
+        "last_heard_s": o.age_s,
+        "alive": o.alive,
+        "stale": stale,
+        "alerts": [a.as_json() for a in alerts],
+    }
+
+
 def build_view(
     observed: dict[int, Observed],
     facts: ScenarioFacts | None,
@@ -191,17 +237,7 @@ def build_view(
             return leader.msg.turn_rate_radps
         return None
 
-    orbits = []
-    if facts is not None and target is not None:
-        for leader_id, (radius, direction) in sorted(facts.orbits.items()):
-            orbits.append({"leader": leader_id, "x": target[0], "y": target[1], "r": radius, "direction": direction,
-                           "colour": aircraft_colour(leader_id)})  # fmt: skip
-    else:
-        for leader_id, ((cx, cy), radius) in sorted(circles.items()):
-            direction = 1 if observed[leader_id].msg.turn_rate_radps > 0 else -1
-            orbits.append({"leader": leader_id, "x": cx, "y": cy, "r": radius, "direction": direction,
-                           "colour": aircraft_colour(leader_id)})  # fmt: skip
-
+    orbits = _orbits(observed, facts, target, circles)
     rows = []
     for aircraft_id in sorted(observed):
         o = observed[aircraft_id]
@@ -221,34 +257,7 @@ def build_view(
             stale_ids=stale_ids, heard_ids=set(observed), separation=separations.get(aircraft_id),
             raised=(raised or {}).get(aircraft_id, frozenset()),
         )  # fmt: skip
-        rows.append(
-            {
-                "id": m.id,
-                "role": m.role,
-                "colour": aircraft_colour(m.id),
-                "mode": mode_of(m),
-                "out_neighbour": m.out_neighbour,
-                "root_leader": m.root_leader,
-                "hops": m.hops,
-                "x": m.x_m,
-                "y": m.y_m,
-                "lat": m.lat_deg,
-                "lon": m.lon_deg,
-                "alt": m.alt_m,
-                "gamma": m.gamma_rad,
-                "speed": m.speed_mps,
-                "time_s": m.time_s,
-                "turn_rate": m.turn_rate_radps,
-                "turn_rate_expected": _finite_or_none(omega),
-                "radius": _finite_or_none(radius),
-                "radius_expected": _finite_or_none(radius_expected),
-                "radius_error": _finite_or_none(error),
-                "last_heard_s": o.age_s,
-                "alive": o.alive,
-                "stale": stale,
-                "alerts": [a.as_json() for a in alerts],
-            }
-        )
+        rows.append(_row(o, stale, omega, radius, radius_expected, error, alerts))
     heard = {r["id"] for r in rows}
     missing = sorted(set(facts.roles) - heard) if facts is not None else []
     return {

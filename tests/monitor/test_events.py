@@ -7,13 +7,13 @@ def _row(i=2, stale=False, mode="GUIDED", alerts=(), role="follower"):
     return {"id": i, "role": role, "stale": stale, "mode": mode, "alerts": [dict(a) for a in alerts]}
 
 
-OFF = {"kind": "off radius", "level": "warn", "text": "off radius +805 m (limit 50 m)"}
+OFF = {"kind": "off radius", "level": "warn", "text": "off radius +805 m (> 50)"}
 STALE = {"kind": "stale", "level": "bad", "text": "stale: not heard"}
 
 
 def test_first_heard_stale_and_back():
     assert row_changes(None, _row()) == [Event(2, "info", "2 heard (follower, GUIDED)")]
-    assert row_changes(None, _row(alerts=[OFF]))[1:] == [Event(2, "warn", "2 off radius +805 m (limit 50 m)")]
+    assert row_changes(None, _row(alerts=[OFF]))[1:] == [Event(2, "warn", "2 off radius +805 m (> 50)")]
     assert row_changes(_row(), _row(stale=True, alerts=[STALE])) == [Event(2, "bad", "2 stale")]
     assert row_changes(_row(stale=True, alerts=[STALE]), _row()) == [Event(2, "info", "2 heard again")]
 
@@ -21,7 +21,7 @@ def test_first_heard_stale_and_back():
 def test_mode_changes_and_alerts_raised_and_cleared():
     assert row_changes(_row(), _row(mode="not GUIDED")) == [Event(2, "warn", "2 mode GUIDED -> not GUIDED")]
     assert row_changes(_row(mode="not GUIDED"), _row()) == [Event(2, "info", "2 mode not GUIDED -> GUIDED")]
-    assert row_changes(_row(), _row(alerts=[OFF])) == [Event(2, "warn", "2 off radius +805 m (limit 50 m)")]
+    assert row_changes(_row(), _row(alerts=[OFF])) == [Event(2, "warn", "2 off radius +805 m (> 50)")]
     assert row_changes(_row(alerts=[OFF]), _row()) == [Event(2, "info", "2 off radius cleared")]
     assert row_changes(_row(alerts=[OFF]), _row(alerts=[OFF])) == []
 

@@ -69,6 +69,11 @@ def test_page_assets_and_a_bus_that_comes_and_goes():
         assert wait_for(fresh, 30.0, 0.05), monitor.state()
         state = monitor.state()
         assert state["bus"]["state"] == "connected" and state["bus"]["alive"] == 2
+        # the clocks and the event log (bus-derived) come with the view
+        assert state["utc"].endswith("Z") and state["vehicle_time_s"] >= 1.0
+        texts = [e["text"] for e in state["events"]]
+        assert "bus connected" in texts and "1 heard (leader, GUIDED)" in texts, texts
+        assert [e["seq"] for e in state["events"]] == sorted(e["seq"] for e in state["events"])
         assert [(r["id"], r["role"], r["out_neighbour"]) for r in state["aircraft"]] == [
             (1, "leader", None),
             (2, "follower", 1),
@@ -78,6 +83,8 @@ def test_page_assets_and_a_bus_that_comes_and_goes():
         stop(router, signal.SIGKILL)
         router = None
         assert wait_for(lambda: all(r["stale"] for r in _rows(monitor).values()), 15.0, 0.05)
+        texts = [e["text"] for e in monitor.state()["events"]]
+        assert "1 stale" in texts and "2 stale" in texts, texts
         assert set(_rows(monitor)) == {1, 2}
 
         # Back on the same endpoint: zenoh clients reconnect; rows are fresh again.

@@ -26,7 +26,14 @@ function swarmBounds(v) {
   const points = v.aircraft.map((a) => [a.x, a.y]);
   if (v.target) points.push([v.target.x, v.target.y]);
   const circles = v.orbits.map((o) => [o.x, o.y, o.r]);
-  if (v.target) for (const a of v.aircraft) if (a.radius_expected !== null) circles.push([v.target.x, v.target.y, a.radius_expected]);
+  // Each aircraft's expected circle and the circle it is on now about the target: a swarm that
+  // circles the target stays inside the fitted view while it flies.
+  if (v.target) {
+    for (const a of v.aircraft) {
+      if (a.radius_expected !== null) circles.push([v.target.x, v.target.y, a.radius_expected]);
+      if (a.radius !== null) circles.push([v.target.x, v.target.y, a.radius]);
+    }
+  }
   return Viewport.bounds(points, circles);
 }
 
