@@ -23,7 +23,7 @@ from mission.agent.flightlog import FlightLog
 from mission.agent.override import PilotWatch
 from mission.agent.ticks import next_tick
 from mission.bus import StateMessage
-from mission.errors import LinkLost, LinkTimeout
+from mission.errors import BusError, LinkLost, LinkTimeout
 
 _log = logging.getLogger("mission.agent")  # no handler set: WARNING lines go to stderr as they are
 
@@ -203,6 +203,14 @@ class AgentRunner:
                 f"mission start: aircraft {self.core.p.id}: still no vehicle after {now - self.link_lost_since:.0f} s; retrying"
             )
 
+    def _announce(self, kind: str, text: str, time_s: float) -> None:
+        """Tell ground stations (the bus's event key) what the flight log just recorded; an event
+        that cannot go out is logged, never raised: steering does not depend on it."""
+        try:
+            self.bus.publish_event(kind, text, time_s)
+        except BusError as exc:
+            self.log.event(time_s, f"event not published: {exc}")
+
     def _tick(self, st, wake: float, skipped: int, wake_utc: float) -> None:
         self.bus.poll(own_time_s=st.time_s)  # peers' clocks are judged against ours
         latest = self.bus.latest_all()
@@ -219,6 +227,7 @@ class AgentRunner:
         verdict = self.watch.update(st.mode, st.armed, confirmed=st.heartbeat_seq > self._heartbeats_at_start)
         if verdict.event is not None:
             self.log.event(st.time_s, verdict.event, mode=st.mode)
+            self._announce("mode", verdict.event, st.time_s)
         if verdict.stop:
             self.stop_reason = verdict.event
         if verdict.steer and cmd.steer:
@@ -229,6 +238,7 @@ class AgentRunner:
         texts, self._statustexts_seen = self.link.statustexts_since(self._statustexts_seen)
         for text in texts:
             self.log.event(st.time_s, f"vehicle says: {text}")
+            self._announce("vehicle", text, st.time_s)
         newer = self.link.state()
         late = newer is not None and newer.time_s > st.time_s
         waiting_on = self.core.waiting_on if cmd.out_neighbour is None else None
@@ -256,6 +266,7 @@ class AgentRunner:
         s.missed += skipped + late
         for text in cmd.events:
             self.log.event(st.time_s, text)
+            self._announce("agent", text, st.time_s)
         self.log.tick(
             {
                 "t": st.time_s,

@@ -1,6 +1,7 @@
 """The zenoh swarm bus: key space, state message, session. Schema: ``mission/bus/SCHEMA.md``."""
 
 from mission.bus.config import DEFAULT_ENDPOINT, BusConfig, router_config, session_config
+from mission.bus.event import EventMessage, decode_event, encode_event
 from mission.bus.inbox import BusStats, Heard, Inbox
 from mission.bus.keys import KeySpace
 from mission.bus.message import (
@@ -22,6 +23,7 @@ __all__ = [
     "BusConfig",
     "BusStats",
     "DropReason",
+    "EventMessage",
     "Heard",
     "Inbox",
     "KeySpace",
@@ -30,7 +32,9 @@ __all__ = [
     "StateMessage",
     "SwarmBus",
     "decode",
+    "decode_event",
     "encode",
+    "encode_event",
     "router_config",
     "session_config",
 ]

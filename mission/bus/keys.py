@@ -5,6 +5,7 @@ shared zenoh network (and is what an access-control rule would match on):
 
 - ``circumnav/<swarm>/<id>/state``  state messages of aircraft ``id`` (put)
 - ``circumnav/<swarm>/<id>/alive``  liveliness token of aircraft ``id`` (presence)
+- ``circumnav/<swarm>/<id>/event``  event messages of aircraft ``id`` (put; for ground stations)
 """
 
 from __future__ import annotations
@@ -50,6 +51,13 @@ class KeySpace:
 
     def alive(self, aircraft_id: int) -> str:
         return f"{self.prefix}/{check_aircraft_id(aircraft_id)}/alive"
+
+    def event(self, aircraft_id: int) -> str:
+        return f"{self.prefix}/{check_aircraft_id(aircraft_id)}/event"
+
+    @property
+    def all_events(self) -> str:
+        return f"{self.prefix}/*/event"
 
     @property
     def all_states(self) -> str:

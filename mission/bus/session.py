@@ -29,6 +29,8 @@ import zenoh
 
 from mission.bus import message as wire
 from mission.bus.config import BusConfig, session_config, zenoh_error_text
+from mission.bus.event import EventMessage
+from mission.bus.event_channel import EventChannel
 from mission.bus.inbox import BusStats, Heard, Inbox
 from mission.bus.keys import check_aircraft_id
 from mission.bus.message import NONCE_MAX, StateMessage
@@ -80,6 +82,7 @@ class SwarmBus:
         self._narrow_id: int | None = None
         self._narrow_heard = False  # the narrow subscription has delivered since follow()
         self._presence_sub: zenoh.Subscriber | None = None
+        self._events: EventChannel | None = None
         self._inbox = Inbox(self.keys, self.own_id, plausibility)
         self._alive: set[int] = set()
         self._presence_callbacks: list[PresenceCallback] = []
@@ -133,6 +136,7 @@ class SwarmBus:
                     self.keys.state(self.own_id), encoding=STATE_ENCODING, priority=STATE_PRIORITY
                 )
                 self._token = session.liveliness().declare_token(self.keys.alive(self.own_id))
+            self._events = EventChannel(session, self.keys, self.own_id)
         except zenoh.ZError as exc:
             raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
 
@@ -152,6 +156,9 @@ class SwarmBus:
         session, self._session = self._session, None
         if session is None:
             return
+        if self._events is not None:
+            self._events.close()
+            self._events = None
         for entity in (self._token, self._publisher, self._narrow, self._wide, self._presence_sub):
             if entity is not None:
                 try:
@@ -179,6 +186,28 @@ class SwarmBus:
         if self._session is None:
             raise BusError("swarm bus is not open (use `with SwarmBus(...) as bus:`)")
         return self._session
+
+    # -- events (mission/bus/event.py): what an operator reads, not what a neighbour steers by ---
+
+    def publish_event(self, kind: str, text: str, time_s: float) -> None:
+        """Publish an event of this aircraft (``kind`` "vehicle", "mode" or "agent"); BusError if
+        it cannot (an observer bus, a closed session, a bad kind)."""
+        self._require_open()
+        self._events.publish(kind, text, time_s)
+
+    def listen_events(self) -> None:
+        """Subscribe to every aircraft's events (ground stations; agents do not)."""
+        self._require_open()
+        self._events.listen()
+
+    def take_events(self) -> list[EventMessage]:
+        """Valid events received since the last call (after ``listen_events``), in arrival order."""
+        return [] if self._events is None else self._events.take()
+
+    @property
+    def events_dropped(self) -> dict[str, int]:
+        """Received events refused, by reason (``DropReason`` values)."""
+        return {} if self._events is None else dict(self._events.dropped)
 
     # -- publishing -----------------------------------------------------------------------------
 

@@ -2,8 +2,9 @@
 
 Pure: ``changes(before, after)`` compares two views' rows (``{id: row}`` as ``build_view``
 makes them) and returns the events, oldest cause first. The feed stamps them with UTC and the
-vehicle clock and keeps the last ``EVENT_LOG`` of them. Everything here is derived from the bus
-(state messages and liveliness): the vehicle's own STATUSTEXT does not reach the bus in schema 1.
+vehicle clock and keeps the last ``EVENT_LOG`` of them. Two sources, both the bus: what the
+monitor sees change in the state messages and liveliness (``changes``), and what the agents say
+on their event key (``from_agent``: the vehicle's STATUSTEXT, mode changes, the agent's own).
 """
 
 from __future__ import annotations
@@ -18,6 +19,19 @@ class Event:
     aircraft: int | None  # None: about the bus or the monitor itself
     level: str  # "info" | "warn" | "bad"
     text: str
+
+
+# How an agent's event reads in the log: the vehicle's own words are quoted, a mode change (who
+# has the vehicle) is a warning, the agent's decisions are information.
+_AGENT_KINDS = {"vehicle": ("warn", "says: "), "mode": ("warn", ""), "agent": ("info", "")}
+
+
+def from_agent(aircraft_id: int, kind: str, text: str) -> Event:
+    """An event an agent published (``mission.bus.EventMessage``) as a line of the log."""
+    level, prefix = _AGENT_KINDS.get(kind, ("info", ""))
+    if kind == "mode" and "back in GUIDED" in text:
+        level = "info"
+    return Event(aircraft_id, level, f"{aircraft_id} {prefix}{text}")
 
 
 def _kinds(row: dict) -> dict[str, dict]:

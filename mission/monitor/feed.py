@@ -16,7 +16,7 @@ from datetime import UTC, datetime
 
 from mission.bus import BusConfig, Heard, SwarmBus
 from mission.errors import BusError
-from mission.monitor.events import EVENT_LOG, Event, changes
+from mission.monitor.events import EVENT_LOG, Event, changes, from_agent
 from mission.monitor.view import Observed, ScenarioFacts, build_view
 
 RETRY_S = 1.0
@@ -52,6 +52,7 @@ class SwarmFeed:
         self._events: deque[dict] = deque(maxlen=EVENT_LOG)
         self._bus_state = "connecting"
         self._event_seq = 0
+        self._said: list[tuple[Event, float]] = []  # agents' events taken from the bus, not yet logged
         self._view: dict = {}
         self._publish(self._empty_view("connecting", ""))
         self.opened = threading.Event()  # set once the bus session is open
@@ -95,6 +96,7 @@ class SwarmFeed:
                 if bus is None:
                     try:
                         bus = SwarmBus(self.config, listen_all=True).open()
+                        bus.listen_events()
                         self.opened.set()
                     except BusError as exc:
                         self._publish(self._empty_view("connecting", str(exc)))
@@ -119,10 +121,11 @@ class SwarmFeed:
         self._rows = rows
         utc = datetime.now(UTC)
         stamp = utc.strftime("%H:%M:%S")
-        for e in found:
+        said, self._said = self._said, []
+        for e, vehicle_s in [(e, view["vehicle_time_s"]) for e in found] + said:
             self._event_seq += 1  # the page appends only the lines it has not shown yet
             self._events.append(
-                {"seq": self._event_seq, "utc": stamp, "vehicle_s": view["vehicle_time_s"], "id": e.aircraft,
+                {"seq": self._event_seq, "utc": stamp, "vehicle_s": vehicle_s, "id": e.aircraft,
                  "level": e.level, "text": e.text}
             )  # fmt: skip
         view["utc"] = utc.isoformat(timespec="seconds").replace("+00:00", "Z")
@@ -132,6 +135,7 @@ class SwarmFeed:
 
     def _refresh(self, bus: SwarmBus) -> dict:
         alive = bus.alive_ids()  # polls the rings first
+        self._said = [(from_agent(e.id, e.kind, e.text), e.time_s) for e in bus.take_events()]
         now = time.monotonic()
         for aircraft_id, heard in bus.latest_all().items():
             if self._last.get(aircraft_id) is not heard:
@@ -152,6 +156,7 @@ class SwarmFeed:
             "received": stats.received,
             "accepted": stats.accepted,
             "dropped": stats.dropped_total,
+            "events_dropped": sum(bus.events_dropped.values()),
         }
         return view
 
