@@ -45,9 +45,11 @@ def operator_screenshot(page, width: int, path: Path, ids) -> Path:
     copied into ``$MONITOR_SCREENSHOTS`` when that is set (``docs/img`` keeps a real run's)."""
     height = HEIGHTS[width]
     page.set_viewport_size({"width": width, "height": height})
+    page.mouse.move(2, height - 2)
+    drawn = page.evaluate("window.monitorRenders")
     page.click("#fit")  # the swarm as it is now (the page fitted it once, when it opened)
     page.mouse.move(2, height - 2)
-    page.wait_for_timeout(400)  # two renders at the page's 5 Hz
+    page.wait_for_function("n => window.monitorRenders >= n + 2", arg=drawn)  # drawn in the new frame
     page.screenshot(path=str(path))
     if os.environ.get("MONITOR_SCREENSHOTS"):
         shutil.copy(path, Path(os.environ["MONITOR_SCREENSHOTS"]) / path.name)

@@ -65,6 +65,12 @@ class ScriptedSwarm:
         if bus is not None:
             bus.close()
 
+    def say(self, aircraft_id: int, kind: str, text: str) -> None:
+        """Publish an event of that aircraft (as its agent would: "vehicle", "mode" or "agent")."""
+        with self._lock:
+            bus = self._buses[aircraft_id]
+        bus.publish_event(kind, text, time.monotonic() - self._t0)
+
     def state(self, aircraft_id: int, t: float) -> StateMessage:
         f = self.facts
         (radius, direction) = f.orbits[1]

@@ -187,6 +187,9 @@ def test_every_alert_and_its_event(browser, flown):
         swarm.script.climb_m[3] = 330.0  # 430 m above the origin, over the 400 m ceiling
         page.wait_for_selector("tr[data-id='3'] .alert-fence", timeout=10_000)
         assert "fence: 430 m up > 400 m" in _alerts(page, 3)
+        # ... and its agent passes on what the vehicle says (the bus's event key)
+        swarm.say(3, "vehicle", "Fence breached")
+        page.wait_for_selector("#event-log li[data-id='3'][data-level='warn']:has-text('3 says: Fence breached')")
 
         swarm.script.beside[2] = 1  # 2 flies 25 m beside 1, 5 m above (the scenario asks 20 m)
         page.wait_for_selector("tr[data-id='1'] .alert-separation", timeout=10_000)

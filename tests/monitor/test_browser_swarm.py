@@ -154,6 +154,8 @@ def test_the_page_shows_the_swarm_live_and_marks_a_killed_agent_stale(browser, t
             assert station.command(M.MAV_CMD_DO_SET_MODE, CUSTOM_MODE, LOITER, target=2) == M.MAV_RESULT_ACCEPTED
             page.wait_for_selector("tr[data-id='2'] .alert-pilot-override", timeout=15_000)
             assert page.locator("tr[data-id='2'] .col-mode").inner_text() == "not GUIDED"
+            # the agent's own word for it, on the bus's event key, in the page's event log
+            page.wait_for_selector("#event-log li[data-id='2']:has-text('2 pilot override: vehicle switched to')")
             assert station.command(M.MAV_CMD_DO_SET_MODE, CUSTOM_MODE, GUIDED, target=2) == M.MAV_RESULT_ACCEPTED
             page.wait_for_selector("tr[data-id='2'] .alert-pilot-override", state="detached", timeout=15_000)
             assert page.locator("tr[data-id='2'] .col-mode").inner_text() == "GUIDED"

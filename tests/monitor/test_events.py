@@ -1,6 +1,6 @@
 """The event log: what changed between two views, derived from the bus alone."""
 
-from mission.monitor.events import Event, changes, row_changes
+from mission.monitor.events import Event, changes, from_agent, row_changes
 
 
 def _row(i=2, stale=False, mode="GUIDED", alerts=(), role="follower"):
@@ -31,3 +31,12 @@ def test_changes_of_a_swarm_come_in_id_order():
     after = {3: _row(3), 1: _row(1, role="leader", stale=True, alerts=[STALE])}
     assert [e.aircraft for e in changes(before, after)] == [1, 3]
     assert changes(after, after) == []
+
+
+def test_what_an_agent_says_reads_as_a_line():
+    assert from_agent(3, "vehicle", "Fence breached") == Event(3, "warn", "3 says: Fence breached")
+    assert from_agent(2, "mode", "pilot override: vehicle now in RTL") == Event(
+        2, "warn", "2 pilot override: vehicle now in RTL"
+    )
+    assert from_agent(2, "mode", "pilot override ended: vehicle back in GUIDED; steering again").level == "info"
+    assert from_agent(4, "agent", "out-neighbour 1: nearest").level == "info"

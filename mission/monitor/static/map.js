@@ -195,8 +195,7 @@ function drawAircraft(v, P) {
     m.label.textContent = `${a.id}${a.stale ? " (stale)" : ""}`;
   }
   for (const [id, m] of markers) if (!seen.has(id)) { m.g.remove(); markers.delete(id); }
-  const [w, h] = mapSize();
-  const out = Viewport.outside(frame, w, h, v.aircraft.map((a) => [a.x, a.y]));
+  const out = Viewport.outside(frame, P.w, P.h, v.aircraft.map((a) => [a.x, a.y]));
   $("outside").textContent = out ? `${out} aircraft outside the view: press fit` : "";
 }
 

@@ -74,14 +74,18 @@ function showTooltip() {
   tip.hidden = false;
 }
 
+window.monitorRenders = 0; // how many times the page has drawn (tests wait on it, not on the clock)
+
 function render() {
   if (!view) return;
+  window.monitorRenders += 1;
   if (!frame) fitTo(swarmBounds(view)); // once, at start; afterwards only the operator moves it
+  // The map's size is read before anything is written: one layout per render, not one per read.
+  const P = frame && projector();
   drawHeader(view);
   drawTable(view);
   drawEvents(view);
-  if (!frame) return;
-  const P = projector();
+  if (!P) return;
   drawGrid(P);
   drawCircles(view, P);
   drawTrails(view, P);
