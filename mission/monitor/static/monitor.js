@@ -121,15 +121,15 @@ let lastRender = -Infinity;
 function scheduleRender() {
   if (renderTimer !== null) return;
   const wait = Math.max(0, RENDER_PERIOD_MS - (performance.now() - lastRender));
-  renderTimer = setTimeout(() => {
-    requestAnimationFrame(() => {
-      renderTimer = null;
-      lastRender = performance.now();
-      render();
-      if (view && !(view.aircraft.length in window.monitorFirstShown))
-        window.monitorFirstShown[view.aircraft.length] = performance.now();
-    });
-  }, wait);
+  renderTimer = setTimeout(() => requestAnimationFrame(renderNow), wait);
+}
+
+function renderNow() {
+  renderTimer = null;
+  lastRender = performance.now();
+  render();
+  if (view && !(view.aircraft.length in window.monitorFirstShown))
+    window.monitorFirstShown[view.aircraft.length] = performance.now();
 }
 
 // -- the websocket: reconnects by itself when the monitor restarts ------------------------------
@@ -214,6 +214,12 @@ window.addEventListener("resize", scheduleRender);
 window.monitorFrame = () => frame && { ...frame };
 // The view embedded in the page (a hello as the websocket would send it): drawn before the
 // websocket is even open, which on a busy machine can take a while.
+// It is drawn at once, not on the next animation frame: on a starved machine the first frame
+// waits for the whole page's first layout and paint.
 const initial = JSON.parse($("initial-view").textContent);
-if (initial) receive(initial);
+if (initial) {
+  receive(initial);
+  clearTimeout(renderTimer);
+  renderNow();
+}
 connect();
