@@ -20,9 +20,13 @@ def add_parser(subparsers) -> None:
         "monitor",
         help="live web page of the swarm (read-only bus subscriber)",
         description="Subscribe to the swarm bus (never publishes: a monitor credential that may only subscribe "
-        "is enough) and serve a live page: positions and trails in ENU metres, the target, leaders' orbits, "
-        "followers' expected radii, out-neighbour edges and a table with alerts. Prints the page's URL on "
-        "stdout when it listens. Stops on SIGINT/SIGTERM.",
+        "is enough) and serve a live page: the vehicle clock and UTC; positions and trails in ENU metres, "
+        "a colour and label per aircraft, the target, home, the fence, leaders' orbits, followers' expected "
+        "radii and out-neighbour edges, with zoom, pan and fit; a table (mode, altitude, airspeed, radius, "
+        "turn rate) with alerts (stale, failsafe, pilot override, fence, separation, lost neighbour, no path, "
+        "off radius: thresholds in mission/monitor/alerts.py); and an event log "
+        "(the agents' events and STATUSTEXT from the bus, and what the monitor sees change). Prints the "
+        "page's URL on stdout when it listens. Stops on SIGINT/SIGTERM.",
     )
     add_bus_arguments(parser, "e.g. the monitor's from `mission keys` when the bus is secured")
     parser.add_argument(
