@@ -1,15 +1,21 @@
 """The seam between an agent and its vehicle: ``VehicleLink`` and the typed ``VehicleState``.
 
 The MAVLink implementation is :class:`mission.link.mavlink_link.MavlinkVehicleLink`; a test
-double or another autopilot's link implements the same protocol. A link may also offer
-``inline()``, a context manager that has it read on the caller's thread while the block runs
-(``AgentRunner.run`` flies inside it when the link has one; it is optional, not in the protocol).
-Frames and signs (SPEC §2): ENU metres about the scenario origin, ``gamma`` CCW from east,
-turn rate ``u`` + left, bank ``phi`` + right wing down.
+double or another autopilot's link implements the same protocol (``tests/link/test_protocol.py``
+holds the MAVLink one to it). A link may also offer ``inline()``, a context manager that has it
+read on the caller's thread while the block runs (``AgentRunner.run`` flies inside it when the
+link has one; it is optional, not in the protocol). Frames and signs (docs/reference/mavlink.md):
+ENU metres about the scenario origin, ``gamma`` CCW from east, turn rate ``u`` + left, bank
+``phi`` + right wing down.
 """
 
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, TypeVar
+
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -64,6 +70,24 @@ class VehicleLink(Protocol):
     def set_altitude(self, altitude_m: float, timeout_s: float = 3.0) -> None:
         """Hold ``altitude_m`` above the home / scenario origin."""
 
+    def prepare_guided(
+        self,
+        speed_mps: float,
+        altitude_m: float,
+        timeout_s: float = 3.0,
+        *,
+        stream_rates_hz: Mapping[int, float] | None = None,
+        before_arm: Callable[[], T] | None = None,
+    ) -> T | None:
+        """The start sequence: GUIDED, the telemetry rates (message id -> Hz), airspeed and
+        altitude, ``before_arm()``, arm; returns what ``before_arm`` returned."""
+
+    def bank_limits_deg(self, timeout_s: float = 1.0) -> tuple[tuple[float, float], str] | None:
+        """The vehicle's own bank limits ``((left, right) degrees, where they were read)``, or None."""
+
+    def steering_owner(self, timeout_s: float = 1.0) -> int | None:
+        """Who steers the vehicle (``sysid*256 + compid``, 0 nobody), None if it cannot tell."""
+
     def send_bank(self, bank_rad: float) -> None:
         """One bank setpoint (+ right). Call at the control rate; the vehicle loiters 3 s after the last."""
 
@@ -81,6 +105,10 @@ class VehicleLink(Protocol):
 
     def statustexts_since(self, count: int) -> tuple[list[str], int]:
         """The vehicle's STATUSTEXTs received after the first ``count``, and the new count."""
+
+    @property
+    def counters(self) -> dict:
+        """The link's frame counters (received, sent, dropped and why), for the flight log."""
 
     def check(self) -> None:
         """Raise ``LinkLost`` (no heartbeat for 3 s) or ``DuplicateSystemId`` if either happened."""

@@ -21,10 +21,10 @@ from __future__ import annotations
 import collections
 import time
 from collections.abc import Callable, Mapping
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from mission.errors import LinkLost, LinkTimeout, WrongVehicle
-from mission.link.base import VehicleInfo, VehicleState
+from mission.link.base import VehicleInfo, VehicleLink, VehicleState
 from mission.link.commands import Commands
 from mission.link.connection import MavlinkConnection
 from mission.link.frames import EnuFrame
@@ -277,3 +277,9 @@ class MavlinkVehicleLink(MavlinkConnection):
     def statustext_count(self) -> int:
         """STATUSTEXTs ever received."""
         return self.telemetry.statustext_count
+
+
+if TYPE_CHECKING:
+
+    def _satisfies_the_protocol(link: MavlinkVehicleLink) -> VehicleLink:
+        return link  # mypy checks that MavlinkVehicleLink is a VehicleLink
