@@ -1,7 +1,7 @@
 """The agent's decisions for one aircraft, with no I/O: neighbour bookkeeping and steering.
 
 ``AgentCore.step(own, peers)`` is called once per control tick with the aircraft's own
-telemetry (vehicle time stamps, SPEC §9) and the latest state heard from each peer; it returns
+telemetry (vehicle time stamps) and the latest state heard from each peer; it returns
 the turn-rate command and everything the flight log and the state message need. All times are
 the aircraft's own vehicle clock: a peer's age is measured from the own-clock moment its newest
 message was first seen, so a 1.5 s stale timeout means 1.5 simulated seconds at any time scale.
@@ -17,41 +17,45 @@ import math
 import statistics
 from collections import deque
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-import numpy as np
-
-from mission.agent.neighbours import (
-    NEAREST,
-    Choice,
-    Peer,
-    SenseFn,
-    choose_nearest,
-    choose_nearest_connected,
+from mission.agent.demand import follower_demand, leader_demand
+from mission.agent.model import (
+    FORMATION_TIMEOUT_S,
+    HOLDDOWN_S,
+    STALE_TIMEOUT_S,
+    AgentParams,
+    Command,
+    OwnState,
+    PeerState,
+    params_from_plan,
 )
-from mission.agent.safehold import HOLD_TIMEOUT_S, SafeHold, hold_turn_rate
-from mission.guidance import angles, demand, leader
-from mission.guidance.graph import NO_NEIGHBOUR, hops_to_leader, nearest_connected_graph
+from mission.agent.neighbours import NEAREST, Choice, Peer, choose_nearest, choose_nearest_connected
+from mission.agent.safehold import SafeHold, hold_turn_rate
+from mission.agent.snapshot_tree import snapshot_tree_edge
+from mission.guidance import angles
 from mission.guidance.leader import PHASE_JOIN
 from mission.guidance.rebind import scalar
 from vehicles import limits
 
+# The data types live in mission.agent.model; they are importable from here as before.
+__all__ = [
+    "FORMATION_TIMEOUT_S",
+    "HOLDDOWN_S",
+    "STALE_TIMEOUT_S",
+    "AgentCore",
+    "AgentParams",
+    "Command",
+    "OwnState",
+    "PeerState",
+    "params_from_plan",
+]
+
 # The guidance's own functions, run on this aircraft's plain floats (mission.guidance.rebind):
 # numpy ufuncs on scalars were most of the control step's CPU.
 saturate = scalar(angles.saturate)
-turn_demand = scalar(demand.turn_demand)
-leader_next_phase_unit = scalar(leader.leader_next_phase_unit)
 bank_from_turn_rate = scalar(limits.bank_from_turn_rate)
 
-# Defaults of the agent's timeouts, in vehicle seconds (SPEC §7, §9). ``mission start`` offers
-# them as its option defaults; ``mission swarm`` widens them for time-scaled runs on a host.
-STALE_TIMEOUT_S = 1.5  # drop an out-neighbour not heard for this long
-FORMATION_TIMEOUT_S = 10.0  # choose from those heard if not every aircraft has been by then
-# After dropping an out-neighbour, wait this long before choosing again, so that our old
-# in-neighbours hear that we have no path (and do not look like a way to a leader to us): five
-# state messages at 20 Hz; at 20% loss all five are lost with probability 3e-4, and a loop that
-# forms anyway is broken by the hop-count check. Stale timeout + hold-down + a tick stays < 2 s.
-HOLDDOWN_S = 0.25
 # The clock offset from relay times: the median of the last HEARD_LAGS states of a peer (2 s at
 # 20 Hz), once MIN_HEARD_LAGS are in; a few late ticks among them move it by nothing.
 HEARD_LAGS = 41
@@ -59,124 +63,6 @@ MIN_HEARD_LAGS = 5
 # ... and only while it is within this many control periods of the least-lag estimate (the phase
 # between the two vehicles' telemetry, under a period, plus late ticks of ours, a period or two).
 RELAY_AGREEMENT_PERIODS = 5.0
-
-
-@dataclass(frozen=True)
-class OwnState:
-    """Own telemetry. ENU m, heading CCW from east (rad), turn rate + left (rad/s), vehicle time (s)."""
-
-    time_s: float
-    x_m: float
-    y_m: float
-    gamma_rad: float
-    speed_mps: float
-    turn_rate_radps: float
-
-
-@dataclass(frozen=True)
-class PeerState:
-    """The latest state message heard from a peer (fields as in ``mission.bus.StateMessage``)."""
-
-    id: int
-    role: str
-    time_s: float
-    x_m: float
-    y_m: float
-    gamma_rad: float
-    speed_mps: float
-    turn_rate_radps: float
-    out_neighbour: int | None
-    hops: int | None
-    root_leader: int | None
-    seq: int
-    nonce: int = 0  # the sender's session (a new one: it restarted)
-
-
-@dataclass(frozen=True)
-class AgentParams:
-    """Everything fixed for one aircraft's agent. Radians, metres, seconds; ``order`` maps every
-    scenario id to its index (the graph rules' tie-break)."""
-
-    id: int
-    role: str
-    order: Mapping[int, int]
-    graph: str
-    c1: float
-    c2: float
-    u_min: float
-    u_max: float
-    rate_hz: float
-    sense: SenseFn
-    fixed_out: int | None = None
-    fixed_edges: Mapping[int, int] = field(default_factory=dict)  # every aircraft's fixed out-neighbour, by id
-    leaders: frozenset[int] = frozenset()  # the scenario's leaders (for the snapshot's tree; empty: no tree)
-    target_m: tuple[float, float] | None = None  # leaders only
-    orbit_radius_m: float | None = None  # leaders only
-    orbit_direction: int | None = None  # leaders only, +1 CCW / -1 CW
-    stale_s: float = STALE_TIMEOUT_S
-    formation_timeout_s: float = FORMATION_TIMEOUT_S
-    order_timeout_s: float = 1.0
-    tree_level_s: float = 0.25  # the snapshot tree's wait: order_timeout_s + this per level of our depth
-    holddown_s: float = HOLDDOWN_S
-    hold_timeout_s: float = HOLD_TIMEOUT_S  # safe hold this long -> the vehicle's failsafe (safehold.py)
-
-    @property
-    def is_leader(self) -> bool:
-        return self.role == "leader"
-
-    @property
-    def period_s(self) -> float:
-        return 1.0 / self.rate_hz
-
-
-def params_from_plan(plan, vehicle_id: int, **overrides) -> AgentParams:
-    """Agent parameters of ``vehicle_id`` from a plan: its own limits, the gains, the graph rule,
-    the sensing model; the target and orbit only for a leader. The plan's graph is *not* used."""
-    from mission.agent.neighbours import sensing_model
-
-    scenario = plan.scenario
-    spec = scenario.vehicle(vehicle_id)
-    vp = plan.vehicle(vehicle_id)
-    leader = spec.is_leader
-    return AgentParams(
-        id=vehicle_id,
-        role=spec.role,
-        order={v.id: k for k, v in enumerate(scenario.vehicles)},
-        graph=scenario.guidance.graph,
-        c1=plan.c1,
-        c2=plan.c2,
-        u_min=spec.turn_rate_limits[0],
-        u_max=spec.turn_rate_limits[1],
-        rate_hz=scenario.guidance.rate_hz,
-        sense=sensing_model(scenario),
-        fixed_out=spec.out_neighbour,
-        fixed_edges={v.id: v.out_neighbour for v in scenario.vehicles if v.out_neighbour is not None},
-        leaders=frozenset(v.id for v in scenario.vehicles if v.is_leader),
-        target_m=tuple(scenario.world.target_m) if leader else None,
-        orbit_radius_m=vp.orbit_radius if leader else None,
-        orbit_direction=vp.orbit_direction if leader else None,
-        **overrides,
-    )
-
-
-@dataclass(frozen=True)
-class Command:
-    """One control tick's output. ``u_cmd`` saturated turn rate (rad/s, + left), ``bank_rad`` the
-    bank it maps to (+ right wing down), ``events`` the 'why' lines of this tick."""
-
-    time_s: float
-    u_cmd: float
-    u_demand: float
-    bank_rad: float
-    saturated: bool
-    out_neighbour: int | None
-    hops: int | None
-    root_leader: int | None
-    neighbour_time_s: float | None  # the neighbour state's own stamp that this command used
-    neighbour_seq: int | None
-    phase: float | None  # leaders: 0 join, 1 hold
-    events: tuple[str, ...] = ()
-    steer: bool = True  # False: send no setpoint (a long safe hold handed over to the vehicle's failsafe)
 
 
 @dataclass
@@ -278,7 +164,7 @@ class AgentCore:
         # the others again before it chooses (one that did not wait here for the formation timeout).
         self._heard_ever.update(pid for pid in seeded if pid != self.p.id)
         self._seeded = bool(positions)
-        self._tree_edge, depth = self._snapshot_tree(seeded)
+        self._tree_edge, depth = snapshot_tree_edge(self.p, seeded)
         self._tree_patience_s = self.p.order_timeout_s + depth * self.p.tree_level_s
 
     def _forget_clock(self, pid: int) -> None:
@@ -408,7 +294,7 @@ class AgentCore:
             if set(self.p.order) - {self.p.id} <= self._heard_ever:
                 self._formed = True
                 events.append("formation: heard every aircraft of the scenario")
-            elif now_s - self._start_s >= self.p.formation_timeout_s:
+            elif self._start_s is not None and now_s - self._start_s >= self.p.formation_timeout_s:
                 missing = sorted(set(self.p.order) - {self.p.id} - self._heard_ever)
                 self._formed = True
                 events.append(f"formation: timed out after {self.p.formation_timeout_s:g} s; not heard: {missing}")
@@ -458,37 +344,6 @@ class AgentCore:
             return
         self._commit(choice.neighbour, choice.why, now_s, events)
 
-    def _snapshot_tree(self, seeded: Mapping[int, tuple[float, float]]) -> tuple[int | None, int]:
-        """Our out-neighbour in the planner's nearest-connected tree of the exchanged snapshot
-        ``seeded``, if it holds every aircraft of the scenario (None otherwise, or if the tree has
-        no edge for us), and our depth in it (hops to a leader; 0 without a tree). Computed here,
-        before arming: ~8 ms at N = 50, a missed tick in flight.
-
-        All agents hold the same snapshot (start positions exchanged before arming) and the same
-        mission file, so each computes the same tree (:func:`mission.guidance.graph.
-        nearest_connected_graph`, as ``mission sim``), and each waits only for its own edge's far
-        end to have a path: the tree grows a level a round. The distributed Prim round reaches
-        the same tree an edge a round: at N = 50 it waited out its order timeout (1 s) with every
-        follower hearing all 49 others. Positions first heard in flight differ from agent to
-        agent, and two trees of different snapshots can make a loop: exchanged positions only."""
-        p = self.p
-        ids = sorted(p.order, key=p.order.__getitem__)
-        if p.graph == NEAREST or p.is_leader or not p.leaders or any(i not in seeded for i in ids):
-            return None, 0
-        index = {i: k for k, i in enumerate(ids)}
-        if any(j not in index for j in p.fixed_edges.values()):
-            return None, 0
-        xy = [seeded[i] for i in ids]
-        sense = np.array([[p.sense(a, xy[ka], b, xy[kb]) for kb, b in enumerate(ids)] for ka, a in enumerate(ids)])
-        np.fill_diagonal(sense, False)
-        leader = np.array([i in p.leaders for i in ids])
-        fixed = np.array([index[p.fixed_edges[i]] if i in p.fixed_edges else NO_NEIGHBOUR for i in ids])
-        tree = nearest_connected_graph(np.array(xy), leader, sense, fixed)
-        me = index[p.id]
-        if tree[me] == NO_NEIGHBOUR:
-            return None, 0
-        return ids[int(tree[me])], max(0, int(hops_to_leader(tree, leader)[0][me]))
-
     def _tree_choice(self, j: int, fresh: Mapping[int, PeerState]) -> Choice:
         """Take ``j``, our edge of the snapshot's tree, once it has a path to a leader."""
         (xa, ya), (xb, yb) = self._first_xy[self.p.id], self._first_xy[j]
@@ -506,68 +361,6 @@ class AgentCore:
         self._ever_committed = True
 
     # -- steering -------------------------------------------------------------------------------
-
-    def _leader_demand(self, own: OwnState) -> float:
-        p = self.p
-        tx, ty = p.target_m
-        c, s = math.cos(own.gamma_rad), math.sin(own.gamma_rad)
-        self._phase = float(
-            leader_next_phase_unit(
-                self._phase,
-                own.x_m,
-                own.y_m,
-                own.gamma_rad,
-                c,
-                s,
-                own.speed_mps,
-                tx,
-                ty,
-                p.orbit_radius_m,
-                p.orbit_direction,
-                p.u_min,
-                p.u_max,
-            )
-        )
-        return float(
-            turn_demand(
-                True,
-                self._phase,
-                own.x_m,
-                own.y_m,
-                own.gamma_rad,
-                c,
-                s,
-                own.speed_mps,
-                own.x_m,
-                own.y_m,
-                own.gamma_rad,
-                p.c1,
-                p.c2,
-                tx,
-                ty,
-                p.orbit_radius_m,
-                p.orbit_direction,
-                p.u_min,
-                p.u_max,
-            )
-        )
-
-    def _follower_demand(self, own: OwnState, nb: PeerState, now_s: float) -> float:
-        # Bring the neighbour's broadcast state to now (own clock) along its current turn: the
-        # bearing a sensor on this aircraft would measure now, not one message period ago.
-        age = max(0.0, now_s - nb.time_s - self._clock_offset(nb.id, now_s - nb.time_s))
-        gamma_j = nb.gamma_rad + nb.turn_rate_radps * age
-        mid = nb.gamma_rad + 0.5 * nb.turn_rate_radps * age
-        xj = nb.x_m + nb.speed_mps * age * math.cos(mid)
-        yj = nb.y_m + nb.speed_mps * age * math.sin(mid)
-        g = own.gamma_rad
-        # Followers have no target (SPEC §3): the seam's target arguments are unused for them.
-        return float(
-            turn_demand(
-                False, 0.0, own.x_m, own.y_m, g, math.cos(g), math.sin(g), own.speed_mps, xj, yj, gamma_j,
-                self.p.c1, self.p.c2, 0.0, 0.0, 1.0, 1.0, -1.0, 1.0,
-            )
-        )  # fmt: skip
 
     def step(
         self,
@@ -593,10 +386,13 @@ class AgentCore:
         nb = fresh.get(self._sel.neighbour) if self._sel.neighbour is not None else None
         phase = None
         if self.p.is_leader:
-            demand = self._leader_demand(own)
+            self._phase, demand = leader_demand(self.p, self._phase, own)
             phase = self._phase
         elif nb is not None:
-            demand = self._follower_demand(own, nb, now)
+            # the neighbour's state's age on our clock (its stamp is on its own)
+            demand = follower_demand(
+                self.p, own, nb, max(0.0, now - nb.time_s - self._clock_offset(nb.id, now - nb.time_s))
+            )
         elif self._ever_committed:
             demand = hold_turn_rate(self.p.u_min, self.p.u_max)  # neighbour lost: orbit, never fly away
         else:
