@@ -19,9 +19,14 @@ from __future__ import annotations
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from mission.agent.core import AgentParams
 from mission.agent.runner import own_state, state_message
+
+if TYPE_CHECKING:
+    from mission.bus import SwarmBus
+    from mission.link.base import VehicleLink
 
 FORMATION_EXCHANGE_S = 5.0  # wall seconds to hear everyone's start once all are on the bus
 PUBLISH_PERIOD_S = 0.05  # the held state again every 50 ms wall (a sample lost on the way is resent)
@@ -39,7 +44,9 @@ class Exchanged:
     elapsed_s: float = 0.0
 
 
-def exchange_start_positions(link, bus, params: AgentParams, ids: Iterable[int], timeout_s: float) -> Exchanged:
+def exchange_start_positions(
+    link: VehicleLink, bus: SwarmBus, params: AgentParams, ids: Iterable[int], timeout_s: float
+) -> Exchanged:
     """Publish this aircraft's current state on ``bus`` (an open ``SwarmBus``) every
     ``PUBLISH_PERIOD_S`` and collect the first state heard from each of ``ids``; returns when all
     are heard or after ``timeout_s`` (then ``missing`` says who was not). ``link`` is the

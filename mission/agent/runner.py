@@ -1,7 +1,7 @@
 """The agent's I/O loop: vehicle link in and out, swarm bus in and out, logs. Decisions live in
 :mod:`mission.agent.core`; nothing here decides anything.
 
-Timing (SPEC §9): control ticks are multiples of ``1/rate_hz`` on the *vehicle's* clock. The loop
+Timing (:mod:`mission.agent.ticks`): control ticks are multiples of ``1/rate_hz`` on the *vehicle's* clock. The loop
 blocks on the next telemetry sample, runs one tick when the sample's stamp reaches the next tick,
 and counts a tick as missed when it was skipped (no sample in time, or we were too slow) or
 when a newer sample had already arrived before our setpoint went out.
@@ -16,14 +16,20 @@ import threading
 import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from mission.agent.clock_rate import ClockRate
-from mission.agent.core import AgentCore, OwnState, PeerState
+from mission.agent.core import AgentCore, Command, OwnState, PeerState
 from mission.agent.flightlog import FlightLog
 from mission.agent.override import PilotWatch
 from mission.agent.ticks import next_tick
 from mission.bus import StateMessage
 from mission.errors import LinkLost, LinkTimeout
+
+if TYPE_CHECKING:
+    from mission.bus import SwarmBus
+    from mission.bus.message import Role
+    from mission.link.base import VehicleLink, VehicleState
 
 _log = logging.getLogger("mission.agent")  # no handler set: WARNING lines go to stderr as they are
 
@@ -92,7 +98,7 @@ class PeerMessages(Mapping):
         return len(self._latest)
 
 
-def own_state(st) -> OwnState:
+def own_state(st: VehicleState) -> OwnState:
     """The guidance's view of a vehicle state (a ``VehicleState``)."""
     x, y, _ = st.position_enu_m
     # Dubins heading = direction of motion: the course from GLOBAL_POSITION_INT velocity is from the
@@ -101,7 +107,14 @@ def own_state(st) -> OwnState:
 
 
 def state_message(
-    aircraft_id: int, role: str, st, own: OwnState, out: int | None, hops: int | None, root: int | None, override: bool
+    aircraft_id: int,
+    role: Role,
+    st: VehicleState,
+    own: OwnState,
+    out: int | None,
+    hops: int | None,
+    root: int | None,
+    override: bool,
 ) -> StateMessage:
     """This aircraft's state on the bus: the vehicle state ``st`` as guidance sees it (``own``)."""
     return StateMessage(
@@ -123,11 +136,43 @@ def state_message(
     )
 
 
+def tick_record(
+    st: VehicleState, own: OwnState, cmd: Command, wake: float, sent: float, late: bool, skipped: int, override: bool
+) -> dict:
+    """One tick's line of the flight log (``FlightLog.tick``): what was sensed, decided and sent."""
+    x, y, z = st.position_enu_m
+    return {
+        "t": st.time_s,
+        "wall": wake,
+        "sent": sent,
+        "utc": time.time(),  # comparable across hosts (NTP), unlike "wall" (this host's monotonic)
+        "x": x,
+        "y": y,
+        "z": z,
+        "gamma": own.gamma_rad,
+        "speed": st.airspeed_mps,
+        "u": st.turn_rate_radps,
+        "u_cmd": cmd.u_cmd,
+        "u_dem": cmd.u_demand,
+        "bank": cmd.bank_rad,
+        "sat": cmd.saturated,
+        "out": cmd.out_neighbour,
+        "hops": cmd.hops,
+        "root": cmd.root_leader,
+        "nbr_t": cmd.neighbour_time_s,
+        "nbr_seq": cmd.neighbour_seq,
+        "phase": cmd.phase,
+        "late": late,
+        "skipped": skipped,
+        "override": override,
+    }
+
+
 class AgentRunner:
     """Runs one aircraft: ``link`` (a connected, GUIDED ``VehicleLink``), ``bus`` (an open
     ``SwarmBus`` for this id), ``core``, ``log``. :meth:`run` returns when ``stop`` is set."""
 
-    def __init__(self, core: AgentCore, link, bus, log: FlightLog, speed_mps: float):
+    def __init__(self, core: AgentCore, link: VehicleLink, bus: SwarmBus, log: FlightLog, speed_mps: float):
         self.core = core
         self.link = link
         self.bus = bus
@@ -203,14 +248,13 @@ class AgentRunner:
                 f"mission start: aircraft {self.core.p.id}: still no vehicle after {now - self.link_lost_since:.0f} s; retrying"
             )
 
-    def _tick(self, st, wake: float, skipped: int, wake_utc: float) -> None:
+    def _tick(self, st: VehicleState, wake: float, skipped: int, wake_utc: float) -> None:
         self.bus.poll(own_time_s=st.time_s)  # peers' clocks are judged against ours
         latest = self.bus.latest_all()
         # Only the peers heard (or gone) since the last tick can have news for the core; on the
         # first tick, any can (the bus heard them before the loop ran).
         changed = self.bus.take_changed() if self._ticked else None
         self._ticked = True
-        x, y, z = st.position_enu_m
         own = own_state(st)
         heard = heard_own_times(latest, st.time_s, wake_utc, self.clock_rate.rate, only=changed)
         cmd = self.core.step(own, PeerMessages(latest), heard, changed=changed)
@@ -234,7 +278,7 @@ class AgentRunner:
         waiting_on = self.core.waiting_on if cmd.out_neighbour is None else None
         self.bus.follow(cmd.out_neighbour if waiting_on is None else waiting_on)
         # Choosing an out-neighbour needs every aircraft's state, steering only the out-neighbour's
-        # (SPEC §3), and hearing all N - 1 aircraft on every tick is most of an agent's cost in a
+        # (docs/guides/guidance.md), and hearing all N - 1 aircraft on every tick is most of an agent's cost in a
         # large swarm (at N = 50: 49 samples a tick, ~2/3 of its CPU with zenoh's share). So a
         # follower hears everyone while it has no out-neighbour (forming; after a drop, the
         # hold-down lets it hear everyone again before it chooses) and only its out-neighbour
@@ -256,31 +300,5 @@ class AgentRunner:
         s.missed += skipped + late
         for text in cmd.events:
             self.log.event(st.time_s, text)
-        self.log.tick(
-            {
-                "t": st.time_s,
-                "wall": wake,
-                "sent": sent,
-                "utc": time.time(),  # comparable across hosts (NTP), unlike "wall" (this host's monotonic)
-                "x": x,
-                "y": y,
-                "z": z,
-                "gamma": own.gamma_rad,
-                "speed": st.airspeed_mps,
-                "u": st.turn_rate_radps,
-                "u_cmd": cmd.u_cmd,
-                "u_dem": cmd.u_demand,
-                "bank": cmd.bank_rad,
-                "sat": cmd.saturated,
-                "out": cmd.out_neighbour,
-                "hops": cmd.hops,
-                "root": cmd.root_leader,
-                "nbr_t": cmd.neighbour_time_s,
-                "nbr_seq": cmd.neighbour_seq,
-                "phase": cmd.phase,
-                "late": late,
-                "skipped": skipped,
-                "override": self.watch.overridden,
-            }
-        )
+        self.log.tick(tick_record(st, own, cmd, wake, sent, late, skipped, self.watch.overridden))
         self.log.bus(st.time_s, self.bus.stats)

@@ -22,7 +22,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -38,7 +38,8 @@ if TYPE_CHECKING:
 
     from mission.agent.flightlog import FlightLog
     from mission.bus import BusConfig, SwarmBus
-    from mission.link import MavlinkVehicleLink, VehicleInfo
+    from mission.bus.inbox import BusStats
+    from mission.link import VehicleInfo, VehicleLink
     from mission.plan import Plan
     from mission.scenario import Scenario, VehicleSpec
 
@@ -191,14 +192,14 @@ def open_flight_log(o: StartOptions, p: Prepared) -> FlightLog:
 
 
 # --- the vehicle --------------------------------------------------------------------------------
-def connect_vehicle(link: MavlinkVehicleLink, o: StartOptions, log: FlightLog, console: Console) -> VehicleInfo:
+def connect_vehicle(link: VehicleLink, o: StartOptions, log: FlightLog, console: Console) -> VehicleInfo:
     """Connect (identity pinned by the link) and make sure nobody else steers the vehicle."""
     info = link.connect(o.connect_timeout_s)
     verify_ownership(link, o, log, console)
     return info
 
 
-def verify_ownership(link: MavlinkVehicleLink, o: StartOptions, log: FlightLog, console: Console) -> None:
+def verify_ownership(link: VehicleLink, o: StartOptions, log: FlightLog, console: Console) -> None:
     """One controller at a time: we have not steered yet, so any owner is someone else (another
     agent for this aircraft on another bus, a ground station). Asked before commanding."""
     owner = steering_owner_after_own_lapse(link, o.aircraft_id, log, console)
@@ -212,7 +213,9 @@ def verify_ownership(link: MavlinkVehicleLink, o: StartOptions, log: FlightLog, 
         log.event(0.0, "the vehicle does not report STEER_OWNER: steering ownership not checked")
 
 
-def steering_owner_after_own_lapse(link, aircraft_id: int, log, console: Console | None = None) -> int | None:
+def steering_owner_after_own_lapse(
+    link: VehicleLink, aircraft_id: int, log: FlightLog, console: Console | None = None
+) -> int | None:
     """The vehicle's steering owner (``MavlinkVehicleLink.steering_owner``). If the owner has our
     own ids it may be our previous life: wait, bounded, for its ownership to end; a live twin
     (another agent for this aircraft) keeps it, and is then refused like any other owner."""
@@ -236,7 +239,7 @@ def steering_owner_after_own_lapse(link, aircraft_id: int, log, console: Console
 
 
 def fit_steering_limits(
-    link: MavlinkVehicleLink, o: StartOptions, p: Prepared, log: FlightLog, console: Console
+    link: VehicleLink, o: StartOptions, p: Prepared, log: FlightLog, console: Console
 ) -> AgentParams:
     """Know the vehicle before commanding it: the agent's parameters with the turn-rate limits of
     the tighter of its bank limits and the scenario's; a flight those cannot hold is refused."""
@@ -267,13 +270,14 @@ def plan_stream_rates(o: StartOptions, params: AgentParams, key: bytes | None, c
     )
     if link_budget is not None:
         console.err(f"mission start: aircraft {o.aircraft_id} {link_budget.describe()}")
-        if link_budget.worst_share > 1.0:
+        share = link_budget.worst_share  # None only without a known baud (not on serial)
+        if share is not None and share > 1.0:
             console.err(f"mission start: warning: the link to aircraft {o.aircraft_id} is too narrow")
     return rates
 
 
 def take_control(
-    link: MavlinkVehicleLink, spec: VehicleSpec, rates: Mapping[int, float], before_arm: Callable[[], SwarmBus]
+    link: VehicleLink, spec: VehicleSpec, rates: Mapping[int, float], before_arm: Callable[[], SwarmBus]
 ) -> SwarmBus:
     """The GUIDED start sequence (:func:`mission.link.guided.prepare_guided`): GUIDED, streams,
     airspeed and altitude, ``before_arm()`` (joining the swarm), arm. Returns the joined bus."""
@@ -285,7 +289,7 @@ def take_control(
 
 # --- the swarm ----------------------------------------------------------------------------------
 def join_swarm(
-    on_bus: contextlib.ExitStack, link: MavlinkVehicleLink, o: StartOptions, p: Prepared, core: AgentCore, log
+    on_bus: contextlib.ExitStack, link: VehicleLink, o: StartOptions, p: Prepared, core: AgentCore, log: FlightLog
 ) -> SwarmBus:
     """Open the bus (presence, the liveliness token, appears only now: a present agent has its
     vehicle) and, with ``--wait-for-swarm``, wait for everyone and exchange start positions."""
@@ -299,7 +303,9 @@ def join_swarm(
     return bus
 
 
-def wait_for_everyone(link, bus: SwarmBus, wait_s: float, ids, core: AgentCore, log) -> None:
+def wait_for_everyone(
+    link: VehicleLink, bus: SwarmBus, wait_s: float, ids: Iterable[int], core: AgentCore, log: FlightLog
+) -> None:
     """Wait up to ``wait_s`` wall seconds for every aircraft of the scenario to be on the bus, then
     exchange start positions (the formation snapshot; mission.agent.formation says why it is not
     taken in flight). Not for a vehicle already flying (an agent restarted in flight): there is
@@ -348,6 +354,9 @@ def run_agent(o: StartOptions, p: Prepared, stop: threading.Event, console: Cons
     from mission.agent.tlog_link import TloggedVehicleLink
 
     log = open_flight_log(o, p)
+    if log.tlog_path is None:  # FlightLog.create always names one
+        log.close()
+        raise MissionError(f"{log.path}: no .tlog name was reserved beside it")
     tlog = TlogWriter(log.tlog_path)
     link = TloggedVehicleLink(o.vehicle_url, o.aircraft_id, p.scenario.world.origin, tlog=tlog, signing_key=p.key)
     try:
@@ -377,7 +386,15 @@ def run_agent(o: StartOptions, p: Prepared, stop: threading.Event, console: Cons
         tlog.close()
 
 
-def report_stop(runner: AgentRunner, stats: LoopStats, bus_stats, counters: dict, log, aircraft_id: int, console):
+def report_stop(
+    runner: AgentRunner,
+    stats: LoopStats,
+    bus_stats: BusStats,
+    counters: dict,
+    log: FlightLog,
+    aircraft_id: int,
+    console: Console,
+) -> None:
     """One line on stderr and a "stopped" event with the loop's and the bus's counts."""
     why = f" ({runner.stop_reason})" if runner.stop_reason else ""
     overrides = f", {runner.watch.overrides} pilot override(s)" if runner.watch.overrides else ""

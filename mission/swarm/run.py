@@ -25,8 +25,11 @@ import secrets
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from mission.agent.core import STALE_TIMEOUT_S
 from mission.bus import BusConfig, Plausibility, SwarmBus
@@ -38,6 +41,9 @@ from mission.linkemu import LinkSpec
 from mission.realtime import MAX_PRIORITY, check_priority, require_permitted
 from mission.swarm.mesh import MeshPlan
 from mission.swarm.procs import Child, SwarmError, spawn, stop_children, wait_first_line
+
+if TYPE_CHECKING:
+    from mission.plan import Plan
 
 STARTUP_TIMEOUT_S = 60.0
 ROUTER_FAULTS = ("restart-router", "kill-router")  # these need a router per aircraft
@@ -116,7 +122,7 @@ def formation_timeout(opts: SwarmOptions) -> float:
 class Swarm:
     """Processes of one swarm. Use as a context manager: everything is stopped on exit."""
 
-    def __init__(self, plan, opts: SwarmOptions):
+    def __init__(self, plan: Plan, opts: SwarmOptions):
         self.plan = plan
         self.opts = opts
         self.ids = [v.id for v in plan.vehicles]
@@ -395,7 +401,12 @@ class Swarm:
         lost |= {i for i, c in self.agents.items() if not c.alive()}
         return lost
 
-    def run_for(self, duration_s: float, status=None, ignore: set[int] = frozenset()) -> float:
+    def run_for(
+        self,
+        duration_s: float,
+        status: Callable[[Swarm, float], None] | None = None,
+        ignore: AbstractSet[int] = frozenset(),
+    ) -> float:
         """Block until every aircraft has flown ``duration_s`` vehicle seconds; returns it.
 
         Aircraft in ``ignore``, those a fault has taken out for good, and those being faulted
@@ -430,7 +441,7 @@ class Swarm:
                 last_status = time.monotonic()
             time.sleep(0.05)
 
-    def flown_s_excluding(self, ignore: set[int]) -> float:
+    def flown_s_excluding(self, ignore: AbstractSet[int]) -> float:
         """As :meth:`flown_s`, over the aircraft not in ``ignore`` (e.g. one killed on purpose)."""
         self._update_times()
         worst = math.inf
