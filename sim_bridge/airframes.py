@@ -39,7 +39,11 @@ def wheel_airframes() -> tuple[str, ...]:
     return tuple(sorted(p.name for p in folder.iterdir() if (p / f"{p.name}.xml").is_file()))
 
 
-def _root_tag(path: Path) -> str | None:
+def _root_tag(path: Path | None) -> str | None:
+    """The root element's tag of the XML file at ``path``; None if there is no file (``path``
+    None: no such part) or no tag."""
+    if path is None:
+        return None
     try:
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError:

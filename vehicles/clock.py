@@ -70,8 +70,9 @@ class ScaledClock:
 
     def resume(self) -> None:
         """Let simulated time run on from where it was paused (no jump)."""
-        if self.paused:
-            frozen, self._paused_at_s = self._paused_at_s, None
+        frozen = self._paused_at_s
+        if frozen is not None:  # paused
+            self._paused_at_s = None
             self._slipped_s += self.now_s() - frozen
             self._snap_to_grid()
 

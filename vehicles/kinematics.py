@@ -101,7 +101,7 @@ def step(state, bank_cmd_rad, airspeed_cmd_mps, up_cmd_m, dt_s, limits: Airframe
     state = np.asarray(state, dtype=float)
     commands = (bank_cmd_rad, airspeed_cmd_mps, up_cmd_m)
     if state.shape == (STATE_SIZE,) and all(isinstance(c, float | int) for c in commands):  # np.float64 is a float
-        return _step(_OPS["scalar"], state.tolist(), *map(float, commands), dt_s, limits, wind_en_mps)
+        return _step(_OPS["scalar"], state.tolist(), *map(float, commands), dt_s, limits, wind_en_mps)  # type: ignore[call-arg]  # mypy cannot count the three commands
     return _step(_OPS["array"], [state[..., k] for k in range(STATE_SIZE)], *commands, dt_s, limits, wind_en_mps)
 
 

@@ -93,7 +93,7 @@ class _Type:
         return [[0] * n if n > 1 else 0 for n in (cls.lengths[o] for o in cls.orders)]
 
     def payload(self, msg) -> bytes:
-        values = []
+        values: list = []
         for name, n in self.wire:
             v = getattr(msg, name)
             if n:

@@ -12,6 +12,7 @@ Serial ports (``serial:DEVICE:BAUD``, ``DEVICE,BAUD``) live in ``vehicles.transp
 import socket
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from vehicles.errors import LinkUrlError
 from vehicles.mavlink_profile import mavlink
@@ -22,6 +23,9 @@ from vehicles.signing import (  # noqa: F401
     key_from_passphrase,
     now_timestamp,
 )
+
+if TYPE_CHECKING:
+    from vehicles.mavlink_fastpath import FastPath
 
 PEER_TIMEOUT_S = 10.0  # a udpin peer that has been silent this long is no longer sent to
 MAX_TCP_CLIENTS = 8  # tcpin: connections served at once (idle ones must not exhaust descriptors)
@@ -145,7 +149,7 @@ class Channel:
     recorder = None  # optional: an object whose .record(frame) gets every frame received or sent
     # optional: a vehicles.mavlink_fastpath.FastPath for the datagrams a control loop reads every
     # tick; whatever it does not take goes to pymavlink as before
-    fast_path = None
+    fast_path: "FastPath | None" = None
 
     def __init__(self, url: str | LinkUrl, codec, *, connect_timeout_s: float = 5.0):
         self.url = parse_url(url) if isinstance(url, str) else url
@@ -332,7 +336,8 @@ class Channel:
     def _close_stream(self, sock) -> None:
         self._heard.pop(sock, None)
         peer = self._streams.pop(sock, None)
-        self._parsers.pop(peer, None)
+        if peer is not None:
+            self._parsers.pop(peer, None)
         try:
             sock.close()
         except OSError:

@@ -48,11 +48,16 @@ class SafeHold:
             self.holding, self.since_s = True, now_s
             return [f"safe hold: orbiting in place ({why})"]
         if not need_hold and self.holding:
-            held = now_s - self.since_s
+            held = now_s - (now_s if self.since_s is None else self.since_s)  # set whenever holding
             resumed = " (setpoints resume while the vehicle is in GUIDED)" if self.handed_over else ""
             self.holding, self.since_s, self.handed_over = False, None, False
             return [f"safe hold ended after {held:.2f} s: {why}{resumed}"]
-        if self.holding and not self.handed_over and now_s - self.since_s >= self.timeout_s:
+        if (
+            self.holding
+            and not self.handed_over
+            and self.since_s is not None
+            and now_s - self.since_s >= self.timeout_s
+        ):
             self.handed_over = True
             return [
                 f"safe hold: no valid out-neighbour for {self.timeout_s:g} s; handing over to the vehicle's "

@@ -15,10 +15,19 @@ ahead of the grid, and faster telemetry still gives exactly one tick a period.
 from __future__ import annotations
 
 import math
+from typing import overload
 
 TICK_PHASE = 0.25  # a sample within a quarter period before a tick counts for that tick
 EARLY = 0.5  # a sample may run the next tick this many periods before its grid time at most
 MIN_GAP = 0.75  # ... and only this many periods after the sample that ran the previous tick
+
+
+@overload
+def next_tick(previous: None, previous_t: None, t: float, rate_hz: float) -> int: ...
+
+
+@overload
+def next_tick(previous: int | None, previous_t: float | None, t: float, rate_hz: float) -> int | None: ...
 
 
 def next_tick(previous: int | None, previous_t: float | None, t: float, rate_hz: float) -> int | None:
@@ -26,7 +35,7 @@ def next_tick(previous: int | None, previous_t: float | None, t: float, rate_hz:
     at ``previous_t`` (None, None: the first sample); None if it runs no tick (between ticks)."""
     x = t * rate_hz + TICK_PHASE
     k = math.floor(x)
-    if previous is None or k > previous:
+    if previous is None or previous_t is None or k > previous:  # both None, or both given
         return k
     early_enough = x - previous >= 1.0 + TICK_PHASE - EARLY
     if k == previous and early_enough and (t - previous_t) * rate_hz >= MIN_GAP:

@@ -30,6 +30,7 @@ def steering_limits(
     """Per side, the smaller of the scenario's and the vehicle's bank limit (the vehicle's None =
     it has none we can read: the scenario's stand, with a warning)."""
     s_left, s_right = scenario_bank_deg
+    warning: str | None
     if vehicle_bank_deg is None:
         u = turn_rate_limits_from_bank(s_left, s_right, speed_mps)
         warning = (

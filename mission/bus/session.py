@@ -109,7 +109,7 @@ class SwarmBus:
         return self
 
     def _declare(self) -> None:
-        session = self._session
+        session = self._require_open()
         try:
             # Before the liveliness subscriber: in zenoh 1.10 a liveliness get issued after a
             # liveliness subscriber on the same key space (history=True) returns no replies.
@@ -137,14 +137,14 @@ class SwarmBus:
             raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
 
     def _declare_wide(self) -> None:
-        self._wide = self._session.declare_subscriber(
+        self._wide = self._require_open().declare_subscriber(
             self.keys.all_states,
             zenoh.handlers.RingChannel(self.config.state_ring),
             allowed_origin=zenoh.Locality.REMOTE,
         )
 
     def _id_taken(self, aircraft_id: int, timeout_s: float = 2.0) -> bool:
-        replies = self._session.liveliness().get(self.keys.alive(aircraft_id), timeout=timeout_s)
+        replies = self._require_open().liveliness().get(self.keys.alive(aircraft_id), timeout=timeout_s)
         return any(reply.ok is not None for reply in replies)
 
     def close(self) -> None:
@@ -211,7 +211,8 @@ class SwarmBus:
             return
         if self._narrow is not None:
             now = time.monotonic()
-            self._drain(self._narrow, now, NARROW_RING, self.keys.state(self._narrow_id), self._own_clock(now))
+            echo = None if self._narrow_id is None else self.keys.state(self._narrow_id)  # set together
+            self._drain(self._narrow, now, NARROW_RING, echo, self._own_clock(now))
             self._narrow.undeclare()
             self._narrow = None
         self._narrow_id = aircraft_id
@@ -245,9 +246,11 @@ class SwarmBus:
             else:
                 now = time.monotonic()
                 echo = None if self._narrow_id is None else self.keys.state(self._narrow_id)
-                self._drain(self._wide, now, self.config.state_ring, echo, self._own_clock(now))
-                wide, self._wide = self._wide, None
-                wide.undeclare()
+                wide = self._wide
+                if wide is not None:  # on is False here, so there is one
+                    self._drain(wide, now, self.config.state_ring, echo, self._own_clock(now))
+                    self._wide = None
+                    wide.undeclare()
         except zenoh.ZError as exc:
             raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
 
@@ -304,7 +307,10 @@ class SwarmBus:
     def _drain_presence(self) -> None:
         events: list[tuple[int, bool]] = []
         count = 0
-        while count < PRESENCE_RING and (sample := self._presence_sub.try_recv()) is not None:
+        sub = self._presence_sub
+        if sub is None:  # not declared (the bus is not open)
+            return
+        while count < PRESENCE_RING and (sample := sub.try_recv()) is not None:
             count += 1
             aircraft_id = self.keys.id_of(str(sample.key_expr), "alive")
             if aircraft_id is not None:
@@ -318,12 +324,14 @@ class SwarmBus:
         """After a presence ring overflow: the true alive set, as events against the current one.
 
         The subscriber is re-declared around the query (see the zenoh 1.10 note in _declare)."""
-        self._presence_sub.undeclare()
+        session = self._require_open()
+        if self._presence_sub is not None:
+            self._presence_sub.undeclare()
         now_alive = set()
-        for reply in self._session.liveliness().get(self.keys.all_alive, timeout=2.0):
+        for reply in session.liveliness().get(self.keys.all_alive, timeout=2.0):
             if reply.ok is not None and (aircraft_id := self.keys.id_of(str(reply.ok.key_expr), "alive")):
                 now_alive.add(aircraft_id)
-        self._presence_sub = self._session.liveliness().declare_subscriber(
+        self._presence_sub = session.liveliness().declare_subscriber(
             self.keys.all_alive, zenoh.handlers.RingChannel(PRESENCE_RING), history=True
         )
         return [(i, False) for i in self._alive - now_alive] + [(i, True) for i in now_alive - self._alive]

@@ -14,9 +14,13 @@ import signal
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from mission.faults.schedule import PERMANENT, Fault
 from mission.faults.watch import StatusWatch
+
+if TYPE_CHECKING:
+    from mission.swarm.run import Swarm
 
 FAULTS_FILE = "faults.jsonl"
 
@@ -66,7 +70,7 @@ class FaultInjector:
     relay_command(text), ignored (set of ids left out of the flown-time clock), vehicle_port(id),
     hosts."""
 
-    swarm: object
+    swarm: Swarm
     faults: list[Fault]
     log_dir: Path
     records: list[FaultRecord] = field(default_factory=list)

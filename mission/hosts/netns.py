@@ -28,6 +28,12 @@ _LINK_RE = re.compile(r"^cv([0-9a-f]{5})(?:br|a\d+)$")
 MAX_HOSTS = 253
 
 
+def _tag_of(name: str) -> str:
+    """The run tag in a namespace's or link's name (the names are filtered by these patterns)."""
+    m = _NETNS_RE.match(name) or _LINK_RE.match(name)
+    return m.group(1) if m else name
+
+
 def state_dir() -> Path:
     base = Path("/run") if os.access("/run", os.W_OK) else Path(tempfile.gettempdir())
     return base / "circumnav-hosts"
@@ -92,7 +98,7 @@ def clean_stale() -> list[str]:
     orphan_links = [n for n in _link_names() if (m := _LINK_RE.match(n)) and m.group(1) not in live_tags]
     if orphan_ns or orphan_links:
         _remove(orphan_ns, orphan_links)
-        removed.extend(sorted({(_NETNS_RE.match(n) or _LINK_RE.match(n)).group(1) for n in orphan_ns + orphan_links}))
+        removed.extend(sorted({_tag_of(n) for n in orphan_ns + orphan_links}))
     return removed
 
 
@@ -110,7 +116,7 @@ def _free_subnet(rng: random.Random) -> ipaddress.IPv4Network:
             except ValueError:
                 pass
     for _ in range(200):
-        net = ipaddress.ip_network(f"10.{rng.randint(200, 250)}.{rng.randint(0, 255)}.0/24")
+        net = ipaddress.IPv4Network(f"10.{rng.randint(200, 250)}.{rng.randint(0, 255)}.0/24")
         if not any(net.overlaps(u) for u in used):
             return net
     raise HostsError("no free 10.x.y.0/24 subnet for the emulated hosts")

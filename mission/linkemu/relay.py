@@ -15,6 +15,7 @@ Times: ``LinkSpec`` delays are vehicle milliseconds, divided by ``time_scale`` h
 from __future__ import annotations
 
 import asyncio
+import functools
 import random
 import socket
 import threading
@@ -139,13 +140,13 @@ class Relay:
         for route in self.routes:
             if route.proto == "udp":
                 transport, _ = await loop.create_datagram_endpoint(
-                    lambda r=route: _UdpListener(self, r), local_addr=(route.listen_host, 0)
+                    functools.partial(_UdpListener, self, route), local_addr=(route.listen_host, 0)
                 )
                 self._transports.append(transport)
                 self.ports.append(transport.get_extra_info("sockname")[1])
             elif route.proto == "tcp":
                 server = await asyncio.start_server(
-                    lambda rd, wr, r=route: self._tcp_session(r, rd, wr), route.listen_host, 0, reuse_address=True
+                    functools.partial(self._tcp_session, route), route.listen_host, 0, reuse_address=True
                 )
                 self._servers.append(server)
                 self.ports.append(server.sockets[0].getsockname()[1])
@@ -322,6 +323,8 @@ class RelayThread:
 
     def call(self, fn, *args) -> None:
         """Run ``fn(*args)`` on the relay's loop (cut, heal)."""
+        if self._loop is None:
+            raise RuntimeError("link emulator is not running (start it first)")
         self._loop.call_soon_threadsafe(fn, *args)
 
     def stop(self) -> None:

@@ -7,6 +7,7 @@ Pure: no I/O. ``build_plan`` never raises for a broken graph (the pre-flight che
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -105,7 +106,7 @@ def build_plan(scenario: Scenario) -> Plan:
             s, _, _ = directions[rk]
             omega = s * root_spec.speed_mps / radii[rk][0]
             radius_exp = radii[k][0] if v.is_leader else v.speed_mps / abs(omega)
-        common = dict(
+        common: dict[str, Any] = dict(
             id=v.id,
             role=v.role,
             out_neighbour=None if out[k] < 0 else ids[out[k]],
@@ -131,7 +132,7 @@ def build_plan(scenario: Scenario) -> Plan:
 
     draft = Plan(scenario, tuple(plans), 0.0, 0.0, "", can_sense, tuple(no_path))
     g = scenario.guidance
-    if g.c1 is not None:
+    if g.c1 is not None and g.c2 is not None:  # the loader takes both or neither
         c1, c2, src = g.c1, g.c2, "scenario"
     else:
         suggestion = suggest_gains(draft.edges())

@@ -12,6 +12,7 @@ with another key is refused and counted.
 
 import select
 import time
+from typing import Any
 
 from mission.preflight.checks import WANTED_PARAMS
 from mission.preflight.facts import BusFacts, VehicleFacts
@@ -32,9 +33,9 @@ class _Session:
         self.channel = Channel(url, self.codec)
         self.url = url
         self.target: int | None = None
-        self.heartbeats: dict[int, object] = {}  # autopilot system -> last HEARTBEAT
-        self.latest: dict[str, object] = {}  # message type -> last from the target
-        self.acks: dict[int, object] = {}
+        self.heartbeats: dict[int, Any] = {}  # autopilot system -> last HEARTBEAT (pymavlink messages)
+        self.latest: dict[str, Any] = {}  # message type -> last from the target
+        self.acks: dict[int, Any] = {}
         self.params: dict[str, float] = {}
         self.frames = 0
         self.signed_frames = 0

@@ -87,7 +87,9 @@ def gather(log_dirs, swarm: str | None = None) -> tuple[str | None, dict[int, Ai
 def tick_indices(rows: list[dict], rate_hz: float) -> list[int | None]:
     """The control tick each logged tick line of one agent start ran, replaying the agent's own
     rule (:func:`mission.agent.ticks.next_tick`) in log order."""
-    out, previous, previous_t = [], None, None
+    out: list[int | None] = []
+    previous: int | None = None
+    previous_t: float | None = None
     for r in rows:
         k = next_tick(previous, previous_t, r["t"], rate_hz)
         out.append(k)

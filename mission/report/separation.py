@@ -52,6 +52,6 @@ def min_separation(ids, clocks, positions, step: float, max_gap: float):
             continue
         t, a, b = np.unravel_index(int(np.nanargmin(dist)), dist.shape)
         if best is None or dist[t, a, b] < best[0]:
-            a, b = sorted((int(a), int(b)))
-            best = (float(dist[t, a, b]), (ids[a], ids[b]), float(grid[s + t]))
+            i, j = sorted((int(a), int(b)))
+            best = (float(dist[t, i, j]), (ids[i], ids[j]), float(grid[s + t]))
     return best

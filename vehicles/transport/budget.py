@@ -46,8 +46,9 @@ class Budget:
 
     def describe(self) -> str:
         text = f"link budget: {self.downlink_Bps:.0f} B/s from the autopilot, {self.uplink_Bps:.0f} B/s to it"
-        if self.capacity_Bps is not None:
-            text += f" of {self.capacity_Bps:.0f} B/s ({100 * self.worst_share:.0f}% of the busier direction)"
+        share = self.worst_share
+        if self.capacity_Bps is not None and share is not None:
+            text += f" of {self.capacity_Bps:.0f} B/s ({100 * share:.0f}% of the busier direction)"
         return text
 
 
