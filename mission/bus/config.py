@@ -70,6 +70,9 @@ class BusConfig:
     ``state_ring``: capacity of the all-states ring buffer (samples held between two polls).
     ``clock_rate``: for an observer (no own vehicle clock), vehicle seconds per wall second of
     the swarm (its time scale), so a sender's clock running ahead can be caught; None: unknown.
+    ``trust_dir``: the swarm's trust directory (:mod:`mission.bus.trust`: CA, signing roster and,
+    for an aircraft, its own signing key): a signed bus, every state and presence claim signed by
+    its aircraft and verified on receipt. None: an open bus (nothing signed, nothing verified).
     """
 
     swarm: str = "default"
@@ -79,6 +82,7 @@ class BusConfig:
     multicast_scouting: bool | None = None
     state_ring: int = 1024
     clock_rate: float | None = None
+    trust_dir: Path | None = None
 
     def __post_init__(self) -> None:
         KeySpace(self.swarm)  # validates the name

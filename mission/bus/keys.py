@@ -5,6 +5,9 @@ shared zenoh network (and is what an access-control rule would match on):
 
 - ``circumnav/<swarm>/<id>/state``  state messages of aircraft ``id`` (put)
 - ``circumnav/<swarm>/<id>/alive``  liveliness token of aircraft ``id`` (presence)
+- ``circumnav/<swarm>/<id>/presence``  signed presence claims of aircraft ``id`` (put, signed bus
+  only: a liveliness token carries no signature, so on a signed bus a token counts only while
+  its aircraft also proves itself, see :mod:`mission.bus.presence`)
 """
 
 from __future__ import annotations
@@ -50,6 +53,13 @@ class KeySpace:
 
     def alive(self, aircraft_id: int) -> str:
         return f"{self.prefix}/{check_aircraft_id(aircraft_id)}/alive"
+
+    def presence(self, aircraft_id: int) -> str:
+        return f"{self.prefix}/{check_aircraft_id(aircraft_id)}/presence"
+
+    @property
+    def all_presence(self) -> str:
+        return f"{self.prefix}/*/presence"
 
     @property
     def all_states(self) -> str:

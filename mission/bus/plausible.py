@@ -10,21 +10,25 @@ Two layers, both pure (no zenoh, no clocks of their own; times are passed in):
   the same session: seq not far ahead of what the sender can have sent since (``2**63-1`` from
   a spoofer must not silence anyone), its clock neither going backwards nor ahead of the time
   elapsed at the receiver, no jump in position. Anything else is either a spoof or a restart.
-  A restart (a new nonce, a clock jump, or a seq that went back) is adopted only when
-  :data:`CONFIRM` consecutive messages agree with each other and none of the old session came
-  in between: one injected message changes nothing, a real restart costs ``CONFIRM - 1``
-  messages. Adopting increments the sender's ``epoch`` so the agent forgets the peer's clock
-  offset: a jumped clock is never fed to the neighbour extrapolation.
+  A new nonce (a restart) is adopted only when :data:`CONFIRM` consecutive messages of it
+  follow each other (counted per nonce: another session's messages in between reset nothing)
+  *and* the current session has stopped: it has been quiet for :data:`QUIET_S`, or it has said
+  nothing since the new one began and the new one carries on from it (vehicle clock and
+  position: an agent restarted on a flying vehicle). While the current session keeps talking, no
+  other session replaces it, however many messages it sends; a session that ended is never
+  adopted again (a replayed recording). Adopting increments the sender's ``epoch`` so the agent
+  forgets the peer's clock offset: a jumped clock is never fed to the neighbour extrapolation.
 
-Limits (no substitute for the authenticated bus): a spoofer that sees the traffic can send
-messages that follow the genuine ones within the slack, and one that floods a sender's key with
-a consistent fake session outvotes it. The access-control list of ``mission.bus.secure`` is what
-stops a session that is not the aircraft from putting on its key at all.
+Limits on an open bus: a spoofer that sees the traffic can send messages that follow the genuine
+ones within the slack (copying the nonce), and one heard before the genuine sender, or while it
+is silent for QUIET_S, takes its place. The signed bus (``mission.bus.signing``) is what stops a
+session that is not the aircraft's: there, only the aircraft's own key makes a session at all.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -33,6 +37,12 @@ import msgspec
 from mission.bus.message import DropReason, StateMessage
 
 CONFIRM = 3  # consecutive agreeing messages that make a restart real
+# Wall seconds without a message of the current session after which another (confirmed) session
+# may replace it even if it does not carry on from it (a restart with a new vehicle clock). An
+# agent's restart takes longer than this; a spoofer cannot make a live sender quiet.
+QUIET_S = 1.0
+CANDIDATES_MAX = 4  # sessions per sender held as candidates at once (a flood of nonces evicts its own)
+RETIRED_MAX = 16  # ended sessions per sender remembered, never adopted again (a replayed recording)
 SEQ_GAP_FREE = 64  # seq may always advance this much (messages lost on the way)
 SEQ_RATE_MAX = 10_000.0  # ... plus this many per wall second elapsed: no sender of ours is faster
 SPEED_FACTOR = 3.0  # speed above factor x the scenario's (+ margin) is not an aircraft of the swarm
@@ -110,6 +120,15 @@ class Mark(msgspec.Struct, frozen=True, gc=False):
         return Mark(msg.nonce, msg.seq, msg.time_s, msg.x_m, msg.y_m, heard_s, own_s, None)
 
 
+class Candidate(msgspec.Struct, frozen=True, gc=False):
+    """A session that may be a restart: its first and latest message as marks, and how many of
+    its messages in a row followed each other."""
+
+    first: Mark
+    last: Mark
+    count: int
+
+
 class Sessions:
     """Per-sender session bookkeeping (see the module docstring). ``policy`` None: no motion
     bound (the seq and clock rules still hold)."""
@@ -120,28 +139,42 @@ class Sessions:
             clock_slack_s if clock_slack_s is not None else (policy.clock_slack_s if policy else CLOCK_SLACK_S)
         )
         self._current: dict[int, Mark] = {}
-        self._candidate: dict[int, tuple[Mark, int]] = {}
+        # Candidates per sender, by nonce: a message of one session never resets another's count.
+        self._candidates: dict[int, dict[int, Candidate]] = {}
+        self._retired: dict[int, deque[int]] = {}
         self.epoch: dict[int, int] = {}
         self.restarts = 0
 
     def forget(self, aircraft_id: int) -> None:
+        """The sender left (its presence ended): its next session starts afresh. Its nonce is not
+        retired: after a router restart the same session comes back (its presence flickered)."""
         self._current.pop(aircraft_id, None)
-        self._candidate.pop(aircraft_id, None)
+        self._candidates.pop(aircraft_id, None)
+
+    def _retire(self, aircraft_id: int, nonce: int) -> None:
+        self._retired.setdefault(aircraft_id, deque(maxlen=RETIRED_MAX)).append(nonce)
+
+    def _moves_like(
+        self, prev: Mark, aircraft_id: int, time_s: float, x_m: float, y_m: float, own_s
+    ) -> DropReason | None:
+        """Why a message at (time_s, x_m, y_m) cannot come after ``prev`` in vehicle time and
+        space, or None: its clock neither back nor ahead of the time elapsed here, no jump."""
+        dt = time_s - prev.time_s
+        if dt < -self.slack_s:
+            return DropReason.CLOCK_JUMP
+        if own_s is not None and prev.lag_s is not None and own_s - time_s < prev.lag_s - self.slack_s:
+            return DropReason.CLOCK_JUMP  # ahead of the time elapsed here
+        if self.policy is not None:
+            reach = self.policy.max_speed_mps.get(aircraft_id, math.inf) * max(dt, 0.0) + self.policy.position_slack_m
+            if math.hypot(x_m - prev.x_m, y_m - prev.y_m) > reach:
+                return DropReason.IMPLAUSIBLE_MOTION
+        return None
 
     def _follows(self, prev: Mark, msg: StateMessage, heard_s: float, own_s: float | None) -> DropReason | None:
         """Why ``msg`` (same nonce, higher seq) cannot follow ``prev``, or None."""
         if msg.seq - prev.seq > SEQ_GAP_FREE + SEQ_RATE_MAX * max(0.0, heard_s - prev.heard_s):
             return DropReason.SEQ_JUMP
-        dt = msg.time_s - prev.time_s
-        if dt < -self.slack_s:
-            return DropReason.CLOCK_JUMP
-        if own_s is not None and prev.lag_s is not None and own_s - msg.time_s < prev.lag_s - self.slack_s:
-            return DropReason.CLOCK_JUMP  # ahead of the time elapsed here
-        if self.policy is not None:
-            reach = self.policy.max_speed_mps.get(msg.id, math.inf) * max(dt, 0.0) + self.policy.position_slack_m
-            if math.hypot(msg.x_m - prev.x_m, msg.y_m - prev.y_m) > reach:
-                return DropReason.IMPLAUSIBLE_MOTION
-        return None
+        return self._moves_like(prev, msg.id, msg.time_s, msg.x_m, msg.y_m, own_s)
 
     def check(self, msg: StateMessage, heard_s: float, own_s: float | None, echo: bool = False):
         """Verdict on one decoded message: ``("accept", None)``, ``("duplicate", None)`` or
@@ -150,36 +183,62 @@ class Sessions:
         i = msg.id
         cur = self._current.get(i)
         if cur is None:
+            if msg.nonce in self._retired.get(i, ()):
+                return "drop", DropReason.REPLAY
             self._adopt(msg, heard_s, own_s, restart=False)
             return "accept", None
-        if msg.nonce == cur.nonce:
-            if msg.seq == cur.seq or (echo and msg.seq < cur.seq):
-                return "duplicate", None
-            reason = DropReason.OUT_OF_ORDER if msg.seq < cur.seq else self._follows(cur, msg, heard_s, own_s)
-            if reason is None:
-                self._current[i] = cur.then(msg, heard_s, own_s)
-                self._candidate.pop(i, None)
-                return "accept", None
-        else:
-            reason = DropReason.NEW_SESSION
-        return self._candidate_step(msg, heard_s, own_s, reason)
+        if msg.nonce != cur.nonce:
+            if msg.nonce in self._retired.get(i, ()):
+                return "drop", DropReason.REPLAY
+            return self._candidate_step(msg, heard_s, own_s, cur)
+        if msg.seq == cur.seq or (echo and msg.seq < cur.seq):
+            return "duplicate", None
+        reason = DropReason.OUT_OF_ORDER if msg.seq < cur.seq else self._follows(cur, msg, heard_s, own_s)
+        if reason is not None:
+            # Not news in the current session, but perhaps the genuine one of its nonce (the
+            # current one a message injected with its nonce): a candidate like any other.
+            return self._candidate_step(msg, heard_s, own_s, cur, reason)
+        self._current[i] = cur.then(msg, heard_s, own_s)
+        return "accept", None
 
-    def _candidate_step(self, msg, heard_s, own_s, reason):
-        held = self._candidate.get(msg.id)
-        count = 1
-        if held is not None:
-            mark, n = held
-            if msg.nonce == mark.nonce and msg.seq > mark.seq and self._follows(mark, msg, heard_s, own_s) is None:
-                count = n + 1
-        if count >= CONFIRM:
+    def _candidate_step(
+        self, msg: StateMessage, heard_s: float, own_s: float | None, cur: Mark, reason=DropReason.NEW_SESSION
+    ):
+        held = self._candidates.setdefault(msg.id, {})
+        cand = held.pop(msg.nonce, None)
+        if cand is not None and msg.seq > cand.last.seq and self._follows(cand.last, msg, heard_s, own_s) is None:
+            cand = Candidate(cand.first, cand.last.then(msg, heard_s, own_s), cand.count + 1)
+        else:
+            mark = Mark.first(msg, heard_s, own_s)
+            cand = Candidate(mark, mark, 1)
+        held[msg.nonce] = cand  # (re)inserted last: the oldest candidate is evicted first
+        if len(held) > CANDIDATES_MAX:
+            del held[next(iter(held))]
+        if cand.count >= CONFIRM and self._may_replace(msg.id, cur, cand, heard_s):
+            if msg.nonce != cur.nonce:
+                self._retire(msg.id, cur.nonce)
             self._adopt(msg, heard_s, own_s, restart=True)
             return "accept", None
-        prev = held[0] if held is not None and count > 1 else None
-        self._candidate[msg.id] = (prev.then(msg, heard_s, own_s) if prev else Mark.first(msg, heard_s, own_s), count)
         return "drop", reason
+
+    def _may_replace(self, aircraft_id: int, cur: Mark, cand: Candidate, heard_s: float) -> bool:
+        """May ``cand`` (confirmed) replace the current session? Only if the current one has gone
+        quiet for QUIET_S, or it has said nothing since the candidate began and the candidate
+        carries on where it left off (same vehicle clock and place: an agent restarted on a
+        flying vehicle). Two sessions talking at once are one genuine and one not: the one this
+        receiver has been following wins."""
+        if heard_s - cur.heard_s >= QUIET_S:
+            return True
+        first = cand.first
+        if first.nonce == cur.nonce:
+            # The current session's own nonce (the current state one injected with it): the run
+            # that has the floor since it began is the sender's.
+            return cur.heard_s <= first.heard_s
+        carries_on = self._moves_like(cur, aircraft_id, first.time_s, first.x_m, first.y_m, first.own_s) is None
+        return cur.heard_s <= first.heard_s and carries_on
 
     def _adopt(self, msg, heard_s, own_s, restart: bool) -> None:
         self._current[msg.id] = Mark.first(msg, heard_s, own_s)
-        self._candidate.pop(msg.id, None)
+        self._candidates.pop(msg.id, None)
         self.epoch[msg.id] = self.epoch.get(msg.id, 0) + 1
         self.restarts += restart

@@ -16,10 +16,13 @@ What each may do (every router carries the same access-control list; default den
   zenoh's ACL does not tell the sender).
 - ``monitor``: subscribe only.
 - ``router-*``: anything under ``circumnav/<swarm>/**``. Router-to-router links carry every
-  aircraft's traffic, so a router trusts the other routers' CA-signed certificates: each router
-  enforces the per-aircraft rules on its own clients at ingress, and that is where a spoof is
-  stopped. The price: whoever holds a router key can speak for any aircraft, so router keys are
-  as sensitive as the CA's (see ``config/zenoh/README.md``).
+  aircraft's traffic, and not only their own aircraft's: with ``--one-router``, or when a link
+  between two routers is down and zenoh routes around it through a third, a router forwards
+  states it did not get from its own client. zenoh's ACL judges the link a message arrives on,
+  not who made it, so a router rule narrower than the swarm would break that forwarding. Each
+  router enforces the per-aircraft rules on its own clients at ingress; what stops a router-key
+  holder from speaking for an aircraft is the end-to-end signature (:mod:`mission.bus.signing`):
+  a router has no aircraft signing key, and receivers drop what is not signed by the aircraft.
 
 Every config is self-contained (certificates and key inline, base64, zenoh's ``*_base64`` keys),
 so deploying a host is copying one file. Configs carry TLS and ACL only (plus the mode);
@@ -33,7 +36,6 @@ import base64
 import datetime
 import ipaddress
 import json
-import os
 import secrets
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -44,6 +46,8 @@ from cryptography.hazmat.primitives import hashes, serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
+from mission.bus import trust
+from mission.bus.files import write_private
 from mission.bus.keys import KeySpace, check_aircraft_id
 from mission.errors import BusError
 
@@ -223,18 +227,8 @@ def client_config_dict(ca_pem: bytes, client: Credential) -> dict:
     return {"mode": "client", **_tls(ca_pem, None, client)}
 
 
-def _write_private(path: Path, data: bytes) -> Path:
-    """Write ``data`` readable by the owner only (it holds a private key)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    with os.fdopen(fd, "wb") as fh:
-        fh.write(data)
-    os.chmod(path, 0o600)
-    return path
-
-
 def _write_json(path: Path, obj: dict) -> Path:
-    return _write_private(path, (json.dumps(obj, indent=2) + "\n").encode())
+    return write_private(path, (json.dumps(obj, indent=2) + "\n").encode())
 
 
 # -- the deployment -----------------------------------------------------------------------------
@@ -244,9 +238,12 @@ def _write_json(path: Path, obj: dict) -> Path:
 class Deployment:
     """The files of one swarm's authenticated bus, under ``out_dir``:
 
-    - ``ca.pem`` (public: every host), ``ca.key`` (keep offline: only to issue more certificates);
-    - ``aircraft-<id>/router.json5``, ``agent.json5``, ``mavlink-signing.key`` (that host's);
-    - ``monitor/monitor.json5``.
+    - ``ca.pem`` (public: every host), ``ca.key`` (keep offline: only to issue more certificates;
+      not written at all with ``keep_ca_key=False``), ``signers.pem`` (every aircraft's
+      state-signing certificate, public);
+    - ``aircraft-<id>/``: ``router.json5``, ``agent.json5``, ``mavlink-signing.key`` and the trust
+      files of :mod:`mission.bus.trust` (``ca.pem``, ``signers.pem``, ``state-signing.key``);
+    - ``monitor/``: ``monitor.json5``, ``ca.pem``, ``signers.pem``.
     """
 
     out_dir: Path
@@ -271,7 +268,11 @@ class Deployment:
         return self.host_dir(aircraft_id) / "mavlink-signing.key"
 
     def monitor_config(self) -> Path:
-        return self.out_dir / "monitor" / "monitor.json5"
+        return self.monitor_dir / "monitor.json5"
+
+    @property
+    def monitor_dir(self) -> Path:
+        return self.out_dir / "monitor"
 
     def _known(self, aircraft_id: int) -> int:
         if aircraft_id not in self.ids:
@@ -285,12 +286,16 @@ def make_deployment(
     host_addr: Mapping[int, str] | None = None,
     swarm: str = "default",
     days: int = VALID_DAYS,
+    keep_ca_key: bool = True,
 ) -> Deployment:
     """Make the CA, the certificates and the zenoh configs of ``scenario``'s swarm in ``out_dir``.
 
     ``host_addr``: the address (IP or DNS name) each aircraft's router is reached at; it goes in
     the router certificate's SAN, with ``localhost`` and ``127.0.0.1`` (its own agent connects
     locally). Missing ids get only the local names. ``scenario`` is anything with ``.ids``.
+    ``keep_ca_key``: write ``ca.key`` (``mission keys``: to issue more later); False keeps it in
+    memory only (``mission swarm``: no CA key left in a log directory). Every file is created
+    afresh (BusError if one exists), private ones with mode 0600.
     """
     ids = tuple(int(i) for i in scenario.ids)
     for i in ids:
@@ -303,17 +308,23 @@ def make_deployment(
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
     ca, ca_key, ca_cert = make_ca(days)
-    (out_dir / "ca.pem").write_bytes(ca.cert_pem)
-    _write_private(out_dir / "ca.key", ca.key_pem)
+    write_private(out_dir / "ca.pem", ca.cert_pem)
+    if keep_ca_key:
+        write_private(out_dir / "ca.key", ca.key_pem)
+    signing = {i: trust.issue_signer(ca_key, ca_cert, i, days) for i in ids}
+    signers_pem = b"".join(cert for _, cert in signing.values())
+    write_private(out_dir / trust.SIGNERS_FILE, signers_pem)
     acl = access_control(keys, ids)
     deployment = Deployment(out_dir, swarm, ids, host_addr)
     for i in ids:
+        trust.write_trust_dir(deployment.host_dir(i), ca.cert_pem, signers_pem, signing[i][0])
         addresses = [a for a in (host_addr.get(i), "localhost", "127.0.0.1") if a]
         router = issue(ca_key, ca_cert, router_name(i), addresses, days)
         agent = issue(ca_key, ca_cert, aircraft_name(i), (), days)
         _write_json(deployment.router_config(i), router_config_dict(ca.cert_pem, router, acl))
         _write_json(deployment.agent_config(i), client_config_dict(ca.cert_pem, agent))
-        _write_private(deployment.signing_passphrase_file(i), (secrets.token_hex(32) + "\n").encode())
+        write_private(deployment.signing_passphrase_file(i), (secrets.token_hex(32) + "\n").encode())
+    trust.write_trust_dir(deployment.monitor_dir, ca.cert_pem, signers_pem, None)
     monitor = issue(ca_key, ca_cert, MONITOR_NAME, (), days)
     _write_json(deployment.monitor_config(), client_config_dict(ca.cert_pem, monitor))
     return deployment

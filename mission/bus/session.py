@@ -16,10 +16,15 @@ Design (why it looks like this):
   process's token vanishes within milliseconds, a frozen one after the zenoh lease.
 - Every sample goes through an :class:`~mission.bus.inbox.Inbox`: decoded strictly, refused
   samples counted by reason, never raised.
+- Signed bus (``BusConfig.trust_dir``): every state and presence claim this session puts is
+  signed with the aircraft's key, every one received is verified first
+  (:mod:`mission.bus.signing`), and a liveliness token counts as presence only while its
+  aircraft proves itself (:mod:`mission.bus.presence`).
 """
 
 from __future__ import annotations
 
+import logging
 import secrets
 import time
 from collections.abc import Callable
@@ -33,7 +38,13 @@ from mission.bus.inbox import BusStats, Heard, Inbox
 from mission.bus.keys import check_aircraft_id
 from mission.bus.message import NONCE_MAX, StateMessage
 from mission.bus.plausible import Plausibility
+from mission.bus.presence import CLAIM_PERIOD_S, Proofs, claim_body, wait_for_proof
+from mission.bus.trust import load_trust
 from mission.errors import BusError
+
+log = logging.getLogger("mission.bus")
+PROOF_WAIT_S = 4 * CLAIM_PERIOD_S  # how long a held token's aircraft has to prove itself
+CLAIM_RING = 1024
 
 PresenceCallback = Callable[[int, bool], None]
 PRESENCE_RING = 4096
@@ -80,7 +91,15 @@ class SwarmBus:
         self._narrow_id: int | None = None
         self._narrow_heard = False  # the narrow subscription has delivered since follow()
         self._presence_sub: zenoh.Subscriber | None = None
-        self._inbox = Inbox(self.keys, self.own_id, plausibility)
+        self._claims_sub: zenoh.Subscriber | None = None
+        self._claim_pub: zenoh.Publisher | None = None
+        self._last_claim = -1e9
+        self.trust = None if self.config.trust_dir is None else load_trust(self.config.trust_dir, self.own_id)
+        self._signer = None if self.trust is None else self.trust.signer
+        verifier = None if self.trust is None else self.trust.verifier()
+        self._proofs = None if verifier is None else Proofs(self.keys, verifier)
+        self._inbox = Inbox(self.keys, self.own_id, plausibility, verifier, self._proofs)
+        self._tokens: set[int] = set()  # ids whose liveliness token is present
         self._alive: set[int] = set()
         self._presence_callbacks: list[PresenceCallback] = []
         self._seq = 0
@@ -113,7 +132,16 @@ class SwarmBus:
         try:
             # Before the liveliness subscriber: in zenoh 1.10 a liveliness get issued after a
             # liveliness subscriber on the same key space (history=True) returns no replies.
-            if self.own_id is not None and self._check_unique and self._id_taken(self.own_id):
+            if self._proofs is not None:  # before the check: a claim must be heard to count
+                self._claims_sub = session.declare_subscriber(
+                    self.keys.all_presence, zenoh.handlers.RingChannel(CLAIM_RING), allowed_origin=zenoh.Locality.REMOTE
+                )
+            if (
+                self.own_id is not None
+                and self._check_unique
+                and self._id_taken(self.own_id)
+                and self._proven(self.own_id)
+            ):
                 raise BusError(
                     f"aircraft id {self.own_id} is already present on swarm {self.config.swarm!r} "
                     "(another session holds its liveliness token)"
@@ -133,6 +161,11 @@ class SwarmBus:
                     self.keys.state(self.own_id), encoding=STATE_ENCODING, priority=STATE_PRIORITY
                 )
                 self._token = session.liveliness().declare_token(self.keys.alive(self.own_id))
+                if self._signer is not None:
+                    self._claim_pub = session.declare_publisher(
+                        self.keys.presence(self.own_id), priority=STATE_PRIORITY
+                    )
+                    self._claim()
         except zenoh.ZError as exc:
             raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
 
@@ -143,6 +176,25 @@ class SwarmBus:
             allowed_origin=zenoh.Locality.REMOTE,
         )
 
+    def _proven(self, aircraft_id: int) -> bool:
+        """A held token of ``aircraft_id``: on a signed bus, does its holder prove to be it?"""
+        if self._proofs is None:
+            return True
+        if wait_for_proof(self._session, self.keys, self._proofs.verifier, aircraft_id, PROOF_WAIT_S):
+            return True
+        log.warning(
+            "swarm bus: aircraft %d's presence token is held, but no claim signed by aircraft %d came within "
+            "%g s: ignored (a squatter, or an agent frozen or of an unsigned bus)", aircraft_id, aircraft_id, PROOF_WAIT_S
+        )  # fmt: skip
+        return False
+
+    def _claim(self) -> None:
+        """Put a signed presence claim (see mission.bus.presence)."""
+        now = time.time()
+        self._last_claim = time.monotonic()
+        key = self.keys.presence(self.own_id)
+        self._claim_pub.put(self._signer.seal(key, claim_body(self.own_id, self._nonce), now))
+
     def _id_taken(self, aircraft_id: int, timeout_s: float = 2.0) -> bool:
         replies = self._session.liveliness().get(self.keys.alive(aircraft_id), timeout=timeout_s)
         return any(reply.ok is not None for reply in replies)
@@ -152,13 +204,23 @@ class SwarmBus:
         session, self._session = self._session, None
         if session is None:
             return
-        for entity in (self._token, self._publisher, self._narrow, self._wide, self._presence_sub):
+        entities = (
+            self._token,
+            self._claim_pub,
+            self._publisher,
+            self._narrow,
+            self._wide,
+            self._claims_sub,
+            self._presence_sub,
+        )
+        for entity in entities:
             if entity is not None:
                 try:
                     entity.undeclare()
                 except zenoh.ZError:
                     pass  # the session is closing anyway; close() below releases it
         self._token = self._publisher = self._narrow = self._wide = self._presence_sub = None
+        self._claim_pub = self._claims_sub = None
         session.close()
 
     def __enter__(self) -> SwarmBus:
@@ -194,6 +256,8 @@ class SwarmBus:
             raise BusError(f"state of aircraft {msg.id} published by aircraft {self.own_id}")
         self._seq += 1
         payload = wire.encode(msgspec.structs.replace(msg, seq=self._seq, nonce=self._nonce))
+        if self._signer is not None:
+            payload = self._signer.seal(self.keys.state(self.own_id), payload, time.time())
         try:
             self._publisher.put(payload)
         except zenoh.ZError as exc:
@@ -267,6 +331,11 @@ class SwarmBus:
         self._require_open()
         if own_time_s is not None:
             self._own_s = float(own_time_s)
+        if self._claim_pub is not None and time.monotonic() - self._last_claim >= CLAIM_PERIOD_S:
+            try:
+                self._claim()
+            except zenoh.ZError as exc:
+                raise BusError(f"publish on swarm bus failed: {zenoh_error_text(exc)}") from None
         self._drain_presence()
         self._inbox.new_round()
         now = time.monotonic()
@@ -291,31 +360,43 @@ class SwarmBus:
         # them (a flood) must not keep it here forever; the rest wait for the next poll.
         limit = capacity or NARROW_RING
         count = 0
+        wall = time.time()
         while count < limit and (sample := sub.try_recv()) is not None:
             count += 1
             key = str(sample.key_expr)
             self._inbox.ingest(
-                key, sample.payload.to_bytes(), now, echo=key == echo_key, own_s=own_s, stamp=sample.timestamp
-            )
+                key, sample.payload.to_bytes(), now, echo=key == echo_key, own_s=own_s, stamp=sample.timestamp,
+                wall_s=wall,
+            )  # fmt: skip
         if capacity and count >= capacity:
             self._inbox.ring_full += 1
         return count
 
     def _drain_presence(self) -> None:
-        events: list[tuple[int, bool]] = []
         count = 0
         while count < PRESENCE_RING and (sample := self._presence_sub.try_recv()) is not None:
             count += 1
             aircraft_id = self.keys.id_of(str(sample.key_expr), "alive")
             if aircraft_id is not None:
-                events.append((aircraft_id, sample.kind == zenoh.SampleKind.PUT))
+                if sample.kind == zenoh.SampleKind.PUT:
+                    self._tokens.add(aircraft_id)
+                else:
+                    self._tokens.discard(aircraft_id)
         if count >= PRESENCE_RING:
-            events = self._resync_presence()
-        for aircraft_id, alive in events:
-            self._set_presence(aircraft_id, alive)
+            self._tokens = self._resync_presence()
+        present = self._tokens
+        if self._proofs is not None:
+            wall = time.time()
+            while (claim := self._claims_sub.try_recv()) is not None:
+                self._proofs.ingest(str(claim.key_expr), claim.payload.to_bytes(), wall)
+            present = {i for i in self._tokens if i == self.own_id or self._proofs.proven(i, wall)}
+        for aircraft_id in sorted(self._alive - present):
+            self._set_presence(aircraft_id, False)
+        for aircraft_id in sorted(present - self._alive):
+            self._set_presence(aircraft_id, True)
 
-    def _resync_presence(self) -> list[tuple[int, bool]]:
-        """After a presence ring overflow: the true alive set, as events against the current one.
+    def _resync_presence(self) -> set[int]:
+        """After a presence ring overflow: the true set of tokens.
 
         The subscriber is re-declared around the query (see the zenoh 1.10 note in _declare)."""
         self._presence_sub.undeclare()
@@ -326,7 +407,7 @@ class SwarmBus:
         self._presence_sub = self._session.liveliness().declare_subscriber(
             self.keys.all_alive, zenoh.handlers.RingChannel(PRESENCE_RING), history=True
         )
-        return [(i, False) for i in self._alive - now_alive] + [(i, True) for i in now_alive - self._alive]
+        return now_alive
 
     def _set_presence(self, aircraft_id: int, alive: bool) -> None:
         if alive == (aircraft_id in self._alive):

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from mission.agent.core import AgentCore, OwnState, params_from_plan
 from mission.bus import DropReason, Inbox, KeySpace, Plausibility, encode
-from mission.bus.plausible import CONFIRM
+from mission.bus.plausible import CONFIRM, QUIET_S
 from mission.plan import build_plan
 from mission.scenario import scenario_from_toml
 from tests.bus.helpers import follower, leader
@@ -133,17 +133,89 @@ def test_a_clock_standing_still_teaches_no_lag():
     assert inbox.stats().restarts == 0
 
 
-def test_a_restart_is_adopted_after_confirmation_and_bumps_the_session():
+def test_a_restart_with_a_new_clock_is_adopted_once_the_old_session_is_quiet():
     inbox = Inbox(KEYS, own_id=2)
     for k in range(5):
         _feed(inbox, k, _leader_at(k))
-    # The agent restarted: new nonce, seq from 1, and (a new vehicle) its clock from 0.
+    # The agent restarted (QUIET_S later): new nonce, seq from 1, and (a new vehicle) its clock from 0.
+    later = 5 + round(QUIET_S / 0.05)
     new = [_leader_at(k, nonce=42, seq=k + 1, time_s=0.05 * k) for k in range(CONFIRM)]
     for k, msg in enumerate(new[:-1]):
-        assert _feed(inbox, 5 + k, msg) is DropReason.NEW_SESSION
-    assert _feed(inbox, 5 + CONFIRM, new[-1]) is None
+        assert _feed(inbox, later + k, msg) is DropReason.NEW_SESSION
+    assert _feed(inbox, later + CONFIRM, new[-1]) is None
     heard = inbox.latest[1]
     assert heard.msg.nonce == 42 and heard.session == 2 and inbox.stats().restarts == 1
+
+
+def test_an_agent_restarted_on_a_flying_vehicle_carries_on_and_is_adopted_at_once():
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    for k in range(5):
+        _feed(inbox, k, _leader_at(k))
+    # Same vehicle clock and place, a new session: adopted after CONFIRM, no quiet wait.
+    for k in range(5, 5 + CONFIRM - 1):
+        assert _feed(inbox, k, _leader_at(k, nonce=42, seq=k - 4)) is DropReason.NEW_SESSION
+    assert _feed(inbox, 5 + CONFIRM - 1, _leader_at(5 + CONFIRM - 1, nonce=42, seq=CONFIRM)) is None
+    assert inbox.latest[1].msg.nonce == 42 and inbox.stats().restarts == 1
+
+
+# -- takeover and replay (issue 23): a live session is never replaced, an ended one never back -----
+
+
+def test_a_burst_of_fakes_far_away_never_becomes_the_latest_state():
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    for k in range(40):
+        if k == 20:
+            for n in range(CONFIRM + 2):  # a burst: more than CONFIRM fakes in a row, one session
+                fake = _leader_at(k, nonce=666, seq=n + 1, x_m=5000.0, y_m=5000.0)
+                assert _feed(inbox, k, fake) is DropReason.NEW_SESSION
+        assert _feed(inbox, k, _leader_at(k)) is None
+        assert inbox.latest[1].msg.nonce == NONCE
+    assert inbox.stats().restarts == 0
+
+
+def test_a_burst_then_one_fake_per_two_genuine_never_takes_over_nor_costs_a_genuine_message():
+    """Issue 23's attack: a burst of CONFIRM fakes (a session of its own, far away), then one fake
+    per two genuine messages for 10 s. Before the fix the fake session became the latest state
+    and stayed it, and the genuine messages were dropped."""
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    genuine_dropped = fake_latest = 0
+    fake_seq = 0
+
+    def fake(k):
+        nonlocal fake_seq
+        fake_seq += 1
+        return msgspec.structs.replace(_leader_at(k, nonce=666, seq=fake_seq), x_m=5000.0, y_m=5000.0)
+
+    for k in range(200):  # 10 s at 20 Hz
+        inbox.new_round()
+        if k == 10:
+            for _ in range(CONFIRM):
+                _feed(inbox, k, fake(k))
+        elif k > 10 and k % 2 == 0:
+            _feed(inbox, k, fake(k))
+        genuine_dropped += _feed(inbox, k, _leader_at(k)) is not None
+        fake_latest += inbox.latest[1].msg.nonce == 666
+    assert fake_latest == 0 and genuine_dropped == 0 and inbox.stats().restarts == 0
+
+
+def test_a_recorded_session_replayed_after_a_restart_is_refused():
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    recording = [_leader_at(k) for k in range(20)]
+    for k, msg in enumerate(recording):
+        _feed(inbox, k, msg)
+    # The genuine agent restarts on its flying vehicle (a new session carrying on) ...
+    for k in range(20, 30):
+        _feed(inbox, k, _leader_at(k, nonce=42, seq=k - 19))
+    assert inbox.latest[1].msg.nonce == 42
+    # ... then the old session, recorded, is played back (as it was, then shifted to look current).
+    for n, msg in enumerate(recording):
+        k = 30 + n
+        inbox.new_round()  # a poll per tick (the unread-flood budget is per poll)
+        assert _feed(inbox, k, msg) is DropReason.REPLAY
+        shifted = msgspec.structs.replace(_leader_at(k, seq=msg.seq), nonce=NONCE)
+        assert _feed(inbox, k, shifted) is DropReason.REPLAY
+        _feed(inbox, k, _leader_at(k, nonce=42, seq=k - 19))
+    assert inbox.latest[1].msg.nonce == 42 and inbox.stats().restarts == 1
 
 
 def test_one_injected_new_session_changes_nothing():
