@@ -153,7 +153,7 @@ def run_agent(args) -> int:
     try:
         port = _free_port()
         bus_ep = f"tcp/127.0.0.1:{port}"
-        router = spawn("router", "mission.cli.bus", ["--listen", bus_ep], work)
+        router = spawn("router", "mission.cli.bus", ["--listen", bus_ep, "--insecure"], work)
         children.append(router)
         wait_first_line(router, 60, r"listening on")
         keyfile = write_passphrase(work / "signing.key")

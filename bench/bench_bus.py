@@ -166,7 +166,10 @@ def start_router() -> tuple[subprocess.Popen, str]:
         port = sock.getsockname()[1]
     endpoint = f"tcp/127.0.0.1:{port}"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "mission.cli.bus", "--listen", endpoint], stdout=subprocess.PIPE, text=True, cwd=REPO
+        [sys.executable, "-m", "mission.cli.bus", "--listen", endpoint, "--insecure"],
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
     )
     if "listening on" not in (proc.stdout.readline() or ""):
         raise SystemExit("mission bus did not start")

@@ -58,6 +58,7 @@ class StartOptions:
     swarm: str = "default"
     bus_connect: tuple[str, ...] = ()
     zenoh_config: Path | None = None
+    trust_dir: Path | None = None  # the swarm's trust directory: signed state (mission.bus.trust)
     log_dir: Path = Path("logs")
     stale_timeout_s: float = STALE_TIMEOUT_S
     formation_timeout_s: float = FORMATION_TIMEOUT_S
@@ -127,7 +128,7 @@ def prepare(o: StartOptions, console: Console) -> Prepared:
         hold_timeout_s=o.hold_timeout_s,
     )
     key = read_key_file(o.signing_key_file) if o.signing_key_file is not None else None
-    bus_config = BusConfig(swarm=o.swarm, connect=o.bus_connect, zenoh_config=o.zenoh_config)
+    bus_config = BusConfig(swarm=o.swarm, connect=o.bus_connect, zenoh_config=o.zenoh_config, trust_dir=o.trust_dir)
     # One agent per aircraft: ask the bus before opening logs or sending the vehicle anything.
     if id_present(bus_config, o.aircraft_id):
         raise MissionError(

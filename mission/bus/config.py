@@ -112,6 +112,9 @@ def _load(path: Path | None) -> zenoh.Config:
         raise BusError(f"zenoh config file {path}: {zenoh_error_text(exc)}") from None
 
 
+load_config_file = _load  # (public name: mission.bus.security reads what a file turns on)
+
+
 def _set(conf: zenoh.Config, key: str, value: object, origin: str) -> None:
     try:
         conf.insert_json5(key, json.dumps(value))

@@ -68,7 +68,7 @@ class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=S
     messages within its session ``nonce`` (a random number drawn when the sender's bus opens: a
     restart is a new nonce, so ordering restarts with it); the bus stamps both on publish.
     ``pilot_override`` (optional): someone else took the vehicle out of GUIDED and this agent is
-    not steering it (SPEC §11).
+    not steering it (docs/guides/safety.md).
     """
 
     id: int

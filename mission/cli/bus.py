@@ -22,7 +22,8 @@ def add_parser(subparsers) -> None:
         "bus",
         help="run a zenoh router for the swarm bus in this process",
         description="Run a zenoh router (mode router) that aircraft sessions connect to in client mode. "
-        "Security (TLS, user/password, access control) comes from --zenoh-config. Stops on SIGINT/SIGTERM.",
+        "Security (mutual TLS, access control) comes from --zenoh-config (a router config of `mission keys`); "
+        "without both it refuses to run unless --insecure. Stops on SIGINT/SIGTERM.",
     )
     parser.add_argument(
         "--listen",
@@ -41,11 +42,42 @@ def add_parser(subparsers) -> None:
         "adds to the config file's connect/endpoints)",
     )
     parser.add_argument("--zenoh-config", metavar="FILE", type=Path, help="zenoh json5 configuration file")
+    add_security_arguments(parser, keys=False)
     parser.set_defaults(func=run)
+
+
+def add_security_arguments(parser: argparse.ArgumentParser, keys: bool = True) -> None:
+    """``--insecure`` (and, for a session, ``--bus-keys``): the bus is secure unless told otherwise."""
+    what = "mutual TLS + access control" if not keys else "mutual TLS and signed state"
+    parser.add_argument(
+        "--insecure",
+        action="store_true",
+        help=f"run on an open bus (without {what}); refused otherwise, and said on every start",
+    )
+    if keys:
+        parser.add_argument(
+            "--bus-keys",
+            type=Path,
+            metavar="DIR",
+            help="the swarm's trust directory from `mission keys` (ca.pem, signers.pem and, for an aircraft, "
+            "its state-signing.key): states are signed and verified end to end (default: the --zenoh-config "
+            "file's directory when it holds signers.pem)",
+        )
+
+
+def bus_security(args: argparse.Namespace, who: str, router: bool = False):
+    """Check ``args``' bus security (refuse an open bus without --insecure, else warn once on
+    stderr); returns the :class:`~mission.bus.security.BusSecurity`."""
+    from mission.bus.security import inspect, require
+
+    security = inspect(args.zenoh_config, getattr(args, "bus_keys", None))
+    require(security, args.insecure, who, router, lambda line: print(line, file=sys.stderr, flush=True))
+    return security
 
 
 def run(args: argparse.Namespace) -> int:
     conf = router_config(tuple(args.listen), args.zenoh_config)
+    bus_security(args, "mission bus", router=True)
     if args.peer_router:
         peers = json.loads(conf.get_json("connect/endpoints")) or []
         try:

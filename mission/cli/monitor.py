@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import dataclasses
 import signal
 import sys
 from pathlib import Path
 
 from mission.cli._common import add_bus_arguments
+from mission.cli.bus import add_security_arguments, bus_security
 from mission.errors import MissionError
 
 DEFAULT_PORT = 8080
-DEFAULT_STALE_S = 1.5  # SPEC §7's stale-neighbour timeout: what the agents themselves use
+DEFAULT_STALE_S = 1.5  # the agents' own stale-neighbour timeout (docs/reference/bus.md)
 
 
 def add_parser(subparsers) -> None:
@@ -25,6 +27,7 @@ def add_parser(subparsers) -> None:
         "stdout when it listens. Stops on SIGINT/SIGTERM.",
     )
     add_bus_arguments(parser, "e.g. the monitor's from `mission keys` when the bus is secured")
+    add_security_arguments(parser)
     parser.add_argument(
         "--scenario",
         type=Path,
@@ -67,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
 
         facts = facts_from_plan(build_plan(load_scenario(args.scenario)))
     config = BusConfig(swarm=args.swarm, connect=tuple(args.bus), zenoh_config=args.zenoh_config)
+    config = dataclasses.replace(config, trust_dir=bus_security(args, "mission monitor").trust_dir)
     session_config(config)  # a bad config file is the user's mistake: say so now, do not retry it
     where = ", ".join(args.bus) or "the configured endpoint"
 

@@ -14,6 +14,7 @@ from pathlib import Path
 from mission.agent.core import FORMATION_TIMEOUT_S, STALE_TIMEOUT_S
 from mission.agent.safehold import HOLD_TIMEOUT_S
 from mission.cli._common import DEFAULT_PORT_BASE, add_aircraft_arguments, add_bus_arguments, add_realtime_argument
+from mission.cli.bus import add_security_arguments, bus_security
 
 
 def add_parser(subparsers) -> None:
@@ -31,6 +32,7 @@ def add_parser(subparsers) -> None:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_aircraft_arguments(parser, "vehicle")
     add_bus_arguments(parser, "TLS, user/password, access control, lease")
+    add_security_arguments(parser)
     parser.add_argument(
         "--log-dir",
         type=Path,
@@ -95,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
     """Parse -> :mod:`mission.agent.startup` -> exit code (errors: ``mission.cli.main`` makes them one line)."""
     from mission.agent.startup import Console, StartOptions, prepare, run_agent
 
+    security = bus_security(args, "mission start")
     options = StartOptions(
         scenario_path=args.scenario,
         aircraft_id=args.id,
@@ -102,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
         swarm=args.swarm,
         bus_connect=tuple(args.bus),
         zenoh_config=args.zenoh_config,
+        trust_dir=security.trust_dir,
         log_dir=args.log_dir,
         stale_timeout_s=args.stale_timeout,
         formation_timeout_s=args.formation_timeout,

@@ -28,10 +28,10 @@ stale timeout (vehicle seconds) is what drops a frozen neighbour first.
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mission.bus.files import write_private
 from mission.hosts import Host
 from mission.linkemu import Route
 from mission.linkemu.relay import free_port
@@ -152,11 +152,8 @@ class MeshPlan:
         out_dir.mkdir(parents=True, exist_ok=True)
 
         def write(name: str, base: dict, ours: dict) -> Path:
-            path = out_dir / name
-            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)  # may hold a private key
-            with os.fdopen(fd, "w") as fh:
-                json.dump(_merge(base, ours), fh, indent=2)
-            return path
+            # May hold a private key: 0600, never through a symlink, replaced atomically.
+            return write_private(out_dir / name, json.dumps(_merge(base, ours), indent=2).encode(), replace=True)
 
         def load(path) -> dict:
             return {} if path is None else json.loads(Path(path).read_text())

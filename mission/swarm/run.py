@@ -192,11 +192,14 @@ class Swarm:
             from mission.bus.secure import make_deployment
 
             # A CA and per-host certificates for this run (SAN: each router's host address).
+            # No ca.key on disk: the CA signs this run's certificates in memory and is then gone,
+            # so a log directory never holds a key that could issue more.
             self.deployment = make_deployment(
                 self.plan.scenario,
                 o.log_dir / "keys",
                 {i: self.hosts[i].address for i in self.ids if self.hosts[i].address != "127.0.0.1"},
                 swarm=self.swarm_name,
+                keep_ca_key=False,
             )
         router_files, agent_files, client_file = self.mesh.write_configs(
             o.log_dir / "zenoh", self.deployment, self.hosts.ground_address
@@ -206,7 +209,7 @@ class Swarm:
             self._start_relay(o.link or LinkSpec())
         for i in self.mesh.router_ids:
             r = self.mesh.routers[i]
-            args = ["--zenoh-config", str(router_files[i])]
+            args = ["--zenoh-config", str(router_files[i]), *self._insecure()]
             for ep in r.listen:
                 args += ["--listen", ep]
             for ep in r.peers:
@@ -259,6 +262,7 @@ class Swarm:
                 connect=self._observer_endpoints(),
                 zenoh_config=client_file,
                 clock_rate=o.time_scale,
+                trust_dir=None if self.deployment is None else self.deployment.monitor_dir,
             ),
             plausibility=Plausibility.from_scenario(self.plan.scenario, clock_slack_s=stale_timeout(o)),
         ).open()
@@ -278,6 +282,7 @@ class Swarm:
                 self.mesh.routers[i].client_endpoint,
                 "--zenoh-config",
                 str(agent_files[i]),
+                *self._bus_keys(i),
                 "--swarm",
                 self.swarm_name,
                 "--log-dir",
@@ -304,8 +309,21 @@ class Swarm:
         args += ["--scenario", str(self.opts.scenario_path)]
         if self.client_config is not None:
             args += ["--zenoh-config", str(self.client_config)]
+        args += self._bus_keys(None)
         self.monitor = spawn("monitor", "mission.cli.monitor", args, self.opts.log_dir)
         self.monitor_url = wait_first_line(self.monitor, STARTUP_TIMEOUT_S, r"(http://\S+)").group(1)
+
+    def _insecure(self) -> list[str]:
+        """``--insecure`` for the bus commands of a run without keys (`mission swarm --insecure`)."""
+        return [] if self.deployment is not None else ["--insecure"]
+
+    def _bus_keys(self, aircraft_id: int | None) -> list[str]:
+        """The trust directory (signed state) of an agent, or the monitor's (``aircraft_id`` None);
+        ``--insecure`` without keys."""
+        if self.deployment is None:
+            return self._insecure()
+        where = self.deployment.monitor_dir if aircraft_id is None else self.deployment.host_dir(aircraft_id)
+        return ["--bus-keys", str(where)]
 
     def _observer_endpoints(self) -> tuple[str, ...]:
         """Every router, the ones no fault touches first: a client session uses the first it can

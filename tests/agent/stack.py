@@ -92,7 +92,7 @@ class Stack:
         args = [
             "--scenario", str(self.scenario_path), "--id", str(vehicle_id),
             "--vehicle", f"udpout:127.0.0.1:{self.vehicle_ports[link]}",
-            "--bus", self.router.endpoint, "--swarm", swarm or self.swarm,
+            "--bus", self.router.endpoint, "--insecure", "--swarm", swarm or self.swarm,
             "--log-dir", str(self.tmp / log_dir), "--formation-timeout", "1",
             "--signing-key", str(self.key_file),
             "--skip-preflight",  # these tests provoke what a preflight would refuse (tests/preflight covers it)

@@ -84,7 +84,7 @@ def start_router(
 ) -> Router:
     """`python -m mission.cli.bus` on a free loopback port, ready when it prints its line.
     ``scheme`` tls with ``zenoh_config`` (a router config from mission.bus.secure) for a secure one."""
-    extra = [] if zenoh_config is None else ["--zenoh-config", str(zenoh_config)]
+    extra = ["--insecure"] if zenoh_config is None else ["--zenoh-config", str(zenoh_config)]
     for _ in range(attempts):
         endpoint = f"{scheme}/127.0.0.1:{free_port()}"
         proc = spawn(python_cmd("mission.cli.bus", "--listen", endpoint, *extra))

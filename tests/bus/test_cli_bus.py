@@ -5,7 +5,7 @@ import signal
 import pytest
 
 from mission.bus import BusConfig, SwarmBus
-from tests.bus.helpers import python_cmd, spawn, start_router, stop
+from tests.bus.helpers import free_port, python_cmd, spawn, start_router, stop
 
 pytestmark = pytest.mark.integration
 
@@ -22,12 +22,25 @@ def test_router_serves_clients_then_stops_cleanly_on_signal(sig):
 
 
 def test_port_in_use_is_one_clear_error_line(router):
-    proc = spawn(python_cmd("mission.cli.bus", "--listen", router.endpoint))
+    proc = spawn(python_cmd("mission.cli.bus", "--listen", router.endpoint, "--insecure"))
     _out, err = proc.communicate(timeout=30)
 
     assert proc.returncode == 2
-    assert err.strip().count("\n") == 0
-    assert "Address already in use" in err and err.startswith("mission bus: error:")
+    warning, error = err.strip().splitlines()  # --insecure is said, then the one error line
+    assert warning.startswith("mission bus: WARNING: insecure swarm bus (--insecure: no mutual TLS")
+    assert "Address already in use" in error and error.startswith("mission bus: error:")
+
+
+def test_an_open_router_is_refused_without_insecure(tmp_path):
+    proc = spawn(python_cmd("mission.cli.bus", "--listen", f"tcp/127.0.0.1:{free_port()}"))
+    _out, err = proc.communicate(timeout=30)
+
+    assert proc.returncode == 2
+    assert err.strip() == (
+        "mission bus: error: refusing an open swarm bus: no mutual TLS, no access-control list "
+        "(default deny); make the keys and configs with `mission keys` (docs/reference/bus.md#security), or pass "
+        "--insecure to run open anyway"
+    )
 
 
 def test_bad_config_file_is_one_clear_error_line(tmp_path):

@@ -32,7 +32,8 @@ class Monitor:
 
 def start_monitor(*args: str, timeout_s: float = 30.0) -> Monitor:
     """`python -m mission.cli.monitor --port 0 ARGS`, ready when it prints its URL."""
-    proc = spawn(python_cmd("mission.cli.monitor", "--port", "0", *args))
+    open_bus = [] if "--zenoh-config" in args else ["--insecure"]  # a test's plain router
+    proc = spawn(python_cmd("mission.cli.monitor", "--port", "0", *open_bus, *args))
     line = read_line(proc.stdout, timeout_s) or ""
     m = re.search(r"(http://\S+/)", line)
     if m is None:

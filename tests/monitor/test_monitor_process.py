@@ -19,7 +19,7 @@ pytestmark = pytest.mark.integration
 
 
 def _router_on(endpoint: str) -> subprocess.Popen:
-    proc = spawn(python_cmd("mission.cli.bus", "--listen", endpoint))
+    proc = spawn(python_cmd("mission.cli.bus", "--listen", endpoint, "--insecure"))
     line = read_line(proc.stdout, 20.0)
     assert line and "listening on" in line, line
     return proc
@@ -149,7 +149,16 @@ def test_a_port_in_use_is_one_line():
         taken.listen()
         port = taken.getsockname()[1]
         r = subprocess.run(
-            [sys.executable, "-m", "mission.cli.monitor", "--port", str(port), "--bus", "tcp/127.0.0.1:1"],
+            [
+                sys.executable,
+                "-m",
+                "mission.cli.monitor",
+                "--port",
+                str(port),
+                "--bus",
+                "tcp/127.0.0.1:1",
+                "--insecure",
+            ],
             cwd=REPO,
             capture_output=True,
             text=True,
@@ -172,7 +181,9 @@ def test_on_a_secured_bus_with_the_monitor_credential(tmp_path):
     aircraft = None
     try:
         aircraft = SwarmBus(
-            BusConfig(swarm=swarm, connect=(router.endpoint,), zenoh_config=keys.agent_config(2)),
+            BusConfig(
+                swarm=swarm, connect=(router.endpoint,), zenoh_config=keys.agent_config(2), trust_dir=keys.host_dir(2)
+            ),
             own_id=2,
             listen_all=False,
         ).open()

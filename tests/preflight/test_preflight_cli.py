@@ -200,7 +200,7 @@ def test_mission_start_refuses_before_its_first_command(router, tmp_path):
     v = vehicle(signed=False)
     try:
         cmd = [sys.executable, "-m", "mission.cli.start", "--scenario", BUILTIN, "--id", str(ID)]
-        cmd += ["--vehicle", url_of(v), "--bus", router.endpoint, "--log-dir", str(tmp_path)]
+        cmd += ["--vehicle", url_of(v), "--bus", router.endpoint, "--insecure", "--log-dir", str(tmp_path)]
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
         assert proc.returncode == 2 and proc.stdout == ""
         err = proc.stderr.strip().splitlines()

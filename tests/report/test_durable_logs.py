@@ -51,6 +51,7 @@ def _restart_agent(swarm: Swarm, aircraft_id: int) -> None:
         str(swarm.opts.log_dir / "zenoh" / f"agent-{aircraft_id}.json5"),
         "--swarm", swarm.swarm_name, "--log-dir", str(o.log_dir),
         "--formation-timeout", "1", "--stale-timeout", f"{stale_timeout(o):g}", "--skip-preflight",
+        *swarm._bus_keys(aircraft_id),
     ]  # fmt: skip
     if swarm.signing_key_file is not None:  # the vehicle takes signed frames only
         args += ["--signing-key", str(swarm.signing_key_file)]

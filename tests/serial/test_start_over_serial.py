@@ -42,7 +42,7 @@ def test_mission_start_flies_a_signed_vehicle_over_serial(relay_factory, tmp_pat
     router = start_router()
     cmd = [sys.executable, "-m", "mission.cli.start", "--scenario", BUILTIN, "--id", str(ID)]
     cmd += ["--vehicle", relay.url("agent", form="comma"), "--signing-key", str(key_file)]
-    cmd += ["--bus", router.endpoint, "--log-dir", str(tmp_path / "logs")]
+    cmd += ["--bus", router.endpoint, "--insecure", "--log-dir", str(tmp_path / "logs")]
     agent = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         lines = _read_until(agent, "flying", timeout_s=90.0)
