@@ -142,14 +142,32 @@ class Sessions:
         # Candidates per sender, by nonce: a message of one session never resets another's count.
         self._candidates: dict[int, dict[int, Candidate]] = {}
         self._retired: dict[int, deque[int]] = {}
+        # Sessions forgotten when their sender's presence ended, with the last seq accepted: the
+        # same session may come back (a router restart hides a live sender for a moment) and
+        # carry on, but what it had sent already is a recording now.
+        self._ended: dict[int, dict[int, int]] = {}
         self.epoch: dict[int, int] = {}
         self.restarts = 0
 
     def forget(self, aircraft_id: int) -> None:
-        """The sender left (its presence ended): its next session starts afresh. Its nonce is not
-        retired: after a router restart the same session comes back (its presence flickered)."""
-        self._current.pop(aircraft_id, None)
+        """The sender left (its presence ended): its next session starts afresh. Its session is
+        not retired (after a router restart the same one comes back: its presence flickered),
+        but only messages newer than the last one accepted are taken from it again."""
+        cur = self._current.pop(aircraft_id, None)
+        if cur is not None and cur.nonce != 0:  # (nonce 0: a sender without sessions, it restarts at seq 1)
+            ended = self._ended.setdefault(aircraft_id, {})
+            ended[cur.nonce] = cur.seq
+            if len(ended) > RETIRED_MAX:
+                del ended[next(iter(ended))]
         self._candidates.pop(aircraft_id, None)
+
+    def _replayed(self, msg: StateMessage) -> bool:
+        """A message of a session this receiver saw end (replaced, or up to its last seq when
+        its sender left): a recording, never news."""
+        if msg.nonce in self._retired.get(msg.id, ()):
+            return True
+        last = self._ended.get(msg.id, {}).get(msg.nonce)
+        return last is not None and msg.seq <= last
 
     def _retire(self, aircraft_id: int, nonce: int) -> None:
         self._retired.setdefault(aircraft_id, deque(maxlen=RETIRED_MAX)).append(nonce)
@@ -183,12 +201,13 @@ class Sessions:
         i = msg.id
         cur = self._current.get(i)
         if cur is None:
-            if msg.nonce in self._retired.get(i, ()):
+            if self._replayed(msg):
                 return "drop", DropReason.REPLAY
+            self._ended.get(i, {}).pop(msg.nonce, None)
             self._adopt(msg, heard_s, own_s, restart=False)
             return "accept", None
         if msg.nonce != cur.nonce:
-            if msg.nonce in self._retired.get(i, ()):
+            if self._replayed(msg):
                 return "drop", DropReason.REPLAY
             return self._candidate_step(msg, heard_s, own_s, cur)
         if msg.seq == cur.seq or (echo and msg.seq < cur.seq):

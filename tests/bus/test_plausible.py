@@ -311,3 +311,16 @@ def test_an_unknown_id_is_never_chosen_even_if_heard():
 def test_seq_sentinel_free_wire_round_trip_keeps_nonce():
     msg = _leader_at(3)
     assert msgspec.msgpack.decode(encode(msg))[-1] == NONCE
+
+
+def test_a_sender_that_left_may_carry_on_but_what_it_had_sent_is_a_recording():
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    recording = [_leader_at(k) for k in range(10)]
+    for k, msg in enumerate(recording):
+        assert _feed(inbox, k, msg) is None
+    inbox.forget(1)  # its presence ended (a router restart, or it died)
+    inbox.new_round()
+    assert all(_feed(inbox, 10, msg) is DropReason.REPLAY for msg in recording)  # played back: refused
+    assert 1 not in inbox.latest
+    assert _feed(inbox, 11, _leader_at(11)) is None  # the same session carrying on: taken
+    assert inbox.latest[1].msg.seq == 12
