@@ -100,7 +100,7 @@ class Attacker:
             self.session.declare_subscriber(self.presence_key, zenoh.handlers.RingChannel(256)),
         ]
         self.token = None
-        self.nonces: set[int] = set()
+        self.nonces: dict[int, str] = {}  # the attacker's sessions, by the attack that made them
 
     def record(self) -> None:
         for sample in iter(self._subs[0].try_recv, None):
@@ -114,9 +114,9 @@ class Attacker:
     def put(self, payload: bytes, key: str | None = None) -> None:
         self.session.put(key or self.state_key, payload)
 
-    def forge(self, msg: StateMessage) -> bytes:
+    def forge(self, msg: StateMessage, attack: str) -> bytes:
         """``msg`` as the attacker can make it: unsigned, signed with 2's key, or a random signature."""
-        self.nonces.add(msg.nonce)
+        self.nonces[msg.nonce] = attack
         body = encode(msg)
         kind = self.rng.choice(["unsigned", "key-2", "random-sig"] if self.signer else ["unsigned"])
         if kind == "unsigned":
@@ -152,8 +152,10 @@ class Judge:
         nonce, seq = heard.msg.nonce, heard.msg.seq
         if nonce == self.current:
             self.ended |= self.genuine - {nonce}
-        if nonce in self.attacker.nonces or nonce in self.ended or seq < self.best.get(nonce, 0):
-            self.through[attack] += 1
+        if nonce in self.attacker.nonces:
+            self.through[self.attacker.nonces[nonce]] += 1
+        elif nonce in self.ended or seq < self.best.get(nonce, 0):
+            self.through[attack] += 1  # a genuine message replayed: the phase says which replay
         self.best[nonce] = max(seq, self.best.get(nonce, 0))
 
 
@@ -195,7 +197,7 @@ class RedTeam:
             self.attacker = Attacker(self.router.endpoint, host2, signer, self.rng)
             self.judge = Judge(self.victim, self.attacker)
             self.squat_before_start()
-            self.tick("spoof", self.clock() + self.phase_s, self.spoof)
+            self.tick("replay", self.clock() + self.phase_s, self.spoof)
             self.replay_recorded_session()
             self.replay_stale()
             self.presence_after_death()
@@ -254,12 +256,13 @@ class RedTeam:
         if r < 0.3:
             far = rng.choice([(5000.0, 5000.0), (0.0, 0.0), (rng.uniform(-1e4, 1e4), rng.uniform(-1e4, 1e4))])
             fake = track(t, rng.randrange(1, 2**62), rng.randrange(1, 64))
-            attacker.put(attacker.forge(msgspec.structs.replace(fake, x_m=far[0], y_m=far[1])))
+            attacker.put(attacker.forge(msgspec.structs.replace(fake, x_m=far[0], y_m=far[1]), "spoof"))
             self.sent["spoof"] += 1
         elif r < 0.45:
             nonce = rng.randrange(1, 2**62)
             for n in range(CONFIRM_BURST):  # a whole fake session, beside the genuine track
-                attacker.put(attacker.forge(track(t + TICK_S * n, nonce, n + 1, dx=rng.uniform(-20, 20))))
+                fake = track(t + TICK_S * n, nonce, n + 1, dx=rng.uniform(-20, 20))
+                attacker.put(attacker.forge(fake, "takeover"))
             self.sent["takeover"] += CONFIRM_BURST
         elif r < 0.65 and attacker.recorded:
             attacker.put(rng.choice(attacker.recorded)[1])  # a genuine message again, within the window
