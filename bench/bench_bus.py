@@ -12,10 +12,15 @@ the machine is shared and noisy.
 2. Messages/s: one SwarmBus publisher flooding, one subscriber draining.
 3. N sessions x 20 Hz all-to-all: delivery ratio (accepted / published by the others) and CPU
    per session (user + sys time of its process over the run / wall time), plus the router's CPU.
+4. Signed state (no network, CPU time of this process): Ed25519 sign of one state message (the
+   sender's cost) and a receiver's whole ingest (verify + decode + checks) signed vs unsigned,
+   and what that makes at 50 aircraft x 20 Hz (``--sign-only``: only this).
 
 ``--json`` figures: ``latency_us`` ``{"raw"|"bus": {"p50", "p99"}}``, ``bus_over_raw_p50``,
 ``flood`` ``{"published_per_s", "delivered_ratio"}``, ``mesh`` ``{"N": {"delivery_ratio",
-"cpu_per_session", "late_tick_fraction", "router_cpu_fraction", "dropped"}}`` (medians).
+"cpu_per_session", "late_tick_fraction", "router_cpu_fraction", "dropped"}}`` (medians),
+``signing`` ``{"sign_us", "ingest_unsigned_us", "ingest_signed_us", "verify_us", "sender_core_50x20",
+"all_ears_core_50x20", "swarm_cores_50x20"}`` (per message, CPU µs; fractions of one core).
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from _report import cpu_s as proc_cpu_s
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+import msgspec  # noqa: E402
 import zenoh  # noqa: E402
 
 from mission.bus import BusConfig, StateMessage, SwarmBus  # noqa: E402
@@ -224,6 +230,49 @@ def bench_flood(endpoint: str, duration: float) -> dict:
     return {"published_per_s": sent / elapsed, "delivered_ratio": (got["accepted"] - 1) / sent, **got}
 
 
+def bench_signing(n: int) -> dict:
+    """Per-message CPU cost of signed state (see the module docstring, 4.)."""
+    import tempfile
+    import types
+
+    from mission.bus import Inbox
+    from mission.bus.message import encode
+    from mission.bus.secure import make_deployment
+    from mission.bus.trust import load_trust
+
+    keys = BusConfig(swarm=SWARM).keys
+    with tempfile.TemporaryDirectory() as tmp:
+        d = make_deployment(types.SimpleNamespace(ids=(1, 2)), Path(tmp) / "keys", swarm=SWARM, keep_ca_key=False)
+        signer = load_trust(d.host_dir(2), own_id=2).signer
+        verifier = load_trust(d.host_dir(1), own_id=1).verifier()
+    key = keys.state(2)
+    bodies = [encode(msgspec.structs.replace(state(2, 0.05 * k), seq=k + 1, nonce=7)) for k in range(n)]
+    wall = time.time()
+    t = cpu_s()
+    sealed = [signer.seal(key, b, wall) for b in bodies]
+    sign_us = (cpu_s() - t) / n * 1e6
+
+    def ingest_us(inbox, payloads) -> float:
+        start = cpu_s()
+        for k, p in enumerate(payloads):
+            inbox.ingest(key, p, 0.05 * k, wall_s=wall)
+        assert inbox.accepted == n, inbox.stats()
+        return (cpu_s() - start) / n * 1e6
+
+    plain = ingest_us(Inbox(keys, own_id=1), bodies)
+    signed = ingest_us(Inbox(keys, own_id=1, verifier=verifier), sealed)
+    per_s = 20.0
+    return {
+        "sign_us": sign_us,
+        "ingest_unsigned_us": plain,
+        "ingest_signed_us": signed,
+        "verify_us": signed - plain,
+        "sender_core_50x20": sign_us * per_s * 1e-6,  # one aircraft publishing at 20 Hz
+        "all_ears_core_50x20": (signed - plain) * 49 * per_s * 1e-6,  # one listening to all 49 others
+        "swarm_cores_50x20": (sign_us + (signed - plain)) * 50 * per_s * 1e-6,  # everyone hears one neighbour
+    }
+
+
 def bench_mesh(endpoint: str, router_pid: int, n: int, duration: float, rate: float) -> dict:
     router_cpu0, t0 = proc_cpu_s(router_pid), time.monotonic()
     workers = [spawn("_mesh", endpoint, str(i), str(n), str(duration), str(rate)) for i in range(1, n + 1)]
@@ -264,6 +313,7 @@ def main() -> int:
     parser.add_argument("--rate", type=float, default=20.0, help="Hz per session in the all-to-all run")
     parser.add_argument("--repeats", type=int, default=3, help="repeats of each measurement (medians reported)")
     parser.add_argument("--latency-count", type=int, default=1000)
+    parser.add_argument("--sign-only", action="store_true", help="only the signed-state cost (4.), no router")
     add_common_args(parser)
     args = parser.parse_args()
     check_target(args.json)
@@ -271,6 +321,18 @@ def main() -> int:
         args.sizes, args.duration, args.repeats, args.latency_count = "2,5", 1.5, 1, 200
     sizes = [int(s) for s in args.sizes.split(",")]
     fig = {"latency_us": {}, "mesh": {}}
+    sign = [bench_signing(500 if args.quick else 3000) for _ in range(args.repeats)]
+    fig["signing"] = {k: statistics.median(r[k] for r in sign) for k in sign[0]}
+    s = fig["signing"]
+    print(
+        f"signed state, CPU per message: sign {s['sign_us']:.1f} us; receive {s['ingest_unsigned_us']:.1f} us "
+        f"unsigned -> {s['ingest_signed_us']:.1f} us signed (verify +{s['verify_us']:.1f} us). At 50 x 20 Hz: "
+        f"{100 * s['sender_core_50x20']:.2f}% of a core per sender, {100 * s['all_ears_core_50x20']:.1f}% for one "
+        f"that hears all 49, {s['swarm_cores_50x20']:.2f} cores for the swarm hearing one neighbour each"
+    )
+    if args.sign_only:
+        write_report(args.json, "bench_bus", fig, args.quick)
+        return 0
 
     router, endpoint = start_router()
     try:
