@@ -6,6 +6,7 @@ import ipaddress
 import json
 import subprocess
 import sys
+import time
 import types
 
 import pytest
@@ -195,3 +196,70 @@ def _mesh_router(deployment, connect_to: str):
             return Router(proc, endpoint, banner)
         stop(proc)
     raise RuntimeError("router 2 did not start")
+
+
+# -- signed state on a real router (issue 23: a router-key holder) -------------------------------
+
+
+def _router_key_session(deployment, endpoint, tmp_path) -> zenoh.Session:
+    """Host 2's router certificate as a client: the router lets it put anything under the swarm."""
+    body = json.loads(deployment.router_config(2).read_text())
+    body["mode"] = "client"
+    body.pop("access_control")
+    for key in ("listen_private_key_base64", "listen_certificate_base64"):
+        body["transport"]["link"]["tls"].pop(key)
+    path = tmp_path / "host2-router-key.json5"
+    path.write_text(json.dumps(body))
+    return _raw(endpoint, path)
+
+
+def _signed(deployment, endpoint, i, **kw) -> SwarmBus:
+    config = BusConfig(
+        swarm=SWARM, connect=(endpoint,), zenoh_config=deployment.agent_config(i), trust_dir=deployment.host_dir(i)
+    )
+    return SwarmBus(config, i, **kw).open()
+
+
+@pytest.mark.integration
+def test_a_router_key_holder_can_neither_speak_for_nor_squat_an_aircraft(secure_router, deployment, tmp_path, caplog):
+    from mission.agent.presence import id_present
+    from mission.bus.trust import load_trust
+
+    ks = KeySpace(SWARM)
+    rogue = _router_key_session(deployment, secure_router.endpoint, tmp_path)
+    host_2_key = load_trust(deployment.host_dir(2), own_id=2).signer
+    listener = _signed(deployment, secure_router.endpoint, 1, check_unique=False)
+    three = None
+    try:
+        squat = rogue.liveliness().declare_token(ks.alive(3))
+        assert wait_for(lambda: (listener.poll(), listener._tokens)[1] >= {3}, 10.0)  # the token is there ...
+        assert 3 not in listener.alive_ids()  # ... but nobody proves to be 3
+        config_3 = BusConfig(
+            swarm=SWARM, connect=(secure_router.endpoint,), zenoh_config=deployment.agent_config(3),
+            trust_dir=deployment.host_dir(3),
+        )  # fmt: skip
+        with caplog.at_level("WARNING", logger="mission.bus"):
+            assert id_present(config_3, 3) is False  # `mission start --id 3` is not kept out
+        assert "nobody proved to be aircraft 3" in caplog.text
+        for seq in range(1, 6):  # the router lets these through; the receiver does not
+            rogue.put(ks.state(3), encode(follower(3, out=1, seq=seq, nonce=5)))
+            rogue.put(
+                ks.state(3), host_2_key.seal(ks.state(3), encode(follower(3, out=1, seq=seq, nonce=6)), time.time())
+            )
+        three = _signed(deployment, secure_router.endpoint, 3)  # the genuine 3 starts despite the squatter
+        assert listener.wait_until(lambda b: 3 in b.alive_ids(), 10.0)
+        assert wait_for(
+            lambda: (three.publish_state(follower(3, out=1)), listener.poll(), listener.latest(3))[-1], 10.0
+        )
+        assert listener.latest(3).msg.nonce == three._nonce
+        dropped = listener.stats.dropped
+        assert dropped.get("unsigned") == 5 and dropped.get("bad_signature") == 5, dropped
+        three.close()
+        three = None
+        assert listener.wait_until(lambda b: 3 not in b.alive_ids(), 10.0)  # the squatter's token remains
+        squat.undeclare()
+    finally:
+        for bus in (three, listener):
+            if bus is not None:
+                bus.close()
+        rogue.close()
