@@ -16,8 +16,10 @@ def add_parser(subparsers) -> None:
         description="Make, in DIR, a swarm CA, one router and one agent certificate per aircraft of SCENARIO, a "
         "monitor certificate, and self-contained zenoh configs: aircraft-N/router.json5 (mission bus "
         "--zenoh-config), aircraft-N/agent.json5 (mission start --zenoh-config), monitor/monitor.json5, plus a "
-        "MAVLink signing passphrase per aircraft. Aircraft N may publish only under circumnav/<swarm>/N/, a "
-        "monitor may only subscribe. See config/zenoh/README.md for deploying them.",
+        "MAVLink signing passphrase per aircraft, and per aircraft an Ed25519 key (with its certificate from the CA) "
+        "that signs its states end to end. Aircraft N may publish only under circumnav/<swarm>/N/, a "
+        "monitor may only subscribe. Every file is created afresh (0600); an existing one is refused. "
+        "See config/zenoh/README.md for deploying them.",
     )
     parser.add_argument("scenario", type=Path, help="scenario TOML file (its aircraft ids)")
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory (must not hold a CA)")
@@ -48,14 +50,15 @@ def run(args: argparse.Namespace) -> int:
         raise MissionError(f"{args.out} already holds a CA (ca.pem / ca.key); choose another --out or remove it")
     if args.out.exists() and not args.out.is_dir():
         raise MissionError(f"--out {args.out}: not a directory")
-    d = make_deployment(scenario, args.out, hosts, swarm=args.swarm, days=args.days)
+    d = make_deployment(scenario, args.out, hosts, swarm=args.swarm, days=args.days)  # BusError if a file exists
     print(
         f"mission keys: swarm {d.swarm!r}, aircraft {list(d.ids)}: CA {d.ca_path} (keep {d.out_dir / 'ca.key'} offline)"
     )
     for i in d.ids:
         where = hosts.get(i, "localhost only")
-        print(f"  aircraft {i} ({where}): {d.router_config(i)}, {d.agent_config(i)}, {d.signing_passphrase_file(i)}")
-    print(f"  monitor: {d.monitor_config()}")
+        print(f"  aircraft {i} ({where}): {d.host_dir(i)}/ (router.json5, agent.json5, mavlink-signing.key, "
+              "state-signing.key, ca.pem, signers.pem)")  # fmt: skip
+    print(f"  monitor: {d.monitor_dir}/ (monitor.json5, ca.pem, signers.pem)")
     return 0
 
 
