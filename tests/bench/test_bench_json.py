@@ -69,6 +69,7 @@ def check_bus(r):
         assert positive(r["latency_us"][mode]["p50"]) and r["latency_us"][mode]["p99"] >= r["latency_us"][mode]["p50"]
     assert positive(r["flood"]["published_per_s"]) and fraction(r["flood"]["delivered_ratio"])
     assert r["mesh"] and all(fraction(m["delivery_ratio"]) for m in r["mesh"].values())
+    assert positive(r["signing"]["sign_us"]) and positive(r["signing"]["ingest_signed_us"])
 
 
 def check_mavlink(r):
@@ -111,6 +112,7 @@ def test_quick_run_writes_the_documented_figures(script, check, tmp_path):
         "bench_bus.py",
         "bench_mavlink.py",
         "bench_flood.py",
+        "attack_bus.py",
     ],  # fmt: skip
 )
 def test_unwritable_json_path_is_refused_before_the_run(script, tmp_path):
