@@ -164,8 +164,9 @@ def test_a_port_in_use_is_one_line():
             text=True,
             timeout=60,
         )
-    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
-    assert "address" in r.stderr.lower() or "in use" in r.stderr.lower(), r.stderr
+    warning, error = r.stderr.strip().splitlines()  # --insecure is said, then one error line
+    assert r.returncode == 2 and warning.startswith("mission monitor: WARNING: insecure swarm bus"), r.stderr
+    assert "address" in error.lower() or "in use" in error.lower(), r.stderr
 
 
 def test_on_a_secured_bus_with_the_monitor_credential(tmp_path):
