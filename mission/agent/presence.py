@@ -9,19 +9,15 @@ both pass it; the vehicle's steering ownership is the second line.
 
 from __future__ import annotations
 
-import logging
-
 import zenoh
 
 from mission.bus import BusConfig, session_config
 from mission.bus.config import zenoh_error_text
-from mission.bus.presence import wait_for_proof
-from mission.bus.session import PROOF_WAIT_S
+from mission.bus.presence import token_holder_proven
 from mission.bus.trust import load_trust
 from mission.errors import BusError
 
 PRESENCE_QUERY_TIMEOUT_S = 2.0
-log = logging.getLogger("mission.bus")
 
 
 def id_present(config: BusConfig, aircraft_id: int, timeout_s: float = PRESENCE_QUERY_TIMEOUT_S) -> bool:
@@ -40,13 +36,7 @@ def id_present(config: BusConfig, aircraft_id: int, timeout_s: float = PRESENCE_
         replies = session.liveliness().get(config.keys.alive(aircraft_id), timeout=timeout_s)
         if not any(reply.ok is not None for reply in replies):
             return False
-        if verifier is None or wait_for_proof(session, config.keys, verifier, aircraft_id, PROOF_WAIT_S):
-            return True
-        log.warning(
-            "swarm bus: aircraft %d's presence token is held, but nobody proved to be aircraft %d within %g s: "
-            "ignored, starting", aircraft_id, aircraft_id, PROOF_WAIT_S
-        )  # fmt: skip
-        return False
+        return verifier is None or token_holder_proven(session, config.keys, verifier, aircraft_id)
     except zenoh.ZError as exc:
         raise BusError(f"swarm bus {config.swarm!r}: presence query failed: {zenoh_error_text(exc)}") from None
     finally:

@@ -16,6 +16,7 @@ zenoh, no clocks of its own.
 
 from __future__ import annotations
 
+import logging
 from collections import Counter
 
 import msgspec
@@ -25,8 +26,10 @@ from mission.bus.message import DropReason, MessageRejected
 from mission.bus.signing import Verifier
 
 CLAIM_PERIOD_S = 0.5  # wall seconds between an aircraft's presence claims
+PROOF_WAIT_S = 4 * CLAIM_PERIOD_S  # how long a held token's aircraft has to prove itself
 PRESENCE_TTL_S = 3.0  # a claim (or verified state) older than this no longer proves presence
 
+log = logging.getLogger("mission.bus")
 _encoder = msgspec.msgpack.Encoder()
 _decoder = msgspec.msgpack.Decoder(tuple[int, int])
 
@@ -114,3 +117,16 @@ def wait_for_proof(session, keys: KeySpace, verifier: Verifier, aircraft_id: int
     finally:
         for sub in subs:
             sub.undeclare()
+
+
+def token_holder_proven(session, keys: KeySpace, verifier: Verifier, aircraft_id: int) -> bool:
+    """``aircraft_id``'s token is held: does its holder prove to be it within PROOF_WAIT_S? If
+    not, say so (once, on the ``mission.bus`` logger) and count the token as nobody's."""
+    if wait_for_proof(session, keys, verifier, aircraft_id, PROOF_WAIT_S):
+        return True
+    log.warning(
+        "swarm bus: aircraft %d's presence token is held, but nobody proved to be aircraft %d within %g s "
+        "(no signed claim): ignored (a squatter, a frozen agent, or one of an unsigned bus)",
+        aircraft_id, aircraft_id, PROOF_WAIT_S,
+    )  # fmt: skip
+    return False

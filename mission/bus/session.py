@@ -24,7 +24,6 @@ Design (why it looks like this):
 
 from __future__ import annotations
 
-import logging
 import secrets
 import time
 from collections.abc import Callable
@@ -38,12 +37,10 @@ from mission.bus.inbox import BusStats, Heard, Inbox
 from mission.bus.keys import check_aircraft_id
 from mission.bus.message import NONCE_MAX, StateMessage
 from mission.bus.plausible import Plausibility
-from mission.bus.presence import CLAIM_PERIOD_S, Proofs, claim_body, wait_for_proof
+from mission.bus.presence import CLAIM_PERIOD_S, Proofs, claim_body, token_holder_proven
 from mission.bus.trust import load_trust
 from mission.errors import BusError
 
-log = logging.getLogger("mission.bus")
-PROOF_WAIT_S = 4 * CLAIM_PERIOD_S  # how long a held token's aircraft has to prove itself
 CLAIM_RING = 1024
 
 PresenceCallback = Callable[[int, bool], None]
@@ -100,6 +97,7 @@ class SwarmBus:
         self._proofs = None if verifier is None else Proofs(self.keys, verifier)
         self._inbox = Inbox(self.keys, self.own_id, plausibility, verifier, self._proofs)
         self._tokens: set[int] = set()  # ids whose liveliness token is present
+        self._state_key = None if self.own_id is None else self.keys.state(self.own_id)
         self._alive: set[int] = set()
         self._presence_callbacks: list[PresenceCallback] = []
         self._seq = 0
@@ -178,15 +176,7 @@ class SwarmBus:
 
     def _proven(self, aircraft_id: int) -> bool:
         """A held token of ``aircraft_id``: on a signed bus, does its holder prove to be it?"""
-        if self._proofs is None:
-            return True
-        if wait_for_proof(self._session, self.keys, self._proofs.verifier, aircraft_id, PROOF_WAIT_S):
-            return True
-        log.warning(
-            "swarm bus: aircraft %d's presence token is held, but no claim signed by aircraft %d came within "
-            "%g s: ignored (a squatter, or an agent frozen or of an unsigned bus)", aircraft_id, aircraft_id, PROOF_WAIT_S
-        )  # fmt: skip
-        return False
+        return self._proofs is None or token_holder_proven(self._session, self.keys, self._proofs.verifier, aircraft_id)
 
     def _claim(self) -> None:
         """Put a signed presence claim (see mission.bus.presence)."""
@@ -204,15 +194,8 @@ class SwarmBus:
         session, self._session = self._session, None
         if session is None:
             return
-        entities = (
-            self._token,
-            self._claim_pub,
-            self._publisher,
-            self._narrow,
-            self._wide,
-            self._claims_sub,
-            self._presence_sub,
-        )
+        entities = (self._token, self._claim_pub, self._publisher, self._narrow, self._wide, self._claims_sub,
+                    self._presence_sub)  # fmt: skip
         for entity in entities:
             if entity is not None:
                 try:
@@ -257,7 +240,7 @@ class SwarmBus:
         self._seq += 1
         payload = wire.encode(msgspec.structs.replace(msg, seq=self._seq, nonce=self._nonce))
         if self._signer is not None:
-            payload = self._signer.seal(self.keys.state(self.own_id), payload, time.time())
+            payload = self._signer.seal(self._state_key, payload, time.time())
         try:
             self._publisher.put(payload)
         except zenoh.ZError as exc:

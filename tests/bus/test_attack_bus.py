@@ -29,5 +29,5 @@ def test_a_router_key_holder_gets_nothing_through_a_signed_bus(tmp_path):
     assert dropped.get("bad_signature", 0) > 0 and dropped.get("unsigned", 0) > 0 and dropped.get("stale", 0) > 0
     assert report["genuine_accepted"] > 20  # the genuine aircraft 3 kept being heard
     # Unproven presence and unsigned peers are said, not silent.
-    assert "presence token is held, but no claim signed by aircraft 3" in run.stderr
+    assert "presence token is held, but nobody proved to be aircraft 3" in run.stderr
     assert "unsigned" in run.stderr
