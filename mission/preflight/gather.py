@@ -201,10 +201,12 @@ def gather_bus(config, vehicle_id: int, settle_s: float = 0.7) -> BusFacts:
 
     ``settle_s`` bounds the wait for presence history; it ends at once if ``vehicle_id`` shows up."""
     from mission.bus import SwarmBus
+    from mission.bus.security import inspect
     from mission.errors import BusError
 
     where = f"{', '.join(config.connect) or 'the configured endpoint'} (swarm {config.swarm!r})"
     try:
+        where += f", {inspect(config.zenoh_config, config.trust_dir).describe()}"  # secure or OPEN, and why
         with SwarmBus(config, own_id=None, listen_all=False) as bus:
             bus.wait_until(lambda b: vehicle_id in b.alive_ids(), settle_s)
             return BusFacts(where, True, alive_ids=bus.alive_ids())
