@@ -36,7 +36,7 @@ def write_private(path: Path, data: bytes, replace: bool = False) -> Path:
     """Write ``data`` to ``path``, readable by the owner only. An existing ``path`` is refused
     (BusError naming it) unless ``replace``: then it is replaced atomically (temporary + rename)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)  # (only directories it makes)
     if not replace:
         try:
             _create(path, data)

@@ -274,6 +274,16 @@ class Deployment:
     def monitor_dir(self) -> Path:
         return self.out_dir / "monitor"
 
+    def files(self) -> list[Path]:
+        """Every file :func:`make_deployment` writes (``ca.key`` included)."""
+        trust_files = (trust.CA_FILE, trust.SIGNERS_FILE)
+        out = [self.out_dir / n for n in ("ca.pem", "ca.key", trust.SIGNERS_FILE)]
+        for i in self.ids:
+            host = self.host_dir(i)
+            out += [self.router_config(i), self.agent_config(i), self.signing_passphrase_file(i)]
+            out += [host / n for n in (*trust_files, trust.OWN_KEY_FILE)]
+        return [*out, self.monitor_config(), *(self.monitor_dir / n for n in trust_files)]
+
     def _known(self, aircraft_id: int) -> int:
         if aircraft_id not in self.ids:
             raise BusError(f"aircraft {aircraft_id} is not in this deployment (ids {list(self.ids)})")
@@ -306,7 +316,11 @@ def make_deployment(
         raise BusError(f"--host for aircraft {unknown}: not in the scenario (ids {list(ids)})")
     keys = KeySpace(swarm)
     out_dir = Path(out_dir).resolve()
-    out_dir.mkdir(parents=True, exist_ok=True)
+    deployment = Deployment(out_dir, swarm, ids, host_addr)
+    taken = [p for p in deployment.files() if p.exists() or p.is_symlink()]
+    if taken:  # refused before anything is written: never a half-replaced deployment
+        raise BusError(f"{taken[0]}: already exists; refusing to overwrite a key file ({len(taken)} in {out_dir})")
+    out_dir.mkdir(mode=0o700, parents=True, exist_ok=True)
     ca, ca_key, ca_cert = make_ca(days)
     write_private(out_dir / "ca.pem", ca.cert_pem)
     if keep_ca_key:
@@ -315,7 +329,6 @@ def make_deployment(
     signers_pem = b"".join(cert for _, cert in signing.values())
     write_private(out_dir / trust.SIGNERS_FILE, signers_pem)
     acl = access_control(keys, ids)
-    deployment = Deployment(out_dir, swarm, ids, host_addr)
     for i in ids:
         trust.write_trust_dir(deployment.host_dir(i), ca.cert_pem, signers_pem, signing[i][0])
         addresses = [a for a in (host_addr.get(i), "localhost", "127.0.0.1") if a]

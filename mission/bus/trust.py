@@ -76,7 +76,7 @@ def private_pem(key: Ed25519PrivateKey) -> bytes:
 
 def write_trust_dir(directory: Path, ca_pem: bytes, signers_pem: bytes, own_key: Ed25519PrivateKey | None) -> None:
     """The trust files of one host (see the module docstring); refuses to overwrite any."""
-    directory.mkdir(parents=True, exist_ok=True)
+    directory.mkdir(mode=0o700, parents=True, exist_ok=True)
     write_private(directory / CA_FILE, ca_pem)  # public, but nobody else's to change
     write_private(directory / SIGNERS_FILE, signers_pem)
     if own_key is not None:
