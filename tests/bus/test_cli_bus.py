@@ -57,3 +57,34 @@ def test_bus_is_registered_as_a_mission_subcommand():
     import mission.cli
 
     assert "bus" in mission.cli.SUBCOMMANDS
+
+
+@pytest.mark.parametrize("command", ["start", "monitor"])
+def test_start_and_monitor_refuse_an_open_bus_before_anything_else(command):
+    args = ["--scenario", "mission/scenario/builtin.toml"] + (["--id", "1"] if command == "start" else ["--port", "0"])
+    proc = spawn(python_cmd(f"mission.cli.{command}", *args, "--bus", "tcp/127.0.0.1:1"))
+    out, err = proc.communicate(timeout=60)
+
+    assert proc.returncode == 2 and out == ""
+    assert err.strip().splitlines() == [
+        f"mission {command}: error: refusing an open swarm bus: no mutual TLS, no signed state (no --bus-keys, no "
+        "signers.pem beside --zenoh-config); make the keys and configs with `mission keys` "
+        "(docs/reference/bus.md#security), or pass --insecure to run open anyway"
+    ]
+
+
+def test_what_makes_a_bus_secure(tmp_path):
+    import types
+
+    from mission.bus.secure import make_deployment
+    from mission.bus.security import inspect
+    from mission.errors import BusError
+
+    d = make_deployment(types.SimpleNamespace(ids=(1, 2)), tmp_path / "keys", swarm="s")
+    assert inspect(d.router_config(1)).secure(router=True)
+    agent = inspect(d.agent_config(2))  # the trust files beside it
+    assert agent.secure(router=False) and agent.trust_dir == d.host_dir(2)
+    assert not inspect(d.agent_config(2)).acl  # (an agent's config has no ACL: its router's has)
+    assert inspect(None).missing(router=False)[0] == "no mutual TLS"
+    with pytest.raises(BusError, match="no signers.pem there"):
+        inspect(d.agent_config(2), tmp_path)
