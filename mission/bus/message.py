@@ -49,7 +49,7 @@ class DropReason(str, enum.Enum):
     SEQ_JUMP = "seq_jump"  # seq far ahead of what the sender can have sent since (2**63-1 must not silence it)
     CLOCK_JUMP = "clock_jump"  # time_s backwards, or ahead of the time elapsed here: a restart, not news
     NEW_SESSION = "new_session"  # first messages of a new nonce (a restart), held until it is confirmed
-    REPLAY = "replay"  # a session of that sender this receiver already saw end: never adopted again
+    REPLAY = "replay"  # an ended session's message no newer than the last taken from it: a recording
     # The signed bus (mission.bus.signing), checked before anything else:
     UNSIGNED = "unsigned"  # no signature envelope: an old or open-bus peer on a signed bus
     BAD_SIGNATURE = "bad_signature"  # not signed by that aircraft's key (or no key for that id)

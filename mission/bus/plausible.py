@@ -13,10 +13,10 @@ Two layers, both pure (no zenoh, no clocks of their own; times are passed in):
   A new nonce (a restart) is adopted only when :data:`CONFIRM` consecutive messages of it
   follow each other (counted per nonce: another session's messages in between reset nothing)
   *and* the current session has stopped: it has been quiet for :data:`QUIET_S`, or it has said
-  nothing since the new one began and the new one carries on from it (vehicle clock and
-  position: an agent restarted on a flying vehicle). While the current session keeps talking, no
-  other session replaces it, however many messages it sends; a session that ended is never
-  adopted again (a replayed recording). Adopting increments the sender's ``epoch`` so the agent
+  nothing for the :data:`CARRY_ON_SPAN_S` the new one has been speaking and the new one carries
+  on from it (vehicle clock and position: an agent restarted on a flying vehicle). While the
+  current session keeps talking, no other session replaces it, however many messages it sends;
+  of a session that ended, nothing it had sent is taken again (a replayed recording). Adopting increments the sender's ``epoch`` so the agent
   forgets the peer's clock offset: a jumped clock is never fed to the neighbour extrapolation.
 
 Limits on an open bus: a spoofer that sees the traffic can send messages that follow the genuine
@@ -28,7 +28,6 @@ session that is not the aircraft's: there, only the aircraft's own key makes a s
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -41,8 +40,12 @@ CONFIRM = 3  # consecutive agreeing messages that make a restart real
 # may replace it even if it does not carry on from it (a restart with a new vehicle clock). An
 # agent's restart takes longer than this; a spoofer cannot make a live sender quiet.
 QUIET_S = 1.0
+# Wall seconds a new session carrying on from the current one (same clock and place) must have
+# spoken for, with the current one silent all along, before it replaces it: longer than any gap
+# between a live sender's messages, so that a burst slipped in between two of them never does.
+CARRY_ON_SPAN_S = 0.5
 CANDIDATES_MAX = 4  # sessions per sender held as candidates at once (a flood of nonces evicts its own)
-RETIRED_MAX = 16  # ended sessions per sender remembered, never adopted again (a replayed recording)
+ENDED_MAX = 16  # ended sessions per sender remembered with their last seq (what they had sent is a recording)
 SEQ_GAP_FREE = 64  # seq may always advance this much (messages lost on the way)
 SEQ_RATE_MAX = 10_000.0  # ... plus this many per wall second elapsed: no sender of ours is faster
 SPEED_FACTOR = 3.0  # speed above factor x the scenario's (+ margin) is not an aircraft of the swarm
@@ -141,10 +144,10 @@ class Sessions:
         self._current: dict[int, Mark] = {}
         # Candidates per sender, by nonce: a message of one session never resets another's count.
         self._candidates: dict[int, dict[int, Candidate]] = {}
-        self._retired: dict[int, deque[int]] = {}
-        # Sessions forgotten when their sender's presence ended, with the last seq accepted: the
-        # same session may come back (a router restart hides a live sender for a moment) and
-        # carry on, but what it had sent already is a recording now.
+        # Sessions that ended here (replaced by another, or forgotten when their sender's presence
+        # ended), with the last seq accepted: the same session may come back and carry on (a
+        # router restart hides a live sender for a moment; a spoofer on an open bus displaced it),
+        # but what it had sent already is a recording now.
         self._ended: dict[int, dict[int, int]] = {}
         self.epoch: dict[int, int] = {}
         self.restarts = 0
@@ -154,23 +157,24 @@ class Sessions:
         not retired (after a router restart the same one comes back: its presence flickered),
         but only messages newer than the last one accepted are taken from it again."""
         cur = self._current.pop(aircraft_id, None)
-        if cur is not None and cur.nonce != 0:  # (nonce 0: a sender without sessions, it restarts at seq 1)
-            ended = self._ended.setdefault(aircraft_id, {})
-            ended[cur.nonce] = cur.seq
-            if len(ended) > RETIRED_MAX:
-                del ended[next(iter(ended))]
+        if cur is not None:
+            self._end(aircraft_id, cur)
         self._candidates.pop(aircraft_id, None)
 
+    def _end(self, aircraft_id: int, cur: Mark) -> None:
+        if cur.nonce == 0:
+            return  # a sender without sessions (nonce absent): it restarts at seq 1
+        ended = self._ended.setdefault(aircraft_id, {})
+        ended.pop(cur.nonce, None)
+        ended[cur.nonce] = cur.seq
+        if len(ended) > ENDED_MAX:
+            del ended[next(iter(ended))]
+
     def _replayed(self, msg: StateMessage) -> bool:
-        """A message of a session this receiver saw end (replaced, or up to its last seq when
-        its sender left): a recording, never news."""
-        if msg.nonce in self._retired.get(msg.id, ()):
-            return True
+        """A message of a session this receiver saw end, no newer than the last one it accepted
+        from it: a recording, never news."""
         last = self._ended.get(msg.id, {}).get(msg.nonce)
         return last is not None and msg.seq <= last
-
-    def _retire(self, aircraft_id: int, nonce: int) -> None:
-        self._retired.setdefault(aircraft_id, deque(maxlen=RETIRED_MAX)).append(nonce)
 
     def _moves_like(
         self, prev: Mark, aircraft_id: int, time_s: float, x_m: float, y_m: float, own_s
@@ -235,17 +239,17 @@ class Sessions:
             del held[next(iter(held))]
         if cand.count >= CONFIRM and self._may_replace(msg.id, cur, cand, heard_s):
             if msg.nonce != cur.nonce:
-                self._retire(msg.id, cur.nonce)
+                self._end(msg.id, cur)
             self._adopt(msg, heard_s, own_s, restart=True)
             return "accept", None
         return "drop", reason
 
     def _may_replace(self, aircraft_id: int, cur: Mark, cand: Candidate, heard_s: float) -> bool:
         """May ``cand`` (confirmed) replace the current session? Only if the current one has gone
-        quiet for QUIET_S, or it has said nothing since the candidate began and the candidate
-        carries on where it left off (same vehicle clock and place: an agent restarted on a
-        flying vehicle). Two sessions talking at once are one genuine and one not: the one this
-        receiver has been following wins."""
+        quiet for QUIET_S, or it has said nothing for the CARRY_ON_SPAN_S the candidate has been
+        speaking and the candidate carries on where it left off (same vehicle clock and place: an
+        agent restarted on a flying vehicle). Two sessions talking at once are one genuine and
+        one not: the one this receiver has been following wins."""
         if heard_s - cur.heard_s >= QUIET_S:
             return True
         first = cand.first
@@ -253,8 +257,10 @@ class Sessions:
             # The current session's own nonce (the current state one injected with it): the run
             # that has the floor since it began is the sender's.
             return cur.heard_s <= first.heard_s
-        carries_on = self._moves_like(cur, aircraft_id, first.time_s, first.x_m, first.y_m, first.own_s) is None
-        return cur.heard_s <= first.heard_s and carries_on
+        spoken_alone = cur.heard_s <= first.heard_s and cand.last.heard_s - first.heard_s >= CARRY_ON_SPAN_S
+        return spoken_alone and (
+            self._moves_like(cur, aircraft_id, first.time_s, first.x_m, first.y_m, first.own_s) is None
+        )
 
     def _adopt(self, msg, heard_s, own_s, restart: bool) -> None:
         self._current[msg.id] = Mark.first(msg, heard_s, own_s)

@@ -3,6 +3,7 @@ commands unchanged by the spoofs of issue 10 on an unsecured bus."""
 
 from __future__ import annotations
 
+import collections
 import math
 
 import msgspec
@@ -11,7 +12,7 @@ from hypothesis import strategies as st
 
 from mission.agent.core import AgentCore, OwnState, params_from_plan
 from mission.bus import DropReason, Inbox, KeySpace, Plausibility, encode
-from mission.bus.plausible import CONFIRM, QUIET_S
+from mission.bus.plausible import CARRY_ON_SPAN_S, CONFIRM, QUIET_S
 from mission.plan import build_plan
 from mission.scenario import scenario_from_toml
 from tests.bus.helpers import follower, leader
@@ -147,15 +148,33 @@ def test_a_restart_with_a_new_clock_is_adopted_once_the_old_session_is_quiet():
     assert heard.msg.nonce == 42 and heard.session == 2 and inbox.stats().restarts == 1
 
 
-def test_an_agent_restarted_on_a_flying_vehicle_carries_on_and_is_adopted_at_once():
+def test_an_agent_restarted_on_a_flying_vehicle_carries_on_and_is_adopted_sooner():
     inbox = Inbox(KEYS, own_id=2, policy=_policy())
     for k in range(5):
         _feed(inbox, k, _leader_at(k))
-    # Same vehicle clock and place, a new session: adopted after CONFIRM, no quiet wait.
-    for k in range(5, 5 + CONFIRM - 1):
+    # Same vehicle clock and place, a new session, the old one silent: adopted once it has spoken
+    # alone for CARRY_ON_SPAN_S (not the QUIET_S a session that does not carry on waits).
+    span = round(CARRY_ON_SPAN_S / 0.05)
+    for k in range(5, 5 + span):
+        inbox.new_round()
         assert _feed(inbox, k, _leader_at(k, nonce=42, seq=k - 4)) is DropReason.NEW_SESSION
-    assert _feed(inbox, 5 + CONFIRM - 1, _leader_at(5 + CONFIRM - 1, nonce=42, seq=CONFIRM)) is None
+    assert _feed(inbox, 5 + span, _leader_at(5 + span, nonce=42, seq=span + 1)) is None
     assert inbox.latest[1].msg.nonce == 42 and inbox.stats().restarts == 1
+    assert span < round(QUIET_S / 0.05)
+
+
+def test_a_consistent_burst_slipped_between_two_genuine_messages_changes_nothing():
+    """On an open bus: CONFIRM (and more) messages of a new session, carrying on from the genuine
+    state, all between two of its 20 Hz messages. Not adopted (the genuine one spoke within the
+    span), and the genuine session is never locked out."""
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    for k in range(40):
+        inbox.new_round()
+        if k == 10:
+            for n in range(CONFIRM + 3):
+                _feed(inbox, k, _leader_at(k, nonce=666, seq=n + 1))  # the genuine track, another session
+        assert _feed(inbox, k, _leader_at(k)) is None
+    assert inbox.latest[1].msg.nonce == NONCE and inbox.stats().restarts == 0
 
 
 # -- takeover and replay (issue 23): a live session is never replaced, an ended one never back -----
@@ -204,12 +223,13 @@ def test_a_recorded_session_replayed_after_a_restart_is_refused():
     for k, msg in enumerate(recording):
         _feed(inbox, k, msg)
     # The genuine agent restarts on its flying vehicle (a new session carrying on) ...
-    for k in range(20, 30):
+    for k in range(20, 40):
+        inbox.new_round()
         _feed(inbox, k, _leader_at(k, nonce=42, seq=k - 19))
     assert inbox.latest[1].msg.nonce == 42
     # ... then the old session, recorded, is played back (as it was, then shifted to look current).
     for n, msg in enumerate(recording):
-        k = 30 + n
+        k = 40 + n
         inbox.new_round()  # a poll per tick (the unread-flood budget is per poll)
         assert _feed(inbox, k, msg) is DropReason.REPLAY
         shifted = msgspec.structs.replace(_leader_at(k, seq=msg.seq), nonce=NONCE)
@@ -324,3 +344,33 @@ def test_a_sender_that_left_may_carry_on_but_what_it_had_sent_is_a_recording():
     assert 1 not in inbox.latest
     assert _feed(inbox, 11, _leader_at(11)) is None  # the same session carrying on: taken
     assert inbox.latest[1].msg.seq == 12
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.integers(1, 59),  # the tick it is injected at
+            st.sampled_from([0, 7, 666, 2**63 - 1]),  # any nonce but the sender's
+            st.integers(0, 2**63 - 1),
+            st.floats(0.0, 1e6),
+            st.floats(-1e4, 1e4),
+        ),
+        max_size=60,
+    )
+)
+def test_while_the_sender_talks_no_other_session_ever_replaces_it(injections):
+    """Invariant: at 20 Hz the genuine session is never quiet for QUIET_S, so whatever other
+    sessions say (and however many of their messages agree), none becomes the latest state and no
+    genuine message is lost."""
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    by_tick = collections.defaultdict(list)
+    for at, nonce, seq, time_s, dx in injections:
+        by_tick[at].append(_leader_at(at, nonce=nonce, seq=seq, time_s=time_s, x_m=100.0 + dx))
+    for k in range(60):
+        inbox.new_round()
+        for fake in by_tick[k]:
+            _feed(inbox, k, fake, 10.0 + 0.05 * k)
+        assert _feed(inbox, k, _leader_at(k), 10.0 + 0.05 * k) is None
+        assert inbox.latest[1].msg == _leader_at(k)
+    assert inbox.stats().restarts == 0
