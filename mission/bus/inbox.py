@@ -120,7 +120,7 @@ class Inbox:
         self.latest: dict[int, Heard] = {}
         self.changed: set[int] = set()  # ids whose latest was set or dropped since the owner last took them
         self.first: dict[int, Heard] = {}  # the first accepted state of each sender's current session
-        self.sessions = Sessions(policy)
+        self.sessions = Sessions(policy, signed=verifier is not None)
         self.received = 0
         self.accepted = 0
         self.duplicates = 0

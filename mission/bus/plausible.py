@@ -136,8 +136,11 @@ class Sessions:
     """Per-sender session bookkeeping (see the module docstring). ``policy`` None: no motion
     bound (the seq and clock rules still hold)."""
 
-    def __init__(self, policy: Plausibility | None = None, clock_slack_s: float | None = None):
+    def __init__(self, policy: Plausibility | None = None, clock_slack_s: float | None = None, signed: bool = False):
         self.policy = policy
+        # On a signed bus nobody else can make a message of the sender's session: one that does
+        # not follow the current one is a reordered or replayed copy, never a rival run of it.
+        self.signed = signed
         self.slack_s = (
             clock_slack_s if clock_slack_s is not None else (policy.clock_slack_s if policy else CLOCK_SLACK_S)
         )
@@ -218,6 +221,8 @@ class Sessions:
             return "duplicate", None
         reason = DropReason.OUT_OF_ORDER if msg.seq < cur.seq else self._follows(cur, msg, heard_s, own_s)
         if reason is not None:
+            if self.signed:
+                return "drop", reason
             # Not news in the current session, but perhaps the genuine one of its nonce (the
             # current one a message injected with its nonce): a candidate like any other.
             return self._candidate_step(msg, heard_s, own_s, cur, reason)

@@ -137,3 +137,23 @@ def test_a_deployment_never_overwrites_and_the_swarm_can_keep_no_ca_key(deployme
     run = make_deployment(types.SimpleNamespace(ids=(1, 2)), tmp_path / "run", swarm=SWARM, keep_ca_key=False)
     assert not (run.out_dir / "ca.key").exists() and (run.out_dir / "ca.pem").is_file()
     assert sorted(load_trust(run.host_dir(2), own_id=2).roster) == [1, 2]
+
+
+def test_a_recording_of_the_current_session_played_back_in_order_never_takes_over(deployment):
+    """Signed, within the window: 3 goes quiet (it is restarting) and its session, recorded, is
+    played back in order. On a signed bus a message of the sender's session that does not follow
+    the current one is a copy, never a rival run of it; the restarted 3 takes over."""
+    inbox = _receiver(deployment)
+    signer = load_trust(deployment.host_dir(3), own_id=3).signer
+    key = KEYS.state(3)
+    recording = [signer.seal(key, _state(k), T0 + 0.05 * k) for k in range(20)]
+    for k, sealed in enumerate(recording):
+        assert inbox.ingest(key, sealed, 0.05 * k, wall_s=T0 + 0.05 * k) is None
+    for n, sealed in enumerate(recording):  # 3 is silent; the attacker plays it back
+        k = 20 + n
+        inbox.new_round()
+        refused = inbox.ingest(key, sealed, 0.05 * k, wall_s=T0 + 0.05 * k)
+        assert refused in (DropReason.OUT_OF_ORDER, DropReason.REPLAY)  # (REPLAY once its session ended)
+        restarted = signer.seal(key, _state(k, nonce=78), T0 + 0.05 * k)  # its new session, carrying on
+        inbox.ingest(key, restarted, 0.05 * k, wall_s=T0 + 0.05 * k)
+    assert inbox.latest[3].msg.nonce == 78 and inbox.stats().restarts == 1
