@@ -195,7 +195,11 @@ def run(args: argparse.Namespace) -> int:
         f"mission swarm: {scenario.name}: {len(scenario.vehicles)} aircraft, {args.backend} vehicles, "
         f"time scale {args.time_scale:g}, {duration:g} s; logs in {log_dir}; MAVLink signing "
         + ("OFF (--no-signing)" if args.no_signing else f"on (fresh passphrase in {log_dir / 'signing.key'})")
-        + ("; bus: mutual TLS + ACL, signed state (keys in the log dir)" if args.secure else "; bus: INSECURE (--insecure)")
+        + (
+            "; bus: mutual TLS + ACL, signed state (keys in the log dir)"
+            if args.secure
+            else "; bus: INSECURE (--insecure)"
+        )
         + (f"; link {link}" if link else "")
         + (
             f"; real-time: agents SCHED_FIFO {args.rt_priority}, vehicles {vehicle_rt_priority(args.rt_priority)}"
