@@ -13,13 +13,18 @@ import zenoh
 
 from mission.bus import BusConfig, session_config
 from mission.bus.config import zenoh_error_text
+from mission.bus.presence import token_holder_proven
+from mission.bus.trust import load_trust
 from mission.errors import BusError
 
 PRESENCE_QUERY_TIMEOUT_S = 2.0
 
 
 def id_present(config: BusConfig, aircraft_id: int, timeout_s: float = PRESENCE_QUERY_TIMEOUT_S) -> bool:
-    """True if some session on ``config``'s swarm holds ``aircraft_id``'s liveliness token."""
+    """True if some session on ``config``'s swarm holds ``aircraft_id``'s liveliness token and,
+    on a signed bus (``config.trust_dir``), proves to be that aircraft (mission.bus.presence): a
+    token anyone could declare must not keep the real aircraft from starting."""
+    verifier = None if config.trust_dir is None else load_trust(config.trust_dir).verifier()
     try:
         session = zenoh.open(session_config(config))
     except zenoh.ZError as exc:
@@ -29,7 +34,9 @@ def id_present(config: BusConfig, aircraft_id: int, timeout_s: float = PRESENCE_
         ) from None
     try:
         replies = session.liveliness().get(config.keys.alive(aircraft_id), timeout=timeout_s)
-        return any(reply.ok is not None for reply in replies)
+        if not any(reply.ok is not None for reply in replies):
+            return False
+        return verifier is None or token_holder_proven(session, config.keys, verifier, aircraft_id)
     except zenoh.ZError as exc:
         raise BusError(f"swarm bus {config.swarm!r}: presence query failed: {zenoh_error_text(exc)}") from None
     finally:

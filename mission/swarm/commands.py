@@ -54,9 +54,13 @@ def _word(value: object) -> str:
     return repr(value) if isinstance(value, float) else str(value)
 
 
-def router_command(zenoh_config: Path, listen: list[str], peers: list[str]) -> ChildCommand:
-    """`mission bus`: one zenoh router listening on ``listen``, meshed with ``peers``."""
-    return ChildCommand("mission.cli.bus", {"zenoh_config": zenoh_config, "listen": listen, "peer_router": peers})
+def router_command(zenoh_config: Path, listen: list[str], peers: list[str], insecure: bool) -> ChildCommand:
+    """`mission bus`: one zenoh router listening on ``listen``, meshed with ``peers``; ``insecure``
+    for a run without keys (the bus commands refuse an open bus unless told so)."""
+    return ChildCommand(
+        "mission.cli.bus",
+        {"zenoh_config": zenoh_config, "listen": listen, "peer_router": peers, "insecure": insecure},
+    )
 
 
 def vehicle_command(opts: SwarmOptions, ids: list[int], address: str, signing_key: Path | None) -> ChildCommand:
@@ -92,11 +96,16 @@ class AgentPlace:
 
 
 def agent_command(
-    opts: SwarmOptions, place: AgentPlace, formation_s: float, stale_s: float, signing_key: Path | None
+    opts: SwarmOptions,
+    place: AgentPlace,
+    formation_s: float,
+    stale_s: float,
+    signing_key: Path | None,
+    bus_keys: Path | None,
 ) -> ChildCommand:
     """`mission start` for one aircraft: it takes control only once the whole swarm is on the bus
     (all arm together) and skips the go/no-go checks (simulated vehicles made from this scenario;
-    see `mission preflight`)."""
+    see `mission preflight`). ``bus_keys``: its trust directory (signed state); None: ``--insecure``."""
     return ChildCommand(
         "mission.cli.start",
         {
@@ -105,6 +114,8 @@ def agent_command(
             "vehicle": place.vehicle_url,
             "bus": [place.bus_endpoint],
             "zenoh_config": place.zenoh_config,
+            "bus_keys": bus_keys,
+            "insecure": bus_keys is None,
             "swarm": place.swarm,
             "log_dir": opts.log_dir,
             "formation_timeout": float(formation_s),
@@ -119,13 +130,12 @@ def agent_command(
 
 
 def monitor_command(
-    bus_endpoint: str, swarm: str, port: int, scenario: Path, zenoh_config: Path | None
+    bus_endpoint: str, swarm: str, port: int, scenario: Path, zenoh_config: Path | None, bus_keys: Path | None
 ) -> ChildCommand:
-    """`mission monitor` on the swarm's bus, serving on ``port`` (0: any free one)."""
-    return ChildCommand(
-        "mission.cli.monitor",
-        {"bus": [bus_endpoint], "swarm": swarm, "port": port, "scenario": scenario, "zenoh_config": zenoh_config},
-    )
+    """`mission monitor` on the swarm's bus, serving on ``port`` (0: any free one); ``bus_keys`` as
+    for :func:`agent_command`."""
+    options = {"bus": [bus_endpoint], "swarm": swarm, "port": port, "scenario": scenario, "zenoh_config": zenoh_config}
+    return ChildCommand("mission.cli.monitor", {**options, "bus_keys": bus_keys, "insecure": bus_keys is None})
 
 
 def relay_command(link: str, time_scale: float, seed: int, routes: list[dict]) -> ChildCommand:

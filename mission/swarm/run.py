@@ -171,11 +171,14 @@ class Swarm:
             from mission.bus.secure import make_deployment
 
             # A CA and per-host certificates for this run (SAN: each router's host address).
+            # No ca.key on disk: the CA signs this run's certificates in memory and is then gone,
+            # so a log directory never holds a key that could issue more.
             self.deployment = make_deployment(
                 self.plan.scenario,
                 o.log_dir / "keys",
                 {i: self.hosts[i].address for i in self.ids if self.hosts[i].address != "127.0.0.1"},
                 swarm=self.swarm_name,
+                keep_ca_key=False,
             )
         return self.mesh.write_configs(o.log_dir / "zenoh", self.deployment, self.hosts.ground_address)
 
@@ -186,7 +189,9 @@ class Swarm:
     def _start_routers(self, router_files: dict[int, Path]) -> None:
         for i in self.mesh.router_ids:
             r = self.mesh.routers[i]
-            self.router_commands[i] = router_command(router_files[i], list(r.listen), list(r.peers))
+            self.router_commands[i] = router_command(
+                router_files[i], list(r.listen), list(r.peers), insecure=self.deployment is None
+            )
             self.routers[i] = self._spawn(f"router-{i}", self.router_commands[i], i)
         for i in self.mesh.router_ids:
             wait_first_line(self.routers[i], STARTUP_TIMEOUT_S, r"listening on")
@@ -211,6 +216,7 @@ class Swarm:
                 connect=self._observer_endpoints(),
                 zenoh_config=client_file,
                 clock_rate=self.opts.time_scale,
+                trust_dir=None if self.deployment is None else self.deployment.monitor_dir,
             ),
             plausibility=Plausibility.from_scenario(self.plan.scenario, clock_slack_s=stale_timeout(self.opts)),
         ).open()
@@ -221,14 +227,26 @@ class Swarm:
             place = AgentPlace(
                 i, self.vehicle_urls[i], self.mesh.routers[i].client_endpoint, agent_files[i], self.swarm_name
             )
-            command = agent_command(o, place, formation_timeout(o), stale_timeout(o), self.signing_key_file)
+            command = agent_command(
+                o, place, formation_timeout(o), stale_timeout(o), self.signing_key_file, self._trust_dir(i)
+            )
             self.agents[i] = self._spawn(f"agent-{i}", command, i)
 
     def start_monitor(self, port: int) -> None:
         """`mission monitor` on this swarm's bus, with the scenario; ready when it prints its URL."""
-        command = monitor_command(self.bus_endpoint, self.swarm_name, port, self.opts.scenario_path, self.client_config)
+        command = monitor_command(
+            self.bus_endpoint, self.swarm_name, port, self.opts.scenario_path, self.client_config, self._trust_dir(None)
+        )
         self.monitor = self._spawn("monitor", command)
         self.monitor_url = wait_first_line(self.monitor, STARTUP_TIMEOUT_S, r"(http://\S+)").group(1)
+
+    def _trust_dir(self, aircraft_id: int | None) -> Path | None:
+        """The trust directory (signed state) of an agent, or the monitor's (``aircraft_id`` None);
+        None for a run without keys (`mission swarm --insecure`): its children are then told
+        ``--insecure``."""
+        if self.deployment is None:
+            return None
+        return self.deployment.monitor_dir if aircraft_id is None else self.deployment.host_dir(aircraft_id)
 
     def _observer_endpoints(self) -> tuple[str, ...]:
         """Every router, the ones no fault touches first: a client session uses the first it can

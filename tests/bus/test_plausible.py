@@ -3,6 +3,7 @@ commands unchanged by the spoofs of issue 10 on an unsecured bus."""
 
 from __future__ import annotations
 
+import collections
 import math
 
 import msgspec
@@ -11,7 +12,7 @@ from hypothesis import strategies as st
 
 from mission.agent.core import AgentCore, OwnState, params_from_plan
 from mission.bus import DropReason, Inbox, KeySpace, Plausibility, encode
-from mission.bus.plausible import CONFIRM
+from mission.bus.plausible import CARRY_ON_SPAN_S, CONFIRM, QUIET_S
 from mission.plan import build_plan
 from mission.scenario import scenario_from_toml
 from tests.bus.helpers import follower, leader
@@ -133,17 +134,108 @@ def test_a_clock_standing_still_teaches_no_lag():
     assert inbox.stats().restarts == 0
 
 
-def test_a_restart_is_adopted_after_confirmation_and_bumps_the_session():
+def test_a_restart_with_a_new_clock_is_adopted_once_the_old_session_is_quiet():
     inbox = Inbox(KEYS, own_id=2)
     for k in range(5):
         _feed(inbox, k, _leader_at(k))
-    # The agent restarted: new nonce, seq from 1, and (a new vehicle) its clock from 0.
+    # The agent restarted (QUIET_S later): new nonce, seq from 1, and (a new vehicle) its clock from 0.
+    later = 5 + round(QUIET_S / 0.05)
     new = [_leader_at(k, nonce=42, seq=k + 1, time_s=0.05 * k) for k in range(CONFIRM)]
     for k, msg in enumerate(new[:-1]):
-        assert _feed(inbox, 5 + k, msg) is DropReason.NEW_SESSION
-    assert _feed(inbox, 5 + CONFIRM, new[-1]) is None
+        assert _feed(inbox, later + k, msg) is DropReason.NEW_SESSION
+    assert _feed(inbox, later + CONFIRM, new[-1]) is None
     heard = inbox.latest[1]
     assert heard.msg.nonce == 42 and heard.session == 2 and inbox.stats().restarts == 1
+
+
+def test_an_agent_restarted_on_a_flying_vehicle_carries_on_and_is_adopted_sooner():
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    for k in range(5):
+        _feed(inbox, k, _leader_at(k))
+    # Same vehicle clock and place, a new session, the old one silent: adopted once it has spoken
+    # alone for CARRY_ON_SPAN_S (not the QUIET_S a session that does not carry on waits).
+    span = round(CARRY_ON_SPAN_S / 0.05)
+    for k in range(5, 5 + span):
+        inbox.new_round()
+        assert _feed(inbox, k, _leader_at(k, nonce=42, seq=k - 4)) is DropReason.NEW_SESSION
+    assert _feed(inbox, 5 + span, _leader_at(5 + span, nonce=42, seq=span + 1)) is None
+    assert inbox.latest[1].msg.nonce == 42 and inbox.stats().restarts == 1
+    assert span < round(QUIET_S / 0.05)
+
+
+def test_a_consistent_burst_slipped_between_two_genuine_messages_changes_nothing():
+    """On an open bus: CONFIRM (and more) messages of a new session, carrying on from the genuine
+    state, all between two of its 20 Hz messages. Not adopted (the genuine one spoke within the
+    span), and the genuine session is never locked out."""
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    for k in range(40):
+        inbox.new_round()
+        if k == 10:
+            for n in range(CONFIRM + 3):
+                _feed(inbox, k, _leader_at(k, nonce=666, seq=n + 1))  # the genuine track, another session
+        assert _feed(inbox, k, _leader_at(k)) is None
+    assert inbox.latest[1].msg.nonce == NONCE and inbox.stats().restarts == 0
+
+
+# -- takeover and replay (issue 23): a live session is never replaced, an ended one never back -----
+
+
+def test_a_burst_of_fakes_far_away_never_becomes_the_latest_state():
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    for k in range(40):
+        if k == 20:
+            for n in range(CONFIRM + 2):  # a burst: more than CONFIRM fakes in a row, one session
+                fake = _leader_at(k, nonce=666, seq=n + 1, x_m=5000.0, y_m=5000.0)
+                assert _feed(inbox, k, fake) is DropReason.NEW_SESSION
+        assert _feed(inbox, k, _leader_at(k)) is None
+        assert inbox.latest[1].msg.nonce == NONCE
+    assert inbox.stats().restarts == 0
+
+
+def test_a_burst_then_one_fake_per_two_genuine_never_takes_over_nor_costs_a_genuine_message():
+    """Issue 23's attack: a burst of CONFIRM fakes (a session of its own, far away), then one fake
+    per two genuine messages for 10 s. Before the fix the fake session became the latest state
+    and stayed it, and the genuine messages were dropped."""
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    genuine_dropped = fake_latest = 0
+    fake_seq = 0
+
+    def fake(k):
+        nonlocal fake_seq
+        fake_seq += 1
+        return msgspec.structs.replace(_leader_at(k, nonce=666, seq=fake_seq), x_m=5000.0, y_m=5000.0)
+
+    for k in range(200):  # 10 s at 20 Hz
+        inbox.new_round()
+        if k == 10:
+            for _ in range(CONFIRM):
+                _feed(inbox, k, fake(k))
+        elif k > 10 and k % 2 == 0:
+            _feed(inbox, k, fake(k))
+        genuine_dropped += _feed(inbox, k, _leader_at(k)) is not None
+        fake_latest += inbox.latest[1].msg.nonce == 666
+    assert fake_latest == 0 and genuine_dropped == 0 and inbox.stats().restarts == 0
+
+
+def test_a_recorded_session_replayed_after_a_restart_is_refused():
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    recording = [_leader_at(k) for k in range(20)]
+    for k, msg in enumerate(recording):
+        _feed(inbox, k, msg)
+    # The genuine agent restarts on its flying vehicle (a new session carrying on) ...
+    for k in range(20, 40):
+        inbox.new_round()
+        _feed(inbox, k, _leader_at(k, nonce=42, seq=k - 19))
+    assert inbox.latest[1].msg.nonce == 42
+    # ... then the old session, recorded, is played back (as it was, then shifted to look current).
+    for n, msg in enumerate(recording):
+        k = 40 + n
+        inbox.new_round()  # a poll per tick (the unread-flood budget is per poll)
+        assert _feed(inbox, k, msg) is DropReason.REPLAY
+        shifted = msgspec.structs.replace(_leader_at(k, seq=msg.seq), nonce=NONCE)
+        assert _feed(inbox, k, shifted) is DropReason.REPLAY
+        _feed(inbox, k, _leader_at(k, nonce=42, seq=k - 19))
+    assert inbox.latest[1].msg.nonce == 42 and inbox.stats().restarts == 1
 
 
 def test_one_injected_new_session_changes_nothing():
@@ -239,3 +331,46 @@ def test_an_unknown_id_is_never_chosen_even_if_heard():
 def test_seq_sentinel_free_wire_round_trip_keeps_nonce():
     msg = _leader_at(3)
     assert msgspec.msgpack.decode(encode(msg))[-1] == NONCE
+
+
+def test_a_sender_that_left_may_carry_on_but_what_it_had_sent_is_a_recording():
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    recording = [_leader_at(k) for k in range(10)]
+    for k, msg in enumerate(recording):
+        assert _feed(inbox, k, msg) is None
+    inbox.forget(1)  # its presence ended (a router restart, or it died)
+    inbox.new_round()
+    assert all(_feed(inbox, 10, msg) is DropReason.REPLAY for msg in recording)  # played back: refused
+    assert 1 not in inbox.latest
+    assert _feed(inbox, 11, _leader_at(11)) is None  # the same session carrying on: taken
+    assert inbox.latest[1].msg.seq == 12
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.integers(1, 59),  # the tick it is injected at
+            st.sampled_from([0, 7, 666, 2**63 - 1]),  # any nonce but the sender's
+            st.integers(0, 2**63 - 1),
+            st.floats(0.0, 1e6),
+            st.floats(-1e4, 1e4),
+        ),
+        max_size=60,
+    )
+)
+def test_while_the_sender_talks_no_other_session_ever_replaces_it(injections):
+    """Invariant: at 20 Hz the genuine session is never quiet for QUIET_S, so whatever other
+    sessions say (and however many of their messages agree), none becomes the latest state and no
+    genuine message is lost."""
+    inbox = Inbox(KEYS, own_id=2, policy=_policy())
+    by_tick = collections.defaultdict(list)
+    for at, nonce, seq, time_s, dx in injections:
+        by_tick[at].append(_leader_at(at, nonce=nonce, seq=seq, time_s=time_s, x_m=100.0 + dx))
+    for k in range(60):
+        inbox.new_round()
+        for fake in by_tick[k]:
+            _feed(inbox, k, fake, 10.0 + 0.05 * k)
+        assert _feed(inbox, k, _leader_at(k), 10.0 + 0.05 * k) is None
+        assert inbox.latest[1].msg == _leader_at(k)
+    assert inbox.stats().restarts == 0

@@ -20,7 +20,7 @@ pytestmark = pytest.mark.integration
 
 
 def _router_on(endpoint: str) -> subprocess.Popen:
-    proc = spawn(python_cmd("mission.cli.bus", "--listen", endpoint))
+    proc = spawn(python_cmd("mission.cli.bus", "--listen", endpoint, "--insecure"))
     line = read_line(proc.stdout, 20.0)
     assert line and "listening on" in line, line
     return proc
@@ -159,14 +159,24 @@ def test_a_port_in_use_is_one_line():
         taken.listen()
         port = taken.getsockname()[1]
         r = subprocess.run(
-            [sys.executable, "-m", "mission.cli.monitor", "--port", str(port), "--bus", "tcp/127.0.0.1:1"],
+            [
+                sys.executable,
+                "-m",
+                "mission.cli.monitor",
+                "--port",
+                str(port),
+                "--bus",
+                "tcp/127.0.0.1:1",
+                "--insecure",
+            ],
             cwd=REPO,
             capture_output=True,
             text=True,
             timeout=60,
         )
-    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
-    assert "address" in r.stderr.lower() or "in use" in r.stderr.lower(), r.stderr
+    warning, error = r.stderr.strip().splitlines()  # --insecure is said, then one error line
+    assert r.returncode == 2 and warning.startswith("mission monitor: WARNING: insecure swarm bus"), r.stderr
+    assert "address" in error.lower() or "in use" in error.lower(), r.stderr
 
 
 def test_on_a_secured_bus_with_the_monitor_credential(tmp_path):
@@ -182,7 +192,9 @@ def test_on_a_secured_bus_with_the_monitor_credential(tmp_path):
     aircraft = None
     try:
         aircraft = SwarmBus(
-            BusConfig(swarm=swarm, connect=(router.endpoint,), zenoh_config=keys.agent_config(2)),
+            BusConfig(
+                swarm=swarm, connect=(router.endpoint,), zenoh_config=keys.agent_config(2), trust_dir=keys.host_dir(2)
+            ),
             own_id=2,
             listen_all=False,
         ).open()

@@ -53,7 +53,9 @@ def options(**kw) -> SwarmOptions:
 
 
 def test_router_command_round_trips():
-    command = router_command(Path("/tmp/run/zenoh/router-1.json5"), ["tcp/127.0.0.1:7501"], ["tcp/127.0.0.2:7502"])
+    command = router_command(
+        Path("/tmp/run/zenoh/router-1.json5"), ["tcp/127.0.0.1:7501"], ["tcp/127.0.0.2:7502"], False
+    )
     ns = assert_round_trip(command)
     assert ns.peer_router == ["tcp/127.0.0.2:7502"]
 
@@ -79,16 +81,22 @@ def test_a_jsbsim_vehicle_gets_no_mock_roll_rate_and_an_unsigned_one_no_key():
 def test_agent_command_round_trips_with_extra_words_after(rt):
     opts = options(rt_priority=rt, extra_agent_args={3: ["--hold-timeout", "4.5"]})
     place = AgentPlace(3, "udpout:127.0.0.1:40123", "tcp/127.0.0.1:7447", Path("/tmp/run/zenoh/agent-3.json5"), "sw1")
-    command = agent_command(opts, place, formation_timeout(opts), stale_timeout(opts), KEY)
+    command = agent_command(
+        opts, place, formation_timeout(opts), stale_timeout(opts), KEY, Path("/tmp/run/keys/aircraft-3")
+    )
     ns = assert_round_trip(command)
     assert ns.hold_timeout == 4.5 and ns.skip_preflight and ns.wait_for_swarm > 0
     assert ns.stale_timeout == stale_timeout(opts) and ns.formation_timeout == formation_timeout(opts)
 
 
 def test_monitor_command_round_trips():
-    ns = assert_round_trip(monitor_command("tcp/127.0.0.1:7447", "sw1", 0, SCENARIO, Path("/tmp/run/client.json5")))
+    ns = assert_round_trip(
+        monitor_command(
+            "tcp/127.0.0.1:7447", "sw1", 0, SCENARIO, Path("/tmp/run/client.json5"), Path("/tmp/run/keys/monitor")
+        )
+    )
     assert ns.port == 0 and ns.bus == ["tcp/127.0.0.1:7447"]
-    assert_round_trip(monitor_command("tcp/127.0.0.1:7447", "sw1", 8080, SCENARIO, None))
+    assert_round_trip(monitor_command("tcp/127.0.0.1:7447", "sw1", 8080, SCENARIO, None, None))
 
 
 def test_relay_command_round_trips():
