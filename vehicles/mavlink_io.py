@@ -22,10 +22,15 @@ from vehicles.signing import (  # noqa: F401
     key_from_passphrase,
     now_timestamp,
 )
+from vehicles.transport.bounds import MAX_PARSERS, MAX_UDP_DESTINATIONS, BoundedLru
+from vehicles.transport.tcp_slots import TcpSlots
 
-PEER_TIMEOUT_S = 10.0  # a udpin peer that has been silent this long is no longer sent to
+PEER_TIMEOUT_S = 10.0  # a udpin peer that has sent no valid frame this long is no longer sent to
 MAX_TCP_CLIENTS = 8  # tcpin: connections served at once (idle ones must not exhaust descriptors)
-TCP_IDLE_EVICT_S = 10.0  # at the cap, a connection silent this long makes room for a new one
+TCP_IDLE_EVICT_S = 10.0  # at the cap, a connection without a valid frame this long makes room for a new one
+# What one read brought from a source (``Channel._decode``): nothing valid; a well-formed frame
+# (CRC right, signature wrong or missing); a proven one (decoded, signed where signing is on).
+NOTHING, WELL_FORMED, PROVEN = 0, 1, 2
 _MAX_DATAGRAM = 65535
 # Frames sent together share a datagram up to this size: under a 1500-byte Ethernet MTU with
 # IP/UDP headers, so a batch is never fragmented on a companion computer's network or radio.
@@ -131,6 +136,11 @@ class Channel:
     ``receive`` returns decoded messages as ``(message, peer_address)``; bad frames are
     counted, never raised. ``send`` packs once and writes to every live peer.
     A serial URL gives a ``SerialChannel`` (same interface).
+
+    What a stranger can make it keep is bounded (``vehicles.transport.bounds``): a ``udpin``
+    source is sent to only after a proven frame (signed, where signing is on), so a spoofed or
+    garbage datagram is never answered; parsers and destinations are LRU tables; a ``tcpin``
+    client that sends no valid frame within ``TCP_FIRST_FRAME_S`` loses its slot.
     """
 
     def __new__(cls, url, *args, **kwargs):
@@ -151,12 +161,13 @@ class Channel:
         self.url = parse_url(url) if isinstance(url, str) else url
         self.codec = codec
         self.counters = Counters()
-        self._peers: dict[tuple, float] = {}  # udp peer -> last heard (monotonic)
+        # udp peer -> when it last sent a proven frame (monotonic): the telemetry destinations
+        self._peers = BoundedLru(MAX_UDP_DESTINATIONS)
         self._streams: dict[socket.socket, tuple] = {}  # tcp connection -> peer address
-        self._parsers: dict[tuple, object] = {}
+        self._parsers = BoundedLru(MAX_PARSERS)  # source address -> its parser
         self._listener: socket.socket | None = None
         self._udp: socket.socket | None = None
-        self._heard: dict[socket.socket, float] = {}  # tcp connection -> last received (monotonic)
+        self._slots = TcpSlots(TCP_IDLE_EVICT_S)  # which tcpin clients keep their slot
         try:
             self._open(connect_timeout_s)
         except OSError as exc:
@@ -200,6 +211,8 @@ class Channel:
         return f"{self.url} (from {host}:{port})"
 
     def sockets(self) -> list[socket.socket]:
+        if self._slots.awaiting:  # the loop asks for its sockets every turn: reclaim slots here
+            self._reap_frameless(time.monotonic())
         out = list(self._streams)
         if self._udp is not None:
             out.append(self._udp)
@@ -225,7 +238,7 @@ class Channel:
 
     # --- receive --------------------------------------------------------------------------
     def _parser(self, peer):
-        parser = self._parsers.get(peer)
+        parser = self._parsers.recent(peer)
         if parser is None:
             sig = self.codec.signing
             parser = VerifyingMAVLink(None, self.codec.srcSystem, self.codec.srcComponent)
@@ -236,27 +249,17 @@ class Channel:
                 parser.signing.allow_unsigned_callback = sig.allow_unsigned_callback
                 # One timestamp table for every peer: a frame replayed from a new port is old.
                 parser.signing.stream_timestamps = sig.stream_timestamps
-            self._parsers[peer] = parser
+            self._parsers.touch(peer, parser)  # the least recent source's parser goes beyond the cap
         return parser
 
     def receive(self, sock: socket.socket) -> list[tuple[object, tuple]]:
         """Read what is waiting on ``sock`` (one of ``sockets()``) without blocking."""
         if sock is self._listener:
-            try:
-                conn, peer = sock.accept()
-            except (BlockingIOError, InterruptedError):
-                return []
-            if len(self._streams) >= MAX_TCP_CLIENTS and not self._evict_idle():
-                conn.close()  # full of live clients: refuse (accepting keeps the backlog from filling)
-                self.counters.count("tcp_refused")
-                return []
-            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            conn.setblocking(False)
-            self._streams[conn] = peer
-            self._heard[conn] = time.monotonic()
+            self._accept(sock)
             return []
         out: list[tuple[object, tuple]] = []
         if sock is self._udp:
+            learn = self.url.kind == "udpin"
             for _ in range(256):  # bounded drain
                 try:
                     data, peer = sock.recvfrom(_MAX_DATAGRAM)
@@ -264,9 +267,10 @@ class Channel:
                     break
                 except ConnectionRefusedError:  # ICMP from a udpout peer not listening yet
                     break
-                if self.url.kind == "udpin":
-                    self._peers[peer] = time.monotonic()
-                self._decode(data, peer, out, datagram=True)
+                # Only a proven frame makes its source a destination: a source address is free
+                # to forge, and answering it would reflect telemetry at whoever it names.
+                if self._decode(data, peer, out, datagram=True) == PROVEN and learn:
+                    self._peers.touch(peer, time.monotonic())
             return out
         peer = self._streams.get(sock)
         try:
@@ -278,11 +282,28 @@ class Channel:
         if not data:
             self._close_stream(sock)
             return out
-        self._heard[sock] = time.monotonic()
-        self._decode(data, peer, out, datagram=False)
+        verdict = self._decode(data, peer, out, datagram=False)
+        if verdict != NOTHING:  # bytes alone (a trickle) keep no slot: only valid frames do
+            self._slots.framed(sock, verdict == PROVEN, time.monotonic())
         return out
 
-    def _decode(self, data: bytes, peer, out: list, datagram: bool) -> None:
+    def _accept(self, listener: socket.socket) -> None:
+        try:
+            conn, peer = listener.accept()
+        except (BlockingIOError, InterruptedError):
+            return
+        if len(self._streams) >= MAX_TCP_CLIENTS and not self._make_room():
+            conn.close()  # full of live clients: refuse (accepting keeps the backlog from filling)
+            self.counters.count("tcp_refused")
+            return
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        conn.setblocking(False)
+        self._streams[conn] = peer
+        self._slots.accepted(conn, time.monotonic())
+
+    def _decode(self, data: bytes, peer, out: list, datagram: bool) -> int:
+        """Decode ``data`` from ``peer`` into ``out``; the best of what it held: ``NOTHING``,
+        ``WELL_FORMED`` or ``PROVEN``."""
         parser = self._parser(peer)
         if datagram and self.fast_path is not None:
             fast = self.fast_path.decode(data, parser)  # None: not all ours, nothing changed
@@ -292,7 +313,9 @@ class Channel:
                     if self.recorder is not None:
                         self.recorder.record(bytes(msg.get_msgbuf()))
                     out.append((msg, peer))
-                return
+                return PROVEN if fast else NOTHING  # the fast path takes signed frames only, where signing is on
+        verdict = NOTHING
+        signing_on = parser.signing.secret_key is not None
         messages = parser.parse_buffer(data) or []
         if datagram and parser.buf_len() > 0:
             # A datagram is a unit: a frame cut short must not swallow the next datagram.
@@ -307,6 +330,7 @@ class Channel:
                     self.counters.bad_crc += 1
                 elif "signature" in reason:
                     self.counters.bad_signature += 1
+                    verdict = max(verdict, WELL_FORMED)  # pymavlink checks the CRC before the signature
                 else:
                     self.counters.garbage += 1
                 continue
@@ -314,23 +338,34 @@ class Channel:
                 self.counters.count("unknown_message")
                 continue
             self.counters.received += 1
+            # An unsigned frame a signed link lets through (RADIO_STATUS) proves nothing.
+            verdict = PROVEN if not signing_on or msg._signed else max(verdict, WELL_FORMED)
             if self.recorder is not None:
                 self.recorder.record(bytes(msg.get_msgbuf()))
             out.append((msg, peer))
+        return verdict
 
-    def _evict_idle(self) -> bool:
-        """Close the longest-silent tcp client if it has been silent ``TCP_IDLE_EVICT_S``."""
-        if not self._heard:
+    def _reap_frameless(self, now: float) -> None:
+        """Close tcpin clients that have sent no valid frame within ``TCP_FIRST_FRAME_S``."""
+        for sock in self._slots.frameless(now):
+            self._close_stream(sock)
+            self.counters.count("tcp_no_frame")
+
+    def _make_room(self) -> bool:
+        """At the cap, close the tcpin client that should give way to a newcomer, if one should."""
+        now = time.monotonic()
+        self._reap_frameless(now)
+        if len(self._streams) < MAX_TCP_CLIENTS:
+            return True
+        victim = self._slots.give_way(now, self.codec.signing.secret_key is not None)
+        if victim is None:
             return False
-        sock, heard = min(self._heard.items(), key=lambda kv: kv[1])
-        if time.monotonic() - heard < TCP_IDLE_EVICT_S:
-            return False
-        self._close_stream(sock)
-        self.counters.count("tcp_evicted")
+        self._close_stream(victim[0])
+        self.counters.count(victim[1])
         return True
 
     def _close_stream(self, sock) -> None:
-        self._heard.pop(sock, None)
+        self._slots.forget(sock)
         peer = self._streams.pop(sock, None)
         self._parsers.pop(peer, None)
         try:

@@ -12,7 +12,8 @@ from vehicles.mavlink_profile import mavlink as M
 
 # Sender types that are not autopilots: they may share our system id (companion computers).
 NON_VEHICLE_TYPES = frozenset({M.MAV_TYPE_GCS, M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_TYPE_GENERIC})
-# With signing on, ArduPilot accepts only RADIO_STATUS unsigned (a radio cannot sign).
+# With signing on, ArduPilot accepts only RADIO_STATUS (and RADIO) unsigned: a radio cannot sign
+# (``accept_list`` of ``accept_unsigned_callback``, libraries/GCS_MAVLink/GCS_Signing.cpp).
 UNSIGNED_ALLOWED = frozenset({M.MAVLINK_MSG_ID_RADIO_STATUS})
 
 
@@ -36,7 +37,13 @@ class PeerBook:
         return (link_index, peer) in self.refused
 
     def refuse_if_duplicate(self, link_index: int, peer, msg) -> bool:
-        """Refuse ``peer`` from now on if ``msg`` shows it is a second autopilot with our id."""
+        """Refuse ``peer`` from now on if ``msg`` shows it is a second autopilot with our id.
+
+        A frame that came in unsigned only because signing lets it (RADIO_STATUS on a signed
+        vehicle) is evidence of nothing: anyone can forge it with our id, and refusing its
+        address would lock out the station it was forged from (on serial, the whole link)."""
+        if msg.get_msgId() in UNSIGNED_ALLOWED and not getattr(msg, "_signed", False):
+            return False
         if not claims_our_id(msg, self.system_id):
             return False
         self.refused.add((link_index, peer))
