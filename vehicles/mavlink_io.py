@@ -11,7 +11,7 @@ Serial ports (``serial:DEVICE:BAUD``, ``DEVICE,BAUD``) live in ``vehicles.transp
 
 import socket
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from vehicles.errors import LinkUrlError
 from vehicles.mavlink_profile import mavlink
@@ -22,8 +22,10 @@ from vehicles.signing import (  # noqa: F401
     key_from_passphrase,
     now_timestamp,
 )
-from vehicles.transport.bounds import MAX_PARSERS, MAX_UDP_DESTINATIONS, BoundedLru
+from vehicles.transport.bounds import MAX_PARSERS, BoundedLru
+from vehicles.transport.counters import Counters
 from vehicles.transport.tcp_slots import TcpSlots
+from vehicles.transport.udp_peers import UdpPeers
 
 PEER_TIMEOUT_S = 10.0  # a udpin peer that has sent no valid frame this long is no longer sent to
 MAX_TCP_CLIENTS = 8  # tcpin: connections served at once (idle ones must not exhaust descriptors)
@@ -105,31 +107,6 @@ def new_codec(
     return codec
 
 
-@dataclass
-class Counters:
-    """What a channel saw that it did not act on; reported, never raised."""
-
-    received: int = 0
-    sent: int = 0
-    bad_crc: int = 0
-    garbage: int = 0  # bad prefix, bad length, truncated datagrams
-    bad_signature: int = 0  # unsigned or wrongly signed while signing is on
-    other_system: int = 0  # addressed to someone else
-    duplicate_system: int = 0  # another autopilot claiming our system id
-    extra: dict = field(default_factory=dict)
-
-    def count(self, name: str, n: int = 1) -> None:
-        if hasattr(self, name) and name != "extra":
-            setattr(self, name, getattr(self, name) + n)
-        else:
-            self.extra[name] = self.extra.get(name, 0) + n
-
-    def as_dict(self) -> dict:
-        out = {k: v for k, v in self.__dict__.items() if k != "extra"}
-        out.update(self.extra)
-        return out
-
-
 class Channel:
     """One MAVLink link (a URL): its socket(s), its peers, its codec and its counters.
 
@@ -161,8 +138,7 @@ class Channel:
         self.url = parse_url(url) if isinstance(url, str) else url
         self.codec = codec
         self.counters = Counters()
-        # udp peer -> when it last sent a proven frame (monotonic): the telemetry destinations
-        self._peers = BoundedLru(MAX_UDP_DESTINATIONS)
+        self._peers = UdpPeers(PEER_TIMEOUT_S)  # udpin: the telemetry destinations
         self._streams: dict[socket.socket, tuple] = {}  # tcp connection -> peer address
         self._parsers = BoundedLru(MAX_PARSERS)  # source address -> its parser
         self._listener: socket.socket | None = None
@@ -233,8 +209,7 @@ class Channel:
     def has_peers(self) -> bool:
         if self.url.kind == "udpout" or self._streams:
             return True
-        now = time.monotonic()
-        return any(now - t < PEER_TIMEOUT_S for t in self._peers.values())
+        return self._peers.any_live(time.monotonic())
 
     # --- receive --------------------------------------------------------------------------
     def _parser(self, peer):
@@ -269,8 +244,11 @@ class Channel:
                     break
                 # Only a proven frame makes its source a destination: a source address is free
                 # to forge, and answering it would reflect telemetry at whoever it names.
-                if self._decode(data, peer, out, datagram=True) == PROVEN and learn:
-                    self._peers.touch(peer, time.monotonic())
+                verdict = self._decode(data, peer, out, datagram=True)
+                if verdict == PROVEN and learn:
+                    self._peers.proven(peer, time.monotonic())
+                elif verdict == WELL_FORMED and learn:
+                    self._peers.unproven(peer)
             return out
         peer = self._streams.get(sock)
         try:
@@ -378,7 +356,10 @@ class Channel:
         """Pack ``message`` and send it to ``peer`` or to every live peer of this link."""
         if not self.has_peers():
             return
-        self.send_bytes(self._pack(message), peer)
+        buf = self._pack(message)
+        self.send_bytes(buf, peer)
+        if self._peers.owed and peer is None:
+            self._answer_owed([message], [buf])
 
     def send_many(self, messages, peer: tuple | None = None) -> None:
         """Pack ``messages`` in order and write them together: on UDP one datagram of up to
@@ -389,7 +370,19 @@ class Channel:
         instant (position, attitude, status) was most of a shared vehicle process's CPU."""
         if not messages or not self.has_peers():
             return
-        self.send_frames([self._pack(m) for m in messages], peer)
+        frames = [self._pack(m) for m in messages]
+        self.send_frames(frames, peer)
+        if self._peers.owed and peer is None:
+            self._answer_owed(messages, frames)
+
+    def _answer_owed(self, messages, frames: list[bytes]) -> None:
+        """Send the HEARTBEAT among ``frames`` to each source owed one (``UdpPeers``)."""
+        frame = next((f for m, f in zip(messages, frames) if m.get_type() == "HEARTBEAT"), None)
+        if frame is None:
+            return
+        for peer in self._peers.take_owed(time.monotonic()):
+            self.counters.count("heartbeat_only")
+            self._write(frame, peer)
 
     def send_frames(self, frames: list[bytes], peer: tuple | None = None) -> None:
         """Write packed ``frames`` in order, joined up to ``BATCH_BYTES`` per write."""
@@ -424,8 +417,7 @@ class Channel:
             elif peer is not None:
                 targets = [peer]
             else:
-                now = time.monotonic()
-                targets = [p for p, t in self._peers.items() if now - t < PEER_TIMEOUT_S]
+                targets = self._peers.live(time.monotonic())
             for target in targets:
                 try:
                     self._udp.sendto(buf, target)

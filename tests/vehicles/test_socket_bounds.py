@@ -3,7 +3,8 @@
 - An unsigned RADIO_STATUS (the one message a signed vehicle takes unsigned, as ArduPilot) that
   claims the vehicle's own id does not get the sender's address refused.
 - Garbage from thousands of source ports leaves a bounded number of parsers and is never answered.
-- A spoofed short datagram (or, with signing on, any unsigned frame) gets no telemetry.
+- A spoofed short datagram gets no telemetry; with signing on, an unsigned or wrongly signed
+  frame earns one HEARTBEAT back (no position), so a forged source address reflects nothing.
 - TCP clients that send no valid frame within 2 s lose their slot; a real station then connects.
 
 Real sockets on 127.0.0.1; seeded garbage.
@@ -199,20 +200,31 @@ def test_a_spoofed_short_datagram_gets_no_telemetry():
         victim.close()
 
 
+def _types(data: bytes) -> list[str]:
+    return [m.get_type() for m in M.MAVLink(None).parse_buffer(data) or []]
+
+
 def test_with_signing_only_a_signed_frame_makes_a_telemetry_destination():
     channel = Channel("udpin:127.0.0.1:0", new_codec(7, 1, KEY))
-    unsigned, signed = _udp(), _udp()
+    unsigned, wrong_key, signed = _udp(), _udp(), _udp()
     try:
         unsigned.sendto(_frame(new_codec(250, 190), _gcs_heartbeat()), channel.local_address)
+        wrong_key.sendto(_frame(new_codec(252, 190, signing_key("guess")), _gcs_heartbeat()), channel.local_address)
         signed.sendto(_frame(new_codec(251, 190, KEY), _gcs_heartbeat()), channel.local_address)
         _pump(channel, 0.2)
-        channel.send_many([telemetry.heartbeat(0, False, 0)])
-        assert _receives(signed) != b""
-        assert _receives(unsigned) == b""
+        position = M.MAVLink_global_position_int_message(0, 473977420, 85455940, 588000, 100000, 0, 0, 0, 0)
+        for _ in range(2):
+            channel.send_many([telemetry.heartbeat(0, False, 0), position])
+        assert _types(_receives(signed)) == ["HEARTBEAT", "GLOBAL_POSITION_INT"]
+        assert _types(_receives(signed)) == ["HEARTBEAT", "GLOBAL_POSITION_INT"]
+        # Unproven stations get one heartbeat per frame they sent, never a position.
+        for station in (unsigned, wrong_key):
+            assert _types(_receives(station)) == ["HEARTBEAT"]
+            assert _receives(station) == b""
     finally:
         channel.close()
-        unsigned.close()
-        signed.close()
+        for sock in (unsigned, wrong_key, signed):
+            sock.close()
 
 
 def test_valid_senders_beyond_the_cap_evict_the_least_recent_and_parsers_stay_bounded():
