@@ -123,21 +123,26 @@ def test_stream_rates_are_capped_at_50_hz(vehicle, link, station):
     assert link.get_param("SR0_POSITION") == 50.0
 
 
-def test_tcpin_connections_are_capped_and_idle_ones_make_room(vehicle_factory, monkeypatch):
+def test_tcpin_connections_are_capped_and_frameless_ones_lose_their_slot(vehicle_factory):
     from vehicles import mavlink_io
 
     vehicle = vehicle_factory(urls=["tcpin:127.0.0.1:0"])
     port = port_of(vehicle)
-    idle = [socket.create_connection(("127.0.0.1", port), timeout=2.0) for _ in range(mavlink_io.MAX_TCP_CLIENTS + 6)]
+    n = mavlink_io.MAX_TCP_CLIENTS + 6
+    idle = [socket.create_connection(("127.0.0.1", port), timeout=5.0) for _ in range(n)]
+
+    def dealt_with() -> int:
+        stats = vehicle.stats()
+        return stats.get("link0_tcp_refused", 0) + stats.get("link0_tcp_no_frame", 0)
+
     try:
-        wait_for(lambda: vehicle.stats().get("link0_tcp_refused", 0) >= 6)  # full of (idle) clients
-        monkeypatch.setattr(mavlink_io, "TCP_IDLE_EVICT_S", 0.2)  # instead of waiting 10 s
-        time.sleep(0.3)
+        # Beyond the cap refused; the others, with no valid frame within 2 s, lose their slots
+        # (vehicles.transport.bounds.TCP_FIRST_FRAME_S).
+        wait_for(lambda: dealt_with() == n, 10.0)
         late = socket.create_connection(("127.0.0.1", port), timeout=2.0)
         idle.append(late)
         late.settimeout(3.0)
-        assert late.recv(1024)  # the fresh client is served (heartbeats): the longest-idle made room
-        assert vehicle.stats().get("link0_tcp_evicted", 0) >= 1
+        assert late.recv(1024)  # the fresh client is served (heartbeats)
         assert len(vehicle.sockets()) <= mavlink_io.MAX_TCP_CLIENTS + 1  # + the listener
     finally:
         for s in idle:

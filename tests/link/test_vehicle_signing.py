@@ -2,6 +2,7 @@
 input commands, timestamps per (link, system, component) for every port, no lock-out by forgery."""
 
 import hashlib
+import time
 
 import pytest
 
@@ -71,15 +72,15 @@ def test_a_forged_future_timestamp_does_not_lock_the_station_out(vehicle_factory
     forger.close()
 
 
-def test_unsigned_input_commands_nothing_but_still_gets_telemetry(vehicle_factory):
+def test_unsigned_input_commands_nothing_and_gets_heartbeats_only(vehicle_factory):
     vehicle = vehicle_factory(signing_key=KEY)
     watcher = RawStation(port_of(vehicle))
-    watcher.hello()  # heard, although unsigned: it is sent telemetry
-    watcher.wait_for(lambda m: m.get_type() == "GLOBAL_POSITION_INT")
+    assert watcher.hello().custom_mode == 5  # heard, although unsigned: one heartbeat per frame it sends
     watcher.send(set_mode(15))
     watcher.send(M.MAVLink_command_long_message(7, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
     watcher.send(M.MAVLink_param_set_message(7, 1, b"WP_LOITER_RAD", 99.0, M.MAV_PARAM_TYPE_REAL32))
-    watcher.wait_for(lambda m: m.get_type() == "ATTITUDE")
+    with pytest.raises(AssertionError):  # no telemetry: an unsigned source address proves nothing
+        watcher.wait_for(lambda m: m.get_type() in ("GLOBAL_POSITION_INT", "COMMAND_ACK", "PARAM_VALUE"), 1.5)
     assert (vehicle.mode_name, vehicle.armed, vehicle.params["WP_LOITER_RAD"]) == ("FBWA", False, 60.0)
     assert vehicle.counters["unsigned_rejected"] >= 3
     watcher.close()
@@ -91,7 +92,11 @@ def test_mavlink1_frames_cannot_command_a_signed_vehicle(vehicle_factory):
     old.hello()
     v1 = M.MAVLink(None, srcSystem=250, srcComponent=190)
     v1.WIRE_PROTOCOL_VERSION = "1.0"
+    rejected = vehicle.counters["unsigned_rejected"]
     old.send_bytes(bytes(set_mode(15).pack(v1, force_mavlink1=True)))
-    old.wait_for(lambda m: m.get_type() == "ATTITUDE")
+    deadline = time.monotonic() + 3.0
+    while vehicle.counters["unsigned_rejected"] == rejected and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert vehicle.counters["unsigned_rejected"] > rejected  # taken for unsigned, and refused
     assert vehicle.mode_name == "FBWA"
     old.close()

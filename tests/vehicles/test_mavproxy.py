@@ -1,6 +1,7 @@
 """MAVProxy (a ground station we did not write) against `mission vehicle`: it connects with and
 without the signing passphrase, sees the fence as it is (no false "fence breach" on connect),
-and can switch the aircraft to RTL and back; without the passphrase it commands nothing."""
+and can switch the aircraft to RTL and back; without the passphrase it commands nothing and
+sees only heartbeats (a signed vehicle's udpin sends telemetry to signed stations only)."""
 
 import shutil
 import subprocess
@@ -57,8 +58,12 @@ class MavProxy:
 
 
 def wait_mode(watcher: RawStation, number: int, timeout_s: float = 10.0):
-    watcher.hello()  # a udpin vehicle stops sending to a peer silent for 10 s (MAVProxy may start slowly)
-    return watcher.wait_for(lambda m: m.get_type() == "HEARTBEAT" and m.custom_mode == number, timeout_s)
+    """The watcher is unsigned: a signed vehicle answers each of its heartbeats with one of its own."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        heartbeat = watcher.hello()
+        if heartbeat.custom_mode == number or time.monotonic() > deadline:
+            return heartbeat
 
 
 @pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy (pip install MAVProxy) is the third-party ground station")
@@ -70,18 +75,18 @@ def test_mavproxy_sees_the_fence_truthfully_and_switches_rtl_and_back(tmp_path, 
         args += ["--signing-key", str(tmp_path / "key")]
     with vehicle_process(*args, scenario="fenced.toml", vehicle_id=1) as (proc, port, line):
         assert "fence on" in line
-        watcher = RawStation(port)  # unsigned: watching is allowed
+        watcher = RawStation(port)  # unsigned: a signed vehicle answers its heartbeats, nothing more
         watcher.hello()
         mp = MavProxy(port, tmp_path)
         try:
-            mp.expect("online system 1")
-            mp.expect("fence enabled")
+            mp.expect("online system 1")  # signed or not: heartbeats reach a station without the key
             if signed:
                 mp.send("mode RTL")  # no key yet: refused silently, as ArduPilot does
                 time.sleep(1.5)
                 assert watcher.hello().custom_mode == 5
                 mp.send(f"signing key {PASSPHRASE}")
                 mp.expect("Setup signing key")
+            mp.expect("fence enabled")  # telemetry (SYS_STATUS): to signed stations only, where signing is on
             mp.send("mode RTL")
             wait_mode(watcher, 11)
             mp.expect("Mode RTL")
