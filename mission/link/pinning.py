@@ -15,6 +15,7 @@ from typing import Any
 
 from mission.errors import DuplicateSystemId
 from vehicles.mavlink_profile import AUTOPILOT_COMPONENT
+from vehicles.transport.bounds import MAX_IGNORED_SOURCES, BoundedLru
 
 DUPLICATE_WINDOW_S = 3.0  # a second autopilot heard this recently (wall) while connecting is a duplicate
 
@@ -29,9 +30,11 @@ class VehiclePin:
         self.system_id = system_id
         self.pinned: Address | None = None  # the vehicle's address: the first source of its frames
         self.connected = False  # after connect(): other sources are ignored, no longer fatal
-        self.ignored_sources: dict[Address, int] = {}  # address -> frames ignored (claimed to be the vehicle)
-        self.other_systems: set[int] = set()
-        self._autopilot_sources: dict[Address, float] = {}  # while connecting: who claims to be the vehicle
+        # address -> frames ignored (claimed to be the vehicle); the most recent addresses only:
+        # a spoofer can name a new one per datagram
+        self.ignored_sources = BoundedLru(MAX_IGNORED_SOURCES)
+        self.other_systems: set[int] = set()  # at most 256 ids
+        self._autopilot_sources = BoundedLru(MAX_IGNORED_SOURCES)  # while connecting: who claims to be the vehicle
 
     def from_vehicle(self, msg, counters) -> bool:
         """The frame names our vehicle's system and autopilot component (others are counted)."""
@@ -48,14 +51,14 @@ class VehiclePin:
     def admit(self, peer: Address, counters) -> bool:
         """A vehicle frame from ``peer`` comes from the pinned address (the first one pins it)."""
         if not self.connected:
-            self._autopilot_sources[peer] = time.monotonic()
+            self._autopilot_sources.touch(peer, time.monotonic())
         if self.pinned is None:
             self.pinned = peer
         elif peer != self.pinned:
             # Someone else claims to be our vehicle (a spoofer, a replay from another port, or a
             # second autopilot with its id): never let it move our state or answer for it.
             counters.count("foreign_source")
-            self.ignored_sources[peer] = self.ignored_sources.get(peer, 0) + 1
+            self.ignored_sources.touch(peer, self.ignored_sources.get(peer, 0) + 1)
             return False
         return True
 
