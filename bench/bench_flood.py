@@ -14,6 +14,8 @@ the flight, % of one core), and the drops the agents counted. The two runs shoul
 result and the deadlines; the CPU difference is the price of refusing the flood.
 
 Usage: python bench/bench_flood.py [--rate 10000] [--seconds 60] [--time-scale 5] [--quick] [--json PATH]
+       python bench/bench_flood.py --mavlink [--rate 2000] [--seconds 30] [--quick] [--json PATH]
+       (a signed vehicle's MAVLink sockets flooded by strangers: bench/_mavlink_flood.py)
 
 ``--json`` figures: ``clean`` and ``flood`` (each ``converged``, ``graph`` {id: out}, ``radius``
 {id: m}, ``deadlines_met`` {id}, ``skipped_fraction`` {id}, ``cpu_agent_pct`` {id},
@@ -161,12 +163,19 @@ def main() -> int:
     parser.add_argument("--time-scale", type=float, default=5.0, help="time scale (default 5)")
     parser.add_argument("--keep", type=Path, metavar="DIR", help="keep the flight logs in DIR (default: a temp dir)")
     parser.add_argument("--rogue", nargs="+", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--mavlink",
+        action="store_true",
+        help="flood a signed vehicle's MAVLink sockets instead (bench/_mavlink_flood.py)",
+    )
     add_common_args(parser)
     args = parser.parse_args()
     if args.rogue:
         endpoint, swarm, rate, seconds, *ids = args.rogue
         return rogue(endpoint, swarm, float(rate), float(seconds), [int(i) for i in ids])
     check_target(args.json)
+    if args.mavlink:
+        return mavlink_flood(args)
     seconds = 20.0 if args.quick else args.seconds
     plan = build_plan(load_scenario(CASE1))
     with tempfile.TemporaryDirectory(prefix="bench-flood-") as tmp:
@@ -200,6 +209,41 @@ def main() -> int:
         args.json, "flood", {"clean": clean, "flood": flood, "rogue": rogue_report, "same_result": same}, args.quick
     )
     return 0 if same else 1
+
+
+def mavlink_flood(args) -> int:
+    """``--mavlink``: the socket flood of ``_mavlink_flood`` (``--rate`` datagrams/s, default 2000;
+    ``--seconds`` wall, default 30, 9 with ``--quick``). Exit 1 if the station lost the vehicle,
+    anything was reflected beyond one frame per frame, or a table outgrew its bound."""
+    from _mavlink_flood import run
+
+    from vehicles.transport.bounds import MAX_PARSERS, MAX_UDP_DESTINATIONS
+
+    seconds = 9.0 if args.quick else (args.seconds if args.seconds != 60.0 else 30.0)
+    rate = args.rate if args.rate != 10_000.0 else 2_000.0
+    r = run(rate, seconds)
+    f = r["flood"]
+    print(
+        f"MAVLink flood: {f['flood_datagrams']} datagrams ({f['flood_bytes']} B) in {f['flood_s']:.1f} s "
+        f"from 512 ports + 8 TCP tricklers, against a signed vehicle"
+    )
+    pos = r["positions_per_s"]
+    print(f"station positions/s: before {pos['before']:.1f}, flood {pos['flood']:.1f}, after {pos['after']:.1f}")
+    print(f"worst kept: {r['worst']} (caps: parsers {MAX_PARSERS}, destinations {MAX_UDP_DESTINATIONS}, tcp 8)")
+    print(f"reflected to the flood's ports: {r['reflected_bytes']} B = {r['reflection_factor']:.3f} of what it sent")
+    print(
+        f"station still commands the vehicle: {r['station_still_commands']}; duplicate refusals {r['duplicate_system']}"
+    )
+    print(f"vehicle counters: {r['vehicle_counters']}")
+    write_report(args.json, "flood_mavlink", r, args.quick)
+    ok = (
+        r["station_still_commands"]
+        and pos["flood"] > 0
+        and r["reflection_factor"] < 1.0
+        and r["worst"]["parsers"] <= MAX_PARSERS
+        and r["worst"]["udp_destinations"] <= MAX_UDP_DESTINATIONS
+    )
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
