@@ -39,11 +39,12 @@ class BoundedLru(OrderedDict):
         self.evicted = 0
 
     def touch(self, key, value) -> None:
+        if key not in self:
+            while len(self) >= self.cap:  # room first: never over the cap, even for a moment
+                self.popitem(last=False)
+                self.evicted += 1
         self[key] = value
         self.move_to_end(key)
-        while len(self) > self.cap:
-            self.popitem(last=False)
-            self.evicted += 1
 
     def recent(self, key):
         """The value of ``key`` (None if absent), made the most recent."""

@@ -32,18 +32,18 @@ class TcpSlots:
 
     def frameless(self, now: float) -> list[socket.socket]:
         """Clients whose first valid frame is overdue: their slots are to be reclaimed."""
-        return [s for s, since in self.awaiting.items() if now - since > TCP_FIRST_FRAME_S]
+        return [s for s, since in tuple(self.awaiting.items()) if now - since > TCP_FIRST_FRAME_S]
 
     def give_way(self, now: float, signing_on: bool) -> tuple[socket.socket, str] | None:
         """The client to close for a newcomer at the cap, and the counter to count it under
         (after the frameless ones are gone); None: every slot is held by a live client."""
         if signing_on:
-            unproven = [(t, s) for s, t in self.heard.items() if s not in self.trusted]
+            unproven = [(t, s) for s, t in tuple(self.heard.items()) if s not in self.trusted]
             if unproven:
                 return min(unproven, key=lambda ts: ts[0])[1], "tcp_evicted_unsigned"
         if not self.heard:
             return None
-        sock, last = min(self.heard.items(), key=lambda kv: kv[1])
+        sock, last = min(tuple(self.heard.items()), key=lambda kv: kv[1])
         if now - last < self.idle_evict_s:
             return None
         return sock, "tcp_evicted"

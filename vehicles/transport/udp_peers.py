@@ -10,6 +10,10 @@ would reflect telemetry at whoever a spoofed datagram names. So:
   with the wrong key can say so), and a forged address gets back one frame per frame, at the
   heartbeat's rate, which is worth reflecting at nobody;
 - garbage earns nothing. Both tables are LRU-bounded (``MAX_UDP_DESTINATIONS``).
+
+An agent's link receives on one thread and sends on another: the sending side reads the tables
+through a snapshot (``tuple()`` of a dict view runs in C, under the GIL, in one go), because a
+receive moves entries and an OrderedDict iterated meanwhile raises.
 """
 
 from vehicles.transport.bounds import MAX_UDP_DESTINATIONS, BoundedLru
@@ -28,14 +32,14 @@ class UdpPeers:
         self.owed.touch(peer, True)
 
     def any_live(self, now: float) -> bool:
-        return bool(self.owed) or any(now - t < self.timeout_s for t in self.heard.values())
+        return bool(self.owed) or any(now - t < self.timeout_s for t in tuple(self.heard.values()))
 
     def live(self, now: float) -> list:
         """The telemetry destinations now."""
-        return [p for p, t in self.heard.items() if now - t < self.timeout_s]
+        return [p for p, t in tuple(self.heard.items()) if now - t < self.timeout_s]
 
     def take_owed(self, now: float) -> list:
         """The sources owed a HEARTBEAT that are not destinations anyway; they are paid by this."""
-        out = [p for p in self.owed if now - self.heard.get(p, now - self.timeout_s) >= self.timeout_s]
+        out = [p for p in tuple(self.owed) if now - self.heard.get(p, now - self.timeout_s) >= self.timeout_s]
         self.owed.clear()
         return out
