@@ -117,12 +117,15 @@ def _port(endpoint) -> int:
     return int(endpoint.addresses[0].rsplit(":", 1)[1])
 
 
-def test_an_unsigned_radio_status_claiming_our_id_does_not_lock_the_station_out(signed_vehicle):
+@pytest.mark.parametrize(
+    "kind", [M.MAVLink_radio_status_message, M.MAVLink_radio_message], ids=["RADIO_STATUS", "RADIO"]
+)
+def test_an_unsigned_radio_status_claiming_our_id_does_not_lock_the_station_out(signed_vehicle, kind):
     gcs = _Station(_port(signed_vehicle))
     try:
         assert gcs.mode_is(5)  # FBWA: heard and answered, signed
         radio = new_codec(7, 1)  # unsigned, with the vehicle's own system id and autopilot component
-        gcs.send(_frame(radio, M.MAVLink_radio_status_message(200, 180, 100, 60, 55, 0, 0)))
+        gcs.send(_frame(radio, kind(200, 180, 100, 60, 55, 0, 0)))
         gcs.send(_frame(gcs.signed, M.MAVLink_set_mode_message(7, 1, 15)))  # GUIDED, correctly signed
         assert gcs.mode_is(15)
         q = [0.9659258, -0.258819, 0.0, 0.0]  # 30 degrees of bank

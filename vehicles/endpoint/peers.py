@@ -12,9 +12,9 @@ from vehicles.mavlink_profile import mavlink as M
 
 # Sender types that are not autopilots: they may share our system id (companion computers).
 NON_VEHICLE_TYPES = frozenset({M.MAV_TYPE_GCS, M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_TYPE_GENERIC})
-# With signing on, ArduPilot accepts only RADIO_STATUS (and RADIO) unsigned: a radio cannot sign
+# With signing on, ArduPilot accepts only RADIO_STATUS and RADIO unsigned: a radio cannot sign
 # (``accept_list`` of ``accept_unsigned_callback``, libraries/GCS_MAVLink/GCS_Signing.cpp).
-UNSIGNED_ALLOWED = frozenset({M.MAVLINK_MSG_ID_RADIO_STATUS})
+UNSIGNED_ALLOWED = frozenset({M.MAVLINK_MSG_ID_RADIO_STATUS, M.MAVLINK_MSG_ID_RADIO})
 
 
 def claims_our_id(msg, system_id: int) -> bool:
