@@ -32,3 +32,11 @@ def loiter_plan(radius_m, speed_mps, bank_left_rad, bank_right_rad):
     bank = max(bank_left_rad, bank_right_rad)
     tightest = speed_mps**2 / (G_MPS2 * np.tan(bank))
     return direction, float(max(radius_m, 1.25 * tightest))
+
+
+def holdable_radius(radius_m, speed_mps, bank_rad):
+    """The loiter radius an aircraft banking at most ``bank_rad`` toward the orbit's side can
+    hold: at least 1.25x its tightest turn (a damaged side flies a wider circle, as ArduPlane's
+    L1 loiter does when the roll limit saturates)."""
+    tightest = speed_mps**2 / (G_MPS2 * np.tan(max(bank_rad, 1e-3)))
+    return float(max(radius_m, 1.25 * tightest))

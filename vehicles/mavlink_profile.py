@@ -30,8 +30,10 @@ FORCE_DISARM_MAGIC = 21196.0
 # ArduPilot-specific guided slew commands (ardupilotmega.xml).
 MAV_CMD_GUIDED_CHANGE_SPEED = 43000
 MAV_CMD_GUIDED_CHANGE_ALTITUDE = 43001
+MAV_CMD_GUIDED_CHANGE_HEADING = 43002
 
-# ArduPlane's external-attitude timeout: no SET_ATTITUDE_TARGET for this long -> loiter.
+# ArduPlane's external-attitude timeout (mode_guided.cpp ModeGuided::update, fixed 3000 ms): no
+# forced roll for this long -> back to the GUIDED target, loitering there.
 SETPOINT_TIMEOUT_S = 3.0
 
 # A link is lost after this long (wall clock) without a HEARTBEAT.

@@ -4,18 +4,22 @@ no other qualifies, or its bus is gone, so it hears nobody).
 Flying wings-level there is a fly-away. Instead the agent commands a steady orbit where the
 aircraft is: a constant turn at ``HOLD_FRACTION`` of its limit on the side with more authority
 (the damaged side is never the one used). Why the agent commands it rather than stopping its
-setpoints so that the vehicle's own 3 s loiter takes over: the orbit starts at the very tick
-the neighbour is lost (no 3 s of straight flight, no 3 s of stale bank), the agent keeps
+setpoints so that the autopilot's own 3 s reversion takes over: the orbit starts at the very
+tick the neighbour is lost (no 3 s of straight flight, no 3 s of stale bank), the agent keeps
 steering ownership, and it rejoins on the first tick a valid neighbour is back. A dead or frozen
-agent cannot command anything: that case is the vehicle's own failsafe ladder (SPEC §11).
+agent cannot command anything: then ArduPlane's own GUIDED timeout acts (mode_guided.cpp: 3 s
+without a forced roll -> fly to the GUIDED target and loiter there). The agent made that target
+its orbit about the circumnavigation target with a DO_REPOSITION (its radius, direction and
+altitude layer) when it took the aircraft, so a dead agent's aircraft keeps circling the target.
+ArduPlane has no setpoint-loss failsafe: its long failsafe (FS_LONG_ACTN) comes from lost RC or
+lost ground-station heartbeats only (docs/reference/arduplane.md).
 
-The agent's orbit is for short outages (a radio partition, a router restart). One that lasts
-``HOLD_TIMEOUT_S`` is no longer short: the agent then hands the aircraft over to the vehicle's
-own failsafe escalation by stopping its setpoints. The vehicle loiters 3 s later (it is already
-orbiting), and after its FS_LONG_TIMEOUT takes FS_LONG_ACTN (RTL by default), as it would for a
-dead agent, so one ladder and the operator's parameters decide what a long outage ends in. If a
-valid neighbour comes back first, the agent steers again at once (the vehicle is still in GUIDED,
-loitering); after an RTL it waits for the operator to put it back into GUIDED (pilot override).
+The agent's orbit in place is for short outages (a radio partition, a router restart). One that
+lasts ``HOLD_TIMEOUT_S`` is no longer short: the agent then hands the aircraft over to the
+autopilot by stopping its setpoints, which 3 s later flies the orbit about the target that the
+agent's DO_REPOSITION set, as it would for a dead agent. If a valid neighbour comes back first,
+the agent steers again at once (the vehicle is still in GUIDED); after a mode change by someone
+else it waits for the operator to put it back into GUIDED (pilot override).
 
 Pure: no I/O, no clocks.
 """
@@ -25,7 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 HOLD_FRACTION = 0.5  # of the turn-rate limit: room to spare for wind and for the inner loops
-HOLD_TIMEOUT_S = 30.0  # vehicle seconds of safe hold before the vehicle's own failsafe takes over
+HOLD_TIMEOUT_S = 30.0  # vehicle seconds of safe hold before the autopilot's own GUIDED orbit takes over
 
 
 def hold_turn_rate(u_min: float, u_max: float, fraction: float = HOLD_FRACTION) -> float:
@@ -35,8 +39,8 @@ def hold_turn_rate(u_min: float, u_max: float, fraction: float = HOLD_FRACTION) 
 
 @dataclass
 class SafeHold:
-    """Tracks whether the follower is holding and whether it has handed over to the vehicle's
-    failsafe (``handed_over``: send no setpoints); :meth:`update` returns the 'why' events."""
+    """Tracks whether the follower is holding and whether it has handed over to the autopilot
+    (``handed_over``: send no setpoints); :meth:`update` returns the 'why' events."""
 
     timeout_s: float = HOLD_TIMEOUT_S
     holding: bool = False
@@ -55,7 +59,7 @@ class SafeHold:
         if self.holding and not self.handed_over and now_s - self.since_s >= self.timeout_s:
             self.handed_over = True
             return [
-                f"safe hold: no valid out-neighbour for {self.timeout_s:g} s; handing over to the vehicle's "
-                "failsafe (no more setpoints: it loiters, then takes FS_LONG_ACTN)"
+                f"safe hold: no valid out-neighbour for {self.timeout_s:g} s; handing over to the autopilot "
+                "(no more setpoints: 3 s later it flies its GUIDED target's orbit about the target)"
             ]
         return []

@@ -61,5 +61,5 @@ def require_holdable(aircraft_id: int, limits: SteeringLimits, omega_root: float
         raise InfeasibleError(
             f"aircraft {aircraft_id}: within bank limits {left:g}°/{right:g}° (left/right) the turn rate is "
             f"[{u_min:+.3f}, {u_max:+.3f}] rad/s, which cannot hold the swarm's orbit turn rate {omega_root:+.3f} "
-            "rad/s; refusing to fly (widen the vehicle's ROLL_LIM_* or change the scenario)"
+            "rad/s; refusing to fly (widen the vehicle's ROLL_LIMIT_DEG / CN_ROLL_* or change the scenario)"
         )

@@ -58,8 +58,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=HOLD_TIMEOUT_S,
         metavar="S",
         help="a follower without a valid out-neighbour orbits where it is; after S vehicle seconds of "
-        "that it stops its setpoints and the vehicle's own failsafe takes over (loiter, then "
-        f"FS_LONG_ACTN; default {HOLD_TIMEOUT_S:g})",
+        "that it stops its setpoints and the autopilot flies back to its GUIDED target (the agent's "
+        f"DO_REPOSITION: its orbit about the target) and loiters there (default {HOLD_TIMEOUT_S:g})",
     )
     parser.add_argument(
         "--formation-timeout",
@@ -206,11 +206,11 @@ def run(args: argparse.Namespace) -> int:
         if owner:
             raise MissionError(
                 f"vehicle {args.id} on {url} is being steered by system {owner // 256} component {owner % 256} "
-                "(its STEER_OWNER parameter): another controller is flying it; refusing to take over (nothing was "
+                "(its CN_STEER_OWNER parameter): another controller is flying it; refusing to take over (nothing was "
                 "commanded; its ownership ends 3 s after its last setpoint)"
             )
         if owner is None:
-            log.event(0.0, "the vehicle does not report STEER_OWNER: steering ownership not checked")
+            log.event(0.0, "the vehicle does not report CN_STEER_OWNER: steering ownership not checked")
         # Know the vehicle before commanding it: steer within the tighter of its bank limits and
         # the scenario's, and refuse a flight those cannot hold.
         vehicle_bank = link.bank_limits_deg()

@@ -84,6 +84,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--initial-mode", default="FBWA", help="mode at start (default FBWA: wings level)")
     parser.add_argument("--loiter-radius", type=float, default=60.0, metavar="M", help="WP_LOITER_RAD (default 60 m)")
     parser.add_argument(
+        "--profile",
+        choices=("arduplane", "strict"),
+        default="arduplane",
+        help="arduplane (default): ArduPlane 4.6 plus our CN_* extension parameters; strict: ArduPlane's "
+        "parameters only, as a real ArduPlane (see docs/reference/arduplane.md)",
+    )
+    parser.add_argument(
         "--hold-until-armed",
         action="store_true",
         help="simulated clock and physics stand still at the scenario state until the first ARM "
@@ -132,41 +139,17 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
         loiter_radius_m=args.loiter_radius,
         hold_until_armed=args.hold_until_armed,
         initial_params=safety_params(scenario, vid),
+        profile=args.profile,
         tlog_dir=None if args.no_tlog else (args.tlog_dir or default_dir()),
     ), scenario
 
 
-FENCE_ACTION = {"report": 0, "rtl": 1}  # FENCE_ACTION values of the [safety] fence_action words
-FS_LONG_ACTN = {"loiter": 0, "rtl": 1, "glide": 2}  # FS_LONG_ACTN values of fs_long_action
-
-
 def safety_params(scenario, vehicle_id: int) -> dict[str, float]:
-    """The vehicle's initial ArduPlane parameters from the scenario (SPEC §4 ``[safety]``): the fence
-    (FENCE_ENABLE and a FENCE_TYPE bit for each limit given), the long failsafe, and RTL at the
-    aircraft's own scenario altitude, so aircraft returning home keep their vertical separation."""
-    out = {"RTL_ALTITUDE": float(scenario.vehicle(vehicle_id).altitude_m)}
-    safety = getattr(scenario, "safety", None)
-    if safety is None:
-        return out
-    kinds = 0
-    for key, param, bit in (
-        ("fence_alt_max", "FENCE_ALT_MAX", 1),
-        ("fence_radius", "FENCE_RADIUS", 2),
-        ("fence_alt_min", "FENCE_ALT_MIN", 8),
-    ):
-        value = getattr(safety, key)
-        if value is not None:
-            out[param] = float(value)
-            kinds |= bit
-    if kinds:
-        out["FENCE_ENABLE"], out["FENCE_TYPE"] = 1.0, float(kinds)
-    if safety.fence_action is not None:
-        out["FENCE_ACTION"] = float(FENCE_ACTION[safety.fence_action])
-    if safety.fs_long_timeout is not None:
-        out["FS_LONG_TIMEOUT"] = float(safety.fs_long_timeout)
-    if safety.fs_long_action is not None:
-        out["FS_LONG_ACTN"] = float(FS_LONG_ACTN[safety.fs_long_action])
-    return out
+    """The vehicle's initial ArduPlane parameters from the scenario's ``[safety]`` (none without
+    it: ArduPlane's defaults); the mapping is :func:`vehicles.arduplane.scenario_params`."""
+    from vehicles.arduplane import scenario_params
+
+    return scenario_params(scenario, vehicle_id)
 
 
 def _check_shared_process(args: argparse.Namespace) -> None:

@@ -454,12 +454,12 @@ class MavlinkVehicleLink:
     def bank_limits_deg(self, timeout_s: float = 1.0) -> tuple[tuple[float, float], str] | None:
         """The vehicle's own bank limits ``((left, right) degrees, parameter names)``, or None.
 
-        Ours (and a damaged airframe's) are per side, ``ROLL_LIM_LFT_DEG``/``ROLL_LIM_RGT_DEG``;
+        Ours (and a damaged airframe's) are per side, the extension ``CN_ROLL_LFT_DEG``/``CN_ROLL_RGT_DEG``;
         ArduPlane has one symmetric limit, ``ROLL_LIMIT_DEG`` (4.5+) or ``LIM_ROLL_CD``
         (centidegrees, before). An autopilot silently ignores reads of parameters it lacks, so
         each try waits ``timeout_s``.
         """
-        for names, scale in ((("ROLL_LIM_LFT_DEG", "ROLL_LIM_RGT_DEG"), 1.0), (("ROLL_LIMIT_DEG",), 1.0),
+        for names, scale in ((("CN_ROLL_LFT_DEG", "CN_ROLL_RGT_DEG"), 1.0), (("ROLL_LIMIT_DEG",), 1.0),
                              (("LIM_ROLL_CD",), 0.01)):  # fmt: skip
             try:
                 values = [self.get_param(n, timeout_s) * scale for n in names]
@@ -471,12 +471,12 @@ class MavlinkVehicleLink:
         return None
 
     def steering_owner(self, timeout_s: float = 1.0) -> int | None:
-        """Who steers the vehicle now, from its read-only ``STEER_OWNER`` parameter: ``sysid*256 +
+        """Who steers the vehicle now, from its read-only ``CN_STEER_OWNER`` parameter (ours): ``sysid*256 +
         compid`` of the controller whose setpoints it follows, 0 for nobody (an owner silent for
         the 3 s setpoint timeout no longer owns). None when the vehicle has no such parameter
         (ArduPlane does not): then ownership cannot be checked from here."""
         try:
-            code = self.get_param("STEER_OWNER", timeout_s)
+            code = self.get_param("CN_STEER_OWNER", timeout_s)
         except LinkTimeout:
             return None
         return int(code) if math.isfinite(code) and code >= 0 else None

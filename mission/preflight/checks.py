@@ -3,7 +3,7 @@
 Every ``Check`` says what was found and what was expected, so a no-go line is its own fix.
 Parameter names follow ArduPlane, newest first with the older spelling as fallback
 (ROLL_LIMIT_DEG / LIM_ROLL_CD in centidegrees; AIRSPEED_MIN / ARSPD_FBW_MIN; SYSID_THISMAV /
-MAV_SYSID in 4.7); our vehicles also expose the asymmetric ROLL_LIM_LFT_DEG / ROLL_LIM_RGT_DEG.
+MAV_SYSID in 4.7); our vehicles also expose the asymmetric CN_ROLL_LFT_DEG / CN_ROLL_RGT_DEG.
 """
 
 import math
@@ -29,8 +29,8 @@ WANTED_PARAMS = (
     "MAV_SYSID",
     "ROLL_LIMIT_DEG",
     "LIM_ROLL_CD",
-    "ROLL_LIM_LFT_DEG",
-    "ROLL_LIM_RGT_DEG",
+    "CN_ROLL_LFT_DEG",
+    "CN_ROLL_RGT_DEG",
     "AIRSPEED_MIN",
     "AIRSPEED_MAX",
     "ARSPD_FBW_MIN",
@@ -150,12 +150,12 @@ def check_roll_limit(vehicle: VehicleFacts, bank_limits_deg: tuple[float, float]
             ok = ok and p[name] * scale >= need - DEGREE_TOL
             break
     # Our vehicles' per-side limits (ArduPlane has only the symmetric one).
-    for name, want in (("ROLL_LIM_LFT_DEG", left), ("ROLL_LIM_RGT_DEG", right)):
+    for name, want in (("CN_ROLL_LFT_DEG", left), ("CN_ROLL_RGT_DEG", right)):
         if name in p:
             seen = True
             found.append(f"{name} {p[name]:g}")
             ok = ok and p[name] >= want - DEGREE_TOL
-    if "ROLL_LIM_LFT_DEG" in p or "ROLL_LIM_RGT_DEG" in p:
+    if "CN_ROLL_LFT_DEG" in p or "CN_ROLL_RGT_DEG" in p:
         expected += f"; per side >= {left:g} left, {right:g} right"
     if not seen:
         return Check("roll limit", False, _absent(vehicle, "ROLL_LIMIT_DEG or LIM_ROLL_CD parameter"), expected)

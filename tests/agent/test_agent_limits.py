@@ -18,7 +18,7 @@ WRONG_WAY = SOLO.replace("course_deg = 0.0", "course_deg = 180.0")
 
 
 def test_tighter_side_wins_and_the_difference_is_one_line():
-    lim = steering_limits(3, (35.0, 12.0), (25.0, 20.0), 30.0, "ROLL_LIM_LFT_DEG/ROLL_LIM_RGT_DEG")
+    lim = steering_limits(3, (35.0, 12.0), (25.0, 20.0), 30.0, "CN_ROLL_LFT_DEG/CN_ROLL_RGT_DEG")
     assert lim.bank_deg == (25.0, 12.0)
     assert lim.turn_rate == pytest.approx(tuple(float(x) for x in turn_rate_limits_from_bank(25.0, 12.0, 30.0)))
     assert "\n" not in lim.warning and "25°/12°" in lim.warning and "35°/12°" in lim.warning
@@ -47,8 +47,8 @@ def test_the_vehicles_tighter_bank_limits_are_applied(stack, tmp_path):
     stack.start_vehicle()
     gcs = stack.gcs()
     # The airframe's own limit is tighter than the scenario's 30 degrees (a parameter may tighten it).
-    assert gcs.set_param("ROLL_LIM_LFT_DEG", 20.0) == pytest.approx(20.0)
-    assert gcs.set_param("ROLL_LIM_RGT_DEG", 20.0) == pytest.approx(20.0)
+    assert gcs.set_param("CN_ROLL_LFT_DEG", 20.0) == pytest.approx(20.0)
+    assert gcs.set_param("CN_ROLL_RGT_DEG", 20.0) == pytest.approx(20.0)
     # `mission start`'s preflight calls a vehicle limit below the scenario's a no-go; past it (as
     # `mission swarm` goes, with --skip-preflight) the agent still never steers beyond the vehicle's.
     agent = stack.start_agent(extra=["--skip-preflight"])
@@ -75,7 +75,7 @@ def test_the_vehicles_tighter_bank_limits_are_applied(stack, tmp_path):
 def test_vehicle_limits_too_tight_for_the_orbit_refuse_before_any_command(stack, tmp_path):
     stack.start_vehicle()
     gcs = stack.gcs()
-    gcs.set_param("ROLL_LIM_LFT_DEG", 5.0)
+    gcs.set_param("CN_ROLL_LFT_DEG", 5.0)
     agent = stack.start_agent(extra=["--skip-preflight"])  # the agent's own refusal, not the preflight's
     assert agent.wait(60.0) != 0
     err = agent.stderr.read()

@@ -111,7 +111,7 @@ def test_second_agent_on_another_bus_is_refused_by_the_vehicles_steering_owner(s
     first = stack.start_agent()
     stack.wait_agent_flying(first)
     gcs = stack.gcs()
-    # Another swarm name: the bus cannot see the first agent, the vehicle's STEER_OWNER can.
+    # Another swarm name: the bus cannot see the first agent, the vehicle's CN_STEER_OWNER can.
     second = stack.start_agent(link=1, log_dir="second", swarm=stack.swarm + "b")
     assert second.wait(60.0) != 0
     err = second.stderr.read()
@@ -141,7 +141,7 @@ def test_a_restart_while_its_own_ids_still_own_the_steering_waits_for_that_to_en
     stack.start_vehicle()
     first = stack.start_agent()
     stack.wait_agent_flying(first)
-    # Another swarm name: the bus cannot see the first agent, only the vehicle's STEER_OWNER can.
+    # Another swarm name: the bus cannot see the first agent, only the vehicle's CN_STEER_OWNER can.
     second = stack.start_agent(link=1, log_dir="second", swarm=stack.swarm + "b")
     line, lines = _line_with(second.stderr, "waiting up to", 20)
     assert line and "own ids" in line, lines

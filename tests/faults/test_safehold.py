@@ -29,7 +29,7 @@ def test_hold_tracker_hands_over_once_after_its_timeout_and_takes_back_on_rejoin
     hold = SafeHold(timeout_s=30.0)
     hold.update(10.0, True, "x")
     assert hold.update(39.9, True, "x") == [] and not hold.handed_over
-    assert "handing over to the vehicle's failsafe" in hold.update(40.0, True, "x")[0] and hold.handed_over
+    assert "handing over to the autopilot" in hold.update(40.0, True, "x")[0] and hold.handed_over
     assert hold.update(41.0, True, "x") == []
     assert (
         hold.update(45.0, False, "out-neighbour 3")[0].endswith("(setpoints resume while the vehicle is in GUIDED)")

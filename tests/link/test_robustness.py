@@ -147,13 +147,13 @@ def test_link_loss_is_reported_after_three_seconds_without_heartbeat(vehicle, li
 def test_parameters_list_read_set_and_refuse(vehicle, link):
     params = link.list_params()
     assert params["SYSID_THISMAV"] == 7
-    assert params["ROLL_LIM_LFT_DEG"] == pytest.approx(35.0)
-    assert params["ROLL_LIM_RGT_DEG"] == pytest.approx(12.0)
+    assert params["CN_ROLL_LFT_DEG"] == pytest.approx(35.0)
+    assert params["CN_ROLL_RGT_DEG"] == pytest.approx(12.0)
     assert {"AIRSPEED_CRUISE", "WP_LOITER_RAD", "SR0_POSITION"} <= set(params)
-    assert link.set_param("ROLL_LIM_RGT_DEG", 10.0) == pytest.approx(10.0)  # tightening the damaged side: yes
+    assert link.set_param("CN_ROLL_RGT_DEG", 10.0) == pytest.approx(10.0)  # tightening the damaged side: yes
     assert bank_limits_rad(vehicle)[1] == pytest.approx(math.radians(10.0))
-    assert link.set_param("ROLL_LIM_RGT_DEG", 20.0) == pytest.approx(10.0)  # beyond the physical 12: refused
-    assert link.set_param("ROLL_LIM_RGT_DEG", 95.0) == pytest.approx(10.0)  # refused, old value back
+    assert link.set_param("CN_ROLL_RGT_DEG", 20.0) == pytest.approx(10.0)  # beyond the physical 12: refused
+    assert link.set_param("CN_ROLL_RGT_DEG", 95.0) == pytest.approx(10.0)  # refused, old value back
     assert bank_limits_rad(vehicle)[1] == pytest.approx(math.radians(10.0))
     assert link.set_param("SYSID_THISMAV", 9) == 7
     assert link.get_param("WP_LOITER_RAD") == pytest.approx(60.0)

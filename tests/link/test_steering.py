@@ -67,19 +67,18 @@ def test_bank_beyond_the_physical_limit_is_clipped_on_each_side(guided_link, pro
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_turn_rate_command_converts_to_bank_and_body_rate_form_matches(guided_link, profile, speed):
+def test_turn_rate_command_converts_to_bank_and_the_body_rate_form_does_not_steer(vehicle, guided_link, profile, speed):
     u = 0.2  # rad/s, left: 22 deg of bank at the mock's 20 m/s, 34 deg at the c172x's 33 m/s
     steer(guided_link, profile.roll_in_s, lambda: guided_link.send_turn_rate(u, speed))
     via_bank = measured_turn_rate(steer(guided_link, profile.measure_s, lambda: guided_link.send_turn_rate(u, speed)))
-    steer(guided_link, profile.roll_in_s, lambda: guided_link.send_yaw_rate(u))
-    via_rate = measured_turn_rate(steer(guided_link, profile.measure_s, lambda: guided_link.send_yaw_rate(u)))
     assert via_bank == pytest.approx(u, rel=0.03)
-    assert via_rate == pytest.approx(u, rel=0.03)
-    # to the right the damaged side caps it at g*tan(12 deg)/V
-    steer(guided_link, profile.roll_in_s, lambda: guided_link.send_yaw_rate(-u))
-    states = steer(guided_link, profile.measure_s, lambda: guided_link.send_yaw_rate(-u))
-    capped = measured_turn_rate(states)
-    assert capped == pytest.approx(-G_MPS2 * math.tan(math.radians(RIGHT_DEG)) / airspeed(states), rel=0.03)
+    # ArduPlane never reads body rates (GCS_MAVLink_Plane.cpp handle_set_attitude_target): a
+    # yaw-rate-only setpoint (mask 195) forces no roll, steers nothing and is no proof of life.
+    applied = vehicle.counters["setpoints_applied"]
+    steer(guided_link, 1.0, lambda: guided_link.send_yaw_rate(-u))
+    assert vehicle.counters["setpoints_applied"] == applied
+    assert vehicle.counters["setpoints_not_steering"] > 0
+    assert measured_turn_rate(steer(guided_link, 1.0, lambda: guided_link.send_yaw_rate(-u))) > 0  # still left
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -106,15 +105,16 @@ def test_three_seconds_without_setpoints_makes_it_loiter_and_say_so(vehicle, gui
     link = guided_link
     steer(link, 1.0, lambda: link.send_bank(0.0))
     last = link.wait_state()
-    text = link.wait_statustext("loitering", timeout_s=2.0)
+    text = link.wait_statustext("to GUIDED target", timeout_s=2.0)
     assert "3 s" in text
     state = link.wait_state()
     assert state.time_s - last.time_s >= 3.0 - 0.2
     assert vehicle.counters["setpoint_timeouts"] == 1
     assert vehicle.loitering and state.mode == "GUIDED"  # ArduPlane stays in GUIDED and circles
-    # it now turns by itself, toward its stronger (left) side
+    # it now turns by itself, back to its GUIDED target: clockwise, WP_LOITER_RAD being positive
+    # (ArduPlane commands.cpp set_guided_WP), on its damaged right side at up to 12 deg of bank
     turning = steer(link, max(5.0, profile.roll_in_s), lambda: None)
-    assert measured_turn_rate(turning[-20:]) > 0.05
+    assert measured_turn_rate(turning[-20:]) < -0.05
 
 
 def test_default_streams_run_at_10_hz_of_vehicle_time(link):

@@ -12,7 +12,7 @@ import time
 import pytest
 
 from tests.link.conftest import make_vehicle, port_of, start_vehicle
-from vehicles.endpoint import core, serve_many
+from vehicles.endpoint import loop, serve_many
 from vehicles.mavlink_profile import mavlink as M
 
 PHYSICS_HZ = 50.0
@@ -22,13 +22,13 @@ PHYSICS_HZ = 50.0
 def passes(monkeypatch):
     """Counts the loop's passes (each one blocking wait) from now on."""
     count = [0]
-    real = core._sleep_until_input
+    real = loop._sleep_until_input
 
     def counting(*args):
         count[0] += 1
         return real(*args)
 
-    monkeypatch.setattr(core, "_sleep_until_input", counting)
+    monkeypatch.setattr(loop, "_sleep_until_input", counting)
     return count
 
 

@@ -1,5 +1,6 @@
 """SPEC §11 on the vehicle: no input crashes it, parameters keep their bounds, physical limits
-stay, streams and connections are capped, steering has one owner, the failsafe ladder, the fence."""
+stay, streams and connections are capped, steering has one owner, the fence (the failsafes:
+test_vehicle_failsafes.py)."""
 
 import math
 import socket
@@ -82,7 +83,7 @@ def test_every_parameter_refuses_values_outside_its_bounds(vehicle, link):
     assert vehicle.stats()["params_refused"] >= 3 * len(params)
     link.statustexts.clear()
     link.set_param("WP_LOITER_RAD", NAN)
-    assert link.wait_statustext("WP_LOITER_RAD") == "WP_LOITER_RAD: nan not in [1, 32767]"
+    assert link.wait_statustext("WP_LOITER_RAD") == "WP_LOITER_RAD: nan not in [-32767, 32767]"
 
 
 @pytest.mark.parametrize(
@@ -90,9 +91,9 @@ def test_every_parameter_refuses_values_outside_its_bounds(vehicle, link):
     [
         ("AIRSPEED_MIN", 100.0, "AIRSPEED_MIN >= AIRSPEED_MAX"),
         ("AIRSPEED_MAX", 5.0, "AIRSPEED_MIN >= AIRSPEED_MAX"),
-        ("AIRSPEED_CRUISE", 1.0, "AIRSPEED_CRUISE: cruise outside AIRSPEED_MIN..MAX"),
+        ("AIRSPEED_CRUISE", 6.0, "AIRSPEED_CRUISE: cruise outside AIRSPEED_MIN..MAX"),
         ("FENCE_ALT_MIN", 100.0, "FENCE_ALT_MIN >= FENCE_ALT_MAX"),
-        ("FENCE_TYPE", 4.0, "FENCE_TYPE bits"),
+        ("FENCE_TYPE", 16.0, "FENCE_TYPE: 16 not in [0, 15]"),
     ],
 )
 def test_cross_checks_refuse_with_the_reason(vehicle, link, name, value, why):
@@ -104,12 +105,17 @@ def test_cross_checks_refuse_with_the_reason(vehicle, link, name, value, why):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_bank_limit_parameters_only_tighten_the_physical_limits(vehicle, link):
     physical = bank_limits_rad(vehicle)
-    assert link.set_param("ROLL_LIM_LFT_DEG", 70.0) == pytest.approx(LEFT_DEG)  # JSBSim used to exit here
-    assert link.set_param("ROLL_LIM_RGT_DEG", 89.0) == pytest.approx(RIGHT_DEG)
+    assert link.set_param("CN_ROLL_LFT_DEG", 70.0) == pytest.approx(LEFT_DEG)  # JSBSim used to exit here
+    assert link.set_param("CN_ROLL_RGT_DEG", 89.0) == pytest.approx(RIGHT_DEG)
     assert bank_limits_rad(vehicle) == pytest.approx(physical)
-    assert link.set_param("ROLL_LIM_LFT_DEG", 30.0) == pytest.approx(30.0)
+    assert link.set_param("CN_ROLL_LFT_DEG", 30.0) == pytest.approx(30.0)
     assert bank_limits_rad(vehicle)[0] == pytest.approx(math.radians(30.0))
-    assert link.set_param("ROLL_LIM_LFT_DEG", LEFT_DEG + 0.5) == pytest.approx(30.0)
+    assert link.set_param("CN_ROLL_LFT_DEG", LEFT_DEG + 0.5) == pytest.approx(30.0)
+    # ArduPlane's one symmetric ROLL_LIMIT_DEG (0..90) tightens both sides; physics still clips.
+    assert link.set_param("ROLL_LIMIT_DEG", 89.0) == pytest.approx(89.0)
+    assert bank_limits_rad(vehicle) == pytest.approx((math.radians(30.0), physical[1]))
+    assert link.set_param("ROLL_LIMIT_DEG", 10.0) == pytest.approx(10.0)
+    assert bank_limits_rad(vehicle) == pytest.approx((math.radians(10.0), math.radians(10.0)))
     link.check()  # still alive and talking
 
 
@@ -166,7 +172,7 @@ def test_the_first_controller_owns_guided_steering_until_silent(vehicle, guided_
     wait_for(lambda: vehicle.counters["setpoints_applied"] >= 3)
     owner = vehicle.steering_owner
     assert owner is not None and owner[0] != 255
-    assert other.get_param("STEER_OWNER") == owner[0] * 256 + owner[1]  # readable before any command
+    assert other.get_param("CN_STEER_OWNER") == owner[0] * 256 + owner[1]  # readable before any command
     for _ in range(5):
         other.send_bank(math.radians(25))
     wait_for(lambda: vehicle.counters["setpoints_not_owner"] >= 5)
@@ -178,23 +184,6 @@ def test_the_first_controller_owns_guided_steering_until_silent(vehicle, guided_
     other.send_bank(math.radians(5))
     wait_for(lambda: vehicle.counters["setpoints_applied"] == applied + 1)
     assert vehicle.steering_owner == (255, 190)
-
-
-# --- failsafe ladder --------------------------------------------------------------------------
-@pytest.mark.parametrize("action, mode", [(1, "RTL"), (2, "FBWA"), (0, "GUIDED")])
-def test_long_failsafe_escalates_after_fs_long_timeout(vehicle, guided_link, action, mode):
-    link = guided_link
-    assert link.set_param("FS_LONG_TIMEOUT", 2.0) == 2.0
-    assert link.set_param("FS_LONG_ACTN", action) == action
-    link.send_bank(0.0)
-    assert "loitering" in link.wait_statustext("loitering", timeout_s=5.0)
-    text = link.wait_statustext("Failsafe long", timeout_s=5.0)
-    assert "2 s" in text
-    number = {"RTL": 11, "FBWA": 5, "GUIDED": 15}[mode]
-    assert link.wait_heartbeat(lambda hb: hb.custom_mode == number).custom_mode == number
-    assert vehicle.counters["failsafe_long"] == 1
-    if mode == "RTL":
-        assert vehicle.loitering
 
 
 # --- geofence ---------------------------------------------------------------------------------
@@ -231,9 +220,13 @@ def test_leaving_the_circle_fence_makes_it_return_home(vehicle_factory, link_fac
     station.close()
 
 
-def test_no_fence_means_no_geofence_bit(vehicle, station):
+def test_no_fence_means_a_healthy_geofence_bit(vehicle, station):
+    """AC_Fence sys_status_*: FENCE_TYPE (default 7) makes the fence present; off, it is not
+    enabled; nothing breached, it is healthy (a clear health bit is MAVProxy's "fence breach")."""
     status = station.wait_for(lambda m: m.get_type() == "SYS_STATUS")
-    assert not status.onboard_control_sensors_present & M.MAV_SYS_STATUS_GEOFENCE  # nothing to breach
+    assert status.onboard_control_sensors_present & M.MAV_SYS_STATUS_GEOFENCE
+    assert not status.onboard_control_sensors_enabled & M.MAV_SYS_STATUS_GEOFENCE
+    assert status.onboard_control_sensors_health & M.MAV_SYS_STATUS_GEOFENCE
     assert vehicle.params["FENCE_ENABLE"] == 0
 
 

@@ -128,11 +128,11 @@ def test_older_firmware_names_are_read():
 
 
 def test_our_vehicles_per_side_roll_limits_are_checked_side_by_side():
-    ours = params(ROLL_LIMIT_DEG=None, ROLL_LIM_LFT_DEG=35.0, ROLL_LIM_RGT_DEG=12.0)
+    ours = params(ROLL_LIMIT_DEG=None, CN_ROLL_LFT_DEG=35.0, CN_ROLL_RGT_DEG=12.0)
     assert no_go(dataclasses.replace(GOOD, params=ours)) == []
-    ours["ROLL_LIM_RGT_DEG"] = 10.0
+    ours["CN_ROLL_RGT_DEG"] = 10.0
     (bad,) = no_go(dataclasses.replace(GOOD, params=ours))
-    assert bad.item == "roll limit" and "ROLL_LIM_RGT_DEG 10" in bad.found and "12 right" in bad.expected
+    assert bad.item == "roll limit" and "CN_ROLL_RGT_DEG 10" in bad.found and "12 right" in bad.expected
 
 
 def test_missing_roll_limit_parameter_is_a_no_go():

@@ -138,10 +138,10 @@ def test_wrong_id(router, key_file):
 def test_roll_limit_too_small(router, key_file):
     v = vehicle()
     try:
-        set_params(v, ROLL_LIM_LFT_DEG=25.0)  # tighter than the scenario's 35 deg left
+        set_params(v, CN_ROLL_LFT_DEG=25.0)  # tighter than the scenario's 35 deg left
         code, lines, _ = preflight("--vehicle", url_of(v), "--signing-key", str(key_file), "--bus", router.endpoint)
         assert code == 1
-        assert lines["roll limit"].startswith("NO-GO") and "ROLL_LIM_LFT_DEG 25" in lines["roll limit"]
+        assert lines["roll limit"].startswith("NO-GO") and "CN_ROLL_LFT_DEG 25" in lines["roll limit"]
         assert "per side >= 35 left" in lines["roll limit"]
     finally:
         v.stop()

@@ -29,8 +29,8 @@ def test_nan_commands_are_denied_and_the_process_keeps_running():
             (MAV_CMD_GUIDED_CHANGE_SPEED, (NAN, NAN)),
         ]:
             assert s.command(command, *params, target=2) == M.MAV_RESULT_DENIED
-        s.send(M.MAVLink_param_set_message(2, 1, b"ROLL_LIM_LFT_DEG", NAN, M.MAV_PARAM_TYPE_REAL32))
-        value = s.wait_for(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == "ROLL_LIM_LFT_DEG")
+        s.send(M.MAVLink_param_set_message(2, 1, b"CN_ROLL_LFT_DEG", NAN, M.MAV_PARAM_TYPE_REAL32))
+        value = s.wait_for(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == "CN_ROLL_LFT_DEG")
         assert math.isfinite(value.param_value)
         s.wait_for(lambda m: m.get_type() == "HEARTBEAT")
         assert proc.poll() is None

@@ -59,11 +59,19 @@ def test_vfr_hud_throttle_is_zero_when_disarmed_and_heading_in_degrees():
 
 
 def test_sys_status_geofence_bit_tells_the_truth():
+    """AC_Fence sys_status_present/enabled/failed: healthy whenever nothing is breached."""
     plain = roundtrip(telemetry.sys_status(snap()))
-    assert not plain.onboard_control_sensors_present & M.MAV_SYS_STATUS_GEOFENCE  # no fence: not present
-    on = roundtrip(telemetry.sys_status(snap(fence=telemetry.FenceView(enabled=True))))
+    assert not plain.onboard_control_sensors_present & M.MAV_SYS_STATUS_GEOFENCE  # no limit named: not present
+    assert plain.onboard_control_sensors_health & M.MAV_SYS_STATUS_GEOFENCE  # ... and healthy all the same
+    off = roundtrip(telemetry.sys_status(snap(fence=telemetry.FenceView(present=True))))
+    assert off.onboard_control_sensors_present & M.MAV_SYS_STATUS_GEOFENCE
+    assert not off.onboard_control_sensors_enabled & M.MAV_SYS_STATUS_GEOFENCE
+    assert off.onboard_control_sensors_health & M.MAV_SYS_STATUS_GEOFENCE
+    on = roundtrip(telemetry.sys_status(snap(fence=telemetry.FenceView(present=True, enabled=True))))
     assert on.onboard_control_sensors_health & M.MAV_SYS_STATUS_GEOFENCE  # enabled and healthy
-    breached = roundtrip(telemetry.sys_status(snap(fence=telemetry.FenceView(enabled=True, breached=True))))
+    breached = roundtrip(
+        telemetry.sys_status(snap(fence=telemetry.FenceView(present=True, enabled=True, breached=True)))
+    )
     assert breached.onboard_control_sensors_enabled & M.MAV_SYS_STATUS_GEOFENCE
     assert not breached.onboard_control_sensors_health & M.MAV_SYS_STATUS_GEOFENCE
 
@@ -106,7 +114,7 @@ def test_arm_disarm_results():
 
 def store() -> ParamStore:
     values = {p.name: p.minimum for p in param_specs(1)}
-    values.update(SYSID_THISMAV=7, ROLL_LIM_LFT_DEG=35, ROLL_LIM_RGT_DEG=12, AIRSPEED_MIN=10, AIRSPEED_MAX=30)
+    values.update(SYSID_THISMAV=7, CN_ROLL_LFT_DEG=35, CN_ROLL_RGT_DEG=12, AIRSPEED_MIN=10, AIRSPEED_MAX=30)
     values.update(AIRSPEED_CRUISE=20, WP_LOITER_RAD=60)
     return ParamStore(param_specs(1), values)
 
@@ -114,8 +122,8 @@ def store() -> ParamStore:
 def test_param_store_refuses_out_of_bounds_non_finite_and_read_only():
     p = store()
     assert p.set("WP_LOITER_RAD", 80.0) is None and p["WP_LOITER_RAD"] == 80.0
-    for bad in (math.nan, math.inf, 0.0, 1e9):
-        assert "not in [1, 32767]" in p.set("WP_LOITER_RAD", bad)
+    for bad in (math.nan, math.inf, -1e9, 1e9):
+        assert "not in [-32767, 32767]" in p.set("WP_LOITER_RAD", bad)
     assert p["WP_LOITER_RAD"] == 80.0
     assert "read-only" in p.set("SYSID_THISMAV", 9)
     assert p.set("SR0_POSITION", 4.4) is None and p["SR0_POSITION"] == 4.0  # integer type rounds

@@ -12,6 +12,7 @@
 - :mod:`.navigation` — wings level, CIRCLE, loiter about a centre (LOITER/RTL/timeout)
 """
 
-from .core import VehicleEndpoint, serve_many
+from .core import VehicleEndpoint
+from .loop import serve_many
 
 __all__ = ["VehicleEndpoint", "serve_many"]

@@ -13,6 +13,7 @@ from typing import NamedTuple
 from vehicles.mavlink_profile import (
     DEFAULT_STREAM_HZ,
     MAV_CMD_GUIDED_CHANGE_ALTITUDE,
+    MAV_CMD_GUIDED_CHANGE_HEADING,
     MAV_CMD_GUIDED_CHANGE_SPEED,
 )
 from vehicles.mavlink_profile import mavlink as M
@@ -44,14 +45,26 @@ class VehicleCommand:
 
     @classmethod
     def from_long(cls, msg) -> "VehicleCommand":
+        """GCS_Common.cpp ``convert_COMMAND_LONG_to_COMMAND_INT``: the frame is relative altitude;
+        a command that stores a location (``command_long_stores_location``: DO_REPOSITION) has
+        its latitude and longitude scaled to degrees * 1e7 as COMMAND_INT carries them."""
         p = (msg.param1, msg.param2, msg.param3, msg.param4)
-        return cls(
-            msg.command, p, msg.param5, msg.param6, msg.param7, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, msg.confirmation
-        )
+        x, y = msg.param5, msg.param6
+        if msg.command in LOCATION_COMMANDS:
+            x, y = _scaled_1e7(x), _scaled_1e7(y)
+        return cls(msg.command, p, x, y, msg.param7, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, msg.confirmation)
 
     @classmethod
     def from_int(cls, msg) -> "VehicleCommand":
         return cls(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4), msg.x, msg.y, msg.z, msg.frame, 0)
+
+
+LOCATION_COMMANDS = frozenset({M.MAV_CMD_DO_REPOSITION})
+LOCATION_ALT_MAX_M = 83000.0  # libraries/AP_Common/Location.h: |alt| beyond this is no location
+
+
+def _scaled_1e7(degrees: float) -> float:
+    return round(degrees * 1e7) if math.isfinite(degrees) else math.nan
 
 
 class Reply(NamedTuple):
@@ -137,6 +150,8 @@ def _speed_ok(v, speed: float) -> bool:
 
 
 def guided_change_speed(v, link, cmd: VehicleCommand) -> Reply:
+    """GCS_MAVLink_Plane.cpp guided slew commands: only in GUIDED (FAILED), airspeed type only
+    (DENIED), within AIRSPEED_MIN..MAX (``ModeGuided::handle_change_airspeed``, else FAILED)."""
     if v.mode != modes.GUIDED:
         return FAILED
     if cmd.params[0] != M.SPEED_TYPE_AIRSPEED:
@@ -156,20 +171,69 @@ def do_change_speed(v, link, cmd: VehicleCommand) -> Reply:
     return ACCEPTED
 
 
+def _altitude_abs(v, frame: int, z: float) -> float | None:
+    """Absolute altitude of ``z`` in ``frame`` (``mavlink_coordinate_frame_to_location_alt_frame``:
+    global, relative, terrain = relative on our flat world), or None for another frame."""
+    if frame in ALT_FRAMES_RELATIVE:
+        return v.home[2] + z
+    if frame in ALT_FRAMES_ABSOLUTE:
+        return z
+    return None
+
+
 def guided_change_altitude(v, link, cmd: VehicleCommand) -> Reply:
+    """GCS_MAVLink_Plane.cpp ``handle_command_int_guided_slew_commands``: only in GUIDED (FAILED),
+    z of 0 or -1 DENIED, a frame without an altitude DENIED; the GUIDED altitude target moves."""
     if v.mode != modes.GUIDED:
         return FAILED
     if cmd.z in (-1.0, 0.0) or not math.isfinite(cmd.z):
         return DENIED
-    if cmd.frame in ALT_FRAMES_RELATIVE:
-        up = cmd.z
-    elif cmd.frame in ALT_FRAMES_ABSOLUTE:
-        up = cmd.z - v.home[2]
-    else:
+    alt = _altitude_abs(v, cmd.frame, cmd.z)
+    if alt is None or not v.relative_altitude_ok(alt - v.home[2]):
+        return DENIED  # underground, above 10 km, or outside the fence's altitudes (ours)
+    v.guided.alt_m = alt
+    return ACCEPTED
+
+
+def guided_change_heading(v, link, cmd: VehicleCommand) -> Reply:
+    """43002, same handler: only in GUIDED (FAILED); heading outside [0, 360) or a type other
+    than course-over-ground (0) or heading (1) DENIED. The heading is held while no roll is forced."""
+    if v.mode != modes.GUIDED:
+        return FAILED
+    kind, heading = cmd.params[0], cmd.params[1]
+    if not 0.0 <= heading < 360.0 or int(kind) not in (M.HEADING_TYPE_COURSE_OVER_GROUND, M.HEADING_TYPE_HEADING):
         return DENIED
-    if not v.relative_altitude_ok(up):
-        return DENIED  # underground, above 10 km, or outside the fence's altitudes
-    v.backend.command_altitude(v.home[2] + up)
+    v.guided.heading_rad = math.radians(heading if heading <= 180.0 else heading - 360.0)
+    v.guided.heading_accel_mps2 = max(cmd.params[2], 0.05)
+    return ACCEPTED
+
+
+def do_reposition(v, link, cmd: VehicleCommand) -> Reply:
+    """GCS_MAVLink_Plane.cpp ``handle_command_int_do_reposition``: a valid location (else DENIED)
+    inside the fence (AC_Fence ``check_destination_within_fence``, else DENIED) becomes the
+    GUIDED target, in GUIDED or with MAV_DO_REPOSITION_FLAGS_CHANGE_MODE in param2 (else
+    FAILED); param4 non-zero: counter-clockwise; param3 > 0: the loiter radius
+    (``ModeGuided::set_radius_and_direction``)."""
+    lat, lon = cmd.x * 1e-7, cmd.y * 1e-7
+    if not (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90.0 and abs(lon) <= 180.0):
+        return DENIED  # check_latlng
+    if (lat, lon) == (0.0, 0.0) or not math.isfinite(cmd.z) or abs(cmd.z) > LOCATION_ALT_MAX_M:
+        return DENIED  # Location::sanitize replaced it: "don't load it"
+    alt = _altitude_abs(v, cmd.frame, cmd.z)
+    if alt is None:
+        return DENIED
+    ccw = not (math.isnan(cmd.params[3]) or cmd.params[3] == 0.0)
+    if not v.destination_in_fence(lat, lon, alt):
+        return DENIED
+    change_mode = math.isfinite(cmd.params[1]) and int(cmd.params[1]) & M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
+    if not change_mode and v.mode != modes.GUIDED:
+        return FAILED
+    v.enter_mode(modes.GUIDED)
+    v.guided.heading_rad = None
+    v.guided.set_wp(lat, lon, alt, ccw, v.params["WP_LOITER_RAD"])
+    radius = cmd.params[2]
+    if not math.isnan(radius) and radius > 0:
+        v.guided.set_radius_and_direction(radius, ccw)
     return ACCEPTED
 
 
@@ -194,6 +258,8 @@ COMMANDS = {
     M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: (request_autopilot_capabilities, ()),
     MAV_CMD_GUIDED_CHANGE_SPEED: (guided_change_speed, (0, 1)),
     MAV_CMD_GUIDED_CHANGE_ALTITUDE: (guided_change_altitude, ()),  # reads z: checked in the handler
+    MAV_CMD_GUIDED_CHANGE_HEADING: (guided_change_heading, (0, 1, 2)),
+    M.MAV_CMD_DO_REPOSITION: (do_reposition, ()),  # NaN param3/param4 mean "unchanged"/CW there
     M.MAV_CMD_DO_CHANGE_SPEED: (do_change_speed, (0, 1)),
     M.MAV_CMD_NAV_LOITER_UNLIM: (loiter_unlim, ()),
     M.MAV_CMD_NAV_RETURN_TO_LAUNCH: (return_to_launch, ()),

@@ -19,12 +19,18 @@ ground station or an agent sees the aircraft waiting where its scenario puts it.
 
 import logging
 import math
-import select
 import threading
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
+from vehicles.arduplane import (
+    CN_ROLL_LEFT,
+    CN_ROLL_RIGHT,
+    CN_STEER_OWNER,
+    FENCE_POLYGON_BIT,
+    FENCE_REPORT,
+    FENCE_TYPES,
+)
 from vehicles.backend import BackendState, PhysicsBackend
 from vehicles.clock import ScaledClock
 from vehicles.errors import VehicleConfigError
@@ -33,8 +39,6 @@ from vehicles.mavlink_fastpath import FastPath
 from vehicles.mavlink_io import Channel, new_codec
 from vehicles.mavlink_profile import (
     AUTOPILOT_COMPONENT,
-    DATA_STREAMS,
-    DEFAULT_STREAM_HZ,
     FAST_PATH_MESSAGES,
     MODE_NAMES,
     MODES,
@@ -43,50 +47,25 @@ from vehicles.mavlink_profile import (
 from vehicles.mavlink_profile import mavlink as M
 from vehicles.tlog import TlogWriter
 
-from . import messages, modes, telemetry
+from . import modes, telemetry
+from .checks import SafetyChecks
 from .navigation import Navigator
-from .params import FENCE_ACTIONS, FS_LONG_ACTIONS, ParamStore, param_specs
-from .peers import UNSIGNED_ALLOWED, PeerBook, SteeringOwner, addressed_to_us
-from .safety import FailsafeLadder, fence_breach
-from .streams import LinkStreams
+from .params import ParamStore, initial_values, param_specs
+from .peers import PeerBook, SteeringOwner
+from .safety import Failsafes
+from .serving import Link, LinkIO, Serving
 
 log = logging.getLogger(__name__)
 
-MAX_LAG_WALL_S = 0.25  # wall time the loop may fall behind before it slips the clock
-MAX_SELECT_S = 0.05
-FENCE_PERIOD_S = 0.1  # geofence test rate (simulated seconds)
-FENCE_ALT_MARGIN_M = 10.0  # an altitude breach with RTL_ALTITUDE -1 returns this far inside
-ERRORS_LOGGED_IN_FULL = 20  # unexpected errors logged with a traceback; then one line per 1000
-# Parameters a vehicle starts with unless told otherwise (ArduPlane defaults where it has them).
-DEFAULT_PARAMS = {
-    "RTL_RADIUS": 0.0,
-    "RTL_ALTITUDE": -1.0,
-    "FS_LONG_TIMEOUT": 20.0,
-    "FS_LONG_ACTN": 1.0,
-    "FENCE_ENABLE": 0.0,
-    "FENCE_TYPE": 3.0,
-    "FENCE_RADIUS": 300.0,
-    "FENCE_ALT_MIN": -10.0,
-    "FENCE_ALT_MAX": 100.0,
-    "FENCE_ACTION": 1.0,
-    "STEER_OWNER": 0.0,
-}
 
-
-@dataclass
-class Link:
-    """One MAVLink link of the endpoint: its channel and its stream schedule."""
-
-    index: int
-    channel: Channel
-    streams: LinkStreams = field(default_factory=LinkStreams)
-
-
-class VehicleEndpoint:
-    """One aircraft behind one or more MAVLink links.
+class VehicleEndpoint(Serving, LinkIO, SafetyChecks):
+    """One aircraft behind one or more MAVLink links, behaving as ArduPlane 4.6 does
+    (``docs/reference/arduplane.md`` lists each behaviour with its source).
 
     ``home`` is ``(lat_deg, lon_deg, alt_m)``: RTL's loiter centre and the zero of
-    ``relative_alt``. Call ``run(stop_event)`` (blocking) or ``start()``/``stop()`` (thread).
+    ``relative_alt``. ``profile``: "arduplane" (ArduPlane's parameters plus our ``CN_*``
+    extensions: asymmetric bank limits, steering ownership) or "strict" (ArduPlane's only).
+    Call ``run(stop_event)`` (blocking) or ``start()``/``stop()`` (thread).
     """
 
     def __init__(
@@ -105,6 +84,7 @@ class VehicleEndpoint:
         hold_until_armed: bool = False,
         initial_params: dict[str, float] | None = None,
         tlog_dir: str | Path | None = None,
+        profile: str = "arduplane",
     ):
         """``initial_params``: parameter values to start with (e.g. the scenario's ``[safety]``
         as FENCE_*/FS_LONG_*/RTL_*), checked like a PARAM_SET; ``tlog_dir``: write a numbered
@@ -116,38 +96,33 @@ class VehicleEndpoint:
         if initial_mode not in MODES:
             raise VehicleConfigError(f"initial mode {initial_mode!r}: choose from {', '.join(MODES)}")
         self.system_id = system_id
+        self.profile = profile
         self.backend = backend
         self.home = tuple(float(v) for v in home)
         self._home_frame = LocalFrame(*self.home)  # the fence is tested in ENU about home
         self.clock = ScaledClock(time_scale, paused=hold_until_armed)
         self.dt_s = 1.0 / physics_hz
         self.signing_key = signing_key
-        self.counters: dict[str, int] = {
-            "setpoints_applied": 0,
-            "setpoints_outside_guided": 0,
-            "setpoints_invalid": 0,
-            "unsigned_rejected": 0,
-            "unsigned_setpoints": 0,
-            "setpoint_timeouts": 0,
-            "duplicate_system": 0,
-            "clock_slips": 0,
-            "setpoints_not_owner": 0,
-            "commands_refused": 0,
-            "params_refused": 0,
-            "handler_errors": 0,
-            "failsafe_long": 0,
-            "fence_breaches": 0,
-        }
+        self.counters: dict[str, int] = dict.fromkeys(
+            (
+                "setpoints_applied", "setpoints_outside_guided", "setpoints_invalid", "setpoints_not_steering",
+                "unsigned_rejected", "unsigned_setpoints", "setpoint_timeouts", "duplicate_system", "clock_slips",
+                "setpoints_not_owner", "commands_refused", "params_refused", "handler_errors", "failsafe_short",
+                "failsafe_long", "failsafe_gcs", "fence_breaches",
+            ),
+            0,
+        )  # fmt: skip
         self._sim_s = 0.0
         self._state_cache: BackendState | None = backend.state()
         self._mode = MODES[initial_mode]
+        self._mode_reason = "initial"
         self._armed = False
         self._setpoint_active = False
-        self._last_setpoint_s = -math.inf
         self._nav = Navigator(backend, self.home, self._state)
         self._peers = PeerBook(system_id)
         self._owner = SteeringOwner(SETPOINT_TIMEOUT_S)
-        self._ladder = FailsafeLadder()
+        self._failsafes = Failsafes()
+        self._saved_mode = self._mode
         self._breach = None  # the fence breach in force (safety.Breach) or None
         self._breach_time_ms = 0
         self._next_fence_s = 0.0
@@ -157,7 +132,6 @@ class VehicleEndpoint:
         self._boot_unix_s = time.time()
 
         speed = self._state.airspeed_mps
-        lo, hi = airspeed_range_mps or (0.5 * speed, 1.5 * speed)
         self._links: list[Link] = []
         self.tlog: TlogWriter | None = None
         stream_timestamps: dict = {}  # one signing timestamp table for all links and peers
@@ -174,30 +148,23 @@ class VehicleEndpoint:
             channel.fast_path = FastPath(FAST_PATH_MESSAGES)
             self._links.append(Link(index, channel))
         left_deg, right_deg = (math.degrees(a) for a in backend.physical_bank_limits())
-        values = {
-            **DEFAULT_PARAMS,
-            "SYSID_THISMAV": float(system_id),
-            "ROLL_LIM_LFT_DEG": left_deg,
-            "ROLL_LIM_RGT_DEG": right_deg,
-            "AIRSPEED_CRUISE": speed,
-            "AIRSPEED_MIN": lo,
-            "AIRSPEED_MAX": hi,
-            "WP_LOITER_RAD": float(loiter_radius_m),
-        }
-        for link in self._links:
-            for _stream, (suffix, ids) in DATA_STREAMS.items():
-                values[f"SR{link.index}_{suffix}"] = float(round(DEFAULT_STREAM_HZ.get(ids[0], 0.0)))
-        self.params = ParamStore(param_specs(len(urls), left_deg, right_deg), values)
+        specs = param_specs(len(urls), left_deg, right_deg, profile)
+        values = initial_values(
+            specs, system_id, (left_deg, right_deg), speed, airspeed_range_mps or (0.5 * speed, 1.5 * speed)
+        )
+        values["WP_LOITER_RAD"] = float(loiter_radius_m)
+        self.params = ParamStore(specs, values)
         if initial_params:
             reason = self.params.set_many(initial_params)
             if reason is not None:
                 self.close()
                 raise VehicleConfigError(f"vehicle {system_id} parameters: {reason}")
+        self.apply_bank_limits()
         if tlog_dir is not None:
             self.tlog = TlogWriter(tlog_dir, f"vehicle{system_id}")
             for link in self._links:
                 link.channel.recorder = self.tlog
-        self.enter_mode(self._mode)
+        self.start_mode(self._mode)
 
     # --- public: state ----------------------------------------------------------------------
     @property
@@ -230,13 +197,38 @@ class VehicleEndpoint:
     @property
     def loitering(self) -> bool:
         """True while the autopilot flies its own loiter (not external setpoints)."""
-        return self._mode in modes.SELF_LOITER_MODES or (self._mode == modes.GUIDED and not self._setpoint_active)
+        return self._mode in modes.SELF_LOITER_MODES or (
+            self._mode == modes.GUIDED and not self._nav.guided.roll_forced(self._sim_s)
+        )
+
+    @property
+    def guided_target(self) -> tuple[float, float, float, float, bool]:
+        """``(lat_deg, lon_deg, alt_m, radius_m, ccw)`` the aircraft flies to and loiters about in
+        GUIDED without setpoints (radius resolved: WP_LOITER_RAD when none was set)."""
+        g = self._nav.guided
+        return g.lat_deg, g.lon_deg, g.alt_m, g.loiter_radius(self.params["WP_LOITER_RAD"]), g.ccw
+
+    @property
+    def guided(self):
+        """The GUIDED state (:class:`.guided.GuidedState`) the command handlers change."""
+        return self._nav.guided
+
+    @property
+    def failsafe(self) -> str:
+        """ArduPlane's failsafe state: "none", "short", "long" (RC) or "gcs"."""
+        return self._failsafes.state
 
     @property
     def steering_owner(self) -> tuple[int, int] | None:
-        """``(system, component)`` that owns GUIDED steering now, or None (also the read-only
-        parameter STEER_OWNER = sysid*256+compid, which a second agent reads before it steers)."""
+        """``(system, component)`` that owns GUIDED steering now, or None (also our read-only
+        parameter CN_STEER_OWNER = sysid*256+compid, which a second agent reads before it
+        steers). Always None in the strict profile: ArduPlane has no steering ownership."""
         return self._owner.current(self._sim_s)
+
+    @property
+    def extensions(self) -> bool:
+        """True when the vehicle has our CN_* extensions (the "arduplane" profile)."""
+        return CN_STEER_OWNER in self.params
 
     @property
     def fence_breached(self) -> bool:
@@ -251,108 +243,6 @@ class VehicleEndpoint:
                 out[f"link{link.index}_{key}"] = value
         out["sim_time_s"] = self._sim_s
         return out
-
-    # --- public: serving --------------------------------------------------------------------
-    def run(self, stop: threading.Event | None = None) -> None:
-        """Serve until ``stop`` (or ``self.stop()``) is set; closes the sockets on the way out."""
-        stop = stop or self._stop
-        if self._sim_s == 0.0:
-            self.clock.restart()
-        loop = _ServeLoop([self])
-        try:
-            while not stop.is_set() and not self._stop.is_set():
-                loop.once()
-        finally:
-            self.close()
-
-    def start(self) -> "VehicleEndpoint":
-        """Serve in a daemon thread (tests, benchmarks)."""
-        self._thread = threading.Thread(target=self.run, name=f"vehicle-{self.system_id}", daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self, timeout_s: float = 2.0) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout_s)
-
-    def close(self) -> None:
-        for link in self._links:
-            link.channel.close()
-        if self.tlog is not None:
-            self.tlog.close()
-
-    def _unexpected(self, exc: Exception, context: str) -> None:
-        """Log an error nothing should have raised, with what caused it, and keep serving."""
-        self.counters["handler_errors"] += 1
-        n = self.counters["handler_errors"]
-        if n <= ERRORS_LOGGED_IN_FULL:
-            log.error("vehicle %d: unexpected error %s: %r", self.system_id, context, exc, exc_info=exc)
-        elif n % 1000 == 0:
-            log.error("vehicle %d: %d unexpected errors so far; latest %s: %r", self.system_id, n, context, exc)
-
-    def sockets(self) -> list:
-        """Every socket this endpoint reads (for one ``select`` over many endpoints)."""
-        return [s for link in self._links for s in link.channel.sockets()]
-
-    @property
-    def reads_on_arrival(self) -> bool:
-        """True while held: input is then handled as it arrives (a ground station or an agent
-        setting up waits for each answer). A flying vehicle reads its links once per physics
-        step, just before the step, as an autopilot's scheduler loop does: what arrived since
-        the last step is used by the next one either way, and a thread serving ten vehicles is
-        then not woken by each of their setpoints (200 a second)."""
-        return self.clock.paused
-
-    def wall_wait_s(self, max_wait_s: float = MAX_SELECT_S) -> float:
-        """Wall seconds until the next physics step, capped at ``max_wait_s``.
-
-        Nothing else can be due sooner: streams and heartbeats go out from :meth:`advance` on
-        the physics clock (a frame due between two steps goes with the next one). Waiting for a
-        stream's own due time instead woke the loop to find nothing to send, again and again
-        until the step came: a busy loop for 10 of every 50 ms of a 20 Hz stream on the 50 Hz
-        grid, and for good on a link with no peer or a stream turned off (a vehicle waiting for
-        its agent spun a whole core). While the clock is held, the cap paces the wall-clock
-        streams."""
-        return min(max_wait_s, max(0.0, self.clock.wall_delay_s(self._sim_s + self.dt_s)))
-
-    def serve(self, ready) -> None:
-        """Read and handle what is waiting on those of ``ready`` that are ours."""
-        for link in self._links:
-            for sock in link.channel.sockets():
-                if sock in ready:
-                    for msg, peer in link.channel.receive(sock):
-                        try:
-                            self._handle(link, msg, peer)
-                        except Exception as exc:  # noqa: BLE001  (logged with the message; keep serving)
-                            self._unexpected(exc, f"handling {msg} from {peer}")
-
-    def advance(self) -> None:
-        """Physics up to the scaled clock's now, then timeouts and due telemetry."""
-        try:
-            self._advance()
-        except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, SPEC §11)
-            self._unexpected(exc, "advancing")
-
-    def _advance(self) -> None:
-        now = self.clock.now_s()
-        if now - self._sim_s > MAX_LAG_WALL_S * self.clock.time_scale:
-            self.clock.slip(now - self._sim_s - self.dt_s)
-            self.counters["clock_slips"] += 1
-            now = self.clock.now_s()
-        stepped = False
-        while self._sim_s + self.dt_s <= now:
-            self._nav.step(self._mode, self.loitering, self._sim_s, self._read_state, self.params)
-            self.backend.step(self.dt_s)
-            self._sim_s += self.dt_s
-            stepped = True
-        if stepped:
-            self._state_cache = None
-            self._check_setpoint_timeout()
-            self._check_failsafe_long()
-            self._check_fence()
-            self._check_owner()
-        self._send_due()
 
     @property
     def _state(self) -> BackendState:
@@ -374,8 +264,11 @@ class VehicleEndpoint:
 
     def snapshot(self) -> telemetry.Snapshot:
         b = self._breach
+        p = self.params
+        present = int(p["FENCE_TYPE"]) & (FENCE_TYPES & ~FENCE_POLYGON_BIT) != 0  # no polygon is ever loaded
         fence = telemetry.FenceView(
-            enabled=self.params["FENCE_ENABLE"] == 1,
+            present=present,
+            enabled=present and p["FENCE_ENABLE"] == 1 and p["FENCE_ACTION"] != FENCE_REPORT,
             breached=b is not None,
             breach_count=self.counters["fence_breaches"],
             breach_type=b.type if b is not None else M.FENCE_BREACH_NONE,
@@ -397,120 +290,61 @@ class VehicleEndpoint:
         if armed and self.clock.paused:
             self._release_hold()
 
-    def enter_mode(self, mode: int) -> None:
+    def enter_mode(self, mode: int, reason: str = "command") -> None:
+        """Switch to ``mode``; nothing happens when already in it (ArduPlane/system.cpp
+        ``Plane::set_mode``: "don't switch modes if we are already in the correct mode"), so a
+        repeated GUIDED keeps its target and radius."""
+        if mode == self._mode:
+            return
+        self.start_mode(mode)
+        self._mode_reason = reason
+        now_wall = time.monotonic()
+        for link in self._links:
+            if link.channel.has_peers():
+                link.channel.send_many(self._heartbeat(link, now_wall))
+
+    def start_mode(self, mode: int) -> None:
+        """What entering ``mode`` does (each mode's ``_enter``), also to re-fly RTL after its
+        parameters change."""
         s = self._state
         if mode == modes.RTL:
-            radius = self.params["RTL_RADIUS"] or None
-            self._nav.loiter_home(s, self._sim_s, radius)
+            self._nav.loiter_home(s, self._sim_s, self.params["RTL_RADIUS"])
             self._rtl_altitude()
         elif mode == modes.AUTO:  # AUTO with no mission: circle home
             self._nav.loiter_home(s, self._sim_s)
-        elif mode in (modes.LOITER, modes.GUIDED):
-            self._nav.loiter_here(s, self._sim_s)
-        else:
-            self._nav.next_s = self._sim_s
-        if mode == modes.GUIDED and self._mode != modes.GUIDED:
+        elif mode in (modes.LOITER, modes.CIRCLE):
+            self._nav.loiter_here(s, self._sim_s, self.params["WP_LOITER_RAD"])
+            self._nav.command_altitude(s.alt_m)
+        elif mode == modes.GUIDED:
+            self._nav.guided.enter(s.lat_deg, s.lon_deg, s.alt_m, self.params["WP_LOITER_RAD"])
             self._setpoint_active = False
+        self._nav.next_s = self._sim_s
         if mode != modes.GUIDED:
             self._owner.release()  # a new GUIDED session starts with nobody owning steering
-            self._ladder.steered()
-        changed = mode != self._mode
         self._mode = mode
-        if changed:
-            now_wall = time.monotonic()
-            for link in self._links:
-                if link.channel.has_peers():
-                    link.channel.send_many(self._heartbeat(link, now_wall))
+
+    def apply_bank_limits(self) -> None:
+        """Fly within the tighter of ROLL_LIMIT_DEG (ArduPlane's symmetric limit, mode_guided.cpp
+        clamps a forced roll to it) and our CN_ROLL_LFT/RGT_DEG per side; the backend's
+        physical limits still clip."""
+        p = self.params
+        phys_left, phys_right = self.backend.physical_bank_limits()
+        symmetric = math.radians(p["ROLL_LIMIT_DEG"])
+        left, right = min(symmetric, phys_left), min(symmetric, phys_right)
+        if CN_ROLL_LEFT in p:
+            left, right = min(left, math.radians(p[CN_ROLL_LEFT])), min(right, math.radians(p[CN_ROLL_RIGHT]))
+        self._bank_limits = (max(left, 1e-3), max(right, 1e-3))
+        self.backend.set_bank_limits(*self._bank_limits)
 
     def set_stream_interval(self, link: Link, msgid: int, interval_s: float) -> None:
         link.streams.set_interval(msgid, interval_s, self._sim_s)
 
-    def relative_altitude_ok(self, up_m: float) -> bool:
-        """A commanded altitude (m above home) is sane: finite, above the ground and below
-        10 km, and inside the fence's altitudes while those are enforced."""
-        if not (math.isfinite(up_m) and 0.0 < up_m <= 10_000.0):
-            return False
-        p = self.params
-        if p["FENCE_ENABLE"] == 1:
-            kinds = int(p["FENCE_TYPE"])
-            if kinds & 1 and up_m >= p["FENCE_ALT_MAX"] or kinds & 8 and up_m <= p["FENCE_ALT_MIN"]:
-                return False
-        return True
-
-    def _rtl_altitude(self, breach_type: int | None = None) -> None:
-        """RTL's altitude: RTL_ALTITUDE above home, or (-1) the present one, moved inside the fence
-        when an altitude limit is what sent it home."""
-        p = self.params
-        if p["RTL_ALTITUDE"] >= 0:
-            self.backend.command_altitude(self.home[2] + p["RTL_ALTITUDE"])
-        elif breach_type == M.FENCE_BREACH_MAXALT:
-            self.backend.command_altitude(self.home[2] + p["FENCE_ALT_MAX"] - FENCE_ALT_MARGIN_M)
-        elif breach_type == M.FENCE_BREACH_MINALT:
-            self.backend.command_altitude(self.home[2] + p["FENCE_ALT_MIN"] + FENCE_ALT_MARGIN_M)
-
-    # --- sending --------------------------------------------------------------------------
-    def _send_due(self) -> None:
-        """What is due on each link now, written together (``Channel.send_many``)."""
-        now_wall = time.monotonic()
-        held = self.clock.paused
-        snap = None
-        for link in self._links:
-            if not link.channel.has_peers():
-                continue
-            due = []
-            if link.streams.heartbeat_due(self._sim_s, now_wall):
-                due += self._heartbeat(link, now_wall)
-            for msgid in link.streams.take_due(self._sim_s, now_wall, held):
-                snap = snap or self.snapshot()
-                due.append(telemetry.encode(msgid, snap))
-            link.channel.send_many(due)
-
-    def _heartbeat(self, link: Link, now_wall: float) -> list:
-        """The heartbeat due on ``link`` (with FENCE_STATUS while a fence is on, as ArduPilot)."""
-        out = [telemetry.heartbeat(self._mode, self._armed, modes.base_mode(self._mode, self._armed))]
-        link.streams.heartbeat_sent(self._sim_s, now_wall)
-        if self.params["FENCE_ENABLE"] == 1:
-            out.append(telemetry.fence_status(self.snapshot()))
-        return out
-
-    @property
-    def links(self) -> list[Link]:
-        return list(self._links)
-
-    def broadcast(self, msg) -> None:
-        for link in self._links:
-            link.channel.send(msg)
-
-    # --- receiving ------------------------------------------------------------------------
-    def _allow_unsigned(self, _codec, msgid: int) -> bool:
-        if msgid in UNSIGNED_ALLOWED:
-            return True
-        self.counters["unsigned_rejected"] += 1
-        if msgid == M.MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
-            self.counters["unsigned_setpoints"] += 1
-        return False
-
-    def _handle(self, link: Link, msg, peer) -> None:
-        if self._peers.is_refused(link.index, peer):
-            link.channel.counters.duplicate_system += 1
-            return
-        if self._peers.refuse_if_duplicate(link.index, peer, msg):
-            link.channel.counters.duplicate_system += 1
-            self.counters["duplicate_system"] += 1
-            self.statustext(
-                M.MAV_SEVERITY_CRITICAL, f"Duplicate SYSID {self.system_id} from {peer[0]}:{peer[1]}: ignored"
-            )
-            return
-        if not addressed_to_us(msg, self.system_id):
-            link.channel.counters.other_system += 1
-            return
-        handler = messages.HANDLERS.get(msg.get_type())
-        if handler is not None:
-            handler(self, link, msg, peer)
-
-    def steer(self, sender: tuple[int, int], demand: tuple[str, float] | None) -> None:
-        """A setpoint from ``sender``: ``("bank", rad)``, ``("yaw_rate", rad/s)`` or None (invalid).
-        Only in GUIDED, only from the steering owner; applied setpoints feed the failsafe ladder."""
+    def steer(self, sender: tuple[int, int], roll: float | None, pitch: float | None, valid: bool) -> None:
+        """A SET_ATTITUDE_TARGET from ``sender``, read as ArduPlane reads it
+        (ArduPlane/GCS_MAVLink_Plane.cpp ``handle_set_attitude_target``): only in GUIDED; ``roll``
+        and ``pitch`` are the axes its mask forces (None: not forced; body rates are never
+        read). A message that forces no roll does not steer and is no proof of life. Ours (CN
+        extensions): one steering owner; a non-unit or non-finite quaternion is dropped."""
         if self._mode != modes.GUIDED:
             # ArduPlane ignores external attitude outside GUIDED (no ACK exists for it).
             self.counters["setpoints_outside_guided"] += 1
@@ -518,7 +352,10 @@ class VehicleEndpoint:
                 self._warned_outside_guided_s = self._sim_s
                 self.statustext(M.MAV_SEVERITY_WARNING, f"Attitude target ignored: mode {self.mode_name}, not GUIDED")
             return
-        if not self._owner.claim(sender, self._sim_s):
+        if roll is None and pitch is None and valid:
+            self.counters["setpoints_not_steering"] += 1
+            return
+        if self.extensions and not self._owner.claim(sender, self._sim_s):
             self.counters["setpoints_not_owner"] += 1
             if self._owner.first_refusal(sender):
                 o = self._owner.owner
@@ -526,163 +363,54 @@ class VehicleEndpoint:
                     M.MAV_SEVERITY_WARNING, f"Steering owned by {o[0]}:{o[1]}; {sender[0]}:{sender[1]} ignored"
                 )
             return
-        if demand is None:
+        if not valid:
             self.counters["setpoints_invalid"] += 1
             return
-        kind, value = demand
-        if kind == "bank":
-            self.backend.command_bank(value)
-        else:
-            self.backend.command_turn_rate(value)
+        g = self._nav.guided
+        if pitch is not None:
+            g.force_pitch(pitch, self._sim_s)
+        if roll is None:
+            return
+        left, right = self._bank_limits
+        g.force_roll(max(-left, min(right, roll)), self._sim_s)  # mode_guided.cpp: clamped to the roll limit
+        self.backend.command_bank(g.roll_rad)
         self.counters["setpoints_applied"] += 1
-        self._last_setpoint_s = self._sim_s
-        self._ladder.steered()
-        self.params.force("STEER_OWNER", float(SteeringOwner.code(sender)))
+        if self.extensions:
+            self.params.force(CN_STEER_OWNER, float(SteeringOwner.code(sender)))
         if not self._setpoint_active:
             self._setpoint_active = True
             self.statustext(M.MAV_SEVERITY_INFO, "GUIDED: external attitude control")
 
-    # --- modes and timeouts ---------------------------------------------------------------
-    def _release_hold(self) -> None:
-        """First ARM under ``hold_until_armed``: the flight (and its clock) starts now, at t = 0."""
-        self.clock.resume()
-        for link in self._links:
-            link.streams.release_hold(self._sim_s)
-        self.statustext(M.MAV_SEVERITY_INFO, "Armed: simulation clock running")
+    def gcs_heartbeat(self, system: int) -> None:
+        """A HEARTBEAT from ``system``: only SYSID_MYGCS's reset the GCS failsafe timer
+        (GCS_Common.cpp ``GCS_MAVLINK::handle_heartbeat``)."""
+        if system == int(self.params["SYSID_MYGCS"]):
+            self._failsafes.gcs_heartbeat(self._sim_s)
 
+    def set_rc_link(self, ok: bool) -> None:
+        """Emulate the RC receiver's link (a fault hook: our aircraft carry no real receiver;
+        its link is healthy unless told otherwise). Lost with THR_FAILSAFE 1 -> ArduPlane's
+        short, then long failsafe."""
+        self._failsafes.rc(bool(ok), self._sim_s)
+
+    # --- modes and timeouts ---------------------------------------------------------------
     def _check_setpoint_timeout(self) -> None:
+        """3 s without a forced roll: ArduPlane navigates to the GUIDED target and loiters there
+        (mode_guided.cpp ``ModeGuided::update`` -> ``calc_nav_roll``); the navigator does that by
+        itself, this only announces it (ArduPlane says nothing; the STATUSTEXT is ours)."""
         if not self._setpoint_active or self._mode != modes.GUIDED:
             return
-        if self._sim_s - self._last_setpoint_s > SETPOINT_TIMEOUT_S:
+        if not self._nav.guided.roll_forced(self._sim_s):
             self._setpoint_active = False
-            self._nav.loiter_here(self._state, self._sim_s)
-            self._ladder.short(self._sim_s)
             self.counters["setpoint_timeouts"] += 1
             self.statustext(
-                M.MAV_SEVERITY_WARNING, f"GUIDED: no attitude target for {SETPOINT_TIMEOUT_S:g} s, loitering"
+                M.MAV_SEVERITY_WARNING, f"GUIDED: no attitude for {SETPOINT_TIMEOUT_S:g} s, to GUIDED target"
             )
 
-    def _check_failsafe_long(self) -> None:
-        """FS_LONG_TIMEOUT s of the short failsafe's loiter -> FS_LONG_ACTN (ArduPlane's ladder)."""
-        if self._mode != modes.GUIDED or not self._ladder.long_due(self._sim_s, self.params["FS_LONG_TIMEOUT"]):
-            return
-        action = int(self.params["FS_LONG_ACTN"])
-        self.counters["failsafe_long"] += 1
-        self.statustext(
-            M.MAV_SEVERITY_CRITICAL,
-            f"Failsafe long: no setpoints {self.params['FS_LONG_TIMEOUT']:g} s more, {FS_LONG_ACTIONS[action]}",
-        )
-        if action == 1:
-            self.enter_mode(modes.RTL)
-        elif action == 2:
-            self.enter_mode(modes.FBWA)  # glide: wings level, the autopilot holds nothing else
-
-    def _check_fence(self) -> None:
-        if self._sim_s < self._next_fence_s:
-            return
-        self._next_fence_s = self._sim_s + FENCE_PERIOD_S
-        if self.params["FENCE_ENABLE"] != 1:
-            self._breach = None
-            return
-        s = self._state
-        east, north, up = self._home_frame.to_enu(s.lat_deg, s.lon_deg, s.alt_m)
-        breach = fence_breach(east, north, up, self.params)
-        was = self._breach
-        self._breach = breach
-        if breach is None:
-            if was is not None:
-                self.statustext(M.MAV_SEVERITY_INFO, "Fence breach cleared")
-                self.broadcast(telemetry.fence_status(self.snapshot()))
-            return
-        if was is not None and was.type == breach.type:
-            return
-        self.counters["fence_breaches"] += 1
-        self._breach_time_ms = int(self._sim_s * 1000)
-        action = int(self.params["FENCE_ACTION"])
-        self.statustext(M.MAV_SEVERITY_CRITICAL, f"{breach.text}, {FENCE_ACTIONS[action]}")
-        self.broadcast(telemetry.fence_status(self.snapshot()))
-        if action == 1:
-            if self._mode != modes.RTL:
-                self.enter_mode(modes.RTL)
-            self._rtl_altitude(breach.type)
-
     def _check_owner(self) -> None:
-        """Keep STEER_OWNER true: an owner silent for the timeout no longer owns."""
+        """Keep CN_STEER_OWNER true: an owner silent for the timeout no longer owns."""
+        if not self.extensions:
+            return
         code = float(SteeringOwner.code(self._owner.current(self._sim_s)))
-        if self.params["STEER_OWNER"] != code:
-            self.params.force("STEER_OWNER", code)
-
-
-def serve_many(endpoints: list[VehicleEndpoint], stop: threading.Event, max_wait_s: float = MAX_SELECT_S) -> None:
-    """Serve several endpoints from one thread (one core); closes them on the way out.
-
-    Their clocks start together on one wall-clock grid of their physics step
-    (``ScaledClock.set_grid``), so the thread wakes once per step for all of them: ten vehicles
-    on ten phases of a 50 Hz step woke it ~500 times a second, each time for one."""
-    anchor = time.monotonic()
-    for endpoint in endpoints:
-        endpoint.clock.restart()
-        endpoint.clock.set_grid(anchor, endpoint.dt_s)
-    loop = _ServeLoop(endpoints, max_wait_s)
-    try:
-        while not stop.is_set():
-            loop.once()
-    finally:
-        for endpoint in endpoints:
-            endpoint.close()
-
-
-def _sleep_until_input(sockets: list, timeout_s: float) -> list:
-    """The loop's one blocking wait: until one of ``sockets`` is readable or the timeout."""
-    try:
-        ready, _, _ = select.select(sockets, [], [], timeout_s)
-    except (OSError, ValueError):  # a socket closed under us: the next pass reads them afresh
-        time.sleep(min(timeout_s, 0.01))
-        return []
-    return ready
-
-
-def _readable_now(sockets: list) -> list:
-    try:
-        return select.select(sockets, [], [], 0.0)[0]
-    except (OSError, ValueError):
-        return []
-
-
-class _ServeLoop:
-    """One pass (:meth:`once`) serves the endpoints that are due: reads what waits on their
-    sockets, then advances them (physics, timeouts, telemetry); then sleeps until the next one is
-    due, waking early only for input to an endpoint that reads on arrival (a held vehicle)."""
-
-    def __init__(self, endpoints: list[VehicleEndpoint], max_wait_s: float = MAX_SELECT_S):
-        self.endpoints = list(endpoints)
-        self.max_wait_s = max_wait_s
-        self._due_wall = dict.fromkeys(self.endpoints, -math.inf)
-
-    def once(self) -> None:
-        try:
-            self._once()
-        except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, SPEC §11)
-            self.endpoints[0]._unexpected(exc, "serving")
-            time.sleep(0.001)  # what failed may fail again: never spin on it
-
-    def _once(self) -> None:
-        now = time.monotonic()
-        due = [e for e in self.endpoints if self._due_wall[e] <= now]
-        if due:
-            # Sockets are read afresh every pass (tcp clients come and go in serve and send), so
-            # select never sees a closed one.
-            sockets = [sock for e in due for sock in e.sockets()]
-            ready = _readable_now(sockets) if sockets else []
-            for endpoint in due:
-                if ready:
-                    try:
-                        endpoint.serve(ready)
-                    except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, SPEC §11)
-                        endpoint._unexpected(exc, "serving")
-                endpoint.advance()
-                self._due_wall[endpoint] = time.monotonic() + endpoint.wall_wait_s(self.max_wait_s)
-        listening = {sock: e for e in self.endpoints if e.reads_on_arrival for sock in e.sockets()}
-        wait = max(0.0, min(self._due_wall.values()) - time.monotonic())
-        for sock in _sleep_until_input(list(listening), wait):
-            self._due_wall[listening[sock]] = -math.inf  # served (and what it was told acted on) next pass
+        if self.params[CN_STEER_OWNER] != code:
+            self.params.force(CN_STEER_OWNER, code)

@@ -5,29 +5,42 @@ checks; what a handler decides goes through the endpoint's public methods.
 
 import math
 
-from vehicles.mavlink_profile import (
-    ATT_IGNORE_ATTITUDE,
-    ATT_IGNORE_ROLL_RATE,
-    ATT_IGNORE_YAW_RATE,
-    DATA_STREAMS,
-)
+from vehicles.arduplane import CN_ROLL_LEFT, CN_ROLL_RIGHT
+from vehicles.mavlink_profile import DATA_STREAMS
 from vehicles.mavlink_profile import mavlink as M
 
 from . import commands, modes
 
+# ArduPlane/GCS_MAVLink_Plane.cpp handle_set_attitude_target: the mask is inverted, then
+# "attitude used or the axis's rate not ignored" forces that axis from q. Bits of the inverted mask:
+_ROLL_BIT, _PITCH_BIT, _ATTITUDE_BIT = 0b00000001, 0b00000010, 0b10000000
+
+
+def forced_axes(type_mask: int) -> tuple[bool, bool]:
+    """``(roll forced, pitch forced)`` by a SET_ATTITUDE_TARGET ``type_mask``: mask 198 (attitude,
+    pitch/yaw rate and throttle ignored) forces the roll only; 71 (attitude used) forces roll,
+    pitch and yaw; 195 (roll and pitch rate, throttle and attitude ignored) forces neither:
+    ArduPlane never reads the body rates themselves."""
+    inverted = (type_mask ^ 0xFF) & 0b10000111
+    return bool(inverted & (_ROLL_BIT | _ATTITUDE_BIT)), bool(inverted & (_PITCH_BIT | _ATTITUDE_BIT))
+
 
 def set_attitude_target(v, link, msg, peer) -> None:
-    """SET_ATTITUDE_TARGET -> a bank or a turn-rate demand for :meth:`VehicleEndpoint.steer`."""
-    mask = msg.type_mask
-    roll = roll_from_quaternion(msg.q)
-    if not mask & ATT_IGNORE_ATTITUDE or (not mask & ATT_IGNORE_ROLL_RATE and roll is not None):
-        # Full attitude (PX4 form) or ArduPlane's roll-only form: the bank is q's roll.
-        demand = ("bank", roll) if roll is not None else None
-    elif not mask & ATT_IGNORE_YAW_RATE:
-        demand = ("yaw_rate", msg.body_yaw_rate) if math.isfinite(msg.body_yaw_rate) else None
-    else:
-        demand = None  # nothing it could fly
-    v.steer((msg.get_srcSystem(), msg.get_srcComponent()), demand)
+    """SET_ATTITUDE_TARGET -> the forced roll and pitch for :meth:`VehicleEndpoint.steer`."""
+    roll_forced, pitch_forced = forced_axes(msg.type_mask)
+    angles = euler_from_quaternion(msg.q) if roll_forced or pitch_forced else (0.0, 0.0)
+    valid = angles is not None
+    roll, pitch = angles if valid else (None, None)
+    v.steer(
+        (msg.get_srcSystem(), msg.get_srcComponent()),
+        roll if roll_forced else None,
+        pitch if pitch_forced else None,
+        valid,
+    )
+
+
+def heartbeat(v, link, msg, peer) -> None:
+    v.gcs_heartbeat(msg.get_srcSystem())
 
 
 def _command(v, link, msg, cmd: commands.VehicleCommand) -> None:
@@ -105,14 +118,12 @@ def param_set(v, link, msg, peer) -> None:
 
 def apply_param(v, name: str) -> None:
     value = v.params[name]
-    if name in ("ROLL_LIM_LFT_DEG", "ROLL_LIM_RGT_DEG"):
-        v.backend.set_bank_limits(
-            math.radians(v.params["ROLL_LIM_LFT_DEG"]), math.radians(v.params["ROLL_LIM_RGT_DEG"])
-        )
+    if name in ("ROLL_LIMIT_DEG", CN_ROLL_LEFT, CN_ROLL_RIGHT):
+        v.apply_bank_limits()
     elif name == "AIRSPEED_CRUISE":
         v.backend.command_airspeed(value)
     elif name.startswith(("RTL_", "FENCE_")) and v.mode == modes.RTL:
-        v.enter_mode(modes.RTL)  # fly the new RTL circle and altitude now
+        v.start_mode(modes.RTL)  # fly the new RTL circle and altitude now
     elif name.startswith("SR"):
         index, suffix = name[2:].split("_", 1)
         link = v.links[int(index)]
@@ -132,6 +143,7 @@ def timesync(v, link, msg, peer) -> None:
 
 
 HANDLERS = {
+    "HEARTBEAT": heartbeat,
     "COMMAND_LONG": command_long,
     "COMMAND_INT": command_int,
     "SET_MODE": set_mode,
@@ -145,13 +157,22 @@ HANDLERS = {
 }
 
 
-def roll_from_quaternion(q) -> float | None:
-    """Roll (rad) of a unit quaternion ``(w, x, y, z)``; None if q is not one."""
+def euler_from_quaternion(q) -> tuple[float, float] | None:
+    """``(roll, pitch)`` (rad) of a unit quaternion ``(w, x, y, z)``; None if q is not one (ours:
+    ArduPlane takes any q; a non-unit one is no attitude, so it is dropped and counted)."""
     w, x, y, z = q
     norm2 = w * w + x * x + y * y + z * z
     if not math.isfinite(norm2) or abs(norm2 - 1.0) > 0.05:
         return None
-    return math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    return roll, pitch
+
+
+def roll_from_quaternion(q) -> float | None:
+    """Roll (rad) of a unit quaternion ``(w, x, y, z)``; None if q is not one."""
+    angles = euler_from_quaternion(q)
+    return None if angles is None else angles[0]
 
 
 def param_name(raw) -> str:

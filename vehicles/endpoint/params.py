@@ -1,6 +1,6 @@
 """The vehicle's parameters (PARAM protocol) as one declarative table, with bounds and cross-checks.
 
-Names follow ArduPlane where it has one. Every parameter has a documented ``[minimum, maximum]``;
+Names, ranges and defaults are ArduPlane 4.6's (:mod:`vehicles.arduplane`); ours are ``CN_*``. Every parameter has a documented ``[minimum, maximum]``;
 ``CROSS_CHECKS`` are the relations ArduPilot's pre-arm and parameter checks hold between them.
 A PARAM_SET that breaks a bound or a check leaves the value as it was (``ParamStore.set``
 returns the reason; the endpoint answers with the unchanged PARAM_VALUE and a STATUSTEXT).
@@ -13,7 +13,18 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from vehicles.mavlink_profile import DATA_STREAMS, mavlink
+from vehicles.arduplane import (
+    CN_ROLL_LEFT,
+    CN_ROLL_RIGHT,
+    CN_STEER_OWNER,
+    DEFAULTS,
+    FENCE_ALT_MAX_BIT,
+    FENCE_ALT_MIN_BIT,
+    FENCE_CIRCLE_BIT,
+    FENCE_TYPES,
+    PROFILES,
+)
+from vehicles.mavlink_profile import DATA_STREAMS, DEFAULT_STREAM_HZ, mavlink
 
 REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
 INT16 = mavlink.MAV_PARAM_TYPE_INT16
@@ -46,48 +57,92 @@ class CrossCheck:
 
 INT32 = mavlink.MAV_PARAM_TYPE_INT32
 
-# FENCE_TYPE bits (ArduPilot AC_Fence) this vehicle enforces.
-FENCE_ALT_MAX_BIT, FENCE_CIRCLE_BIT, FENCE_ALT_MIN_BIT = 1, 2, 8
-FENCE_TYPES = FENCE_ALT_MAX_BIT | FENCE_CIRCLE_BIT | FENCE_ALT_MIN_BIT
-FS_LONG_ACTIONS = {0: "loiter", 1: "RTL", 2: "glide (FBWA)"}  # FS_LONG_ACTN
-FENCE_ACTIONS = {0: "report", 1: "RTL"}  # FENCE_ACTION
 
-
-def param_specs(n_links: int, bank_left_max_deg: float = 89.5, bank_right_max_deg: float = 89.5) -> tuple:
+def param_specs(
+    n_links: int, bank_left_max_deg: float = 89.5, bank_right_max_deg: float = 89.5, profile: str = "arduplane"
+) -> tuple:
     """Every parameter the vehicle has, in PARAM_REQUEST_LIST order, with its [min, max].
 
-    ``bank_*_max_deg``: the airframe's physical bank limits, the most a ROLL_LIM_ may be (a
+    Names and ranges are ArduPlane 4.6's (ArduPlane/Parameters.cpp, libraries/AP_FixedWing,
+    libraries/AC_Fence; ranges from their ``@Range``). ``profile`` "arduplane" adds our ``CN_*``
+    extensions (:data:`vehicles.arduplane.EXTENSION_PARAMS`), "strict" has ArduPlane's only.
+    ``bank_*_max_deg``: the airframe's physical bank limits, the most a CN_ROLL_ limit may be (a
     parameter can tighten the damaged envelope, never widen it)."""
+    if profile not in PROFILES:
+        raise ValueError(f"vehicle profile {profile!r}: choose from {', '.join(PROFILES)}")
     specs = [
         ParamSpec("SYSID_THISMAV", INT16, 1, 250, read_only=True, doc="system id (the aircraft id)"),
-        ParamSpec("ROLL_LIM_LFT_DEG", REAL32, 1, bank_left_max_deg, doc="bank limit left (deg), <= physical"),
-        ParamSpec("ROLL_LIM_RGT_DEG", REAL32, 1, bank_right_max_deg, doc="bank limit right (deg), <= physical"),
-        ParamSpec("AIRSPEED_CRUISE", REAL32, 1, 200, doc="target airspeed (m/s), within MIN..MAX"),
-        ParamSpec("AIRSPEED_MIN", REAL32, 1, 200, doc="lowest airspeed GUIDED_CHANGE_SPEED accepts (m/s)"),
-        ParamSpec("AIRSPEED_MAX", REAL32, 1, 200, doc="highest airspeed GUIDED_CHANGE_SPEED accepts (m/s)"),
-        ParamSpec("WP_LOITER_RAD", REAL32, 1, 32767, doc="loiter radius (m)"),
-        ParamSpec("RTL_RADIUS", REAL32, 0, 32767, doc="RTL circle radius about home (m; 0: WP_LOITER_RAD)"),
+        ParamSpec("SYSID_MYGCS", INT16, 1, 255, doc="ground station system id: its heartbeats hold off FS_GCS"),
+        ParamSpec("ROLL_LIMIT_DEG", REAL32, 0, 90, doc="bank limit both ways (deg); the airframe may allow less"),
+        ParamSpec("PTCH_LIM_MAX_DEG", REAL32, 0, 90, doc="highest pitch (deg) a forced pitch may command"),
+        ParamSpec("PTCH_LIM_MIN_DEG", REAL32, -90, 0, doc="lowest pitch (deg) a forced pitch may command"),
+        ParamSpec("AIRSPEED_CRUISE", REAL32, 5, 100, doc="target airspeed (m/s), within MIN..MAX"),
+        ParamSpec("AIRSPEED_MIN", REAL32, 5, 100, doc="lowest airspeed GUIDED_CHANGE_SPEED accepts (m/s)"),
+        ParamSpec("AIRSPEED_MAX", REAL32, 5, 100, doc="highest airspeed GUIDED_CHANGE_SPEED accepts (m/s)"),
+        ParamSpec("WP_LOITER_RAD", REAL32, -32767, 32767, doc="loiter radius (m); negative: counter-clockwise"),
+        ParamSpec("RTL_RADIUS", REAL32, -32767, 32767, doc="RTL circle radius (m; 0: WP_LOITER_RAD; <0: CCW)"),
         ParamSpec("RTL_ALTITUDE", REAL32, -1, 5000, doc="RTL altitude above home (m; -1: keep the altitude)"),
-        ParamSpec("FS_LONG_TIMEOUT", REAL32, 1, 300, doc="s of loitering without setpoints before FS_LONG_ACTN"),
-        ParamSpec("FS_LONG_ACTN", INT8, 0, 2, doc="long failsafe: 0 keep loitering, 1 RTL, 2 glide (FBWA)"),
+        ParamSpec("THR_FAILSAFE", INT8, 0, 1, doc="RC failsafe on (1) or off (0)"),
+        ParamSpec("FS_SHORT_ACTN", INT8, 0, 3, doc="short (RC) failsafe: 0 best guess, 1 CIRCLE, 2 glide, 3 off"),
+        ParamSpec("FS_SHORT_TIMEOUT", REAL32, 1, 100, doc="s of lost RC before the short failsafe"),
+        ParamSpec("FS_LONG_ACTN", INT8, 0, 2, doc="long failsafe: 0 continue, 1 RTL, 2 glide (FBWA)"),
+        ParamSpec("FS_LONG_TIMEOUT", REAL32, 1, 300, doc="s of lost RC or GCS heartbeats before FS_LONG_ACTN"),
+        ParamSpec("FS_GCS_ENABL", INT8, 0, 3, doc="GCS failsafe: 0 off, 1 heartbeat, 2 +RSSI, 3 AUTO only"),
         ParamSpec("FENCE_ENABLE", INT8, 0, 1, doc="geofence on (1) or off (0)"),
-        ParamSpec("FENCE_TYPE", INT8, 0, FENCE_TYPES, doc="bitmask: 1 max altitude, 2 circle, 8 min altitude"),
+        ParamSpec("FENCE_TYPE", INT8, 0, FENCE_TYPES, doc="bitmask: 1 max alt, 2 circle, 4 polygon, 8 min alt"),
         ParamSpec("FENCE_RADIUS", REAL32, 30, 10000, doc="circle fence radius about home (m)"),
         ParamSpec("FENCE_ALT_MIN", REAL32, -100, 100, doc="altitude floor above home (m)"),
         ParamSpec("FENCE_ALT_MAX", REAL32, 10, 1000, doc="altitude ceiling above home (m)"),
         ParamSpec("FENCE_ACTION", INT8, 0, 1, doc="on breach: 0 report only, 1 RTL"),
-        ParamSpec(
-            "STEER_OWNER", INT32, 0, 65535, read_only=True, doc="GUIDED steering owner: sysid*256+compid, 0 none"
-        ),
     ]
+    if profile == "arduplane":
+        specs += [
+            ParamSpec(CN_ROLL_LEFT, REAL32, 1, bank_left_max_deg, doc="ours: bank limit left (deg), <= physical"),
+            ParamSpec(CN_ROLL_RIGHT, REAL32, 1, bank_right_max_deg, doc="ours: bank limit right (deg), <= physical"),
+            ParamSpec(CN_STEER_OWNER, INT32, 0, 65535, read_only=True, doc="ours: steering owner sysid*256+compid"),
+        ]
     for n in range(n_links):
         for _stream, (suffix, _ids) in sorted(DATA_STREAMS.items()):
             specs.append(ParamSpec(f"SR{n}_{suffix}", INT8, 0, MAX_STREAM_HZ, doc=f"link {n} stream rate (Hz)"))
     return tuple(specs)
 
 
+def initial_values(
+    specs, system_id: int, physical_deg: tuple[float, float], cruise_mps: float, airspeed_range_mps
+) -> dict[str, float]:
+    """Starting values for ``specs``: ArduPlane's defaults (:data:`vehicles.arduplane.DEFAULTS`)
+    and the airframe's own: SYSID_THISMAV, AIRSPEED_CRUISE/MIN/MAX from the scenario,
+    ROLL_LIMIT_DEG at the larger physical limit (ArduPlane's default is 45; the airframe's
+    stronger side may bank further, its weaker side is clipped by physics, or by our
+    CN_ROLL_LFT/RGT_DEG at their physical values) and the SRn_ stream rates."""
+    left_deg, right_deg = physical_deg
+    lo, hi = airspeed_range_mps
+    values = {
+        **DEFAULTS,
+        "SYSID_THISMAV": float(system_id),
+        "ROLL_LIMIT_DEG": float(min(90.0, max(left_deg, right_deg))),
+        "AIRSPEED_CRUISE": float(cruise_mps),
+        "AIRSPEED_MIN": float(lo),
+        "AIRSPEED_MAX": float(hi),
+        CN_ROLL_LEFT: float(left_deg),
+        CN_ROLL_RIGHT: float(right_deg),
+        CN_STEER_OWNER: 0.0,
+    }
+    for spec in specs:
+        if spec.name.startswith("SR") and spec.name not in values:
+            suffix = spec.name.split("_", 1)[1]
+            ids = next(ids for group, ids in DATA_STREAMS.values() if group == suffix)
+            values[spec.name] = float(round(DEFAULT_STREAM_HZ.get(ids[0], 0.0)))
+    names = {spec.name for spec in specs}
+    return {k: v for k, v in values.items() if k in names}
+
+
 def _fence_on(v: dict, bit: int) -> bool:
     return v["FENCE_ENABLE"] == 1 and int(v["FENCE_TYPE"]) & bit != 0
+
+
+def _loiter_radius(v: dict) -> float:
+    return abs(v["RTL_RADIUS"]) or abs(v["WP_LOITER_RAD"])
 
 
 # ArduPilot's relations between parameters (pre-arm and parameter checks), plus the ones our
@@ -103,7 +158,7 @@ CROSS_CHECKS: tuple[CrossCheck, ...] = (
         lambda v: v["AIRSPEED_MIN"] <= v["AIRSPEED_CRUISE"] <= v["AIRSPEED_MAX"],
         "cruise outside AIRSPEED_MIN..MAX",
     ),
-    CrossCheck(("FENCE_TYPE",), lambda v: int(v["FENCE_TYPE"]) & ~FENCE_TYPES == 0, "FENCE_TYPE bits are 1, 2, 8"),
+    CrossCheck(("FENCE_TYPE",), lambda v: int(v["FENCE_TYPE"]) & ~FENCE_TYPES == 0, "FENCE_TYPE bits are 1, 2, 4, 8"),
     CrossCheck(
         ("FENCE_ALT_MIN", "FENCE_ALT_MAX"),
         lambda v: v["FENCE_ALT_MIN"] < v["FENCE_ALT_MAX"],
@@ -114,15 +169,15 @@ CROSS_CHECKS: tuple[CrossCheck, ...] = (
         lambda v: (
             v["RTL_ALTITUDE"] < 0
             or (
-                (not _fence_on(v, FENCE_ALT_MIN_BIT) or v["RTL_ALTITUDE"] > v["FENCE_ALT_MIN"])
-                and (not _fence_on(v, FENCE_ALT_MAX_BIT) or v["RTL_ALTITUDE"] < v["FENCE_ALT_MAX"])
+                (not _fence_on(v, FENCE_ALT_MIN_BIT) or v["RTL_ALTITUDE"] >= v["FENCE_ALT_MIN"])
+                and (not _fence_on(v, FENCE_ALT_MAX_BIT) or v["RTL_ALTITUDE"] <= v["FENCE_ALT_MAX"])
             )
         ),
         "RTL_ALTITUDE outside the fence",
     ),
     CrossCheck(
         ("RTL_RADIUS", "WP_LOITER_RAD", "FENCE_ENABLE", "FENCE_TYPE", "FENCE_RADIUS"),
-        lambda v: not _fence_on(v, FENCE_CIRCLE_BIT) or (v["RTL_RADIUS"] or v["WP_LOITER_RAD"]) < v["FENCE_RADIUS"],
+        lambda v: not _fence_on(v, FENCE_CIRCLE_BIT) or _loiter_radius(v) < v["FENCE_RADIUS"],
         "RTL circle outside FENCE_RADIUS",
     ),
 )

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from vehicles.backend import BackendState
 from vehicles.mavlink_profile import mavlink as M
 
-FIRMWARE_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | 255  # reported as "4.5.0 official"
+FIRMWARE_VERSION = (4 << 24) | (6 << 16) | (0 << 8) | 255  # reported as "4.6.0 official"
 # The sensors and control loops this vehicle really has: present, enabled and healthy.
 SENSORS = (
     M.MAV_SYS_STATUS_SENSOR_3D_GYRO
@@ -42,6 +42,7 @@ CAPABILITIES = (
 class FenceView:
     """What SYS_STATUS and FENCE_STATUS say about the geofence (all False/0: no fence)."""
 
+    present: bool = False  # FENCE_TYPE names a limit (AC_Fence::present)
     enabled: bool = False
     breached: bool = False
     breach_count: int = 0
@@ -108,15 +109,18 @@ def vfr_hud(snap: Snapshot):
 
 
 def sys_status(snap: Snapshot):
-    """Present/enabled/health bits that tell the truth: the geofence bit is present and enabled
-    only with a fence switched on, and unhealthy only while it is breached (a ground station
-    reads present+enabled+unhealthy as "fence breach")."""
-    present = enabled = health = SENSORS
-    if snap.fence.enabled:
+    """Present/enabled/health bits that tell the truth, as ArduPilot sets the geofence's
+    (GCS_Common.cpp ``update_sensor_status_flags`` with libraries/AC_Fence/AC_Fence.cpp
+    ``sys_status_present/enabled/failed``): present when FENCE_TYPE names a limit, enabled when
+    it is on and its action is not report-only, and healthy whenever no fence is breached, so
+    with or without a fence. A ground station reads a clear health bit as "fence breach"."""
+    present, enabled, health = SENSORS, SENSORS, SENSORS | M.MAV_SYS_STATUS_GEOFENCE
+    if snap.fence.present:
         present |= M.MAV_SYS_STATUS_GEOFENCE
-        enabled |= M.MAV_SYS_STATUS_GEOFENCE
-        if not snap.fence.breached:
-            health |= M.MAV_SYS_STATUS_GEOFENCE
+        if snap.fence.enabled:
+            enabled |= M.MAV_SYS_STATUS_GEOFENCE
+        if snap.fence.breached:
+            health &= ~M.MAV_SYS_STATUS_GEOFENCE
     return M.MAVLink_sys_status_message(present, enabled, health, 100, 12600, -1, 100, 0, 0, 0, 0, 0, 0)
 
 
@@ -180,8 +184,10 @@ def encode(msgid: int, snap: Snapshot):
     return ENCODERS[msgid](snap)
 
 
-def heartbeat(mode: int, armed: bool, base_mode: int):
-    status = M.MAV_STATE_ACTIVE if armed else M.MAV_STATE_STANDBY
+def heartbeat(mode: int, armed: bool, base_mode: int, failsafe: bool = False):
+    """system_status as GCS_MAVLink_Plane.cpp ``vehicle_system_status``: CRITICAL while a
+    failsafe is on, ACTIVE flying (armed), STANDBY otherwise."""
+    status = M.MAV_STATE_CRITICAL if failsafe else M.MAV_STATE_ACTIVE if armed else M.MAV_STATE_STANDBY
     return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA, base_mode, mode, status, 3)
 
 
