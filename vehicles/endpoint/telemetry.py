@@ -12,9 +12,12 @@ from vehicles.backend import BackendState
 from vehicles.mavlink_profile import mavlink as M
 
 FIRMWARE_VERSION = (4 << 24) | (6 << 16) | (0 << 8) | 255  # reported as "4.6.0 official"
-# The sensors and control loops this vehicle really has: present, enabled and healthy.
+# The sensors and control loops this vehicle really has: present, enabled and healthy. Also the
+# pre-arm checks (GCS_Common.cpp update_sensor_status_flags: present, enabled when any arming
+# check is, healthy when armed or passing: ours always pass; MAVSDK reads it as "armable").
 SENSORS = (
-    M.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    M.MAV_SYS_STATUS_PREARM_CHECK
+    | M.MAV_SYS_STATUS_SENSOR_3D_GYRO
     | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
     | M.MAV_SYS_STATUS_SENSOR_3D_MAG
     | M.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
