@@ -127,7 +127,10 @@ class AgentRunner:
     """Runs one aircraft: ``link`` (a connected, GUIDED ``VehicleLink``), ``bus`` (an open
     ``SwarmBus`` for this id), ``core``, ``log``. :meth:`run` returns when ``stop`` is set."""
 
-    def __init__(self, core: AgentCore, link, bus, log: FlightLog, speed_mps: float):
+    def __init__(self, core: AgentCore, link, bus, log: FlightLog, speed_mps: float, on_guided_again=None):
+        """``on_guided_again()``: called (not waited for) when the vehicle is back in GUIDED after
+        a pilot override: entering GUIDED reset its GUIDED target, which the agent sets again."""
+        self.on_guided_again = on_guided_again
         self.core = core
         self.link = link
         self.bus = bus
@@ -219,6 +222,8 @@ class AgentRunner:
         verdict = self.watch.update(st.mode, st.armed, confirmed=st.heartbeat_seq > self._heartbeats_at_start)
         if verdict.event is not None:
             self.log.event(st.time_s, verdict.event, mode=st.mode)
+            if verdict.steer and self.on_guided_again is not None:
+                self.on_guided_again()
         if verdict.stop:
             self.stop_reason = verdict.event
         if verdict.steer and cmd.steer:

@@ -63,3 +63,35 @@ class SafeHold:
                 "(no more setpoints: 3 s later it flies its GUIDED target's orbit about the target)"
             ]
         return []
+
+
+@dataclass(frozen=True)
+class HoldOrbit:
+    """The orbit the autopilot flies by itself when the agent is gone: its GUIDED target (set by
+    the agent's DO_REPOSITION), in the scenario's ENU frame, ``altitude_m`` above home."""
+
+    centre_m: tuple[float, float]
+    radius_m: float
+    ccw: bool
+    altitude_m: float
+
+    def describe(self) -> str:
+        e, n = self.centre_m
+        way = "counter-clockwise" if self.ccw else "clockwise"
+        return f"{self.radius_m:.0f} m {way} about ({e:.0f}, {n:.0f}) at {self.altitude_m:g} m"
+
+
+def hold_orbit(plan, vehicle_id: int) -> HoldOrbit | None:
+    """The aircraft's own orbit about the circumnavigation target, as its plan expects it: the
+    leader's orbit radius (or a follower's expected radius), the direction of its root leader's
+    orbit (+1 counter-clockwise), at its own scenario altitude (its layer). None when the plan
+    expects no radius for it (a follower with no path to a leader)."""
+    vp = plan.vehicle(vehicle_id)
+    spec = plan.scenario.vehicle(vehicle_id)
+    leader = vp if vp.role == "leader" else (plan.vehicle(vp.root_leader) if vp.root_leader is not None else None)
+    radius = vp.orbit_radius or vp.radius_expected
+    direction = vp.orbit_direction or (leader.orbit_direction if leader is not None else None)
+    if radius is None or not radius > 0 or direction is None:
+        return None
+    target = plan.scenario.world.target_m
+    return HoldOrbit((float(target[0]), float(target[1])), float(radius), direction > 0, float(spec.altitude_m))

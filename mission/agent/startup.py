@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -30,12 +31,10 @@ from typing import TYPE_CHECKING
 from mission.agent.core import FORMATION_TIMEOUT_S, STALE_TIMEOUT_S, AgentCore, AgentParams, params_from_plan
 from mission.agent.runner import AgentRunner, LoopStats
 from mission.agent.safehold import HOLD_TIMEOUT_S
-from mission.errors import MissionError
+from mission.errors import CommandRejected, MissionError
 from vehicles.mavlink_profile import COMPANION_COMPONENT, SETPOINT_TIMEOUT_S, mavlink
 
 if TYPE_CHECKING:
-    import threading
-
     from mission.agent.flightlog import FlightLog
     from mission.bus import BusConfig, SwarmBus
     from mission.link import MavlinkVehicleLink, VehicleInfo
@@ -205,11 +204,14 @@ def verify_ownership(link: MavlinkVehicleLink, o: StartOptions, log: FlightLog, 
     if owner:
         raise MissionError(
             f"vehicle {o.aircraft_id} on {o.vehicle_url} is being steered by system {owner // 256} component "
-            f"{owner % 256} (its STEER_OWNER parameter): another controller is flying it; refusing to take over "
+            f"{owner % 256} (its CN_STEER_OWNER parameter): another controller is flying it; refusing to take over "
             "(nothing was commanded; its ownership ends 3 s after its last setpoint)"
         )
     if owner is None:
-        log.event(0.0, "the vehicle does not report STEER_OWNER: steering ownership not checked")
+        log.event(
+            0.0,
+            "the vehicle does not report CN_STEER_OWNER (a real ArduPlane has none): steering ownership not checked",
+        )
 
 
 def steering_owner_after_own_lapse(link, aircraft_id: int, log, console: Console | None = None) -> int | None:
@@ -281,6 +283,31 @@ def take_control(
     if bus is None:  # before_arm always returns the bus; a link that did not call it is a bug here
         raise MissionError(f"vehicle {link.system_id}: the start sequence did not join the swarm")
     return bus
+
+
+def set_guided_target(link: MavlinkVehicleLink, info: VehicleInfo, o: StartOptions, p: Prepared, log, console) -> None:
+    """In GUIDED, before the first setpoint: DO_REPOSITION to the aircraft's own orbit about the
+    target (:func:`mission.agent.safehold.hold_orbit`), so that the autopilot's own 3 s GUIDED
+    timeout keeps a dead, frozen or cut-off agent's aircraft on that orbit at its altitude layer
+    (ArduPlane: entering GUIDED made the target where it was). ArduPilot only: PX4 would leave
+    OFFBOARD for its Hold mode."""
+    from mission.agent.safehold import hold_orbit
+
+    if info.autopilot != mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA:
+        log.event(0.0, f"GUIDED target not set: autopilot {info.autopilot} is not ArduPilot")
+        return
+    orbit = hold_orbit(p.plan, o.aircraft_id)
+    if orbit is None:
+        console.err(f"mission start: warning: aircraft {o.aircraft_id}: no planned orbit; GUIDED target not set")
+        log.event(0.0, "warning: no planned orbit: GUIDED target left where GUIDED was entered")
+        return
+    try:
+        link.reposition(*orbit.centre_m, orbit.altitude_m, orbit.radius_m, orbit.ccw)
+    except CommandRejected as exc:
+        console.err(f"mission start: warning: aircraft {o.aircraft_id}: GUIDED target refused ({exc})")
+        log.event(0.0, f"warning: GUIDED target refused: {exc}")
+        return
+    log.event(0.0, f"GUIDED target (the autopilot's hold if the agent stops): {orbit.describe()}")
 
 
 # --- the swarm ----------------------------------------------------------------------------------
@@ -357,6 +384,7 @@ def run_agent(o: StartOptions, p: Prepared, stop: threading.Event, console: Cons
         with contextlib.ExitStack() as on_bus:
             core = AgentCore(params)
             bus = take_control(link, p.spec, rates, lambda: join_swarm(on_bus, link, o, p, core, log))
+            set_guided_target(link, info, o, p, log, console)
             log.event(
                 0.0,
                 f"vehicle {info.system_id} at {info.address}: GUIDED, armed, {p.spec.speed_mps:g} m/s, "
@@ -367,7 +395,10 @@ def run_agent(o: StartOptions, p: Prepared, stop: threading.Event, console: Cons
                 f"mission start: aircraft {o.aircraft_id} ({p.spec.role}) flying {o.vehicle_url}"
                 f"{', signed' if p.key else ''}, on swarm {o.swarm!r}; log {log.path}"
             )
-            runner = AgentRunner(core, link, bus, log, p.spec.speed_mps)
+            again = lambda: threading.Thread(  # noqa: E731  (a command round trip, off the control loop)
+                target=set_guided_target, args=(link, info, o, p, log, console), daemon=True
+            ).start()
+            runner = AgentRunner(core, link, bus, log, p.spec.speed_mps, on_guided_again=again)
             stats = runner.run(stop)
             bus_stats = bus.stats
         report_stop(runner, stats, bus_stats, link.counters, log, o.aircraft_id, console)  # the bus closed first

@@ -57,6 +57,12 @@ def add_parser(subparsers) -> None:
         help="mock vehicles' roll-rate limit (default: the vehicle's; the paper's toy cases need ~1000)",
     )
     parser.add_argument(
+        "--vehicle-profile",
+        choices=("arduplane", "strict"),
+        default="arduplane",
+        help="the vehicles' profile (`mission vehicle --profile`): strict exposes only ArduPlane's parameters",
+    )
+    parser.add_argument(
         "--vehicles-per-process",
         type=int,
         default=1,
@@ -179,6 +185,7 @@ def run(args: argparse.Namespace) -> int:
         duration_s=duration,
         log_dir=log_dir,
         roll_rate_dps=args.roll_rate,
+        vehicle_profile=args.vehicle_profile,
         vehicles_per_process=args.vehicles_per_process,
         one_router=args.one_router,
         signing=not args.no_signing,

@@ -84,6 +84,25 @@ class Commands:
             timeout_s=timeout_s,
         )
 
+    def reposition(
+        self, lat_deg: float, lon_deg: float, altitude_m: float, radius_m: float, ccw: bool, timeout_s: float = 3.0
+    ) -> None:
+        """MAV_CMD_DO_REPOSITION as COMMAND_INT (ArduPlane handles it only so:
+        GCS_MAVLink_Plane.cpp ``handle_command_int_do_reposition``), altitude relative to home:
+        the location becomes the GUIDED target; ``radius_m`` > 0 its loiter radius and ``ccw`` its
+        direction (``ModeGuided::set_radius_and_direction``). GUIDED only (no CHANGE_MODE flag:
+        the agent never switches the mode itself here)."""
+        self.command_int(
+            M.MAV_CMD_DO_REPOSITION,
+            M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+            (-1.0, 0.0, float(radius_m), 1.0 if ccw else 0.0),
+            int(round(lat_deg * 1e7)),
+            int(round(lon_deg * 1e7)),
+            float(altitude_m),
+            name=f"reposition(r={radius_m:.0f} m, {'ccw' if ccw else 'cw'}, {altitude_m:g} m)",
+            timeout_s=timeout_s,
+        )
+
     def set_message_interval(self, msgid: int, rate_hz: float, timeout_s: float = 3.0) -> None:
         interval_us = -1 if rate_hz <= 0 else int(1e6 / rate_hz)
         self.command_long(

@@ -177,6 +177,15 @@ class MavlinkVehicleLink(MavlinkConnection):
     def set_message_interval(self, msgid: int, rate_hz: float, timeout_s: float = 3.0) -> None:
         self.commands.set_message_interval(msgid, rate_hz, timeout_s)
 
+    def reposition(
+        self, east_m: float, north_m: float, altitude_m: float, radius_m: float, ccw: bool, timeout_s: float = 3.0
+    ) -> None:
+        """DO_REPOSITION (COMMAND_INT) to ``(east, north)`` of the scenario frame at ``altitude_m``
+        above home, loitering there at ``radius_m`` (``ccw``): the autopilot's GUIDED target, which
+        it flies to and circles by itself 3 s after the last setpoint (ArduPlane mode_guided.cpp)."""
+        lat, lon, _ = self.frame.to_geodetic(east_m, north_m, altitude_m)
+        self.commands.reposition(float(lat), float(lon), altitude_m, radius_m, ccw, timeout_s)
+
     def request_message(self, msgid: int, timeout_s: float = 3.0):
         """REQUEST_MESSAGE and return the message that follows the ACK."""
         return self.commands.request_message(msgid, timeout_s)
@@ -222,8 +231,9 @@ class MavlinkVehicleLink(MavlinkConnection):
     def list_params(self, timeout_s: float = 5.0) -> dict[str, float]:
         return self.params.list(timeout_s)
 
-    def bank_limits_deg(self, timeout_s: float = 1.0) -> tuple[tuple[float, float], str] | None:
-        """The vehicle's own bank limits ``((left, right) degrees, parameter names)``, or None."""
+    def bank_limits_deg(self, timeout_s: float = 15.0) -> tuple[tuple[float, float], str] | None:
+        """The vehicle's own bank limits ``((left, right) degrees, parameter names)``, or None
+        (from the one parameter list; ``timeout_s`` for that list: a real ArduPlane has ~1000)."""
         return self.params.bank_limits_deg(timeout_s)
 
     def steering_owner(self, timeout_s: float = 1.0) -> int | None:

@@ -18,9 +18,10 @@ if TYPE_CHECKING:
 
 M = mavlink
 PARAM_RESEND_S = 0.3  # parameter protocol: ask again for a PARAM_VALUE after this long
-# The vehicle's bank limit parameters, tried in this order: (names, scale to degrees).
+LIST_RETRIES = 3  # PARAM_REQUEST_READ rounds (by index) for values a PARAM_REQUEST_LIST lost
+# The vehicle's bank limit parameters, the first it has wins: (names, scale to degrees).
 BANK_LIMIT_PARAMS: tuple[tuple[tuple[str, ...], float], ...] = (
-    (("ROLL_LIM_LFT_DEG", "ROLL_LIM_RGT_DEG"), 1.0),  # ours (and a damaged airframe's): per side
+    (("CN_ROLL_LFT_DEG", "CN_ROLL_RGT_DEG"), 1.0),  # our extension (a damaged airframe's): per side
     (("ROLL_LIMIT_DEG",), 1.0),  # ArduPlane 4.5+: one symmetric limit
     (("LIM_ROLL_CD",), 0.01),  # ArduPlane before 4.5, centidegrees
 )
@@ -36,11 +37,14 @@ class Parameters:
     def __init__(self, io: MavlinkConnection):
         self._io = io
         self._values: dict[str, float] = {}
+        self._indices: set[int] = set()  # PARAM_VALUE.param_index of the values in ``_values``
         self._count: int | None = None  # PARAM_VALUE.param_count: how many the vehicle has
+        self._known: dict[str, float] | None = None  # the whole list, read once (:meth:`known`)
         io.on("PARAM_VALUE", self._on_value)
 
     def _on_value(self, msg) -> None:
         self._values[_param_name(msg.param_id)] = float(msg.param_value)
+        self._indices.add(msg.param_index)
         self._count = msg.param_count
 
     # --- the protocol ------------------------------------------------------------------------
@@ -76,44 +80,69 @@ class Parameters:
         return found[0]
 
     def list(self, timeout_s: float = 5.0) -> dict[str, float]:
-        """Every parameter (PARAM_REQUEST_LIST), once as many arrived as the vehicle says it has."""
+        """Every parameter (PARAM_REQUEST_LIST), once as many arrived as the vehicle says it has;
+        values the link lost are asked for again by index (PARAM_REQUEST_READ), as ground
+        stations do, up to ``LIST_RETRIES`` rounds within ``timeout_s``."""
         io = self._io
         with io.cond:
             self._values.clear()
+            self._indices.clear()
             self._count = None
+        deadline = time.monotonic() + timeout_s
         io.send(M.MAVLink_param_request_list_message(io.system_id, AUTOPILOT_COMPONENT))
-        found = io.wait_for(
-            lambda: self._count is not None and len(self._values) >= self._count and (dict(self._values),),
-            timeout_s,
-        )
-        if not found:
-            raise LinkTimeout(f"system {io.system_id}: parameter list incomplete after {timeout_s:g} s")
-        return found[0]
+        rounds = LIST_RETRIES + 1
+        for round_ in range(rounds):
+            wait = (deadline - time.monotonic()) / (rounds - round_)
+            found = io.wait_for(self._complete, max(0.0, wait))
+            if found:
+                return found[0]
+            with io.cond:
+                missing = [] if self._count is None else sorted(set(range(self._count)) - self._indices)
+            if self._count is None:
+                io.send(M.MAVLink_param_request_list_message(io.system_id, AUTOPILOT_COMPONENT))
+            for index in missing:
+                io.send(M.MAVLink_param_request_read_message(io.system_id, AUTOPILOT_COMPONENT, b"", index))
+        raise LinkTimeout(f"system {io.system_id}: parameter list incomplete after {timeout_s:g} s")
+
+    def _complete(self):
+        if self._count is not None and len(self._indices) >= self._count:
+            return (dict(self._values),)
+        return None
+
+    def known(self, timeout_s: float = 15.0) -> dict[str, float]:
+        """The vehicle's parameters, read in one PARAM_REQUEST_LIST the first time they are needed:
+        which parameters exist is then known at once, with no wait per name a vehicle lacks (an
+        autopilot ignores reads of parameters it does not have)."""
+        if self._known is None:
+            self._known = self.list(timeout_s)
+        return self._known
 
     # --- what the agent reads ----------------------------------------------------------------
-    def bank_limits_deg(self, timeout_s: float = 1.0) -> tuple[tuple[float, float], str] | None:
-        """The vehicle's own bank limits ``((left, right) degrees, parameter names)``, or None.
-
-        Tried in the order of ``BANK_LIMIT_PARAMS``. An autopilot silently ignores reads of
-        parameters it lacks, so each try waits ``timeout_s``.
-        """
+    def bank_limits_deg(self, timeout_s: float = 15.0) -> tuple[tuple[float, float], str] | None:
+        """The vehicle's own bank limits ``((left, right) degrees, parameter names)``, or None:
+        the first of ``BANK_LIMIT_PARAMS`` the vehicle has (from :meth:`known`, one request).
+        A real ArduPlane has one symmetric ``ROLL_LIMIT_DEG``: asymmetric limits are then the
+        agent's own to keep (the scenario's, tightened by this one)."""
+        values = self.known(timeout_s)
         for names, scale in BANK_LIMIT_PARAMS:
-            try:
-                values = [self.get(n, timeout_s) * scale for n in names]
-            except LinkTimeout:
+            if not all(n in values for n in names):
                 continue
-            if all(math.isfinite(v) and 0.0 < v < 90.0 for v in values):
-                left, right = values if len(values) == 2 else values * 2
+            limits = [values[n] * scale for n in names]
+            if all(math.isfinite(v) and 0.0 < v < 90.0 for v in limits):
+                left, right = limits if len(limits) == 2 else limits * 2
                 return (float(left), float(right)), "/".join(names)
         return None
 
     def steering_owner(self, timeout_s: float = 1.0) -> int | None:
-        """Who steers the vehicle now, from its read-only ``STEER_OWNER`` parameter: ``sysid*256 +
-        compid`` of the controller whose setpoints it follows, 0 for nobody (an owner silent for
-        the 3 s setpoint timeout no longer owns). None when the vehicle has no such parameter
-        (ArduPlane does not): then ownership cannot be checked from here."""
+        """Who steers the vehicle now, from our extension's read-only ``CN_STEER_OWNER``:
+        ``sysid*256 + compid`` of the controller whose setpoints it follows, 0 for nobody (an
+        owner silent for the 3 s setpoint timeout no longer owns). None when the vehicle has no
+        such parameter (a real ArduPlane: known from the one list, no wait): then ownership
+        cannot be checked from here."""
+        if "CN_STEER_OWNER" not in self.known():
+            return None
         try:
-            code = self.get("STEER_OWNER", timeout_s)
+            code = self.get("CN_STEER_OWNER", timeout_s)
         except LinkTimeout:
             return None
         return int(code) if math.isfinite(code) and code >= 0 else None

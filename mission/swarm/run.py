@@ -58,6 +58,7 @@ class SwarmOptions:
     duration_s: float = 120.0
     log_dir: Path = Path("swarm-logs")
     roll_rate_dps: float | None = None
+    vehicle_profile: str = "arduplane"  # `mission vehicle --profile`: arduplane | strict
     status: bool = False  # live table on stderr
     formation_timeout_s: float | None = None
     stale_timeout_s: float | None = None  # None: see stale_timeout()
@@ -247,6 +248,8 @@ class Swarm:
             ]
             if o.roll_rate_dps is not None and o.backend == "mock":
                 args += ["--roll-rate", f"{o.roll_rate_dps:g}"]
+            if o.vehicle_profile != "arduplane":
+                args += ["--profile", o.vehicle_profile]
             if o.rt_priority is not None:
                 args += ["--rt-priority", str(vehicle_rt_priority(o.rt_priority))]
             name = f"vehicle-{group[0]}" if len(group) == 1 else f"vehicles-{group[0]}-{group[-1]}"

@@ -105,7 +105,7 @@ def test_three_seconds_without_setpoints_makes_it_loiter_and_say_so(vehicle, gui
     link = guided_link
     steer(link, 1.0, lambda: link.send_bank(0.0))
     last = link.wait_state()
-    text = link.wait_statustext("to GUIDED target", timeout_s=2.0)
+    text = link.wait_statustext("loitering at GUIDED target", timeout_s=2.0)
     assert "3 s" in text
     state = link.wait_state()
     assert state.time_s - last.time_s >= 3.0 - 0.2

@@ -15,6 +15,7 @@ from vehicles.mavlink_profile import mavlink as M
 from .conftest import ORIGIN, make_initial, port_of
 from .raw_station import RawStation
 
+pytestmark = pytest.mark.integration  # real sockets, wall-clock waits
 FAST = 10.0  # vehicle seconds per wall second: orbits take a minute of vehicle time
 
 
@@ -61,7 +62,7 @@ def test_lost_setpoints_fly_back_to_where_guided_was_entered_and_loiter_there(fa
         return math.hypot(s.position_enu_m[0] - east, s.position_enu_m[1] - north)
 
     fly_until(link, lambda s: away(s) > 400.0, send=lambda: link.send_bank(0.0))
-    text = link.wait_statustext("to GUIDED target", timeout_s=3.0)
+    text = link.wait_statustext("loitering at GUIDED target", timeout_s=3.0)
     assert "3 s" in text
     # Longer than FS_LONG_TIMEOUT (5 s): no failsafe, it stays GUIDED and circles its target.
     fly_until(link, lambda s: away(s) < 300.0)

@@ -83,23 +83,25 @@ def test_partitioned_follower_fails_safe_and_rejoins(tmp_path):
     _no_hosts_left(err)
 
 
-def test_long_partition_hands_the_follower_over_to_its_vehicles_failsafe(tmp_path):
+def test_long_partition_hands_the_follower_over_to_its_autopilot(tmp_path):
     # Cut off for 60 s: the agent orbits for its 30 s hold timeout, then stops its setpoints; the
-    # vehicle loiters 3 s later and takes FS_LONG_ACTN (RTL) after FS_LONG_TIMEOUT (20 s). After
-    # the heal the agent does not steer an aircraft in RTL (only the operator puts it back).
+    # vehicle (ArduPlane's GUIDED timeout) flies to its GUIDED target 3 s later, the agent's
+    # orbit about the target (its DO_REPOSITION), and no failsafe follows: ArduPlane has none for
+    # lost setpoints (docs/reference/arduplane.md). After the heal the agent steers again.
     summary, err = _swarm(tmp_path, 85, "--fault", "10:partition:4:60")
     log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("aircraft-4-*.jsonl")))
     events = [json.loads(line)["event"] for line in log.splitlines() if '"event"' in line]
     order = [
         next(k for k, e in enumerate(events) if e.startswith(prefix))
         for prefix in (
+            "GUIDED target (the autopilot's hold",
             "safe hold: orbiting in place",
             "safe hold: no valid out-neighbour for 30 s; handing over",
-            "vehicle says: GUIDED: no attitude target",
-            "vehicle says: Failsafe long",
+            "vehicle says: No attitude for 3 s: loitering at GUIDED target",
         )
     ]
     assert order == sorted(order), events
+    assert not any("Failsafe" in e for e in events), events
     assert not summary["lost"], summary
     _no_hosts_left(err)
 

@@ -404,7 +404,7 @@ class VehicleEndpoint(Serving, LinkIO, SafetyChecks):
             self._setpoint_active = False
             self.counters["setpoint_timeouts"] += 1
             self.statustext(
-                M.MAV_SEVERITY_WARNING, f"GUIDED: no attitude for {SETPOINT_TIMEOUT_S:g} s, to GUIDED target"
+                M.MAV_SEVERITY_WARNING, f"No attitude for {SETPOINT_TIMEOUT_S:g} s: loitering at GUIDED target"
             )
 
     def _check_owner(self) -> None:
