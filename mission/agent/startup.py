@@ -133,11 +133,13 @@ def prepare(o: StartOptions, console: Console) -> Prepared:
             f"aircraft {o.aircraft_id} already has an agent on swarm {o.swarm!r} (its presence token is on the "
             f"bus); refusing to start a second one (nothing was sent to {o.vehicle_url})"
         )
-    run_preflight(o, scenario, bus_config, key, console)
+    run_preflight(o, scenario, bus_config, key, console, plan)
     return Prepared(scenario, plan, params, scenario.vehicle(o.aircraft_id), key, bus_config)
 
 
-def run_preflight(o: StartOptions, scenario: Scenario, bus_config: BusConfig, key: bytes | None, console: Console):
+def run_preflight(
+    o: StartOptions, scenario: Scenario, bus_config: BusConfig, key: bytes | None, console: Console, plan=None
+):
     """`mission preflight`'s checks before the first command; a no-go refuses to fly."""
     from mission.preflight.run import PreflightNoGo, go, preflight, summary
 
@@ -148,7 +150,13 @@ def run_preflight(o: StartOptions, scenario: Scenario, bus_config: BusConfig, ke
         )
         return
     checks = preflight(
-        scenario, o.aircraft_id, o.vehicle_url, key=key, bus_config=bus_config, heartbeat_timeout_s=o.connect_timeout_s
+        scenario,
+        o.aircraft_id,
+        o.vehicle_url,
+        key=key,
+        bus_config=bus_config,
+        heartbeat_timeout_s=o.connect_timeout_s,
+        plan=plan,
     )
     # stderr: stdout's first line stays "... flying ..." (what scripts and `mission swarm` wait for)
     if not go(checks):

@@ -9,7 +9,9 @@ MAV_SYSID in 4.7); our vehicles also expose the asymmetric CN_ROLL_LFT_DEG / CN_
 import math
 from dataclasses import asdict, dataclass
 
+from mission.preflight.contingency import CONTINGENCY_PARAMS, contingency_checks
 from mission.preflight.facts import BusFacts, VehicleFacts
+from vehicles.arduplane import SCENARIO_FENCE_ACTION, SCENARIO_FS_LONG_ACTION
 
 MAV_TYPE_FIXED_WING = 1
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
@@ -17,8 +19,8 @@ GPS_FIX_3D = 3
 MIN_FIRMWARE_MAJOR = 4  # ArduPlane 4.x: GUIDED attitude targets and the 43000/43001 guided commands
 FENCE_TYPE_BITS = {"fence_alt_max": 1, "fence_radius": 2, "fence_alt_min": 8}  # ArduPilot AC_Fence
 FENCE_PARAMS = {"fence_radius": "FENCE_RADIUS", "fence_alt_min": "FENCE_ALT_MIN", "fence_alt_max": "FENCE_ALT_MAX"}
-FENCE_ACTIONS = {"report": 0, "rtl": 1}
-FS_LONG_ACTIONS = {"loiter": 0, "rtl": 1, "glide": 2}
+FENCE_ACTIONS = SCENARIO_FENCE_ACTION  # [safety] word -> FENCE_ACTION (vehicles.arduplane, defined once)
+FS_LONG_ACTIONS = SCENARIO_FS_LONG_ACTION  # [safety] word -> FS_LONG_ACTN
 METRE_TOL = 1.0
 SECOND_TOL = 0.05
 DEGREE_TOL = 0.05
@@ -43,6 +45,7 @@ WANTED_PARAMS = (
     "FENCE_RADIUS",
     "FENCE_ALT_MIN",
     "FENCE_ALT_MAX",
+    *CONTINGENCY_PARAMS,
 )
 
 
@@ -60,8 +63,9 @@ class Check:
         return asdict(self)
 
 
-def run_checks(vehicle: VehicleFacts, bus: BusFacts | None, scenario, vehicle_id: int) -> list[Check]:
-    """The whole list, in the order an operator reads it. ``bus`` None: bus not checked."""
+def run_checks(vehicle: VehicleFacts, bus: BusFacts | None, scenario, vehicle_id: int, plan=None) -> list[Check]:
+    """The whole list, in the order an operator reads it. ``bus`` None: bus not checked. ``plan``:
+    the scenario's (``mission.plan.build_plan``; built here when not given)."""
     spec = scenario.vehicle(vehicle_id)
     checks = [
         check_link(vehicle),
@@ -74,11 +78,26 @@ def run_checks(vehicle: VehicleFacts, bus: BusFacts | None, scenario, vehicle_id
         check_home(vehicle, scenario.world.origin),
         *check_failsafe(vehicle, scenario.safety),
         *check_fence(vehicle, scenario.safety),
+        *contingency_checks(vehicle, plan or _plan(scenario), vehicle_id, Check),
         check_signing(vehicle),
     ]
     if bus is not None:
         checks.append(check_bus(bus, vehicle_id))
     return checks
+
+
+_PLANS: dict[int, tuple] = {}  # id(scenario) -> (scenario, plan): a plan certifies gains (seconds)
+
+
+def _plan(scenario):
+    from mission.plan import build_plan
+
+    cached = _PLANS.get(id(scenario))
+    if cached is None or cached[0] is not scenario:
+        if len(_PLANS) > 8:
+            _PLANS.clear()
+        cached = _PLANS[id(scenario)] = (scenario, build_plan(scenario))
+    return cached[1]
 
 
 def go(checks: list[Check]) -> bool:

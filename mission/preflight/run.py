@@ -17,12 +17,13 @@ def preflight(
     key: bytes | None = None,
     bus_config=None,
     heartbeat_timeout_s: float = 10.0,
+    plan=None,
 ) -> list[Check]:
     """The go/no-go list for aircraft ``vehicle_id`` of ``scenario`` flying the autopilot at
     ``url``; ``bus_config`` None skips the bus line. Raises ``LinkUrlError`` for a bad URL."""
     vehicle = gather_vehicle(url, vehicle_id, key, heartbeat_timeout_s)
     bus = gather_bus(bus_config, vehicle_id) if bus_config is not None else None
-    return run_checks(vehicle, bus, scenario, vehicle_id)
+    return run_checks(vehicle, bus, scenario, vehicle_id, plan)
 
 
 def summary(checks: list[Check], vehicle_id: int) -> str:

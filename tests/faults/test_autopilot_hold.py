@@ -38,9 +38,11 @@ def swarm(tmp_path: Path, duration_s: float, *extra: str) -> dict:
     return json.loads(out.read_text())
 
 
-def vehicle_track(log_dir: Path, vehicle_id: int, after_s: float) -> tuple[np.ndarray, list[int]]:
-    """``(N, 3)`` ENU positions (scenario frame) from the vehicle's own .tlog after ``after_s``
-    vehicle seconds, and the modes its heartbeats reported in that time."""
+def vehicle_track(
+    log_dir: Path, vehicle_id: int, after_s: float, until_s: float = math.inf
+) -> tuple[np.ndarray, list[int]]:
+    """``(N, 3)`` ENU positions (scenario frame) from the vehicle's own .tlog between ``after_s``
+    and ``until_s`` vehicle seconds, and the modes its heartbeats reported in that time."""
     scenario = load_scenario(SCENARIO)
     frame = EnuFrame.from_origin(scenario.world.origin)
     (path,) = sorted(log_dir.glob(f"vehicle{vehicle_id}-*.tlog"))
@@ -51,16 +53,16 @@ def vehicle_track(log_dir: Path, vehicle_id: int, after_s: float) -> tuple[np.nd
             continue
         if msg.get_type() == "GLOBAL_POSITION_INT":
             now_s = msg.time_boot_ms / 1000.0
-            if now_s >= after_s:
+            if after_s <= now_s < until_s:
                 points.append(frame.to_enu(msg.lat * 1e-7, msg.lon * 1e-7, msg.relative_alt * 1e-3 + frame.alt_m))
-        elif now_s >= after_s and msg.autopilot == mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA:
+        elif after_s <= now_s < until_s and msg.autopilot == mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA:
             modes.append(msg.custom_mode)
     return np.array(points, dtype=float), modes
 
 
-def assert_circles_its_orbit(log_dir: Path, vehicle_id: int, after_s: float) -> None:
+def assert_circles_its_orbit(log_dir: Path, vehicle_id: int, after_s: float, until_s: float) -> None:
     orbit = hold_orbit(build_plan(load_scenario(SCENARIO)), vehicle_id)
-    track, modes = vehicle_track(log_dir, vehicle_id, after_s)
+    track, modes = vehicle_track(log_dir, vehicle_id, after_s, until_s)
     assert len(track) > 100 and set(modes) == {15}, set(modes)  # still GUIDED: no failsafe, no RTL
     east, north = track[:, 0] - orbit.centre_m[0], track[:, 1] - orbit.centre_m[1]
     radius = np.hypot(east, north)
@@ -70,12 +72,18 @@ def assert_circles_its_orbit(log_dir: Path, vehicle_id: int, after_s: float) -> 
     assert (swept[-1] - swept[0]) * (1 if orbit.ccw else -1) > math.pi / 2  # going round, its way
 
 
-@pytest.mark.parametrize("fault", [f"{FAULT_AT_S:g}:kill-agent:{FAULTED}", f"{FAULT_AT_S:g}:stop-agent:{FAULTED}:60"])
-def test_a_dead_or_frozen_agents_aircraft_keeps_circling_the_target(tmp_path, fault):
-    summary = swarm(tmp_path, FAULT_AT_S + SETTLE_S + 30.0, "--fault", fault)
+JUDGED_S = 30.0  # how long it is judged on its orbit
+FROZEN_S = SETTLE_S + JUDGED_S  # stop-agent: frozen through the judged window, then resumed
+
+
+@pytest.mark.parametrize("action", ["kill-agent", "stop-agent"])
+def test_a_dead_or_frozen_agents_aircraft_keeps_circling_the_target(tmp_path, action):
+    fault = f"{FAULT_AT_S:g}:{action}:{FAULTED}" + (f":{FROZEN_S:g}" if action == "stop-agent" else "")
+    summary = swarm(tmp_path, FAULT_AT_S + FROZEN_S + 10.0, "--fault", fault)
     f = summary["faults"][0]
     assert f["loiter_after_s"] is not None and 2.8 <= f["loiter_after_s"] <= 3.6, f  # ArduPlane's 3 s
-    assert_circles_its_orbit(tmp_path / "logs", FAULTED, FAULT_AT_S + SETTLE_S)
+    judged_from = FAULT_AT_S + SETTLE_S
+    assert_circles_its_orbit(tmp_path / "logs", FAULTED, judged_from, judged_from + JUDGED_S)
     log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob(f"aircraft-{FAULTED}-*.jsonl")))
     assert "GUIDED target (the autopilot's hold if the agent stops): 264 m counter-clockwise" in log
 

@@ -29,6 +29,15 @@ GOOD_PARAMS = {
     "FENCE_RADIUS": SAFETY.fence_radius,
     "FENCE_ALT_MIN": SAFETY.fence_alt_min,
     "FENCE_ALT_MAX": SAFETY.fence_alt_max,
+    # the contingencies (mission.preflight.contingency): ArduPlane's defaults, RTL at its own layer
+    "WP_LOITER_RAD": 60.0,
+    "RTL_RADIUS": 0.0,
+    "RTL_ALTITUDE": SPEC.altitude_m,
+    "FS_GCS_ENABL": 0.0,
+    "SYSID_MYGCS": 255.0,
+    "THR_FAILSAFE": 1.0,
+    "FS_SHORT_ACTN": 0.0,
+    "FS_SHORT_TIMEOUT": 1.5,
 }
 GOOD = VehicleFacts(
     url="/dev/ttyAMA0,921600",
@@ -107,7 +116,9 @@ def test_a_well_set_up_aircraft_is_go_on_every_line():
 )
 def test_each_no_go_says_what_was_found_and_what_was_expected(change, item, found, expected):
     bad = no_go(dataclasses.replace(GOOD, **change))
-    assert [c.item for c in bad] == [item]
+    # not ArduPilot: no GUIDED target the agent can set, so the dead-agent contingency is a no-go too
+    also = ["agent lost"] if change.get("autopilot", 3) != 3 else []
+    assert [c.item for c in bad] == [item, *also]
     assert found in bad[0].found and expected in bad[0].expected
     assert bad[0].line().startswith("NO-GO") and "found" in bad[0].line() and "expected" in bad[0].line()
 
@@ -160,7 +171,7 @@ def test_a_scenario_without_safety_asks_no_fence_but_still_a_failsafe():
     facts = dataclasses.replace(GOOD, params=params(FENCE_ENABLE=0.0, FS_LONG_ACTN=2.0, FS_LONG_TIMEOUT=5.0))
     assert no_go(facts, scenario=plain) == []
     bad = no_go(dataclasses.replace(GOOD, params=params(FS_LONG_ACTN=None)), scenario=plain)
-    assert [c.item for c in bad] == ["failsafe"]
+    assert [c.item for c in bad] == ["failsafe", "RC lost"]  # and so what RC loss leads to is unknown
 
 
 def test_home_line_says_how_far_home_is_from_the_scenario_origin():
