@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from mission.errors import CommandRejected
+from vehicles.mavlink_profile import MAV_CMD_GUIDED_CHANGE_HEADING
 from vehicles.mavlink_profile import mavlink as M
 
 from .conftest import ORIGIN, make_initial, port_of
@@ -215,3 +216,32 @@ def test_a_vehicle_starts_with_arduplanes_defaults(vehicle_factory):
     vehicle = vehicle_factory(initial=make_initial())
     for name, value in DEFAULTS.items():
         assert vehicle.params[name] == value, name
+
+
+def test_guided_change_heading_is_held_while_no_roll_is_forced(fast_guided):
+    vehicle, link = fast_guided
+    assert link.command_int(MAV_CMD_GUIDED_CHANGE_HEADING, 0, (1, 90.0, 2.0)) == M.MAV_RESULT_ACCEPTED  # east
+    state = fly_until(link, lambda s: abs(math.remainder(s.course_rad - 0.0, 2 * math.pi)) < 0.05, 30.0)
+    later = orbit_of(link, 5.0)
+    assert all(abs(math.remainder(s.course_rad, 2 * math.pi)) < 0.1 for s in later), state  # holding east
+    with pytest.raises(CommandRejected) as refused:
+        link.command_int(MAV_CMD_GUIDED_CHANGE_HEADING, 0, (1, 360.0, 2.0))
+    assert refused.value.result == M.MAV_RESULT_DENIED
+    link.set_mode("FBWA")
+    with pytest.raises(CommandRejected) as refused:
+        link.command_int(MAV_CMD_GUIDED_CHANGE_HEADING, 0, (1, 90.0, 2.0))
+    assert refused.value.result == M.MAV_RESULT_FAILED
+
+
+def test_mask_71_forces_the_pitch_from_q_too(fast_guided):
+    """The attitude used (mask 71): ArduPlane flies q's pitch as well, not its altitude hold."""
+    vehicle, link = fast_guided
+    pitch = math.radians(5.0)
+    q = [math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0]  # wings level, 5 deg nose up
+    start = link.wait_state().position_enu_m[2]
+
+    def send():
+        link.send(M.MAVLink_set_attitude_target_message(0, 7, 1, 71, q, 0.0, 0.0, 0.0, 0.5))
+
+    fly_until(link, lambda s: s.position_enu_m[2] > start + 15.0, 30.0, send=send)
+    assert vehicle.counters["setpoints_applied"] > 0
