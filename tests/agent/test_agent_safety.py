@@ -83,7 +83,11 @@ def test_pilot_override_is_not_undone_and_a_disarm_stops_the_agent(stack, tmp_pa
         if k > first_loiter and d == "in" and m.get_type() == "HEARTBEAT" and m.custom_mode == GUIDED
     )
     after = [m for d, m in tlog[first_loiter:] if d == "out"]
-    assert not [m for m in after if m.get_type() in ("SET_MODE", "COMMAND_LONG", "COMMAND_INT")]
+    commands = [m for m in after if m.get_type() in ("SET_MODE", "COMMAND_LONG", "COMMAND_INT")]
+    # Only the DO_REPOSITION that sets its GUIDED target again (entering GUIDED reset it), once
+    # back in GUIDED: never a mode.
+    assert [m.command for m in commands] == [mavutil.mavlink.MAV_CMD_DO_REPOSITION], commands
+    assert next(k for k, (_d, m) in enumerate(tlog) if m is commands[0]) > back
     during = [m for d, m in tlog[first_loiter:back] if d == "out" and m.get_type() == "SET_ATTITUDE_TARGET"]
     resumed = [m for d, m in tlog[back:] if d == "out" and m.get_type() == "SET_ATTITUDE_TARGET"]
     assert len(during) <= 2, len(during)  # a tick whose sample predates the heartbeat

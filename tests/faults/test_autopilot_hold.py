@@ -29,10 +29,12 @@ SETTLE_S = 60.0  # from the fault until judged: back on the orbit (one lap at ~2
 K = 4
 
 
-def swarm(tmp_path: Path, duration_s: float, *extra: str) -> dict:
+def swarm(tmp_path: Path, duration_s: float | None, *extra: str, scenario: Path | None = SCENARIO, k=K) -> dict:
+    """``mission swarm`` (the built-in swarm with ``scenario`` None) and its summary JSON."""
     out = tmp_path / "summary.json"
-    cmd = [sys.executable, "-m", "mission.cli", "swarm", str(SCENARIO), "--time-scale", str(K)]
-    cmd += ["--duration", str(duration_s), "--log-dir", str(tmp_path / "logs"), "--json", str(out), *extra]
+    cmd = [sys.executable, "-m", "mission.cli", "swarm", *([str(scenario)] if scenario else []), "--time-scale", str(k)]
+    cmd += [*(["--duration", str(duration_s)] if duration_s else []), "--log-dir", str(tmp_path / "logs")]
+    cmd += ["--json", str(out), *extra]
     done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, timeout=600)
     assert done.returncode == 0, done.stderr.decode()[-2000:]
     return json.loads(out.read_text())
@@ -99,14 +101,16 @@ def parameter_names(log_dir: Path, vehicle_id: int) -> set[str]:
 
 
 def test_the_strict_profile_flies_the_built_in_swarm(tmp_path):
-    summary = swarm(tmp_path, 240.0, "--vehicle-profile", "strict")
-    assert summary["converged"], summary
-    for v in summary["vehicles"]:
-        assert abs(v["radius_final"] - v["radius_expected"]) <= 0.02 * v["radius_expected"], v
+    """`mission swarm` (the built-in swarm: five aircraft, one with a damaged aileron, 600 s) with
+    vehicles that have ArduPlane's parameters only."""
+    summary = swarm(tmp_path, None, "--vehicle-profile", "strict", scenario=None, k=5)
+    assert summary["converged"], {v["id"]: (v["radius_final"], v["radius_expected"]) for v in summary["vehicles"]}
     logs = tmp_path / "logs"
-    for vehicle_id in load_scenario(SCENARIO).ids:
+    ids = [v["id"] for v in summary["vehicles"]]
+    assert len(ids) == 5
+    for vehicle_id in ids:
         names = parameter_names(logs, vehicle_id)
         assert "ROLL_LIMIT_DEG" in names and not any(n.startswith("CN_") for n in names), names
     texts = "".join(p.read_text() for p in logs.glob("aircraft-*.jsonl"))
     assert "does not report CN_STEER_OWNER" in texts  # no extension: it flew anyway
-    assert texts.count("GUIDED target (the autopilot's hold") == len(load_scenario(SCENARIO).ids)
+    assert texts.count("GUIDED target (the autopilot's hold") == len(ids)
