@@ -88,5 +88,5 @@ class SteeringOwner:
 
     @staticmethod
     def code(owner: tuple[int, int] | None) -> int:
-        """``sysid*256 + compid`` (the STEER_OWNER parameter), 0 for none."""
+        """``sysid*256 + compid`` (our CN_STEER_OWNER parameter), 0 for none."""
         return 0 if owner is None else owner[0] * 256 + owner[1]
