@@ -183,8 +183,9 @@ def run(args: argparse.Namespace) -> int:
             held = ", held until armed" if endpoint.held else ""
             fence = ", fence on" if endpoint.params["FENCE_ENABLE"] == 1 else ""
             tlog = f", tlog {endpoint.tlog.path}" if endpoint.tlog is not None else ""
+            profile = "" if endpoint.profile == "arduplane" else f", {endpoint.profile} profile"
             print(
-                f"mission vehicle: system {endpoint.system_id} ({args.backend}, {scenario.name}) on "
+                f"mission vehicle: system {endpoint.system_id} ({args.backend}, {scenario.name}{profile}) on "
                 f"{', '.join(endpoint.addresses)}, time scale {args.time_scale:g}{signed}{held}{fence}{tlog}",
                 flush=True,
             )

@@ -72,3 +72,23 @@ def test_user_mistakes_are_one_line_and_exit_2():
         cmd[:-1] + ["2", "--mavlink", "udpin:127.0.0.1:notaport"], cwd=ROOT, capture_output=True, text=True, timeout=30
     )
     assert result.returncode == 2 and "port 'notaport'" in result.stderr
+
+
+def test_the_strict_profile_has_arduplanes_parameters_only():
+    from tests.link.raw_station import RawStation
+    from vehicles.mavlink_profile import mavlink as M
+
+    with vehicle_process("--profile", "strict", scenario="realistic.toml", vehicle_id=1) as (_proc, port, line):
+        assert "strict profile" in line
+        station = RawStation(port)
+        try:
+            station.hello()
+            station.send(M.MAVLink_param_request_list_message(1, 1))
+            first = station.wait_for(lambda m: m.get_type() == "PARAM_VALUE")
+            names = {first.param_id}
+            while len(names) < first.param_count:
+                names.add(station.wait_for(lambda m: m.get_type() == "PARAM_VALUE").param_id)
+        finally:
+            station.close()
+    assert "ROLL_LIMIT_DEG" in names and "FS_GCS_ENABL" in names
+    assert not [n for n in names if n.startswith("CN_")], names
