@@ -29,6 +29,8 @@ import zenoh
 
 from mission.bus import message as wire
 from mission.bus.config import BusConfig, session_config, zenoh_error_text
+from mission.bus.event import EventMessage
+from mission.bus.event_channel import EventChannel
 from mission.bus.inbox import BusStats, Heard, Inbox
 from mission.bus.keys import check_aircraft_id
 from mission.bus.message import NONCE_MAX, StateMessage
@@ -80,6 +82,7 @@ class SwarmBus:
         self._narrow_id: int | None = None
         self._narrow_heard = False  # the narrow subscription has delivered since follow()
         self._presence_sub: zenoh.Subscriber | None = None
+        self._events: EventChannel | None = None
         self._inbox = Inbox(self.keys, self.own_id, plausibility)
         self._alive: set[int] = set()
         self._presence_callbacks: list[PresenceCallback] = []
@@ -109,7 +112,7 @@ class SwarmBus:
         return self
 
     def _declare(self) -> None:
-        session = self._session
+        session = self._require_open()
         try:
             # Before the liveliness subscriber: in zenoh 1.10 a liveliness get issued after a
             # liveliness subscriber on the same key space (history=True) returns no replies.
@@ -133,18 +136,19 @@ class SwarmBus:
                     self.keys.state(self.own_id), encoding=STATE_ENCODING, priority=STATE_PRIORITY
                 )
                 self._token = session.liveliness().declare_token(self.keys.alive(self.own_id))
+            self._events = EventChannel(session, self.keys, self.own_id)
         except zenoh.ZError as exc:
             raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
 
     def _declare_wide(self) -> None:
-        self._wide = self._session.declare_subscriber(
+        self._wide = self._require_open().declare_subscriber(
             self.keys.all_states,
             zenoh.handlers.RingChannel(self.config.state_ring),
             allowed_origin=zenoh.Locality.REMOTE,
         )
 
     def _id_taken(self, aircraft_id: int, timeout_s: float = 2.0) -> bool:
-        replies = self._session.liveliness().get(self.keys.alive(aircraft_id), timeout=timeout_s)
+        replies = self._require_open().liveliness().get(self.keys.alive(aircraft_id), timeout=timeout_s)
         return any(reply.ok is not None for reply in replies)
 
     def close(self) -> None:
@@ -152,6 +156,9 @@ class SwarmBus:
         session, self._session = self._session, None
         if session is None:
             return
+        if self._events is not None:
+            self._events.close()
+            self._events = None
         for entity in (self._token, self._publisher, self._narrow, self._wide, self._presence_sub):
             if entity is not None:
                 try:
@@ -179,6 +186,28 @@ class SwarmBus:
         if self._session is None:
             raise BusError("swarm bus is not open (use `with SwarmBus(...) as bus:`)")
         return self._session
+
+    # -- events (mission/bus/event.py): what an operator reads, not what a neighbour steers by ---
+
+    def publish_event(self, kind: str, text: str, time_s: float) -> None:
+        """Publish an event of this aircraft (``kind`` "vehicle", "mode" or "agent"); BusError if
+        it cannot (an observer bus, a closed session, a bad kind)."""
+        self._require_open()
+        self._events.publish(kind, text, time_s)
+
+    def listen_events(self) -> None:
+        """Subscribe to every aircraft's events (ground stations; agents do not)."""
+        self._require_open()
+        self._events.listen()
+
+    def take_events(self) -> list[EventMessage]:
+        """Valid events received since the last call (after ``listen_events``), in arrival order."""
+        return [] if self._events is None else self._events.take()
+
+    @property
+    def events_dropped(self) -> dict[str, int]:
+        """Received events refused, by reason (``DropReason`` values)."""
+        return {} if self._events is None else dict(self._events.dropped)
 
     # -- publishing -----------------------------------------------------------------------------
 
@@ -211,7 +240,8 @@ class SwarmBus:
             return
         if self._narrow is not None:
             now = time.monotonic()
-            self._drain(self._narrow, now, NARROW_RING, self.keys.state(self._narrow_id), self._own_clock(now))
+            echo = None if self._narrow_id is None else self.keys.state(self._narrow_id)  # set together
+            self._drain(self._narrow, now, NARROW_RING, echo, self._own_clock(now))
             self._narrow.undeclare()
             self._narrow = None
         self._narrow_id = aircraft_id
@@ -245,9 +275,11 @@ class SwarmBus:
             else:
                 now = time.monotonic()
                 echo = None if self._narrow_id is None else self.keys.state(self._narrow_id)
-                self._drain(self._wide, now, self.config.state_ring, echo, self._own_clock(now))
-                wide, self._wide = self._wide, None
-                wide.undeclare()
+                wide = self._wide
+                if wide is not None:  # on is False here, so there is one
+                    self._drain(wide, now, self.config.state_ring, echo, self._own_clock(now))
+                    self._wide = None
+                    wide.undeclare()
         except zenoh.ZError as exc:
             raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
 
@@ -304,7 +336,10 @@ class SwarmBus:
     def _drain_presence(self) -> None:
         events: list[tuple[int, bool]] = []
         count = 0
-        while count < PRESENCE_RING and (sample := self._presence_sub.try_recv()) is not None:
+        sub = self._presence_sub
+        if sub is None:  # not declared (the bus is not open)
+            return
+        while count < PRESENCE_RING and (sample := sub.try_recv()) is not None:
             count += 1
             aircraft_id = self.keys.id_of(str(sample.key_expr), "alive")
             if aircraft_id is not None:
@@ -318,12 +353,14 @@ class SwarmBus:
         """After a presence ring overflow: the true alive set, as events against the current one.
 
         The subscriber is re-declared around the query (see the zenoh 1.10 note in _declare)."""
-        self._presence_sub.undeclare()
+        session = self._require_open()
+        if self._presence_sub is not None:
+            self._presence_sub.undeclare()
         now_alive = set()
-        for reply in self._session.liveliness().get(self.keys.all_alive, timeout=2.0):
+        for reply in session.liveliness().get(self.keys.all_alive, timeout=2.0):
             if reply.ok is not None and (aircraft_id := self.keys.id_of(str(reply.ok.key_expr), "alive")):
                 now_alive.add(aircraft_id)
-        self._presence_sub = self._session.liveliness().declare_subscriber(
+        self._presence_sub = session.liveliness().declare_subscriber(
             self.keys.all_alive, zenoh.handlers.RingChannel(PRESENCE_RING), history=True
         )
         return [(i, False) for i in self._alive - now_alive] + [(i, True) for i in now_alive - self._alive]

@@ -11,7 +11,7 @@ def add_parser(subparsers) -> None:
     parser = subparsers.add_parser(
         "report",
         help="summary and figures from flight logs gathered from hosts",
-        description="Read every aircraft-N-K.jsonl in the LOGDIRs (one per host, or one swarm's log directory), "
+        description="Read every agent-N-K.jsonl in the LOGDIRs (one per host, or one swarm's log directory), "
         "compute the summary JSON that `mission swarm` prints (convergence, min_separation_m, per-aircraft "
         "ticks_missing and bus drop counters, logs_complete) and write the figures. Incomplete logs (missing "
         "ticks, torn lines, an agent killed) are flagged and each gap is said on stderr.",
@@ -39,10 +39,10 @@ def run(args: argparse.Namespace) -> int:
     write_json(rep.summary, args.json or "-")
     if args.plot:
         from mission.analysis.plots import write_figures
-        from mission.swarm.summary import common_traces
+        from mission.report.summary import common_traces
 
         t, x, y, u = common_traces(rep.flown_plan, rep.tracks, rep.time_scale)
-        paths = write_figures(rep.flown_plan, t, x, y, u, args.plot, title_suffix=" (flight logs)")
+        paths = write_figures(rep.flown_plan, t, x, y, u, args.plot, " (flight logs)", rep.summary)
         print(f"figures: {', '.join(str(p) for p in paths)}", file=sys.stderr)
     return 0
 

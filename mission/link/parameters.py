@@ -97,7 +97,7 @@ class Parameters:
             if found:
                 return found[0]
             with io.cond:
-                missing = [] if self._count is None else sorted(set(range(self._count)) - self._indices)
+                missing: list[int] = [] if self._count is None else sorted(set(range(self._count)) - self._indices)
             if self._count is None:
                 io.send(M.MAVLink_param_request_list_message(io.system_id, AUTOPILOT_COMPONENT))
             for index in missing:

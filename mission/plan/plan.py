@@ -7,6 +7,7 @@ Pure: no I/O. ``build_plan`` never raises for a broken graph (the pre-flight che
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -105,7 +106,7 @@ def build_plan(scenario: Scenario) -> Plan:
             s, _, _ = directions[rk]
             omega = s * root_spec.speed_mps / radii[rk][0]
             radius_exp = radii[k][0] if v.is_leader else v.speed_mps / abs(omega)
-        common = dict(
+        common: dict[str, Any] = dict(
             id=v.id,
             role=v.role,
             out_neighbour=None if out[k] < 0 else ids[out[k]],
@@ -131,7 +132,7 @@ def build_plan(scenario: Scenario) -> Plan:
 
     draft = Plan(scenario, tuple(plans), 0.0, 0.0, "", can_sense, tuple(no_path))
     g = scenario.guidance
-    if g.c1 is not None:
+    if g.c1 is not None and g.c2 is not None:  # the loader takes both or neither
         c1, c2, src = g.c1, g.c2, "scenario"
     else:
         suggestion = suggest_gains(draft.edges())
@@ -144,9 +145,17 @@ def require_flyable(plan: Plan) -> None:
     """Refuse a plan in which some follower has no path to a leader (Assumption 1)."""
     if plan.no_path:
         details = "; ".join(f"follower {vid}: {why}" for vid, why in plan.no_path)
+        graph = plan.scenario.guidance.graph
+        if graph == "nearest":
+            advice = 'graph = "nearest-connected" avoids this where each follower senses a connected vehicle'
+        else:  # already the connected rule: only what the followers can sense can change it
+            advice = (
+                "each must sense a vehicle that has a path to a leader: raise [guidance] sensing_range, "
+                "list one in its 'senses', or move it"
+            )
         raise GraphError(
-            f'{plan.scenario.source}: Assumption 1 fails under graph = "{plan.scenario.guidance.graph}": '
-            f'{details} (run `mission check`; graph = "nearest-connected" avoids this)'
+            f'{plan.scenario.source}: Assumption 1 fails under graph = "{graph}": {details} '
+            f"(run `mission check`; {advice})"
         )
 
 

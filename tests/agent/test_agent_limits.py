@@ -9,9 +9,10 @@ import pytest
 from mission.agent.flightlog import read_flight_log
 from mission.agent.vehicle_limits import require_holdable, steering_limits
 from mission.errors import InfeasibleError
+from tests.waiting import wait_for
 from vehicles.limits import turn_rate_limits_from_bank
 
-from .stack import SOLO, Stack, wait_for
+from .stack import SOLO, Stack
 
 # The solo leader starts on its orbit heading the wrong way: it must turn hard to join.
 WRONG_WAY = SOLO.replace("course_deg = 0.0", "course_deg = 180.0")
@@ -53,7 +54,7 @@ def test_the_vehicles_tighter_bank_limits_are_applied(stack, tmp_path):
     # `mission swarm` goes, with --skip-preflight) the agent still never steers beyond the vehicle's.
     agent = stack.start_agent(extra=["--skip-preflight"])
     stack.wait_agent_flying(agent)
-    log = tmp_path / "agent" / "aircraft-1-1.jsonl"
+    log = tmp_path / "agent" / "agent-1-1.jsonl"
     wait_for(lambda: len(read_flight_log(log)[1]) >= 200, 60.0, "10 s of ticks")
     err_lines = []
     agent.terminate()

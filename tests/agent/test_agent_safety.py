@@ -11,9 +11,10 @@ from pymavlink import mavutil
 
 from mission.agent.flightlog import read_flight_log
 from tests.bus.helpers import read_line
+from tests.waiting import wait_for
 from vehicles.mavlink_profile import COMPANION_COMPONENT, MODES
 
-from .stack import Stack, wait_for
+from .stack import Stack
 
 pytestmark = [pytest.mark.integration]
 GUIDED, LOITER = MODES["GUIDED"], MODES["LOITER"]
@@ -62,7 +63,7 @@ def test_pilot_override_is_not_undone_and_a_disarm_stops_the_agent(stack, tmp_pa
     assert agent.wait(20.0) == 0
     assert "disarmed" in agent.stderr.read()
 
-    _, _, events = read_flight_log(tmp_path / "agent" / "aircraft-1-1.jsonl")
+    _, _, events = read_flight_log(tmp_path / "agent" / "agent-1-1.jsonl")
     texts = [e["event"] for e in events]
     assert any(t.startswith("pilot override: vehicle switched to LOITER") for t in texts), texts
     assert any(t.startswith("pilot override ended") for t in texts), texts
@@ -73,7 +74,7 @@ def test_pilot_override_is_not_undone_and_a_disarm_stops_the_agent(stack, tmp_pa
 
     # From the agent's own .tlog: after the first LOITER heartbeat it never asked for a mode, and
     # it sent (almost) no setpoints until the vehicle was in GUIDED again.
-    tlog = agent_tlog(tmp_path / "agent" / "aircraft-1-1.tlog")
+    tlog = agent_tlog(tmp_path / "agent" / "agent-1-1.tlog")
     first_loiter = next(
         k for k, (d, m) in enumerate(tlog) if d == "in" and m.get_type() == "HEARTBEAT" and m.custom_mode == LOITER
     )
@@ -104,7 +105,7 @@ def test_second_agent_for_the_same_aircraft_is_refused_before_any_command(stack,
     assert second.wait(60.0) != 0
     err = second.stderr.read()
     assert "already has an agent" in err and "nothing was sent" in err and "Traceback" not in err
-    assert not list((tmp_path / "second").glob("aircraft-1*.tlog"))  # it never opened the vehicle link
+    assert not list((tmp_path / "second").glob("agent-1-*.tlog"))  # it never opened the vehicle link
     assert first.poll() is None
     hb = gcs.wait_heartbeat(timeout_s=5.0)
     assert hb.custom_mode == GUIDED
@@ -120,7 +121,7 @@ def test_second_agent_on_another_bus_is_refused_by_the_vehicles_steering_owner(s
     assert second.wait(60.0) != 0
     err = second.stderr.read()
     assert "being steered by system 1 component 191" in err and "Traceback" not in err, err
-    sent = [m.get_type() for d, m in agent_tlog(tmp_path / "second" / "aircraft-1-1.tlog") if d == "out"]
+    sent = [m.get_type() for d, m in agent_tlog(tmp_path / "second" / "agent-1-1.tlog") if d == "out"]
     assert sent and not set(sent) & {"COMMAND_LONG", "COMMAND_INT", "SET_MODE", "SET_ATTITUDE_TARGET", "PARAM_SET"}
     assert first.poll() is None
     assert gcs.wait_heartbeat(timeout_s=5.0).custom_mode == GUIDED
@@ -153,6 +154,6 @@ def test_a_restart_while_its_own_ids_still_own_the_steering_waits_for_that_to_en
     out, seen = _line_with(second.stdout, "flying", 100)
     assert out, (seen, second.poll())
     assert second.poll() is None
-    _, _, records = read_flight_log(next((tmp_path / "second").glob("aircraft-1-*.jsonl")))
+    _, _, records = read_flight_log(next((tmp_path / "second").glob("agent-1-*.jsonl")))
     events = [e["event"] for e in records]
     assert any("steered by our own ids" in e for e in events), events

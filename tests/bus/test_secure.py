@@ -18,7 +18,8 @@ from mission.bus.config import session_config
 from mission.bus.keys import KeySpace
 from mission.bus.secure import access_control, make_deployment, parse_hosts
 from mission.errors import BusError
-from tests.bus.helpers import REPO, follower, leader, start_router, stop, wait_for
+from tests.bus.helpers import REPO, follower, leader, start_router, stop
+from tests.waiting import wait_for
 
 SWARM = "hbussec"
 
@@ -79,6 +80,7 @@ def test_deployment_refuses_unknown_ids(deployment, tmp_path):
         deployment.agent_config(9)
 
 
+@pytest.mark.integration
 def test_cli_keys_makes_a_deployment_once(tmp_path):
     out = tmp_path / "keys"
     cmd = [sys.executable, "-m", "mission.cli.keys", str(REPO / "mission/scenario/builtin.toml"), "--out", str(out)]
@@ -167,8 +169,10 @@ def test_routers_mesh_over_mtls(deployment):
         a2 = _bus(deployment, peer.endpoint, deployment.agent_config(2), own_id=2)
         try:
             assert a3.wait_until(lambda b: 2 in b.alive_ids(), 15.0)
-            assert wait_for(
-                lambda: (a2.publish_state(follower(2, out=1)), a3.poll(), a3.latest(2))[-1] is not None, 15.0
+            wait_for(
+                lambda: (a2.publish_state(follower(2, out=1)), a3.poll(), a3.latest(2))[-1] is not None,
+                15.0,
+                "aircraft 3 hearing aircraft 2 across the meshed routers",
             )
         finally:
             a2.close()

@@ -42,8 +42,11 @@ def _swarm(tmp_path, duration, *extra, timeout=420):
         os.killpg(proc.pid, signal.SIGTERM)  # its own session: the orchestrator and nothing else
         proc.communicate(timeout=30)
         raise
-    assert proc.returncode == 0, err.decode()[-2000:]
-    return json.loads(out.read_text()), err.decode()
+    assert proc.returncode in (0, 1), err.decode()[-2000:]
+    summary = json.loads(out.read_text())
+    # Exit 1 means "flew, but not every aircraft converged": the tests judge the summary themselves.
+    assert proc.returncode == (0 if summary["converged"] else 1), err.decode()[-2000:]
+    return summary, err.decode()
 
 
 def _fault(summary, action):
@@ -78,7 +81,7 @@ def test_partitioned_follower_fails_safe_and_rejoins(tmp_path):
     assert f["rejoined"] and f["reconverged_after_s"] is not None, f
     assert summary["converged"] and not summary["lost"], summary
     # It held an orbit, never wings-level: the safe-hold event is in its own log.
-    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("aircraft-4-*.jsonl")))
+    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("agent-4-*.jsonl")))
     assert "safe hold: orbiting in place" in log and "safe hold ended" in log
     _no_hosts_left(err)
 
@@ -89,7 +92,7 @@ def test_long_partition_hands_the_follower_over_to_its_autopilot(tmp_path):
     # orbit about the target (its DO_REPOSITION), and no failsafe follows: ArduPlane has none for
     # lost setpoints (docs/reference/arduplane.md). After the heal the agent steers again.
     summary, err = _swarm(tmp_path, 85, "--fault", "10:partition:4:60")
-    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("aircraft-4-*.jsonl")))
+    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob("agent-4-*.jsonl")))
     events = [json.loads(line)["event"] for line in log.splitlines() if '"event"' in line]
     order = [
         next(k for k, e in enumerate(events) if e.startswith(prefix))

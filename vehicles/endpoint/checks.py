@@ -4,6 +4,7 @@ this mixin acts on them). Mixed into :class:`vehicles.endpoint.core.VehicleEndpo
 """
 
 import math
+from typing import TYPE_CHECKING, Any
 
 from vehicles.arduplane import FENCE_ACTIONS, FENCE_RTL, long_failsafe_mode, short_failsafe_mode
 from vehicles.mavlink_profile import MODE_NAMES
@@ -18,6 +19,12 @@ FENCE_ALT_MARGIN_M = 10.0  # an altitude breach with RTL_ALTITUDE -1 returns thi
 
 class SafetyChecks:
     """Fence and failsafes; expects the endpoint's ``params``, ``_failsafes``, ``_nav`` and mode."""
+
+    _next_fence_s: float  # when the fence is tested next (simulated s)
+
+    if TYPE_CHECKING:  # a mixin: the attributes are VehicleEndpoint's (vehicles.endpoint.core)
+
+        def __getattr__(self, name: str) -> Any: ...
 
     def relative_altitude_ok(self, up_m: float) -> bool:
         """A commanded altitude (m above home) is sane: finite, above the ground and below
