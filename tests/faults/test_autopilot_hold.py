@@ -36,7 +36,8 @@ def swarm(tmp_path: Path, duration_s: float | None, *extra: str, scenario: Path 
     cmd += [*(["--duration", str(duration_s)] if duration_s else []), "--log-dir", str(tmp_path / "logs")]
     cmd += ["--json", str(out), *extra]
     done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, timeout=600)
-    assert done.returncode == 0, done.stderr.decode()[-2000:]
+    # exit 1: flown, not converged (these short faulted runs end before the followers settle)
+    assert done.returncode in (0, 1) and out.exists(), done.stderr.decode()[-2000:]
     return json.loads(out.read_text())
 
 
@@ -47,7 +48,7 @@ def vehicle_track(
     and ``until_s`` vehicle seconds, and the modes its heartbeats reported in that time."""
     scenario = load_scenario(SCENARIO)
     frame = EnuFrame.from_origin(scenario.world.origin)
-    (path,) = sorted(log_dir.glob(f"vehicle{vehicle_id}-*.tlog"))
+    (path,) = sorted(log_dir.glob(f"vehicle-{vehicle_id}-*.tlog"))
     tlog = mavutil.mavlink_connection(str(path))
     points, modes, now_s = [], [], 0.0
     while (msg := tlog.recv_match(type=["GLOBAL_POSITION_INT", "HEARTBEAT"])) is not None:
@@ -86,13 +87,13 @@ def test_a_dead_or_frozen_agents_aircraft_keeps_circling_the_target(tmp_path, ac
     assert f["loiter_after_s"] is not None and 2.8 <= f["loiter_after_s"] <= 3.6, f  # ArduPlane's 3 s
     judged_from = FAULT_AT_S + SETTLE_S
     assert_circles_its_orbit(tmp_path / "logs", FAULTED, judged_from, judged_from + JUDGED_S)
-    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob(f"aircraft-{FAULTED}-*.jsonl")))
+    log = "".join(p.read_text() for p in sorted((tmp_path / "logs").glob(f"agent-{FAULTED}-*.jsonl")))
     assert "GUIDED target (the autopilot's hold if the agent stops): 264 m counter-clockwise" in log
 
 
 def parameter_names(log_dir: Path, vehicle_id: int) -> set[str]:
     """The parameters the vehicle told its agent about (PARAM_VALUE in its own .tlog)."""
-    (path,) = sorted(log_dir.glob(f"vehicle{vehicle_id}-*.tlog"))
+    (path,) = sorted(log_dir.glob(f"vehicle-{vehicle_id}-*.tlog"))
     tlog = mavutil.mavlink_connection(str(path))
     names = set()
     while (msg := tlog.recv_match(type="PARAM_VALUE")) is not None:
@@ -111,6 +112,6 @@ def test_the_strict_profile_flies_the_built_in_swarm(tmp_path):
     for vehicle_id in ids:
         names = parameter_names(logs, vehicle_id)
         assert "ROLL_LIMIT_DEG" in names and not any(n.startswith("CN_") for n in names), names
-    texts = "".join(p.read_text() for p in logs.glob("aircraft-*.jsonl"))
+    texts = "".join(p.read_text() for p in logs.glob("agent-*.jsonl"))
     assert "does not report CN_STEER_OWNER" in texts  # no extension: it flew anyway
     assert texts.count("GUIDED target (the autopilot's hold") == len(ids)
