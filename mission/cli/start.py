@@ -51,8 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=HOLD_TIMEOUT_S,
         metavar="S",
         help="a follower without a valid out-neighbour orbits where it is; after S vehicle seconds of "
-        "that it stops its setpoints and the vehicle's own failsafe takes over (loiter, then "
-        f"FS_LONG_ACTN; default {HOLD_TIMEOUT_S:g})",
+        "that it stops its setpoints and the autopilot flies back to its GUIDED target (the agent's "
+        f"DO_REPOSITION: its orbit about the target) and loiters there (default {HOLD_TIMEOUT_S:g})",
     )
     parser.add_argument(
         "--formation-timeout",
