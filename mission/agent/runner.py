@@ -14,7 +14,7 @@ import logging
 import math
 import threading
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -172,7 +172,18 @@ class AgentRunner:
     """Runs one aircraft: ``link`` (a connected, GUIDED ``VehicleLink``), ``bus`` (an open
     ``SwarmBus`` for this id), ``core``, ``log``. :meth:`run` returns when ``stop`` is set."""
 
-    def __init__(self, core: AgentCore, link: VehicleLink, bus: SwarmBus, log: FlightLog, speed_mps: float):
+    def __init__(
+        self,
+        core: AgentCore,
+        link: VehicleLink,
+        bus: SwarmBus,
+        log: FlightLog,
+        speed_mps: float,
+        on_guided_again: Callable[[], None] | None = None,
+    ):
+        """``on_guided_again()``: called (not waited for) when the vehicle is back in GUIDED after
+        a pilot override: entering GUIDED reset its GUIDED target, which the agent sets again."""
+        self.on_guided_again = on_guided_again
         self.core = core
         self.link = link
         self.bus = bus
@@ -272,6 +283,8 @@ class AgentRunner:
         if verdict.event is not None:
             self.log.event(st.time_s, verdict.event, mode=st.mode)
             self._announce("mode", verdict.event, st.time_s)
+            if verdict.steer and self.on_guided_again is not None:
+                self.on_guided_again()
         if verdict.stop:
             self.stop_reason = verdict.event
         if verdict.steer and cmd.steer:

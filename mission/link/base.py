@@ -82,8 +82,13 @@ class VehicleLink(Protocol):
         """The start sequence: GUIDED, the telemetry rates (message id -> Hz), airspeed and
         altitude, ``before_arm()``, arm; returns what ``before_arm`` returned."""
 
-    def bank_limits_deg(self, timeout_s: float = 1.0) -> tuple[tuple[float, float], str] | None:
+    def bank_limits_deg(self, timeout_s: float = 15.0) -> tuple[tuple[float, float], str] | None:
         """The vehicle's own bank limits ``((left, right) degrees, where they were read)``, or None."""
+
+    def reposition(
+        self, east_m: float, north_m: float, altitude_m: float, radius_m: float, ccw: bool, timeout_s: float = 3.0
+    ) -> None:
+        """DO_REPOSITION: the vehicle's GUIDED target, its loiter radius and direction (ArduPilot)."""
 
     def steering_owner(self, timeout_s: float = 1.0) -> int | None:
         """Who steers the vehicle (``sysid*256 + compid``, 0 nobody), None if it cannot tell."""

@@ -79,6 +79,7 @@ def vehicle_command(opts: SwarmOptions, ids: list[int], address: str, signing_ke
             "tlog_dir": opts.log_dir,
             "signing_key": signing_key,
             "roll_rate": float(opts.roll_rate_dps) if mock and opts.roll_rate_dps is not None else None,
+            "profile": opts.vehicle_profile if opts.vehicle_profile != "arduplane" else None,
             "rt_priority": vehicle_rt_priority(opts.rt_priority) if opts.rt_priority is not None else None,
         },
     )

@@ -31,6 +31,7 @@ class SwarmOptions:
     duration_s: float = 120.0
     log_dir: Path = Path("swarm-logs")
     roll_rate_dps: float | None = None
+    vehicle_profile: str = "arduplane"  # `mission vehicle --profile`: arduplane | strict
     status: bool = False  # live table on stderr
     formation_timeout_s: float | None = None
     stale_timeout_s: float | None = None  # None: see stale_timeout()

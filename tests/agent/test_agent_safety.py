@@ -84,7 +84,11 @@ def test_pilot_override_is_not_undone_and_a_disarm_stops_the_agent(stack, tmp_pa
         if k > first_loiter and d == "in" and m.get_type() == "HEARTBEAT" and m.custom_mode == GUIDED
     )
     after = [m for d, m in tlog[first_loiter:] if d == "out"]
-    assert not [m for m in after if m.get_type() in ("SET_MODE", "COMMAND_LONG", "COMMAND_INT")]
+    commands = [m for m in after if m.get_type() in ("SET_MODE", "COMMAND_LONG", "COMMAND_INT")]
+    # Only the DO_REPOSITION that sets its GUIDED target again (entering GUIDED reset it), once
+    # back in GUIDED: never a mode.
+    assert [m.command for m in commands] == [mavutil.mavlink.MAV_CMD_DO_REPOSITION], commands
+    assert next(k for k, (_d, m) in enumerate(tlog) if m is commands[0]) > back
     during = [m for d, m in tlog[first_loiter:back] if d == "out" and m.get_type() == "SET_ATTITUDE_TARGET"]
     resumed = [m for d, m in tlog[back:] if d == "out" and m.get_type() == "SET_ATTITUDE_TARGET"]
     assert len(during) <= 2, len(during)  # a tick whose sample predates the heartbeat
@@ -112,7 +116,7 @@ def test_second_agent_on_another_bus_is_refused_by_the_vehicles_steering_owner(s
     first = stack.start_agent()
     stack.wait_agent_flying(first)
     gcs = stack.gcs()
-    # Another swarm name: the bus cannot see the first agent, the vehicle's STEER_OWNER can.
+    # Another swarm name: the bus cannot see the first agent, the vehicle's CN_STEER_OWNER can.
     second = stack.start_agent(link=1, log_dir="second", swarm=stack.swarm + "b")
     assert second.wait(60.0) != 0
     err = second.stderr.read()
@@ -142,7 +146,7 @@ def test_a_restart_while_its_own_ids_still_own_the_steering_waits_for_that_to_en
     stack.start_vehicle()
     first = stack.start_agent()
     stack.wait_agent_flying(first)
-    # Another swarm name: the bus cannot see the first agent, only the vehicle's STEER_OWNER can.
+    # Another swarm name: the bus cannot see the first agent, only the vehicle's CN_STEER_OWNER can.
     second = stack.start_agent(link=1, log_dir="second", swarm=stack.swarm + "b")
     line, lines = _line_with(second.stderr, "waiting up to", 20)
     assert line and "own ids" in line, lines
