@@ -21,6 +21,7 @@ from mission.scenario.model import (
     Scenario,
     SimSettings,
     VehicleSpec,
+    WindSettings,
     World,
 )
 from mission.scenario.raw import (
@@ -31,6 +32,7 @@ from mission.scenario.raw import (
     RawSafety,
     RawSim,
     RawVehicle,
+    RawWind,
     RawWorld,
 )
 from vehicles.limits import bank_limits_from_turn_rate, turn_rate_limits_from_bank, wrap
@@ -84,6 +86,7 @@ def scenario_from_dict(raw: dict[str, Any], source: str, default_name: str = "sc
     sim_raw = _convert(raw.get("sim", {}), RawSim, where, "[sim]")
     leaders_raw = _convert(raw["leaders"], RawLeaders, where, "[leaders]") if "leaders" in raw else None
     safety = _safety(_convert(raw.get("safety", {}), RawSafety, where, "[safety]"), where)
+    wind = _wind(_convert(raw["wind"], RawWind, where, "[wind]"), where) if "wind" in raw else None
 
     defaults = raw.get("defaults", {})
     if not isinstance(defaults, dict):
@@ -120,6 +123,7 @@ def scenario_from_dict(raw: dict[str, Any], source: str, default_name: str = "sc
         leaders=leaders,
         vehicles=vehicles,
         safety=safety,
+        wind=wind,
     )
 
 
@@ -246,6 +250,7 @@ def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSp
         # Whether the JSBSim backend can fly it is checked where JSBSim is (sim_bridge.airframes).
         raise vw.error(f"key 'aircraft': expected a JSBSim aircraft folder name such as 'c172x', got {rv.aircraft!r}")
 
+    airspeed_range = _airspeed_range(rv, vw)
     return VehicleSpec(
         id=rv.id,
         role=rv.role,
@@ -260,6 +265,7 @@ def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSp
         senses=None if rv.senses is None else tuple(rv.senses),
         out_neighbour=rv.out_neighbour,
         aircraft=rv.aircraft,
+        airspeed_range_mps=airspeed_range,
     )
 
 
@@ -280,7 +286,29 @@ def _guidance(g: RawGuidance, where: _Where) -> GuidanceSettings:
         graph=g.graph,
         sensing_range_m=math.inf if g.sensing_range is None else float(g.sensing_range),
         rate_hz=float(g.rate_hz),
+        wind_mode=g.wind_mode,
     )
+
+
+def _airspeed_range(rv: RawVehicle, vw: _Where) -> tuple[float, float] | None:
+    if rv.airspeed_range is None:
+        return None
+    low, high = (float(a) for a in rv.airspeed_range)
+    if not 0 < low <= rv.speed <= high:
+        raise vw.error(f"key 'airspeed_range': need 0 < min <= speed ({rv.speed}) <= max m/s, got [{low}, {high}]")
+    return (low, high)
+
+
+def _wind(w: RawWind, where: _Where) -> WindSettings:
+    design = w.speed if w.design_speed is None else w.design_speed
+    for key, value in (("speed", w.speed), ("design_speed", design)):
+        if not 0 <= value <= 100:
+            raise where.error(f"[wind] key {key!r}: must be in [0, 100] m/s, got {value}")
+    if design < w.speed:
+        raise where.error(f"[wind] key 'design_speed': must be >= speed ({w.speed} m/s), got {design}")
+    if isinstance(w.seed, bool) or w.seed < 0:
+        raise where.error(f"[wind] key 'seed': must be an integer >= 0, got {w.seed!r}")
+    return WindSettings(float(w.speed), float(w.from_deg) % 360.0, float(design), w.turbulence, int(w.seed))
 
 
 # ArduPlane's documented ranges for the parameters these keys become (AC_Fence, Plane parameters),

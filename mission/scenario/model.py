@@ -24,6 +24,7 @@ class GuidanceSettings:
     graph: str  # "nearest" | "nearest-connected"
     sensing_range_m: float  # math.inf when unlimited
     rate_hz: float
+    wind_mode: str = "ground"  # "ground" (course + ground-speed hold) | "air" (the paper's law on air data)
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,26 @@ class SafetySettings:
         return any(x is not None for x in (self.fence_radius, self.fence_alt_min, self.fence_alt_max))
 
 
+TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
+
+
+@dataclass(frozen=True)
+class WindSettings:
+    """``[wind]`` (docs/guides/wind.md): a steady wind, where it blows from, and seeded turbulence."""
+
+    speed_mps: float
+    from_deg: float  # clockwise from north, the direction it blows FROM (METAR, MAVLink WIND)
+    design_speed_mps: float  # what `mission check` certifies against; the file's, else speed
+    turbulence: str = "none"  # one of TURBULENCE_LEVELS (MIL-F-8785C / Dryden)
+    seed: int = 1
+
+    @property
+    def velocity_enu(self) -> tuple[float, float]:
+        """The air mass's velocity (m/s, east, north): it moves *towards* from_deg + 180."""
+        rad = math.radians(self.from_deg)
+        return (-self.speed_mps * math.sin(rad), -self.speed_mps * math.cos(rad))
+
+
 @dataclass(frozen=True)
 class VehicleSpec:
     id: int  # 1..250, also the MAVLink system id
@@ -76,6 +97,14 @@ class VehicleSpec:
     senses: tuple[int, ...] | None = None  # explicit sensing list
     out_neighbour: int | None = None  # fixed communication edge
     aircraft: str = "c172x"  # JSBSim airframe in the wheel's aircraft folder (SPEC §4, §8)
+    airspeed_range_mps: tuple[float, float] | None = None  # the hold's airspeed bounds; None: 0.7..1.3 x speed
+
+    @property
+    def airspeed_bounds(self) -> tuple[float, float]:
+        """The airspeeds the ground-speed hold may command (m/s): the scenario's, else 0.7..1.3 x speed."""
+        if self.airspeed_range_mps is not None:
+            return self.airspeed_range_mps
+        return (0.7 * self.speed_mps, 1.3 * self.speed_mps)
 
     @property
     def is_leader(self) -> bool:
@@ -97,6 +126,7 @@ class Scenario:
     leaders: LeaderRule | None
     vehicles: tuple[VehicleSpec, ...]  # in file order
     safety: SafetySettings = SafetySettings()  # all None when the file has no [safety]
+    wind: WindSettings | None = None  # None: still air, exactly today's behaviour
 
     @property
     def ids(self) -> tuple[int, ...]:

@@ -29,6 +29,7 @@ class RawGuidance(_Strict, kw_only=True):
     graph: Literal["nearest", "nearest-connected"] = "nearest-connected"
     sensing_range: float | None = None
     rate_hz: float = 20.0
+    wind_mode: Literal["ground", "air"] = "ground"  # docs/guides/wind.md
 
 
 class RawSim(_Strict, kw_only=True):
@@ -56,6 +57,7 @@ class RawVehicle(_Strict, kw_only=True):
     senses: list[int] | None = None
     out_neighbour: int | None = None
     aircraft: str = "c172x"  # JSBSim airframe (SPEC §8); the mock backend ignores it
+    airspeed_range: tuple[float, float] | None = None  # m/s the ground-speed hold may command
 
 
 class RawSafety(_Strict, kw_only=True):
@@ -70,5 +72,17 @@ class RawSafety(_Strict, kw_only=True):
     min_vertical_separation: float | None = None
 
 
+class RawWind(_Strict, kw_only=True):
+    """``[wind]`` (docs/guides/wind.md): a steady wind plus optional seeded turbulence."""
+
+    speed: float
+    from_deg: float = 0.0
+    design_speed: float | None = None
+    turbulence: Literal["none", "light", "moderate", "severe"] = "none"
+    seed: int = 1
+
+
 VEHICLE_KEYS = frozenset(RawVehicle.__struct_fields__)
-TOP_LEVEL_KEYS = frozenset({"schema", "name", "world", "guidance", "sim", "leaders", "defaults", "vehicle", "safety"})
+TOP_LEVEL_KEYS = frozenset(
+    {"schema", "name", "world", "guidance", "sim", "leaders", "defaults", "vehicle", "safety", "wind"}
+)
