@@ -11,6 +11,7 @@ vehicle's own turn-rate limits.
 
 from mission.guidance.follower import follower_demand_unit, los_unit
 from mission.guidance.leader import leader_demand
+from mission.guidance.wind import controls
 
 
 def turn_demand(
@@ -44,6 +45,10 @@ def turn_demand(
     j's position ``(x_j, y_j)``; ``c1``/``c2`` are the gains, the target and limit arguments are
     unused.
     ``cos_gamma``/``sin_gamma`` are the own heading's cos/sin. Elementwise in everything else.
+
+    In wind (docs/guides/wind.md) every heading here is a course over ground (own and j's), and
+    the leader's ``speed`` is its ground speed in ground mode, its airspeed in air mode; the
+    demand is then a course rate that :func:`wind_controls` turns into airspeed and bank.
     """
     if is_leader:
         return leader_demand(
@@ -51,3 +56,10 @@ def turn_demand(
         )
     los_cos, los_sin = los_unit(x, y, x_j, y_j)
     return follower_demand_unit(gamma, gamma_j, los_cos, los_sin, cos_gamma, sin_gamma, c1, c2)
+
+
+def wind_controls(mode, target_gs, ground_speed, airspeed, u, cos_crab, sin_crab, va_min, va_max, lat_min, lat_max):
+    """In wind: ``(airspeed rate m/s^2, lateral acceleration m/s^2 + left, airspeed-rate demand)``
+    for the saturated course-rate command ``u`` (mission.guidance.wind.controls: ``mode`` 0
+    ground-frame law with the ground-speed hold at ``target_gs``, 1 today's air-frame law)."""
+    return controls(mode, target_gs, ground_speed, airspeed, u, cos_crab, sin_crab, va_min, va_max, lat_min, lat_max)

@@ -81,6 +81,10 @@ def sources_digest(paths) -> str:
     return h.hexdigest()
 
 
+# The files whose cached kernels inline the guidance: this one and the wind kernel.
+KEYED_FILES = {os.path.abspath(__file__), os.path.join(os.path.dirname(os.path.abspath(__file__)), "numba_wind.py")}
+
+
 def _guidance_keyed(locator):
     """``locator`` (a numba cache locator) for this file only, its stamp covering the guidance.
 
@@ -92,7 +96,7 @@ def _guidance_keyed(locator):
     class GuidanceKeyed(locator):
         @classmethod
         def from_function(cls, py_func, py_file):
-            if os.path.abspath(py_file) != os.path.abspath(__file__):
+            if os.path.abspath(py_file) not in KEYED_FILES:
                 return None
             return super().from_function(py_func, py_file)
 
@@ -316,6 +320,10 @@ def _vehicles(p: BatchProblem) -> Vehicles:
 def integrate_numba(
     p: BatchProblem, duration_s: float, dt_s: float, trace_every: int = 0, progress=None
 ) -> BatchResult:
+    if p.wind is not None:
+        from mission.sim.numba_wind import integrate_numba_wind
+
+        return integrate_numba_wind(p, duration_s, dt_s, trace_every, progress)
     n_steps = int(round(duration_s / dt_s))
     x, y, g, phase, last_out, sat = p.fresh_state()
     st = State(x, y, g, np.cos(g), np.sin(g), phase)

@@ -31,14 +31,19 @@ class _Roles:
         self.foll_fixed = (p.speed[F], p.c1[F], p.c2[F])
 
 
-def demands(p: BatchProblem, phase, x, y, g, cg=None, sg=None, roles: _Roles | None = None):
-    """Unsaturated turn-rate demand of every vehicle (rad/s). ``cg``/``sg``: cos/sin of g."""
+def demands(p: BatchProblem, phase, x, y, g, cg=None, sg=None, roles: _Roles | None = None, law_speed=None):
+    """Unsaturated turn-rate demand of every vehicle (rad/s). ``cg``/``sg``: cos/sin of g.
+
+    ``law_speed`` (N,): what the leaders' law feeds forward instead of the scenario speed (in wind:
+    the ground speed in ground mode); followers' law does not use a speed."""
     cg = np.cos(g) if cg is None else cg
     sg = np.sin(g) if sg is None else sg
     r = _Roles(p) if roles is None else roles
     out = np.empty(p.n)
     L, F, j = r.lead, r.foll, r.nb
     speed, tx, ty, rad, dirn = r.lead_fixed
+    if law_speed is not None:
+        speed = law_speed[L]
     xl, yl, gl = x[L], y[L], g[L]
     lo, hi = r.lead_limits
     out[L] = turn_demand(
@@ -60,6 +65,10 @@ def _rates(p, roles, phase, x, y, g):
 def integrate_numpy(
     p: BatchProblem, duration_s: float, dt_s: float, trace_every: int = 0, progress=None
 ) -> BatchResult:
+    if p.wind is not None:
+        from mission.sim.numpy_wind import integrate_numpy_wind
+
+        return integrate_numpy_wind(p, duration_s, dt_s, trace_every, progress)
     n_steps = int(round(duration_s / dt_s))
     x, y, g, phase, last_out, sat = p.fresh_state()
     traces = _trace_buffers(p.n, n_steps, trace_every)

@@ -9,7 +9,33 @@ from dataclasses import dataclass
 import numpy as np
 
 from mission.guidance.leader import PHASE_JOIN
+from mission.guidance.wind import MODE_AIR, MODE_GROUND
 from mission.plan import Plan
+from vehicles.limits import G_MPS2
+from vehicles.turbulence import GUST_DT_S, dryden_parameters, gust_coefficients
+
+TURBULENCE_BAND = {"none": 0.01, "light": 0.05, "moderate": 0.10, "severe": 0.15}  # docs/guides/wind.md
+
+
+@dataclass(frozen=True)
+class WindArrays:
+    """Per-vehicle wind inputs (N,) of a batch in which some scenario has ``[wind]``."""
+
+    wind_x: np.ndarray  # steady wind, m/s east
+    wind_y: np.ndarray  # m/s north
+    mode: np.ndarray  # MODE_GROUND | MODE_AIR
+    va_min: np.ndarray  # airspeed range of the ground-speed hold, m/s
+    va_max: np.ndarray
+    lat_min: np.ndarray  # lateral-acceleration limits from the bank limits, m/s^2 (+ left)
+    lat_max: np.ndarray
+    gust: np.ndarray  # (N, 12) Dryden coefficients (vehicles.turbulence.gust_coefficients)
+    seed: np.ndarray  # (N,) scenario turbulence seed
+    band: np.ndarray  # convergence band for the scenario's turbulence level
+    gust_dt_s: float
+
+    @property
+    def turbulent(self) -> bool:
+        return bool(np.any(self.gust[:, 11] > 0.0))
 
 
 @dataclass(frozen=True)
@@ -32,6 +58,7 @@ class BatchProblem:
     rate_expected: np.ndarray
     scenario_index: np.ndarray  # (N,) which input plan each vehicle came from
     ids: np.ndarray  # (N,) vehicle ids
+    wind: WindArrays | None = None  # None: still air everywhere (today's engines, bit for bit)
 
     @property
     def n(self) -> int:
@@ -81,9 +108,42 @@ def problem_from_plans(plans: list[Plan]) -> BatchProblem:
             cols["ids"].append(spec.id)
         offset += len(sc.vehicles)
     ints = {"neighbour", "scenario_index", "ids"}
-    return BatchProblem(
-        **{
-            k: np.asarray(v, dtype=np.int64 if k in ints else (bool if k == "is_leader" else np.float64))
-            for k, v in cols.items()
-        }
+    del cols["wind"]
+    arrays = {
+        k: np.asarray(v, dtype=np.int64 if k in ints else (bool if k == "is_leader" else np.float64))
+        for k, v in cols.items()
+    }
+    return BatchProblem(**arrays, wind=wind_arrays(plans) if any(p.scenario.wind for p in plans) else None)
+
+
+def wind_arrays(plans: list[Plan], gust_dt_s: float = GUST_DT_S) -> WindArrays:
+    """The wind columns for ``plans`` (a plan without ``[wind]`` flies in still air)."""
+    rows = []
+    for plan in plans:
+        sc = plan.scenario
+        w = sc.wind
+        wx, wy = w.velocity_enu if w else (0.0, 0.0)
+        mode = MODE_AIR if sc.guidance.wind_mode == "air" else MODE_GROUND
+        level = w.turbulence if w else "none"
+        for spec in sc.vehicles:
+            left, right = spec.bank_limits_deg
+            sigma, scale = dryden_parameters(level, spec.altitude_m)
+            rows.append(
+                (
+                    (wx, wy, mode, *spec.airspeed_bounds),
+                    (-G_MPS2 * np.tan(np.radians(right)), G_MPS2 * np.tan(np.radians(left))),
+                    gust_coefficients(sigma, scale, spec.speed_mps, gust_dt_s),
+                    (w.seed if w else 0, TURBULENCE_BAND[level]),
+                )
+            )
+    base = np.array([r[0] for r in rows], dtype=np.float64).reshape(-1, 5)
+    lat = np.array([r[1] for r in rows], dtype=np.float64).reshape(-1, 2)
+    return WindArrays(
+        *base.T,
+        lat[:, 0],
+        lat[:, 1],
+        np.array([r[2] for r in rows], dtype=np.float64).reshape(-1, 12),
+        np.array([r[3][0] for r in rows], dtype=np.int64),
+        np.array([r[3][1] for r in rows], dtype=np.float64),
+        float(gust_dt_s),
     )

@@ -21,6 +21,11 @@ class BatchResult:
     trace_y: np.ndarray | None = None
     trace_u: np.ndarray | None = None
     trace_demand: np.ndarray | None = None
+    trace_airspeed: np.ndarray | None = None  # (K, N), wind runs only
+    trace_ground_speed: np.ndarray | None = None
+    wind_books: tuple | None = None  # mission.sim.wind_setup.WindBooks (wind runs only)
+    wind_window: tuple | None = None  # mission.sim.wind_setup.Window
+    ground_speed: np.ndarray | None = None  # (N,) final ground speed (wind runs only)
     _convergence: tuple | None = field(default=None, repr=False, compare=False)
 
     def converged(self) -> np.ndarray:
