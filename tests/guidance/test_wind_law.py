@@ -1,0 +1,112 @@
+"""The ground-frame law and the ground-speed hold (mission.guidance.wind)."""
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mission.guidance.demand import wind_controls
+from mission.guidance.wind import (
+    AIRSPEED_RATE_MAX,
+    MODE_AIR,
+    MODE_GROUND,
+    bank_from_lateral,
+    crab,
+    ground_rates,
+    wind_vector_enu,
+)
+from vehicles.limits import G_MPS2
+
+WIDE = dict(va_min=1.0, va_max=200.0, lat_min=-1e3, lat_max=1e3)
+
+
+def _step(mode, v, vg, chi, u, wx, wy, **lim):
+    lim = {**WIDE, **lim}
+    c, s = math.cos(chi), math.sin(chi)
+    va, cc, sc = crab(vg, c, s, wx, wy)
+    rate, lat, demand = wind_controls(mode, v, vg, va, u, cc, sc, lim["va_min"], lim["va_max"], lim["lat_min"],
+                                      lim["lat_max"])  # fmt: skip
+    return va, cc, sc, rate, lat, demand, ground_rates(vg, rate, lat, cc, sc)
+
+
+def test_wind_from_the_west_blows_east():
+    wx, wy = wind_vector_enu(10.0, 270.0)
+    assert (wx, wy) == (10.0, -10.0 * math.cos(math.radians(270.0))) and abs(wy) < 1e-12
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    v=st.floats(10, 40),
+    dv=st.floats(-3, 3),
+    chi=st.floats(-math.pi, math.pi),
+    u=st.floats(-0.5, 0.5),
+)
+def test_in_still_air_it_is_the_papers_law(v, dv, chi, u):
+    va, cc, sc, rate, lat, _, (dchi, dvg) = _step(MODE_GROUND, v, v + dv, chi, u, 0.0, 0.0)
+    assert math.isclose(va, v + dv, rel_tol=1e-15) and math.isclose(cc, 1.0, rel_tol=1e-15) and sc == 0.0
+    assert math.isclose(dchi, u, rel_tol=1e-12, abs_tol=1e-15)  # chi' = u
+    assert math.isclose(lat, (v + dv) * u, rel_tol=1e-12, abs_tol=1e-12)  # bank as in still air
+    if abs(0.5 * -dv) < AIRSPEED_RATE_MAX:
+        assert math.isclose(dvg, 0.5 * -dv, rel_tol=1e-9, abs_tol=1e-12)  # the hold closes the gap
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    v=st.floats(12, 40),
+    ratio=st.floats(0, 0.4),
+    wind_dir=st.floats(0, 360),
+    chi=st.floats(-math.pi, math.pi),
+    u=st.floats(-0.2, 0.2),
+)
+def test_in_steady_wind_the_ground_track_is_the_papers_model(v, ratio, wind_dir, chi, u):
+    """On its ground speed, chi' = u and V_g' = 0 exactly, and the bank is never more than the
+    still-air bank for the same u (unsaturated: the hold's rate is within its limit)."""
+    wx, wy = wind_vector_enu(ratio * v, wind_dir)
+    va, cc, sc, rate, lat, demand, (dchi, dvg) = _step(MODE_GROUND, v, v, chi, u, wx, wy)
+    if abs(demand) > AIRSPEED_RATE_MAX:
+        return
+    assert math.isclose(va, math.hypot(v * math.cos(chi) - wx, v * math.sin(chi) - wy), rel_tol=1e-12)
+    assert math.isclose(dchi, u, rel_tol=1e-9, abs_tol=1e-12)
+    assert abs(dvg) < 1e-9
+    assert abs(lat) <= v * abs(u) * (1 + 1e-12) + 1e-12
+    assert math.isclose(rate, v * u * sc, rel_tol=1e-9, abs_tol=1e-12)  # about v u sin(crab)
+    assert abs(bank_from_lateral(lat)) <= math.atan(v * abs(u) / G_MPS2) + 1e-12
+
+
+def test_airspeed_saturation_is_reported_and_the_course_still_turns():
+    v, u = 20.0, 0.15
+    wx, wy = wind_vector_enu(8.0, 0.0)  # from the north
+    chi = 0.0  # flying east, crab into the wind
+    va, cc, sc, rate, lat, demand, (dchi, _) = _step(MODE_GROUND, v, v, chi, u, wx, wy)
+    assert abs(demand) > 0
+    # Now pin the airspeed at its upper bound: no positive rate, the demand differs (reported).
+    _, _, _, rate_b, _, demand_b, (dchi_b, dvg_b) = _step(MODE_GROUND, v, v, chi, u, wx, wy, va_max=va)
+    assert demand_b == demand and rate_b <= 0.0 and (rate_b != demand_b or demand_b <= 0.0)
+    assert math.isclose(dchi_b, u, rel_tol=1e-9)  # the bank makes up for it, the course still turns
+    # And the rate limit.
+    _, _, _, rate_c, _, _, _ = _step(MODE_GROUND, v, v - 10.0, chi, u, wx, wy)
+    assert abs(rate_c) <= AIRSPEED_RATE_MAX
+
+
+def test_bank_limits_clip_the_lateral_acceleration():
+    _, _, _, _, lat, _, _ = _step(MODE_GROUND, 20.0, 20.0, 0.0, 2.0, 0.0, 0.0, lat_min=-3.0, lat_max=5.0)
+    assert lat == 5.0
+
+
+def test_air_mode_is_a_heading_rate_at_constant_airspeed():
+    v, u = 20.0, 0.1
+    wx, wy = wind_vector_enu(6.0, 90.0)
+    chi = 1.0
+    vg = 20.0
+    va, cc, sc, rate, lat, _, (dchi, dvg) = _step(MODE_AIR, v, vg, chi, u, wx, wy)
+    assert rate == 0.0 and lat == va * u
+    # psi' = lat / va = u: the course rate is u's projection, and the ground speed changes.
+    assert math.isclose(dchi * vg, lat * cc, rel_tol=1e-12)
+    assert dvg == -lat * sc
+
+
+def test_elementwise_on_arrays():
+    chi = np.linspace(-3, 3, 7)
+    va, cc, sc = crab(np.full(7, 20.0), np.cos(chi), np.sin(chi), 5.0, -2.0)
+    assert va.shape == (7,) and np.allclose(cc**2 + sc**2, 1.0)
