@@ -5,6 +5,7 @@ import math
 import numpy as np
 
 from mission.plan import Plan
+from mission.sim.problem import TURBULENCE_BAND
 
 
 def _num(value, digits=4):
@@ -40,13 +41,76 @@ def summarise_batch(plan: Plan, result, offset: int = 0, backend: str = "batch")
     vehicles = [
         vehicle_summary(vp, radius[k], rate[k], conv[k], tconv[k], sat[k]) for k, vp in enumerate(plan.vehicles)
     ]
-    return {
+    wind = plan.scenario.wind
+    if wind is not None and getattr(result, "wind_books", None) is not None:
+        band = TURBULENCE_BAND[wind.turbulence]
+        for k, v in enumerate(vehicles):
+            v.update(wind_vehicle_summary(result, offset + k, plan.vehicles[k], band))
+        conv = [v["converged"] for v in vehicles]
+    out = {
         "scenario": plan.scenario.name,
         "backend": backend,
         "duration": _num(result.duration_s, 3),
         "converged": bool(np.all(conv)),
         "gains": {"c1": plan.c1, "c2": plan.c2, "source": plan.gains_source},
         "vehicles": vehicles,
+    }
+    if wind is not None:
+        out["wind"] = {
+            "speed": wind.speed_mps,
+            "from_deg": wind.from_deg,
+            "design_speed": wind.design_speed_mps,
+            "turbulence": wind.turbulence,
+            "seed": wind.seed,
+            "mode": plan.scenario.guidance.wind_mode,
+            "band": TURBULENCE_BAND[wind.turbulence],
+        }
+    return out
+
+
+def wind_statistics(result, i: int) -> dict:
+    """Settle-window figures of flat vehicle ``i`` (see mission.sim.wind_setup): distances, the
+    laps it circled in the orbit direction, the worst lap-mean errors, airspeed, peak bank."""
+    b, w = result.wind_books, result.wind_window
+    laps = (result.duration_s - w.start[i]) / w.lap[i]
+    lap_dev, rate_dev = b.lap_dev[i], b.lap_rate_dev[i]
+    if lap_dev < 0 and b.lap_n[i] > 0:  # no whole lap in the window: judge the part there is
+        lap_dev = abs(b.lap_sum[i] / b.lap_n[i] / w.radius[i] - 1.0)
+        rate_dev = abs(b.lap_rate[i] / b.lap_n[i] - w.rate[i]) / abs(w.rate[i])
+    sense = math.copysign(1.0, w.rate[i]) if np.isfinite(w.rate[i]) else 1.0
+    return {
+        "d_min": b.d_min[i],
+        "d_max": b.d_max[i],
+        "rms": math.sqrt(b.e2_sum[i] / b.n_samples[i]) if b.n_samples[i] else math.nan,
+        "winding": sense * b.sweep[i] / (2.0 * math.pi),
+        "laps": laps,
+        "lap_dev": lap_dev,
+        "rate_dev": rate_dev,
+        "va_min": b.va_min[i],
+        "va_max": b.va_max[i],
+        "bank_peak_deg": math.degrees(math.atan(b.bank_peak[i])),
+        "airspeed_saturated_s": b.airspeed_sat_s[i],
+    }
+
+
+def wind_vehicle_summary(result, i: int, vp, band: float) -> dict:
+    """The wind keys of one vehicle's summary and its convergence in wind: it encircles the
+    target (winding >= 0.9 per lap, in the orbit direction) and its lap-mean distance and rate
+    are within ``band`` (1% steady, 5/10/15% light/moderate/severe turbulence)."""
+    st = wind_statistics(result, i)
+    encircles = bool(st["winding"] >= 0.9 * st["laps"])
+    converged = bool(encircles and st["lap_dev"] <= band and st["rate_dev"] <= band)
+    return {
+        "converged": converged,
+        "ground_distance_min": _num(st["d_min"], 2),
+        "ground_distance_max": _num(st["d_max"], 2),
+        "ground_distance_rms_error": _num(st["rms"], 5),
+        "lap_distance_error_max": _num(st["lap_dev"], 5),
+        "encircles": encircles,
+        "airspeed_min": _num(st["va_min"], 2),
+        "airspeed_max": _num(st["va_max"], 2),
+        "airspeed_saturated_s": _num(st["airspeed_saturated_s"], 2),
+        "bank_peak_deg": _num(st["bank_peak_deg"], 2),
     }
 
 

@@ -77,3 +77,17 @@ def test_todays_law_in_the_same_wind_is_far_off():
     b, w = result.wind_books, result.wind_window
     assert b.d_max[0] - b.d_min[0] > 20.0  # the leader's orbit hold is +-15..30 m off
     assert np.max(b.d_max / w.radius) > 1.2
+
+
+def test_summary_in_wind_reports_ground_distance_encircling_airspeed_and_bank():
+    from mission.scenario import load_scenario
+    from mission.sim.run import simulate
+    from tests.conftest import CONFIG
+
+    summary, _ = simulate(build_plan(load_scenario(CONFIG / "wind.toml")), 900.0, 0.05)
+    assert summary["wind"]["turbulence"] == "light" and summary["wind"]["band"] == 0.05
+    for v in summary["vehicles"]:
+        assert v["encircles"] and v["converged"], v
+        assert v["ground_distance_min"] < v["radius_expected"] < v["ground_distance_max"]
+        assert 14.0 <= v["airspeed_min"] < v["airspeed_max"] <= 45.0
+        assert 0.0 < v["bank_peak_deg"] <= 35.0
