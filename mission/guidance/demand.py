@@ -11,7 +11,7 @@ vehicle's own turn-rate limits.
 
 from mission.guidance.follower import follower_demand_unit, los_unit
 from mission.guidance.leader import leader_demand
-from mission.guidance.wind import controls
+from mission.guidance.wind import controls, step_rates
 
 
 def turn_demand(
@@ -63,3 +63,10 @@ def wind_controls(mode, target_gs, ground_speed, airspeed, u, cos_crab, sin_crab
     for the saturated course-rate command ``u`` (mission.guidance.wind.controls: ``mode`` 0
     ground-frame law with the ground-speed hold at ``target_gs``, 1 today's air-frame law)."""
     return controls(mode, target_gs, ground_speed, airspeed, u, cos_crab, sin_crab, va_min, va_max, lat_min, lat_max)
+
+
+def wind_step(mode, target_gs, ground_speed, u, cos_chi, sin_chi, wind_x, wind_y, va_min, va_max, lat_min, lat_max):
+    """The engines' form of :func:`wind_controls`: ``(chi', V_g', V_a, lateral accel, airspeed-rate
+    clip)`` on the ground state (mission.guidance.wind.step_rates)."""
+    return step_rates(mode, target_gs, ground_speed, u, cos_chi, sin_chi, wind_x, wind_y, va_min, va_max, lat_min,
+                      lat_max)  # fmt: skip

@@ -107,3 +107,27 @@ def ground_rates(ground_speed, rate, lat, cos_c, sin_c):
 def bank_from_lateral(lat):
     """Bank (rad, MAVLink sign: + right) for lateral acceleration ``lat`` (+ left)."""
     return -np.arctan(lat / G_MPS2)
+
+
+def step_rates(mode, target_gs, ground_speed, u, cos_chi, sin_chi, wind_x, wind_y, va_min, va_max, lat_min, lat_max):
+    """``(chi', V_g', V_a, lateral acceleration, airspeed-rate clip)`` of an aircraft flying the
+    saturated course-rate command ``u``: :func:`crab`, :func:`controls` and :func:`ground_rates`
+    fused for the engines' innermost loop, with one square root and one division (the three
+    reciprocals ``1/V_a``, ``1/cos c``, ``1/V_g`` from a single one). The clip is the hold's
+    rate minus its demand: non-zero where the airspeed rate or range saturated it.
+    """
+    along = ground_speed - (wind_x * cos_chi + wind_y * sin_chi)
+    across = wind_x * sin_chi - wind_y * cos_chi
+    airspeed = np.sqrt(along * along + across * across)
+    along_g = np.maximum(along, CRAB_COS_MIN * airspeed)
+    vg_g = np.maximum(ground_speed, 1e-6)
+    r = 1.0 / np.maximum(airspeed * along_g * vg_g, 1e-30)
+    cos_c = along * along_g * vg_g * r
+    sin_c = across * along_g * vg_g * r
+    rate, demand = airspeed_rate(target_gs, ground_speed, airspeed, u, cos_c, sin_c, va_min, va_max)
+    want = (ground_speed * u - rate * sin_c) * (airspeed * airspeed * vg_g * r)
+    ground = 1.0 - mode
+    lat = ground * np.minimum(np.maximum(want, lat_min), lat_max) + mode * airspeed * u
+    rate = ground * rate
+    dchi = (rate * sin_c + lat * cos_c) * (airspeed * along_g * r)
+    return dchi, rate * cos_c - lat * sin_c, airspeed, lat, rate - ground * demand

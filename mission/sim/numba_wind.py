@@ -1,10 +1,11 @@
 """Fast integrator in wind: :mod:`mission.sim.numpy_wind`'s RK4 fused into one numba loop.
 
 As in still air (:mod:`mission.sim.numba_engine`), the guidance is not re-implemented: the seam
-(``turn_demand``, ``wind_controls``), the wind law (mission.guidance.wind), the Dryden update
+(``turn_demand``, ``wind_step``), the wind law (mission.guidance.wind), the Dryden update
 (vehicles.turbulence) and the gust jump (mission.sim.wind_setup) are compiled from their sources;
 headings' cos/sin are carried and turned by the small-angle rotation; tiles of whole scenarios
-run in parallel. Gust noise comes from the same per-vehicle streams as the reference, a block per
+run in parallel. ``error_model="numpy"``: a float division never raises, so the inner loops
+have no exception branch and vectorise (2x; no division here can be by zero anyway). Gust noise comes from the same per-vehicle streams as the reference, a block per
 call. The bookkeeping below mirrors ``numpy_wind._sample_books`` (tests hold them equal).
 """
 
@@ -13,7 +14,7 @@ from collections import namedtuple
 import numba
 import numpy as np
 
-from mission.guidance import demand, leader, wind
+from mission.guidance import demand, leader
 from mission.sim import numba_engine as ne
 from mission.sim import wind_setup
 from mission.sim.numpy_engine import BAND
@@ -27,10 +28,8 @@ State = namedtuple("State", "x y chi c s vg gx gy phase g0 g1 g2")
 Trace = namedtuple("Trace", "t x y u demand airspeed ground_speed")
 
 _turn_demand = ne._compile(demand.turn_demand)
-_controls = ne._compile(demand.wind_controls)
+_wind_step = ne._compile(demand.wind_step)
 _next_phase = ne._compile(leader.leader_next_phase_unit)
-_crab = ne._compile(wind.crab)
-_rates = ne._compile(wind.ground_rates)
 _rotate = ne._compile(ne.angles.rotate_small)
 _saturate = ne._compile(ne.angles.saturate)
 _gust_step = ne._compile(turbulence.gust_step)
@@ -56,11 +55,10 @@ def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, dem, u,
     for a in range(m):
         i = o + a
         u[a] = _saturate(dem[a], v.u_min[i], v.u_max[i])
-        va[a], cc, sc = _crab(vg[a], c[a], s[a], wv.wind_x[i] + gx[a], wv.wind_y[i] + gy[a])
-        rate, lat[a], rdem[a] = _controls(wv.mode[i], v.speed[i], vg[a], va[a], u[a], cc, sc, wv.va_min[i],
-                                          wv.va_max[i], wv.lat_min[i], wv.lat_max[i])  # fmt: skip
-        dchi[a], dvg[a] = _rates(vg[a], rate, lat[a], cc, sc)
-        rdem[a] = rate - rdem[a]  # 0 unless the airspeed rate or range clipped the hold
+        dchi[a], dvg[a], va[a], lat[a], rdem[a] = _wind_step(wv.mode[i], v.speed[i], vg[a], u[a], c[a], s[a],
+                                                             wv.wind_x[i] + gx[a], wv.wind_y[i] + gy[a],
+                                                             wv.va_min[i], wv.va_max[i], wv.lat_min[i],
+                                                             wv.lat_max[i])  # fmt: skip
 
 
 @numba.njit(inline="always")
@@ -96,16 +94,20 @@ def _sample(i, t, dt, x, y, vx, vy, u, va, lat, tx, ty, win, wb):
 
 @numba.njit(inline="always")
 def _turn(c, s, chi, turn, cs, ss):
-    """cos/sin after turning ``turn``: the small-angle rotation, libm where a turn is larger."""
+    """cos/sin after turning ``turn``: the small-angle rotation (a loop the compiler vectorises),
+    then libm for the rare turn beyond its range (a gust can swing a slow aircraft's course)."""
+    big = 0.0
     for a in range(c.shape[0]):
-        if abs(turn[a]) <= SMALL:
-            cs[a], ss[a] = _rotate(c[a], s[a], turn[a])
-        else:
-            cs[a] = np.cos(chi[a])
-            ss[a] = np.sin(chi[a])
+        cs[a], ss[a] = _rotate(c[a], s[a], turn[a])
+        big = max(big, abs(turn[a]))
+    if big > SMALL:
+        for a in range(c.shape[0]):
+            if abs(turn[a]) > SMALL:
+                cs[a] = np.cos(chi[a])
+                ss[a] = np.sin(chi[a])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh, trace_every, trace):
     """Steps ``k0 .. k0 + n_steps`` of vehicles ``o .. e-1``; ``fresh``: k0 is the run's first
     sample (else it was sampled at the end of the previous call and is not sampled again)."""
@@ -214,7 +216,7 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
         arr[o:e] = val
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(parallel=True, cache=True, error_model="numpy")
 def _integrate(tiles, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh, trace_every, trace):
     for k in numba.prange(tiles.shape[0] - 1):
         _wind_tile(tiles[k], tiles[k + 1], v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh,

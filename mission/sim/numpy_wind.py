@@ -2,17 +2,16 @@
 
 The same guidance seam as in still air (:func:`mission.guidance.demand.turn_demand`, on the
 course and, in ground mode, the ground speed), then the wind controls
-(:func:`mission.guidance.demand.wind_controls`: airspeed rate and lateral acceleration) and the
-exact ground-frame rates. The wind is constant over a step; gusts change it every few steps
+(:func:`mission.guidance.demand.wind_step`: airspeed rate, lateral acceleration and the exact
+ground-frame rates). The wind is constant over a step; gusts change it every few steps
 (mission.sim.wind_setup). The numba kernel (mission.sim.numba_wind) must agree with this.
 """
 
 import numpy as np
 
 from mission.guidance.angles import saturate
-from mission.guidance.demand import wind_controls
+from mission.guidance.demand import wind_step
 from mission.guidance.leader import leader_next_phase_unit
-from mission.guidance.wind import crab, ground_rates
 from mission.sim.numpy_engine import BAND, _Roles, demands
 from mission.sim.problem import BatchProblem
 from mission.sim.result import BatchResult
@@ -40,10 +39,8 @@ def _evaluate(p, roles, phase, x, y, chi, c, s, vg, wx, wy):
     dem = demands(p, phase, x, y, chi, c, s, roles, law_speed=_law_speed(p, vg))
     u = saturate(dem, p.u_min, p.u_max)
     w = p.wind
-    va, cc, sc = crab(vg, c, s, wx, wy)
-    rate, lat, rate_dem = wind_controls(w.mode, p.speed, vg, va, u, cc, sc, w.va_min, w.va_max, w.lat_min, w.lat_max)
-    dchi, dvg = ground_rates(vg, rate, lat, cc, sc)
-    return dem, u, va, rate, lat, rate_dem, (vg * c, vg * s, dchi, dvg)
+    dchi, dvg, va, lat, clip = wind_step(w.mode, p.speed, vg, u, c, s, wx, wy, w.va_min, w.va_max, w.lat_min, w.lat_max)
+    return dem, u, va, lat, clip, (vg * c, vg * s, dchi, dvg)
 
 
 def _sample_books(b: WindBooks, win, t, dt, x, y, vx, vy, u, va, lat, tx, ty):
@@ -108,7 +105,7 @@ def integrate_numpy_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progr
             p.u_min, p.u_max,
         )  # fmt: skip
         phase = np.where(lead, nxt, phase)
-        dem, u, va, rate, lat, rate_dem, k1 = _evaluate(p, roles, phase, x, y, chi, c, s, vg, wx, wy)
+        dem, u, va, lat, clip, k1 = _evaluate(p, roles, phase, x, y, chi, c, s, vg, wx, wy)
         r = np.sqrt((x - p.target_x) ** 2 + (y - p.target_y) ** 2)
         inband = (np.abs(r - p.radius_expected) <= BAND * p.radius_expected) & (
             np.abs(u - p.rate_expected) <= BAND * np.abs(p.rate_expected)
@@ -123,7 +120,7 @@ def integrate_numpy_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progr
         if k == n_steps:
             break
         sat += dt_s * (u != dem)
-        books.airspeed_sat_s[:] += dt_s * (rate != rate_dem) * (1.0 - w.mode)
+        books.airspeed_sat_s[:] += dt_s * (clip != 0.0) * (1.0 - w.mode)
 
         def stage(h, kk):
             cs, ss = np.cos(chi + h * kk[2]), np.sin(chi + h * kk[2])

@@ -110,3 +110,27 @@ def test_elementwise_on_arrays():
     chi = np.linspace(-3, 3, 7)
     va, cc, sc = crab(np.full(7, 20.0), np.cos(chi), np.sin(chi), 5.0, -2.0)
     assert va.shape == (7,) and np.allclose(cc**2 + sc**2, 1.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    mode=st.sampled_from([MODE_GROUND, MODE_AIR]),
+    v=st.floats(12, 40),
+    dv=st.floats(-5, 5),
+    ratio=st.floats(0, 0.45),
+    wind_dir=st.floats(0, 360),
+    chi=st.floats(-math.pi, math.pi),
+    u=st.floats(-0.3, 0.3),
+    va_max=st.floats(20, 60),
+)
+def test_the_engines_fused_step_is_the_composition(mode, v, dv, ratio, wind_dir, chi, u, va_max):
+    from mission.guidance.demand import wind_step
+
+    wx, wy = wind_vector_enu(ratio * v, wind_dir)
+    lim = dict(va_min=0.6 * v, va_max=va_max, lat_min=-6.0, lat_max=5.0)
+    va, cc, sc, rate, lat, demand, (dchi, dvg) = _step(mode, v, v + dv, chi, u, wx, wy, **lim)
+    if cc <= 0.2:
+        return  # beyond the crab floor the two guard differently
+    f = wind_step(mode, v, v + dv, u, math.cos(chi), math.sin(chi), wx, wy, *lim.values())
+    for got, want in zip(f, (dchi, dvg, va, lat, rate - (1.0 - mode) * demand)):
+        assert math.isclose(got, want, rel_tol=1e-9, abs_tol=1e-9)
