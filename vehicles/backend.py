@@ -24,6 +24,9 @@ class InitialState:
     bank_left_limit_rad: float  # physical limits, both positive
     bank_right_limit_rad: float
     wind_ne_mps: tuple[float, float] = (0.0, 0.0)  # steady wind (north, east) the air mass moves with
+    turbulence: str = "none"  # Dryden level (vehicles.turbulence): "none" | "light" | "moderate" | "severe"
+    turbulence_seed: int = 1  # with the vehicle id, picks this aircraft's gust stream
+    vehicle_id: int = 0
 
 
 class BackendState(msgspec.Struct, frozen=True, gc=False):

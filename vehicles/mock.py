@@ -15,6 +15,7 @@ from vehicles.errors import VehicleConfigError
 from vehicles.geodesy import LocalFrame
 from vehicles.limits import wrap, wrap_scalar
 from vehicles.registry import MOCK_ROLL_RATE_DPS as DEFAULT_ROLL_RATE_DPS
+from vehicles.turbulence import GUST_DT_S, DrydenGust
 
 
 class MockBackend:
@@ -32,7 +33,16 @@ class MockBackend:
             roll_rate_radps=math.radians(roll_rate_dps),
         )
         wind_n, wind_e = initial.wind_ne_mps
-        self._wind_en = (float(wind_e), float(wind_n))
+        self._steady_en = (float(wind_e), float(wind_n))
+        self._wind_en = self._steady_en  # steady + gust, as of the latest step
+        self._gust = None  # the scenario's Dryden turbulence: the batch simulator's model and seed
+        if initial.turbulence != "none":
+            height = initial.alt_m - initial.origin_alt_m
+            self._gust = DrydenGust(
+                initial.turbulence, height, initial.airspeed_mps, initial.turbulence_seed, initial.vehicle_id
+            )
+        self._gust_uv = (0.0, 0.0) if self._gust is None else self._gust.step()
+        self._gust_clock = 0.0
         self._x = np.array([0.0, 0.0, 0.0, wrap(initial.yaw_rad), 0.0, initial.airspeed_mps])
         self._time_s = 0.0
         self._bank_cmd = 0.0
@@ -52,6 +62,7 @@ class MockBackend:
         if self._yaw_rate_cmd is not None:
             bank_cmd = float(kin.bank_for_yaw_rate(self._yaw_rate_cmd, self._x[kin.V]))
         previous = self._x
+        self._wind_en = self._wind_now(dt_s)
         self._x = kin.step(previous, bank_cmd, self._airspeed_cmd, self._up_cmd, dt_s, self._limits, self._wind_en)
         self._rates = (
             (self._x[kin.PHI] - previous[kin.PHI]) / dt_s,
@@ -89,6 +100,20 @@ class MockBackend:
         self._bank_cmd = float(kin.clip_bank(self._bank_cmd, self._limits))
 
     # --- helpers --------------------------------------------------------------------------
+    def _wind_now(self, dt_s: float) -> tuple[float, float]:
+        """Steady wind plus the gust (updated every GUST_DT_S), the gust along / left of the air
+        heading as the Dryden model defines it."""
+        if self._gust is None:
+            return self._steady_en
+        self._gust_clock += dt_s
+        while self._gust_clock >= GUST_DT_S:
+            self._gust_clock -= GUST_DT_S
+            self._gust_uv = self._gust.step()
+        ug, vg = self._gust_uv
+        psi = float(self._x[kin.PSI])
+        s, c = math.sin(psi), math.cos(psi)  # heading (east, north) = (sin psi, cos psi)
+        return (self._steady_en[0] + ug * s - vg * c, self._steady_en[1] + ug * c + vg * s)
+
     @property
     def limits(self) -> kin.AirframeLimits:
         return self._limits

@@ -7,9 +7,10 @@ from vehicles.errors import VehicleConfigError
 from vehicles.geodesy import LocalFrame
 
 
-def initial_state(scenario, vehicle_id: int, wind_ne_mps: tuple[float, float] = (0.0, 0.0)) -> InitialState:
+def initial_state(scenario, vehicle_id: int, wind_ne_mps: tuple[float, float] | None = None) -> InitialState:
     """``InitialState`` of vehicle ``vehicle_id``: its ENU start (scenario origin), altitude above
-    the origin, MAVLink yaw ``pi/2 - gamma``, airspeed and physical bank limits.
+    the origin, MAVLink yaw ``pi/2 - gamma``, airspeed and physical bank limits, and the
+    scenario's ``[wind]`` (steady wind and turbulence; ``wind_ne_mps`` overrides the steady part).
 
     ``scenario`` is any object shaped like ``mission.scenario.Scenario`` (duck-typed: ``vehicles``
     does not import ``mission``)."""
@@ -24,6 +25,10 @@ def initial_state(scenario, vehicle_id: int, wind_ne_mps: tuple[float, float] = 
     frame = LocalFrame(float(origin.lat_deg), float(origin.lon_deg), float(origin.alt_m))
     lat, lon, alt = frame.to_geodetic(float(east), float(north), float(spec.altitude_m))
     left_deg, right_deg = spec.bank_limits_deg
+    wind = getattr(scenario, "wind", None)
+    if wind_ne_mps is None:
+        east_w, north_w = wind.velocity_enu if wind is not None else (0.0, 0.0)
+        wind_ne_mps = (north_w, east_w)
     return InitialState(
         lat_deg=float(lat),
         lon_deg=float(lon),
@@ -34,4 +39,7 @@ def initial_state(scenario, vehicle_id: int, wind_ne_mps: tuple[float, float] = 
         bank_left_limit_rad=math.radians(left_deg),
         bank_right_limit_rad=math.radians(right_deg),
         wind_ne_mps=(float(wind_ne_mps[0]), float(wind_ne_mps[1])),
+        turbulence=wind.turbulence if wind is not None else "none",
+        turbulence_seed=int(wind.seed) if wind is not None else 1,
+        vehicle_id=int(vehicle_id),
     )

@@ -77,9 +77,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--wind",
         type=float,
         nargs=2,
-        default=(0.0, 0.0),
+        default=None,
         metavar=("NORTH", "EAST"),
-        help="steady wind the air mass moves with, m/s north and east",
+        help="steady wind the air mass moves with, m/s north and east (default: the scenario's [wind], else calm)",
     )
     parser.add_argument("--initial-mode", default="FBWA", help="mode at start (default FBWA: wings level)")
     parser.add_argument("--loiter-radius", type=float, default=60.0, metavar="M", help="WP_LOITER_RAD (default 60 m)")
@@ -112,7 +112,7 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
     ids = args.id if isinstance(args.id, list) else [args.id]
     vid = ids[0] if vehicle_id is None else vehicle_id
     scenario = load_scenario(args.scenario)
-    initial = initial_state(scenario, vid, tuple(args.wind))
+    initial = initial_state(scenario, vid, None if args.wind is None else tuple(args.wind))
     key = read_key_file(args.signing_key) if args.signing_key is not None else None
     opts = {"roll_rate_dps": args.roll_rate} if args.backend == "mock" else {}
     if args.backend == "jsbsim":

@@ -38,10 +38,10 @@ MODE_AIR = 1.0  # today's law: course in, u as a heading rate, constant airspeed
 # The hold's gain on the ground-speed error (1/s): a 2 s time constant, slower than the bank loop,
 # about what a TECS with its default 5 s time constant follows without overshoot.
 GROUND_SPEED_GAIN = 0.5
-# Airspeed rate the hold may ask for (m/s^2): ~0.15 g, what a small electric fixed wing gains in
-# level flight at cruise power (and sheds easily); the hold needs ~v u sin(crab) in steady wind
+# Airspeed rate the hold may ask for (m/s^2): ~0.1 g, what a small fixed wing gains in level
+# flight at cruise power (and sheds easily), and the mock vehicle's airspeed slew; the hold needs ~v u sin(crab) in steady wind
 # (0.6 m/s^2 for 20 m/s on a 200 m orbit at w/V = 0.3).
-AIRSPEED_RATE_MAX = 1.5
+AIRSPEED_RATE_MAX = 1.0
 # Time constant (s) with which a bound of the airspeed range is approached instead of crossed.
 AIRSPEED_BOUND_TAU = 1.0
 CRAB_COS_MIN = 0.2  # cos(crab) floor: beyond ~78 deg of crab the aircraft cannot make its course

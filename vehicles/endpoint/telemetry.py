@@ -162,6 +162,16 @@ def fence_status(snap: Snapshot):
     )
 
 
+def wind(snap: Snapshot):
+    """ArduPilot's WIND (168) as its own estimator forms it: ground velocity minus the air velocity
+    (airspeed along the heading; sideslip neglected). ``direction`` is where it blows FROM, deg."""
+    s = snap.state
+    wind_n = s.vn_mps - s.airspeed_mps * math.cos(s.yaw_rad)
+    wind_e = s.ve_mps - s.airspeed_mps * math.sin(s.yaw_rad)
+    direction = math.degrees(math.atan2(-wind_e, -wind_n)) % 360.0
+    return M.MAVLink_wind_message(direction, math.hypot(wind_n, wind_e), 0.0)  # no vertical wind modelled
+
+
 ENCODERS = {
     M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: global_position_int,
     M.MAVLINK_MSG_ID_ATTITUDE: attitude,
@@ -172,6 +182,7 @@ ENCODERS = {
     M.MAVLINK_MSG_ID_HOME_POSITION: home_position,
     M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
     M.MAVLINK_MSG_ID_FENCE_STATUS: fence_status,
+    M.MAVLINK_MSG_ID_WIND: wind,
 }
 
 
