@@ -63,7 +63,10 @@ class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=S
     messages within its session ``nonce`` (a random number drawn when the sender's bus opens: a
     restart is a new nonce, so ordering restarts with it); the bus stamps both on publish.
     ``pilot_override`` (optional): someone else took the vehicle out of GUIDED and this agent is
-    not steering it (SPEC §11).
+    not steering it (SPEC §11). ``course_rad`` / ``ground_speed_mps`` (optional, appended for
+    guidance in wind, docs/guides/wind.md): the course over ground (CCW from east) and the ground
+    speed; ``gamma_rad`` is the course as well and ``speed_mps`` the airspeed, so a peer that
+    sends neither (an older agent) is read with ``ground_speed_mps`` falling back to ``speed_mps``.
     """
 
     id: int
@@ -83,6 +86,8 @@ class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=S
     seq: int = 0
     pilot_override: bool = False
     nonce: int = 0
+    course_rad: float | None = None
+    ground_speed_mps: float | None = None
 
 
 _FLOAT_FIELDS = (
@@ -116,6 +121,8 @@ def validate(msg: StateMessage) -> StateMessage:
             and msg.speed_mps >= 0.0 and msg.time_s >= 0.0
             and type(msg.seq) is int and 0 <= msg.seq <= SEQ_MAX
             and type(msg.nonce) is int and 0 <= msg.nonce <= NONCE_MAX
+            and (msg.ground_speed_mps is None or 0.0 <= msg.ground_speed_mps < math.inf)
+            and (msg.course_rad is None or math.isfinite(msg.course_rad))
             and (
                 (hops == 0 and root == ident and out is None)
                 if msg.role == "leader"
@@ -144,6 +151,12 @@ def check_fully(msg: StateMessage) -> StateMessage:
     def bad(detail: str) -> MessageRejected:
         return MessageRejected(DropReason.INVALID, f"aircraft {msg.id!r}: {detail}")
 
+    for name in ("course_rad", "ground_speed_mps"):
+        value = getattr(msg, name)
+        if value is not None and not (isinstance(value, float | int) and math.isfinite(value)):
+            raise MessageRejected(DropReason.NON_FINITE, f"{name} is {value!r}")
+    if msg.ground_speed_mps is not None and msg.ground_speed_mps < 0.0:
+        raise bad("ground_speed_mps must be >= 0")
     if not _is_id(msg.id):
         raise bad(f"id must be in {ID_MIN}..{ID_MAX}")
     if not -90.0 <= msg.lat_deg <= 90.0 or not -180.0 <= msg.lon_deg <= 180.0:

@@ -49,7 +49,18 @@ def test_wire_form_is_an_array_with_the_version_first():
 
     assert raw[0] == SCHEMA_VERSION
     assert raw[1:4] == [2, "follower", 12.5]
-    assert len(raw) == 18  # ..., seq, pilot_override, nonce
+    assert len(raw) == 20  # ..., seq, pilot_override, nonce, course_rad, ground_speed_mps
+
+
+def test_course_and_ground_speed_are_optional_both_ways():
+    """An older agent's 18 elements read with both None; ours add them, which it ignores."""
+    old = msgspec.msgpack.decode(encode(follower(2)))[:18]
+    msg = decode(msgspec.msgpack.encode(old))
+    assert msg.course_rad is None and msg.ground_speed_mps is None
+    windy = msgspec.structs.replace(follower(2), course_rad=1.25, ground_speed_mps=24.5)
+    assert decode(encode(windy)).ground_speed_mps == 24.5
+    bad = msgspec.structs.replace(follower(2), ground_speed_mps=-1.0)
+    assert reason_of(msgspec.msgpack.Encoder().encode(bad)) is DropReason.INVALID
 
 
 def test_extra_trailing_fields_are_ignored_for_forward_compatibility():
