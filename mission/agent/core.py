@@ -30,6 +30,7 @@ from mission.agent.neighbours import (
     choose_nearest_connected,
 )
 from mission.agent.safehold import HOLD_TIMEOUT_S, SafeHold, hold_turn_rate
+from mission.agent.wind_steer import WindSteerParams, steer_in_wind, wind_steer_params
 from mission.guidance import angles, demand, leader
 from mission.guidance.graph import NO_NEIGHBOUR, hops_to_leader, nearest_connected_graph
 from mission.guidance.leader import PHASE_JOIN
@@ -71,6 +72,8 @@ class OwnState:
     gamma_rad: float
     speed_mps: float
     turn_rate_radps: float
+    ground_speed_mps: float | None = None  # in wind: GPS ground speed (gamma_rad is the course)
+    heading_rad: float | None = None  # in wind: the air heading (ATTITUDE yaw), CCW from east
 
 
 @dataclass(frozen=True)
@@ -90,6 +93,8 @@ class PeerState:
     root_leader: int | None
     seq: int
     nonce: int = 0  # the sender's session (a new one: it restarted)
+    course_rad: float | None = None  # in wind (mission.bus.StateMessage): course over ground
+    ground_speed_mps: float | None = None
 
 
 @dataclass(frozen=True)
@@ -119,6 +124,7 @@ class AgentParams:
     tree_level_s: float = 0.25  # the snapshot tree's wait: order_timeout_s + this per level of our depth
     holddown_s: float = HOLDDOWN_S
     hold_timeout_s: float = HOLD_TIMEOUT_S  # safe hold this long -> the vehicle's failsafe (safehold.py)
+    wind: WindSteerParams | None = None  # the ground-frame law's hold (None: still air, today's law)
 
     @property
     def is_leader(self) -> bool:
@@ -155,6 +161,7 @@ def params_from_plan(plan, vehicle_id: int, **overrides) -> AgentParams:
         target_m=tuple(scenario.world.target_m) if leader else None,
         orbit_radius_m=vp.orbit_radius if leader else None,
         orbit_direction=vp.orbit_direction if leader else None,
+        wind=wind_steer_params(scenario, spec),
         **overrides,
     )
 
@@ -177,6 +184,7 @@ class Command:
     phase: float | None  # leaders: 0 join, 1 hold
     events: tuple[str, ...] = ()
     steer: bool = True  # False: send no setpoint (a long safe hold handed over to the vehicle's failsafe)
+    airspeed_mps: float | None = None  # in wind (ground mode): the ground-speed hold's airspeed setpoint
 
 
 @dataclass
@@ -507,9 +515,16 @@ class AgentCore:
 
     # -- steering -------------------------------------------------------------------------------
 
+    def _law_speed(self, own: OwnState) -> float:
+        """The leader's feed-forward speed: ground speed under the ground-frame law, else airspeed."""
+        if self.p.wind is not None and own.ground_speed_mps is not None:
+            return own.ground_speed_mps
+        return own.speed_mps
+
     def _leader_demand(self, own: OwnState) -> float:
         p = self.p
         tx, ty = p.target_m
+        speed = self._law_speed(own)
         c, s = math.cos(own.gamma_rad), math.sin(own.gamma_rad)
         self._phase = float(
             leader_next_phase_unit(
@@ -519,7 +534,7 @@ class AgentCore:
                 own.gamma_rad,
                 c,
                 s,
-                own.speed_mps,
+                speed,
                 tx,
                 ty,
                 p.orbit_radius_m,
@@ -537,7 +552,7 @@ class AgentCore:
                 own.gamma_rad,
                 c,
                 s,
-                own.speed_mps,
+                speed,
                 own.x_m,
                 own.y_m,
                 own.gamma_rad,
@@ -558,8 +573,11 @@ class AgentCore:
         age = max(0.0, now_s - nb.time_s - self._clock_offset(nb.id, now_s - nb.time_s))
         gamma_j = nb.gamma_rad + nb.turn_rate_radps * age
         mid = nb.gamma_rad + 0.5 * nb.turn_rate_radps * age
-        xj = nb.x_m + nb.speed_mps * age * math.cos(mid)
-        yj = nb.y_m + nb.speed_mps * age * math.sin(mid)
+        # In wind the neighbour moves at its ground speed (an older peer sends none: its airspeed).
+        ground = getattr(nb, "ground_speed_mps", None) if self.p.wind is not None else None
+        v_j = nb.speed_mps if ground is None else ground
+        xj = nb.x_m + v_j * age * math.cos(mid)
+        yj = nb.y_m + v_j * age * math.sin(mid)
         g = own.gamma_rad
         # Followers have no target (SPEC §3): the seam's target arguments are unused for them.
         return float(
@@ -611,11 +629,16 @@ class AgentCore:
         u = float(saturate(demand, self.p.u_min, self.p.u_max))
         saturated = u != demand or (self.p.is_leader and (u <= self.p.u_min or u >= self.p.u_max))
         hops, root = self._hops_root(fresh)
+        bank, airspeed = float(bank_from_turn_rate(u, own.speed_mps)), None
+        if self.p.wind is not None and own.ground_speed_mps is not None and own.heading_rad is not None:
+            w = steer_in_wind(self.p.wind, u, own.ground_speed_mps, own.speed_mps, own.heading_rad, own.gamma_rad)
+            bank, airspeed, saturated = w.bank_rad, w.airspeed_mps, saturated or w.saturated
         return Command(
             time_s=now,
             u_cmd=u,
             u_demand=demand,
-            bank_rad=float(bank_from_turn_rate(u, own.speed_mps)),
+            bank_rad=bank,
+            airspeed_mps=airspeed,
             saturated=saturated,
             out_neighbour=self._sel.neighbour,
             hops=hops,

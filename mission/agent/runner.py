@@ -25,6 +25,9 @@ from mission.agent.ticks import next_tick
 from mission.bus import StateMessage
 from mission.errors import LinkLost, LinkTimeout
 
+# Airspeed setpoints of the ground-speed hold (docs/guides/wind.md), per vehicle second at most.
+AIRSPEED_SETPOINT_HZ = 2.0
+
 _log = logging.getLogger("mission.agent")  # no handler set: WARNING lines go to stderr as they are
 
 
@@ -56,6 +59,8 @@ def peer_state(msg: StateMessage) -> PeerState:
         msg.root_leader,
         msg.seq,
         msg.nonce,
+        msg.course_rad,
+        msg.ground_speed_mps,
     )
 
 
@@ -97,7 +102,9 @@ def own_state(st) -> OwnState:
     x, y, _ = st.position_enu_m
     # Dubins heading = direction of motion: the course from GLOBAL_POSITION_INT velocity is from the
     # same instant as the position, while ATTITUDE yaw may be a stream period older.
-    return OwnState(st.time_s, x, y, st.course_rad, st.airspeed_mps, st.turn_rate_radps)
+    return OwnState(
+        st.time_s, x, y, st.course_rad, st.airspeed_mps, st.turn_rate_radps, st.groundspeed_mps, st.gamma_rad
+    )
 
 
 def state_message(
@@ -120,6 +127,8 @@ def state_message(
         hops=hops,
         root_leader=root,
         pilot_override=override,
+        course_rad=own.gamma_rad,
+        ground_speed_mps=st.groundspeed_mps,
     )
 
 
@@ -146,6 +155,7 @@ class AgentRunner:
         self._statustexts_seen = 0
         self.clock_rate = ClockRate()
         self._ticked = False  # a tick has run: the bus's changed set is ours to take
+        self._airspeed_sent = (-math.inf, math.nan)  # (vehicle time, m/s) of the last airspeed setpoint
 
     def run(self, stop: threading.Event, max_wall_s: float = math.inf) -> LoopStats:
         # A link that can be read on this thread (MavlinkVehicleLink.inline) is, while we fly: one
@@ -203,6 +213,16 @@ class AgentRunner:
                 f"mission start: aircraft {self.core.p.id}: still no vehicle after {now - self.link_lost_since:.0f} s; retrying"
             )
 
+    def _send_airspeed(self, now_s: float, speed_mps: float) -> None:
+        """The ground-speed hold's setpoint (ground mode in wind): at most AIRSPEED_SETPOINT_HZ, and
+        only when it moved, so a serial link carries ~2 small commands a second, not 20."""
+        last_t, last_v = self._airspeed_sent
+        if now_s - last_t < 1.0 / AIRSPEED_SETPOINT_HZ or (abs(speed_mps - last_v) < 0.1 and now_s - last_t < 2.0):
+            return
+        hold = self.core.p.wind
+        self.link.send_airspeed(speed_mps, hold.rate_max_mps2 if hold is not None else 0.0)
+        self._airspeed_sent = (now_s, speed_mps)
+
     def _tick(self, st, wake: float, skipped: int, wake_utc: float) -> None:
         self.bus.poll(own_time_s=st.time_s)  # peers' clocks are judged against ours
         latest = self.bus.latest_all()
@@ -223,6 +243,8 @@ class AgentRunner:
             self.stop_reason = verdict.event
         if verdict.steer and cmd.steer:
             self.link.send_bank(cmd.bank_rad)
+            if cmd.airspeed_mps is not None:
+                self._send_airspeed(st.time_s, cmd.airspeed_mps)
         sent = time.monotonic()
         # What the vehicle says (failsafes, fence, someone else owning the steering) goes into our
         # log too, so an incident reads from the aircraft's side and ours in one place.

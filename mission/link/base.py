@@ -61,6 +61,9 @@ class VehicleLink(Protocol):
 
     def set_airspeed(self, speed_mps: float, timeout_s: float = 3.0) -> None: ...
 
+    def send_airspeed(self, speed_mps: float, accel_mps2: float = 0.0) -> None:
+        """An airspeed setpoint in flight (GUIDED_CHANGE_SPEED), not waiting for its ACK."""
+
     def set_altitude(self, altitude_m: float, timeout_s: float = 3.0) -> None:
         """Hold ``altitude_m`` above the home / scenario origin."""
 

@@ -74,6 +74,21 @@ class Commands:
             timeout_s,
         )
 
+    def send_airspeed(self, speed_mps: float, accel_mps2: float = 0.0) -> None:
+        """MAV_CMD_GUIDED_CHANGE_SPEED (43000) as COMMAND_INT, airspeed at most ``accel_mps2`` per
+        second (0: the autopilot's own), sent without waiting: the ground-speed hold's setpoint in
+        flight (docs/guides/wind.md). Its ACK is taken in and not waited for; a refusal shows as
+        the airspeed not following."""
+        io = self._io
+        if not io.is_open:
+            raise MissionError(f"send_airspeed: link to system {io.system_id} is not connected")
+        io.send(
+            M.MAVLink_command_int_message(
+                io.system_id, AUTOPILOT_COMPONENT, M.MAV_FRAME_GLOBAL, MAV_CMD_GUIDED_CHANGE_SPEED, 0, 0,
+                float(M.SPEED_TYPE_AIRSPEED), float(speed_mps), float(accel_mps2), 0.0, 0, 0, 0.0,
+            )
+        )  # fmt: skip
+
     def set_altitude(self, altitude_m: float, timeout_s: float = 3.0) -> None:
         """MAV_CMD_GUIDED_CHANGE_ALTITUDE (43001) as COMMAND_INT, relative to home. GUIDED only."""
         self.command_int(

@@ -170,6 +170,10 @@ class MavlinkVehicleLink(MavlinkConnection):
         """MAV_CMD_GUIDED_CHANGE_SPEED (43000). GUIDED only."""
         self.commands.set_airspeed(speed_mps, timeout_s)
 
+    def send_airspeed(self, speed_mps: float, accel_mps2: float = 0.0) -> None:
+        """MAV_CMD_GUIDED_CHANGE_SPEED (43000) as COMMAND_INT, not waiting for its ACK (in flight)."""
+        self.commands.send_airspeed(speed_mps, accel_mps2)
+
     def set_altitude(self, altitude_m: float, timeout_s: float = 3.0) -> None:
         """MAV_CMD_GUIDED_CHANGE_ALTITUDE (43001), relative to home. GUIDED only."""
         self.commands.set_altitude(altitude_m, timeout_s)
