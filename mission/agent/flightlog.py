@@ -1,6 +1,6 @@
 """Per-aircraft logs that survive: one pair of files per agent start, never overwritten.
 
-- ``<dir>/aircraft-<id>-<n>.jsonl``: JSON lines. ``n`` = 1, 2, ... is the agent start: each start
+- ``<dir>/agent-<id>-<n>.jsonl``: JSON lines. ``n`` = 1, 2, ... is the agent start: each start
   takes the next free number with an exclusive create (``open(..., "x")``), so a restarted (or a
   second) agent can never wipe an earlier log. The first line is a header (``{"header": {...}}``,
   with the scenario file's text, so logs gathered from hosts are enough for ``mission report``);
@@ -8,9 +8,10 @@
   lost line shows as a gap), ``{"t": ..., "event": "..."}`` lines for every 'why', and
   ``{"t": ..., "bus": {...}}`` lines with the bus counters (about once a second when they change).
   A log that ends with the ``stopped`` event was closed by its agent; one that does not, was not.
-- ``<dir>/aircraft-<id>-<n>.tlog``: MAVLink telemetry log in the usual ground-station form (8-byte
-  big-endian microseconds since the Unix epoch, then the raw MAVLink packet), readable by
-  pymavlink's ``mavutil.mavlink_connection(path)`` and its tools (mavlogdump.py, MAVExplorer).
+- ``<dir>/agent-<id>-<n>.tlog`` (same ``n``): the agent's side of its MAVLink link in the usual
+  ground-station form, stamped on the vehicle's clock (``vehicles.tlog``, whose naming scheme
+  ``<role>-<id>-<n>.tlog`` every .tlog of the stack follows), readable by pymavlink's
+  ``mavutil.mavlink_connection(path)`` and its tools (mavlogdump.py, MAVExplorer).
 
 Durability: every line is one unbuffered ``write()`` (in the kernel at once: a ``kill -9`` loses
 nothing written), and the file is ``fsync``-ed at least once a second (by a background thread,
@@ -32,13 +33,15 @@ from pathlib import Path
 
 import msgspec
 
+from vehicles.tlog import TlogWriter, VehicleClock, tlog_name
+
 TICK_FIELDS = (
     "t", "n", "wall", "x", "y", "gamma", "speed", "u", "u_cmd", "u_dem", "bank", "sat", "out", "hops", "root",
     "nbr_t", "nbr_seq", "phase", "late", "skipped",
 )  # fmt: skip
 FSYNC_PERIOD_S = 1.0  # wall seconds between fsyncs of a log being written
 BUS_RECORD_PERIOD_S = 1.0  # vehicle seconds between bus-counter lines (when they changed)
-_LOG_NAME = re.compile(r"^aircraft-(\d+)-(\d+)\.jsonl$")
+_LOG_NAME = re.compile(r"^agent-(\d+)-(\d+)\.jsonl$")
 _MAX_STARTS = 100_000
 
 _encoder = msgspec.json.Encoder()
@@ -94,13 +97,14 @@ _SYNC = _PeriodicSync(FSYNC_PERIOD_S)
 
 
 def log_stem(aircraft_id: int, start: int) -> str:
-    return f"aircraft-{aircraft_id}-{start}"
+    """``agent-<id>-<n>``: the stack's one naming scheme for logs, ``<role>-<id>-<n>`` (``vehicles.tlog``)."""
+    return f"agent-{aircraft_id}-{start}"
 
 
 def flight_logs(log_dir: Path, aircraft_id: int | None = None) -> list[Path]:
     """The flight logs (``.jsonl``) in ``log_dir``, of one aircraft or all, by (id, start)."""
     found = []
-    for path in Path(log_dir).glob("aircraft-*-*.jsonl"):
+    for path in Path(log_dir).glob("agent-*-*.jsonl"):
         m = _LOG_NAME.match(path.name)
         if m and (aircraft_id is None or int(m.group(1)) == aircraft_id):
             found.append((int(m.group(1)), int(m.group(2)), path))
@@ -137,14 +141,14 @@ class FlightLog:
 
     @classmethod
     def create(cls, log_dir: Path, aircraft_id: int, header: dict) -> FlightLog:
-        """The log of a new agent start: ``aircraft-<id>-<n>.jsonl`` with the first ``n`` whose
+        """The log of a new agent start: ``agent-<id>-<n>.jsonl`` with the first ``n`` whose
         ``.jsonl`` and ``.tlog`` are both free (taken by exclusive create, so two agents starting
         at once get different numbers). ``.tlog_path`` is the matching, still free, tlog name."""
         log_dir = Path(log_dir)
         log_dir.mkdir(parents=True, exist_ok=True)
         for start in range(1, _MAX_STARTS):
             stem = log_stem(aircraft_id, start)
-            tlog = log_dir / f"{stem}.tlog"
+            tlog = log_dir / tlog_name("agent", aircraft_id, start)
             if tlog.exists():
                 continue
             try:
@@ -192,44 +196,12 @@ class FlightLog:
             fh.close()
 
 
-class TlogWriter:
-    """Raw MAVLink packets with their wall time stamps (the ``.tlog`` format); exclusive create."""
-
-    def __init__(self, path: Path):
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._fh = _exclusive(self.path)
-        self._lock = threading.Lock()  # the link's receive thread and the control loop both write
-        self.count = 0
-        _SYNC.add(self._fh, self.path)
-
-    def write(self, msg) -> None:
-        """Log one pymavlink message that was received or packed for sending."""
-        self.write_many((msg,))
-
-    def write_many(self, msgs) -> None:
-        """Log pymavlink messages that arrived together (one datagram), stamped with one time, in
-        one ``write()``: a telemetry datagram holds two or three frames, and a system call per
-        frame was a tenth of the control loop's receiving."""
-        if self._fh is None:
-            return
-        stamp = _TLOG_STAMP.pack(int(time.time() * 1e6))
-        records = [stamp + bytes(buf) for buf in (m.get_msgbuf() for m in msgs) if buf]
-        if not records:
-            return
-        with self._lock:
-            if self._fh is None:
-                return
-            self._fh.write(b"".join(records))
-            self.count += len(records)
-
-    def close(self) -> None:
-        with self._lock:
-            fh, self._fh = self._fh, None
-        if fh is not None:
-            _SYNC.remove(fh)
-            os.fsync(fh.fileno())
-            fh.close()
+def open_agent_tlog(path: Path, clock: VehicleClock | None = None) -> TlogWriter:
+    """The agent's .tlog at ``path`` (``FlightLog.tlog_path``): the one ``vehicles.tlog`` writer,
+    unbuffered (every datagram one ``write()``) and fsync-ed once a second like the flight log."""
+    writer = TlogWriter(path, clock, buffered=False, before_close=lambda w: _SYNC.remove(w.file))
+    _SYNC.add(writer.file, writer.path)
+    return writer
 
 
 # -- reading ------------------------------------------------------------------------------------

@@ -23,7 +23,7 @@ from mission.agent.flightlog import FlightLog
 from mission.agent.override import PilotWatch
 from mission.agent.ticks import next_tick
 from mission.bus import StateMessage
-from mission.errors import LinkLost, LinkTimeout
+from mission.errors import BusError, LinkLost, LinkTimeout
 
 # Airspeed setpoints of the ground-speed hold (docs/guides/wind.md), per vehicle second at most.
 AIRSPEED_SETPOINT_HZ = 2.0
@@ -223,6 +223,14 @@ class AgentRunner:
         self.link.send_airspeed(speed_mps, hold.rate_max_mps2 if hold is not None else 0.0)
         self._airspeed_sent = (now_s, speed_mps)
 
+    def _announce(self, kind: str, text: str, time_s: float) -> None:
+        """Tell ground stations (the bus's event key) what the flight log just recorded; an event
+        that cannot go out is logged, never raised: steering does not depend on it."""
+        try:
+            self.bus.publish_event(kind, text, time_s)
+        except BusError as exc:
+            self.log.event(time_s, f"event not published: {exc}")
+
     def _tick(self, st, wake: float, skipped: int, wake_utc: float) -> None:
         self.bus.poll(own_time_s=st.time_s)  # peers' clocks are judged against ours
         latest = self.bus.latest_all()
@@ -239,6 +247,7 @@ class AgentRunner:
         verdict = self.watch.update(st.mode, st.armed, confirmed=st.heartbeat_seq > self._heartbeats_at_start)
         if verdict.event is not None:
             self.log.event(st.time_s, verdict.event, mode=st.mode)
+            self._announce("mode", verdict.event, st.time_s)
         if verdict.stop:
             self.stop_reason = verdict.event
         if verdict.steer and cmd.steer:
@@ -251,6 +260,7 @@ class AgentRunner:
         texts, self._statustexts_seen = self.link.statustexts_since(self._statustexts_seen)
         for text in texts:
             self.log.event(st.time_s, f"vehicle says: {text}")
+            self._announce("vehicle", text, st.time_s)
         newer = self.link.state()
         late = newer is not None and newer.time_s > st.time_s
         waiting_on = self.core.waiting_on if cmd.out_neighbour is None else None
@@ -278,6 +288,7 @@ class AgentRunner:
         s.missed += skipped + late
         for text in cmd.events:
             self.log.event(st.time_s, text)
+            self._announce("agent", text, st.time_s)
         self.log.tick(
             {
                 "t": st.time_s,

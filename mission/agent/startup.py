@@ -161,7 +161,7 @@ def run_preflight(o: StartOptions, scenario: Scenario, bus_config: BusConfig, ke
 
 
 def open_flight_log(o: StartOptions, p: Prepared) -> FlightLog:
-    """``<log-dir>/aircraft-N-K.jsonl``, its header saying what this start flies and how."""
+    """``<log-dir>/agent-N-K.jsonl``, its header saying what this start flies and how."""
     from mission.agent.flightlog import FlightLog
     from mission.realtime import scheduling_of
 
@@ -344,11 +344,10 @@ def go_realtime(o: StartOptions, log: FlightLog) -> None:
 def run_agent(o: StartOptions, p: Prepared, stop: threading.Event, console: Console) -> None:
     """Everything after :func:`prepare`: the logs, the vehicle, the swarm, then the flight until
     ``stop`` is set (or the runner stops itself), and one summary line."""
-    from mission.agent.flightlog import TlogWriter
-    from mission.agent.tlog_link import TloggedVehicleLink
+    from mission.agent.tlog_link import TloggedVehicleLink, agent_tlog
 
     log = open_flight_log(o, p)
-    tlog = TlogWriter(log.tlog_path)
+    tlog = agent_tlog(log.tlog_path, o.aircraft_id)
     link = TloggedVehicleLink(o.vehicle_url, o.aircraft_id, p.scenario.world.origin, tlog=tlog, signing_key=p.key)
     try:
         info = connect_vehicle(link, o, log, console)
