@@ -6,6 +6,7 @@ from mission.check.finding import Finding
 from mission.check.flight import fly, follower_findings
 from mission.check.leader import leader_findings
 from mission.check.theory import theory_findings
+from mission.check.wind import wind_checks
 from mission.plan import Plan
 
 
@@ -26,6 +27,7 @@ def certify(plan: Plan, duration_s: float | None = None, dt_s: float | None = No
         + follower_findings(plan, flown, duration, frozenset(f.vehicle for f in rest if f.status == "fail"))
         + safety_checks(plan)
         + airframe_checks(plan.scenario)
+        + wind_checks(plan)
     )
 
 

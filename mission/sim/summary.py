@@ -46,6 +46,8 @@ def summarise_batch(plan: Plan, result, offset: int = 0, backend: str = "batch")
         band = TURBULENCE_BAND[wind.turbulence]
         for k, v in enumerate(vehicles):
             v.update(wind_vehicle_summary(result, offset + k, plan.vehicles[k], band))
+            if v["converged"] and v["t_converged"] is None:  # judged on the settle window: from its start
+                v["t_converged"] = _num(result.wind_window.start[offset + k], 2)
         conv = [v["converged"] for v in vehicles]
     out = {
         "scenario": plan.scenario.name,
