@@ -31,6 +31,11 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--heading-spread", type=float, default=180.0, metavar="DEG", help="headings turned up to DEG (180: any)"
     )
+    p.add_argument(
+        "--wind",
+        metavar="SPEED[:DIRECTIONS]",
+        help="fly every scene in a wind of SPEED m/s, scene k from direction 360*k/DIRECTIONS deg (default 8)",
+    )
     p.add_argument("--json", metavar="PATH|-", help="write the result JSON to PATH, or stdout with '-'")
     p.add_argument("--plot", metavar="DIR", help="write the heat map (PNG) into DIR")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler (tcp://host:8786); default: local cluster")
@@ -51,6 +56,7 @@ def run(args) -> int:
         raise MissionError(f"--spread {args.spread}: need a finite distance >= 0 m")
     if not (math.isfinite(args.heading_spread) and 0 <= args.heading_spread <= 180):
         raise MissionError(f"--heading-spread {args.heading_spread}: need 0..180 degrees")
+    wind = _wind(args.wind) if args.wind is not None else None
     scenario = load_scenario(args.scenario)
     duration = args.duration if args.duration is not None else scenario.sim.duration_s
     dt = args.dt if args.dt is not None else scenario.sim.dt_s
@@ -67,6 +73,7 @@ def run(args) -> int:
         seed=args.seed,
         spread_m=args.spread,
         heading_spread_rad=math.radians(args.heading_spread),
+        wind=wind,
     )
     progress = Progress(f"sweep {scenario.name} ({c1.size}x{c2.size} gains x {args.scenes} scenes)")
     with dask_client(args.scheduler, args.workers) as client:
@@ -89,6 +96,18 @@ def run(args) -> int:
         path = write_sweep_figure(result, args.plot, boundary=_nominal_boundary(scenario, c1, c2))
         print(f"figure: {path}", file=sys.stderr)
     return 0
+
+
+def _wind(text: str) -> tuple[float, int]:
+    """``SPEED[:DIRECTIONS]`` -> (m/s, N); refused in one line naming the option."""
+    speed, _, dirs = text.partition(":")
+    try:
+        value, n = float(speed), int(dirs) if dirs else 8
+    except ValueError:
+        raise MissionError(f"--wind {text}: expected SPEED[:DIRECTIONS], e.g. 6.5:8") from None
+    if not (math.isfinite(value) and 0 <= value <= 100) or n < 1:
+        raise MissionError(f"--wind {text}: need 0 <= SPEED <= 100 m/s and DIRECTIONS >= 1")
+    return value, n
 
 
 def _nominal_boundary(scenario, c1, c2, points=41):

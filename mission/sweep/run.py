@@ -27,6 +27,7 @@ class SweepSettings:
     seed: int = 0
     spread_m: float = 10.0  # start positions moved within a disc of this radius
     heading_spread_rad: float = math.pi  # headings turned by up to this (pi: any heading)
+    wind: tuple[float, int] | None = None  # (m/s, N): scene k in that wind from 360 k / N deg (mod N)
 
 
 def chunk_jobs(jobs: list, vehicles_per_job: int) -> list[list]:
@@ -44,7 +45,7 @@ def run_sweep(scenario: Scenario, settings: SweepSettings, client=None, progress
     if settings.n_scenes < 1:
         raise SweepError("--scenes must be at least 1")
     flyable, dropped = perturbed_scenes(
-        scenario, settings.n_scenes, settings.seed, settings.spread_m, settings.heading_spread_rad
+        scenario, settings.n_scenes, settings.seed, settings.spread_m, settings.heading_spread_rad, settings.wind
     )
     if not flyable:
         raise SweepError(
@@ -79,6 +80,7 @@ def run_sweep(scenario: Scenario, settings: SweepSettings, client=None, progress
     return {
         "scenario": scenario.name,
         "duration": settings.duration_s,
+        **({} if settings.wind is None else {"wind": {"speed": settings.wind[0], "directions": settings.wind[1]}}),
         "dt": settings.dt_s,
         "seed": settings.seed,
         "perturbation": {

@@ -13,6 +13,7 @@ from mission.guidance.angles import wrap
 from mission.guidance.cc_path import direction_feasibility
 from mission.plan import Plan, build_plan
 from mission.scenario import Scenario
+from mission.sim.wind_scenes import with_wind
 
 # Gains only matter to build_plan when the scenario omits them (it then searches for certified
 # ones, ~0.5 s per scene); the sweep sets its own, so any fixed pair does here.
@@ -65,15 +66,23 @@ def unflyable_reason(plan: Plan) -> str | None:
 
 
 def perturbed_scenes(
-    scenario: Scenario, n_scenes: int, seed: int, spread_m: float, heading_spread_rad: float
+    scenario: Scenario, n_scenes: int, seed: int, spread_m: float, heading_spread_rad: float, wind=None
 ) -> tuple[list[tuple[int, Plan]], list[tuple[int, str]]]:
     """Plan ``n_scenes`` perturbed scenes. Returns (flyable: [(scene index, plan)], dropped:
-    [(scene index, reason)]); scenes no gains could fix are dropped, not counted as failures."""
+    [(scene index, reason)]); scenes no gains could fix are dropped, not counted as failures.
+    ``wind`` (m/s, N directions): scene k flies in that wind from ``360 (k mod N) / N`` degrees
+    (the scenario's turbulence, seed and mode kept; `mission sweep --wind`)."""
     c1, c2 = _PLACEHOLDER_GAINS
     base = dataclasses.replace(scenario, guidance=dataclasses.replace(scenario.guidance, c1=c1, c2=c2))
     flyable, dropped = [], []
     for k in range(n_scenes):
-        plan = build_plan(perturb(base, scene_rng(seed, k), spread_m, heading_spread_rad))
+        scene = perturb(base, scene_rng(seed, k), spread_m, heading_spread_rad)
+        if wind is not None:
+            speed, directions = wind
+            w = scenario.wind
+            scene = with_wind(scene, speed, 360.0 * (k % directions) / directions,
+                              w.turbulence if w else "none", w.seed + k if w else 1)  # fmt: skip
+        plan = build_plan(scene)
         why = unflyable_reason(plan)
         if why is None:
             flyable.append((k, plan))

@@ -1,0 +1,37 @@
+"""A mock swarm over MAVLink in wind (config/wind.toml: 6.5 m/s, w/V 0.18-0.30, light turbulence):
+every agent flies the ground-frame law, holds its ground speed by airspeed setpoints, and keeps
+its orbit. Real processes, real zenoh, real MAVLink; readiness from the processes themselves."""
+
+import math
+
+import pytest
+
+from mission.agent.flightlog import latest_log, read_flight_log
+from mission.plan import build_plan
+from mission.scenario import load_scenario
+from mission.swarm.run import Swarm, SwarmOptions
+from tests.conftest import CONFIG
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+DURATION_S = 450.0
+WINDOW_S = 150.0  # the last two laps of the 300 m leader orbit at 25 m/s
+
+
+def test_mock_swarm_in_wind_holds_its_orbits_with_the_ground_frame_law(tmp_path):
+    path = CONFIG / "wind.toml"
+    plan = build_plan(load_scenario(path))
+    opts = SwarmOptions(scenario_path=path, time_scale=5.0, duration_s=DURATION_S, log_dir=tmp_path)
+    with Swarm(plan, opts) as swarm:
+        swarm.run_for(DURATION_S)
+    for vp in plan.vehicles:
+        spec = plan.scenario.vehicle(vp.id)
+        _, rows, _ = read_flight_log(latest_log(tmp_path, vp.id))
+        window = [r for r in rows if r["t"] >= rows[-1]["t"] - WINDOW_S]
+        ratio = [math.hypot(r["x"], r["y"]) / vp.radius_expected for r in window]
+        airspeed = [r["speed"] for r in window]
+        # Light turbulence: the 10% band (the batch simulator keeps this scenario within ~5%).
+        assert 0.9 < min(ratio) and max(ratio) < 1.1, (vp.id, min(ratio), max(ratio))
+        # The hold is at work: the airspeed swings with the wind, about v -+ w, within its range.
+        lo, hi = spec.airspeed_bounds
+        assert max(airspeed) - min(airspeed) > 8.0, (vp.id, min(airspeed), max(airspeed))
+        assert lo - 0.5 <= min(airspeed) and max(airspeed) <= hi + 0.5
