@@ -20,6 +20,7 @@ import jsbsim  # after .quiet, which sets JSBSIM_DEBUG before the first import  
 
 from vehicles.backend import BackendState, InitialState
 from vehicles.limits import wrap_scalar
+from vehicles.turbulence import W20_FPS
 
 from . import airframes, c172x, tuning
 from .airframes import FT_M
@@ -30,6 +31,9 @@ from .lateral import BankLimits, LateralGains, LateralState
 from .longitudinal import LongitudinalState
 from .quiet import silence_jsbsim
 from .tick import FusedTick
+
+JSBSIM_MILSPEC = 3  # atmosphere/turb-type: ttMilspec (FGWinds.h enum; settled by a null test)
+JSBSIM_SEVERITY = {"light": 3, "moderate": 4, "severe": 6}  # milspec/severity: FGWinds.h's table
 
 KT_MPS = 1852.0 / 3600.0
 
@@ -200,6 +204,7 @@ class JSBSimBackend:
         self._aircraft = aircraft
         self._fdm = airframes.load_model(aircraft, self._dt_jsbsim)
         self._trim()
+        self._turbulence()
         if gains is None:  # from the airframe itself, measured at this trim (sim_bridge.tuning)
             gains = tuning.gains_from_response(
                 identify_cached(aircraft, initial.airspeed_mps, initial.alt_m, initial.origin_alt_m)
@@ -276,6 +281,21 @@ class JSBSimBackend:
             raise SimulatorError(
                 f"JSBSim backend: {self._aircraft} does not trim at {i.airspeed_mps:g} m/s, {i.alt_m:g} m: {e}"
             ) from e
+
+    def _turbulence(self) -> None:
+        """The scenario's turbulence as JSBSim's own MIL-F-8785C model, after the trim (a gusty
+        trim does not converge). ``atmosphere/turb-type`` 3 is ttMilspec: a null test
+        (tests/sim_bridge/test_jsbsim_turbulence.py) shows 0 and 1 give no gusts with these
+        properties and 3 and 4 (ttTustin, the same Dryden spectrum) both do; FGWinds.h's prose
+        number is the Tustin one."""
+        level = self._initial.turbulence
+        if level == "none":
+            return
+        f = self._fdm
+        f["simulation/randomseed"] = 1000 * int(self._initial.turbulence_seed) + int(self._initial.vehicle_id)
+        f["atmosphere/turb-type"] = JSBSIM_MILSPEC
+        f["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = W20_FPS[level]
+        f["atmosphere/turbulence/milspec/severity"] = JSBSIM_SEVERITY[level]
 
     # -- PhysicsBackend -----------------------------------------------------------------------
 
