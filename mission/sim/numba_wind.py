@@ -110,7 +110,11 @@ def _turn(c, s, chi, turn, cs, ss):
 @numba.njit(cache=True, error_model="numpy")
 def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh, trace_every, trace):
     """Steps ``k0 .. k0 + n_steps`` of vehicles ``o .. e-1``; ``fresh``: k0 is the run's first
-    sample (else it was sampled at the end of the previous call and is not sampled again)."""
+    sample (else it was sampled at the end of the previous call and is not sampled again).
+
+    One long function on purpose, like the still-air kernel's: the tile's working arrays live in
+    it and the per-stage loops are fused over them; split into calls, numba passes ~30 arrays per
+    stage and the loops no longer share their loads."""
     m = e - o
     x, y, chi, c, s, vg = (st.x[o:e].copy(), st.y[o:e].copy(), st.chi[o:e].copy(), st.c[o:e].copy(),
                            st.s[o:e].copy(), st.vg[o:e].copy())  # fmt: skip
