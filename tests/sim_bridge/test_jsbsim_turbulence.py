@@ -22,6 +22,7 @@ def _gust_std(turb_type: int, seconds: float = 60.0) -> np.ndarray:
     f = jsbsim.FGFDMExec(None)
     f.set_debug_level(0)
     f.load_model("c172x")
+    f.disable_output()  # the c172x asks for a CSV log in the working directory
     f["ic/h-sl-ft"], f["ic/vc-kts"] = 1000.0, 90.0
     f.run_ic()
     f["atmosphere/turb-type"] = turb_type
