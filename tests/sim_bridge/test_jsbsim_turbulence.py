@@ -22,7 +22,6 @@ def _gust_std(turb_type: int, seconds: float = 60.0) -> np.ndarray:
     f = jsbsim.FGFDMExec(None)
     f.set_debug_level(0)
     f.load_model("c172x")
-    f.disable_output()  # the c172x asks for a CSV log in the working directory
     f["ic/h-sl-ft"], f["ic/vc-kts"] = 1000.0, 90.0
     f.run_ic()
     f["atmosphere/turb-type"] = turb_type
@@ -36,7 +35,8 @@ def _gust_std(turb_type: int, seconds: float = 60.0) -> np.ndarray:
 
 
 @pytest.mark.slow
-def test_null_test_settles_the_turb_type_enum():
+def test_null_test_settles_the_turb_type_enum(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the c172x writes a CSV log into the working directory
     assert np.all(_gust_std(0, 20.0) == 0.0) and np.all(_gust_std(1, 20.0) == 0.0)
     milspec = _gust_std(JSBSIM_MILSPEC)
     assert JSBSIM_MILSPEC == 3
