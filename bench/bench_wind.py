@@ -87,7 +87,12 @@ def chain_figures(quick):
 
 
 def scene_figures(quick):
+    import dataclasses
+
     base = load_scenario(CONFIG / "realistic.toml")
+    # The certified gains once (a search of ~0.5 s), not once per scene: they do not depend on the wind.
+    nominal = build_plan(base)
+    base = dataclasses.replace(base, guidance=dataclasses.replace(base.guidance, c1=nominal.c1, c2=nominal.c2))
     seeds = 2 if quick else 20
     dirs = DIRECTIONS[::4] if quick else DIRECTIONS
     duration = 600.0
