@@ -33,6 +33,7 @@ from mission.agent.model import (
 from mission.agent.neighbours import NEAREST, Choice, Peer, choose_nearest, choose_nearest_connected
 from mission.agent.safehold import SafeHold, hold_turn_rate
 from mission.agent.snapshot_tree import snapshot_tree_edge
+from mission.agent.wind_steer import steer_in_wind
 from mission.guidance import angles
 from mission.guidance.leader import PHASE_JOIN
 from mission.guidance.rebind import scalar
@@ -407,11 +408,16 @@ class AgentCore:
         u = float(saturate(demand, self.p.u_min, self.p.u_max))
         saturated = u != demand or (self.p.is_leader and (u <= self.p.u_min or u >= self.p.u_max))
         hops, root = self._hops_root(fresh)
+        bank, airspeed = float(bank_from_turn_rate(u, own.speed_mps)), None
+        if self.p.wind is not None and own.ground_speed_mps is not None and own.heading_rad is not None:
+            w = steer_in_wind(self.p.wind, u, own.ground_speed_mps, own.speed_mps, own.heading_rad, own.gamma_rad)
+            bank, airspeed, saturated = w.bank_rad, w.airspeed_mps, saturated or w.saturated
         return Command(
             time_s=now,
             u_cmd=u,
             u_demand=demand,
-            bank_rad=float(bank_from_turn_rate(u, own.speed_mps)),
+            bank_rad=bank,
+            airspeed_mps=airspeed,
             saturated=saturated,
             out_neighbour=self._sel.neighbour,
             hops=hops,

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any, cast
 
 from mission.agent.neighbours import SenseFn
 from mission.agent.safehold import HOLD_TIMEOUT_S
+from mission.agent.wind_steer import WindSteerParams, wind_steer_params
 
 if TYPE_CHECKING:
     from mission.bus.message import Role
@@ -39,6 +40,8 @@ class OwnState:
     gamma_rad: float
     speed_mps: float
     turn_rate_radps: float
+    ground_speed_mps: float | None = None  # in wind: GPS ground speed (gamma_rad is the course)
+    heading_rad: float | None = None  # in wind: the air heading (ATTITUDE yaw), CCW from east
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,8 @@ class PeerState:
     root_leader: int | None
     seq: int
     nonce: int = 0  # the sender's session (a new one: it restarted)
+    course_rad: float | None = None  # in wind (mission.bus.StateMessage): course over ground
+    ground_speed_mps: float | None = None
 
 
 @dataclass(frozen=True)
@@ -87,6 +92,7 @@ class AgentParams:
     tree_level_s: float = 0.25  # the snapshot tree's wait: order_timeout_s + this per level of our depth
     holddown_s: float = HOLDDOWN_S
     hold_timeout_s: float = HOLD_TIMEOUT_S  # safe hold this long -> the vehicle's failsafe (safehold.py)
+    wind: WindSteerParams | None = None  # the ground-frame law's hold (None: still air, today's law)
 
     @property
     def is_leader(self) -> bool:
@@ -123,6 +129,7 @@ def params_from_plan(plan: Plan, vehicle_id: int, **overrides: Any) -> AgentPara
         target_m=(float(scenario.world.target_m[0]), float(scenario.world.target_m[1])) if leader else None,
         orbit_radius_m=vp.orbit_radius if leader else None,
         orbit_direction=vp.orbit_direction if leader else None,
+        wind=wind_steer_params(scenario, spec),
         **overrides,
     )
 
@@ -145,3 +152,4 @@ class Command:
     phase: float | None  # leaders: 0 join, 1 hold
     events: tuple[str, ...] = ()
     steer: bool = True  # False: send no setpoint (a long safe hold handed over to the vehicle's failsafe)
+    airspeed_mps: float | None = None  # in wind (ground mode): the ground-speed hold's airspeed setpoint
