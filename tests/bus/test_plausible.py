@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mission.agent.core import AgentCore, OwnState, params_from_plan
-from mission.bus import DropReason, Inbox, KeySpace, Plausibility, encode
+from mission.bus import DropReason, Inbox, KeySpace, Plausibility, StateMessage, encode
 from mission.bus.plausible import CARRY_ON_SPAN_S, CONFIRM, QUIET_S
 from mission.plan import build_plan
 from mission.scenario import scenario_from_toml
@@ -330,7 +330,8 @@ def test_an_unknown_id_is_never_chosen_even_if_heard():
 
 def test_seq_sentinel_free_wire_round_trip_keeps_nonce():
     msg = _leader_at(3)
-    assert msgspec.msgpack.decode(encode(msg))[-1] == NONCE
+    at = StateMessage.__struct_fields__.index("nonce") + 1  # element 0 is the schema tag
+    assert msgspec.msgpack.decode(encode(msg))[at] == NONCE
 
 
 def test_a_sender_that_left_may_carry_on_but_what_it_had_sent_is_a_recording():
