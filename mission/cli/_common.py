@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from mission.errors import MissionError
+from mission.scenario.bounds import run_length_problem
 
 # Local MAVLink ports: `mission vehicle` listens on udpin:127.0.0.1:<base + id> by default and
 # `mission start` sends to udpout:127.0.0.1:<base + id>.
@@ -60,6 +61,8 @@ def run_length(scenario, duration: float | None, dt: float | None) -> tuple[floa
     dt = scenario.sim.dt_s if dt is None else dt
     if not (math.isfinite(duration) and math.isfinite(dt) and duration > 0 and 0 < dt <= duration):
         raise MissionError("need --duration > 0 and 0 < --dt <= duration")
+    if problem := run_length_problem(duration, dt):  # the bounds of [sim] (docs/reference/scenario.md)
+        raise MissionError(problem)
     return duration, dt
 
 

@@ -11,7 +11,10 @@ import time
 from pathlib import Path
 
 from mission.errors import MissionError
+from mission.scenario.bounds import SECTION_BOUNDS
 from vehicles.registry import backend_names
+
+MAX_DURATION_S = SECTION_BOUNDS["sim"]["duration"][1]
 
 DEFAULT_TIME_SCALE = 1.0  # SPEC §9: real time unless asked; the README runs the built-in one at 10x
 
@@ -150,8 +153,8 @@ def run(args: argparse.Namespace) -> int:
     if args.vehicles_per_process > 1 and args.backend != "mock":
         raise MissionError("--vehicles-per-process: only mock vehicles share a process (JSBSim needs a core each)")
     duration = args.duration if args.duration is not None else scenario.sim.duration_s
-    if not duration > 0:
-        raise MissionError(f"--duration must be > 0, got {duration:g}")
+    if not 0 < duration <= MAX_DURATION_S:  # [sim]'s bound (docs/reference/scenario.md)
+        raise MissionError(f"--duration must be in (0, {MAX_DURATION_S:g}] s, got {duration:g}")
     link = parse_link_spec(args.link) if args.link is not None else None
     faults = [parse_fault(text) for text in args.fault]
     check_schedule(faults, scenario.ids, duration)

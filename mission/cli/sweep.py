@@ -8,6 +8,7 @@ import numpy as np
 from mission.cli._common import Progress, check_output_file, prepare_output_dir, write_json
 from mission.errors import MissionError
 from mission.scenario import load_scenario
+from mission.scenario.bounds import run_length_problem
 
 
 def add_parser(sub) -> None:
@@ -56,6 +57,8 @@ def run(args) -> int:
     dt = args.dt if args.dt is not None else scenario.sim.dt_s
     if not (math.isfinite(duration) and math.isfinite(dt) and duration > 0 and 0 < dt <= duration):
         raise MissionError("need --duration > 0 and 0 < --dt <= duration")
+    if problem := run_length_problem(duration, dt):
+        raise MissionError(problem)
     check_output_file(args.json)
     prepare_output_dir(args.plot)
     settings = SweepSettings(

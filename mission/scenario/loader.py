@@ -16,6 +16,7 @@ from typing import Any
 import msgspec
 
 from mission.errors import ScenarioError
+from mission.scenario.bounds import limits_depend_on_bad, out_of_bounds, steps_problem, turn_rate_problem
 from mission.scenario.model import (
     GuidanceSettings,
     LeaderRule,
@@ -119,6 +120,8 @@ def _world(table: Any, where: "Where") -> World:
     raw = convert(table, RawWorld, where, "[world]")
     if not (-90.0 <= raw.origin.lat <= 90.0 and -180.0 <= raw.origin.lon <= 180.0):
         raise where.error("[world] key 'origin': lat must be in [-90, 90] and lon in [-180, 180]")
+    _refuse_out_of_bounds(where, "[world]", "world", raw)
+    _refuse_out_of_bounds(where, "[world] origin", "world.origin", raw.origin)
     return World(
         target_m=raw.target, origin=Origin(lat_deg=raw.origin.lat, lon_deg=raw.origin.lon, alt_m=raw.origin.alt)
     )
@@ -128,6 +131,9 @@ def _sim(table: Any, where: "Where") -> SimSettings:
     raw = convert(table, RawSim, where, "[sim]")
     if raw.duration <= 0 or raw.dt <= 0 or raw.dt > raw.duration:
         raise where.error("[sim]: need duration > 0 and 0 < dt <= duration")
+    _refuse_out_of_bounds(where, "[sim]", "sim", raw)
+    if problem := steps_problem(raw.duration, raw.dt):
+        raise where.error(f"[sim] keys 'duration' and 'dt': {problem}")
     return SimSettings(duration_s=raw.duration, dt_s=raw.dt)
 
 
@@ -135,6 +141,7 @@ def _leaders(table: Any, where: "Where") -> LeaderRule:
     raw = convert(table, RawLeaders, where, "[leaders]")
     if raw.beta <= 0:
         raise where.error("[leaders] key 'beta': must be > 0 (Proposition 1)")
+    _refuse_out_of_bounds(where, "[leaders]", "leaders", raw)
     return LeaderRule(beta=raw.beta, alpha=raw.alpha)
 
 
@@ -170,6 +177,13 @@ def _refuse_non_finite(obj: Any, raw: dict, where: Where, problems: Problems, pa
             _refuse_non_finite(v, raw, where, problems, f"{path}[{i}]")
 
 
+def _refuse_out_of_bounds(where: Where, label: str, section: str, struct) -> None:
+    """One line per number of a converted table outside its physical bounds (mission.scenario.bounds)."""
+    found = out_of_bounds(section, msgspec.structs.asdict(struct))
+    if found:
+        raise ScenarioError("\n".join(str(where.error(f"{label} {line}")) for line in found.values()))
+
+
 def _vehicle_label(table: Any, index: int) -> str:
     """ "vehicle 3" by its id, or "[[vehicle]] #2" (its place in the file) when it has no usable id."""
     vid = table.get("id") if isinstance(table, dict) else None
@@ -183,8 +197,12 @@ def _vehicle(table: Any, defaults: dict, index: int, where: Where) -> VehicleSpe
     vw = where.at_vehicle(_vehicle_label(table, index))
     rv: RawVehicle = convert(_merged(table, defaults, vw), RawVehicle, vw, "")
     errors = _vehicle_rules(rv, table, vw)
+    said = {key for e in errors for key in re.findall(r"key '(\w+)'", str(e))}  # a rule already refused
+    out_of_range = {k: v for k, v in out_of_bounds("vehicle", msgspec.structs.asdict(rv)).items() if k not in said}
+    errors += [vw.error(line) for line in out_of_range.values()]
     gamma = _collect(errors, _heading, rv, vw)
-    limits = _collect(errors, _limits, rv, vw)
+    # Limits derived from an absurd speed or bank would be infinities: its bound line says enough.
+    limits = None if limits_depend_on_bad(out_of_range) else _collect(errors, _limits, rv, vw)
     if errors:
         raise ScenarioError("\n".join(str(e) for e in errors))
     return VehicleSpec(
@@ -247,6 +265,8 @@ def _limits(rv: RawVehicle, vw: Where) -> tuple[tuple[float, float], tuple[float
         lower, upper = rv.turn_rate_limits
         if lower >= 0 or upper <= 0:
             raise vw.error(f"key 'turn_rate_limits': need lower < 0 < upper (rad/s, + = left), got [{lower}, {upper}]")
+        if problem := turn_rate_problem(lower, upper, rv.speed, "turn_rate_limits"):
+            raise vw.error(problem)
         left, right = bank_limits_from_turn_rate(lower, upper, rv.speed)
         return (float(lower), float(upper)), (float(left), float(right))
     if rv.bank_limits_deg is not None:
@@ -254,6 +274,8 @@ def _limits(rv: RawVehicle, vw: Where) -> tuple[tuple[float, float], tuple[float
         if not (0 < left < 90 and 0 < right < 90):
             raise vw.error(f"key 'bank_limits_deg': need 0 < left, right < 90 degrees, got [{left}, {right}]")
         u_min, u_max = turn_rate_limits_from_bank(left, right, rv.speed)
+        if problem := turn_rate_problem(u_min, u_max, rv.speed, "bank_limits_deg"):
+            raise vw.error(problem)
         return (float(u_min), float(u_max)), (float(left), float(right))
     raise vw.error("missing limits: give 'turn_rate_limits' or 'bank_limits_deg' (here or in [defaults])")
 
@@ -295,6 +317,7 @@ def _guidance(table: Any, where: Where) -> GuidanceSettings:
         raise where.error(f"[guidance] key 'rate_hz': must be > 0, got {g.rate_hz}")
     if g.sensing_range is not None and g.sensing_range <= 0:
         raise where.error(f"[guidance] key 'sensing_range': must be > 0 m, got {g.sensing_range}")
+    _refuse_out_of_bounds(where, "[guidance]", "guidance", g)
     return GuidanceSettings(
         c1=g.c1,
         c2=g.c2,
