@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import os
 import signal
 import sys
 from pathlib import Path
 
 from mission.cli._common import add_bus_arguments
 from mission.errors import MissionError
+from mission.monitor import DEFAULT_MAX_CLIENTS, TOKEN_ENV
 
 DEFAULT_PORT = 8080
 DEFAULT_STALE_S = 1.5  # the agents' own stale-neighbour timeout (docs/reference/scenario.md)
@@ -51,12 +53,34 @@ def add_parser(subparsers) -> None:
         metavar="S",
         help=f"wall seconds without a state before a row is marked stale (default {DEFAULT_STALE_S:g})",
     )
+    parser.add_argument(
+        "--allow-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="a DNS name the page may be opened under, repeatable (IP addresses, localhost and this "
+        "machine's name always may: any other Host is refused, against DNS rebinding)",
+    )
+    parser.add_argument(
+        "--token",
+        default=os.environ.get(TOKEN_ENV),
+        help=f"access token the page, /ws and /api/state ask for (?token=, or Authorization: Bearer); "
+        f"default ${TOKEN_ENV}, else none",
+    )
+    parser.add_argument(
+        "--max-clients",
+        type=int,
+        default=DEFAULT_MAX_CLIENTS,
+        metavar="N",
+        help=f"websocket clients at once; one more is refused with HTTP 503 (default {DEFAULT_MAX_CLIENTS})",
+    )
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from mission.bus import BusConfig, session_config
     from mission.monitor.feed import SwarmFeed
+    from mission.monitor.guard import Guard
     from mission.monitor.server import serve
     from mission.monitor.view import facts_from_plan
 
@@ -64,12 +88,18 @@ def run(args: argparse.Namespace) -> int:
         raise MissionError(f"--port must be in 0..65535, got {args.port}")
     if not args.stale_after > 0:
         raise MissionError(f"--stale-after must be > 0, got {args.stale_after:g}")
-    facts = None
+    if args.max_clients < 1:
+        raise MissionError(f"--max-clients must be >= 1, got {args.max_clients}")
+    facts, plausibility = None, None
     if args.scenario is not None:
+        from mission.bus import Plausibility
         from mission.plan import build_plan
         from mission.scenario import load_scenario
 
-        facts = facts_from_plan(build_plan(load_scenario(args.scenario)))
+        scenario = load_scenario(args.scenario)
+        facts = facts_from_plan(build_plan(scenario))
+        plausibility = Plausibility.from_scenario(scenario)  # the agents' checks on what a state may say
+    guard = Guard(args.allow_host, args.token, args.max_clients)
     config = BusConfig(swarm=args.swarm, connect=tuple(args.bus), zenoh_config=args.zenoh_config)
     session_config(config)  # a bad config file is the user's mistake: say so now, do not retry it
     where = ", ".join(args.bus) or "the configured endpoint"
@@ -82,9 +112,9 @@ def run(args: argparse.Namespace) -> int:
         loop = asyncio.get_running_loop()
         for sig in (signal.SIGINT, signal.SIGTERM):
             loop.add_signal_handler(sig, stop.set)
-        await serve(feed, args.host, args.port, stop, ready)
+        await serve(feed, args.host, args.port, stop, ready, guard=guard)
 
-    with SwarmFeed(config, facts, args.stale_after) as feed:
+    with SwarmFeed(config, facts, args.stale_after, plausibility=plausibility) as feed:
         asyncio.run(main(feed))
     return 0
 

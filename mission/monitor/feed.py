@@ -14,7 +14,7 @@ import time
 from collections import deque
 from datetime import UTC, datetime
 
-from mission.bus import BusConfig, Heard, SwarmBus
+from mission.bus import BusConfig, Heard, Plausibility, SwarmBus
 from mission.errors import BusError
 from mission.monitor.events import EVENT_LOG, Event, changes, from_agent
 from mission.monitor.view import Observed, ScenarioFacts, build_view
@@ -37,8 +37,10 @@ class SwarmFeed:
         facts: ScenarioFacts | None = None,
         stale_after_s: float = 1.5,
         period_s: float = 0.1,
+        plausibility: Plausibility | None = None,
     ):
         self.config = config
+        self.plausibility = plausibility  # the scenario's limits, as the agents apply them
         self.facts = facts
         self.stale_after_s = stale_after_s
         self.period_s = period_s
@@ -95,7 +97,7 @@ class SwarmFeed:
             while not self._stop.is_set():
                 if bus is None:
                     try:
-                        bus = SwarmBus(self.config, listen_all=True).open()
+                        bus = self.open_bus()
                         bus.listen_events()
                         self.opened.set()
                     except BusError as exc:
@@ -107,6 +109,15 @@ class SwarmFeed:
         finally:
             if bus is not None:
                 bus.close()  # an unclosed zenoh session hangs the process at exit
+
+    def open_bus(self) -> SwarmBus:
+        """The monitor's read-only session, with the agents' receive checks on every state.
+
+        Hook for signed state (issue 23, the ``secbus`` work): when the bus verifies each
+        aircraft's signature on receive, pass the swarm's verifier here exactly as the agents'
+        start-up does, so the page shows only what an agent would believe.
+        """
+        return SwarmBus(self.config, listen_all=True, plausibility=self.plausibility).open()
 
     def _publish(self, view: dict) -> None:
         rows = {r["id"]: r for r in view["aircraft"]}

@@ -4,7 +4,8 @@ pushes the feed's latest view to every open page.
 Routes: ``/`` the page, its script and style inlined and the current view embedded (all shipped in the package: no CDN, these
 machines may have no internet); ``/static/<file>`` the same files one by one; ``/ws`` a websocket: first ``{"type": "hello", "trails",
 "view"}``, then ``{"type": "view", ...}`` every ``push_period_s``; ``/api/state`` the same view
-as JSON, for scripts and ``curl``. Nothing here writes to the bus.
+as JSON, for scripts and ``curl``. Nothing here writes to the bus. Every route first passes the
+:class:`~mission.monitor.guard.Guard`: Host and Origin checks, the optional token, the client cap.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from collections.abc import Callable
 from aiohttp import WSMsgType, web
 
 from mission.monitor.feed import SwarmFeed
+from mission.monitor.guard import Guard
 
 _CONTENT_TYPES = {".html": "text/html", ".js": "text/javascript", ".css": "text/css", ".svg": "image/svg+xml"}
 _INITIAL_VIEW = b'<script id="initial-view" type="application/json">null</script>'
@@ -51,11 +53,12 @@ def _inline_page(assets: dict[str, tuple[bytes, str]]) -> bytes:
     return page.encode()
 
 
-def make_app(feed: SwarmFeed, push_period_s: float = 0.1) -> web.Application:
-    """The aiohttp application serving ``feed``."""
+def make_app(feed: SwarmFeed, push_period_s: float = 0.1, guard: Guard | None = None) -> web.Application:
+    """The aiohttp application serving ``feed`` to the clients ``guard`` admits (default: local pages)."""
     assets = _assets()
     page = _inline_page(assets)
-    app = web.Application()
+    guard = guard if guard is not None else Guard()
+    app = web.Application(middlewares=[guard.middleware])
 
     async def index(request: web.Request) -> web.Response:
         # The current view goes into the page itself, so it draws without waiting for the websocket.
@@ -74,6 +77,13 @@ def make_app(feed: SwarmFeed, push_period_s: float = 0.1) -> web.Application:
         return web.json_response(feed.view())
 
     async def websocket(request: web.Request) -> web.WebSocketResponse:
+        guard.admit()  # past the cap: HTTP 503 before the upgrade
+        try:
+            return await _serve_websocket(request)
+        finally:
+            guard.leave()
+
+    async def _serve_websocket(request: web.Request) -> web.WebSocketResponse:
         ws = web.WebSocketResponse(heartbeat=10.0)
         await ws.prepare(request)
 
@@ -109,11 +119,12 @@ async def serve(
     stop: asyncio.Event,
     on_ready: Callable[[str], None] = lambda url: None,
     push_period_s: float = 0.1,
+    guard: Guard | None = None,
 ) -> None:
     """Serve ``feed`` on ``host:port`` (0 = a free port) until ``stop`` is set.
 
     ``on_ready(url)`` is called once the socket listens. An address in use raises OSError."""
-    runner = web.AppRunner(make_app(feed, push_period_s), access_log=None, handle_signals=False)
+    runner = web.AppRunner(make_app(feed, push_period_s, guard), access_log=None, handle_signals=False)
     await runner.setup()
     try:
         site = web.TCPSite(runner, host, port)

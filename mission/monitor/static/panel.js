@@ -20,8 +20,44 @@ function row(id) {
   return tr;
 }
 
-function alertHtml(x) {
-  return `<span class="alert alert-${x.kind.replace(/ /g, "-")}" data-level="${x.level}" title="${x.text}">${x.text}</span>`;
+// Every cell is built from nodes and textContent, never parsed HTML: a text from the bus (an
+// alert, a mode, an event) can never become markup in the operator's page.
+function span(className, text) {
+  const s = document.createElement("span");
+  if (className) s.className = className;
+  s.textContent = text;
+  return s;
+}
+
+function withSub(main, sub) {
+  return [document.createTextNode(`${main} `), span("sub", sub)];
+}
+
+function idCell(a) {
+  const box = span("idcell", "");
+  const dot = document.createElement("i");
+  dot.style.background = colourOf(a);
+  const b = document.createElement("b");
+  b.textContent = String(a.id);
+  box.append(dot, b, document.createTextNode(" "), span("sub", a.role === "leader" ? "L" : "F"));
+  return [box];
+}
+
+function alertNode(x) {
+  const s = span(`alert alert-${String(x.kind).replace(/[^A-Za-z0-9_-]/g, "-")}`, x.text);
+  s.dataset.level = x.level;
+  s.title = x.text;
+  return s;
+}
+
+function cellsOf(a) {
+  const path = a.role === "leader" ? ["–"] : withSub(`${a.out_neighbour ?? "–"}`, `→ ${a.root_leader ?? "–"}`);
+  return [
+    idCell(a), [a.mode ?? "–"], [fmt(a.alt, 0)], [fmt(a.speed, 1)],
+    withSub(fmt(a.radius, 0), `(${fmt(a.radius_expected, 0)})`), [fmt(a.radius_error, 0)],
+    withSub(fmt(a.turn_rate, 3), `(${fmt(a.turn_rate_expected, 3)})`), path,
+    [fmt(a.last_heard_s, 1)], a.alerts.map(alertNode),
+  ];
 }
 
 function drawTable(v) {
@@ -33,17 +69,17 @@ function drawTable(v) {
     tr.dataset.role = a.role;
     tr.dataset.stale = a.stale;
     tr.className = a.stale ? "stale" : "";
-    const path = a.role === "leader" ? "–" : `${a.out_neighbour ?? "–"} <span class="sub">→ ${a.root_leader ?? "–"}</span>`;
-    const cells = [
-      `<span class="idcell"><i style="background:${colourOf(a)}"></i><b>${a.id}</b> <span class="sub">${a.role === "leader" ? "L" : "F"}</span></span>`,
-      a.mode ?? "–", fmt(a.alt, 0), fmt(a.speed, 1),
-      `${fmt(a.radius, 0)} <span class="sub">(${fmt(a.radius_expected, 0)})</span>`, fmt(a.radius_error, 0),
-      `${fmt(a.turn_rate, 3)} <span class="sub">(${fmt(a.turn_rate_expected, 3)})</span>`, path,
-      fmt(a.last_heard_s, 1), a.alerts.map(alertHtml).join(""),
-    ];
-    cells.forEach((html, k) => {
+    cellsOf(a).forEach((parts, k) => {
       const td = tr.children[k];
-      if (td.innerHTML !== String(html)) td.innerHTML = html;
+      const nodes = parts.map((p) => (typeof p === "string" ? document.createTextNode(p) : p));
+      // Only a changed cell is redrawn (a hovered alert keeps its tooltip); the key is its text
+      // and the parts' classes, colours and levels.
+      const key = JSON.stringify(nodes.map((n) => [n.textContent, n.className, n.dataset?.level]))
+        + (k === 0 ? colourOf(a) : "");
+      if (td.dataset.key !== key) {
+        td.replaceChildren(...nodes);
+        td.dataset.key = key;
+      }
     });
     body.appendChild(tr); // appending an attached row moves it: rows stay in id order
   }
@@ -65,7 +101,7 @@ function drawEvents(v) {
     li.dataset.level = e.level;
     li.dataset.seq = e.seq;
     if (e.id !== null) li.dataset.id = e.id;
-    li.innerHTML = `<span class="t">${e.utc}${e.vehicle_s === null ? "" : ` T+${e.vehicle_s.toFixed(1)}`}</span>`;
+    li.appendChild(span("t", `${e.utc}${e.vehicle_s === null ? "" : ` T+${e.vehicle_s.toFixed(1)}`}`));
     li.appendChild(document.createTextNode(` ${e.text}`));
     log.prepend(li);
     lastEventSeq = e.seq;
