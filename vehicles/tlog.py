@@ -26,8 +26,14 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from vehicles.errors import VehicleConfigError
+from vehicles.logwrite import GuardedWriter
 
 MAX_NUMBER = 99999
+# Retention of the vehicles' own tlogs (every `mission vehicle` start adds one, by default to
+# default_dir()): past either cap the oldest are deleted as a new one starts. Agent tlogs live
+# beside their flight logs and are never pruned.
+KEEP_VEHICLE_TLOGS = 200
+KEEP_VEHICLE_TLOG_BYTES = 2 * 1024**3
 FLUSH_EVERY_S = 1.0
 ROLES = ("vehicle", "agent")
 _STAMP = struct.Struct(">Q")  # a record's prefix: microseconds since the Unix epoch
@@ -51,6 +57,35 @@ def parse_tlog_name(name: str) -> tuple[str, int, int] | None:
     """(role, id, n) of a name :func:`tlog_name` made, else None."""
     m = _NAME.match(name)
     return (m.group("role"), int(m.group("id")), int(m.group("n"))) if m else None
+
+
+def prune_tlogs(directory: str | Path, role: str, keep_files: int, keep_bytes: int) -> list[Path]:
+    """Delete the oldest ``<role>-*.tlog`` of ``directory`` (by modification time) until at most
+    ``keep_files`` remain and they hold at most ``keep_bytes``; the deleted paths. A file that
+    cannot be deleted or read is left alone: pruning never stops a start."""
+    found = []
+    for path in Path(directory).glob(f"{role}-*-*.tlog"):
+        if parse_tlog_name(path.name) is None:
+            continue
+        try:
+            st = path.stat()
+        except OSError:
+            continue
+        found.append((st.st_mtime, path.name, path, st.st_size))
+    found.sort(reverse=True)  # newest first
+    kept_files, kept_bytes, deleted, full = 0, 0, [], False
+    for _, _, path, size in found:
+        full = full or kept_files >= keep_files or kept_bytes + size > keep_bytes
+        if not full:  # from the first that does not fit on, every older one goes
+            kept_files += 1
+            kept_bytes += size
+            continue
+        try:
+            path.unlink()
+            deleted.append(path)
+        except OSError:
+            pass
+    return deleted
 
 
 class VehicleClock:
@@ -96,11 +131,13 @@ class TlogWriter:
         except OSError as exc:
             raise VehicleConfigError(f"tlog {self.path}: {exc.strerror or exc}") from None
         self.clock = clock
-        self._file = os.fdopen(fd, "wb", buffering=(1 << 16) if buffered else 0)
+        # A full or failing disk drops frames (counted, said once, retried), never the link.
+        self._out = GuardedWriter(os.fdopen(fd, "wb", buffering=(1 << 16) if buffered else 0), self.path)
         self._buffered = buffered
         self._lock = threading.Lock()  # a link's receive thread and its sender both record
         self._flushed = time.monotonic()
         self.frames = 0
+        self.frames_dropped = 0  # lost to a full or failing disk
 
     @classmethod
     def numbered(
@@ -112,6 +149,8 @@ class TlogWriter:
             directory.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise VehicleConfigError(f"tlog directory {directory}: {exc.strerror or exc}") from None
+        if role == "vehicle":
+            prune_tlogs(directory, role, KEEP_VEHICLE_TLOGS - 1, KEEP_VEHICLE_TLOG_BYTES)  # room for this one
         for number in range(1, MAX_NUMBER + 1):
             try:
                 return cls(directory / tlog_name(role, system_id, number), clock, **kwargs)
@@ -135,12 +174,14 @@ class TlogWriter:
         with self._lock:
             if self._file is None:
                 return
-            self._file.write(b"".join(records))
-            self.frames += len(records)
+            if self._out.write(b"".join(records)):
+                self.frames += len(records)
+            else:
+                self.frames_dropped += len(records)
             if self._buffered:
                 now = time.monotonic()
                 if now - self._flushed >= FLUSH_EVERY_S:
-                    self._file.flush()
+                    self._out.flush()
                     self._flushed = now
 
     def write(self, msg) -> None:
@@ -152,6 +193,14 @@ class TlogWriter:
         self.record_many([m.get_msgbuf() for m in msgs])
 
     @property
+    def _file(self):
+        return self._out.fh
+
+    @_file.setter
+    def _file(self, fh) -> None:
+        self._out.fh = fh
+
+    @property
     def file(self):
         """The open file object (None once closed)."""
         return self._file
@@ -160,8 +209,4 @@ class TlogWriter:
         if self._file is not None and self._before_close is not None:
             self._before_close(self)
         with self._lock:
-            fh, self._file = self._file, None
-        if fh is not None:
-            fh.flush()
-            os.fsync(fh.fileno())
-            fh.close()
+            self._out.close()  # flush, fsync, close: a failing disk is said, never raised

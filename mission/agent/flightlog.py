@@ -17,6 +17,13 @@ Durability: every line is one unbuffered ``write()`` (in the kernel at once: a `
 nothing written), and the file is ``fsync``-ed at least once a second (by a background thread,
 never the control loop's) and at close: a power loss loses at most the last second. A reader
 skips a torn last line and counts it.
+
+A full or failing disk never stops the agent (``vehicles.logwrite``): writes that fail are
+dropped and counted, retried after a bounded pause, and said in the log itself once it is
+writable again (a ``log lines dropped`` event) and in its last line, the trailer
+``{"trailer": {"lines": ..., "dropped": ..., "why": ...}}``. A log without a trailer was not
+closed by its agent, or its disk was still full at the end. ``mission start`` refuses to arm
+with less than ``MIN_FREE_BYTES`` free in the log directory (:func:`check_free_space`).
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ import dataclasses
 import logging
 import os
 import re
+import shutil
 import struct
 import threading
 import time
@@ -33,6 +41,7 @@ from pathlib import Path
 
 import msgspec
 
+from vehicles.logwrite import GuardedWriter
 from vehicles.tlog import TlogWriter, VehicleClock, tlog_name
 
 TICK_FIELDS = (
@@ -43,6 +52,8 @@ FSYNC_PERIOD_S = 1.0  # wall seconds between fsyncs of a log being written
 BUS_RECORD_PERIOD_S = 1.0  # vehicle seconds between bus-counter lines (when they changed)
 _LOG_NAME = re.compile(r"^agent-(\d+)-(\d+)\.jsonl$")
 _MAX_STARTS = 100_000
+# Below this, `mission start` does not arm: an hour of one agent's logs at 20 Hz is ~30 MB.
+MIN_FREE_BYTES = 64 * 1024 * 1024
 
 _encoder = msgspec.json.Encoder()
 _TLOG_STAMP = struct.Struct(">Q")  # a .tlog record's prefix: microseconds since the Unix epoch
@@ -131,13 +142,23 @@ class FlightLog:
         self.tlog_path = tlog_path
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._fh = _exclusive(self.path)  # never overwrite: FileExistsError if it is there
+        self._out = GuardedWriter(self._fh, self.path, lines=True, on_recovered=self._said_dropped)
         self._lines = 0
         self._ticks = 0
+        self._t = 0.0  # the latest record's time, for the lines the log writes about itself
         self._bus_at: float | None = None
         self._bus_last = None
         self._write({"header": header})
         self.sync()
         _SYNC.add(self._fh, self.path)
+
+    @property
+    def dropped(self) -> int:
+        """Lines lost to a full or failing disk so far."""
+        return self._out.dropped
+
+    def _said_dropped(self, lost: int, why: str) -> None:
+        self._write({"t": self._t, "event": "log lines dropped", "dropped": lost, "why": why})
 
     @classmethod
     def create(cls, log_dir: Path, aircraft_id: int, header: dict) -> FlightLog:
@@ -157,23 +178,25 @@ class FlightLog:
                 continue
         raise FileExistsError(f"{log_dir}: {_MAX_STARTS} logs of aircraft {aircraft_id} already")
 
-    def _write(self, obj) -> None:
-        fh = self._fh
-        if fh is None:
+    def _write(self, obj, force: bool = False) -> None:
+        if self._fh is None:
             return
-        fh.write(_encoder.encode(obj) + b"\n")  # one write(): the whole line reaches the kernel
-        self._lines += 1
+        # One write() (the whole line reaches the kernel), guarded: a full disk drops it, counted.
+        if self._out.write(_encoder.encode(obj) + b"\n", force=force):
+            self._lines += 1
 
     def sync(self) -> None:
         """Force what was written to the disk now (the background thread does it once a second)."""
         if self._fh is not None:
-            os.fsync(self._fh.fileno())
+            self._out.sync()
 
     def tick(self, record: dict) -> None:
         self._ticks += 1
+        self._t = record.get("t", self._t)
         self._write({**record, "n": self._ticks})
 
     def event(self, t: float, text: str, **extra) -> None:
+        self._t = t
         self._write({"t": t, "event": text, **extra})
 
     def bus(self, t: float, stats) -> None:
@@ -191,9 +214,30 @@ class FlightLog:
         fh = self._fh
         if fh is not None:
             _SYNC.remove(fh)
-            self.sync()
+            out = self._out
+            trailer = {"lines": self._lines + 1, "ticks": self._ticks, "dropped": out.dropped}
+            if out.dropped:
+                trailer["why"] = out.first_error
+            self._write({"trailer": trailer}, force=True)  # tried even while the disk is failing
             self._fh = None
-            fh.close()
+            out.close()
+
+
+def check_free_space(log_dir: Path, minimum: int = MIN_FREE_BYTES) -> str | None:
+    """Why an agent should not arm with its logs in ``log_dir`` (too little free space), or None."""
+    probe = Path(log_dir).absolute()
+    while not probe.exists() and probe != probe.parent:  # the nearest existing folder it will be in
+        probe = probe.parent
+    try:
+        free = shutil.disk_usage(probe).free
+    except OSError as exc:
+        return f"log directory {log_dir}: cannot tell its free space ({exc.strerror or exc})"
+    if free < minimum:
+        return (
+            f"log directory {log_dir}: only {free / 2**20:.1f} MiB free, at least {minimum / 2**20:.0f} MiB "
+            "needed for this flight's logs (free some space or give --log-dir elsewhere)"
+        )
+    return None
 
 
 def open_agent_tlog(path: Path, clock: VehicleClock | None = None) -> TlogWriter:
@@ -219,6 +263,7 @@ class LogFile:
     bus: list[dict] = field(default_factory=list)
     torn: int = 0
     torn_last: bool = False
+    trailer: dict | None = None  # the agent's last line: lines written and dropped (None: not closed)
 
     @property
     def stopped(self) -> bool:
@@ -255,6 +300,8 @@ def read_log(path: Path) -> LogFile:
             continue
         if "header" in obj:
             log.header = obj["header"]
+        elif "trailer" in obj:
+            log.trailer = obj["trailer"] if isinstance(obj["trailer"], dict) else {}
         elif "event" in obj:
             log.events.append(obj)
         elif "bus" in obj:

@@ -101,6 +101,7 @@ class Prepared:
 
 def prepare(o: StartOptions, console: Console) -> Prepared:
     """Load and check everything the flight needs; refuse a second agent and a preflight no-go."""
+    from mission.agent.flightlog import check_free_space
     from mission.agent.presence import id_present
     from mission.bus import BusConfig
     from mission.bus.config import use_one_runtime_thread
@@ -118,6 +119,10 @@ def prepare(o: StartOptions, console: Console) -> Prepared:
     for name, flag in StartOptions.POSITIVE:
         if not getattr(o, name) > 0:
             raise MissionError(f"{flag} must be > 0")
+    # A full disk no longer stops a flying agent (mission/agent/flightlog.py), but it would fly
+    # without a record: refuse to arm on one, before anything is sent to the vehicle.
+    if no_room := check_free_space(o.log_dir):
+        raise MissionError(f"{no_room}; nothing was sent to {o.vehicle_url}")
     plan = build_plan(scenario)
     require_flyable(plan)
     params = params_from_plan(

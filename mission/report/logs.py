@@ -126,6 +126,7 @@ def completeness(logs: AircraftLogs | None, t_start: float | None, t_end: float 
             issues.append(f"{name}: tick lines {a}-{b} missing")
         if not f.header:
             issues.append(f"{name}: no header line")
+        issues.extend(_disk_losses(f))
     rate = logs.rate_hz
     ticks = logs.ticks
     if rate is None or not ticks or t_start is None or t_end is None:
@@ -164,6 +165,22 @@ def completeness(logs: AircraftLogs | None, t_start: float | None, t_end: float 
     if logs.files[-1].ticks and not logs.files[-1].stopped and missing:
         issues.append(f"{logs.files[-1].path.name}: ends at t {last_t:.2f} s without a stop record (agent killed)")
     return Completeness(len(missing), issues)
+
+
+def _disk_losses(f) -> list[str]:
+    """What a full or failing disk cost a log, as its agent counted it (its trailer, else its
+    ``log lines dropped`` events: the disk may still have been failing when it closed)."""
+    events = [e for e in f.events if e.get("event") == "log lines dropped"]
+    said = sum(int(e.get("dropped") or 0) for e in events)
+    trailer = f.trailer or {}
+    dropped = int(trailer.get("dropped") or 0) if f.trailer is not None else said
+    why = trailer.get("why") or next((e.get("why") for e in events if e.get("why")), None)
+    found = []
+    if dropped:
+        found.append(f"{f.path.name}: {dropped} lines dropped by the agent ({why or 'write failed'})")
+    if f.trailer is None and events:
+        found.append(f"{f.path.name}: no trailer: the disk was still failing when the agent stopped")
+    return found
 
 
 def bus_counters(logs: AircraftLogs | None) -> dict:
