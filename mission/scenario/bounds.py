@@ -8,6 +8,7 @@ infinity, a numpy traceback or a run that never ends. Pure data and arithmetic, 
 """
 
 import math
+from typing import TypeGuard
 
 # (lower, upper, unit) per key, per table; a pair such as `position` is bounded element-wise.
 # Limits that are signed (turn rates) are bounded in magnitude: `turn_rate_limits` below.
@@ -41,7 +42,7 @@ MAX_STEPS = 10_000_000
 _VEHICLE_KEYS_FOR_LIMITS = ("speed", "bank_limits_deg", "turn_rate_limits")
 
 
-def _number(value) -> bool:
+def _number(value) -> TypeGuard[int | float]:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
