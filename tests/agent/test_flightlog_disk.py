@@ -259,7 +259,7 @@ def test_mission_start_refuses_to_arm_on_a_nearly_full_disk(full_tmpfs):
     scenario.write_text(SOLO)
     r = subprocess.run(
         [sys.executable, "-m", "mission.cli", "start", "--scenario", str(scenario), "--id", "1",
-         "--log-dir", str(full_tmpfs / "logs")],
+         "--log-dir", str(full_tmpfs / "logs"), "--insecure"],
         capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert r.returncode == 2, r.stderr
