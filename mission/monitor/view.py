@@ -3,7 +3,7 @@
 ``build_view`` turns the latest state messages (and, when a scenario is given, what was planned
 from it) into one JSON-ready dict: the target, each leader's orbit, and a row per aircraft with
 its expected radius and turn rate, the errors against them and its alerts. Expectations come from
-the scenario when it is given (docs/reference/guidance.md: ``radius_expected`` is R for a leader and
+the scenario when it is given (docs/reference/summary.md: ``radius_expected`` is R for a leader and
 ``v_i/|omega_root|`` for a follower; ``turn_rate_expected`` is ``omega_root``), else from what the
 messages carry (the root leader's own turn rate, the leaders' circles of curvature for the
 target). Frames: ENU metres, radians, rad/s (+ = left); ages in wall seconds.

@@ -79,7 +79,7 @@ def test_every_documented_default_is_the_loaders(tmp_path):
 
 
 def test_the_first_scenario_in_the_docs_and_the_readme_loads_and_passes_check():
-    from mission.check import run_checks
+    from mission.check import certify
 
     doc = code_block((DOCS / "scenario.md").read_text(encoding="utf-8"), "A first scenario", "toml")
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
@@ -87,7 +87,7 @@ def test_the_first_scenario_in_the_docs_and_the_readme_loads_and_passes_check():
     assert len(doc.splitlines()) <= 30
     scenario = scenario_from_toml(doc, source="first.toml", default_name="first")
     assert [v.role for v in scenario.vehicles] == ["leader", "follower"]
-    findings = run_checks(build_plan(scenario))
+    findings = certify(build_plan(scenario))
     assert not [f.line() for f in findings if f.status == "fail"]
 
 
@@ -201,7 +201,7 @@ def test_the_swarm_summary_fields_are_documented():
     """`swarm_summary` (what `mission swarm` and `mission report` print) on tracks of a flown
     circle: every field it writes is in the doc, and every 'all' field is in it."""
     from mission.faults.measure import apply_to_summary
-    from mission.swarm.summary import Track, swarm_summary
+    from mission.report.summary import Track, swarm_summary
 
     plan = build_plan(load_scenario(CONFIG / "case1.toml"))
     t = np.arange(0.0, 60.0, 0.05)

@@ -3,7 +3,7 @@ timeouts, due telemetry) and the send/receive side of each link. Mixed into
 :class:`vehicles.endpoint.core.VehicleEndpoint`, which owns the state these read.
 
 Clocks: physics, streams, stamps and the setpoint timeout run on the scaled clock (see
-``docs/reference/time.md``); heartbeats go out once per simulated second but at least once
+``docs/reference/mavlink.md``, telemetry streams); heartbeats go out once per simulated second but at least once
 per wall second, so link-loss detection (wall clock) never depends on the time scale.
 """
 
