@@ -52,7 +52,7 @@ class SafetySettings:
     fence_alt_min: float | None = None  # m above the origin (FENCE_ALT_MIN)
     fence_alt_max: float | None = None  # m above the origin (FENCE_ALT_MAX)
     fence_action: str | None = None  # "rtl" | "report" (FENCE_ACTION 1 | 0)
-    fs_long_timeout: float | None = None  # s without setpoints before fs_long_action (FS_LONG_TIMEOUT)
+    fs_long_timeout: float | None = None  # s of lost RC/GCS before fs_long_action (FS_LONG_TIMEOUT)
     fs_long_action: str | None = None  # "loiter" | "rtl" | "glide" (FS_LONG_ACTN 0 | 1 | 2)
     min_vertical_separation: float | None = None  # m between aircraft whose orbits share a radius band
 
