@@ -19,11 +19,19 @@ turn_demand = scalar(demand.turn_demand)
 leader_next_phase_unit = scalar(leader.leader_next_phase_unit)
 
 
+def law_speed(p: AgentParams, own: OwnState) -> float:
+    """The leader's feed-forward speed: ground speed under the ground-frame law, else airspeed."""
+    if p.wind is not None and own.ground_speed_mps is not None:
+        return own.ground_speed_mps
+    return own.speed_mps
+
+
 def leader_demand(p: AgentParams, phase: float, own: OwnState) -> tuple[float, float]:
     """``(next phase, turn-rate demand rad/s)`` of a leader in ``phase`` (0 join, 1 hold) at ``own``."""
     if p.target_m is None or p.orbit_radius_m is None or p.orbit_direction is None:
         raise ValueError(f"aircraft {p.id}: a leader needs target_m, orbit_radius_m and orbit_direction")
     tx, ty = p.target_m
+    speed = law_speed(p, own)
     c, s = math.cos(own.gamma_rad), math.sin(own.gamma_rad)
     phase = float(
         leader_next_phase_unit(
@@ -33,7 +41,7 @@ def leader_demand(p: AgentParams, phase: float, own: OwnState) -> tuple[float, f
             own.gamma_rad,
             c,
             s,
-            own.speed_mps,
+            speed,
             tx,
             ty,
             p.orbit_radius_m,
@@ -51,7 +59,7 @@ def leader_demand(p: AgentParams, phase: float, own: OwnState) -> tuple[float, f
             own.gamma_rad,
             c,
             s,
-            own.speed_mps,
+            speed,
             own.x_m,
             own.y_m,
             own.gamma_rad,
@@ -74,8 +82,11 @@ def follower_demand(p: AgentParams, own: OwnState, nb: PeerState, age_s: float) 
     this aircraft would measure now, not one message period ago."""
     gamma_j = nb.gamma_rad + nb.turn_rate_radps * age_s
     mid = nb.gamma_rad + 0.5 * nb.turn_rate_radps * age_s
-    xj = nb.x_m + nb.speed_mps * age_s * math.cos(mid)
-    yj = nb.y_m + nb.speed_mps * age_s * math.sin(mid)
+    # In wind the neighbour moves at its ground speed (an older peer sends none: its airspeed).
+    ground = nb.ground_speed_mps if p.wind is not None else None
+    v_j = nb.speed_mps if ground is None else ground
+    xj = nb.x_m + v_j * age_s * math.cos(mid)
+    yj = nb.y_m + v_j * age_s * math.sin(mid)
     g = own.gamma_rad
     # Followers have no target (docs/guides/guidance.md): the seam's target arguments are unused for them.
     return float(

@@ -24,6 +24,7 @@ from mission.scenario.model import (
     Scenario,
     SimSettings,
     VehicleSpec,
+    WindSettings,
     World,
 )
 from mission.scenario.problems import Problems, Where, convert
@@ -35,6 +36,7 @@ from mission.scenario.raw import (
     RawSafety,
     RawSim,
     RawVehicle,
+    RawWind,
     RawWorld,
 )
 from vehicles.limits import bank_limits_from_turn_rate, turn_rate_limits_from_bank, wrap
@@ -91,6 +93,7 @@ def scenario_from_dict(raw: dict[str, Any], source: str, default_name: str = "sc
     sim = problems.attempt(_sim, raw.get("sim", {}), where)
     leaders = problems.attempt(_leaders, raw["leaders"], where) if "leaders" in raw else None
     safety = problems.attempt(_safety, raw.get("safety", {}), where)
+    wind = problems.attempt(_wind, raw["wind"], where) if "wind" in raw else None
     defaults = problems.attempt(_defaults, raw.get("defaults", {}), where)
 
     vehicle_tables = raw.get("vehicle", [])
@@ -112,6 +115,7 @@ def scenario_from_dict(raw: dict[str, Any], source: str, default_name: str = "sc
         leaders=leaders,
         vehicles=vehicles,
         safety=safety,
+        wind=wind,
     )
 
 
@@ -201,6 +205,7 @@ def _vehicle(table: Any, defaults: dict, index: int, where: Where) -> VehicleSpe
         senses=None if rv.senses is None else tuple(rv.senses),
         out_neighbour=rv.out_neighbour,
         aircraft=rv.aircraft,
+        airspeed_range_mps=None if rv.airspeed_range is None else tuple(float(a) for a in rv.airspeed_range),
     )
 
 
@@ -280,6 +285,9 @@ def _vehicle_rules(rv: RawVehicle, table: dict, vw: Where) -> list[ScenarioError
     if not re.fullmatch(r"[A-Za-z0-9][\w.-]*", rv.aircraft):
         # Whether the JSBSim backend can fly it is checked where JSBSim is (sim_bridge.airframes).
         bad.append(f"key 'aircraft': expected a JSBSim aircraft folder name such as 'c172x', got {rv.aircraft!r}")
+    if rv.airspeed_range is not None and not 0 < rv.airspeed_range[0] <= rv.speed <= rv.airspeed_range[1]:
+        low, high = rv.airspeed_range
+        bad.append(f"key 'airspeed_range': need 0 < min <= speed ({rv.speed}) <= max m/s, got [{low}, {high}]")
     return [vw.error(b) for b in bad]
 
 
@@ -301,7 +309,21 @@ def _guidance(table: Any, where: Where) -> GuidanceSettings:
         graph=g.graph,
         sensing_range_m=math.inf if g.sensing_range is None else float(g.sensing_range),
         rate_hz=float(g.rate_hz),
+        wind_mode=g.wind_mode,
     )
+
+
+def _wind(table: Any, where: Where) -> WindSettings:
+    w = convert(table, RawWind, where, "[wind]")
+    design = w.speed if w.design_speed is None else w.design_speed
+    for key, value in (("speed", w.speed), ("design_speed", design)):
+        if not 0 <= value <= 100:
+            raise where.error(f"[wind] key {key!r}: must be in [0, 100] m/s, got {value}")
+    if design < w.speed:
+        raise where.error(f"[wind] key 'design_speed': must be >= speed ({w.speed} m/s), got {design}")
+    if isinstance(w.seed, bool) or w.seed < 0:
+        raise where.error(f"[wind] key 'seed': must be an integer >= 0, got {w.seed!r}")
+    return WindSettings(float(w.speed), float(w.from_deg) % 360.0, float(design), w.turbulence, int(w.seed))
 
 
 # ArduPlane's documented ranges for the parameters these keys become (AC_Fence, Plane parameters),
