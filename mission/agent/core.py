@@ -136,7 +136,7 @@ class AgentParams:
 
 
 def params_from_plan(plan, vehicle_id: int, **overrides) -> AgentParams:
-    """Agent parameters of ``vehicle_id`` from a plan: its own limits, the gains, the graph rule,
+    """Agent parameters of ``vehicle_id`` from a plan: its own limits, its gains (own or uniform), the graph rule,
     the sensing model; the target and orbit only for a leader. The plan's graph is *not* used."""
     from mission.agent.neighbours import sensing_model
 
@@ -149,8 +149,8 @@ def params_from_plan(plan, vehicle_id: int, **overrides) -> AgentParams:
         role=spec.role,
         order={v.id: k for k, v in enumerate(scenario.vehicles)},
         graph=scenario.guidance.graph,
-        c1=plan.c1,
-        c2=plan.c2,
+        c1=plan.gains_of(vehicle_id)[0],
+        c2=plan.gains_of(vehicle_id)[1],
         u_min=spec.turn_rate_limits[0],
         u_max=spec.turn_rate_limits[1],
         rate_hz=scenario.guidance.rate_hz,

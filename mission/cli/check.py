@@ -42,7 +42,7 @@ def run(args) -> int:
             {
                 "scenario": scenario.name,
                 "ok": not bad,
-                "gains": {"c1": plan.c1, "c2": plan.c2, "source": plan.gains_source},
+                "gains": plan.gains_summary(),
                 "findings": [
                     {
                         "status": f.status,

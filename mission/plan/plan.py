@@ -51,12 +51,37 @@ class Plan:
     gains_source: str  # "scenario" | "certified"
     can_sense: np.ndarray  # (N, N) bool in scenario order
     no_path: tuple[tuple[int, str], ...]  # (follower id, reason) for Assumption 1 failures
+    # Per-follower gains that replace the uniform (c1, c2): (id, c1, c2, source), source
+    # "scenario" (the vehicle's ``gains``) or "designed" (mission.plan.design). Empty: uniform.
+    vehicle_gains: tuple[tuple[int, float, float, str], ...] = ()
 
     def vehicle(self, vehicle_id: int) -> VehiclePlan:
         for v in self.vehicles:
             if v.id == vehicle_id:
                 return v
         raise KeyError(vehicle_id)
+
+    def gains_of(self, vehicle_id: int) -> tuple[float, float]:
+        """The (C1, C2) that ``vehicle_id`` flies: its own pair if it has one, else the uniform pair."""
+        for vid, c1, c2, _ in self.vehicle_gains:
+            if vid == vehicle_id:
+                return c1, c2
+        return self.c1, self.c2
+
+    def gains_source_of(self, vehicle_id: int) -> str:
+        for vid, _, _, src in self.vehicle_gains:
+            if vid == vehicle_id:
+                return src
+        return self.gains_source
+
+    def gains_summary(self) -> dict:
+        """The summaries' ``gains`` block: the uniform pair, and each follower's own where it has one."""
+        out = {"c1": self.c1, "c2": self.c2, "source": self.gains_source}
+        if self.vehicle_gains:
+            out["per_vehicle"] = {
+                str(vid): {"c1": c1, "c2": c2, "source": src} for vid, c1, c2, src in self.vehicle_gains
+            }
+        return out
 
     def edges(self) -> list[Edge]:
         out = []
@@ -131,13 +156,19 @@ def build_plan(scenario: Scenario) -> Plan:
 
     draft = Plan(scenario, tuple(plans), 0.0, 0.0, "", can_sense, tuple(no_path))
     g = scenario.guidance
+    own = tuple(
+        (v.id, float(v.gains[0]), float(v.gains[1]), "scenario")
+        for v in specs
+        if v.gains is not None and not v.is_leader
+    )
     if g.c1 is not None:
         c1, c2, src = g.c1, g.c2, "scenario"
-    else:
-        suggestion = suggest_gains(draft.edges())
+    else:  # the uniform pair serves only the followers without their own
+        with_own = {vid for vid, *_ in own}
+        suggestion = suggest_gains([e for e in draft.edges() if e.follower not in with_own])
         c1, c2 = (suggestion[0], suggestion[1]) if suggestion else (1.0, 0.5)
         src = "certified"
-    return Plan(scenario, tuple(plans), float(c1), float(c2), src, can_sense, tuple(no_path))
+    return Plan(scenario, tuple(plans), float(c1), float(c2), src, can_sense, tuple(no_path), own)
 
 
 def require_flyable(plan: Plan) -> None:

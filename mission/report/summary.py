@@ -176,7 +176,7 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
         "backend": backend,
         "duration": round(float(duration_s), 3),
         "converged": all(r["converged"] for r in rows),
-        "gains": {"c1": plan.c1, "c2": plan.c2, "source": plan.gains_source},
+        "gains": plan.gains_summary(),
         **separation(kept, plan.scenario.guidance.rate_hz),
         "logs_complete": complete,
         "vehicles": rows,

@@ -44,6 +44,7 @@ from vehicles.limits import bank_limits_from_turn_rate, turn_rate_limits_from_ba
 SCHEMA_VERSION = 1
 MAX_VEHICLE_ID = 250  # MAVLink system ids 251..255 are conventionally ground stations
 LEADER_ONLY_KEYS = ("orbit_radius", "orbit_direction")
+FOLLOWER_ONLY_KEYS = ("gains",)
 _HEADING_KEYS = ("gamma", "course_deg")
 _LIMIT_KEYS = ("turn_rate_limits", "bank_limits_deg")
 
@@ -206,6 +207,7 @@ def _vehicle(table: Any, defaults: dict, index: int, where: Where) -> VehicleSpe
         out_neighbour=rv.out_neighbour,
         aircraft=rv.aircraft,
         airspeed_range_mps=None if rv.airspeed_range is None else tuple(float(a) for a in rv.airspeed_range),
+        gains=None if rv.gains is None else (float(rv.gains[0]), float(rv.gains[1])),
     )
 
 
@@ -234,6 +236,8 @@ def _merged(table: dict, defaults: dict, vw: Where) -> dict:
             continue
         if key in LEADER_ONLY_KEYS and is_follower:
             continue
+        if key in FOLLOWER_ONLY_KEYS and table.get("role") == "leader":
+            continue  # a default pair is for the followers; leaders fly their orbit
         merged[key] = value
     if "gamma" in merged and "course_deg" in merged:
         raise vw.error("keys 'gamma' and 'course_deg' both given (one through [defaults]): give one heading")
@@ -274,6 +278,10 @@ def _vehicle_rules(rv: RawVehicle, table: dict, vw: Where) -> list[ScenarioError
         for key in LEADER_ONLY_KEYS:
             if key in table:
                 bad.append(f"key {key!r}: only leaders have an orbit (followers take theirs from the graph)")
+    if rv.role == "leader" and "gains" in table:
+        bad.append("key 'gains': only followers use (C1, C2); leaders fly their orbit")
+    if rv.gains is not None and not (rv.gains[0] > 0 and rv.gains[1] >= 0):
+        bad.append(f"key 'gains': need [C1, C2] with C1 > 0 and C2 >= 0, got [{rv.gains[0]}, {rv.gains[1]}]")
     if rv.role == "leader" and rv.out_neighbour is not None:
         bad.append("key 'out_neighbour': leaders are sinks of the communication graph")
     if rv.orbit_radius is not None and rv.orbit_radius <= 0:

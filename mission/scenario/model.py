@@ -98,6 +98,7 @@ class VehicleSpec:
     out_neighbour: int | None = None  # fixed communication edge
     aircraft: str = "c172x"  # JSBSim airframe in the wheel's aircraft folder (SPEC §4, §8)
     airspeed_range_mps: tuple[float, float] | None = None  # the hold's airspeed bounds; None: 0.7..1.3 x speed
+    gains: tuple[float, float] | None = None  # followers: own (C1, C2); None: [guidance]'s pair
 
     @property
     def airspeed_bounds(self) -> tuple[float, float]:

@@ -58,6 +58,7 @@ class RawVehicle(_Strict, kw_only=True):
     out_neighbour: int | None = None
     aircraft: str = "c172x"  # JSBSim airframe (SPEC §8); the mock backend ignores it
     airspeed_range: tuple[float, float] | None = None  # m/s the ground-speed hold may command
+    gains: tuple[float, float] | None = None  # followers: (C1, C2) replacing [guidance]'s pair
 
 
 class RawSafety(_Strict, kw_only=True):

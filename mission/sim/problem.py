@@ -93,8 +93,9 @@ def problem_from_plans(plans: list[Plan]) -> BatchProblem:
             cols["speed"].append(spec.speed_mps)
             cols["u_min"].append(spec.turn_rate_limits[0])
             cols["u_max"].append(spec.turn_rate_limits[1])
-            cols["c1"].append(plan.c1)
-            cols["c2"].append(plan.c2)
+            c1, c2 = plan.gains_of(spec.id)
+            cols["c1"].append(c1)
+            cols["c2"].append(c2)
             nb = vp.out_neighbour
             cols["neighbour"].append(offset + (index[nb] if nb is not None else k))
             cols["is_leader"].append(spec.is_leader)

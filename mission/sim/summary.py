@@ -52,7 +52,7 @@ def summarise_batch(plan: Plan, result, offset: int = 0, backend: str = "batch")
         "backend": backend,
         "duration": _num(result.duration_s, 3),
         "converged": bool(np.all(conv)),
-        "gains": {"c1": plan.c1, "c2": plan.c2, "source": plan.gains_source},
+        "gains": plan.gains_summary(),
         "vehicles": vehicles,
     }
     if wind is not None:
