@@ -135,28 +135,43 @@ class AgentParams:
         return 1.0 / self.rate_hz
 
 
+def _agent_graph(rule: str) -> str:
+    """The rule the agent runs: a "fastest-certified" tree is decided before flight (it needs the
+    certificates), so the agents fly it as fixed edges under the connected rule."""
+    return "nearest-connected" if rule == "fastest-certified" else rule
+
+
+def _fixed_edges(plan, designed: bool) -> dict[int, int]:
+    """Every aircraft's fixed out-neighbour by id: the scenario's, or the designed tree's."""
+    if designed:
+        return {v.id: v.out_neighbour for v in plan.vehicles if v.out_neighbour is not None}
+    return {v.id: v.out_neighbour for v in plan.scenario.vehicles if v.out_neighbour is not None}
+
+
 def params_from_plan(plan, vehicle_id: int, **overrides) -> AgentParams:
-    """Agent parameters of ``vehicle_id`` from a plan: its own limits, its gains (own or uniform), the graph rule,
-    the sensing model; the target and orbit only for a leader. The plan's graph is *not* used."""
+    """Agent parameters of ``vehicle_id`` from a plan: its own limits, its gains (own or uniform),
+    the graph rule, the sensing model; the target and orbit only for a leader. The plan's graph
+    is *not* used, except under "fastest-certified" (flown as the plan's fixed edges)."""
     from mission.agent.neighbours import sensing_model
 
     scenario = plan.scenario
     spec = scenario.vehicle(vehicle_id)
     vp = plan.vehicle(vehicle_id)
     leader = spec.is_leader
+    designed = scenario.guidance.graph == "fastest-certified"
     return AgentParams(
         id=vehicle_id,
         role=spec.role,
         order={v.id: k for k, v in enumerate(scenario.vehicles)},
-        graph=scenario.guidance.graph,
+        graph=_agent_graph(scenario.guidance.graph),
         c1=plan.gains_of(vehicle_id)[0],
         c2=plan.gains_of(vehicle_id)[1],
         u_min=spec.turn_rate_limits[0],
         u_max=spec.turn_rate_limits[1],
         rate_hz=scenario.guidance.rate_hz,
         sense=sensing_model(scenario),
-        fixed_out=spec.out_neighbour,
-        fixed_edges={v.id: v.out_neighbour for v in scenario.vehicles if v.out_neighbour is not None},
+        fixed_out=vp.out_neighbour if designed else spec.out_neighbour,
+        fixed_edges=_fixed_edges(plan, designed),
         leaders=frozenset(v.id for v in scenario.vehicles if v.is_leader),
         target_m=tuple(scenario.world.target_m) if leader else None,
         orbit_radius_m=vp.orbit_radius if leader else None,

@@ -1,5 +1,6 @@
 """`mission check`'s whole answer for one plan: every finding, in the order they are printed."""
 
+from mission.check.aircraft import aircraft_findings
 from mission.check.airframe import airframe_checks
 from mission.check.fence import safety_checks
 from mission.check.finding import Finding
@@ -9,10 +10,13 @@ from mission.check.theory import theory_findings
 from mission.plan import Plan
 
 
-def certify(plan: Plan, duration_s: float | None = None, dt_s: float | None = None) -> list[Finding]:
+def certify(
+    plan: Plan, duration_s: float | None = None, dt_s: float | None = None, airframe: str = "mock"
+) -> list[Finding]:
     """All findings: the graph, each leader under the law it flies, Theorem 3, edge stability and
-    gains, each follower's flight, safety and airframes. The flight lasts ``duration_s`` at step
-    ``dt_s`` (default: the scenario's ``[sim]``, the run `mission sim` judges)."""
+    gains, each edge with ``airframe``'s roll lag, each follower's flight, safety and airframes.
+    The flight lasts ``duration_s`` at step ``dt_s`` (default: the scenario's ``[sim]``, the run
+    `mission sim` judges)."""
     duration = plan.scenario.sim.duration_s if duration_s is None else duration_s
     dt = plan.scenario.sim.dt_s if dt_s is None else dt_s
     flown = fly(plan, duration, dt)
@@ -23,6 +27,7 @@ def certify(plan: Plan, duration_s: float | None = None, dt_s: float | None = No
         graph
         + leader_findings(plan, flown, duration)
         + rest
+        + aircraft_findings(plan, airframe)
         + follower_findings(plan, flown, duration, frozenset(f.vehicle for f in rest if f.status == "fail"))
         + safety_checks(plan)
         + airframe_checks(plan.scenario)

@@ -65,20 +65,24 @@ def _stability(plan):
     out = []
     edges = plan.edges()
     for e in edges:
-        st = edge_stability(e.speed_follower, e.speed_neighbour, e.omega, plan.c1, plan.c2)
+        c1, c2 = plan.gains_of(e.follower)
+        st = edge_stability(e.speed_follower, e.speed_neighbour, e.omega, c1, c2)
         m = st["max_real"]
         k = e.speed_follower / e.speed_neighbour
         data = {
             "neighbour": e.neighbour,
             "max_real": m,
             "k": k,
-            "c1_over_omega": plan.c1 / abs(e.omega),
-            "c2_over_omega": plan.c2 / abs(e.omega),
+            "c1": c1,
+            "c2": c2,
+            "c1_over_omega": c1 / abs(e.omega),
+            "c2_over_omega": c2 / abs(e.omega),
             "equilibria": st["n_equilibria"],
         }
+        own = f"own gains C1 = {c1:g}, C2 = {c2:g}; " if (c1, c2) != (plan.c1, plan.c2) else ""
         head = (
             f"edge {e.follower}->{e.neighbour}: max Re(lambda) = {m:+.4f} 1/s "
-            f"(k = v_i/v_j = {k:.2f}, C1/|w| = {plan.c1 / abs(e.omega):.2f}, C2/|w| = {plan.c2 / abs(e.omega):.2f})"
+            f"({own}k = v_i/v_j = {k:.2f}, C1/|w| = {c1 / abs(e.omega):.2f}, C2/|w| = {c2 / abs(e.omega):.2f})"
         )
         if st["n_equilibria"] == 0:
             out.append(
@@ -97,7 +101,9 @@ def _stability(plan):
                 Finding(FAIL, "stability", head + " — unstable: it will oscillate, not converge", e.follower, data)
             )
     source = "given in the scenario" if plan.gains_source == "scenario" else "not given: chosen by the stack"
-    out.append(Finding(INFO, "gains", f"C1 = {plan.c1:g}, C2 = {plan.c2:g} ({source})"))
+    own = ", ".join(f"{vid} ({src})" for vid, _, _, src in plan.vehicle_gains)
+    own = f"; followers with their own gains: {own}" if own else ""
+    out.append(Finding(INFO, "gains", f"C1 = {plan.c1:g}, C2 = {plan.c2:g} ({source}){own}"))
     # The plan already searched the grid when it chose the gains itself: do not search it twice.
     if plan.gains_source == "certified" and edges:
         suggestion = (plan.c1, plan.c2, worst_decay(edges, plan.c1, plan.c2))

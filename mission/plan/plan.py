@@ -112,14 +112,24 @@ def build_plan(scenario: Scenario) -> Plan:
     rule = nearest_graph if scenario.guidance.graph == "nearest" else nearest_connected_graph
     out = rule(pos, is_leader, can_sense, fixed)
     hops, root = hops_to_leader(out, is_leader)
+    radii = _leader_radii(scenario, pos, is_leader, can_sense)
+    directions = _leader_directions(scenario, radii, root, is_leader)
+    if scenario.guidance.graph == "fastest-certified":
+        # The leaders' orbits (so the rates each edge is certified at) come from the connected
+        # tree; then the tree is regrown edge by certified edge, and the directions re-judged.
+        from mission.plan.design import GRAPH_AIRFRAME, fastest_certified_graph
+
+        def omega_of(k):
+            return directions[k][0] * specs[k].speed_mps / radii[k][0]
+
+        out = fastest_certified_graph(scenario, pos, is_leader, can_sense, fixed, omega_of, GRAPH_AIRFRAME)
+        hops, root = hops_to_leader(out, is_leader)
+        directions = _leader_directions(scenario, radii, root, is_leader)
 
     no_path = []
     for k, v in enumerate(specs):
         if not v.is_leader and hops[k] < 0:
             no_path.append((v.id, _why(k, out, is_leader, can_sense, ids)))
-
-    radii = _leader_radii(scenario, pos, is_leader, can_sense)
-    directions = _leader_directions(scenario, radii, root, is_leader)
 
     plans = []
     for k, v in enumerate(specs):

@@ -21,7 +21,7 @@ class World:
 class GuidanceSettings:
     c1: float | None  # None: the stack picks certified gains (see mission.check.gains)
     c2: float | None
-    graph: str  # "nearest" | "nearest-connected"
+    graph: str  # "nearest" | "nearest-connected" | "fastest-certified" (mission.plan.design)
     sensing_range_m: float  # math.inf when unlimited
     rate_hz: float
     wind_mode: str = "ground"  # "ground" (course + ground-speed hold) | "air" (the paper's law on air data)
