@@ -63,15 +63,15 @@ def run_length(scenario, duration: float | None, dt: float | None) -> tuple[floa
     return duration, dt
 
 
-def check_output_file(target: str | None) -> None:
+def check_output_file(target: str | None, flag: str = "--json") -> None:
     """Refuse an unwritable --json PATH before any work is done ('-' is stdout)."""
     if not target or target == "-":
         return
     parent = Path(target).resolve().parent
     if not parent.is_dir():
-        raise MissionError(f"--json {target}: directory {parent} does not exist")
+        raise MissionError(f"{flag} {target}: directory {parent} does not exist")
     if Path(target).is_dir() or not os.access(parent, os.W_OK):
-        raise MissionError(f"--json {target}: cannot write there")
+        raise MissionError(f"{flag} {target}: cannot write there")
 
 
 def prepare_output_dir(target: str | None) -> None:
