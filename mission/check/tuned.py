@@ -22,7 +22,9 @@ def tune_findings(design: PlanDesign, findings: list[Finding], took_s: float, ai
         data = {"c1": d.c1, "c2": d.c2, "neighbour": c.neighbour, "decay": c.decay, "expected_settle_s": settle}
         out.append(Finding(INFO, "tune", msg, vid, {**data, "t_converged": t}))
     for vid in design.undesigned:
-        out.append(Finding(WARN, "tune", "no gains on the design grid certify this edge: it keeps the uniform pair", vid))
+        out.append(
+            Finding(WARN, "tune", "no gains on the design grid certify this edge: it keeps the uniform pair", vid)
+        )
     slowest = min((d.certificate.decay for d in design.edges.values()), default=math.nan)
     out.append(
         Finding(

@@ -21,8 +21,25 @@ def add_parser(sub) -> None:
         "or on a real cluster with --scheduler.",
     )
     p.add_argument("scenario", help="scenario TOML file")
-    p.add_argument("--c1", required=True, metavar="A:B:N", help="C1 values: N from A to B (1/s)")
-    p.add_argument("--c2", required=True, metavar="A:B:N", help="C2 values: N from A to B (1/s)")
+    p.add_argument("--c1", metavar="A:B:N", help="C1 values: N from A to B (1/s); required unless --compare-designed")
+    p.add_argument("--c2", metavar="A:B:N", help="C2 values: N from A to B (1/s); required unless --compare-designed")
+    p.add_argument(
+        "--compare-designed",
+        action="store_true",
+        help="instead of a grid: the uniform pair against per-edge designed gains (`mission check --tune`) "
+        "over the same scenes: fraction converged, settle-time distribution, worst band",
+    )
+    p.add_argument(
+        "--airframe",
+        choices=("mock", "jsbsim"),
+        default="mock",
+        help="with --compare-designed: the roll lag designed for",
+    )
+    p.add_argument(
+        "--graph",
+        choices=("nearest", "nearest-connected", "fastest-certified"),
+        help="with --compare-designed: the designed arm's graph rule (default: the scenario's)",
+    )
     p.add_argument("--scenes", required=True, type=int, metavar="M", help="perturbed scenes per cell")
     p.add_argument("--duration", type=float, metavar="S", help="simulated s per run (default: the scenario's)")
     p.add_argument("--dt", type=float, metavar="S", help="integration step, s (default: the scenario's)")
@@ -42,6 +59,10 @@ def run(args) -> int:
     from mission.sweep import SweepSettings, parse_grid, run_sweep
     from mission.sweep.cluster import dask_client
 
+    if args.compare_designed:
+        return _run_compare(args)
+    if args.c1 is None or args.c2 is None:
+        raise MissionError("--c1 and --c2 are required (or --compare-designed)")
     c1, c2 = parse_grid(args.c1, "--c1"), parse_grid(args.c2, "--c2")
     if args.scenes < 1:
         raise MissionError(f"--scenes {args.scenes}: need at least 1 scene")
@@ -88,6 +109,40 @@ def run(args) -> int:
 
         path = write_sweep_figure(result, args.plot, boundary=_nominal_boundary(scenario, c1, c2))
         print(f"figure: {path}", file=sys.stderr)
+    return 0
+
+
+def _run_compare(args) -> int:
+    from mission.sweep.compare import compare_designed, compare_table
+
+    if args.scenes < 1:
+        raise MissionError(f"--scenes {args.scenes}: need at least 1 scene")
+    scenario = load_scenario(args.scenario)
+    duration = args.duration if args.duration is not None else scenario.sim.duration_s
+    dt = args.dt if args.dt is not None else scenario.sim.dt_s
+    if not (math.isfinite(duration) and math.isfinite(dt) and duration > 0 and 0 < dt <= duration):
+        raise MissionError("need --duration > 0 and 0 < --dt <= duration")
+    check_output_file(args.json)
+    prepare_output_dir(args.plot)
+    result = compare_designed(
+        scenario,
+        args.scenes,
+        duration,
+        dt,
+        seed=args.seed,
+        spread_m=args.spread,
+        heading_spread_rad=math.radians(args.heading_spread),
+        airframe=args.airframe,
+        graph=args.graph,
+    )
+    if args.json:
+        write_json(result, args.json)
+    if args.json != "-":
+        print(compare_table(result))
+    if args.plot:
+        from mission.sweep.compare_figure import write_compare_figure
+
+        print(f"figure: {write_compare_figure(result, args.plot)}", file=sys.stderr)
     return 0
 
 

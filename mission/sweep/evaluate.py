@@ -40,7 +40,10 @@ def evaluate_chunk(
     scenes: dict[int, Plan], jobs: list[tuple[int, int, float, float]], duration_s: float, dt_s: float
 ) -> list[PairResult]:
     """Fly every job ``(cell, scene, c1, c2)`` in one kernel call; score each."""
-    plans = [dataclasses.replace(scenes[s], c1=float(c1), c2=float(c2), gains_source="sweep") for _, s, c1, c2 in jobs]
+    plans = [
+        dataclasses.replace(scenes[s], c1=float(c1), c2=float(c2), gains_source="sweep", vehicle_gains=())
+        for _, s, c1, c2 in jobs
+    ]
     summaries = simulate_many(plans, duration_s, dt_s)
     out = []
     for (cell, scene, c1, c2), plan, summary in zip(jobs, plans, summaries):
