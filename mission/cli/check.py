@@ -55,6 +55,12 @@ def add_parser(sub) -> None:
         action="store_true",
         help="design each follower's gains for the largest certified decay within the margins, then check those",
     )
+    p.add_argument(
+        "--refine",
+        action="store_true",
+        help="with --tune: among each follower's certified pairs, fly the candidates through the batch kernel "
+        "(one graph level at a time) and keep the one that settles soonest",
+    )
     p.add_argument("--write", metavar="PATH", help="with --tune: write the scenario with the designed gains to PATH")
     p.set_defaults(func=run)
 
@@ -63,8 +69,8 @@ def run(args) -> int:
     scenario = load_scenario(args.scenario)
     duration, dt = run_length(scenario, args.duration, args.dt)
     check_output_file(args.json)
-    if args.write and not args.tune:
-        raise MissionError("--write needs --tune (it writes the designed gains)")
+    if (args.write or args.refine) and not args.tune:
+        raise MissionError("--write and --refine need --tune (they act on the designed gains)")
     check_output_file(args.write, "--write")
     if args.graph:
         scenario = dataclasses.replace(scenario, guidance=dataclasses.replace(scenario.guidance, graph=args.graph))
@@ -74,6 +80,10 @@ def run(args) -> int:
         t0 = time.perf_counter()
         design = design_plan(plan, args.airframe)
         took = time.perf_counter() - t0
+        if args.refine:
+            from mission.check.refine import refine_by_flight
+
+            design = refine_by_flight(design, args.airframe, duration, dt)
         plan = design.plan
     findings = certify(plan, duration, dt, args.airframe)
     if design is not None:

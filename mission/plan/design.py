@@ -52,6 +52,21 @@ def design_edge(ctx) -> EdgeDesign | None:
     return EdgeDesign(a, b, cert) if cert.certified else None
 
 
+def certified_candidates(ctx, count: int) -> list[tuple[float, float]]:
+    """Up to ``count`` certified pairs, fastest decay first, among those within half the best
+    (the flight refinement's choices: the linear decay does not rank the saturated join)."""
+    w = abs(ctx.edge.omega)
+    c1, c2 = (a.ravel() * w for a in np.meshgrid(RELATIVE_GAINS, RELATIVE_GAINS, indexing="ij"))
+    batch, _, ok = certify_grid(ctx, c1, c2, grid=SEARCH_GRID)
+    if not ok.any():
+        return []
+    decay = np.where(ok, batch.decay, -np.inf)
+    good = np.flatnonzero(ok & (decay >= 0.5 * decay.max()))
+    good = good[np.argsort(-decay[good], kind="stable")]
+    step = max(1, len(good) // count)  # spread over the set, not the top corner of one ridge
+    return [(round(float(c1[i]), 4), round(float(c2[i]), 4)) for i in good[::step][:count]]
+
+
 @dataclass(frozen=True)
 class PlanDesign:
     plan: object  # the Plan with the designed gains (and graph) in it
@@ -76,6 +91,23 @@ def design_plan(plan, backend: str) -> PlanDesign:
     designed = replace(plan, vehicle_gains=tuple(sorted(kept + gains)))
     undesigned = tuple(e.follower for e in order if e.follower not in designs)
     return PlanDesign(designed, designs, undesigned, _settle(designed, designs))
+
+
+def redesigned(design: PlanDesign, gains: dict[int, tuple[float, float]], backend: str) -> PlanDesign:
+    """``design`` with some followers' gains replaced (each still certified: they come from
+    :func:`certified_candidates`), certificates and expected settle times recomputed."""
+    plan = design.plan
+    vg = tuple((vid, *gains[vid], src) if vid in gains else (vid, a, b, src) for vid, a, b, src in plan.vehicle_gains)
+    plan = replace(plan, vehicle_gains=vg)
+    edges = dict(design.edges)
+    passed: dict[int, float] = {}
+    for e in sorted(plan.edges(), key=lambda e: plan.vehicle(e.follower).hops or 0):
+        ctx = edge_context(plan, e, backend, _upstream(plan, e.neighbour, passed))
+        if e.follower in edges:
+            c1, c2 = plan.gains_of(e.follower)
+            edges[e.follower] = EdgeDesign(c1, c2, certify_edge(ctx, c1, c2))
+            passed[e.follower] = edges[e.follower].certificate.forcing_demand
+    return PlanDesign(plan, edges, design.undesigned, _settle(plan, edges))
 
 
 def _upstream(plan, neighbour: int, passed: dict[int, float]) -> float:
