@@ -100,7 +100,9 @@ def _stability(plan):
             out.append(
                 Finding(FAIL, "stability", head + " — unstable: it will oscillate, not converge", e.follower, data)
             )
-    source = "given in the scenario" if plan.gains_source == "scenario" else "not given: chosen by the stack"
+    source = {"scenario": "given in the scenario", "unused": "unused: every follower has its own"}.get(
+        plan.gains_source, "not given: chosen by the stack"
+    )
     own = ", ".join(f"{vid} ({src})" for vid, _, _, src in plan.vehicle_gains)
     own = f"; followers with their own gains: {own}" if own else ""
     out.append(Finding(INFO, "gains", f"C1 = {plan.c1:g}, C2 = {plan.c2:g} ({source}){own}"))

@@ -44,6 +44,9 @@ def run(args) -> int:
             f"mission sim: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
             file=sys.stderr,
         )
+    if plan.vehicle_gains:
+        own = ", ".join(f"{vid} ({a:g}, {b:g})" for vid, a, b, _ in plan.vehicle_gains)
+        print(f"mission sim: followers' own gains (C1, C2): {own}", file=sys.stderr)
     progress = Progress(f"sim {scenario.name}")
     summary, result = simulate(plan, duration, dt, engine=args.engine, traces=bool(args.plot), progress=progress)
     progress.done()

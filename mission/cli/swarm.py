@@ -169,6 +169,9 @@ def run(args: argparse.Namespace) -> int:
             f"mission swarm: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
             file=sys.stderr,
         )
+    if plan.vehicle_gains:
+        own = ", ".join(f"{vid} ({a:g}, {b:g})" for vid, a, b, _ in plan.vehicle_gains)
+        print(f"mission swarm: followers' own gains (C1, C2): {own}", file=sys.stderr)
     if args.monitor is not None and not 0 <= args.monitor <= 65535:
         raise MissionError(f"--monitor must be a port in 0..65535, got {args.monitor}")
     if args.rt_priority is not None:

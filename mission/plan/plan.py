@@ -48,7 +48,7 @@ class Plan:
     vehicles: tuple[VehiclePlan, ...]
     c1: float
     c2: float
-    gains_source: str  # "scenario" | "certified"
+    gains_source: str  # "scenario" | "certified" | "unused" (every follower has its own pair)
     can_sense: np.ndarray  # (N, N) bool in scenario order
     no_path: tuple[tuple[int, str], ...]  # (follower id, reason) for Assumption 1 failures
     # Per-follower gains that replace the uniform (c1, c2): (id, c1, c2, source), source
@@ -175,9 +175,11 @@ def build_plan(scenario: Scenario) -> Plan:
         c1, c2, src = g.c1, g.c2, "scenario"
     else:  # the uniform pair serves only the followers without their own
         with_own = {vid for vid, *_ in own}
-        suggestion = suggest_gains([e for e in draft.edges() if e.follower not in with_own])
+        rest = [e for e in draft.edges() if e.follower not in with_own]
+        suggestion = suggest_gains(rest)
         c1, c2 = (suggestion[0], suggestion[1]) if suggestion else (1.0, 0.5)
-        src = "certified"
+        # every follower with a leader has its own pair: the uniform one flies nobody
+        src = "certified" if rest or not with_own else "unused"
     return Plan(scenario, tuple(plans), float(c1), float(c2), src, can_sense, tuple(no_path), own)
 
 
