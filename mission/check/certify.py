@@ -7,6 +7,7 @@ from mission.check.finding import Finding
 from mission.check.flight import fly, follower_findings
 from mission.check.leader import leader_findings
 from mission.check.theory import theory_findings
+from mission.check.wind import wind_checks
 from mission.plan import Plan
 
 
@@ -31,6 +32,7 @@ def certify(
         + follower_findings(plan, flown, duration, frozenset(f.vehicle for f in rest if f.status == "fail"))
         + safety_checks(plan)
         + airframe_checks(plan.scenario)
+        + wind_checks(plan)
     )
 
 
