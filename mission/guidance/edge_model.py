@@ -82,8 +82,11 @@ def _equilibria(speed_i, speed_j, omega, c1, c2, n_grid):
     """All equilibria of every gain pair: (pair index, e1, e2, r), roots by secant on the grid."""
     grid = np.linspace(-np.pi, np.pi, n_grid, endpoint=False)
     e2g, rg = lemma2_geometry(grid, speed_i, speed_j, omega)
-    f = c1[:, None] * grid + c2[:, None] * np.sin(e2g) - omega
-    cross = np.sign(f[:, :-1]) * np.sign(f[:, 1:]) <= 0
+    f = np.multiply.outer(c1, grid)  # in place from here: the designer's grids are large
+    f += np.multiply.outer(c2, np.sin(e2g))
+    f -= omega
+    above = f > 0
+    cross = (above[:, :-1] != above[:, 1:]) | (f[:, :-1] == 0)
     # i on top of j: the bearing is undefined there (and e2 jumps), not an equilibrium
     cross &= np.minimum(rg[:-1], rg[1:]) >= 1e-9 * speed_j / abs(omega)
     pair, k = np.nonzero(cross)

@@ -27,7 +27,7 @@ CANDIDATES = 5
 # The graph rule weighs edges with JSBSim's roll lag, the slower airframe, whatever the backend:
 # every agent builds the same plan from the same file, so the rule cannot depend on a flag.
 GRAPH_AIRFRAME = "jsbsim"
-SEARCH_GRID = 721  # points on Lemma 2's family per gain pair (roots are Newton-polished)
+SEARCH_GRID = 361  # points on Lemma 2's family per gain pair (roots are Newton-polished)
 
 
 @dataclass(frozen=True)
