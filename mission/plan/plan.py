@@ -165,22 +165,28 @@ def build_plan(scenario: Scenario) -> Plan:
             plans.append(VehiclePlan(**common))
 
     draft = Plan(scenario, tuple(plans), 0.0, 0.0, "", can_sense, tuple(no_path))
+    c1, c2, src, own = _gains(draft)
+    return Plan(scenario, tuple(plans), float(c1), float(c2), src, can_sense, tuple(no_path), own)
+
+
+def _gains(draft: Plan) -> tuple[float, float, str, tuple]:
+    """The uniform pair (the scenario's, else certified for the followers without their own),
+    its source, and the followers' own pairs from the scenario."""
+    scenario = draft.scenario
     g = scenario.guidance
     own = tuple(
         (v.id, float(v.gains[0]), float(v.gains[1]), "scenario")
-        for v in specs
+        for v in scenario.vehicles
         if v.gains is not None and not v.is_leader
     )
     if g.c1 is not None:
-        c1, c2, src = g.c1, g.c2, "scenario"
-    else:  # the uniform pair serves only the followers without their own
-        with_own = {vid for vid, *_ in own}
-        rest = [e for e in draft.edges() if e.follower not in with_own]
-        suggestion = suggest_gains(rest)
-        c1, c2 = (suggestion[0], suggestion[1]) if suggestion else (1.0, 0.5)
-        # every follower with a leader has its own pair: the uniform one flies nobody
-        src = "certified" if rest or not with_own else "unused"
-    return Plan(scenario, tuple(plans), float(c1), float(c2), src, can_sense, tuple(no_path), own)
+        return g.c1, g.c2, "scenario", own
+    with_own = {vid for vid, *_ in own}
+    rest = [e for e in draft.edges() if e.follower not in with_own]
+    suggestion = suggest_gains(rest)
+    c1, c2 = (suggestion[0], suggestion[1]) if suggestion else (1.0, 0.5)
+    # every follower with a leader has its own pair: the uniform one flies nobody
+    return c1, c2, "certified" if rest or not with_own else "unused", own
 
 
 def require_flyable(plan: Plan) -> None:
