@@ -152,7 +152,7 @@ def test_aircraft_defaults_to_c172x_and_follows_defaults_and_vehicle():
 
 def test_enum_errors_list_the_allowed_values():
     msg = refuse(BASE + '\n[guidance]\ngraph = "all"\n', "[guidance] key 'graph'")
-    assert "(allowed: 'nearest', 'nearest-connected')" in msg
+    assert "(allowed: 'nearest', 'nearest-connected', 'fastest-certified')" in msg
     msg = refuse(BASE.replace("orbit_radius = 20.0", 'orbit_radius = 20.0\norbit_direction = "left"'), "vehicle 1")
     assert "key 'orbit_direction'" in msg and "(allowed: 'ccw', 'cw', 'auto')" in msg
     msg = refuse(BASE + '\n[safety]\nfence_action = "land"\n', "[safety] key 'fence_action'")
