@@ -37,10 +37,10 @@ class EdgeDesign:
     certificate: EdgeCertificate
 
 
-def design_edge(ctx) -> EdgeDesign | None:
+def design_edge(ctx, relative=RELATIVE_GAINS) -> EdgeDesign | None:
     """The certified pair of largest decay for one edge (None if no pair on the grid certifies)."""
     w = abs(ctx.edge.omega)
-    c1, c2 = (a.ravel() * w for a in np.meshgrid(RELATIVE_GAINS, RELATIVE_GAINS, indexing="ij"))
+    c1, c2 = (a.ravel() * w for a in np.meshgrid(relative, relative, indexing="ij"))
     batch, _, ok = certify_grid(ctx, c1, c2, grid=SEARCH_GRID)
     if not ok.any():
         return None
@@ -150,7 +150,9 @@ def fastest_certified_graph(scenario, pos, is_leader, can_sense, fixed, omega_of
         key = (i, j, int(root[j]))
         if key not in cache:
             e = Edge(specs[i].id, specs[j].id, specs[i].speed_mps, specs[j].speed_mps, omega_of(int(root[j])))
-            d = design_edge(_bare_context(scenario, e, backend))
+            # ranking candidates only: half the grid's points per axis (the tree's edges are then
+            # designed on the full grid by design_plan)
+            d = design_edge(_bare_context(scenario, e, backend), RELATIVE_GAINS[::2])
             cache[key] = d.certificate.decay if d is not None else -math.inf
         return cache[key]
 
