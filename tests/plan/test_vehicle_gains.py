@@ -114,3 +114,13 @@ def test_engines_agree_with_per_vehicle_gains():
     b = integrate_numpy(p, 10.0, 0.01, trace_every=50)
     np.testing.assert_allclose(a.trace_x, b.trace_x, rtol=0, atol=1e-9)
     np.testing.assert_allclose(a.trace_u, b.trace_u, rtol=0, atol=1e-9)
+
+
+def test_agents_fly_the_fastest_certified_tree_as_fixed_edges():
+    sc = load_scenario("mission/scenario/builtin.toml")
+    sc = dataclasses.replace(sc, guidance=dataclasses.replace(sc.guidance, graph="fastest-certified"))
+    plan = build_plan(sc)
+    p4 = params_from_plan(plan, 4)
+    assert p4.graph == "nearest-connected"  # the agents' rule; the tree itself is fixed
+    assert p4.fixed_out == plan.vehicle(4).out_neighbour
+    assert p4.fixed_edges == {v.id: v.out_neighbour for v in plan.vehicles if v.out_neighbour is not None}
