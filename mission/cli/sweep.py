@@ -141,6 +141,7 @@ def _run_compare(args) -> int:
         heading_spread_rad=math.radians(args.heading_spread),
         airframe=args.airframe,
         graph=args.graph,
+        wind=_wind(args.wind) if args.wind is not None else None,
     )
     if args.json:
         write_json(result, args.json)

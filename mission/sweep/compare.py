@@ -18,6 +18,7 @@ from mission.plan import build_plan
 from mission.plan.design import design_plan
 from mission.scenario import Scenario
 from mission.sim.run import simulate_many
+from mission.sim.wind_scenes import with_wind
 from mission.sweep.grid import SweepError
 from mission.sweep.scenes import perturb, scene_rng
 
@@ -32,7 +33,10 @@ def compare_designed(
     heading_spread_rad: float = math.pi,
     airframe: str = "mock",
     graph: str | None = None,
+    wind: tuple[float, int] | None = None,
 ) -> dict:
+    """``wind`` (m/s, N directions): scene k flies in that wind from ``360 (k mod N) / N`` degrees,
+    as in `mission sweep --wind` (the scenario's turbulence, seed and wind mode kept)."""
     nominal = build_plan(scenario)
     c1, c2 = nominal.c1, nominal.c2
     uniform_sc = dataclasses.replace(scenario, guidance=dataclasses.replace(scenario.guidance, c1=c1, c2=c2))
@@ -43,6 +47,10 @@ def compare_designed(
     for k in range(n_scenes):
         rng_state = scene_rng(seed, k)
         moved = perturb(uniform_sc, rng_state, spread_m, heading_spread_rad)
+        if wind is not None:
+            w = scenario.wind
+            moved = with_wind(moved, wind[0], 360.0 * (k % wind[1]) / wind[1],
+                              w.turbulence if w else "none", w.seed + k if w else 1)  # fmt: skip
         u = dataclasses.replace(build_plan(moved), vehicle_gains=())
         d_plan = build_plan(dataclasses.replace(moved, guidance=designed_sc.guidance)) if graph else u
         why = _unflyable(u) or _unflyable(d_plan)
@@ -66,6 +74,7 @@ def compare_designed(
         "duration": duration_s,
         "seed": seed,
         "airframe": airframe,
+        "wind": None if wind is None else {"speed": wind[0], "directions": wind[1]},
         "graph": {"uniform": scenario.guidance.graph, "designed": graph or scenario.guidance.graph},
         "scenes": {"requested": n_scenes, "flown": n, "dropped": dropped},
         "design_s": {"median": float(np.median(design_s)), "max": float(np.max(design_s))},
@@ -130,7 +139,12 @@ def compare_table(result: dict) -> str:
     rows = [
         f"{result['scenario']}: uniform vs designed gains over {sc['flown']} perturbed scenes "
         f"({len(sc['dropped'])} dropped), {result['duration']:g} s, seed {result['seed']}, "
-        f"roll lag: {result['airframe']}, graph {result['graph']['uniform']} / {result['graph']['designed']}",
+        f"roll lag: {result['airframe']}, graph {result['graph']['uniform']} / {result['graph']['designed']}"
+        + (
+            f", wind {result['wind']['speed']:g} m/s from {result['wind']['directions']} directions"
+            if result["wind"]
+            else ""
+        ),
         f"{'arm':<10} {'converged':>9} {'median s':>9} {'p95 s':>8} {'max s':>8} {'worst band %':>13}",
     ]
     for arm in ("uniform", "designed"):

@@ -42,3 +42,9 @@ def test_compare_flies_both_arms_over_the_same_scenes():
     assert all(s["gains"].get("per_vehicle") for s in r["designed"]["per_scene"])
     assert not any(s["gains"].get("per_vehicle") for s in r["uniform"]["per_scene"])
     assert "designed" in compare_table(r)
+
+
+def test_compare_in_wind_flies_every_scene_in_its_wind():
+    r = compare_designed(load_scenario(BUILTIN), 2, 30.0, 0.05, seed=1, wind=(5.0, 2))
+    assert r["wind"] == {"speed": 5.0, "directions": 2}
+    assert "wind 5 m/s" in compare_table(r)
