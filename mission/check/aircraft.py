@@ -14,6 +14,11 @@ from mission.plan import Plan
 from mission.plan.certificate import DISTURBANCE_RAD, plan_certificates
 
 
+def _finite(x: float) -> float | None:
+    """JSON has no inf or nan: a missing equilibrium or mode is null."""
+    return float(x) if math.isfinite(x) else None
+
+
 def aircraft_findings(plan: Plan, airframe: str) -> list[Finding]:
     out = []
     for c in plan_certificates(plan, airframe):
@@ -23,12 +28,12 @@ def aircraft_findings(plan: Plan, airframe: str) -> list[Finding]:
             "c2": c.c2,
             "airframe": airframe,
             "roll_lag_s": round(c.tau_s, 3),
-            "decay": c.decay,
-            "damping": c.damping,
-            "frequency": c.frequency,
+            "decay": _finite(c.decay),
+            "damping": _finite(c.damping),
+            "frequency": _finite(c.frequency),
             "headroom": c.headroom,
-            "margin": c.margin,
-            "forcing_gain": c.forcing_gain,
+            "margin": _finite(c.margin),
+            "forcing_gain": _finite(c.forcing_gain),
             "settle_s": None if math.isinf(c.settle_s) else round(c.settle_s, 1),
             "certified": c.certified,
         }

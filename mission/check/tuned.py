@@ -19,7 +19,13 @@ def tune_findings(design: PlanDesign, findings: list[Finding], took_s: float, ai
             f"certified decay {c.decay:.4f} 1/s, expected settle {settle:.0f} s along its chain; "
             f"flown: {'not converged' if t is None else f'converged at {t:.1f} s'}"
         )
-        data = {"c1": d.c1, "c2": d.c2, "neighbour": c.neighbour, "decay": c.decay, "expected_settle_s": settle}
+        data = {
+            "c1": d.c1,
+            "c2": d.c2,
+            "neighbour": c.neighbour,
+            "decay": c.decay,
+            "expected_settle_s": settle if math.isfinite(settle) else None,
+        }
         out.append(Finding(INFO, "tune", msg, vid, {**data, "t_converged": t}))
     for vid in design.undesigned:
         out.append(
@@ -32,7 +38,7 @@ def tune_findings(design: PlanDesign, findings: list[Finding], took_s: float, ai
             "tune",
             f"designed {len(design.edges)} edges in {took_s * 1e3:.0f} ms; slowest certified decay {slowest:.4f} 1/s",
             None,
-            {"slowest_decay": slowest, "design_s": took_s},
+            {"slowest_decay": slowest if math.isfinite(slowest) else None, "design_s": took_s},
         )
     )
     return out
