@@ -49,15 +49,40 @@ class Plan:
     vehicles: tuple[VehiclePlan, ...]
     c1: float
     c2: float
-    gains_source: str  # "scenario" | "certified"
+    gains_source: str  # "scenario" | "certified" | "unused" (every follower has its own pair)
     can_sense: np.ndarray  # (N, N) bool in scenario order
     no_path: tuple[tuple[int, str], ...]  # (follower id, reason) for Assumption 1 failures
+    # Per-follower gains that replace the uniform (c1, c2): (id, c1, c2, source), source
+    # "scenario" (the vehicle's ``gains``) or "designed" (mission.plan.design). Empty: uniform.
+    vehicle_gains: tuple[tuple[int, float, float, str], ...] = ()
 
     def vehicle(self, vehicle_id: int) -> VehiclePlan:
         for v in self.vehicles:
             if v.id == vehicle_id:
                 return v
         raise KeyError(vehicle_id)
+
+    def gains_of(self, vehicle_id: int) -> tuple[float, float]:
+        """The (C1, C2) that ``vehicle_id`` flies: its own pair if it has one, else the uniform pair."""
+        for vid, c1, c2, _ in self.vehicle_gains:
+            if vid == vehicle_id:
+                return c1, c2
+        return self.c1, self.c2
+
+    def gains_source_of(self, vehicle_id: int) -> str:
+        for vid, _, _, src in self.vehicle_gains:
+            if vid == vehicle_id:
+                return src
+        return self.gains_source
+
+    def gains_summary(self) -> dict:
+        """The summaries' ``gains`` block: the uniform pair, and each follower's own where it has one."""
+        out = {"c1": self.c1, "c2": self.c2, "source": self.gains_source}
+        if self.vehicle_gains:
+            out["per_vehicle"] = {
+                str(vid): {"c1": c1, "c2": c2, "source": src} for vid, c1, c2, src in self.vehicle_gains
+            }
+        return out
 
     def edges(self) -> list[Edge]:
         out = []
@@ -88,14 +113,24 @@ def build_plan(scenario: Scenario) -> Plan:
     rule = nearest_graph if scenario.guidance.graph == "nearest" else nearest_connected_graph
     out = rule(pos, is_leader, can_sense, fixed)
     hops, root = hops_to_leader(out, is_leader)
+    radii = _leader_radii(scenario, pos, is_leader, can_sense)
+    directions = _leader_directions(scenario, radii, root, is_leader)
+    if scenario.guidance.graph == "fastest-certified":
+        # The leaders' orbits (so the rates each edge is certified at) come from the connected
+        # tree; then the tree is regrown edge by certified edge, and the directions re-judged.
+        from mission.plan.design import GRAPH_AIRFRAME, fastest_certified_graph
+
+        def omega_of(k):
+            return directions[k][0] * specs[k].speed_mps / radii[k][0]
+
+        out = fastest_certified_graph(scenario, pos, is_leader, can_sense, fixed, omega_of, GRAPH_AIRFRAME)
+        hops, root = hops_to_leader(out, is_leader)
+        directions = _leader_directions(scenario, radii, root, is_leader)
 
     no_path = []
     for k, v in enumerate(specs):
         if not v.is_leader and hops[k] < 0:
             no_path.append((v.id, _why(k, out, is_leader, can_sense, ids)))
-
-    radii = _leader_radii(scenario, pos, is_leader, can_sense)
-    directions = _leader_directions(scenario, radii, root, is_leader)
 
     plans = []
     for k, v in enumerate(specs):
@@ -131,14 +166,28 @@ def build_plan(scenario: Scenario) -> Plan:
             plans.append(VehiclePlan(**common))
 
     draft = Plan(scenario, tuple(plans), 0.0, 0.0, "", can_sense, tuple(no_path))
+    c1, c2, src, own = _gains(draft)
+    return Plan(scenario, tuple(plans), float(c1), float(c2), src, can_sense, tuple(no_path), own)
+
+
+def _gains(draft: Plan) -> tuple[float, float, str, tuple]:
+    """The uniform pair (the scenario's, else certified for the followers without their own),
+    its source, and the followers' own pairs from the scenario."""
+    scenario = draft.scenario
     g = scenario.guidance
+    own = tuple(
+        (v.id, float(v.gains[0]), float(v.gains[1]), "scenario")
+        for v in scenario.vehicles
+        if v.gains is not None and not v.is_leader
+    )
     if g.c1 is not None and g.c2 is not None:  # the loader takes both or neither
-        c1, c2, src = g.c1, g.c2, "scenario"
-    else:
-        suggestion = suggest_gains(draft.edges())
-        c1, c2 = (suggestion[0], suggestion[1]) if suggestion else (1.0, 0.5)
-        src = "certified"
-    return Plan(scenario, tuple(plans), float(c1), float(c2), src, can_sense, tuple(no_path))
+        return g.c1, g.c2, "scenario", own
+    with_own = {vid for vid, *_ in own}
+    rest = [e for e in draft.edges() if e.follower not in with_own]
+    suggestion = suggest_gains(rest)
+    c1, c2 = (suggestion[0], suggestion[1]) if suggestion else (1.0, 0.5)
+    # every follower with a leader has its own pair: the uniform one flies nobody
+    return c1, c2, "certified" if rest or not with_own else "unused", own
 
 
 def require_flyable(plan: Plan) -> None:

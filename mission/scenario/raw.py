@@ -26,7 +26,7 @@ class RawWorld(_Strict, kw_only=True):
 class RawGuidance(_Strict, kw_only=True):
     c1: float | None = None
     c2: float | None = None
-    graph: Literal["nearest", "nearest-connected"] = "nearest-connected"
+    graph: Literal["nearest", "nearest-connected", "fastest-certified"] = "nearest-connected"
     sensing_range: float | None = None
     rate_hz: float = 20.0
     wind_mode: Literal["ground", "air"] = "ground"  # docs/guides/wind.md
@@ -58,6 +58,7 @@ class RawVehicle(_Strict, kw_only=True):
     out_neighbour: int | None = None
     aircraft: str = "c172x"  # JSBSim airframe (SPEC §8); the mock backend ignores it
     airspeed_range: tuple[float, float] | None = None  # m/s the ground-speed hold may command
+    gains: tuple[float, float] | None = None  # followers: (C1, C2) replacing [guidance]'s pair
 
 
 class RawSafety(_Strict, kw_only=True):
