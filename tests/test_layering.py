@@ -21,26 +21,25 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("mission", "vehicles", "sim_bridge")
 MAX_FILE_LINES = 450
 MAX_FUNCTION_LINES = 80
-BEING_SPLIT = "being split"
 
 # path -> why it may be longer than MAX_FILE_LINES
 LONG_FILES = {
-    "mission/link/mavlink_link.py": BEING_SPLIT,
-    "mission/agent/core.py": BEING_SPLIT,
-    "vehicles/endpoint/core.py": BEING_SPLIT,
+    "mission/bus/session.py": "not split yet: the bus session grew the signed presence claims and the event key "
+    "this round; its presence tracking is the part to move out",
+    "mission/agent/startup.py": "not split yet (458 lines): the start-up's steps, grown by the free-space check "
+    "and the GUIDED target",
 }
 # (path, qualified function name) -> why it may be longer than MAX_FUNCTION_LINES
 LONG_FUNCTIONS = {
-    ("mission/cli/start.py", "run"): BEING_SPLIT,
-    ("vehicles/endpoint/core.py", "VehicleEndpoint.__init__"): BEING_SPLIT,
-    ("mission/agent/runner.py", "AgentRunner._tick"): "not split yet: the agent's tick, beside mission/agent/core.py "
-    "being split",
+    ("vehicles/endpoint/core.py", "VehicleEndpoint.__init__"): "not split yet: the endpoint's state, set up in "
+    "one place so every module of vehicles/endpoint/ finds it",
     ("mission/cli/swarm.py", "add_parser"): "not split yet: `mission swarm`'s flags, one add_argument each",
     ("mission/cli/swarm.py", "run"): "not split yet: `mission swarm`'s checks, start and summary",
     ("mission/preflight/gather.py", "gather_vehicle"): "not split yet: one aircraft's go/no-go facts, read in turn",
-    ("mission/scenario/loader.py", "_vehicle"): "not split yet: one [[vehicle]] table's keys, validated in turn",
     ("mission/sim/numba_engine.py", "_integrate_tile"): "a numba kernel: one compiled loop over a tile of "
     "scenarios; calls out of it would cost a frame per vehicle per step",
+    ("mission/sim/numba_wind.py", "_wind_tile"): "a numba kernel: the wind engine's compiled loop over a tile, "
+    "for the same reason as _integrate_tile",
     ("sim_bridge/tick.py", "FusedTick.__call__"): "the fused inner loops, one call per physics step: inline for "
     "speed, pinned to autopilot_step by tests/sim_bridge/test_tick.py",
     ("sim_bridge/backend.py", "JSBSimBackend.__init__"): "not split yet: the JSBSim model's initial conditions, "
