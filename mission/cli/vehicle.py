@@ -81,7 +81,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar=("NORTH", "EAST"),
         help="steady wind the air mass moves with, m/s north and east",
     )
-    parser.add_argument("--initial-mode", default="FBWA", help="mode at start (default FBWA: wings level)")
+    parser.add_argument(
+        "--initial-mode", default=None, help="mode at start (default FBWA on arduplane, STABILIZED on px4: wings level)"
+    )
     parser.add_argument("--loiter-radius", type=float, default=60.0, metavar="M", help="WP_LOITER_RAD (default 60 m)")
     parser.add_argument(
         "--profile",
@@ -89,6 +91,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="arduplane",
         help="arduplane (default): ArduPlane 4.6 plus our CN_* extension parameters; strict: ArduPlane's "
         "parameters only, as a real ArduPlane (see docs/reference/arduplane.md)",
+    )
+    parser.add_argument(
+        "--autopilot",
+        choices=("arduplane", "px4"),
+        default=None,
+        help="the autopilot the vehicle behaves as (default: the scenario's per-vehicle 'autopilot', "
+        "else arduplane; see docs/reference/px4.md)",
     )
     parser.add_argument(
         "--hold-until-armed",
@@ -103,8 +112,7 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
     """The endpoint of vehicle ``vehicle_id`` (default: the first ``--id``) described by ``args``
     (without serving it)."""
     from mission.scenario import load_scenario
-    from vehicles.endpoint import VehicleEndpoint
-    from vehicles.mavlink_profile import MODES
+    from vehicles.autopilots import DEFAULT_INITIAL_MODE, make_endpoint, mode_names
     from vehicles.registry import make_backend
     from vehicles.scenario_init import initial_state
     from vehicles.signing import read_key_file
@@ -114,11 +122,17 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
         raise MissionError(f"--time-scale must be > 0, got {args.time_scale:g}")
     if not args.physics_hz > 0:
         raise MissionError(f"--physics-hz must be > 0, got {args.physics_hz:g}")
-    if args.initial_mode.upper() not in MODES:
-        raise MissionError(f"--initial-mode {args.initial_mode!r}: choose from {', '.join(MODES)}")
     ids = args.id if isinstance(args.id, list) else [args.id]
     vid = ids[0] if vehicle_id is None else vehicle_id
     scenario = load_scenario(args.scenario)
+    autopilot = getattr(args, "autopilot", None) or scenario.vehicle(vid).autopilot
+    initial_mode = (args.initial_mode or DEFAULT_INITIAL_MODE[autopilot]).upper()
+    if initial_mode not in mode_names(autopilot):
+        raise MissionError(
+            f"--initial-mode {args.initial_mode!r}: a {autopilot} vehicle has {', '.join(mode_names(autopilot))}"
+        )
+    if autopilot == "px4" and args.profile == "strict":
+        raise MissionError("--profile strict is ArduPlane's; a px4 vehicle has PX4's parameters only")
     initial = initial_state(scenario, vid, tuple(args.wind))
     key = read_key_file(args.signing_key) if args.signing_key is not None else None
     opts = {"roll_rate_dps": args.roll_rate} if args.backend == "mock" else {}
@@ -127,7 +141,8 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
     backend = make_backend(args.backend, initial, **opts)
     origin = scenario.world.origin
     urls = args.mavlink or [f"udpin:127.0.0.1:{DEFAULT_PORT_BASE + vid}"]
-    return VehicleEndpoint(
+    return make_endpoint(
+        autopilot,
         backend,
         system_id=vid,
         urls=urls,
@@ -135,19 +150,23 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
         time_scale=args.time_scale,
         physics_hz=args.physics_hz,
         signing_key=key,
-        initial_mode=args.initial_mode.upper(),
+        initial_mode=initial_mode,
         loiter_radius_m=args.loiter_radius,
         hold_until_armed=args.hold_until_armed,
-        initial_params=safety_params(scenario, vid),
+        initial_params=safety_params(scenario, vid, autopilot),
         profile=args.profile,
         tlog_dir=None if args.no_tlog else (args.tlog_dir or default_dir()),
     ), scenario
 
 
-def safety_params(scenario, vehicle_id: int) -> dict[str, float]:
+def safety_params(scenario, vehicle_id: int, autopilot: str = "arduplane") -> dict[str, float]:
     """The vehicle's initial ArduPlane parameters from the scenario's ``[safety]`` (none without
-    it: ArduPlane's defaults); the mapping is :func:`vehicles.arduplane.scenario_params`."""
+    it: ArduPlane's defaults); the mapping is :func:`vehicles.arduplane.scenario_params`
+    (a px4 vehicle's is :func:`vehicles.px4.scenario.scenario_params`)."""
     from vehicles.arduplane import scenario_params
+
+    if autopilot == "px4":
+        from vehicles.px4.scenario import scenario_params
 
     return scenario_params(scenario, vehicle_id)
 

@@ -260,6 +260,7 @@ def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSp
         senses=None if rv.senses is None else tuple(rv.senses),
         out_neighbour=rv.out_neighbour,
         aircraft=rv.aircraft,
+        autopilot=rv.autopilot,
     )
 
 

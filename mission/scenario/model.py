@@ -76,6 +76,7 @@ class VehicleSpec:
     senses: tuple[int, ...] | None = None  # explicit sensing list
     out_neighbour: int | None = None  # fixed communication edge
     aircraft: str = "c172x"  # JSBSim airframe in the wheel's aircraft folder (SPEC §4, §8)
+    autopilot: str = "arduplane"  # the autopilot `mission vehicle` emulates (docs/reference/px4.md)
 
     @property
     def is_leader(self) -> bool:

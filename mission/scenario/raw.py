@@ -56,6 +56,7 @@ class RawVehicle(_Strict, kw_only=True):
     senses: list[int] | None = None
     out_neighbour: int | None = None
     aircraft: str = "c172x"  # JSBSim airframe (SPEC §8); the mock backend ignores it
+    autopilot: Literal["arduplane", "px4"] = "arduplane"  # the autopilot the vehicle emulates
 
 
 class RawSafety(_Strict, kw_only=True):

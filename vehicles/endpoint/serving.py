@@ -151,6 +151,9 @@ class Serving:
 class LinkIO:
     """Sending and receiving on the endpoint's links."""
 
+    # message type -> handler; another autopilot's profile (vehicles.px4) has its own table
+    handlers = messages.HANDLERS
+
     # --- sending --------------------------------------------------------------------------
     def _send_due(self) -> None:
         """What is due on each link now, written together (``Channel.send_many``)."""
@@ -209,6 +212,6 @@ class LinkIO:
         if not addressed_to_us(msg, self.system_id):
             link.channel.counters.other_system += 1
             return
-        handler = messages.HANDLERS.get(msg.get_type())
+        handler = self.handlers.get(msg.get_type())
         if handler is not None:
             handler(self, link, msg, peer)

@@ -1,0 +1,217 @@
+"""The ``px4`` profile of the vehicle endpoint: a PX4 fixed-wing (v1.14+) around the same physics,
+loop, streams and links as the ArduPlane profile (:class:`vehicles.endpoint.VehicleEndpoint`).
+
+What differs is PX4's, each with its source in ``docs/reference/px4.md``: HEARTBEAT autopilot 12
+with PX4's custom-mode encoding, PX4's modes and parameters, OFFBOARD and its proof of life,
+the offboard-loss fallback (COM_OF_LOSS_T, COM_OBL_RC_ACT), PX4's command table (no 43000-43002)
+and arming. The shared navigator flies each PX4 mode as the ArduPlane behaviour that matches it
+(:data:`facts.BEHAVIOUR`); ArduPlane's RC/GCS failsafes and geofence are not PX4's and are off.
+"""
+
+import math
+import time
+
+from vehicles.endpoint import VehicleEndpoint
+from vehicles.endpoint import telemetry as ap_telemetry
+from vehicles.endpoint.messages import euler_from_quaternion
+from vehicles.errors import VehicleConfigError
+from vehicles.mavlink_profile import MODE_NAMES as AP_MODE_NAMES
+from vehicles.mavlink_profile import mavlink as M
+
+from . import facts, handlers, offboard
+from .params import Px4ParamStore, initial_values, param_specs
+
+# HEARTBEAT base_mode flags per behaviour (src/modules/mavlink/streams/HEARTBEAT.hpp sets
+# CUSTOM_MODE_ENABLED always, SAFETY_ARMED when armed, and the MANUAL/STABILIZE/GUIDED/AUTO
+# flags from vehicle_control_mode; ours by mode).
+_FLAGS = {
+    "MANUAL": M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
+    "STABILIZED": M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    "ALTCTL": M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    "POSCTL": M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    "AUTO.LOITER": M.MAV_MODE_FLAG_AUTO_ENABLED | M.MAV_MODE_FLAG_GUIDED_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    "AUTO.RTL": M.MAV_MODE_FLAG_AUTO_ENABLED | M.MAV_MODE_FLAG_GUIDED_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    "OFFBOARD": M.MAV_MODE_FLAG_GUIDED_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED,
+}
+
+
+REFLY_S = 1.0  # the last attitude is re-commanded this often while it is the one flown
+
+
+class Px4Endpoint(VehicleEndpoint):
+    """One aircraft behaving as a PX4 fixed-wing. ``initial_mode`` is a PX4 mode name
+    (default STABILIZED: wings level); ``initial_params`` use PX4's names."""
+
+    handlers = handlers.HANDLERS
+
+    def __init__(self, backend, *, initial_mode: str = "STABILIZED", initial_params=None, profile="px4", **kw):
+        name = initial_mode.upper()
+        if name not in facts.MODES:
+            raise VehicleConfigError(f"initial mode {initial_mode!r}: choose from {', '.join(facts.MODES)}")
+        self._px4_mode = facts.MODES[name]
+        self.proof = offboard.ProofOfLife()
+        self._thrust = None  # the last OFFBOARD thrust (None: none commanded yet)
+        self._attitude = None  # (roll, pitch) of the last attitude setpoint
+        behaviour = AP_MODE_NAMES[facts.BEHAVIOUR[self._px4_mode]]
+        super().__init__(backend, initial_mode=behaviour, profile="strict", **kw)
+        self.profile = "px4"
+        self.counters.update(dict.fromkeys(("offboard_losses", "setpoints_ignored_mask", "setpoints_body_rate"), 0))
+        left, right = (math.degrees(a) for a in backend.physical_bank_limits())
+        speed = self._state.airspeed_mps
+        lo_hi = kw.get("airspeed_range_mps") or (0.5 * speed, 1.5 * speed)
+        specs = param_specs(max(left, right))
+        values = initial_values(self.system_id, (left, right), speed, lo_hi)
+        values["NAV_LOITER_RAD"] = float(min(1000.0, max(25.0, kw.get("loiter_radius_m", 80.0))))
+        self.params = Px4ParamStore(specs, values)
+        if initial_params:
+            reason = self.params.set_many(initial_params)
+            if reason is not None:
+                self.close()
+                raise VehicleConfigError(f"vehicle {self.system_id} parameters: {reason}")
+        self.apply_bank_limits()
+        self.start_mode(self._mode)
+
+    # --- state ------------------------------------------------------------------------------
+    @property
+    def px4_mode(self) -> int:
+        """HEARTBEAT.custom_mode: PX4's main mode << 16 | sub mode << 24."""
+        return self._px4_mode
+
+    @property
+    def mode_name(self) -> str:
+        return facts.MODE_NAMES[self._px4_mode]
+
+    @property
+    def autopilot(self) -> int:
+        return M.MAV_AUTOPILOT_PX4
+
+    def mode_available(self, custom: int) -> bool:
+        """Commander's mode requirements: OFFBOARD needs a fresh offboard signal
+        (``mode_req_offboard_signal``, offboardCheck.cpp); the others ours always meet."""
+        if custom != facts.OFFBOARD:
+            return True
+        return self.proof.fresh(self._sim_s, self.params["COM_OF_LOSS_T"])
+
+    # --- modes ------------------------------------------------------------------------------
+    def enter_px4_mode(self, custom: int, reason: str = "command") -> None:
+        if custom == self._px4_mode:
+            return
+        behaviour = facts.BEHAVIOUR[custom]
+        if self._px4_mode == facts.OFFBOARD:
+            self._attitude = None  # leaving OFFBOARD: TECS flies trim speed again
+            self.backend.command_airspeed(self.params["FW_AIRSPD_TRIM"])
+        self._px4_mode = custom
+        if behaviour != self._mode:
+            self.start_mode(behaviour)
+        self._mode_reason = reason
+        now_wall = time.monotonic()
+        for link in self._links:
+            if link.channel.has_peers():
+                link.channel.send_many(self._heartbeat(link, now_wall))
+
+    def enter_mode(self, mode: int, reason: str = "command") -> None:
+        """What the shared core asks for (an ArduPlane-numbered behaviour) in PX4's mode for it."""
+        self.enter_px4_mode(facts.PX4_MODE_OF[mode], reason)
+
+    def _heartbeat(self, link, now_wall: float) -> list:
+        name = self.mode_name
+        base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | _FLAGS[name]
+        if self._armed:
+            base |= M.MAV_MODE_FLAG_SAFETY_ARMED
+        status = M.MAV_STATE_ACTIVE if self._armed else M.MAV_STATE_STANDBY
+        if self._mode_reason == "offboard_loss" and name != "OFFBOARD":
+            status = M.MAV_STATE_CRITICAL  # a failsafe is active (commander's vehicle_status.failsafe)
+        link.streams.heartbeat_sent(self._sim_s, now_wall)
+        return [
+            M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_PX4, base, self._px4_mode, status, 3)
+        ]
+
+    def encode(self, msgid: int):
+        if msgid == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            return M.MAVLink_autopilot_version_message(
+                ap_telemetry.CAPABILITIES | M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
+                facts.FIRMWARE_VERSION, 0, 0, 0, b"circumnv", b"\0" * 8, b"\0" * 8, 0, 0, self.system_id,
+            )  # fmt: skip
+        return super().encode(msgid)
+
+    # --- setpoints --------------------------------------------------------------------------
+    def offboard_setpoint(self, sender, type_mask: int, q, thrust: float) -> None:
+        """A SET_ATTITUDE_TARGET, as handle_message_set_attitude_target reads it: proof of life
+        in any mode unless the mask makes it nothing; flown only in OFFBOARD."""
+        kind = offboard.setpoint_kind(type_mask)
+        if kind == offboard.IGNORED:
+            self.counters["setpoints_ignored_mask"] += 1
+            return
+        angles = euler_from_quaternion(q) if kind == offboard.ATTITUDE else None
+        if kind == offboard.ATTITUDE and angles is None:
+            self.counters["setpoints_invalid"] += 1  # ours: a non-unit q is no attitude
+            return
+        self.proof.seen(self._sim_s)
+        if self._px4_mode != facts.OFFBOARD:
+            self.counters["setpoints_outside_guided"] += 1
+            return
+        if kind == offboard.BODY_RATE:
+            self.counters["setpoints_body_rate"] += 1  # not flown here: the last attitude holds
+            return
+        self._attitude = angles
+        self._thrust = offboard.thrust_of(type_mask, thrust)
+        self._fly_attitude()
+        self.counters["setpoints_applied"] += 1
+        if not self._setpoint_active:
+            self._setpoint_active = True
+            self.statustext(M.MAV_SEVERITY_INFO, "Offboard: attitude setpoints")
+
+    def _thrust_model(self) -> offboard.ThrustModel:
+        p = self.params
+        return offboard.ThrustModel(
+            p["FW_THR_TRIM"], p["FW_AIRSPD_MIN"], p["FW_AIRSPD_TRIM"], p["FW_AIRSPD_MAX"], p[facts.THRUST_SINK_PARAM]
+        )
+
+    def _fly_attitude(self) -> None:
+        """Fly the last attitude setpoint: the roll clamped to FW_R_LIM (and the airframe), the
+        pitch to FW_P_LIM_MIN/MAX less the sink of a thrust deficit, the thrust as airspeed."""
+        if self._attitude is None:
+            return
+        roll, pitch = self._attitude
+        left, right = self._bank_limits
+        g = self._nav.guided
+        g.force_roll(max(-left, min(right, roll)), self._sim_s)
+        lo, hi = math.radians(self.params["FW_P_LIM_MIN"]), math.radians(self.params["FW_P_LIM_MAX"])
+        model = self._thrust_model()
+        g.force_pitch(model.flown_pitch(max(lo, min(hi, pitch)), self._thrust, self._state.airspeed_mps), self._sim_s)
+        self.backend.command_bank(g.roll_rad)
+        self.backend.command_airspeed(model.airspeed(self._thrust))
+
+    # --- timeouts ---------------------------------------------------------------------------
+    def _check_setpoint_timeout(self) -> None:
+        """In OFFBOARD: the last setpoint is flown until the offboard signal is older than
+        COM_OF_LOSS_T, then COM_OBL_RC_ACT's mode (failsafe.cpp ``checkModeFallback`` ->
+        ``fromOffboardLossActParam``)."""
+        if self._px4_mode != facts.OFFBOARD:
+            return
+        if self.proof.fresh(self._sim_s, self.params["COM_OF_LOSS_T"]):
+            if self._attitude is not None and self._sim_s - self._nav.guided.roll_at_s > REFLY_S:
+                self._fly_attitude()  # keep flying it (the shared navigator would loiter after 3 s)
+            return
+        action = int(self.params["COM_OBL_RC_ACT"])
+        fallback = facts.OBL_FALLBACK[action]
+        self.counters["offboard_losses"] += 1
+        self.counters["setpoint_timeouts"] += 1
+        self._setpoint_active = False
+        self.enter_px4_mode(facts.MODES[fallback], "offboard_loss")
+        self.statustext(M.MAV_SEVERITY_CRITICAL, f"Failsafe: offboard lost, {facts.OBL_WORDS[action]}")
+
+    def _check_failsafes(self) -> None:
+        """ArduPlane's RC/GCS failsafes are not PX4's (NAV_RCL_ACT, NAV_DLL_ACT: not emulated)."""
+
+    def gcs_heartbeat(self, system: int) -> None:
+        """PX4's datalink-loss failsafe (NAV_DLL_ACT) is not emulated."""
+
+    def apply_param(self, name: str) -> None:
+        """What a changed parameter does now."""
+        if name == "FW_R_LIM":
+            self.apply_bank_limits()
+        elif name == "FW_AIRSPD_TRIM" and self._px4_mode != facts.OFFBOARD:
+            self.backend.command_airspeed(self.params[name])
+        elif name in ("RTL_RETURN_ALT", "NAV_LOITER_RAD") and self._px4_mode == facts.MODES["AUTO.RTL"]:
+            self.start_mode(self._mode)
