@@ -31,7 +31,8 @@ class PilotWatch:
     then the ACKed state stands).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, steer_mode: str = GUIDED) -> None:
+        self.steer_mode = steer_mode  # GUIDED (ArduPilot) or OFFBOARD (PX4): the link's profile says
         self.overridden = False
         self.mode: str | None = None
         self.overrides = 0
@@ -42,7 +43,7 @@ class PilotWatch:
         previous, self.mode = self.mode, mode
         if not armed:
             return Verdict(steer=False, stop=True, event=f"vehicle disarmed (mode {mode}): agent stops steering")
-        if mode != GUIDED:
+        if mode != self.steer_mode:
             if not self.overridden:
                 self.overridden = True
                 self.overrides += 1
@@ -57,5 +58,5 @@ class PilotWatch:
             return Verdict(steer=False)
         if self.overridden:
             self.overridden = False
-            return Verdict(steer=True, event="pilot override ended: vehicle back in GUIDED; steering again")
+            return Verdict(steer=True, event=f"pilot override ended: vehicle back in {mode}; steering again")
         return Verdict(steer=True)

@@ -140,7 +140,7 @@ class AgentRunner:
         self._tick_index: int | None = None
         self._tick_t: float | None = None  # vehicle time of the sample that ran the last tick
         self.last_time_s = 0.0
-        self.watch = PilotWatch()
+        self.watch = PilotWatch(getattr(link, "steer_mode", "GUIDED"))
         self.stop_reason: str | None = None  # why run() ended on its own (the vehicle was disarmed)
         self._heartbeats_at_start = 0
         self.link_lost_since: float | None = None  # wall time the vehicle link was lost, None = up

@@ -24,13 +24,12 @@ from collections.abc import Callable, Mapping
 from typing import Any, TypeVar
 
 from mission.errors import LinkLost, LinkTimeout, WrongVehicle
+from mission.link.autopilot import ArduPlaneProfile, profile_for
 from mission.link.base import VehicleInfo, VehicleState
 from mission.link.commands import Commands
 from mission.link.connection import MavlinkConnection
 from mission.link.frames import EnuFrame
-from mission.link.guided import prepare_guided
 from mission.link.parameters import Parameters
-from mission.link.steering import Steering
 from mission.link.telemetry import Telemetry
 from vehicles.mavlink_profile import COMPANION_COMPONENT, HEARTBEAT_TIMEOUT_S, mavlink
 
@@ -68,7 +67,20 @@ class MavlinkVehicleLink(MavlinkConnection):
         self.telemetry = Telemetry(self, self.frame)
         self.commands = Commands(self, self._source)
         self.params = Parameters(self)
-        self.steering = Steering(self, self.telemetry, full_attitude)
+        self._full_attitude = full_attitude
+        self.use_profile(ArduPlaneProfile(full_attitude))  # until a heartbeat says which autopilot
+
+    def use_profile(self, profile) -> None:
+        """Speak ``profile``'s autopilot (:mod:`mission.link.autopilot`): its mode names, steering,
+        speed/height commands and start sequence."""
+        self.profile = profile
+        self.telemetry.mode_names = profile.mode_names
+        self.steering = profile.steering(self)
+
+    @property
+    def steer_mode(self) -> str:
+        """The mode the agent steers in (GUIDED, OFFBOARD): leaving it is the pilot's override."""
+        return self.profile.steer_mode
 
     # --- connection -----------------------------------------------------------------------
     def open(self, timeout_s: float = 10.0) -> MavlinkVehicleLink:
@@ -103,6 +115,9 @@ class MavlinkVehicleLink(MavlinkConnection):
         if heartbeat.autopilot == M.MAV_AUTOPILOT_INVALID:
             raise WrongVehicle(f"system {self.system_id} on {self.url} is not an autopilot")
         self.check()
+        if heartbeat.autopilot != getattr(self, "_profile_autopilot", None):
+            self._profile_autopilot = heartbeat.autopilot
+            self.use_profile(profile_for(heartbeat.autopilot, self._full_attitude))
         with self._cond:
             pin.connected = True
             address = pin.address
@@ -157,8 +172,8 @@ class MavlinkVehicleLink(MavlinkConnection):
 
     # --- commands (mission.link.commands) ---------------------------------------------------
     def set_mode(self, mode: str | int, timeout_s: float = 3.0) -> None:
-        """Switch to an ArduPlane mode by name ("GUIDED") and confirm by ACK."""
-        self.commands.set_mode(mode, timeout_s)
+        """Switch to a mode by the autopilot's name ("GUIDED", "OFFBOARD") and confirm by ACK."""
+        self.profile.set_mode(self, mode, timeout_s)
 
     def arm(self, timeout_s: float = 3.0) -> None:
         self.commands.arm(timeout_s)
@@ -167,12 +182,13 @@ class MavlinkVehicleLink(MavlinkConnection):
         self.commands.disarm(force, timeout_s)
 
     def set_airspeed(self, speed_mps: float, timeout_s: float = 3.0) -> None:
-        """MAV_CMD_GUIDED_CHANGE_SPEED (43000). GUIDED only."""
-        self.commands.set_airspeed(speed_mps, timeout_s)
+        """ArduPilot: MAV_CMD_GUIDED_CHANGE_SPEED (43000), GUIDED only; PX4: the agent's own hold."""
+        self.profile.set_airspeed(self, speed_mps, timeout_s)
 
     def set_altitude(self, altitude_m: float, timeout_s: float = 3.0) -> None:
-        """MAV_CMD_GUIDED_CHANGE_ALTITUDE (43001), relative to home. GUIDED only."""
-        self.commands.set_altitude(altitude_m, timeout_s)
+        """ArduPilot: MAV_CMD_GUIDED_CHANGE_ALTITUDE (43001), relative to home, GUIDED only; PX4: the
+        agent's own hold."""
+        self.profile.set_altitude(self, altitude_m, timeout_s)
 
     def set_message_interval(self, msgid: int, rate_hz: float, timeout_s: float = 3.0) -> None:
         self.commands.set_message_interval(msgid, rate_hz, timeout_s)
@@ -215,8 +231,9 @@ class MavlinkVehicleLink(MavlinkConnection):
         stream_rates_hz: Mapping[int, float] | None = None,
         before_arm: Callable[[], T] | None = None,
     ) -> T | None:
-        """The GUIDED start sequence (:func:`mission.link.guided.prepare_guided`)."""
-        return prepare_guided(
+        """The autopilot's start sequence: GUIDED (:func:`mission.link.guided.prepare_guided`) or
+        OFFBOARD (:meth:`mission.link.px4.Px4Profile.take_control`)."""
+        return self.profile.take_control(
             self, speed_mps, altitude_m, timeout_s, stream_rates_hz=stream_rates_hz, before_arm=before_arm
         )
 

@@ -24,6 +24,7 @@ BANK_LIMIT_PARAMS: tuple[tuple[tuple[str, ...], float], ...] = (
     (("CN_ROLL_LFT_DEG", "CN_ROLL_RGT_DEG"), 1.0),  # our extension (a damaged airframe's): per side
     (("ROLL_LIMIT_DEG",), 1.0),  # ArduPlane 4.5+: one symmetric limit
     (("LIM_ROLL_CD",), 0.01),  # ArduPlane before 4.5, centidegrees
+    (("FW_R_LIM",), 1.0),  # PX4 fixed-wing: one symmetric limit (deg)
 )
 
 

@@ -22,7 +22,9 @@ M = mavlink
 STATUSTEXTS_KEPT = 100
 
 
-def vehicle_state(pos, attitude, vfr, heartbeat, heartbeats: int, frame: EnuFrame) -> VehicleState:
+def vehicle_state(
+    pos, attitude, vfr, heartbeat, heartbeats: int, frame: EnuFrame, mode_names=MODE_NAMES
+) -> VehicleState:
     """One ``VehicleState`` from a GLOBAL_POSITION_INT ``pos`` and the latest ATTITUDE, VFR_HUD and
     HEARTBEAT (each may be None: then heading from ``pos.hdg``, airspeed = groundspeed, mode
     "UNKNOWN"). ``heartbeats`` is how many heartbeats were heard when mode/armed are taken."""
@@ -37,7 +39,7 @@ def vehicle_state(pos, attitude, vfr, heartbeat, heartbeats: int, frame: EnuFram
         yaw, roll, psi_dot = math.radians(pos.hdg * 0.01), 0.0, 0.0
     gamma = float(wrap(math.pi / 2 - yaw))
     hb = heartbeat
-    mode = MODE_NAMES.get(hb.custom_mode, f"MODE_{hb.custom_mode}") if hb is not None else "UNKNOWN"
+    mode = mode_names.get(hb.custom_mode, f"MODE_{hb.custom_mode}") if hb is not None else "UNKNOWN"
     armed = bool(hb is not None and hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
     groundspeed = math.hypot(vn, ve)
     airspeed = vfr.airspeed if vfr is not None else groundspeed
@@ -66,6 +68,7 @@ class Telemetry:
     def __init__(self, io: MavlinkConnection, frame: EnuFrame):
         self._io = io
         self.frame = frame
+        self.mode_names = MODE_NAMES  # custom_mode -> name: the autopilot's (set by the link's profile)
         self.heartbeat: Any = None  # the latest HEARTBEAT
         self.heartbeat_wall = -math.inf  # monotonic time it arrived
         self.heartbeats = 0  # heard so far
@@ -89,7 +92,9 @@ class Telemetry:
 
     def _on_position(self, msg) -> None:
         self.samples += 1
-        self.state = vehicle_state(msg, self.attitude, self.vfr, self.heartbeat, self.heartbeats, self.frame)
+        self.state = vehicle_state(
+            msg, self.attitude, self.vfr, self.heartbeat, self.heartbeats, self.frame, self.mode_names
+        )
 
     def _on_attitude(self, msg) -> None:
         self.samples += 1
