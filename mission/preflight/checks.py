@@ -12,9 +12,11 @@ from dataclasses import asdict, dataclass
 from mission.preflight.contingency import CONTINGENCY_PARAMS, contingency_checks
 from mission.preflight.facts import BusFacts, VehicleFacts
 from vehicles.arduplane import SCENARIO_FENCE_ACTION, SCENARIO_FS_LONG_ACTION
+from vehicles.px4.facts import AGENT_READS as PX4_PARAMS
 
 MAV_TYPE_FIXED_WING = 1
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
+MAV_AUTOPILOT_PX4 = 12  # its own list: mission.preflight.px4
 GPS_FIX_3D = 3
 MIN_FIRMWARE_MAJOR = 4  # ArduPlane 4.x: GUIDED attitude targets and the 43000/43001 guided commands
 FENCE_TYPE_BITS = {"fence_alt_max": 1, "fence_radius": 2, "fence_alt_min": 8}  # ArduPilot AC_Fence
@@ -46,6 +48,8 @@ WANTED_PARAMS = (
     "FENCE_ALT_MIN",
     "FENCE_ALT_MAX",
     *CONTINGENCY_PARAMS,
+    "MAV_SYS_ID",
+    *PX4_PARAMS,  # a PX4's (mission.preflight.px4); an ArduPilot ignores reads of names it lacks
 )
 
 
@@ -66,6 +70,10 @@ class Check:
 def run_checks(vehicle: VehicleFacts, bus: BusFacts | None, scenario, vehicle_id: int, plan=None) -> list[Check]:
     """The whole list, in the order an operator reads it. ``bus`` None: bus not checked. ``plan``:
     the scenario's (``mission.plan.build_plan``; built here when not given)."""
+    if vehicle.autopilot == MAV_AUTOPILOT_PX4:
+        from mission.preflight.px4 import px4_checks
+
+        return px4_checks(vehicle, bus, scenario, vehicle_id)
     spec = scenario.vehicle(vehicle_id)
     checks = [
         check_link(vehicle),

@@ -216,3 +216,21 @@ def test_rtl_and_loiter_commands_use_px4_modes(px4):
     assert command(px4, M.MAV_CMD_NAV_RETURN_TO_LAUNCH) == M.MAV_RESULT_ACCEPTED
     assert px4.mode_name == "AUTO.RTL"
     assert set_mode(px4, "AUTO.LOITER") == M.MAV_RESULT_ACCEPTED and px4.loitering
+
+
+def test_geofence_max_distance_returns_home_with_gf_action_3(px4):
+    assert px4.params.set_many({"GF_MAX_HOR_DIST": 30.0, "GF_ACTION": 3}) is None
+    px4.set_armed(True)
+    fly(px4, 3.0)  # 20 m/s straight on from home
+    assert px4.mode_name == "AUTO.RTL" and px4.counters["fence_breaches"] == 1
+
+
+def test_scenario_fence_maps_onto_px4_geofence():
+    import mission.scenario
+    from mission.scenario import load_scenario
+    from vehicles.px4.scenario import scenario_params
+
+    sc = load_scenario(mission.scenario.__file__.replace("__init__.py", "builtin.toml"))
+    p = scenario_params(sc, 1)
+    assert p["GF_MAX_HOR_DIST"] == 2500.0 and p["GF_MAX_VER_DIST"] == 400.0 and p["GF_ACTION"] == 3.0
+    assert p["RTL_RETURN_ALT"] == sc.vehicle(1).altitude_m

@@ -52,6 +52,7 @@ class Px4Endpoint(VehicleEndpoint):
         self.proof = offboard.ProofOfLife()
         self._thrust = None  # the last OFFBOARD thrust (None: none commanded yet)
         self._attitude = None  # (roll, pitch) of the last attitude setpoint
+        self._gf_breached = False
         behaviour = AP_MODE_NAMES[facts.BEHAVIOUR[self._px4_mode]]
         super().__init__(backend, initial_mode=behaviour, profile="strict", **kw)
         self.profile = "px4"
@@ -200,6 +201,33 @@ class Px4Endpoint(VehicleEndpoint):
         self._setpoint_active = False
         self.enter_px4_mode(facts.MODES[fallback], "offboard_loss")
         self.statustext(M.MAV_SEVERITY_CRITICAL, f"Failsafe: offboard lost, {facts.OBL_WORDS[action]}")
+
+    def _check_fence(self) -> None:
+        """PX4's geofence (src/modules/navigator/geofence.cpp ``Geofence::isInsidePolygonOrCircle``
+        and the max distance / height checks ``GF_MAX_HOR_DIST``/``GF_MAX_VER_DIST`` about home;
+        navigator.cpp ``geofence_breach_check`` -> GF_ACTION): Return, Hold or a warning."""
+        if self._sim_s < self._next_fence_s:
+            return
+        self._next_fence_s = self._sim_s + 0.1
+        p = self.params
+        s = self._state
+        east, north, up = self._home_frame.to_enu(s.lat_deg, s.lon_deg, s.alt_m)
+        too_far = p["GF_MAX_HOR_DIST"] > 0 and math.hypot(east, north) > p["GF_MAX_HOR_DIST"]
+        too_high = p["GF_MAX_VER_DIST"] > 0 and up > p["GF_MAX_VER_DIST"]
+        breached = too_far or too_high
+        if breached == self._gf_breached:
+            return
+        self._gf_breached = breached
+        if not breached:
+            return
+        self.counters["fence_breaches"] += 1
+        action = int(p["GF_ACTION"])
+        what = "max distance" if too_far else "max height"
+        self.statustext(M.MAV_SEVERITY_CRITICAL, f"Geofence violated: {what}")
+        if action == facts.GF_RTL:
+            self.enter_px4_mode(facts.MODES["AUTO.RTL"], "fence")
+        elif action == facts.GF_HOLD:
+            self.enter_px4_mode(facts.MODES["AUTO.LOITER"], "fence")
 
     def _check_failsafes(self) -> None:
         """ArduPlane's RC/GCS failsafes are not PX4's (NAV_RCL_ACT, NAV_DLL_ACT: not emulated)."""

@@ -105,7 +105,12 @@ DEFAULTS: dict[str, float] = {
     "COM_OBL_RC_ACT": float(OBL_POSCTL),
     "NAV_LOITER_RAD": 80.0,
     "RTL_RETURN_ALT": 60.0,
+    # src/modules/navigator/geofence_params.c: GF_ACTION 2 (Hold); no distance limits by default.
+    "GF_ACTION": 2.0,
+    "GF_MAX_HOR_DIST": 0.0,
+    "GF_MAX_VER_DIST": 0.0,
 }
+GF_NONE, GF_WARN, GF_HOLD, GF_RTL = 0, 1, 2, 3
 
 # What the endpoint's shared core reads by ArduPlane's names, in PX4's (a name) or as a fixed
 # value (a float: PX4 has no such parameter here; its geofence GF_* is not emulated).
@@ -129,4 +134,5 @@ CORE_ALIASES: dict[str, str | float] = {
 AGENT_READS = (
     "FW_R_LIM", "FW_P_LIM_MAX", "FW_P_LIM_MIN", "FW_AIRSPD_MIN", "FW_AIRSPD_MAX", "FW_AIRSPD_TRIM",
     "FW_THR_TRIM", "FW_THR_MIN", "FW_THR_MAX", "COM_OF_LOSS_T", "COM_OBL_RC_ACT", "NAV_LOITER_RAD", "RTL_RETURN_ALT",
+    "GF_ACTION", "GF_MAX_HOR_DIST", "GF_MAX_VER_DIST",
 )  # fmt: skip

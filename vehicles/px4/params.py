@@ -35,7 +35,12 @@ def param_specs(bank_max_deg: float) -> tuple:
         ParamSpec("COM_OF_LOSS_T", REAL32, 0, 60, doc="offboard lost after this long without setpoints (s)"),
         ParamSpec("COM_OBL_RC_ACT", INT32, 0, 7, doc="offboard loss: 0 Position, 1 Altitude, 2 Stab, 3 Return, 5 Hold"),
         ParamSpec("NAV_LOITER_RAD", REAL32, 25, 1000, doc="loiter radius (m) of Hold and Return"),
-        ParamSpec("RTL_RETURN_ALT", REAL32, 0, 150, doc="Return altitude above home (m)"),
+        # @max 150 in rtl_params.c is advisory (PX4's param_set does not enforce the metadata's
+        # range; QGroundControl warns): our layers reach 180 m, so ours refuses only beyond 1000.
+        ParamSpec("RTL_RETURN_ALT", REAL32, 0, 1000, doc="Return altitude above home (m)"),
+        ParamSpec("GF_ACTION", INT32, 0, 3, doc="geofence breach: 0 none, 1 warning, 2 Hold, 3 Return"),
+        ParamSpec("GF_MAX_HOR_DIST", REAL32, 0, 10000, doc="geofence: max distance from home (m), 0 off"),
+        ParamSpec("GF_MAX_VER_DIST", REAL32, 0, 10000, doc="geofence: max height above home (m), 0 off"),
     )
 
 

@@ -2,10 +2,24 @@
 
 Ours: Return at the aircraft's own scenario altitude (RTL_RETURN_ALT), so that aircraft that
 return home keep their layers, as the arduplane profile does with RTL_ALTITUDE. The scenario's
-``[safety]`` fence and FS_LONG_* keys are ArduPlane's; PX4's geofence (GF_*) and datalink
-failsafe (NAV_DLL_ACT) are not emulated, so they are not mapped.
+``[safety]`` fence maps onto PX4's geofence: fence_radius -> GF_MAX_HOR_DIST, fence_alt_max ->
+GF_MAX_VER_DIST, fence_action rtl/report -> GF_ACTION 3 (Return) / 1 (warning). PX4's geofence has
+no floor (fence_alt_min) and its datalink failsafe (NAV_DLL_ACT, the FS_LONG_* keys) is not
+emulated: those keys are not mapped (mission preflight says so).
 """
+
+from . import facts
 
 
 def scenario_params(scenario, vehicle_id: int) -> dict[str, float]:
-    return {"RTL_RETURN_ALT": float(scenario.vehicle(vehicle_id).altitude_m)}
+    out = {"RTL_RETURN_ALT": float(scenario.vehicle(vehicle_id).altitude_m)}
+    safety = getattr(scenario, "safety", None)
+    if safety is None:
+        return out
+    if safety.fence_radius is not None:
+        out["GF_MAX_HOR_DIST"] = float(safety.fence_radius)
+    if safety.fence_alt_max is not None:
+        out["GF_MAX_VER_DIST"] = float(safety.fence_alt_max)
+    if safety.fence_action is not None:
+        out["GF_ACTION"] = float(facts.GF_RTL if safety.fence_action == "rtl" else facts.GF_WARN)
+    return out
