@@ -395,7 +395,8 @@ def run_agent(o: StartOptions, p: Prepared, stop: threading.Event, console: Cons
             set_guided_target(link, info, o, p, log, console)
             log.event(
                 0.0,
-                f"vehicle {info.system_id} at {info.address}: GUIDED, armed, {p.spec.speed_mps:g} m/s, "
+                f"vehicle {info.system_id} at {info.address}: {getattr(link, 'steer_mode', 'GUIDED')}, armed, "
+                f"{p.spec.speed_mps:g} m/s, "
                 f"{p.spec.altitude_m:g} m",
             )
             go_realtime(o, log)

@@ -107,7 +107,7 @@ def test_a_well_set_up_aircraft_is_go_on_every_line():
         (dict(key_given=False), "signing", "no --signing-key given", "signing on"),
         (dict(bad_signatures=12), "signing", "12 frames failed", "signing on"),
         (dict(mav_type=2), "fixed-wing", "MAV_TYPE 2", "MAV_TYPE 1"),
-        (dict(autopilot=12), "firmware", "MAV_AUTOPILOT 12", "ArduPilot"),
+        (dict(autopilot=99), "firmware", "MAV_AUTOPILOT 99", "ArduPilot"),
         (dict(flight_sw_version=(3 << 24) | (9 << 16) | 255), "firmware", "3.9.0 official", "4.x or later"),
         (dict(flight_sw_version=None), "firmware", "no AUTOPILOT_VERSION", "AUTOPILOT_VERSION"),
         (dict(gps_fix_type=2), "GPS", "fix_type 2", "3-D fix"),

@@ -68,5 +68,5 @@ def test_two_hold_orbits_within_the_vertical_separation_are_no_go():
 
 
 def test_a_guided_target_the_agent_cannot_set_is_no_go():
-    found = lines(dataclasses.replace(GOOD, autopilot=12))["agent lost"]
+    found = lines(dataclasses.replace(GOOD, autopilot=99))["agent lost"]  # 12 (PX4) has its own list
     assert not found.ok and "no GUIDED target the agent can set" in found.found

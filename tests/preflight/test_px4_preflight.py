@@ -49,7 +49,7 @@ def test_a_px4_with_hold_on_offboard_loss_is_a_go():
 
 
 def test_px4s_default_position_mode_fallback_is_a_no_go():
-    v = px4_vehicle()
+    v = px4_vehicle(COM_OBL_RC_ACT=0.0)  # PX4's default (the scenario's "rtl" would make it 3)
     try:
         checks = checks_of(v)
     finally:

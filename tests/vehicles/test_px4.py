@@ -233,4 +233,4 @@ def test_scenario_fence_maps_onto_px4_geofence():
     sc = load_scenario(mission.scenario.__file__.replace("__init__.py", "builtin.toml"))
     p = scenario_params(sc, 1)
     assert p["GF_MAX_HOR_DIST"] == 2500.0 and p["GF_MAX_VER_DIST"] == 400.0 and p["GF_ACTION"] == 3.0
-    assert p["RTL_RETURN_ALT"] == sc.vehicle(1).altitude_m
+    assert p["RTL_RETURN_ALT"] == sc.vehicle(1).altitude_m and p["COM_OBL_RC_ACT"] == 3.0  # fs_long_action "rtl"
