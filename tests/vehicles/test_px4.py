@@ -234,3 +234,11 @@ def test_scenario_fence_maps_onto_px4_geofence():
     p = scenario_params(sc, 1)
     assert p["GF_MAX_HOR_DIST"] == 2500.0 and p["GF_MAX_VER_DIST"] == 400.0 and p["GF_ACTION"] == 3.0
     assert p["RTL_RETURN_ALT"] == sc.vehicle(1).altitude_m and p["COM_OBL_RC_ACT"] == 3.0  # fs_long_action "rtl"
+
+
+def test_a_nan_in_an_unused_parameter_is_unused(px4):
+    # MAVSDK fills the parameters a command does not use with NaN for PX4.
+    assert command(px4, M.MAV_CMD_COMPONENT_ARM_DISARM, 1, math.nan) == M.MAV_RESULT_ACCEPTED and px4.armed
+    main, _ = facts.split_custom_mode(facts.MODES["AUTO.LOITER"])
+    assert command(px4, M.MAV_CMD_DO_SET_MODE, 1, main, 3, math.nan) == M.MAV_RESULT_ACCEPTED
+    assert command(px4, M.MAV_CMD_DO_SET_MODE, 1, math.nan) == M.MAV_RESULT_DENIED

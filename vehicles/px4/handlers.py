@@ -27,7 +27,7 @@ def arm_disarm(v, link, cmd: VehicleCommand) -> Reply:
     """Commander ``arm``: a mode whose requirements fail cannot be armed in (OFFBOARD without a
     fresh offboard signal: the "mode_req_offboard_signal" requirement). ``disarm``: not landed
     (ours always fly) and not forced with 21196: denied."""
-    p1, p2 = cmd.params[0], cmd.params[1]
+    p1, p2 = cmd.params[0], _or_zero(cmd.params[1])
     if p1 == 1.0:
         if not v.armed and not v.mode_available(v.px4_mode):
             v.statustext(M.MAV_SEVERITY_CRITICAL, "Arming denied: offboard signal lost")
@@ -45,12 +45,17 @@ def arm_disarm(v, link, cmd: VehicleCommand) -> Reply:
 
 def do_set_mode(v, link, cmd: VehicleCommand) -> Reply:
     """param1 base mode (with CUSTOM_MODE_ENABLED), param2 main mode, param3 sub mode."""
-    base, main, sub = cmd.params[0], cmd.params[1], cmd.params[2]
+    base, main, sub = cmd.params[0], cmd.params[1], _or_zero(cmd.params[2])
     if not all(math.isfinite(x) and x == int(x) and 0 <= x < 256 for x in (base, main, sub)):
         return DENIED
     if not int(base) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return DENIED
     return _switch(v, facts.custom_mode(int(main), int(sub)))
+
+
+def _or_zero(value: float) -> float:
+    """A NaN parameter is "unused" to PX4 (MAVSDK sends NaN in the parameters a command does not use)."""
+    return 0.0 if math.isnan(value) else value
 
 
 def _switch(v, custom: int) -> Reply:
@@ -67,11 +72,11 @@ def return_to_launch(v, link, cmd: VehicleCommand) -> Reply:
     return _switch(v, facts.MODES["AUTO.RTL"])
 
 
-# command -> (handler, indices of param1..4 it reads): every other command, 43000-43002
-# included, is UNSUPPORTED (Commander::handle_command's default branch).
+# command -> (handler, indices of param1..4 that must be finite; a NaN elsewhere means "unused"):
+# every other command, 43000-43002 included, is UNSUPPORTED (Commander::handle_command's default).
 COMMANDS = {
-    M.MAV_CMD_COMPONENT_ARM_DISARM: (arm_disarm, (0, 1)),
-    M.MAV_CMD_DO_SET_MODE: (do_set_mode, (0, 1, 2)),
+    M.MAV_CMD_COMPONENT_ARM_DISARM: (arm_disarm, (0,)),
+    M.MAV_CMD_DO_SET_MODE: (do_set_mode, (0, 1)),
     M.MAV_CMD_SET_MESSAGE_INTERVAL: (ap_commands.set_message_interval, (0, 1)),
     M.MAV_CMD_GET_MESSAGE_INTERVAL: (ap_commands.get_message_interval, (0,)),
     M.MAV_CMD_REQUEST_MESSAGE: (ap_commands.request_message, (0,)),
