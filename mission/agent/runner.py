@@ -101,7 +101,15 @@ def own_state(st) -> OwnState:
 
 
 def state_message(
-    aircraft_id: int, role: str, st, own: OwnState, out: int | None, hops: int | None, root: int | None, override: bool
+    aircraft_id: int,
+    role: str,
+    st,
+    own: OwnState,
+    out: int | None,
+    hops: int | None,
+    root: int | None,
+    override: bool,
+    autopilot: str = "",
 ) -> StateMessage:
     """This aircraft's state on the bus: the vehicle state ``st`` as guidance sees it (``own``)."""
     return StateMessage(
@@ -120,6 +128,8 @@ def state_message(
         hops=hops,
         root_leader=root,
         pilot_override=override,
+        mode=st.mode[:16],
+        autopilot=autopilot,
     )
 
 
@@ -141,6 +151,7 @@ class AgentRunner:
         self._tick_t: float | None = None  # vehicle time of the sample that ran the last tick
         self.last_time_s = 0.0
         self.watch = PilotWatch(getattr(link, "steer_mode", "GUIDED"))
+        self.autopilot = getattr(getattr(link, "profile", None), "name", "")  # shown on the bus
         self.stop_reason: str | None = None  # why run() ended on its own (the vehicle was disarmed)
         self._heartbeats_at_start = 0
         self.link_lost_since: float | None = None  # wall time the vehicle link was lost, None = up
@@ -251,7 +262,7 @@ class AgentRunner:
         self.bus.publish_state(
             state_message(
                 self.core.p.id, self.core.p.role, st, own, cmd.out_neighbour, cmd.hops, cmd.root_leader,
-                self.watch.overridden,
+                self.watch.overridden, self.autopilot,
             )
         )  # fmt: skip
         s = self.stats

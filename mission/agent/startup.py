@@ -398,6 +398,7 @@ def run_agent(o: StartOptions, p: Prepared, stop: threading.Event, console: Cons
                 f"vehicle {info.system_id} at {info.address}: {getattr(link, 'steer_mode', 'GUIDED')}, armed, "
                 f"{p.spec.speed_mps:g} m/s, "
                 f"{p.spec.altitude_m:g} m",
+                autopilot=getattr(getattr(link, "profile", None), "name", ""),
             )
             go_realtime(o, log)
             console.out(
@@ -428,6 +429,7 @@ def report_stop(runner: AgentRunner, stats: LoopStats, bus_stats, counters: dict
     log.event(
         runner.last_time_s,
         "stopped",
+        mode=runner.watch.mode,
         ticks=stats.ticks,
         missed=stats.missed,
         skipped=stats.skipped,

@@ -83,7 +83,11 @@ class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=S
     seq: int = 0
     pilot_override: bool = False
     nonce: int = 0
+    mode: str = ""  # the vehicle's mode by its autopilot's name ("GUIDED", "OFFBOARD"); "" unknown
+    autopilot: str = ""  # "arduplane", "px4" (the agent's link profile); "" unknown
 
+
+NAME_MAX = 16  # characters of the appended mode and autopilot names (the message stays < 256 bytes)
 
 _FLOAT_FIELDS = (
     "time_s", "x_m", "y_m", "lat_deg", "lon_deg", "alt_m", "gamma_rad", "speed_mps", "turn_rate_radps",
@@ -116,6 +120,8 @@ def validate(msg: StateMessage) -> StateMessage:
             and msg.speed_mps >= 0.0 and msg.time_s >= 0.0
             and type(msg.seq) is int and 0 <= msg.seq <= SEQ_MAX
             and type(msg.nonce) is int and 0 <= msg.nonce <= NONCE_MAX
+            and type(msg.mode) is str and len(msg.mode) <= NAME_MAX
+            and type(msg.autopilot) is str and len(msg.autopilot) <= NAME_MAX
             and (
                 (hops == 0 and root == ident and out is None)
                 if msg.role == "leader"
@@ -154,6 +160,8 @@ def check_fully(msg: StateMessage) -> StateMessage:
         raise bad(f"seq {msg.seq} outside 0..2**63-1")
     if not 0 <= msg.nonce <= NONCE_MAX:
         raise bad(f"nonce {msg.nonce} outside 0..2**63-1")
+    if len(msg.mode) > NAME_MAX or len(msg.autopilot) > NAME_MAX:
+        raise bad(f"mode/autopilot names longer than {NAME_MAX} characters")
     if msg.out_neighbour is not None and (not _is_id(msg.out_neighbour) or msg.out_neighbour == msg.id):
         raise bad(f"out_neighbour {msg.out_neighbour} must be another aircraft id or None")
     if msg.root_leader is not None and not _is_id(msg.root_leader):

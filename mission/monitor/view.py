@@ -192,6 +192,7 @@ def build_view(observed: dict[int, Observed], facts: ScenarioFacts | None, stale
                 "id": m.id,
                 "role": m.role,
                 "mode": mode_of(m),
+                "autopilot": _extra(m, "autopilot") or "",
                 "out_neighbour": m.out_neighbour,
                 "root_leader": m.root_leader,
                 "hops": m.hops,

@@ -50,6 +50,14 @@ def _as_dirs(log_dirs) -> list[Path]:
     return [Path(log_dirs)] if isinstance(log_dirs, (str, Path)) else [Path(d) for d in log_dirs]
 
 
+def autopilot_and_mode(events: list[dict]) -> tuple[str | None, str | None]:
+    """The autopilot the agent flew ("arduplane", "px4": its link profile, logged when it took
+    control) and the vehicle's last mode by that autopilot's names (logged when the agent stopped)."""
+    autopilot = next((e["autopilot"] for e in events if e.get("autopilot")), None)
+    mode = next((e["mode"] for e in reversed(events) if e.get("mode")), None)
+    return autopilot, mode
+
+
 def load_tracks(log_dirs, ids, swarm: str | None = None) -> dict[int, Track]:
     """Tracks of aircraft ``ids`` from the flight logs in ``log_dirs`` (a directory or several:
     logs gathered from hosts), of one swarm run (``swarm``, or the only one there)."""
@@ -188,6 +196,7 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
         )
         row["deadlines_met"] = round(1.0 - tr.late / max(1, tr.ticks), 4)
         row["telemetry_gaps"] = int(np.sum(tr.skips)) if tr.skips is not None else tr.skipped
+        row["autopilot"], row["mode"] = autopilot_and_mode(tr.events)
         row.update(extra)
         rows.append(row)
         kept[vp.id] = tr

@@ -49,7 +49,7 @@ def test_wire_form_is_an_array_with_the_version_first():
 
     assert raw[0] == SCHEMA_VERSION
     assert raw[1:4] == [2, "follower", 12.5]
-    assert len(raw) == 18  # ..., seq, pilot_override, nonce
+    assert len(raw) == 20  # ..., seq, pilot_override, nonce, mode, autopilot
 
 
 def test_extra_trailing_fields_are_ignored_for_forward_compatibility():

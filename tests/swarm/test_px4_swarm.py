@@ -33,8 +33,17 @@ def heartbeats(log_dir: Path, vehicle_id: int) -> list[tuple[float, int, int]]:
 
 
 def test_a_mixed_px4_and_arduplane_swarm_converges(tmp_path):
-    summary = swarm(tmp_path, None, scenario=SCENARIO, k=5)
-    assert summary["converged"], {v["id"]: (v["radius_final"], v["radius_expected"]) for v in summary["vehicles"]}
+    summary = swarm(tmp_path, None, scenario=SCENARIO, k=4)
+    why = {v["id"]: (v["radius_final"], v["radius_expected"], v["deadlines_met"]) for v in summary["vehicles"]}
+    assert summary["converged"], why
+    assert {v["id"]: v["autopilot"] for v in summary["vehicles"]} == {
+        1: "arduplane",
+        2: "px4",
+        3: "px4",
+        4: "arduplane",
+        5: "arduplane",
+    }
+    assert {v["id"]: v["mode"] for v in summary["vehicles"]}[2] == "OFFBOARD"
     for vehicle_id in PX4_IDS:
         beats = heartbeats(tmp_path / "logs", vehicle_id)
         assert {a for _, a, _ in beats} == {mavutil.mavlink.MAV_AUTOPILOT_PX4}
@@ -44,7 +53,7 @@ def test_a_mixed_px4_and_arduplane_swarm_converges(tmp_path):
 
 
 def test_a_px4_whose_agent_is_killed_falls_back_to_its_com_obl_rc_act_mode(tmp_path):
-    swarm(tmp_path, KILL_AT_S + 30.0, "--fault", f"{KILL_AT_S:g}:kill-agent:{KILLED}", scenario=SCENARIO, k=5)
+    swarm(tmp_path, KILL_AT_S + 30.0, "--fault", f"{KILL_AT_S:g}:kill-agent:{KILLED}", scenario=SCENARIO, k=4)
     beats = heartbeats(tmp_path / "logs", KILLED)
     offboard = [t for t, _, mode in beats if mode == facts.OFFBOARD]
     returned = [t for t, _, mode in beats if mode == facts.MODES["AUTO.RTL"]]
