@@ -128,7 +128,7 @@ def test_alerts_fence_no_path_failsafe_and_override():
     assert alerts_of(overridden, False, None) == ["pilot override"]
     assert (mode_of(inside), mode_of(overridden)) == ("GUIDED", "not GUIDED")
     # a mode string, should a sender append one, names the mode and flags the failsafe ones
-    newer = SimpleNamespace(**msgspec.structs.asdict(overridden), mode="RTL")
+    newer = msgspec.structs.replace(overridden, mode="RTL")  # now a field of schema 1
     assert alerts_of(newer, False, None) == ["failsafe", "pilot override"] and mode_of(newer) == "RTL"
 
 
