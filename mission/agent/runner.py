@@ -1,7 +1,7 @@
 """The agent's I/O loop: vehicle link in and out, swarm bus in and out, logs. Decisions live in
 :mod:`mission.agent.core`; nothing here decides anything.
 
-Timing (SPEC §9): control ticks are multiples of ``1/rate_hz`` on the *vehicle's* clock. The loop
+Timing (:mod:`mission.agent.ticks`): control ticks are multiples of ``1/rate_hz`` on the *vehicle's* clock. The loop
 blocks on the next telemetry sample, runs one tick when the sample's stamp reaches the next tick,
 and counts a tick as missed when it was skipped (no sample in time, or we were too slow) or
 when a newer sample had already arrived before our setpoint went out.
@@ -14,16 +14,22 @@ import logging
 import math
 import threading
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from mission.agent.clock_rate import ClockRate
-from mission.agent.core import AgentCore, OwnState, PeerState
+from mission.agent.core import AgentCore, Command, OwnState, PeerState
 from mission.agent.flightlog import FlightLog
 from mission.agent.override import PilotWatch
 from mission.agent.ticks import next_tick
 from mission.bus import StateMessage
-from mission.errors import LinkLost, LinkTimeout
+from mission.errors import BusError, LinkLost, LinkTimeout
+
+if TYPE_CHECKING:
+    from mission.bus import SwarmBus
+    from mission.bus.message import Role
+    from mission.link.base import VehicleLink, VehicleState
 
 _log = logging.getLogger("mission.agent")  # no handler set: WARNING lines go to stderr as they are
 
@@ -92,7 +98,7 @@ class PeerMessages(Mapping):
         return len(self._latest)
 
 
-def own_state(st) -> OwnState:
+def own_state(st: VehicleState) -> OwnState:
     """The guidance's view of a vehicle state (a ``VehicleState``)."""
     x, y, _ = st.position_enu_m
     # Dubins heading = direction of motion: the course from GLOBAL_POSITION_INT velocity is from the
@@ -102,8 +108,8 @@ def own_state(st) -> OwnState:
 
 def state_message(
     aircraft_id: int,
-    role: str,
-    st,
+    role: Role,
+    st: VehicleState,
     own: OwnState,
     out: int | None,
     hops: int | None,
@@ -133,11 +139,51 @@ def state_message(
     )
 
 
+def tick_record(
+    st: VehicleState, own: OwnState, cmd: Command, wake: float, sent: float, late: bool, skipped: int, override: bool
+) -> dict:
+    """One tick's line of the flight log (``FlightLog.tick``): what was sensed, decided and sent."""
+    x, y, z = st.position_enu_m
+    return {
+        "t": st.time_s,
+        "wall": wake,
+        "sent": sent,
+        "utc": time.time(),  # comparable across hosts (NTP), unlike "wall" (this host's monotonic)
+        "x": x,
+        "y": y,
+        "z": z,
+        "gamma": own.gamma_rad,
+        "speed": st.airspeed_mps,
+        "u": st.turn_rate_radps,
+        "u_cmd": cmd.u_cmd,
+        "u_dem": cmd.u_demand,
+        "bank": cmd.bank_rad,
+        "sat": cmd.saturated,
+        "out": cmd.out_neighbour,
+        "hops": cmd.hops,
+        "root": cmd.root_leader,
+        "nbr_t": cmd.neighbour_time_s,
+        "nbr_seq": cmd.neighbour_seq,
+        "phase": cmd.phase,
+        "late": late,
+        "skipped": skipped,
+        "override": override,
+    }
+
+
 class AgentRunner:
     """Runs one aircraft: ``link`` (a connected, GUIDED ``VehicleLink``), ``bus`` (an open
     ``SwarmBus`` for this id), ``core``, ``log``. :meth:`run` returns when ``stop`` is set."""
 
-    def __init__(self, core: AgentCore, link, bus, log: FlightLog, speed_mps: float, on_guided_again=None):
+    def __init__(
+        self,
+        core: AgentCore,
+        link: VehicleLink,
+        bus: SwarmBus,
+        log: FlightLog,
+        speed_mps: float,
+        on_guided_again: Callable[[], None] | None = None,
+    ):
         """``on_guided_again()``: called (not waited for) when the vehicle is back in GUIDED after
         a pilot override: entering GUIDED reset its GUIDED target, which the agent sets again."""
         self.on_guided_again = on_guided_again
@@ -217,14 +263,21 @@ class AgentRunner:
                 f"mission start: aircraft {self.core.p.id}: still no vehicle after {now - self.link_lost_since:.0f} s; retrying"
             )
 
-    def _tick(self, st, wake: float, skipped: int, wake_utc: float) -> None:
+    def _announce(self, kind: str, text: str, time_s: float) -> None:
+        """Tell ground stations (the bus's event key) what the flight log just recorded; an event
+        that cannot go out is logged, never raised: steering does not depend on it."""
+        try:
+            self.bus.publish_event(kind, text, time_s)
+        except BusError as exc:
+            self.log.event(time_s, f"event not published: {exc}")
+
+    def _tick(self, st: VehicleState, wake: float, skipped: int, wake_utc: float) -> None:
         self.bus.poll(own_time_s=st.time_s)  # peers' clocks are judged against ours
         latest = self.bus.latest_all()
         # Only the peers heard (or gone) since the last tick can have news for the core; on the
         # first tick, any can (the bus heard them before the loop ran).
         changed = self.bus.take_changed() if self._ticked else None
         self._ticked = True
-        x, y, z = st.position_enu_m
         own = own_state(st)
         heard = heard_own_times(latest, st.time_s, wake_utc, self.clock_rate.rate, only=changed)
         cmd = self.core.step(own, PeerMessages(latest), heard, changed=changed)
@@ -233,6 +286,7 @@ class AgentRunner:
         verdict = self.watch.update(st.mode, st.armed, confirmed=st.heartbeat_seq > self._heartbeats_at_start)
         if verdict.event is not None:
             self.log.event(st.time_s, verdict.event, mode=st.mode)
+            self._announce("mode", verdict.event, st.time_s)
             if verdict.steer and self.on_guided_again is not None:
                 self.on_guided_again()
         if verdict.stop:
@@ -245,12 +299,13 @@ class AgentRunner:
         texts, self._statustexts_seen = self.link.statustexts_since(self._statustexts_seen)
         for text in texts:
             self.log.event(st.time_s, f"vehicle says: {text}")
+            self._announce("vehicle", text, st.time_s)
         newer = self.link.state()
         late = newer is not None and newer.time_s > st.time_s
         waiting_on = self.core.waiting_on if cmd.out_neighbour is None else None
         self.bus.follow(cmd.out_neighbour if waiting_on is None else waiting_on)
         # Choosing an out-neighbour needs every aircraft's state, steering only the out-neighbour's
-        # (SPEC §3), and hearing all N - 1 aircraft on every tick is most of an agent's cost in a
+        # (docs/guides/guidance.md), and hearing all N - 1 aircraft on every tick is most of an agent's cost in a
         # large swarm (at N = 50: 49 samples a tick, ~2/3 of its CPU with zenoh's share). So a
         # follower hears everyone while it has no out-neighbour (forming; after a drop, the
         # hold-down lets it hear everyone again before it chooses) and only its out-neighbour
@@ -272,31 +327,6 @@ class AgentRunner:
         s.missed += skipped + late
         for text in cmd.events:
             self.log.event(st.time_s, text)
-        self.log.tick(
-            {
-                "t": st.time_s,
-                "wall": wake,
-                "sent": sent,
-                "utc": time.time(),  # comparable across hosts (NTP), unlike "wall" (this host's monotonic)
-                "x": x,
-                "y": y,
-                "z": z,
-                "gamma": own.gamma_rad,
-                "speed": st.airspeed_mps,
-                "u": st.turn_rate_radps,
-                "u_cmd": cmd.u_cmd,
-                "u_dem": cmd.u_demand,
-                "bank": cmd.bank_rad,
-                "sat": cmd.saturated,
-                "out": cmd.out_neighbour,
-                "hops": cmd.hops,
-                "root": cmd.root_leader,
-                "nbr_t": cmd.neighbour_time_s,
-                "nbr_seq": cmd.neighbour_seq,
-                "phase": cmd.phase,
-                "late": late,
-                "skipped": skipped,
-                "override": self.watch.overridden,
-            }
-        )
+            self._announce("agent", text, st.time_s)
+        self.log.tick(tick_record(st, own, cmd, wake, sent, late, skipped, self.watch.overridden))
         self.log.bus(st.time_s, self.bus.stats)

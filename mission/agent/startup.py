@@ -23,7 +23,7 @@ import contextlib
 import dataclasses
 import threading
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -37,7 +37,8 @@ from vehicles.mavlink_profile import COMPANION_COMPONENT, SETPOINT_TIMEOUT_S, ma
 if TYPE_CHECKING:
     from mission.agent.flightlog import FlightLog
     from mission.bus import BusConfig, SwarmBus
-    from mission.link import MavlinkVehicleLink, VehicleInfo
+    from mission.bus.inbox import BusStats
+    from mission.link import VehicleInfo, VehicleLink
     from mission.plan import Plan
     from mission.scenario import Scenario, VehicleSpec
 
@@ -168,7 +169,7 @@ def run_preflight(
 
 
 def open_flight_log(o: StartOptions, p: Prepared) -> FlightLog:
-    """``<log-dir>/aircraft-N-K.jsonl``, its header saying what this start flies and how."""
+    """``<log-dir>/agent-N-K.jsonl``, its header saying what this start flies and how."""
     from mission.agent.flightlog import FlightLog
     from mission.realtime import scheduling_of
 
@@ -198,14 +199,14 @@ def open_flight_log(o: StartOptions, p: Prepared) -> FlightLog:
 
 
 # --- the vehicle --------------------------------------------------------------------------------
-def connect_vehicle(link: MavlinkVehicleLink, o: StartOptions, log: FlightLog, console: Console) -> VehicleInfo:
+def connect_vehicle(link: VehicleLink, o: StartOptions, log: FlightLog, console: Console) -> VehicleInfo:
     """Connect (identity pinned by the link) and make sure nobody else steers the vehicle."""
     info = link.connect(o.connect_timeout_s)
     verify_ownership(link, o, log, console)
     return info
 
 
-def verify_ownership(link: MavlinkVehicleLink, o: StartOptions, log: FlightLog, console: Console) -> None:
+def verify_ownership(link: VehicleLink, o: StartOptions, log: FlightLog, console: Console) -> None:
     """One controller at a time: we have not steered yet, so any owner is someone else (another
     agent for this aircraft on another bus, a ground station). Asked before commanding."""
     owner = steering_owner_after_own_lapse(link, o.aircraft_id, log, console)
@@ -222,7 +223,9 @@ def verify_ownership(link: MavlinkVehicleLink, o: StartOptions, log: FlightLog, 
         )
 
 
-def steering_owner_after_own_lapse(link, aircraft_id: int, log, console: Console | None = None) -> int | None:
+def steering_owner_after_own_lapse(
+    link: VehicleLink, aircraft_id: int, log: FlightLog, console: Console | None = None
+) -> int | None:
     """The vehicle's steering owner (``MavlinkVehicleLink.steering_owner``). If the owner has our
     own ids it may be our previous life: wait, bounded, for its ownership to end; a live twin
     (another agent for this aircraft) keeps it, and is then refused like any other owner."""
@@ -246,7 +249,7 @@ def steering_owner_after_own_lapse(link, aircraft_id: int, log, console: Console
 
 
 def fit_steering_limits(
-    link: MavlinkVehicleLink, o: StartOptions, p: Prepared, log: FlightLog, console: Console
+    link: VehicleLink, o: StartOptions, p: Prepared, log: FlightLog, console: Console
 ) -> AgentParams:
     """Know the vehicle before commanding it: the agent's parameters with the turn-rate limits of
     the tighter of its bank limits and the scenario's; a flight those cannot hold is refused."""
@@ -277,13 +280,14 @@ def plan_stream_rates(o: StartOptions, params: AgentParams, key: bytes | None, c
     )
     if link_budget is not None:
         console.err(f"mission start: aircraft {o.aircraft_id} {link_budget.describe()}")
-        if link_budget.worst_share > 1.0:
+        share = link_budget.worst_share  # None only without a known baud (not on serial)
+        if share is not None and share > 1.0:
             console.err(f"mission start: warning: the link to aircraft {o.aircraft_id} is too narrow")
     return rates
 
 
 def take_control(
-    link: MavlinkVehicleLink, spec: VehicleSpec, rates: Mapping[int, float], before_arm: Callable[[], SwarmBus]
+    link: VehicleLink, spec: VehicleSpec, rates: Mapping[int, float], before_arm: Callable[[], SwarmBus]
 ) -> SwarmBus:
     """The GUIDED start sequence (:func:`mission.link.guided.prepare_guided`): GUIDED, streams,
     airspeed and altitude, ``before_arm()`` (joining the swarm), arm. Returns the joined bus."""
@@ -293,7 +297,7 @@ def take_control(
     return bus
 
 
-def set_guided_target(link: MavlinkVehicleLink, info: VehicleInfo, o: StartOptions, p: Prepared, log, console) -> None:
+def set_guided_target(link: VehicleLink, info: VehicleInfo, o: StartOptions, p: Prepared, log, console) -> None:
     """In GUIDED, before the first setpoint: DO_REPOSITION to the aircraft's own orbit about the
     target (:func:`mission.agent.safehold.hold_orbit`), so that the autopilot's own 3 s GUIDED
     timeout keeps a dead, frozen or cut-off agent's aircraft on that orbit at its altitude layer
@@ -320,7 +324,7 @@ def set_guided_target(link: MavlinkVehicleLink, info: VehicleInfo, o: StartOptio
 
 # --- the swarm ----------------------------------------------------------------------------------
 def join_swarm(
-    on_bus: contextlib.ExitStack, link: MavlinkVehicleLink, o: StartOptions, p: Prepared, core: AgentCore, log
+    on_bus: contextlib.ExitStack, link: VehicleLink, o: StartOptions, p: Prepared, core: AgentCore, log: FlightLog
 ) -> SwarmBus:
     """Open the bus (presence, the liveliness token, appears only now: a present agent has its
     vehicle) and, with ``--wait-for-swarm``, wait for everyone and exchange start positions."""
@@ -334,7 +338,9 @@ def join_swarm(
     return bus
 
 
-def wait_for_everyone(link, bus: SwarmBus, wait_s: float, ids, core: AgentCore, log) -> None:
+def wait_for_everyone(
+    link: VehicleLink, bus: SwarmBus, wait_s: float, ids: Iterable[int], core: AgentCore, log: FlightLog
+) -> None:
     """Wait up to ``wait_s`` wall seconds for every aircraft of the scenario to be on the bus, then
     exchange start positions (the formation snapshot; mission.agent.formation says why it is not
     taken in flight). Not for a vehicle already flying (an agent restarted in flight): there is
@@ -379,11 +385,13 @@ def go_realtime(o: StartOptions, log: FlightLog) -> None:
 def run_agent(o: StartOptions, p: Prepared, stop: threading.Event, console: Console) -> None:
     """Everything after :func:`prepare`: the logs, the vehicle, the swarm, then the flight until
     ``stop`` is set (or the runner stops itself), and one summary line."""
-    from mission.agent.flightlog import TlogWriter
-    from mission.agent.tlog_link import TloggedVehicleLink
+    from mission.agent.tlog_link import TloggedVehicleLink, agent_tlog
 
     log = open_flight_log(o, p)
-    tlog = TlogWriter(log.tlog_path)
+    if log.tlog_path is None:  # FlightLog.create always names one
+        log.close()
+        raise MissionError(f"{log.path}: no .tlog name was reserved beside it")
+    tlog = agent_tlog(log.tlog_path, o.aircraft_id)
     link = TloggedVehicleLink(o.vehicle_url, o.aircraft_id, p.scenario.world.origin, tlog=tlog, signing_key=p.key)
     try:
         info = connect_vehicle(link, o, log, console)
@@ -418,7 +426,15 @@ def run_agent(o: StartOptions, p: Prepared, stop: threading.Event, console: Cons
         tlog.close()
 
 
-def report_stop(runner: AgentRunner, stats: LoopStats, bus_stats, counters: dict, log, aircraft_id: int, console):
+def report_stop(
+    runner: AgentRunner,
+    stats: LoopStats,
+    bus_stats: BusStats,
+    counters: dict,
+    log: FlightLog,
+    aircraft_id: int,
+    console: Console,
+) -> None:
     """One line on stderr and a "stopped" event with the loop's and the bus's counts."""
     why = f" ({runner.stop_reason})" if runner.stop_reason else ""
     overrides = f", {runner.watch.overrides} pilot override(s)" if runner.watch.overrides else ""

@@ -12,9 +12,11 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
+from datetime import UTC, datetime
 
 from mission.bus import BusConfig, Heard, SwarmBus
 from mission.errors import BusError
+from mission.monitor.events import EVENT_LOG, Event, changes, from_agent
 from mission.monitor.view import Observed, ScenarioFacts, build_view
 
 RETRY_S = 1.0
@@ -46,7 +48,13 @@ class SwarmFeed:
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self._view: dict = self._empty_view("connecting", "")
+        self._rows: dict[int, dict] = {}  # the previous view's rows: what the events compare with
+        self._events: deque[dict] = deque(maxlen=EVENT_LOG)
+        self._bus_state = "connecting"
+        self._event_seq = 0
+        self._said: list[tuple[Event, float]] = []  # agents' events taken from the bus, not yet logged
+        self._view: dict = {}
+        self._publish(self._empty_view("connecting", ""))
         self.opened = threading.Event()  # set once the bus session is open
 
     # -- lifecycle ------------------------------------------------------------------------------
@@ -88,6 +96,7 @@ class SwarmFeed:
                 if bus is None:
                     try:
                         bus = SwarmBus(self.config, listen_all=True).open()
+                        bus.listen_events()
                         self.opened.set()
                     except BusError as exc:
                         self._publish(self._empty_view("connecting", str(exc)))
@@ -100,18 +109,41 @@ class SwarmFeed:
                 bus.close()  # an unclosed zenoh session hangs the process at exit
 
     def _publish(self, view: dict) -> None:
+        rows = {r["id"]: r for r in view["aircraft"]}
+        found = changes(self._rows, rows)
+        state = view["bus"]["state"]
+        if state != self._bus_state:
+            level = "info" if state == "connected" else "bad"
+            found.insert(
+                0, Event(None, level, f"bus {state}{': ' + view['bus']['detail'] if view['bus']['detail'] else ''}")
+            )
+            self._bus_state = state
+        self._rows = rows
+        utc = datetime.now(UTC)
+        stamp = utc.strftime("%H:%M:%S")
+        said, self._said = self._said, []
+        for e, vehicle_s in [(e, view["vehicle_time_s"]) for e in found] + said:
+            self._event_seq += 1  # the page appends only the lines it has not shown yet
+            self._events.append(
+                {"seq": self._event_seq, "utc": stamp, "vehicle_s": vehicle_s, "id": e.aircraft,
+                 "level": e.level, "text": e.text}
+            )  # fmt: skip
+        view["utc"] = utc.isoformat(timespec="seconds").replace("+00:00", "Z")
+        view["events"] = list(self._events)
         with self._lock:
             self._view = view
 
     def _refresh(self, bus: SwarmBus) -> dict:
         alive = bus.alive_ids()  # polls the rings first
+        self._said = [(from_agent(e.id, e.kind, e.text), e.time_s) for e in bus.take_events()]
         now = time.monotonic()
         for aircraft_id, heard in bus.latest_all().items():
             if self._last.get(aircraft_id) is not heard:
                 self._last[aircraft_id] = heard
                 self._add_trail_point(heard)
         observed = {i: Observed(h.msg, max(0.0, now - h.heard_at_s), i in alive) for i, h in self._last.items()}
-        view = build_view(observed, self.facts, self.stale_after_s)
+        raised = {i: frozenset(a["kind"] for a in r["alerts"]) for i, r in self._rows.items()}
+        view = build_view(observed, self.facts, self.stale_after_s, raised)
         newest = min((o.age_s for o in observed.values()), default=None)
         stats = bus.stats
         view["bus"] = {
@@ -124,6 +156,7 @@ class SwarmFeed:
             "received": stats.received,
             "accepted": stats.accepted,
             "dropped": stats.dropped_total,
+            "events_dropped": sum(bus.events_dropped.values()),
         }
         return view
 

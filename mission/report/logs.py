@@ -66,7 +66,7 @@ def gather(log_dirs, swarm: str | None = None) -> tuple[str | None, dict[int, Ai
             seen.add(key)
             files.append(log)
     if not files:
-        raise ReportError(f"no flight logs (aircraft-N-K.jsonl) in {', '.join(str(d) for d in log_dirs)}")
+        raise ReportError(f"no flight logs (agent-N-K.jsonl) in {', '.join(str(d) for d in log_dirs)}")
     swarms = sorted({str(f.header.get("swarm")) for f in files})
     if swarm is None:
         if len(swarms) > 1:
@@ -87,7 +87,9 @@ def gather(log_dirs, swarm: str | None = None) -> tuple[str | None, dict[int, Ai
 def tick_indices(rows: list[dict], rate_hz: float) -> list[int | None]:
     """The control tick each logged tick line of one agent start ran, replaying the agent's own
     rule (:func:`mission.agent.ticks.next_tick`) in log order."""
-    out, previous, previous_t = [], None, None
+    out: list[int | None] = []
+    previous: int | None = None
+    previous_t: float | None = None
     for r in rows:
         k = next_tick(previous, previous_t, r["t"], rate_hz)
         out.append(k)

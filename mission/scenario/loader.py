@@ -1,7 +1,10 @@
-"""Load and validate a scenario file (SPEC §4). Every refusal names the file, vehicle and key.
+"""Load and validate a scenario file (docs/reference/scenario.md). Every refusal names the file,
+vehicle and key.
 
 Nothing downstream ever sees a half-valid scenario: either a complete ``Scenario`` comes back
-or a ``ScenarioError`` with one line a user can act on.
+or a ``ScenarioError`` with one line per problem a user can act on (up to ``MAX_REPORTED``). Each
+section and each vehicle is validated on its own, so one mistake does not hide the next: a step
+that fails adds its line to ``Problems`` and the steps that do not depend on it still run.
 """
 
 import math
@@ -23,6 +26,7 @@ from mission.scenario.model import (
     VehicleSpec,
     World,
 )
+from mission.scenario.problems import Problems, Where, convert
 from mission.scenario.raw import (
     TOP_LEVEL_KEYS,
     VEHICLE_KEYS,
@@ -64,131 +68,157 @@ def scenario_from_toml(text: str, source: str, default_name: str = "scenario") -
 
 def scenario_from_dict(raw: dict[str, Any], source: str, default_name: str = "scenario") -> Scenario:
     """Validate an already-parsed scenario mapping (as TOML gives it)."""
-    where = _Where(source)
-    _refuse_non_finite(raw, where)
-    unknown = sorted(set(raw) - TOP_LEVEL_KEYS)
-    if unknown:
-        raise where.error(f"unknown top-level key {unknown[0]!r} (allowed: {', '.join(sorted(TOP_LEVEL_KEYS))})")
+    where = Where(source)
+    problems = Problems(source)
+    _refuse_non_finite(raw, raw, where, problems)
+    for key in sorted(set(raw) - TOP_LEVEL_KEYS):
+        problems.add(where.error(f"unknown top-level key {key!r} (allowed: {', '.join(sorted(TOP_LEVEL_KEYS))})"))
     if "schema" not in raw:
-        raise where.error("missing key 'schema' (this version reads schema = 1)")
-    if raw["schema"] != SCHEMA_VERSION or isinstance(raw["schema"], bool):
+        problems.add(where.error("missing key 'schema' (this version reads schema = 1)"))
+    elif raw["schema"] != SCHEMA_VERSION or isinstance(raw["schema"], bool):
+        # Another schema's keys mean other things: listing them as errors would only mislead.
         raise where.error(f"key 'schema': unsupported schema {raw['schema']!r} (this version reads schema = 1)")
     name = raw.get("name", default_name)
     if not isinstance(name, str) or not name:
-        raise where.error("key 'name': expected a non-empty string")
+        problems.add(where.error("key 'name': expected a non-empty string"))
 
     if "world" not in raw:
-        raise where.error("missing section [world] (needs target and origin)")
-    world_raw = _convert(raw["world"], RawWorld, where, "[world]")
-    guidance_raw = _convert(raw.get("guidance", {}), RawGuidance, where, "[guidance]")
-    sim_raw = _convert(raw.get("sim", {}), RawSim, where, "[sim]")
-    leaders_raw = _convert(raw["leaders"], RawLeaders, where, "[leaders]") if "leaders" in raw else None
-    safety = _safety(_convert(raw.get("safety", {}), RawSafety, where, "[safety]"), where)
-
-    defaults = raw.get("defaults", {})
-    if not isinstance(defaults, dict):
-        raise where.error("[defaults] must be a table")
-    bad = sorted(set(defaults) - VEHICLE_KEYS) or (["id"] if "id" in defaults else [])
-    if bad:
-        raise where.error(f"[defaults]: key {bad[0]!r} cannot be a default (allowed: any [[vehicle]] key but id)")
+        problems.add(where.error("missing section [world] (needs target and origin)"))
+        world = None
+    else:
+        world = problems.attempt(_world, raw["world"], where)
+    guidance = problems.attempt(_guidance, raw.get("guidance", {}), where)
+    sim = problems.attempt(_sim, raw.get("sim", {}), where)
+    leaders = problems.attempt(_leaders, raw["leaders"], where) if "leaders" in raw else None
+    safety = problems.attempt(_safety, raw.get("safety", {}), where)
+    defaults = problems.attempt(_defaults, raw.get("defaults", {}), where)
 
     vehicle_tables = raw.get("vehicle", [])
     if not isinstance(vehicle_tables, list) or not vehicle_tables:
-        raise where.error("no [[vehicle]] tables: a scenario needs at least one leader")
-    vehicles = tuple(_vehicle(t, defaults, k, where) for k, t in enumerate(vehicle_tables))
+        problems.add(where.error("no [[vehicle]] tables: a scenario needs at least one leader"))
+        vehicle_tables = []
+    loaded = [problems.attempt(_vehicle, t, defaults or {}, k, where) for k, t in enumerate(vehicle_tables)]
+    vehicles = tuple(v for v in loaded if v is not None)
+    if vehicle_tables:
+        _check_cross_vehicle(vehicles, len(loaded) == len(vehicles), "leaders" in raw, where, problems)
 
-    world = World(
-        target_m=world_raw.target,
-        origin=Origin(lat_deg=world_raw.origin.lat, lon_deg=world_raw.origin.lon, alt_m=world_raw.origin.alt),
-    )
-    if not (-90.0 <= world.origin.lat_deg <= 90.0 and -180.0 <= world.origin.lon_deg <= 180.0):
-        raise where.error("[world] key 'origin': lat must be in [-90, 90] and lon in [-180, 180]")
-    guidance = _guidance(guidance_raw, where)
-    if sim_raw.duration <= 0 or sim_raw.dt <= 0 or sim_raw.dt > sim_raw.duration:
-        raise where.error("[sim]: need duration > 0 and 0 < dt <= duration")
-    if leaders_raw is not None and leaders_raw.beta <= 0:
-        raise where.error("[leaders] key 'beta': must be > 0 (Proposition 1)")
-    leaders = LeaderRule(beta=leaders_raw.beta, alpha=leaders_raw.alpha) if leaders_raw else None
-
-    _check_cross_vehicle(vehicles, leaders, where)
+    problems.raise_if_any()
     return Scenario(
         name=name,
         source=source,
         world=world,
         guidance=guidance,
-        sim=SimSettings(duration_s=sim_raw.duration, dt_s=sim_raw.dt),
+        sim=sim,
         leaders=leaders,
         vehicles=vehicles,
         safety=safety,
     )
 
 
-class _Where:
-    """Builds error messages that start with the file (and vehicle) they are about."""
-
-    def __init__(self, source: str, vehicle: str | None = None):
-        self.source = source
-        self.vehicle = vehicle
-
-    def at_vehicle(self, label: str) -> "_Where":
-        return _Where(self.source, label)
-
-    def error(self, message: str) -> ScenarioError:
-        prefix = f"{self.source}: {self.vehicle}: " if self.vehicle else f"{self.source}: "
-        return ScenarioError(prefix + message)
+def _world(table: Any, where: "Where") -> World:
+    raw = convert(table, RawWorld, where, "[world]")
+    if not (-90.0 <= raw.origin.lat <= 90.0 and -180.0 <= raw.origin.lon <= 180.0):
+        raise where.error("[world] key 'origin': lat must be in [-90, 90] and lon in [-180, 180]")
+    return World(
+        target_m=raw.target, origin=Origin(lat_deg=raw.origin.lat, lon_deg=raw.origin.lon, alt_m=raw.origin.alt)
+    )
 
 
-_MSGSPEC_PATH = re.compile(r"^(?P<msg>.*?)(?: - at `\$(?P<path>[^`]*)`)?$")
+def _sim(table: Any, where: "Where") -> SimSettings:
+    raw = convert(table, RawSim, where, "[sim]")
+    if raw.duration <= 0 or raw.dt <= 0 or raw.dt > raw.duration:
+        raise where.error("[sim]: need duration > 0 and 0 < dt <= duration")
+    return SimSettings(duration_s=raw.duration, dt_s=raw.dt)
 
 
-def _convert(obj: Any, struct: type, where: _Where, section: str):
-    """msgspec conversion with its error rewritten as 'section key 'x': problem'."""
-    if not isinstance(obj, dict):
-        raise where.error(f"{section} must be a table")
-    try:
-        return msgspec.convert(obj, struct)
-    except msgspec.ValidationError as exc:
-        match = _MSGSPEC_PATH.match(str(exc))
-        msg, path = match.group("msg"), (match.group("path") or "")
-        unknown = re.match(r"Object contains unknown field `(.+)`", msg)
-        missing = re.match(r"Object missing required field `(.+)`", msg)
-        lead = f"{section}: " if section else ""
-        if unknown:
-            allowed = ", ".join(struct.__struct_fields__)
-            raise where.error(f"{lead}unknown key {unknown.group(1)!r} (allowed: {allowed})") from None
-        if missing:
-            raise where.error(f"{lead}missing key {missing.group(1)!r}") from None
-        key = path.lstrip(".").split(".")[0].split("[")[0] if path else "?"
-        lead = f"{section} " if section else ""
-        raise where.error(f"{lead}key {key!r}: {msg[0].lower() + msg[1:]}") from None
+def _leaders(table: Any, where: "Where") -> LeaderRule:
+    raw = convert(table, RawLeaders, where, "[leaders]")
+    if raw.beta <= 0:
+        raise where.error("[leaders] key 'beta': must be > 0 (Proposition 1)")
+    return LeaderRule(beta=raw.beta, alpha=raw.alpha)
 
 
-def _refuse_non_finite(obj: Any, where: _Where, path: str = "") -> None:
+def _defaults(table: Any, where: "Where") -> dict:
+    if not isinstance(table, dict):
+        raise where.error("[defaults] must be a table")
+    bad = sorted(set(table) - VEHICLE_KEYS) or (["id"] if "id" in table else [])
+    if bad:
+        raise where.error(f"[defaults]: key {bad[0]!r} cannot be a default (allowed: any [[vehicle]] key but id)")
+    return table
+
+
+def _refuse_non_finite(obj: Any, raw: dict, where: Where, problems: Problems, path: str = "") -> None:
+    """One line per non-finite number anywhere in the file; a vehicle's is named by its id."""
     if isinstance(obj, float) and not math.isfinite(obj):
-        label = path
         vm = re.match(r"vehicle\[(\d+)\]\.?(.*)", path)
         if vm:
-            raise where.error(f"vehicle #{int(vm.group(1)) + 1}: key {vm.group(2)!r}: non-finite number {obj}")
-        raise where.error(f"key {label!r}: non-finite number {obj}")
+            label = _vehicle_label(raw["vehicle"][int(vm.group(1))], int(vm.group(1)))
+            key = re.split(r"[.\[]", vm.group(2))[0]
+            problems.add_non_finite(where.at_vehicle(label).error(f"key {key!r}"), obj)
+        else:
+            head, _, rest = path.partition(".")
+            key = re.split(r"[.\[]", rest)[0]
+            in_section = rest and isinstance(raw.get(head), dict)
+            problems.add_non_finite(
+                where.error(f"[{head}] key {key!r}" if in_section else f"key {head.split('[')[0]!r}"), obj
+            )
     if isinstance(obj, dict):
         for k, v in obj.items():
-            _refuse_non_finite(v, where, f"{path}.{k}" if path else str(k))
+            _refuse_non_finite(v, raw, where, problems, f"{path}.{k}" if path else str(k))
     elif isinstance(obj, list):
         for i, v in enumerate(obj):
-            _refuse_non_finite(v, where, f"{path}[{i}]")
+            _refuse_non_finite(v, raw, where, problems, f"{path}[{i}]")
 
 
-def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSpec:
+def _vehicle_label(table: Any, index: int) -> str:
+    """ "vehicle 3" by its id, or "[[vehicle]] #2" (its place in the file) when it has no usable id."""
+    vid = table.get("id") if isinstance(table, dict) else None
+    return f"vehicle {vid}" if isinstance(vid, int) and not isinstance(vid, bool) else f"[[vehicle]] #{index + 1}"
+
+
+def _vehicle(table: Any, defaults: dict, index: int, where: Where) -> VehicleSpec:
+    """One [[vehicle]] with its defaults: every rule it breaks, one line each."""
     if not isinstance(table, dict):
         raise where.error(f"[[vehicle]] #{index + 1} must be a table")
-    vid = table.get("id")
-    label = f"vehicle {vid}" if isinstance(vid, int) and not isinstance(vid, bool) else f"vehicle #{index + 1}"
-    vw = where.at_vehicle(label)
+    vw = where.at_vehicle(_vehicle_label(table, index))
+    rv: RawVehicle = convert(_merged(table, defaults, vw), RawVehicle, vw, "")
+    errors = _vehicle_rules(rv, table, vw)
+    gamma = _collect(errors, _heading, rv, vw)
+    limits = _collect(errors, _limits, rv, vw)
+    if errors:
+        raise ScenarioError("\n".join(str(e) for e in errors))
+    return VehicleSpec(
+        id=rv.id,
+        role=rv.role,
+        position_m=(float(rv.position[0]), float(rv.position[1])),
+        gamma_rad=float(wrap(gamma)),
+        speed_mps=float(rv.speed),
+        turn_rate_limits=limits[0],
+        bank_limits_deg=limits[1],
+        altitude_m=float(rv.altitude),
+        orbit_radius_m=None if rv.orbit_radius is None else float(rv.orbit_radius),
+        orbit_direction=(rv.orbit_direction or "auto") if rv.role == "leader" else "auto",
+        senses=None if rv.senses is None else tuple(rv.senses),
+        out_neighbour=rv.out_neighbour,
+        aircraft=rv.aircraft,
+        autopilot=rv.autopilot,
+    )
+
+
+def _collect(errors: list, step, *args):
+    try:
+        return step(*args)
+    except ScenarioError as exc:
+        errors.append(exc)
+        return None
+
+
+def _merged(table: dict, defaults: dict, vw: Where) -> dict:
+    """The vehicle's table with the [defaults] it does not override."""
     if "gamma" in table and "course_deg" in table:
         raise vw.error("keys 'gamma' and 'course_deg' both given: give one heading")
     if "turn_rate_limits" in table and "bank_limits_deg" in table:
         raise vw.error("keys 'turn_rate_limits' and 'bank_limits_deg' both given: give one kind of limit")
-
     merged = dict(table)
     is_follower = table.get("role") == "follower"
     for key, value in defaults.items():
@@ -203,68 +233,59 @@ def _vehicle(table: Any, defaults: dict, index: int, where: _Where) -> VehicleSp
         merged[key] = value
     if "gamma" in merged and "course_deg" in merged:
         raise vw.error("keys 'gamma' and 'course_deg' both given (one through [defaults]): give one heading")
+    return merged
 
-    rv: RawVehicle = _convert(merged, RawVehicle, vw, "")
-    if isinstance(rv.id, bool) or not 1 <= rv.id <= MAX_VEHICLE_ID:
-        raise vw.error(f"key 'id': must be an integer 1..{MAX_VEHICLE_ID} (it is also the MAVLink system id)")
+
+def _heading(rv: RawVehicle, vw: Where) -> float:
     if rv.gamma is None and rv.course_deg is None:
         raise vw.error("missing heading: give 'gamma' (rad, CCW from east) or 'course_deg' (clockwise from north)")
-    gamma = rv.gamma if rv.gamma is not None else math.pi / 2 - math.radians(rv.course_deg)
-    if rv.speed <= 0:
-        raise vw.error(f"key 'speed': must be > 0 m/s, got {rv.speed}")
+    return rv.gamma if rv.gamma is not None else math.pi / 2 - math.radians(rv.course_deg)
 
+
+def _limits(rv: RawVehicle, vw: Where) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((u_min, u_max) rad/s, (left, right) bank degrees) from whichever kind the vehicle gives."""
     if rv.turn_rate_limits is not None:
         lower, upper = rv.turn_rate_limits
         if lower >= 0 or upper <= 0:
             raise vw.error(f"key 'turn_rate_limits': need lower < 0 < upper (rad/s, + = left), got [{lower}, {upper}]")
         left, right = bank_limits_from_turn_rate(lower, upper, rv.speed)
-        limits = (float(lower), float(upper))
-        bank = (float(left), float(right))
-    elif rv.bank_limits_deg is not None:
+        return (float(lower), float(upper)), (float(left), float(right))
+    if rv.bank_limits_deg is not None:
         left, right = rv.bank_limits_deg
         if not (0 < left < 90 and 0 < right < 90):
             raise vw.error(f"key 'bank_limits_deg': need 0 < left, right < 90 degrees, got [{left}, {right}]")
         u_min, u_max = turn_rate_limits_from_bank(left, right, rv.speed)
-        limits = (float(u_min), float(u_max))
-        bank = (float(left), float(right))
-    else:
-        raise vw.error("missing limits: give 'turn_rate_limits' or 'bank_limits_deg' (here or in [defaults])")
+        return (float(u_min), float(u_max)), (float(left), float(right))
+    raise vw.error("missing limits: give 'turn_rate_limits' or 'bank_limits_deg' (here or in [defaults])")
 
+
+def _vehicle_rules(rv: RawVehicle, table: dict, vw: Where) -> list[ScenarioError]:
+    """The vehicle's own rules that do not depend on one another: every one it breaks."""
+    bad = []
+    if isinstance(rv.id, bool) or not 1 <= rv.id <= MAX_VEHICLE_ID:
+        bad.append(f"key 'id': must be an integer 1..{MAX_VEHICLE_ID} (it is also the MAVLink system id)")
+    if rv.speed <= 0:
+        bad.append(f"key 'speed': must be > 0 m/s, got {rv.speed}")
     if rv.role == "follower":
         for key in LEADER_ONLY_KEYS:
             if key in table:
-                raise vw.error(f"key {key!r}: only leaders have an orbit (followers take theirs from the graph)")
+                bad.append(f"key {key!r}: only leaders have an orbit (followers take theirs from the graph)")
     if rv.role == "leader" and rv.out_neighbour is not None:
-        raise vw.error("key 'out_neighbour': leaders are sinks of the communication graph")
+        bad.append("key 'out_neighbour': leaders are sinks of the communication graph")
     if rv.orbit_radius is not None and rv.orbit_radius <= 0:
-        raise vw.error(f"key 'orbit_radius': must be > 0 m, got {rv.orbit_radius}")
+        bad.append(f"key 'orbit_radius': must be > 0 m, got {rv.orbit_radius}")
     if rv.senses is not None and rv.id in rv.senses:
-        raise vw.error("key 'senses': a vehicle cannot list itself")
+        bad.append("key 'senses': a vehicle cannot list itself")
     if rv.out_neighbour is not None and rv.out_neighbour == rv.id:
-        raise vw.error("key 'out_neighbour': a vehicle cannot be its own out-neighbour")
+        bad.append("key 'out_neighbour': a vehicle cannot be its own out-neighbour")
     if not re.fullmatch(r"[A-Za-z0-9][\w.-]*", rv.aircraft):
         # Whether the JSBSim backend can fly it is checked where JSBSim is (sim_bridge.airframes).
-        raise vw.error(f"key 'aircraft': expected a JSBSim aircraft folder name such as 'c172x', got {rv.aircraft!r}")
-
-    return VehicleSpec(
-        id=rv.id,
-        role=rv.role,
-        position_m=(float(rv.position[0]), float(rv.position[1])),
-        gamma_rad=float(wrap(gamma)),
-        speed_mps=float(rv.speed),
-        turn_rate_limits=limits,
-        bank_limits_deg=bank,
-        altitude_m=float(rv.altitude),
-        orbit_radius_m=None if rv.orbit_radius is None else float(rv.orbit_radius),
-        orbit_direction=(rv.orbit_direction or "auto") if rv.role == "leader" else "auto",
-        senses=None if rv.senses is None else tuple(rv.senses),
-        out_neighbour=rv.out_neighbour,
-        aircraft=rv.aircraft,
-        autopilot=rv.autopilot,
-    )
+        bad.append(f"key 'aircraft': expected a JSBSim aircraft folder name such as 'c172x', got {rv.aircraft!r}")
+    return [vw.error(b) for b in bad]
 
 
-def _guidance(g: RawGuidance, where: _Where) -> GuidanceSettings:
+def _guidance(table: Any, where: Where) -> GuidanceSettings:
+    g = convert(table, RawGuidance, where, "[guidance]")
     if (g.c1 is None) != (g.c2 is None):
         raise where.error("[guidance]: give both 'c1' and 'c2', or neither (then certified gains are chosen)")
     if g.c1 is not None and g.c1 <= 0:
@@ -295,7 +316,8 @@ SAFETY_RANGES = {
 }
 
 
-def _safety(s: RawSafety, where: _Where) -> SafetySettings:
+def _safety(table: Any, where: Where) -> SafetySettings:
+    s = convert(table, RawSafety, where, "[safety]")
     for key, (lo, hi, unit) in SAFETY_RANGES.items():
         value = getattr(s, key)
         if value is not None and not lo <= value <= hi:
@@ -309,20 +331,26 @@ def _safety(s: RawSafety, where: _Where) -> SafetySettings:
     )
 
 
-def _check_cross_vehicle(vehicles: tuple[VehicleSpec, ...], leaders: LeaderRule | None, where: _Where) -> None:
+def _check_cross_vehicle(
+    vehicles: tuple[VehicleSpec, ...], all_loaded: bool, has_leaders: bool, where: Where, problems: Problems
+) -> None:
+    """Rules between vehicles, over those that loaded (``all_loaded``: none was refused; else a
+    missing leader or id may be one that was refused, and saying so would mislead)."""
     seen: set[int] = set()
     for v in vehicles:
         if v.id in seen:
-            raise where.at_vehicle(f"vehicle {v.id}").error("key 'id': duplicate id (ids are MAVLink system ids)")
+            problems.add(
+                where.at_vehicle(f"vehicle {v.id}").error("key 'id': duplicate id (ids are MAVLink system ids)")
+            )
         seen.add(v.id)
-    if not any(v.is_leader for v in vehicles):
-        raise where.error('no leader: at least one [[vehicle]] needs role = "leader"')
+    if all_loaded and not any(v.is_leader for v in vehicles):
+        problems.add(where.error('no leader: at least one [[vehicle]] needs role = "leader"'))
     for v in vehicles:
         vw = where.at_vehicle(f"vehicle {v.id}")
         for other in v.senses or ():
-            if other not in seen:
-                raise vw.error(f"key 'senses': no vehicle with id {other}")
-        if v.out_neighbour is not None and v.out_neighbour not in seen:
-            raise vw.error(f"key 'out_neighbour': no vehicle with id {v.out_neighbour}")
-        if v.is_leader and v.orbit_radius_m is None and leaders is None:
-            raise vw.error("no 'orbit_radius' and no [leaders] section for Proposition 1: give one")
+            if other not in seen and all_loaded:
+                problems.add(vw.error(f"key 'senses': no vehicle with id {other}"))
+        if v.out_neighbour is not None and v.out_neighbour not in seen and all_loaded:
+            problems.add(vw.error(f"key 'out_neighbour': no vehicle with id {v.out_neighbour}"))
+        if v.is_leader and v.orbit_radius_m is None and not has_leaders:
+            problems.add(vw.error("no 'orbit_radius' and no [leaders] section for Proposition 1: give one"))

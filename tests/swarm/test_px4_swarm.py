@@ -19,7 +19,7 @@ KILLED, KILL_AT_S = 2, 40.0
 
 def heartbeats(log_dir: Path, vehicle_id: int) -> list[tuple[float, int, int]]:
     """``(vehicle time s, autopilot, custom_mode)`` of each heartbeat in the vehicle's own .tlog."""
-    (path,) = sorted(log_dir.glob(f"vehicle{vehicle_id}-*.tlog"))
+    (path,) = sorted(log_dir.glob(f"vehicle-{vehicle_id}-*.tlog"))
     tlog = mavutil.mavlink_connection(str(path))
     out, now_s = [], 0.0
     while (msg := tlog.recv_match(type=["GLOBAL_POSITION_INT", "HEARTBEAT"])) is not None:

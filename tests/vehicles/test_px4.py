@@ -74,6 +74,7 @@ def test_custom_mode_encoding_main_mode_in_byte_2_sub_mode_in_byte_3():
                for v in facts.MODES.values())  # fmt: skip
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_heartbeat_is_px4_autopilot_12_with_the_custom_mode(px4):
     (hb,) = px4._heartbeat(px4.links[0], 0.0)
     assert hb.autopilot == M.MAV_AUTOPILOT_PX4 == 12 and hb.type == M.MAV_TYPE_FIXED_WING
@@ -108,6 +109,7 @@ def test_throttle_ignored_means_zero_thrust():
     assert offboard.thrust_of(ATT_THRUST_MASK, 3.0) == 1.0
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_offboard_is_refused_without_proof_of_life_and_entered_after_it(px4):
     px4.set_armed(True)
     assert set_mode(px4, "OFFBOARD") == M.MAV_RESULT_TEMPORARILY_REJECTED
@@ -119,6 +121,7 @@ def test_offboard_is_refused_without_proof_of_life_and_entered_after_it(px4):
     assert px4.mode_name == "OFFBOARD" and px4.px4_mode == 6 << 16
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_offboard_flies_the_roll_clamped_to_fw_r_lim(px4):
     px4.set_armed(True)
     fly(px4, 1.0, (ATT_THRUST_MASK, level_q(), 0.6))
@@ -131,6 +134,7 @@ def test_offboard_flies_the_roll_clamped_to_fw_r_lim(px4):
     assert px4.guided.roll_rad == pytest.approx(math.radians(12.0))
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_without_thrust_the_aircraft_sinks(px4):
     px4.set_armed(True)
     fly(px4, 1.0, (ATT_THRUST_MASK, level_q(), 0.6))
@@ -147,6 +151,7 @@ def test_without_thrust_the_aircraft_sinks(px4):
 @pytest.mark.parametrize(
     "action, mode", [(0, "POSCTL"), (1, "ALTCTL"), (2, "STABILIZED"), (3, "AUTO.RTL"), (5, "AUTO.LOITER")]
 )
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_loss_of_setpoints_for_com_of_loss_t_takes_the_com_obl_rc_act_mode(px4, action, mode):
     assert px4.params.set("COM_OBL_RC_ACT", action) is None
     assert px4.params.set("COM_OF_LOSS_T", 2.0) is None
@@ -159,6 +164,7 @@ def test_loss_of_setpoints_for_com_of_loss_t_takes_the_com_obl_rc_act_mode(px4, 
     assert px4.mode_name == mode and px4.counters["offboard_losses"] == 1
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_setpoints_with_attitude_ignored_are_no_proof_of_life_in_offboard(px4):
     px4.params.set("COM_OBL_RC_ACT", 5)
     px4.set_armed(True)
@@ -168,11 +174,13 @@ def test_setpoints_with_attitude_ignored_are_no_proof_of_life_in_offboard(px4):
     assert px4.mode_name == "AUTO.LOITER"
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_com_obl_rc_act_land_terminate_disarm_are_refused(px4):
     for value in (4, 6, 7):
         assert "not emulated" in px4.params.set("COM_OBL_RC_ACT", value)
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 @pytest.mark.parametrize("cmd", [43000, 43001, 43002, M.MAV_CMD_DO_REPOSITION, M.MAV_CMD_DO_CHANGE_SPEED])
 def test_ardupilot_guided_commands_are_unsupported(px4, cmd):
     px4.set_armed(True)
@@ -181,6 +189,7 @@ def test_ardupilot_guided_commands_are_unsupported(px4, cmd):
     assert command(px4, cmd, 0, 20.0) == M.MAV_RESULT_UNSUPPORTED
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_arming_in_offboard_needs_the_offboard_signal_and_disarm_in_flight_is_denied(px4):
     fly(px4, 1.0, (ATT_THRUST_MASK, level_q(), 0.6))
     assert set_mode(px4, "OFFBOARD") == M.MAV_RESULT_ACCEPTED  # disarmed: the fallback waits for no one
@@ -194,6 +203,7 @@ def test_arming_in_offboard_needs_the_offboard_signal_and_disarm_in_flight_is_de
     assert command(px4, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196) == M.MAV_RESULT_ACCEPTED and not px4.armed
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_px4_parameters_and_their_defaults(px4):
     p = px4.params
     assert p["COM_OF_LOSS_T"] == 1.0 and p["COM_OBL_RC_ACT"] == 0  # commander_params.c defaults
@@ -203,6 +213,7 @@ def test_px4_parameters_and_their_defaults(px4):
     assert set(facts.AGENT_READS) <= set(p.order)
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_int32_parameters_go_bytewise_on_the_wire(px4):
     msg = px4.params.value_message("COM_OBL_RC_ACT")
     px4.params.set("COM_OBL_RC_ACT", 5)
@@ -212,12 +223,14 @@ def test_int32_parameters_go_bytewise_on_the_wire(px4):
     assert px4.params.value_message("COM_OF_LOSS_T").param_value == 1.0
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_rtl_and_loiter_commands_use_px4_modes(px4):
     assert command(px4, M.MAV_CMD_NAV_RETURN_TO_LAUNCH) == M.MAV_RESULT_ACCEPTED
     assert px4.mode_name == "AUTO.RTL"
     assert set_mode(px4, "AUTO.LOITER") == M.MAV_RESULT_ACCEPTED and px4.loitering
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_geofence_max_distance_returns_home_with_gf_action_3(px4):
     assert px4.params.set_many({"GF_MAX_HOR_DIST": 30.0, "GF_ACTION": 3}) is None
     px4.set_armed(True)
@@ -236,6 +249,7 @@ def test_scenario_fence_maps_onto_px4_geofence():
     assert p["RTL_RETURN_ALT"] == sc.vehicle(1).altitude_m and p["COM_OBL_RC_ACT"] == 3.0  # fs_long_action "rtl"
 
 
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
 def test_a_nan_in_an_unused_parameter_is_unused(px4):
     # MAVSDK fills the parameters a command does not use with NaN for PX4.
     assert command(px4, M.MAV_CMD_COMPONENT_ARM_DISARM, 1, math.nan) == M.MAV_RESULT_ACCEPTED and px4.armed

@@ -45,7 +45,7 @@ from vehicles.mavlink_profile import (
     SETPOINT_TIMEOUT_S,
 )
 from vehicles.mavlink_profile import mavlink as M
-from vehicles.tlog import TlogWriter
+from vehicles.tlog import TlogWriter, VehicleClock
 
 from . import modes, telemetry
 from .checks import SafetyChecks
@@ -161,7 +161,9 @@ class VehicleEndpoint(Serving, LinkIO, SafetyChecks):
                 raise VehicleConfigError(f"vehicle {system_id} parameters: {reason}")
         self.apply_bank_limits()
         if tlog_dir is not None:
-            self.tlog = TlogWriter(tlog_dir, f"vehicle{system_id}")
+            # Stamped like its SYSTEM_TIME: boot epoch + simulated seconds (vehicles.tlog).
+            clock = VehicleClock(lambda: self._sim_s, epoch_s=self._boot_unix_s)
+            self.tlog = TlogWriter.numbered(tlog_dir, "vehicle", system_id, clock)
             for link in self._links:
                 link.channel.recorder = self.tlog
         self.start_mode(self._mode)

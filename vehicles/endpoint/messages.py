@@ -30,7 +30,10 @@ def set_attitude_target(v, link, msg, peer) -> None:
     roll_forced, pitch_forced = forced_axes(msg.type_mask)
     angles = euler_from_quaternion(msg.q) if roll_forced or pitch_forced else (0.0, 0.0)
     valid = angles is not None
-    roll, pitch = angles if valid else (None, None)
+    roll: float | None = None
+    pitch: float | None = None
+    if angles is not None:
+        roll, pitch = angles
     v.steer(
         (msg.get_srcSystem(), msg.get_srcComponent()),
         roll if roll_forced else None,

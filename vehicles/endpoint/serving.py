@@ -11,6 +11,7 @@ import logging
 import threading
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from vehicles.mavlink_io import Channel
 from vehicles.mavlink_profile import mavlink as M
@@ -37,6 +38,12 @@ class Link:
 
 class Serving:
     """The serve loop's side of an endpoint."""
+
+    _sim_s: float  # simulated seconds since start (the endpoint's)
+
+    if TYPE_CHECKING:  # a mixin: the attributes are VehicleEndpoint's (vehicles.endpoint.core)
+
+        def __getattr__(self, name: str) -> Any: ...
 
     # --- public: serving --------------------------------------------------------------------
     def run(self, stop: threading.Event | None = None) -> None:
@@ -150,6 +157,10 @@ class Serving:
 
 class LinkIO:
     """Sending and receiving on the endpoint's links."""
+
+    if TYPE_CHECKING:  # a mixin: the attributes are VehicleEndpoint's (vehicles.endpoint.core)
+
+        def __getattr__(self, name: str) -> Any: ...
 
     # message type -> handler; another autopilot's profile (vehicles.px4) has its own table
     handlers = messages.HANDLERS
