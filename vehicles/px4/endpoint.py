@@ -50,8 +50,8 @@ class Px4Endpoint(VehicleEndpoint):
             raise VehicleConfigError(f"initial mode {initial_mode!r}: choose from {', '.join(facts.MODES)}")
         self._px4_mode = facts.MODES[name]
         self.proof = offboard.ProofOfLife()
-        self._thrust = None  # the last OFFBOARD thrust (None: none commanded yet)
-        self._attitude = None  # (roll, pitch) of the last attitude setpoint
+        self._thrust: float = 0.0  # the last OFFBOARD thrust
+        self._attitude: tuple[float, float] | None = None  # (roll, pitch) of the last attitude setpoint
         self._gf_breached = False
         behaviour = AP_MODE_NAMES[facts.BEHAVIOUR[self._px4_mode]]
         super().__init__(backend, initial_mode=behaviour, profile="strict", **kw)
