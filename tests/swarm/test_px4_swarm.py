@@ -47,7 +47,10 @@ def test_a_mixed_px4_and_arduplane_swarm_converges(tmp_path):
     for vehicle_id in PX4_IDS:
         beats = heartbeats(tmp_path / "logs", vehicle_id)
         assert {a for _, a, _ in beats} == {mavutil.mavlink.MAV_AUTOPILOT_PX4}
-        assert beats[-1][2] == facts.OFFBOARD  # flown in OFFBOARD to the end
+        offboard = [t for t, _, mode in beats if mode == facts.OFFBOARD]
+        # OFFBOARD until the swarm stopped its agents; after that PX4's own fallback (Return) flies
+        assert offboard and offboard[-1] > beats[-1][0] - 5.0, (offboard[-1:], beats[-1])
+        assert {mode for t, _, mode in beats if t > offboard[-1]} <= {facts.MODES["AUTO.RTL"]}
     ardu = heartbeats(tmp_path / "logs", 1)
     assert {a for _, a, _ in ardu} == {mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA} and ardu[-1][2] == 15
 
