@@ -37,6 +37,6 @@ def test_pilot_override_round_trips_and_old_messages_still_decode():
     assert decode(encode(msg)).pilot_override is True
     assert decode(encode(leader())).pilot_override is False
     # A sender from before the field (16 elements) is still read, as not overridden.
-    old = msgspec.msgpack.encode([1, *msgspec.structs.astuple(leader())[:-2]])  # (nor the nonce)
+    old = msgspec.msgpack.encode([1, *msgspec.structs.astuple(leader())[:-4]])  # (nor nonce, mode, autopilot)
     assert decode(old) == leader()
-    assert len(StateMessage.__struct_fields__) == 17  # + the session nonce, appended after
+    assert len(StateMessage.__struct_fields__) == 19  # + the session nonce, mode and autopilot, appended after
