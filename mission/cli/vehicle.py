@@ -125,6 +125,8 @@ def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):
     ids = args.id if isinstance(args.id, list) else [args.id]
     vid = ids[0] if vehicle_id is None else vehicle_id
     scenario = load_scenario(args.scenario)
+    if vid not in scenario.ids:
+        initial_state(scenario, vid, tuple(args.wind))  # its error names the ids the scenario has
     autopilot = getattr(args, "autopilot", None) or scenario.vehicle(vid).autopilot
     initial_mode = (args.initial_mode or DEFAULT_INITIAL_MODE[autopilot]).upper()
     if initial_mode not in mode_names(autopilot):
