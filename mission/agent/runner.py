@@ -122,6 +122,7 @@ def state_message(
     hops: int | None,
     root: int | None,
     override: bool,
+    autopilot: str = "",
 ) -> StateMessage:
     """This aircraft's state on the bus: the vehicle state ``st`` as guidance sees it (``own``)."""
     return StateMessage(
@@ -142,6 +143,8 @@ def state_message(
         pilot_override=override,
         course_rad=own.gamma_rad,
         ground_speed_mps=st.groundspeed_mps,
+        mode=st.mode[:16],
+        autopilot=autopilot,
     )
 
 
@@ -202,7 +205,8 @@ class AgentRunner:
         self._tick_index: int | None = None
         self._tick_t: float | None = None  # vehicle time of the sample that ran the last tick
         self.last_time_s = 0.0
-        self.watch = PilotWatch()
+        self.watch = PilotWatch(getattr(link, "steer_mode", "GUIDED"))
+        self.autopilot = getattr(getattr(link, "profile", None), "name", "")  # shown on the bus
         self.stop_reason: str | None = None  # why run() ended on its own (the vehicle was disarmed)
         self._heartbeats_at_start = 0
         self.link_lost_since: float | None = None  # wall time the vehicle link was lost, None = up
@@ -335,7 +339,7 @@ class AgentRunner:
         self.bus.publish_state(
             state_message(
                 self.core.p.id, self.core.p.role, st, own, cmd.out_neighbour, cmd.hops, cmd.root_leader,
-                self.watch.overridden,
+                self.watch.overridden, self.autopilot,
             )
         )  # fmt: skip
         s = self.stats

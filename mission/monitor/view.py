@@ -187,6 +187,7 @@ def _row(o: Observed, stale: bool, omega, radius, radius_expected, error, alerts
         "role": m.role,
         "colour": aircraft_colour(m.id),
         "mode": mode_of(m),
+        "autopilot": _extra(m, "autopilot") or "",
         "out_neighbour": m.out_neighbour,
         "root_leader": m.root_leader,
         "hops": m.hops,

@@ -226,6 +226,7 @@ def _vehicle(table: Any, defaults: dict, index: int, where: Where) -> VehicleSpe
         aircraft=rv.aircraft,
         airspeed_range_mps=None if rv.airspeed_range is None else tuple(float(a) for a in rv.airspeed_range),
         gains=None if rv.gains is None else (float(rv.gains[0]), float(rv.gains[1])),
+        autopilot=rv.autopilot,
     )
 
 

@@ -59,6 +59,7 @@ class RawVehicle(_Strict, kw_only=True):
     aircraft: str = "c172x"  # JSBSim airframe (SPEC §8); the mock backend ignores it
     airspeed_range: tuple[float, float] | None = None  # m/s the ground-speed hold may command
     gains: tuple[float, float] | None = None  # followers: (C1, C2) replacing [guidance]'s pair
+    autopilot: Literal["arduplane", "px4"] = "arduplane"  # the autopilot the vehicle emulates
 
 
 class RawSafety(_Strict, kw_only=True):

@@ -49,7 +49,7 @@ def test_wire_form_is_an_array_with_the_version_first():
 
     assert raw[0] == SCHEMA_VERSION
     assert raw[1:4] == [2, "follower", 12.5]
-    assert len(raw) == 20  # ..., seq, pilot_override, nonce, course_rad, ground_speed_mps
+    assert len(raw) == 22  # ..., seq, pilot_override, nonce, course_rad, ground_speed_mps, mode, autopilot
 
 
 def test_course_and_ground_speed_are_optional_both_ways():

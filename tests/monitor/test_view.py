@@ -1,7 +1,6 @@
 """The monitor's pure side: circles of curvature, expectations, rows and alerts."""
 
 import math
-from types import SimpleNamespace
 
 import msgspec
 import numpy as np
@@ -133,7 +132,7 @@ def test_alerts_fence_no_path_failsafe_and_override():
     assert kinds(alerts_of(overridden, False, None)) == ["pilot override"]
     assert (mode_of(inside), mode_of(overridden)) == ("GUIDED", "not GUIDED")
     # a mode string, should a sender append one, names the mode and flags the failsafe ones
-    newer = SimpleNamespace(**msgspec.structs.asdict(overridden), mode="RTL")
+    newer = msgspec.structs.replace(overridden, mode="RTL")  # now a field of schema 1
     assert kinds(alerts_of(newer, False, None)) == ["failsafe", "pilot override"] and mode_of(newer) == "RTL"
 
 

@@ -162,6 +162,9 @@ class LinkIO:
 
         def __getattr__(self, name: str) -> Any: ...
 
+    # message type -> handler; another autopilot's profile (vehicles.px4) has its own table
+    handlers = messages.HANDLERS
+
     # --- sending --------------------------------------------------------------------------
     def _send_due(self) -> None:
         """What is due on each link now, written together (``Channel.send_many``)."""
@@ -220,6 +223,6 @@ class LinkIO:
         if not addressed_to_us(msg, self.system_id):
             link.channel.counters.other_system += 1
             return
-        handler = messages.HANDLERS.get(msg.get_type())
+        handler = self.handlers.get(msg.get_type())
         if handler is not None:
             handler(self, link, msg, peer)
