@@ -110,7 +110,7 @@ class _Probe:
         """Fly ``schedule`` ([(seconds, offset)]) on ``fcs/<surface>-cmd-norm`` about its trim;
         return each property sampled every step, and the applied offset ``u``."""
         f = self.fdm
-        out = {k: [] for k in (*self.PROPS, "u")}
+        out: dict[str, list[float]] = {k: [] for k in (*self.PROPS, "u")}
         backlash = self.aircraft == "c172x" and surface in ("elevator", "aileron")
         for seconds, offset in schedule:
             f[f"fcs/{surface}-cmd-norm"] = trim_value + offset

@@ -140,5 +140,6 @@ class DrydenGust:
         if self.coef[11] > 0.0:
             n = self.rng.standard_normal(3)
             self.state = np.array(gust_step(*self.state, *n, *self.coef[:9]))
-        ug, vg = gust_output(*self.state, self.coef[9], self.coef[10])
+        u, z1, z2 = self.state  # named: mypy cannot count a star-unpacked array's items
+        ug, vg = gust_output(u, z1, z2, self.coef[9], self.coef[10])
         return float(ug), float(vg)

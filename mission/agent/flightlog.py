@@ -147,7 +147,7 @@ class FlightLog:
         self._ticks = 0
         self._t = 0.0  # the latest record's time, for the lines the log writes about itself
         self._bus_at: float | None = None
-        self._bus_last = None
+        self._bus_last: dict | None = None
         self._write({"header": header})
         self.sync()
         _SYNC.add(self._fh, self.path)
@@ -215,7 +215,11 @@ class FlightLog:
         if fh is not None:
             _SYNC.remove(fh)
             out = self._out
-            trailer = {"lines": self._lines + 1, "ticks": self._ticks, "dropped": out.dropped}
+            trailer: dict[str, int | str | None] = {
+                "lines": self._lines + 1,
+                "ticks": self._ticks,
+                "dropped": out.dropped,
+            }
             if out.dropped:
                 trailer["why"] = out.first_error
             self._write({"trailer": trailer}, force=True)  # tried even while the disk is failing

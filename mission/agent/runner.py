@@ -28,6 +28,7 @@ from mission.errors import BusError, LinkLost, LinkTimeout
 
 if TYPE_CHECKING:
     from mission.bus import SwarmBus
+    from mission.bus.event import EventKind
     from mission.bus.message import Role
     from mission.link.base import VehicleLink, VehicleState
 
@@ -279,7 +280,7 @@ class AgentRunner:
         self.link.send_airspeed(speed_mps, hold.rate_max_mps2 if hold is not None else 0.0)
         self._airspeed_sent = (now_s, speed_mps)
 
-    def _announce(self, kind: str, text: str, time_s: float) -> None:
+    def _announce(self, kind: EventKind, text: str, time_s: float) -> None:
         """Tell ground stations (the bus's event key) what the flight log just recorded; an event
         that cannot go out is logged, never raised: steering does not depend on it."""
         try:

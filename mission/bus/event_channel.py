@@ -13,7 +13,7 @@ from collections import Counter
 import msgspec
 import zenoh
 
-from mission.bus.event import EVENT_SCHEMA_VERSION, EventMessage, clean_text, decode_event, encode_event
+from mission.bus.event import EVENT_SCHEMA_VERSION, EventKind, EventMessage, clean_text, decode_event, encode_event
 from mission.bus.keys import KeySpace
 from mission.bus.message import DropReason
 from mission.errors import BusError, MessageRejected
@@ -34,9 +34,9 @@ class EventChannel:
         self._session = session
         self._subscriber: zenoh.Subscriber | None = None
 
-    def publish(self, kind: str, text: str, time_s: float) -> None:
+    def publish(self, kind: EventKind, text: str, time_s: float) -> None:
         """Publish one event of this aircraft (text cleaned and cut to 200 characters)."""
-        if self._publisher is None:
+        if self._publisher is None or self.own_id is None:  # the publisher exists iff own_id does
             raise BusError("this swarm bus was opened without an aircraft id; it cannot publish events")
         self._seq += 1
         try:

@@ -33,7 +33,7 @@ import zenoh
 
 from mission.bus import message as wire
 from mission.bus.config import BusConfig, session_config, zenoh_error_text
-from mission.bus.event import EventMessage
+from mission.bus.event import EventKind, EventMessage
 from mission.bus.event_channel import EventChannel
 from mission.bus.inbox import BusStats, Heard, Inbox
 from mission.bus.keys import check_aircraft_id
@@ -184,10 +184,14 @@ class SwarmBus:
 
     def _claim(self) -> None:
         """Put a signed presence claim (see mission.bus.presence)."""
+        pub, signer, own_id = self._claim_pub, self._signer, self.own_id
+        # Called only with the claim publisher declared, which _declare does for an aircraft id
+        # on a signed bus (a signer) only.
+        assert pub is not None and signer is not None and own_id is not None
         now = time.time()
         self._last_claim = time.monotonic()
-        key = self.keys.presence(self.own_id)
-        self._claim_pub.put(self._signer.seal(key, claim_body(self.own_id, self._nonce), now))
+        key = self.keys.presence(own_id)
+        pub.put(signer.seal(key, claim_body(own_id, self._nonce), now))
 
     def _id_taken(self, aircraft_id: int, timeout_s: float = 2.0) -> bool:
         replies = self._require_open().liveliness().get(self.keys.alive(aircraft_id), timeout=timeout_s)
@@ -234,16 +238,21 @@ class SwarmBus:
 
     # -- events (mission/bus/event.py): what an operator reads, not what a neighbour steers by ---
 
-    def publish_event(self, kind: str, text: str, time_s: float) -> None:
+    def publish_event(self, kind: EventKind, text: str, time_s: float) -> None:
         """Publish an event of this aircraft (``kind`` "vehicle", "mode" or "agent"); BusError if
         it cannot (an observer bus, a closed session, a bad kind)."""
-        self._require_open()
-        self._events.publish(kind, text, time_s)
+        self._require_events().publish(kind, text, time_s)
 
     def listen_events(self) -> None:
         """Subscribe to every aircraft's events (ground stations; agents do not)."""
+        self._require_events().listen()
+
+    def _require_events(self) -> EventChannel:
         self._require_open()
-        self._events.listen()
+        # Declared last in _declare and dropped in close(): an open session always has it (a
+        # failed _declare closes the session again).
+        assert self._events is not None
+        return self._events
 
     def take_events(self) -> list[EventMessage]:
         """Valid events received since the last call (after ``listen_events``), in arrival order."""
@@ -269,6 +278,7 @@ class SwarmBus:
         self._seq += 1
         payload = wire.encode(msgspec.structs.replace(msg, seq=self._seq, nonce=self._nonce))
         if self._signer is not None:
+            assert self._state_key is not None  # set with own_id, without which there is no publisher
             payload = self._signer.seal(self._state_key, payload, time.time())
         try:
             self._publisher.put(payload)
@@ -404,8 +414,10 @@ class SwarmBus:
             self._tokens = self._resync_presence()
         present = self._tokens
         if self._proofs is not None:
+            claims = self._claims_sub
+            assert claims is not None  # _declare subscribes to claims first whenever there are proofs
             wall = time.time()
-            while (claim := self._claims_sub.try_recv()) is not None:
+            while (claim := claims.try_recv()) is not None:
                 self._proofs.ingest(str(claim.key_expr), claim.payload.to_bytes(), wall)
             present = {i for i in self._tokens if i == self.own_id or self._proofs.proven(i, wall)}
         for aircraft_id in sorted(self._alive - present):

@@ -83,7 +83,10 @@ def write_trust_dir(directory: Path, ca_pem: bytes, signers_pem: bytes, own_key:
         write_private(directory / OWN_KEY_FILE, private_pem(own_key))
 
 
-def _signer_id(cert: x509.Certificate, ca: x509.Certificate, now: datetime.datetime, where: Path) -> int:
+def _signer_entry(
+    cert: x509.Certificate, ca: x509.Certificate, now: datetime.datetime, where: Path
+) -> tuple[int, Ed25519PublicKey]:
+    """(aircraft id, signing key) of a signing certificate; BusError if it is not one to believe."""
     try:
         cert.verify_directly_issued_by(ca)
     except (InvalidSignature, ValueError, TypeError) as exc:  # another CA's, or not a CA's at all
@@ -92,11 +95,12 @@ def _signer_id(cert: x509.Certificate, ca: x509.Certificate, now: datetime.datet
     match = _SIGNER_NAME.match(str(names[0].value)) if names else None
     if match is None or not ID_MIN <= int(match.group(1)) <= ID_MAX:
         raise BusError(f"{where}: certificate {cert.subject.rfc4514_string()} is not an aircraft's signing certificate")
-    if not isinstance(cert.public_key(), Ed25519PublicKey):
+    key = cert.public_key()
+    if not isinstance(key, Ed25519PublicKey):
         raise BusError(f"{where}: aircraft {match.group(1)}'s certificate has no Ed25519 signing key")
     if not cert.not_valid_before_utc <= now <= cert.not_valid_after_utc:
         raise BusError(f"{where}: aircraft {match.group(1)}'s signing certificate is expired or not yet valid")
-    return int(match.group(1))
+    return int(match.group(1)), key
 
 
 def _read(path: Path) -> bytes:
@@ -131,10 +135,10 @@ def load_trust(directory: Path, own_id: int | None = None, window_s: float = REP
     now = datetime.datetime.now(datetime.UTC)
     roster: dict[int, Ed25519PublicKey] = {}
     for cert in certs:
-        ident = _signer_id(cert, ca, now, directory / SIGNERS_FILE)
+        ident, public = _signer_entry(cert, ca, now, directory / SIGNERS_FILE)
         if ident in roster:
             raise BusError(f"{directory / SIGNERS_FILE}: two signing certificates for aircraft {ident}")
-        roster[ident] = cert.public_key()
+        roster[ident] = public
     signer = None
     if own_id is not None:
         path = directory / OWN_KEY_FILE

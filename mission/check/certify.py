@@ -24,7 +24,9 @@ def certify(plan: Plan, duration_s: float | None = None, dt_s: float | None = No
         graph
         + leader_findings(plan, flown, duration)
         + rest
-        + follower_findings(plan, flown, duration, frozenset(f.vehicle for f in rest if f.status == "fail"))
+        + follower_findings(
+            plan, flown, duration, frozenset(f.vehicle for f in rest if f.status == "fail" and f.vehicle is not None)
+        )
         + safety_checks(plan)
         + airframe_checks(plan.scenario)
         + wind_checks(plan)

@@ -84,7 +84,7 @@ def _horizontal(plan: Plan, fence_m: float) -> list[Finding]:
             parts["CC path"] = cc_arc_max_distance(
                 *spec.position_m, spec.gamma_rad, tx, ty, vp.orbit_radius, vp.orbit_direction
             )
-        worst = max(parts, key=parts.get)
+        worst = max(parts, key=parts.__getitem__)
         data = {"fence_radius": fence_m, **{k.replace(" ", "_"): round(v, 3) for k, v in parts.items()}}
         desc = ", ".join(f"{k} {v:.0f} m" for k, v in parts.items())
         if parts[worst] < fence_m:

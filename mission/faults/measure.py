@@ -157,7 +157,8 @@ def measure_faults(
         ins = sorted(j for j, tr in tracks.items() if j != fid and _out_at(tr, at) == fid)
         entry["in_neighbours"] = ins
         times = [_reselected_after(tracks[j], fid, at, vehicle_time(tracks[j], end_wall, time_scale)) for j in ins]
-        entry["reselected_after_s"] = round(max(times), 3) if times and all(x is not None for x in times) else None
+        known = [x for x in times if x is not None]
+        entry["reselected_after_s"] = round(max(known), 3) if times and len(known) == len(times) else None
         # The faulted aircraft back with the swarm.
         rejoined, rejoined_after = False, None
         if action not in PERMANENT and mine is not None and end is not None and mine.t.size and mine.t[-1] > end:

@@ -189,9 +189,13 @@ def separation(tracks: dict[int, Track], rate_hz: float) -> dict:
     its time (vehicle seconds since the first aircraft of the pair began its log)."""
     ids = sorted(i for i, tr in tracks.items() if tr.t.size >= 2)
     found = None
+    clock_of: dict[int, np.ndarray] = {}
     if len(ids) >= 2:
-        clocks = [tracks[i].clock for i in ids]
-        pos = [np.column_stack([tracks[i].x, tracks[i].y, tracks[i].z]) for i in ids]
+        pos = []
+        for i in ids:
+            p, clock_of[i] = _position_and_clock(tracks[i])
+            pos.append(p)
+        clocks = [clock_of[i] for i in ids]
         period = 1.0 / rate_hz
         # Clock: the shared clock, in wall seconds; vehicle seconds run faster at a time scale K.
         scale = [max(1e-9, (tracks[i].t[-1] - tracks[i].t[0]) / max(1e-9, c[-1] - c[0])) for i, c in zip(ids, clocks)]
@@ -201,8 +205,15 @@ def separation(tracks: dict[int, Track], rate_hz: float) -> dict:
         return {"min_separation_m": None, "min_separation_pair": None, "min_separation_t": None}
     dist, (a, b), at = found
     tr = tracks[a]
-    t_at = float(np.interp(at, tr.clock, tr.t)) - float(tr.t[0])
+    t_at = float(np.interp(at, clock_of[a], tr.t)) - float(tr.t[0])
     return {"min_separation_m": round(dist, 3), "min_separation_pair": [a, b], "min_separation_t": round(t_at, 2)}
+
+
+def _position_and_clock(tr: Track) -> tuple[np.ndarray, np.ndarray]:
+    """(K, 3) positions and the shared clock of a track: those read from flight logs have both."""
+    if tr.z is None or tr.clock is None:
+        raise ValueError(f"aircraft {tr.id}: its track has no altitude or shared clock (tracks_from_logs gives both)")
+    return np.column_stack([tr.x, tr.y, tr.z]), tr.clock
 
 
 def common_traces(plan, tracks: dict[int, Track], time_scale: float, samples: int = 2000):

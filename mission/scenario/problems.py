@@ -27,10 +27,11 @@ class Where:
         return ScenarioError(prefix + message)
 
 
-_MSGSPEC_PATH = re.compile(r"^(?P<msg>.*?)(?: - at `\$(?P<path>[^`]*)`)?$")
+# DOTALL: a quoted TOML key may hold a newline, which msgspec quotes as it is in its message.
+_MSGSPEC_PATH = re.compile(r"^(?P<msg>.*?)(?: - at `\$(?P<path>[^`]*)`)?$", re.DOTALL)
 
 
-def convert(obj: Any, struct: type, where: Where, section: str):
+def convert(obj: Any, struct: type[msgspec.Struct], where: Where, section: str):
     """msgspec conversion with its error rewritten as 'section key 'x': problem'."""
     if not isinstance(obj, dict):
         raise where.error(f"{section} must be a table")
@@ -38,9 +39,10 @@ def convert(obj: Any, struct: type, where: Where, section: str):
         return msgspec.convert(obj, struct)
     except msgspec.ValidationError as exc:
         match = _MSGSPEC_PATH.match(str(exc))
+        assert match is not None  # every string matches: the path part is optional, "." spans newlines
         msg, path = match.group("msg"), (match.group("path") or "")
-        unknown = re.match(r"Object contains unknown field `(.+)`", msg)
-        missing = re.match(r"Object missing required field `(.+)`", msg)
+        unknown = re.match(r"Object contains unknown field `(.+)`", msg, re.DOTALL)
+        missing = re.match(r"Object missing required field `(.+)`", msg, re.DOTALL)
         lead = f"{section}: " if section else ""
         if unknown:
             allowed = ", ".join(struct.__struct_fields__)

@@ -7,7 +7,8 @@ import sys
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from mission.plan import Plan
+from mission.errors import SwarmError
+from mission.plan import Plan, VehiclePlan
 
 if TYPE_CHECKING:
     from mission.swarm.run import Swarm
@@ -16,20 +17,19 @@ if TYPE_CHECKING:
 def status_table(plan: Plan) -> Callable[[Swarm, float], None]:
     """A status printer for :meth:`Swarm.run_for`: one table on stderr, redrawn in place."""
     tx, ty = plan.scenario.world.target_m
-    omega = {
-        v.id: v.orbit_direction * plan.scenario.vehicle(v.id).speed_mps / v.orbit_radius
-        for v in plan.vehicles
-        if v.role == "leader"
-    }
+    omega = {v.id: _leader_rate(plan, v) for v in plan.vehicles if v.role == "leader"}
     drawn = [0]
 
     def show(swarm: Swarm, flown: float) -> None:
+        observer = swarm.observer
+        if observer is None:
+            raise SwarmError("the status table needs a started swarm (its observer bus is not open)")
         lines = [
             f"t = {flown:7.1f} s (vehicle time)  swarm {swarm.swarm_name}",
             f"{'id':>3} {'role':8} {'out':>4} {'root':>4} {'dist m':>9} {'expect m':>9} {'rate':>8} {'sat':>4} {'pilot':>8}",
         ]
         for v in plan.vehicles:
-            h = swarm.observer.latest(v.id)
+            h = observer.latest(v.id)
             if h is None:
                 lines.append(f"{v.id:>3} {v.role:8} {'(not heard)':>20}")
                 continue
@@ -50,3 +50,10 @@ def status_table(plan: Plan) -> Callable[[Swarm, float], None]:
         drawn[0] = len(lines)
 
     return show
+
+
+def _leader_rate(plan: Plan, v: VehiclePlan) -> float:
+    """A leader's orbit rate ``s*v/R`` (rad/s, + left): build_plan gives every leader both."""
+    if v.orbit_radius is None or v.orbit_direction is None:
+        raise SwarmError(f"aircraft {v.id}: a leader's plan without an orbit radius or direction")
+    return v.orbit_direction * plan.scenario.vehicle(v.id).speed_mps / v.orbit_radius

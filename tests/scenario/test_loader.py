@@ -80,6 +80,11 @@ def test_unknown_top_level_and_section_keys():
     refuse(BASE.replace("[world]", "[world]\nwind = 3"), "[world]", "'wind'")
 
 
+def test_unknown_key_with_a_newline_is_refused_not_crashed():
+    # A quoted TOML key may hold a newline; msgspec's message then spans two lines.
+    refuse(BASE.replace("[world]", '[world]\n"tar\\nget" = 3'), "[world]", "unknown key 'tar\\nget'", "target")
+
+
 def test_wrong_type():
     refuse(BASE.replace("speed = 35.0", 'speed = "fast"'), "vehicle 2", "'speed'", "str")
 
