@@ -185,9 +185,7 @@ class SwarmBus:
     def _claim(self) -> None:
         """Put a signed presence claim (see mission.bus.presence)."""
         pub, signer, own_id = self._claim_pub, self._signer, self.own_id
-        # Called only with the claim publisher declared, which _declare does for an aircraft id
-        # on a signed bus (a signer) only.
-        assert pub is not None and signer is not None and own_id is not None
+        assert pub is not None and signer is not None and own_id is not None  # _declare: a pub needs both
         now = time.time()
         self._last_claim = time.monotonic()
         key = self.keys.presence(own_id)
@@ -249,9 +247,7 @@ class SwarmBus:
 
     def _require_events(self) -> EventChannel:
         self._require_open()
-        # Declared last in _declare and dropped in close(): an open session always has it (a
-        # failed _declare closes the session again).
-        assert self._events is not None
+        assert self._events is not None  # open means _declare finished (it closes on failure), events last
         return self._events
 
     def take_events(self) -> list[EventMessage]:
@@ -414,10 +410,9 @@ class SwarmBus:
             self._tokens = self._resync_presence()
         present = self._tokens
         if self._proofs is not None:
-            claims = self._claims_sub
-            assert claims is not None  # _declare subscribes to claims first whenever there are proofs
+            assert self._claims_sub is not None  # _declare subscribes to claims first whenever there are proofs
             wall = time.time()
-            while (claim := claims.try_recv()) is not None:
+            while (claim := self._claims_sub.try_recv()) is not None:
                 self._proofs.ingest(str(claim.key_expr), claim.payload.to_bytes(), wall)
             present = {i for i in self._tokens if i == self.own_id or self._proofs.proven(i, wall)}
         for aircraft_id in sorted(self._alive - present):
