@@ -61,9 +61,10 @@ def facts_from_plan(plan) -> ScenarioFacts:
     scenario = plan.scenario
     safety = scenario.safety
     fence = Fence(safety.fence_radius, safety.fence_alt_min, safety.fence_alt_max)
+    tx, ty = scenario.world.target_m
     return ScenarioFacts(
         name=scenario.name,
-        target_m=tuple(float(c) for c in scenario.world.target_m),
+        target_m=(float(tx), float(ty)),
         origin_alt_m=float(scenario.world.origin.alt_m),
         roles={v.id: v.role for v in scenario.vehicles},
         speed_mps={v.id: float(v.speed_mps) for v in scenario.vehicles},
@@ -221,6 +222,7 @@ def build_view(
     circles = _circles(observed)
     stale_ids = {i for i, o in observed.items() if (not o.alive) or o.age_s > stale_after_s}
     separations = _separations({i: o for i, o in observed.items() if i not in stale_ids}, facts)
+    target: tuple[float, float] | None
     if facts is not None:
         target, target_source = facts.target_m, "scenario"
     else:
@@ -265,7 +267,7 @@ def build_view(
         "target": None if target is None else {"x": target[0], "y": target[1], "source": target_source},
         "orbits": orbits,
         "aircraft": rows,
-        "not_heard": [{"id": i, "role": facts.roles[i]} for i in missing],
+        "not_heard": [] if facts is None else [{"id": i, "role": facts.roles[i]} for i in missing],
         "fence_radius_m": None if facts is None or facts.fence is None else facts.fence.radius_m,
         "origin_alt_m": None if facts is None else facts.origin_alt_m,
         "vehicle_time_s": max((r["time_s"] for r in rows if not r["stale"]), default=None),
