@@ -29,7 +29,9 @@ def certify(
         + leader_findings(plan, flown, duration)
         + rest
         + aircraft_findings(plan, airframe)
-        + follower_findings(plan, flown, duration, frozenset(f.vehicle for f in rest if f.status == "fail"))
+        + follower_findings(
+            plan, flown, duration, frozenset(f.vehicle for f in rest if f.status == "fail" and f.vehicle is not None)
+        )
         + safety_checks(plan)
         + airframe_checks(plan.scenario)
         + wind_checks(plan)
