@@ -1,0 +1,214 @@
+"""Batch kernel in SIMD lanes, in wind: :mod:`mission.sim.numba_wind`'s RK4 on the ground state
+with the lane layout of :mod:`mission.sim.lanes_engine` (neighbour state gathered once per
+stage, every vehicle a follower in one branch-free loop and the leaders overwriting theirs,
+unit-stride per-vehicle arrays, ``error_model="numpy"``, FMA contraction only).
+
+The seam (``turn_demand``, ``wind_step``), the Dryden update and the gust jump are compiled
+from their sources as in the numba kernel. Gust noise: the same per-vehicle streams as the
+numpy reference, drawn a block per call (mission.sim.wind_setup.GustNoise), so the lanes see
+the very normals the oracle does whatever the tile size or thread count.
+"""
+
+import numba
+import numpy as np
+
+from mission.sim import lanes_engine as le
+from mission.sim import numba_engine as ne
+from mission.sim import numba_wind as nw
+from mission.sim import wind_setup
+from mission.sim.numpy_engine import BAND
+from mission.sim.problem import BatchProblem
+from mission.sim.result import BatchResult
+
+FAST = le.FAST
+_turn_demand, _wind_step, _rotate = nw._turn_demand, nw._wind_step, nw._rotate
+_gust_step, _gust_jump, _heading_gust, _sample = nw._gust_step, nw._gust_jump, nw._heading_gust, nw._sample
+SMALL = nw.SMALL
+
+
+@numba.njit(inline="always")
+def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, xn, yn, gn, dem, u, va, lat, rdem, dchi, dvg):
+    """Demand, command, airspeed, controls and ground rates of every vehicle of the tile."""
+    le._gather(nb, x, y, chi, xn, yn, gn)
+    for a in range(m):
+        i = o + a
+        dem[a] = _turn_demand(False, 0.0, x[a], y[a], chi[a], c[a], s[a], 0.0, xn[a], yn[a], gn[a], v.c1[i],
+                              v.c2[i], 0.0, 0.0, 1.0, 1.0, -1.0, 1.0)  # fmt: skip
+    for q in range(lead.shape[0]):
+        a = lead[q]
+        i = o + a
+        sp = wv.mode[i] * v.speed[i] + (1.0 - wv.mode[i]) * vg[a]
+        dem[a] = _turn_demand(True, phase[a], x[a], y[a], chi[a], c[a], s[a], sp, x[a], y[a], chi[a], 0.0, 0.0,
+                              v.target_x[i], v.target_y[i], v.orbit_radius[i], v.orbit_direction[i],
+                              v.u_min[i], v.u_max[i])  # fmt: skip
+    for a in range(m):
+        i = o + a
+        u[a] = min(max(dem[a], v.u_min[i]), v.u_max[i])
+        dchi[a], dvg[a], va[a], lat[a], rdem[a] = _wind_step(wv.mode[i], v.speed[i], vg[a], u[a], c[a], s[a],
+                                                             wv.wind_x[i] + gx[a], wv.wind_y[i] + gy[a],
+                                                             wv.va_min[i], wv.va_max[i], wv.lat_min[i],
+                                                             wv.lat_max[i])  # fmt: skip
+
+
+@numba.njit(inline="always")
+def _turn(c, s, chi, turn, cs, ss):
+    """cos/sin after turning ``turn``: the rotation (packed, with a running max of |turn|), then
+    libm for the rare turn beyond its range (a gust can swing a slow aircraft's course)."""
+    big = 0.0
+    for a in range(c.shape[0]):
+        cs[a], ss[a] = _rotate(c[a], s[a], turn[a])
+        big = max(big, abs(turn[a]))
+    if big > SMALL:
+        for a in range(c.shape[0]):
+            if abs(turn[a]) > SMALL:
+                cs[a] = np.cos(chi[a])
+                ss[a] = np.sin(chi[a])
+
+
+@numba.njit(inline="always")
+def _gusts(o, m, wv, normals, row, g0, g1, g2, vg, c, s, chi, gx, gy):
+    """One gust update of every vehicle of the tile (as numba_wind's)."""
+    for a in range(m):
+        i = o + a
+        q = wv.gust[i]
+        g0[a], g1[a], g2[a] = _gust_step(g0[a], g1[a], g2[a], normals[row, i, 0], normals[row, i, 1],
+                                         normals[row, i, 2], q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7],
+                                         q[8])  # fmt: skip
+        nx, ny = _heading_gust(g0[a], q[9] * g1[a] + q[10] * g2[a], vg[a], c[a], s[a], wv.wind_x[i] + gx[a],
+                               wv.wind_y[i] + gy[a])  # fmt: skip
+        vg[a], c[a], s[a], dc = _gust_jump(vg[a], c[a], s[a], nx - gx[a], ny - gy[a])
+        chi[a] += dc
+        gx[a] = nx
+        gy[a] = ny
+
+
+@numba.njit(cache=True, error_model="numpy", fastmath=FAST)
+def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh, trace_every, trace):  # noqa: C901
+    """Steps ``k0 .. k0 + n_steps`` of vehicles ``o .. e-1``; ``fresh``: k0 is the run's first sample.
+    One body over 80 lines for the reason lanes_engine's tile gives."""
+    m = e - o
+    x, y, chi, c, s, vg = (st.x[o:e].copy(), st.y[o:e].copy(), st.chi[o:e].copy(), st.c[o:e].copy(),
+                           st.s[o:e].copy(), st.vg[o:e].copy())  # fmt: skip
+    gx, gy, phase = st.gx[o:e].copy(), st.gy[o:e].copy(), st.phase[o:e].copy()
+    g0, g1, g2 = st.g0[o:e].copy(), st.g1[o:e].copy(), st.g2[o:e].copy()
+    nb = v.neighbour[o:e] - o
+    lead = np.flatnonzero(v.is_leader[o:e])
+    tx, ty, rexp, wexp = v.target_x[o:e], v.target_y[o:e], v.radius_expected[o:e], v.rate_expected[o:e]
+    last_out, sat, air_sat, mode = books.last_out_s[o:e], books.saturated_s[o:e], wb.airspeed_sat_s[o:e], wv.mode[o:e]
+    xs, ys, chis, cs, ss, vgs = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    dem, u, va, lat, rdem = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    dchi, dvg, turn, xn, yn, gn = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    ax, ay, achi, avg = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    base = k0 // every if every > 0 else 0
+    for k in range(k0, k0 + n_steps + 1):
+        t = k * dt
+        again = k == k0 and not fresh
+        if every > 0 and k > 0 and k % every == 0 and not again:
+            _gusts(o, m, wv, normals, k // every - 1 - base, g0, g1, g2, vg, c, s, chi, gx, gy)
+        for q in range(lead.shape[0]):
+            a = lead[q]
+            i = o + a
+            sp = wv.mode[i] * v.speed[i] + (1.0 - wv.mode[i]) * vg[a]
+            phase[a] = nw._next_phase(phase[a], x[a], y[a], chi[a], c[a], s[a], sp, tx[a], ty[a], v.orbit_radius[i],
+                                      v.orbit_direction[i], v.u_min[i], v.u_max[i])  # fmt: skip
+        _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, xn, yn, gn, dem, u, va, lat, rdem, dchi,
+                  dvg)  # fmt: skip
+        radius, turn_rate = books.radius[o:e], books.turn_rate[o:e]
+        for a in range(m):
+            r = np.sqrt((x[a] - tx[a]) ** 2 + (y[a] - ty[a]) ** 2)
+            radius[a] = r
+            turn_rate[a] = u[a]
+            inband = (abs(r - rexp[a]) <= BAND * rexp[a]) & (abs(u[a] - wexp[a]) <= BAND * abs(wexp[a]))
+            last_out[a] = last_out[a] if inband else t
+        if not again:
+            for a in range(m):
+                _sample(o + a, t, dt, x[a], y[a], vg[a] * c[a], vg[a] * s[a], u[a], va[a], lat[a], tx[a], ty[a], win,
+                        wb)  # fmt: skip
+        if trace_every > 0 and k % trace_every == 0:
+            row = k // trace_every
+            trace.t[row] = t
+            for arr, val in ((trace.x, x), (trace.y, y), (trace.u, u), (trace.demand, dem), (trace.airspeed, va),
+                             (trace.ground_speed, vg)):  # fmt: skip
+                arr[row, o:e] = val
+        if k == k0 + n_steps:
+            break
+        for a in range(m):
+            sat[a] += dt if u[a] != dem[a] else 0.0
+            air_sat[a] += dt if (rdem[a] != 0.0) & (mode[a] == 0.0) else 0.0
+            ax[a] = vg[a] * c[a]
+            ay[a] = vg[a] * s[a]
+            achi[a] = dchi[a]
+            avg[a] = dvg[a]
+            xs[a] = x[a] + 0.5 * dt * ax[a]
+            ys[a] = y[a] + 0.5 * dt * ay[a]
+            turn[a] = 0.5 * dt * dchi[a]
+            chis[a] = chi[a] + turn[a]
+            vgs[a] = vg[a] + 0.5 * dt * dvg[a]
+        _turn(c, s, chis, turn, cs, ss)
+        for stage in range(3):
+            weight = 2.0 if stage < 2 else 1.0
+            h = 0.5 * dt if stage == 0 else dt
+            _evaluate(o, lead, nb, v, wv, m, xs, ys, chis, cs, ss, vgs, gx, gy, phase, xn, yn, gn, dem, u, va, lat,
+                      rdem, dchi, dvg)  # fmt: skip
+            for a in range(m):
+                vx = vgs[a] * cs[a]
+                vy = vgs[a] * ss[a]
+                ax[a] += weight * vx
+                ay[a] += weight * vy
+                achi[a] += weight * dchi[a]
+                avg[a] += weight * dvg[a]
+                xs[a] = x[a] + h * vx
+                ys[a] = y[a] + h * vy
+                turn[a] = h * dchi[a]
+                chis[a] = chi[a] + turn[a]
+                vgs[a] = vg[a] + h * dvg[a]
+            if stage < 2:
+                _turn(c, s, chis, turn, cs, ss)
+        for a in range(m):
+            x[a] += dt / 6.0 * ax[a]
+            y[a] += dt / 6.0 * ay[a]
+            turn[a] = dt / 6.0 * achi[a]
+            chi[a] += turn[a]
+            vg[a] += dt / 6.0 * avg[a]
+        _turn(c, s, chi, turn, c, s)
+    for arr, val in ((st.x, x), (st.y, y), (st.chi, chi), (st.c, c), (st.s, s), (st.vg, vg), (st.gx, gx),
+                     (st.gy, gy), (st.phase, phase), (st.g0, g0), (st.g1, g1), (st.g2, g2)):  # fmt: skip
+        arr[o:e] = val
+
+
+@numba.njit(parallel=True, cache=True, error_model="numpy", fastmath=FAST)
+def _integrate(tiles, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh, trace_every, trace):
+    for k in numba.prange(tiles.shape[0] - 1):
+        _wind_tile(tiles[k], tiles[k + 1], v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh,
+                   trace_every, trace)  # fmt: skip
+
+
+def integrate_lanes_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progress=None, tile_vehicles=None):
+    """``integrate_numba_wind``'s contract and result, in lanes."""
+    n_steps = int(round(duration_s / dt_s))
+    w = p.wind
+    every = wind_setup.gust_every(p, dt_s)
+    noise = wind_setup.GustNoise(p)
+    x, y, chi, vg, gx, gy = wind_setup.initial_ground_state(p, noise.initial)
+    g = noise.initial
+    st = nw.State(
+        x, y, chi, np.cos(chi), np.sin(chi), vg, gx, gy, p.initial_phase(), *(g[:, j].copy() for j in range(3))
+    )
+    books = ne.Books(np.full(p.n, -1.0), np.zeros(p.n), np.zeros(p.n), np.zeros(p.n))
+    wb, win = wind_setup.new_books(p.n), wind_setup.settle_window(p, duration_s)
+    wv = nw.WindV(w.mode, w.va_min, w.va_max, w.lat_min, w.lat_max, w.wind_x, w.wind_y, np.ascontiguousarray(w.gust))
+    every_t = int(trace_every or 0)
+    rows = n_steps // every_t + 1 if every_t else 0
+    trace = nw.Trace(np.zeros(rows), *(np.zeros((rows, p.n if every_t else 0)) for _ in range(6)))
+    tiles = ne.tile_bounds(p, int(tile_vehicles or le.TILE_VEHICLES))
+    chunk = 2000 if (every or progress is not None) else n_steps  # bounded noise blocks
+    bounds = list(range(0, n_steps, max(1, chunk))) + [n_steps]
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        normals = noise.block(b // every - a // every) if every else np.zeros((0, p.n, 3))
+        _integrate(tiles, ne._vehicles(p), wv, st, books, wb, win, normals, a, b - a, dt_s, every, a == 0, every_t,
+                   trace)  # fmt: skip
+        if progress is not None:
+            progress(b / n_steps)
+    traces = {f"trace_{k}": getattr(trace, k) for k in nw.Trace._fields} if every_t else {}
+    return BatchResult(duration_s, dt_s, st.x, st.y, st.chi, books.turn_rate, books.radius, *books[:2], **traces,
+                       wind_books=wb, wind_window=win, ground_speed=st.vg)  # fmt: skip
