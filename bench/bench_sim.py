@@ -3,15 +3,19 @@
 For N = 10, 1 000 and 10 000 vehicles (stacked 10-vehicle scenarios) it measures vehicle-steps
 per second of the fused numba kernel, the numpy reference engine and a straightforward
 per-vehicle Python loop of the same model (RK4, guidance at every stage), and prints ratios.
-Then a Monte Carlo: 1 000 five-aircraft scenarios x 120 s at dt 0.01 through the kernel, with
-the Python loop's rate on the same scenarios for the ratio.
+Then the same N in a steady 6 m/s wind with light turbulence through the numba kernel and, when
+this tree has it, the SIMD-lanes kernel (mission.sim.lanes_engine), timed alternately in one
+process so their ratio is fair on a loaded machine; the lanes kernel in still air likewise.
+Then a Monte Carlo: 1 000 five-aircraft scenarios x 120 s at dt 0.01 through the kernel (and
+through the lanes kernel), with the Python loop's rate on the same scenarios for the ratio.
 
     python bench/bench_sim.py [--reps 5] [--quick] [--json PATH]
 
 Medians over --reps; the machine is shared and noisy, so read the ratios. ``--json`` figures:
 ``mvs`` (million vehicle-steps/s) ``{"numba"|"numpy"|"python": {"10"|"1000"|"10000": ...}}``,
 ``montecarlo_s`` (wall s, incl. summaries), ``montecarlo_scenarios``, ``montecarlo_converged``,
-``montecarlo_python_ratio``.
+``montecarlo_python_ratio``; with the lanes kernel also ``mvs.lanes``, ``mvs.lanes_wind``,
+``mvs.numba_wind`` (all N), ``montecarlo_lanes_s`` and ``ratios`` (lanes / numba, per N).
 """
 
 import argparse
@@ -21,11 +25,18 @@ import time
 
 from _report import add_common_args, check_target, write_report
 
+from mission.plan import build_plan
 from mission.sim.montecarlo import random_plans
 from mission.sim.numba_engine import integrate_numba
 from mission.sim.numpy_engine import integrate_numpy
 from mission.sim.problem import problem_from_plans
 from mission.sim.run import simulate_many
+from mission.sim.wind_scenes import with_wind
+
+try:  # an older tree has no lanes kernel: the bench still runs there, with today's names
+    from mission.sim.lanes_engine import integrate_lanes
+except ImportError:
+    integrate_lanes = None
 
 
 def python_loop(p, n_steps, dt):
@@ -91,6 +102,47 @@ def rate(fn, n_vehicles, n_steps, reps):
     return n_vehicles * n_steps / statistics.median(times)
 
 
+def side_by_side(fns, n_vehicles, n_steps, reps):
+    """Vehicle-steps/s of each of ``fns``, timed in alternation (a load spike hits all alike)."""
+    times = [[] for _ in fns]
+    for _ in range(reps):
+        for fn, out in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - t0)
+    return [n_vehicles * n_steps / statistics.median(t) for t in times]
+
+
+def windy_problem(plans):
+    """The plans in a steady 6 m/s wind from 45 k deg, light turbulence, ground mode."""
+    scenes = [build_plan(with_wind(p.scenario, 6.0, 45.0 * k, "light", seed=k + 1)) for k, p in enumerate(plans)]
+    return problem_from_plans(scenes)
+
+
+def wind_and_lanes(mvs, args, scale, dt):
+    """``mvs.numba_wind`` (and the lanes kernel's figures, side by side) for each N."""
+    engines = [("numba", integrate_numba)] + ([("lanes", integrate_lanes)] if integrate_lanes else [])
+    print(f"{'N':>6} " + " ".join(f"{name + ' ' + air:>16}" for air in ("still", "wind") for name, _ in engines))
+    ratios = {}
+    for n in (10, 1000, 10000):
+        plans = random_plans(max(1, n // 10), 10, seed=n)
+        still, windy = problem_from_plans(plans), windy_problem(plans)
+        steps = max(50, int(scale * 20_000_000 // n)) if n > 10 else int(scale * 12000)
+        row = []
+        for key, p, st in (("", still, steps), ("_wind", windy, max(20, steps // 2))):
+            figs = side_by_side([lambda f=f, p=p: f(p, st * dt, dt) for _, f in engines], n, st, args.reps)
+            for (name, _), r in zip(engines, figs):
+                if name != "numba" or key:
+                    mvs.setdefault(name + key, {})[str(n)] = r / 1e6
+                row.append(r / 1e6)
+            if len(figs) > 1:
+                ratios[f"{n}{key or '_still'}"] = figs[1] / figs[0]
+        print(f"{n:>6} " + " ".join(f"{r:>16.2f}" for r in row))
+    for key, r in ratios.items():
+        print(f"  lanes / numba at N = {key}: {r:.2f}x")
+    return ratios
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=5)
@@ -121,11 +173,21 @@ def main():
             f"{n:>6} {r_nb / 1e6:>12.2f} {r_np / 1e6:>12.3f} {r_py / 1e6:>13.4f} {r_nb / r_np:>12.1f} {r_nb / r_py:>13.0f}"
         )
 
+    if integrate_lanes:
+        integrate_lanes(problem_from_plans(random_plans(1, 5)), 0.05, dt)
+    ratios = wind_and_lanes(mvs, args, scale, dt)
+
     n_sc = 1000 if not args.quick else 100
     plans = random_plans(n_sc, 5, seed=42)
     t0 = time.perf_counter()
-    summaries = simulate_many(plans, 120.0, dt)
+    summaries = simulate_many(plans, 120.0, dt, engine="numba")
     mc_s = time.perf_counter() - t0
+    mc_lanes = None
+    if integrate_lanes:
+        t0 = time.perf_counter()
+        simulate_many(plans, 120.0, dt, engine="lanes")
+        mc_lanes = time.perf_counter() - t0
+        print(f"Monte Carlo through the lanes kernel: {mc_lanes:.2f} s wall ({mc_s / mc_lanes:.2f}x faster)")
     conv = sum(s["converged"] for s in summaries)
     p = problem_from_plans(plans[:20])
     py_rate = rate(lambda: python_loop(p, 20, dt), p.n, 20, 1)
@@ -144,6 +206,7 @@ def main():
             "montecarlo_scenarios": n_sc,
             "montecarlo_converged": conv,
             "montecarlo_python_ratio": vs / py_rate / mc_s,
+            **({"montecarlo_lanes_s": mc_lanes, "ratios": ratios} if mc_lanes else {}),
         },
         args.quick,
     )

@@ -5,7 +5,7 @@ import sys
 from mission.cli._common import Progress, check_output_file, prepare_output_dir, result_line, run_length, write_json
 from mission.plan import build_plan, require_flyable
 from mission.scenario import load_scenario
-from mission.sim.run import simulate
+from mission.sim.run import DEFAULT_ENGINE, ENGINES, simulate
 
 
 def add_parser(sub) -> None:
@@ -25,9 +25,9 @@ def add_parser(sub) -> None:
     p.add_argument("--plot", metavar="DIR", help="write the paper's figures (PNG) into DIR")
     p.add_argument(
         "--engine",
-        choices=["numba", "numpy"],
-        default="numba",
-        help="integrator: fused numba kernel (default) or the numpy reference",
+        choices=list(ENGINES),
+        default=DEFAULT_ENGINE,
+        help=f"integrator: SIMD-lanes kernel, fused numba kernel or the numpy reference (default {DEFAULT_ENGINE})",
     )
     p.set_defaults(func=run)
 

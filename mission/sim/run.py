@@ -5,9 +5,17 @@ from mission.sim.problem import problem_from_plans
 from mission.sim.summary import summarise_batch
 
 MAX_TRACE_ROWS = 3000
+# The engine `mission sim`, `mission sweep` and `mission check` fly when none is named: the SIMD
+# lanes kernel (equal to the numpy reference to ~1e-12, faster than "numba", which stays selectable).
+DEFAULT_ENGINE = "lanes"
+ENGINES = ("lanes", "numba", "numpy")
 
 
 def engine_function(name: str):
+    if name == "lanes":
+        from mission.sim.lanes_engine import integrate_lanes
+
+        return integrate_lanes
     if name == "numpy":
         from mission.sim.numpy_engine import integrate_numpy
 
@@ -17,7 +25,7 @@ def engine_function(name: str):
     return integrate_numba
 
 
-def simulate(plan: Plan, duration_s: float, dt_s: float, engine="numba", traces=False, progress=None):
+def simulate(plan: Plan, duration_s: float, dt_s: float, engine=DEFAULT_ENGINE, traces=False, progress=None):
     """Run one scenario; return (summary dict, BatchResult)."""
     problem = problem_from_plans([plan])
     n_steps = int(round(duration_s / dt_s))
@@ -26,7 +34,7 @@ def simulate(plan: Plan, duration_s: float, dt_s: float, engine="numba", traces=
     return summarise_batch(plan, result), result
 
 
-def simulate_many(plans: list[Plan], duration_s: float, dt_s: float, engine="numba", progress=None):
+def simulate_many(plans: list[Plan], duration_s: float, dt_s: float, engine=DEFAULT_ENGINE, progress=None):
     """Run many independent scenarios in one batch; return their summaries (Monte Carlo)."""
     problem = problem_from_plans(plans)
     result = engine_function(engine)(problem, duration_s, dt_s, progress=progress)
