@@ -40,6 +40,8 @@ LONG_FUNCTIONS = {
     "scenarios; calls out of it would cost a frame per vehicle per step",
     ("mission/sim/numba_wind.py", "_wind_tile"): "a numba kernel: the wind engine's compiled loop over a tile, "
     "for the same reason as _integrate_tile",
+    ("mission/sim/lanes_wind.py", "_wind_tile"): "a numba kernel: the lanes engine's loop over a tile in wind, "
+    "for the same reason as _integrate_tile",
     ("sim_bridge/tick.py", "FusedTick.__call__"): "the fused inner loops, one call per physics step: inline for "
     "speed, pinned to autopilot_step by tests/sim_bridge/test_tick.py",
     ("sim_bridge/backend.py", "JSBSimBackend.__init__"): "not split yet: the JSBSim model's initial conditions, "

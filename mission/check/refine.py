@@ -19,7 +19,8 @@ def refine_by_flight(design: PlanDesign, backend: str, duration_s: float, dt_s: 
     from mission.sim.run import simulate_many  # numba loads only when a check runs
 
     plan = design.plan
-    levels = sorted({plan.vehicle(vid).hops for vid in design.edges})
+    # a designed edge's follower reaches a leader, so its hops is set; None sorts last if not
+    levels = sorted({plan.vehicle(vid).hops for vid in design.edges}, key=lambda h: (h is None, h or 0))
     for level in levels:
         members = [vid for vid in design.edges if design.plan.vehicle(vid).hops == level]
         edges = {e.follower: e for e in design.plan.edges()}

@@ -85,6 +85,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--initial-mode", default=None, help="mode at start (default FBWA on arduplane, STABILIZED on px4: wings level)"
     )
     parser.add_argument("--loiter-radius", type=float, default=60.0, metavar="M", help="WP_LOITER_RAD (default 60 m)")
+    _add_autopilot_arguments(parser)
+    parser.add_argument(
+        "--hold-until-armed",
+        action="store_true",
+        help="simulated clock and physics stand still at the scenario state until the first ARM "
+        "(like SITL on the ground; heartbeats, commands and telemetry carry on)",
+    )
+    add_realtime_argument(parser, "the vehicle process (an autopilot runs its loop real-time)")
+
+
+def _add_autopilot_arguments(parser: argparse.ArgumentParser) -> None:
+    """Which autopilot the vehicle behaves as, and how strictly."""
     parser.add_argument(
         "--profile",
         choices=("arduplane", "strict"),
@@ -99,13 +111,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="the autopilot the vehicle behaves as (default: the scenario's per-vehicle 'autopilot', "
         "else arduplane; see docs/reference/px4.md)",
     )
-    parser.add_argument(
-        "--hold-until-armed",
-        action="store_true",
-        help="simulated clock and physics stand still at the scenario state until the first ARM "
-        "(like SITL on the ground; heartbeats, commands and telemetry carry on)",
-    )
-    add_realtime_argument(parser, "the vehicle process (an autopilot runs its loop real-time)")
 
 
 def build_endpoint(args: argparse.Namespace, vehicle_id: int | None = None):

@@ -131,7 +131,8 @@ def lap_forcing(plan, root_id: int) -> float:
 def edge_context(plan, edge: Edge, backend: str, forcing: float = 0.0) -> EdgeContext:
     spec = plan.scenario.vehicle(edge.follower)
     tau = roll_lag_s(spec, backend, plan.scenario.guidance.rate_hz)
-    return EdgeContext(edge, tau, *spec.turn_rate_limits, forcing)
+    u_min, u_max = spec.turn_rate_limits
+    return EdgeContext(edge, tau, u_min, u_max, forcing)
 
 
 def plan_certificates(plan, backend: str) -> list[EdgeCertificate]:

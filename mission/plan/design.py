@@ -15,11 +15,15 @@ tree allows. Candidates are each follower's ``CANDIDATES`` nearest sensed vehicl
 
 import math
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mission.plan.certificate import EdgeCertificate, certify_edge, certify_grid, edge_context, lap_forcing
 from mission.plan.gains import Edge
+
+if TYPE_CHECKING:
+    from mission.plan.plan import Plan
 
 RELATIVE_GAINS = np.geomspace(0.1, 30.0, 20)  # C / |omega|
 NEAR_BEST = 0.98  # within 2% of the best decay: take the gentlest pair
@@ -69,7 +73,7 @@ def certified_candidates(ctx, count: int) -> list[tuple[float, float]]:
 
 @dataclass(frozen=True)
 class PlanDesign:
-    plan: object  # the Plan with the designed gains (and graph) in it
+    plan: "Plan"  # the Plan with the designed gains (and graph) in it
     edges: dict[int, EdgeDesign]  # follower id -> its design
     undesigned: tuple[int, ...]  # followers with no certified pair: they keep the uniform pair
     settle_s: dict[int, float]  # follower id -> expected settle (its chain's edges, summed)
@@ -77,7 +81,8 @@ class PlanDesign:
 
 def design_plan(plan, backend: str) -> PlanDesign:
     """Gains per follower edge of ``plan`` (its graph as built), upstream first."""
-    designs, passed = {}, {}
+    designs: dict[int, EdgeDesign] = {}
+    passed: dict[int, float] = {}  # follower id -> the lap forcing it passes on, rad/s
     order = sorted(plan.edges(), key=lambda e: plan.vehicle(e.follower).hops or 0)
     for e in order:
         ctx = edge_context(plan, e, backend, _upstream(plan, e.neighbour, passed))
