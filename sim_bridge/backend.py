@@ -2,7 +2,7 @@
 
 A c172x from the jsbsim wheel, trimmed at the scenario's position, heading, altitude and
 airspeed, flown by our own inner loops (:mod:`sim_bridge.autopilot`): the built-in c172x
-autopilot is left off (its airspeed hold does nothing and its bank is capped at 30°, SPEC §8).
+autopilot is left off (its airspeed hold does nothing and its bank is capped at 30°, docs/guides/jsbsim.md).
 Physical bank limits, asymmetric for a damaged aileron, are imposed by our autopilot, and the
 damaged side also rolls slower; a clipped aileron alone would not limit steady bank.
 

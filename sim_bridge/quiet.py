@@ -1,7 +1,7 @@
 """Keep JSBSim off the console.
 
 JSBSim prints a banner and load chatter to stdout; ``set_debug_level(0)`` does not stop the
-banner (SPEC §8). Two things do, and both must happen before the first ``FGFDMExec``:
+banner (docs/guides/jsbsim.md). Two things do, and both must happen before the first ``FGFDMExec``:
 ``JSBSIM_DEBUG=0`` in the environment and a logger of our own installed with
 ``jsbsim.set_logger`` (thread-local, so every thread that builds an FGFDMExec calls this).
 Warnings and errors are kept, not dropped, so a backend can report them.

@@ -30,7 +30,7 @@ class InitialState:
 
 
 class BackendState(msgspec.Struct, frozen=True, gc=False):
-    """What the endpoint needs to fill the SPEC §6 telemetry messages.
+    """What the endpoint needs to fill the docs/reference/mavlink.md telemetry messages.
 
     A frozen msgspec Struct rather than a frozen dataclass: the endpoint takes one after every
     physics step (20 Hz per vehicle) and the dataclass's 17 ``object.__setattr__`` calls cost

@@ -1,4 +1,4 @@
-"""The scaled simulation clock of SPEC §9: simulated seconds = K x wall seconds."""
+"""The scaled simulation clock of docs/ARCHITECTURE.md#time: simulated seconds = K x wall seconds."""
 
 import math
 import time

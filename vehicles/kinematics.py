@@ -6,8 +6,8 @@ State arrays put the components on the last axis, so one aircraft ``(6,)`` and a
     [east_m, north_m, up_m, psi_rad, phi_rad, airspeed_mps]
 
 ``psi`` is the MAVLink yaw (clockwise from north), ``phi`` the bank (+ right wing down), so a
-coordinated turn has ``psi_dot = g*tan(phi)/V`` (SPEC §2: ``u = -psi_dot``). Position is in a
-local ENU frame; the wind ``(east, north)`` moves the air mass, the aircraft flies in it.
+coordinated turn has ``psi_dot = g*tan(phi)/V`` (docs/guides/guidance.md#frames-and-units: ``u = -psi_dot``). Position
+is in a local ENU frame; the wind ``(east, north)`` moves the air mass, the aircraft flies in it.
 """
 
 import math

@@ -1,4 +1,4 @@
-"""Turn-rate <-> bank conversions and asymmetric limits (SPEC §2). Pure numpy, no I/O.
+"""Turn-rate <-> bank conversions and asymmetric limits (docs/guides/guidance.md#frames-and-units). Pure numpy, no I/O.
 
 Frames: turn rate ``u = d(gamma)/dt`` in rad/s, positive = left (counter-clockwise).
 Bank ``phi`` in rad, MAVLink sign: positive = right wing down = clockwise turn.
@@ -17,7 +17,7 @@ def wrap(angle_rad):
     """Wrap an angle (rad) to [-pi, pi). Elementwise, any shape; numba-compilable.
 
     The one angle wrap of the stack: guidance, kinematics, the JSBSim bridge (through
-    :func:`wrap_scalar`) and both batch engines use it (SPEC §2 frames)."""
+    :func:`wrap_scalar`) and both batch engines use it (docs/guides/guidance.md#frames-and-units frames)."""
     return angle_rad - TWO_PI * np.floor((angle_rad + np.pi) / TWO_PI)
 
 

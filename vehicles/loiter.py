@@ -1,8 +1,8 @@
 """Loiter guidance: a vector field onto a circle about a fixed centre. Pure numpy.
 
 Used by the vehicle endpoint in LOITER/RTL/AUTO and after the GUIDED setpoint timeout.
-Frame ENU metres; course ``chi`` and the returned turn rate follow SPEC §2 (CCW from east,
-+ = left turn). ``direction`` is +1 for a counter-clockwise orbit, -1 for clockwise.
+Frame ENU metres; course ``chi`` and the returned turn rate follow docs/guides/guidance.md#frames-and-units (CCW from
+east, + = left turn). ``direction`` is +1 for a counter-clockwise orbit, -1 for clockwise.
 """
 
 import numpy as np

@@ -81,7 +81,7 @@ def parse_url(url: str):
 
 def signing_key(text: str) -> bytes:
     """32-byte MAVLink 2 signing secret of a passphrase: SHA-256, as MAVProxy's ``signing setup``
-    makes it (SPEC §6), whatever the passphrase looks like (``mission keys`` writes 64 hex digits:
+    makes it (docs/reference/mavlink.md), whatever the passphrase looks like (``mission keys`` writes 64 hex digits:
     still a passphrase, so MAVProxy users with the same file get the same secret)."""
     return key_from_passphrase(text)
 

@@ -1,4 +1,4 @@
-"""The ArduPlane-flavoured MAVLink profile of SPEC §6, defined once for both ends.
+"""The ArduPlane-flavoured MAVLink profile of docs/reference/mavlink.md, defined once for both ends.
 
 Numbers come from ArduPilot itself (ArduPlane ``Mode::Number``, ``GCS_MAVLINK`` command
 handlers) so that a real ArduPlane can stand in for our vehicles. The pymavlink dialect is

@@ -1,4 +1,4 @@
-"""Out-neighbour choice from what an aircraft hears: the graph rules of SPEC §3, distributed.
+"""Out-neighbour choice from what an aircraft hears: the graph rules of docs/guides/guidance.md, distributed.
 
 Pure: no I/O, no clocks. Inputs are the aircraft's own position and the latest state of every
 peer it hears (position, role, hops to a leader), plus a sensing model (who can sense whom).
@@ -118,7 +118,8 @@ def choose_nearest_connected(
 
 
 def sensing_model(scenario) -> SenseFn:
-    """The scenario's sensing rule (SPEC §4): explicit ``senses`` lists, else within ``sensing_range``."""
+    """The scenario's sensing rule (docs/reference/scenario.md): explicit ``senses`` lists, else within
+    ``sensing_range``."""
     explicit = {v.id: (None if v.senses is None else frozenset(v.senses)) for v in scenario.vehicles}
     reach = scenario.guidance.sensing_range_m
 

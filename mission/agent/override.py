@@ -1,4 +1,4 @@
-"""The pilot wins (SPEC §11): whether the agent may steer, from the vehicle's own heartbeat.
+"""The pilot wins (docs/guides/safety.md): whether the agent may steer, from the vehicle's own heartbeat.
 
 Anyone else taking the vehicle out of GUIDED (a pilot's switch, a ground station's RTL, the
 vehicle's own failsafe) stops the agent's steering; the agent never switches it back and resumes

@@ -1,6 +1,6 @@
 """Is an aircraft id already flying on the swarm bus? Asked before an agent touches its vehicle.
 
-A second agent for one aircraft must be refused before it sends a single command (SPEC §11), so
+A second agent for one aircraft must be refused before it sends a single command (docs/guides/safety.md), so
 the question is put on its own short-lived session: the agent's real session declares its
 presence only once its vehicle is ready (``mission swarm`` waits on that), which is too late for
 this check. Best effort, like any liveliness check: two agents started in the same instant can

@@ -77,7 +77,7 @@ def heard_own_times(
     """Per peer (of ``only``, if given): our vehicle clock's time when its latest state passed its
     first router (``Heard.relayed_utc``), from our own sample (stamp ``own_t``, taken in at Unix
     time ``own_utc``) and our clock's ``rate``; None while the rate is unknown. The router's clock
-    and ours are the same on one host, NTP-close across hosts (SPEC §13)."""
+    and ours are the same on one host, NTP-close across hosts (docs/guides/hosts-and-faults.md)."""
     if rate is None:
         return None
     heard = latest.items() if only is None else ((pid, latest[pid]) for pid in only if pid in latest)

@@ -1,4 +1,4 @@
-"""The agent knows its vehicle (SPEC §11): steer within the tighter of the scenario's bank limits
+"""The agent knows its vehicle (docs/guides/safety.md): steer within the tighter of the scenario's bank limits
 and the vehicle's own, and refuse a flight those limits cannot hold. Pure: no I/O.
 
 Degrees for bank limits (both positive; left, right), rad/s for turn rates (+ left), as in the

@@ -1,11 +1,12 @@
-"""Pre-flight checks of the scenario's ``[safety]`` table (SPEC §4/§11): does the planned flight stay
-inside the geofence, and are aircraft whose orbits share a radius band vertically separated?
+"""Pre-flight checks of the scenario's ``[safety]`` table (docs/reference/scenario.md#safety): does the planned flight
+stay inside the geofence, and are aircraft whose orbits share a radius band vertically separated?
 
 What is checked, in the ENU frame of the scenario origin (= the vehicles' home, the centre of
 ArduPlane's circle fence):
 - start positions and expected orbits (leaders' R, followers' v_i/|omega_root|, all about the
   target): farthest point ``|target| + radius`` against ``fence_radius``;
-- each leader's CC path (SPEC §3): its first arc's farthest point from the origin;
+- each leader's CC path (docs/guides/guidance.md#leaders-and-the-cc-path): its first arc's farthest point from the
+origin;
 - every aircraft's altitude against ``fence_alt_min`` < altitude < ``fence_alt_max``;
 - separation: two concentric orbits whose radii differ by less than ``min_vertical_separation``
   can bring the aircraft that close horizontally, so those pairs need that much altitude apart.

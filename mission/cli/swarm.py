@@ -16,7 +16,7 @@ from vehicles.registry import backend_names
 
 MAX_DURATION_S = SECTION_BOUNDS["sim"]["duration"][1]
 
-DEFAULT_TIME_SCALE = 1.0  # SPEC §9: real time unless asked; the README runs the built-in one at 10x
+DEFAULT_TIME_SCALE = 1.0  # docs/ARCHITECTURE.md#time: real time unless asked; the README runs the built-in one at 10x
 
 
 def builtin_scenario_path() -> Path:

@@ -19,7 +19,7 @@ def add_parser(subparsers) -> None:
         "vehicle",
         help="one simulated aircraft behind a MAVLink endpoint (mock or JSBSim)",
         description="Start one aircraft of SCENARIO at its initial state behind an ArduPlane-flavoured MAVLink "
-        "endpoint (SPEC §6). Prints one line saying where it listens; stops on SIGINT/SIGTERM.",
+        "endpoint (docs/reference/mavlink.md). Prints one line saying where it listens; stops on SIGINT/SIGTERM.",
     )
     add_arguments(parser)
     parser.set_defaults(func=run)

@@ -1,4 +1,5 @@
-"""Fault schedules for `mission swarm`: parse, inject, measure what the swarm did (SPEC §12)."""
+"""Fault schedules for `mission swarm`: parse, inject, measure what the swarm did
+(docs/guides/hosts-and-faults.md#faults)."""
 
 from mission.faults.schedule import ACTIONS, Fault, FaultError, check_schedule, parse_fault
 

@@ -1,5 +1,5 @@
 """What the swarm did after each fault, measured from the flight logs (and the fault records the
-orchestrator wrote): the ``faults`` and ``lost`` parts of the summary (SPEC §12).
+orchestrator wrote): the ``faults`` and ``lost`` parts of the summary (docs/guides/hosts-and-faults.md#faults).
 
 Per fault (times in vehicle seconds after the fault was carried out):
 - ``loiter_after_s``: when the faulted aircraft flew a safe pattern: for an agent fault, the
@@ -11,7 +11,8 @@ Per fault (times in vehicle seconds after the fault was carried out):
   in-neighbours, or one dropped it and never committed again;
 - ``rejoined``: the faulted aircraft flies with the swarm again at the end (a follower with an
   out-neighbour and a root leader); ``rejoined_after_s`` from the end of the fault;
-- ``reconverged_after_s``: when every aircraft still flying was back in the 1% band of SPEC §5
+- ``reconverged_after_s``: when every aircraft still flying was back in the 1% band of
+docs/reference/summary.md#convergence
   for good (same smoothing as the summary); null if one never was.
 """
 

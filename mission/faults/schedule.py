@@ -1,6 +1,6 @@
-"""``--fault T:ACTION:ID[:DURATION_S]``: the fault schedule of `mission swarm` (SPEC §12).
+"""``--fault T:ACTION:ID[:DURATION_S]``: the fault schedule of `mission swarm` (docs/guides/hosts-and-faults.md#faults).
 
-T and DURATION are vehicle seconds (the aircraft's own clocks, SPEC §9), T counted from the
+T and DURATION are vehicle seconds (the aircraft's own clocks, docs/ARCHITECTURE.md#time), T counted from the
 start of the flight. DURATION is required where the fault ends by itself (``stop-agent``:
 SIGSTOP, then SIGCONT; ``partition``: cut, then heal), optional for ``restart-router`` (the
 router's downtime, default 0), refused for the permanent ones.

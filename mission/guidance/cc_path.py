@@ -9,7 +9,7 @@ matching direction requires |o_A - T| = |rho - s*R|, which is linear in rho:
     rho = (R^2 - |d|^2) / (2 (d.n + s R)),   d = p - T.
 
 So the CC path is unique for a given (R, s) — the position of B on the orbit does not matter,
-as SPEC §3 found. We work with the curvature kappa = 1/rho, which stays finite when the first
+as docs/guides/paper-findings.md found. We work with the curvature kappa = 1/rho, which stays finite when the first
 arc degenerates into a straight line (d.n = -sR).
 """
 

@@ -1,4 +1,4 @@
-"""The guidance seam: one vehicle's turn-rate demand from its role and state (SPEC §3).
+"""The guidance seam: one vehicle's turn-rate demand from its role and state (docs/guides/guidance.md).
 
 Every consumer steers through :func:`turn_demand`: the live agent (``AgentCore``, scalars), the
 numpy reference (arrays, one call per role) and the numba kernel (which compiles this very

@@ -1,4 +1,4 @@
-"""The paper's bearing-only follower law (SPEC §3): u = sat(C1*e1 + C2*sin(e2)).
+"""The paper's bearing-only follower law (docs/guides/guidance.md): u = sat(C1*e1 + C2*sin(e2)).
 
 Inputs are only what a real follower has: its own heading, its out-neighbour's heading and
 the line-of-sight bearing to it. No range, no target position.

@@ -1,4 +1,4 @@
-"""Local stability of one follower edge i -> j, with the range r_ij kept (SPEC §3).
+"""Local stability of one follower edge i -> j, with the range r_ij kept (docs/guides/guidance.md).
 
 The paper's Zubov argument treats (e1, e2) as a closed 2-state system, but e2's dynamics
 contain r_ij, which is itself a state. With j on its steady orbit (speed v_j, rate omega) the

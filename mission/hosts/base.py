@@ -1,6 +1,6 @@
 """Emulated hosts for `mission swarm --hosts`: where each aircraft's router, agent and vehicle run.
 
-Two kinds behind one interface (SPEC §12):
+Two kinds behind one interface (docs/guides/hosts-and-faults.md#faults):
 - :class:`~mission.hosts.netns.NetnsHosts` (root): one network namespace per aircraft, joined by
   one bridge on one small subnet made for the run; no default route, so nothing leaves it.
 - :class:`~mission.hosts.loopback.LoopbackHosts` (anyone): one loopback address 127.0.0.x per

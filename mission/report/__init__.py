@@ -60,7 +60,8 @@ def summarise(plan, log_dirs, swarm: str | None, backend: str, duration_s: float
 
 
 def _faults(summary: dict, log_dirs, tracks, plan) -> None:
-    """``faults`` (from the runs' fault records, ``faults.jsonl``) and ``lost`` (SPEC §12)."""
+    """``faults`` (from the runs' fault records, ``faults.jsonl``) and ``lost``
+    (docs/guides/hosts-and-faults.md#faults)."""
     dirs = [Path(d) for d in (log_dirs if isinstance(log_dirs, (list, tuple)) else [log_dirs])]
     records = [r for d in dirs for r in read_fault_records(d)]
     apply_to_summary(summary, records, tracks, plan, _time_scale(tracks))

@@ -1,4 +1,4 @@
-"""Scenario files (SPEC §4): the validated model and its loader."""
+"""Scenario files (docs/reference/scenario.md): the validated model and its loader."""
 
 from mission.scenario.loader import load_scenario, scenario_from_dict, scenario_from_toml
 from mission.scenario.model import (

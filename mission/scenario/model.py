@@ -1,4 +1,4 @@
-"""Validated, immutable scenario objects (SPEC §4). Internal units: metres, seconds, radians."""
+"""Validated, immutable scenario objects (docs/reference/scenario.md). Internal units: metres, seconds, radians."""
 
 import math
 from dataclasses import dataclass
@@ -43,7 +43,8 @@ class LeaderRule:
 
 @dataclass(frozen=True)
 class SafetySettings:
-    """SPEC §4/§11 ``[safety]``, named as in the file. None = not set (the vehicle keeps its default).
+    """docs/reference/scenario.md#safety ``[safety]``, named as in the file. None = not set (the vehicle keeps its
+    default).
 
     Metres above the origin for altitudes, metres around the origin for the radius, seconds for the
     timeout; they map onto ArduPlane's FENCE_* and FS_LONG_* parameters on the vehicle side.
@@ -96,7 +97,7 @@ class VehicleSpec:
     orbit_direction: str = "auto"  # "ccw" | "cw" | "auto"
     senses: tuple[int, ...] | None = None  # explicit sensing list
     out_neighbour: int | None = None  # fixed communication edge
-    aircraft: str = "c172x"  # JSBSim airframe in the wheel's aircraft folder (SPEC §4, §8)
+    aircraft: str = "c172x"  # JSBSim airframe in the wheel's aircraft folder (docs/reference/scenario.md#vehicle)
     airspeed_range_mps: tuple[float, float] | None = None  # the hold's airspeed bounds; None: 0.7..1.3 x speed
     gains: tuple[float, float] | None = None  # followers: own (C1, C2); None: [guidance]'s pair
     autopilot: str = "arduplane"  # the autopilot `mission vehicle` emulates (docs/reference/px4.md)

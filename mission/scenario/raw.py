@@ -56,14 +56,15 @@ class RawVehicle(_Strict, kw_only=True):
     altitude: float = 100.0
     senses: list[int] | None = None
     out_neighbour: int | None = None
-    aircraft: str = "c172x"  # JSBSim airframe (SPEC §8); the mock backend ignores it
+    aircraft: str = "c172x"  # JSBSim airframe (docs/guides/jsbsim.md); the mock backend ignores it
     airspeed_range: tuple[float, float] | None = None  # m/s the ground-speed hold may command
     gains: tuple[float, float] | None = None  # followers: (C1, C2) replacing [guidance]'s pair
     autopilot: Literal["arduplane", "px4"] = "arduplane"  # the autopilot the vehicle emulates
 
 
 class RawSafety(_Strict, kw_only=True):
-    """SPEC §4/§11 ``[safety]``: every key optional; None means "not set" (the vehicle's default)."""
+    """docs/reference/scenario.md#safety ``[safety]``: every key optional; None means "not set" (the vehicle's
+    default)."""
 
     fence_radius: float | None = None
     fence_alt_min: float | None = None

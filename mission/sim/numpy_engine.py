@@ -15,7 +15,7 @@ from mission.guidance.leader import leader_next_phase
 from mission.sim.problem import BatchProblem
 from mission.sim.result import BatchResult
 
-BAND = 0.01  # SPEC §5: within 1% of the expected radius and rate
+BAND = 0.01  # docs/reference/summary.md#convergence: within 1% of the expected radius and rate
 
 
 class _Roles:

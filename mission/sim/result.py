@@ -29,7 +29,7 @@ class BatchResult:
     _convergence: tuple | None = field(default=None, repr=False, compare=False)
 
     def converged(self) -> np.ndarray:
-        """In band over the whole last 10% of the run (SPEC §5)."""
+        """In band over the whole last 10% of the run (docs/reference/summary.md#convergence)."""
         return self.last_out_s < 0.9 * self.duration_s - 1e-9
 
     def t_converged(self) -> np.ndarray:

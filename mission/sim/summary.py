@@ -1,4 +1,4 @@
-"""The summary JSON of SPEC §5, computed from a run; shared by `mission sim` and `mission swarm`."""
+"""The summary JSON of docs/reference/summary.md, computed from a run; shared by `mission sim` and `mission swarm`."""
 
 import math
 
@@ -117,7 +117,7 @@ def wind_vehicle_summary(result, i: int, vp, band: float) -> dict:
 
 
 def convergence_from_trace(t, radius, turn_rate, radius_expected, rate_expected, band=0.01):
-    """SPEC §5 convergence from sampled traces ``(K,)`` of one vehicle (e.g. a flight log).
+    """docs/reference/summary.md convergence from sampled traces ``(K,)`` of one vehicle (e.g. a flight log).
 
     Returns (converged, t_converged or None): in band over the whole last 10% of the run, and
     the first sample after the last one out of band.

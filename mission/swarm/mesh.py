@@ -1,5 +1,5 @@
 """The swarm's bus topology: one zenoh router per aircraft host, routers meshed, each agent a
-client of its own host's router (SPEC §13). This module only *plans*: addresses, ports, which
+client of its own host's router (docs/guides/hosts-and-faults.md). This module only *plans*: addresses, ports, which
 router connects to which, the link emulator's routes, and the zenoh config files.
 
 Transport between routers: TCP (``tcp/``), through the link emulator when there is one. What
@@ -18,7 +18,7 @@ congested router drops stale states instead of blocking the publisher.
 Gossip is off so that routers only ever use the links given here (never bypass the emulator).
 
 Lease: ``transport/link/tx/lease`` decides how fast a frozen agent's presence ends and how fast
-a partition is noticed: 1000 ms (presence gone ~0.8 s after a freeze, SPEC §7; zenoh's default
+a partition is noticed: 1000 ms (presence gone ~0.8 s after a freeze, docs/reference/bus.md; zenoh's default
 is 10 s). It is wall time and is *not* shortened at higher time scales: with 250 ms, links
 between routers on this loaded 2-core machine were closed and reopened every few seconds (a
 starved process looks dead), and tokens declared meanwhile went missing. At K > 1 the agents'

@@ -16,7 +16,7 @@ from mission.sim.run import simulate_many
 class PairResult:
     cell: int  # index into the flattened (C1, C2) grid
     scene: int
-    converged: bool  # every vehicle in the 1% band over the last 10% of the run (SPEC §5)
+    converged: bool  # every vehicle in the 1% band over the last 10% of the run (docs/reference/summary.md#convergence)
     settling_s: float  # when the last vehicle entered the band for good (nan if not converged)
     certified: bool  # every follower edge has a stable equilibrium (as `mission check`)
     worst_max_real: float  # largest edge max Re(lambda), 1/s (inf: an edge has no equilibrium)

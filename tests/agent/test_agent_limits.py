@@ -1,4 +1,4 @@
-"""The agent steers within the tighter of the scenario's and the vehicle's bank limits (SPEC §11)."""
+"""The agent steers within the tighter of the scenario's and the vehicle's bank limits (docs/guides/safety.md)."""
 
 from __future__ import annotations
 

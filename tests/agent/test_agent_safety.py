@@ -1,4 +1,4 @@
-"""Agent-side safety with real processes on 127.0.0.1 (SPEC §11): the pilot wins, a disarm stops
+"""Agent-side safety with real processes on 127.0.0.1 (docs/guides/safety.md): the pilot wins, a disarm stops
 the agent, a second agent for one aircraft is refused before it sends anything."""
 
 from __future__ import annotations

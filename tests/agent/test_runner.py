@@ -2,7 +2,7 @@
 
 The link replays a scripted telemetry sequence (vehicle time stamps), the bus hands out a fixed
 set of peers and records what is published; the runner must turn each due sample into exactly
-one tick (setpoint, state message, log line) and count skipped and late ticks (SPEC §9).
+one tick (setpoint, state message, log line) and count skipped and late ticks (docs/ARCHITECTURE.md#time).
 """
 
 import json
@@ -203,7 +203,7 @@ def test_follower_follows_the_neighbour_it_chose_and_steers_on_it(tmp_path):
 
 
 def test_out_of_guided_no_setpoint_goes_out_and_disarmed_ends_the_run(tmp_path):
-    # The pilot wins (SPEC §11): RTL by someone else stops the setpoints but not the ticks; back
+    # The pilot wins (docs/guides/safety.md): RTL by someone else stops the setpoints but not the ticks; back
     # in GUIDED they resume; disarmed ends the loop with its reason.
     modes = ["GUIDED", "RTL", "RTL", "GUIDED"]
     samples = [_state(k * 0.05, mode=m) for k, m in enumerate(modes)] + [_state(0.2, armed=False)]

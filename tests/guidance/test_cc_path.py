@@ -69,7 +69,7 @@ def test_cc_arc_length_stays_exact_as_the_first_arc_straightens(x, y, g, R, s, t
 
 
 def test_spec_case2_leader6_direction_rates():
-    # SPEC §3: leader 6 at R = 49.28 needs a 38.9 rad/s arc for CCW, -6.42 rad/s for CW.
+    # docs/guides/paper-findings.md: leader 6 at R = 49.28 needs a 38.9 rad/s arc for CCW, -6.42 rad/s for CW.
     f = direction_feasibility(-31.0, 33.0, 1.43, 87.0, 0.0, 0.0, 49.28, -8.0, 4.0)
     assert math.isclose(f[1][0], 38.9, abs_tol=0.05) and not f[1][2]
     assert math.isclose(f[-1][0], -6.42, abs_tol=0.01) and f[-1][2]

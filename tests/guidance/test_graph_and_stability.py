@@ -40,7 +40,7 @@ def test_random_scenes_connected_rule_always_satisfies_assumption1():
         sense = sensing_matrix(pos, np.inf)
         broken += (hops_to_leader(nearest_graph(pos, lead, sense), lead)[0] < 0).any()
         assert (hops_to_leader(nearest_connected_graph(pos, lead, sense), lead)[0] >= 0).all()
-    # SPEC §3: the raw rule breaks Assumption 1 in most such scenes.
+    # docs/guides/paper-findings.md: the raw rule breaks Assumption 1 in most such scenes.
     assert broken > 100
 
 

@@ -19,7 +19,7 @@ speeds = st.floats(5.0, 100.0)
 
 
 def test_bank_sign_convention_right_bank_turns_clockwise():
-    # SPEC §2: roll + = right wing down = clockwise = negative u.
+    # docs/guides/guidance.md#frames-and-units: roll + = right wing down = clockwise = negative u.
     assert turn_rate_from_bank(math.radians(30), 25.0) < 0
     assert math.isclose(turn_rate_from_bank(math.radians(-30), 25.0), G_MPS2 * math.tan(math.radians(30)) / 25.0)
 

@@ -1,5 +1,5 @@
 """The agent's link refuses what is not its aircraft: another system id, a vehicle that is not a
-fixed-wing, or no autopilot at all, each in one clear line (SPEC §6/§11)."""
+fixed-wing, or no autopilot at all, each in one clear line (docs/reference/mavlink.md, docs/guides/safety.md)."""
 
 import socket
 

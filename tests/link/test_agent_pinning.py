@@ -1,4 +1,4 @@
-"""The agent's link pins its vehicle (SPEC §11): frames claiming to be the vehicle from any other
+"""The agent's link pins its vehicle (docs/guides/safety.md): frames claiming to be the vehicle from any other
 address are ignored and counted, and never move the agent's idea of where it is."""
 
 import math

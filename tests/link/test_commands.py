@@ -1,4 +1,4 @@
-"""Every command of SPEC §6 gets the COMMAND_ACK result ArduPilot would give, whatever the physics."""
+"""Every command of docs/reference/mavlink.md gets the COMMAND_ACK result ArduPilot would give, whatever the physics."""
 
 import pytest
 

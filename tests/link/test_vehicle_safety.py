@@ -1,4 +1,4 @@
-"""SPEC §11 on the vehicle: no input crashes it, parameters keep their bounds, physical limits
+"""docs/guides/safety.md on the vehicle: no input crashes it, parameters keep their bounds, physical limits
 stay, streams and connections are capped, steering has one owner, the fence (the failsafes:
 test_vehicle_failsafes.py)."""
 

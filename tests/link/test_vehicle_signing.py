@@ -1,4 +1,5 @@
-"""MAVLink 2 signing on the vehicle (SPEC §6, §11): MAVProxy's passphrase -> key, only signed
+"""MAVLink 2 signing on the vehicle (docs/reference/mavlink.md, docs/guides/safety.md): MAVProxy's passphrase -> key,
+only signed
 input commands, timestamps per (link, system, component) for every port, no lock-out by forgery."""
 
 import hashlib

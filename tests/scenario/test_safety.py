@@ -1,4 +1,4 @@
-"""SPEC §4/§11 ``[safety]``: optional, typed, and every refusal names the file and the key."""
+"""docs/reference/scenario.md#safety ``[safety]``: optional, typed, and every refusal names the file and the key."""
 
 import pytest
 

@@ -30,7 +30,7 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 CONFIG = Path(__file__).resolve().parents[2] / "config"
 K = 3.0
 K_FAST = 5.0
-RADIUS_TOL = 0.01  # relative: the 1% band of SPEC §5
+RADIUS_TOL = 0.01  # relative: the 1% band of docs/reference/summary.md#convergence
 RATE_TOL = 0.01
 DEADLINES_FLOOR = 0.75
 

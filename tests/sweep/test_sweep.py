@@ -28,7 +28,7 @@ def serial_result(case1):
 
 
 def test_unperturbed_case1_converges_at_1_1_and_oscillates_at_the_papers_1_2(case1):
-    # SPEC §3: (1, 1) converges in 18-29 s, (1, 2) leaves pursuers 2 and 3 oscillating.
+    # docs/guides/paper-findings.md: (1, 1) converges in 18-29 s, (1, 2) leaves pursuers 2 and 3 oscillating.
     settings = SweepSettings(
         c1=(1.0,), c2=(1.0, 2.0), n_scenes=1, duration_s=120.0, dt_s=0.01, spread_m=0.0, heading_spread_rad=0.0
     )

@@ -7,7 +7,7 @@ the message handlers (:mod:`.messages`), modes and arming (:mod:`.modes`), the c
 peer bookkeeping (:mod:`.peers`) and the autopilot's own navigation (:mod:`.navigation`).
 Physics only through ``PhysicsBackend``.
 
-Clocks: physics, streams, stamps and the setpoint timeout run on the scaled clock of SPEC §9;
+Clocks: physics, streams, stamps and the setpoint timeout run on the scaled clock of docs/ARCHITECTURE.md#time;
 heartbeats go out once per simulated second but at least once per wall second, so link-loss
 detection (wall clock) never depends on the time scale.
 

@@ -57,7 +57,7 @@ class ServeLoop:
     def once(self) -> None:
         try:
             self._once()
-        except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, SPEC §11)
+        except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, docs/guides/safety.md)
             self.endpoints[0]._unexpected(exc, "serving")
             time.sleep(0.001)  # what failed may fail again: never spin on it
 
@@ -73,7 +73,7 @@ class ServeLoop:
                 if ready:
                     try:
                         endpoint.serve(ready)
-                    except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, SPEC §11)
+                    except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, docs/guides/safety.md)
                         endpoint._unexpected(exc, "serving")
                 endpoint.advance()
                 self._due_wall[endpoint] = time.monotonic() + endpoint.wall_wait_s(self.max_wait_s)

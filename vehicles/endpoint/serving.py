@@ -124,7 +124,7 @@ class Serving:
         """Physics up to the scaled clock's now, then timeouts and due telemetry."""
         try:
             self._advance()
-        except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, SPEC §11)
+        except Exception as exc:  # noqa: BLE001  (no exception leaves the loop, docs/guides/safety.md)
             self._unexpected(exc, "advancing")
 
     def _advance(self) -> None:

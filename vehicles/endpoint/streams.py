@@ -1,9 +1,10 @@
 """Telemetry stream scheduling for one link: which messages are due now, and when the next one is.
 
-Streams run on simulated time (SPEC §9), due at whole multiples of their interval (a new or
-re-timed stream goes out at once, then on that grid), and never queue a burst after a stall. While the clock is held (``hold_until_armed``) they run on the wall clock instead, so a
-ground station keeps seeing the waiting aircraft. Heartbeats go out once per simulated second
-but at least once per wall second, so link-loss detection never depends on the time scale.
+Streams run on simulated time (docs/ARCHITECTURE.md#time), due at whole multiples of their interval (a new or
+re-timed stream goes out at once, then on that grid), and never queue a burst after a stall. While the clock is held
+(``hold_until_armed``) they run on the wall clock instead, so a ground station keeps seeing the waiting aircraft.
+Heartbeats go out once per simulated second but at least once per wall second, so link-loss detection never depends on
+the time scale.
 """
 
 import math
