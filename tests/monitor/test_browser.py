@@ -30,7 +30,7 @@ IDS = [1, 2, 3, 4, 5]
 def flown(tmp_path_factory):
     """(monitor, scripted swarm) on a fresh router: aircraft 5 flies 805 m off its radius."""
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    router = spawn(python_cmd("mission.cli.bus", "--listen", endpoint))
+    router = spawn(python_cmd("mission.cli.bus", "--listen", endpoint, "--insecure"))  # a test router
     monitor = None
     try:
         line = read_line(router.stdout, 20.0)
