@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 from mission.faults.schedule import PERMANENT, Fault
 from mission.faults.watch import StatusWatch
+from vehicles.signing import read_key_file
 
 if TYPE_CHECKING:
     from mission.swarm.run import Swarm
@@ -103,7 +104,8 @@ class FaultInjector:
         rec.injected_wall = time.monotonic()
         if f.action in ("kill-agent", "stop-agent"):
             host, port = s.vehicle_port(f.id)
-            rec.watch = StatusWatch(host, port, s.hosts.ground_address).start()
+            key = None if s.signing_key_file is None else read_key_file(s.signing_key_file)
+            rec.watch = StatusWatch(host, port, s.hosts.ground_address, key).start()
         if f.action in PERMANENT or f.action in ("stop-agent", "partition", "restart-router"):
             s.ignored.add(f.id)  # its clock stops advancing for the orchestrator meanwhile
         if f.action == "kill-agent":
