@@ -4,18 +4,33 @@ Owned by ``SwarmBus`` (declared when it opens, undeclared when it closes). Readi
 (``listen``: ground stations such as `mission monitor`; agents never read events), and every
 received sample is decoded strictly: a key that does not name an aircraft, a payload whose id is
 not the key's, or anything :func:`decode_event` refuses is dropped and counted by reason.
+
+On a signed bus events travel in the same signed envelope as states (mission.bus.signing): the
+sender seals each with its aircraft key, and a reader with the roster opens it before anything
+else, so a host can put events only as its own aircraft (an unsigned one is dropped, counted
+``unsigned``), as for states.
 """
 
 from __future__ import annotations
 
+import time
 from collections import Counter
 
 import msgspec
 import zenoh
 
-from mission.bus.event import EVENT_SCHEMA_VERSION, EventKind, EventMessage, clean_text, decode_event, encode_event
+from mission.bus.event import (
+    EVENT_SCHEMA_VERSION,
+    MAX_EVENT_BYTES,
+    EventKind,
+    EventMessage,
+    clean_text,
+    decode_event,
+    encode_event,
+)
 from mission.bus.keys import KeySpace
 from mission.bus.message import DropReason
+from mission.bus.signing import Signer, Verifier
 from mission.errors import BusError, MessageRejected
 
 EVENT_ENCODING = zenoh.Encoding(f"application/msgpack;circumnav.event.v{EVENT_SCHEMA_VERSION}")
@@ -23,9 +38,18 @@ EVENT_RING = 1024  # events are rare; a reader that polls at 10 Hz never comes n
 
 
 class EventChannel:
-    def __init__(self, session: zenoh.Session, keys: KeySpace, own_id: int | None):
+    def __init__(
+        self,
+        session: zenoh.Session,
+        keys: KeySpace,
+        own_id: int | None,
+        signer: Signer | None = None,
+        verifier: Verifier | None = None,
+    ):
         self.keys = keys
         self.own_id = own_id
+        self._signer = signer  # a signed bus: every event sealed with this aircraft's key
+        self._verifier = verifier  # a signed bus: every event opened against the roster first
         self.dropped: Counter[str] = Counter()
         self._seq = 0
         self._publisher = (
@@ -41,7 +65,10 @@ class EventChannel:
         self._seq += 1
         try:
             msg = EventMessage(self.own_id, float(time_s), kind, clean_text(text) or "-", self._seq)
-            self._publisher.put(encode_event(msg))
+            body = encode_event(msg)
+            if self._signer is not None:
+                body = self._signer.seal(self.keys.event(self.own_id), body, time.time())
+            self._publisher.put(body)
         except (MessageRejected, msgspec.ValidationError) as exc:
             raise BusError(f"event of aircraft {self.own_id} not published: {exc}") from None
         except zenoh.ZError as exc:
@@ -62,7 +89,12 @@ class EventChannel:
                 self.dropped[DropReason.BAD_KEY.value] += 1
                 continue
             try:
-                msg = decode_event(sample.payload.to_bytes())
+                payload = sample.payload.to_bytes()
+                if self._verifier is not None:
+                    payload, _ = self._verifier.open(
+                        str(sample.key_expr), key_id, payload, time.time(), MAX_EVENT_BYTES
+                    )
+                msg = decode_event(payload)
             except MessageRejected as exc:
                 self.dropped[exc.reason.value] += 1
                 continue

@@ -98,6 +98,7 @@ class SwarmBus:
         self._signer = None if self.trust is None else self.trust.signer
         verifier = None if self.trust is None else self.trust.verifier()
         self._proofs = None if verifier is None else Proofs(self.keys, verifier)
+        self._verifier = verifier
         self._inbox = Inbox(self.keys, self.own_id, plausibility, verifier, self._proofs)
         self._tokens: set[int] = set()  # ids whose liveliness token is present
         self._state_key = None if self.own_id is None else self.keys.state(self.own_id)
@@ -167,7 +168,7 @@ class SwarmBus:
                         self.keys.presence(self.own_id), priority=STATE_PRIORITY
                     )
                     self._claim()
-            self._events = EventChannel(session, self.keys, self.own_id)
+            self._events = EventChannel(session, self.keys, self.own_id, self._signer, self._verifier)
         except zenoh.ZError as exc:
             raise BusError(f"swarm bus {self._where()}: {zenoh_error_text(exc)}") from None
 

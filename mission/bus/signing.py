@@ -85,13 +85,16 @@ class Verifier:
         self.keys = dict(keys)
         self.window_s = window_s
 
-    def open(self, key: str, aircraft_id: int, payload: bytes, wall_s: float) -> tuple[bytes, float]:
+    def open(
+        self, key: str, aircraft_id: int, payload: bytes, wall_s: float, body_max: int | None = None
+    ) -> tuple[bytes, float]:
         """The body of ``payload`` put on ``key`` by ``aircraft_id`` and its signed time (Unix s),
         if signed by that aircraft within the window of ``wall_s`` (the receiver's Unix time);
         else MessageRejected."""
-        if len(payload) > MAX_ENVELOPE_BYTES:
-            raise MessageRejected(DropReason.OVERSIZED, f"{len(payload)} bytes > {MAX_ENVELOPE_BYTES}")
-        if not is_envelope(payload):
+        limit = MAX_ENVELOPE_BYTES if body_max is None else body_max + (MAX_ENVELOPE_BYTES - MAX_PAYLOAD_BYTES)
+        if len(payload) > limit:
+            raise MessageRejected(DropReason.OVERSIZED, f"{len(payload)} bytes > {limit}")
+        if not is_envelope(payload):  # (a body over 255 bytes has a bin 16 header: still an envelope)
             raise MessageRejected(DropReason.UNSIGNED, f"aircraft {aircraft_id}: no signature (an unsigned peer?)")
         try:
             body, utc_ms, signature = _decoder.decode(payload)

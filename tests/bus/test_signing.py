@@ -157,3 +157,51 @@ def test_a_recording_of_the_current_session_played_back_in_order_never_takes_ove
         restarted = signer.seal(key, _state(k, nonce=78), T0 + 0.05 * k)  # its new session, carrying on
         inbox.ingest(key, restarted, 0.05 * k, wall_s=T0 + 0.05 * k)
     assert inbox.latest[3].msg.nonce == 78 and inbox.stats().restarts == 1
+
+
+class _Samples:
+    """A zenoh session's stand-in for EventChannel's reader: the samples a subscriber would hold."""
+
+    def __init__(self, samples):
+        self.samples = list(samples)
+
+    def declare_subscriber(self, key, handler):
+        return self
+
+    def try_recv(self):
+        return self.samples.pop(0) if self.samples else None
+
+
+def _sample(key: str, payload: bytes):
+    return types.SimpleNamespace(key_expr=key, payload=types.SimpleNamespace(to_bytes=lambda: payload))
+
+
+def test_events_are_signed_like_states_and_only_the_aircraft_itself_is_believed(deployment):
+    """A ground station with the roster believes aircraft 3's events only when 3 sealed them: a
+    bare event (an unsigned peer) and one sealed by host 2's key on 3's event key are dropped."""
+    import time
+
+    from mission.bus.event import EventMessage, encode_event
+    from mission.bus.event_channel import EventChannel
+
+    key = KEYS.event(3)
+    body = encode_event(EventMessage(3, 12.5, "vehicle", "Fence breached", 1))
+    genuine = load_trust(deployment.host_dir(3), own_id=3).signer
+    host_2 = load_trust(deployment.host_dir(2), own_id=2).signer
+    forged_as_3 = Signer(3, host_2._key)  # host 2's key, claiming to be 3
+    now = time.time()
+    samples = [
+        _sample(key, genuine.seal(key, body, now)),
+        _sample(key, body),  # unsigned
+        _sample(key, forged_as_3.seal(key, body, now)),
+        _sample(key, genuine.seal(key, body, now - 10 * REPLAY_WINDOW_S)),  # a recording played back
+    ]
+    channel = EventChannel(_Samples(samples), KEYS, None, verifier=load_trust(deployment.monitor_dir).verifier())
+    channel.listen()
+    heard = channel.take()
+    assert [(m.id, m.text) for m in heard] == [(3, "Fence breached")]
+    assert channel.dropped == {
+        DropReason.UNSIGNED.value: 1,
+        DropReason.BAD_SIGNATURE.value: 1,
+        DropReason.STALE.value: 1,
+    }
