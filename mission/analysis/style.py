@@ -16,19 +16,10 @@ import matplotlib
 import matplotlib.pyplot as plt  # the package's __init__ has chosen Agg
 
 from mission.analysis.marks import bank_label, damaged_ids
+from mission.palette import OKABE_ITO, palette_index
 
-# Okabe & Ito (2008), "Color Universal Design": distinguishable under the common colour-vision
-# deficiencies. The order is the order aircraft take them.
-PALETTE = (
-    "#0072B2",  # blue
-    "#E69F00",  # orange
-    "#009E73",  # green
-    "#CC79A7",  # purple
-    "#56B4E9",  # sky
-    "#D55E00",  # vermillion
-    "#F0E442",  # yellow
-    "#000000",  # black
-)
+# The stack's one palette (mission/palette.py): the monitor colours aircraft the same way.
+PALETTE = OKABE_ITO
 # Beyond eight aircraft the colours repeat: the k-th round of the palette changes the track's
 # linestyle and the marker, so no two aircraft share both.
 LINESTYLES = ("-", (0, (5, 1.5)), (0, (1, 1)), (0, (5, 1.5, 1, 1.5)))
@@ -55,10 +46,10 @@ def aircraft_styles(plan) -> list[AircraftStyle]:
     """One style per aircraft, in plan order (the order of the traces' columns)."""
     broken = damaged_ids(plan.scenario.vehicles)
     out = []
-    for k, vp in enumerate(plan.vehicles):
+    for vp in plan.vehicles:
         spec = plan.scenario.vehicle(vp.id)
-        colour = PALETTE[k % len(PALETTE)]
-        rnd = k // len(PALETTE)
+        colour = PALETTE[palette_index(vp.id)]  # by id, as on the monitor
+        rnd = (vp.id - 1) // len(PALETTE)
         damaged = vp.id in broken
         label = f"{vp.id} {vp.role}"
         if damaged:

@@ -1,26 +1,18 @@
-"""One colour per aircraft, colour-blind safe: the Okabe-Ito palette, in its published order.
-
-The figures use the same order (Okabe & Ito 2008; Wong, Nature Methods 8:441, 2011), so aircraft
-``k`` has the same colour on the monitor and in a report. Black, the palette's first entry, is
-left out: it is invisible on the monitor's dark map (and the figures keep it for annotations).
-Seven colours repeat from aircraft 8 on; the label beside every marker, track and orbit tells
-those apart.
+"""One colour per aircraft on the monitor: the stack's palette (mission/palette.py), by id, so
+aircraft ``k`` has the same colour on the page as in every figure and report. The palette's
+black is drawn white here: black is invisible on the monitor's dark map.
 """
 
 from __future__ import annotations
 
+from mission.palette import OKABE_ITO as PALETTE
+from mission.palette import palette_index
+
 OKABE_ITO_BLACK = "#000000"
-OKABE_ITO = (
-    "#E69F00",  # orange
-    "#56B4E9",  # sky blue
-    "#009E73",  # bluish green
-    "#F0E442",  # yellow
-    "#0072B2",  # blue
-    "#D55E00",  # vermillion
-    "#CC79A7",  # reddish purple
-)
+ON_DARK = "#FFFFFF"  # the palette's black, on the dark map
+OKABE_ITO = tuple(ON_DARK if c == OKABE_ITO_BLACK else c for c in PALETTE)
 
 
 def aircraft_colour(aircraft_id: int) -> str:
     """The colour of aircraft ``aircraft_id`` (1..250): by id, so it never changes while flying."""
-    return OKABE_ITO[(int(aircraft_id) - 1) % len(OKABE_ITO)]
+    return OKABE_ITO[palette_index(aircraft_id)]

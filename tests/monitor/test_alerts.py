@@ -131,10 +131,13 @@ def test_hysteresis_reaches_the_view_through_the_previous_kinds():
     assert _kinds(_row(after, 2)) == ["off radius"]
 
 
-def test_colours_are_okabe_ito_by_id_without_black():
-    assert aircraft_colour(1) == "#E69F00" and aircraft_colour(5) == "#0072B2"
-    assert [aircraft_colour(i) for i in range(1, 8)] == list(OKABE_ITO) and "#000000" not in OKABE_ITO
-    assert aircraft_colour(8) == aircraft_colour(1)
+def test_colours_are_the_figures_okabe_ito_by_id_with_black_drawn_white():
+    from mission.analysis.style import PALETTE  # the figures' colours: the same, by id
+
+    assert aircraft_colour(1) == "#0072B2" == PALETTE[0] and aircraft_colour(2) == "#E69F00"
+    assert [aircraft_colour(i) for i in range(1, 8)] == list(PALETTE[:7]) and "#000000" not in OKABE_ITO
+    assert aircraft_colour(8) == "#FFFFFF"  # the palette's black, on the dark map
+    assert aircraft_colour(9) == aircraft_colour(1)
     row = _row(build_view({3: Observed(follower(3), 0.1, True)}, None, 1.5), 3)
     assert row["colour"] == OKABE_ITO[2]
 
