@@ -27,9 +27,9 @@ def run_js(body: str):
 def test_fit_shows_the_bounds_whole_with_a_margin():
     f = run_js("V.fit({x0: -300, x1: 300, y0: -100, y1: 500}, 800, 600)")
     assert (f["cx"], f["cy"]) == (0.0, 200.0)
-    assert f["scale"] == pytest.approx(600 / (600 * 1.12))  # the taller side decides
+    assert f["scale"] == pytest.approx(600 / (600 * 1.25))  # the taller side decides
     one = run_js("V.fit(V.bounds([[10, 20]], []), 800, 600)")  # one aircraft: at least 400 m shown
-    assert one["scale"] == pytest.approx(600 / (400 * 1.12))
+    assert one["scale"] == pytest.approx(600 / (400 * 1.25))
     assert run_js("V.bounds([], [])") is None and run_js("V.bounds([[NaN, 0]], [])") is None
     assert run_js("V.bounds([[0, 0]], [[100, 0, 50]])") == {"x0": 0, "x1": 150, "y0": -50, "y1": 50}
 

@@ -6,7 +6,7 @@
 
 const Viewport = (() => {
   const MIN_SPAN_M = 400; // a fit never shows less than this: one aircraft alone is not a 20 m view
-  const MARGIN = 1.12; // 12 % around what is fitted
+  const MARGIN = 1.25; // 25 % around what is fitted: a fast aircraft on its way out stays in view a while
   const MIN_SCALE = 1e-4, MAX_SCALE = 50; // px per metre: 10 000 km to 2 cm per pixel
 
   // Bounds {x0, x1, y0, y1} of points [[x, y]] and circles [[x, y, r]]; null if there are none.
