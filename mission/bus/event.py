@@ -17,8 +17,10 @@ from typing import Literal
 
 import msgspec
 
+from mission.bus.drop import DropReason
 from mission.bus.keys import ID_MAX, ID_MIN
-from mission.bus.message import SEQ_MAX, DropReason
+from mission.bus.message import SEQ_MAX
+from mission.bus.strict import decode_strict
 from mission.errors import MessageRejected
 
 EVENT_SCHEMA_VERSION = 1
@@ -80,15 +82,6 @@ def encode_event(msg: EventMessage) -> bytes:
 
 def decode_event(payload: bytes) -> EventMessage:
     """The EventMessage in ``payload``; raises MessageRejected (never anything else) if refused."""
-    if len(payload) > MAX_EVENT_BYTES:
-        raise MessageRejected(DropReason.OVERSIZED, f"{len(payload)} bytes > {MAX_EVENT_BYTES}")
-    try:
-        msg = _decoder.decode(payload)
-    except (msgspec.DecodeError, msgspec.ValidationError) as exc:
-        try:
-            raw = msgspec.msgpack.decode(payload)
-        except (msgspec.DecodeError, RecursionError):
-            raw = None
-        other_version = isinstance(raw, list) and raw and type(raw[0]) is int and raw[0] != EVENT_SCHEMA_VERSION
-        raise MessageRejected(DropReason.VERSION if other_version else DropReason.MALFORMED, str(exc)) from None
-    return validate_event(msg)
+    return decode_strict(
+        payload, _decoder, max_bytes=MAX_EVENT_BYTES, version=EVENT_SCHEMA_VERSION, validate=validate_event
+    )

@@ -8,13 +8,14 @@ self-consistent schema-1 state raises :class:`MessageRejected` carrying a :class
 
 from __future__ import annotations
 
-import enum
 import math
 from typing import Literal
 
 import msgspec
 
+from mission.bus.drop import DropReason
 from mission.bus.keys import ID_MAX, ID_MIN
+from mission.bus.strict import decode_strict
 from mission.errors import MessageRejected  # its home is mission.errors (one root); importable from here
 
 SCHEMA_VERSION = 1  # fields appended since (pilot_override, nonce) are optional: still schema 1
@@ -25,35 +26,6 @@ NONCE_MAX = 2**63 - 1
 HOPS_MAX = ID_MAX  # a path to a leader cannot visit more aircraft than exist
 
 Role = Literal["leader", "follower"]
-
-
-class DropReason(str, enum.Enum):
-    """Why a received sample was dropped (the keys of ``BusStats.dropped``)."""
-
-    OVERSIZED = "oversized"  # payload longer than MAX_PAYLOAD_BYTES
-    MALFORMED = "malformed"  # not MessagePack, or not the schema's shape and types
-    VERSION = "version"  # an array whose first element is a schema version other than ours
-    NON_FINITE = "non_finite"  # NaN or infinity in a float field
-    INVALID = "invalid"  # finite and well-typed but out of range or inconsistent
-    SPOOFED = "spoofed"  # id in the key != id in the payload, or someone else using our own id
-    # Our own sample (our id and session nonce) routed back to us: zenoh's router mesh can loop a
-    # sample back to its origin while its routes re-form (seen after a partition heals). Harmless,
-    # and counted apart so that it never reads as a spoof.
-    ECHO = "echo"
-    BAD_KEY = "bad_key"  # key under the swarm prefix that does not name an aircraft id
-    OUT_OF_ORDER = "out_of_order"  # sequence number older than one already accepted from that id
-    # Plausibility (mission.bus.plausible), against the scenario and the sender's own history:
-    UNKNOWN_ID = "unknown_id"  # sender (or the out-neighbour / root leader it names) not in the scenario
-    WRONG_ROLE = "wrong_role"  # role other than the scenario's for that id, or a root leader that is not a leader
-    IMPLAUSIBLE_MOTION = "implausible_motion"  # speed or turn rate far outside the scenario's, or a jump in position
-    SEQ_JUMP = "seq_jump"  # seq far ahead of what the sender can have sent since (2**63-1 must not silence it)
-    CLOCK_JUMP = "clock_jump"  # time_s backwards, or ahead of the time elapsed here: a restart, not news
-    NEW_SESSION = "new_session"  # first messages of a new nonce (a restart), held until it is confirmed
-    REPLAY = "replay"  # an ended session's message no newer than the last taken from it: a recording
-    # The signed bus (mission.bus.signing), checked before anything else:
-    UNSIGNED = "unsigned"  # no signature envelope: an old or open-bus peer on a signed bus
-    BAD_SIGNATURE = "bad_signature"  # not signed by that aircraft's key (or no key for that id)
-    STALE = "stale"  # signed time stamp outside the replay window around the receiver's clock
 
 
 class StateMessage(msgspec.Struct, array_like=True, frozen=True, gc=False, tag=SCHEMA_VERSION):
@@ -206,22 +178,4 @@ def encode(msg: StateMessage) -> bytes:
 
 def decode(payload: bytes) -> StateMessage:
     """The StateMessage in ``payload``; raises MessageRejected (never anything else) if refused."""
-    if len(payload) > MAX_PAYLOAD_BYTES:
-        raise MessageRejected(DropReason.OVERSIZED, f"{len(payload)} bytes > {MAX_PAYLOAD_BYTES}")
-    try:
-        msg = _decoder.decode(payload)
-    except (msgspec.DecodeError, msgspec.ValidationError) as exc:
-        raise MessageRejected(_classify_failure(payload), str(exc)) from None
-    return validate(msg)
-
-
-def _classify_failure(payload: bytes) -> DropReason:
-    """VERSION if the payload looks like a state message of another schema, else MALFORMED."""
-    try:
-        raw = msgspec.msgpack.decode(payload)
-    except (msgspec.DecodeError, RecursionError):
-        return DropReason.MALFORMED
-    if isinstance(raw, list) and raw and isinstance(raw[0], int) and not isinstance(raw[0], bool):
-        if raw[0] != SCHEMA_VERSION:
-            return DropReason.VERSION
-    return DropReason.MALFORMED
+    return decode_strict(payload, _decoder, max_bytes=MAX_PAYLOAD_BYTES, version=SCHEMA_VERSION, validate=validate)
