@@ -49,6 +49,9 @@ DEFAULT_STREAM_HZ: dict[int, float] = {
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: 10.0,
     mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
     mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 1.0,
+    # ArduPlane's own wind estimate, in SRn_EXTRA3 at its 1 Hz default (GCS_MAVLink_Parameters.cpp
+    # AP_MAV_DEFAULT_STREAM_RATE_EXTRA3 for ArduPlane; STREAM_EXTRA3_msgs has MSG_WIND).
+    mavlink.MAVLINK_MSG_ID_WIND: 1.0,
 }
 
 # REQUEST_DATA_STREAM groups (MAV_DATA_STREAM) -> messages, and the SRn_ parameter of each,
@@ -61,7 +64,7 @@ DATA_STREAMS: dict[int, tuple[str, tuple[int, ...]]] = {
     mavlink.MAV_DATA_STREAM_POSITION: ("POSITION", (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,)),
     mavlink.MAV_DATA_STREAM_EXTRA1: ("EXTRA1", (mavlink.MAVLINK_MSG_ID_ATTITUDE,)),
     mavlink.MAV_DATA_STREAM_EXTRA2: ("EXTRA2", (mavlink.MAVLINK_MSG_ID_VFR_HUD,)),
-    mavlink.MAV_DATA_STREAM_EXTRA3: ("EXTRA3", (mavlink.MAVLINK_MSG_ID_SYSTEM_TIME,)),
+    mavlink.MAV_DATA_STREAM_EXTRA3: ("EXTRA3", (mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, mavlink.MAVLINK_MSG_ID_WIND)),
 }
 
 # What goes both ways at the control rate (the streams, the setpoints, the heartbeats and the

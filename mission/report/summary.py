@@ -15,6 +15,8 @@ import numpy as np
 
 from mission.report.logs import AircraftLogs, bus_counters, completeness, gather
 from mission.report.separation import min_separation
+from mission.report.wind import WindTrace, wind_judgement
+from mission.sim.problem import TURBULENCE_BAND
 from mission.sim.summary import RATE_WINDOW_S, convergence_from_log, vehicle_summary
 
 
@@ -42,6 +44,8 @@ class Track:
     clock: np.ndarray | None = None
     logs: AircraftLogs | None = None
     skips: np.ndarray | None = None  # per tick: ticks skipped before it
+    airspeed: np.ndarray | None = None  # per tick: the vehicle's airspeed (m/s, VFR_HUD)
+    bank: np.ndarray | None = None  # per tick: the bank the agent commanded (rad)
 
 
 def _as_dirs(log_dirs) -> list[Path]:
@@ -94,6 +98,8 @@ def tracks_from_logs(per: dict[int, AircraftLogs], ids) -> dict[int, Track]:
             clock=wall if np.any(np.isnan(utc)) else utc,
             logs=logs,
             skips=col("skipped"),
+            airspeed=col("speed", math.nan),
+            bank=col("bank"),
         )
     return tracks
 
@@ -121,6 +127,8 @@ def truncated(tr: Track, duration_s: float) -> Track:
         z=cut(tr.z),
         clock=cut(tr.clock),
         skips=cut(tr.skips),
+        airspeed=cut(tr.airspeed),
+        bank=cut(tr.bank),
         late=tr.late,
         out=outs[-1] if outs else tr.out,
         root=roots[-1] if roots else tr.root,
@@ -173,6 +181,8 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
         row = vehicle_summary(
             fv, float(np.mean(radius[tail])), float(np.mean(tr.u[tail])), conv, t_conv, float(np.sum(dt * (tr.sat > 0)))
         )
+        if plan.scenario.wind is not None:
+            _judge_in_wind(row, plan.scenario, tr, (tx, ty), r_exp, omega)
         row["deadlines_met"] = round(1.0 - tr.late / max(1, tr.ticks), 4)
         row["telemetry_gaps"] = int(np.sum(tr.skips)) if tr.skips is not None else tr.skipped
         row["autopilot"], row["mode"] = autopilot_and_mode(tr.events)
@@ -190,7 +200,46 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
         "logs_complete": complete,
         "vehicles": rows,
     }
+    if plan.scenario.wind is not None:
+        summary["wind"] = wind_summary(plan.scenario)
     return summary, flown_plan
+
+
+def wind_summary(scenario) -> dict:
+    """The top-level ``wind`` object: the scenario's wind, the law's mode and the band judged by."""
+    w = scenario.wind
+    return {
+        "speed": w.speed_mps,
+        "from_deg": w.from_deg,
+        "design_speed": w.design_speed_mps,
+        "turbulence": w.turbulence,
+        "seed": w.seed,
+        "mode": scenario.guidance.wind_mode,
+        "band": TURBULENCE_BAND[w.turbulence],
+    }
+
+
+def _judge_in_wind(row: dict, scenario, tr: Track, target, r_exp, omega) -> None:
+    """A row judged by the wind rule (docs/guides/wind.md): its wind keys, and ``converged`` /
+    ``t_converged`` from the settle window instead of the still-air 1% band."""
+    t = tr.t - tr.t[0]
+    n = t.size
+    trace = WindTrace(
+        t, tr.x, tr.y, tr.u,
+        tr.airspeed if tr.airspeed is not None else np.full(n, math.nan),
+        tr.bank if tr.bank is not None else np.zeros(n),
+    )  # fmt: skip
+    judged = wind_judgement(trace, target, r_exp, omega, float(t[-1]), TURBULENCE_BAND[scenario.wind.turbulence])
+    start = judged.pop("t_window")
+    row.update({k: (_rounded(v, 5 if "error" in k else 2) if isinstance(v, float) else v) for k, v in judged.items()})
+    if not row["converged"]:
+        row["t_converged"] = None
+    elif row["t_converged"] is None and start is not None:
+        row["t_converged"] = round(start, 2)
+
+
+def _rounded(value: float, digits: int) -> float | None:
+    return round(value, digits) if math.isfinite(value) else None
 
 
 def separation(tracks: dict[int, Track], rate_hz: float) -> dict:

@@ -197,6 +197,23 @@ def test_the_sim_summary_has_exactly_the_documented_fields(tmp_path, capsys):
         assert set(row) == sim_vehicle
 
 
+def test_the_sim_summary_in_wind_has_exactly_the_documented_fields(tmp_path, capsys):
+    """With [wind] the sim summary adds exactly the fields documented as "... in wind" for sim."""
+    out = tmp_path / "summary.json"
+    code = main(["sim", str(CONFIG / "wind.toml"), "--duration", "5", "--engine", "numpy", "--json", str(out)])
+    assert code in (0, 1)
+    summary = json.loads(out.read_text())
+    fields = _summary_fields()
+
+    def sim(table):
+        return {k for k, v in fields[table].items() if v in ("all", "sim", "all, in wind", "sim, in wind")}
+
+    assert set(summary) == sim("Top level")
+    assert set(summary["wind"]) == {"speed", "from_deg", "design_speed", "turbulence", "seed", "mode", "band"}
+    for row in summary["vehicles"]:
+        assert set(row) == sim("Vehicle")
+
+
 def test_the_swarm_summary_fields_are_documented():
     """`swarm_summary` (what `mission swarm` and `mission report` print) on tracks of a flown
     circle: every field it writes is in the doc, and every 'all' field is in it."""

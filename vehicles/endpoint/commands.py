@@ -11,7 +11,6 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from vehicles.mavlink_profile import (
-    DEFAULT_STREAM_HZ,
     MAV_CMD_GUIDED_CHANGE_ALTITUDE,
     MAV_CMD_GUIDED_CHANGE_HEADING,
     MAV_CMD_GUIDED_CHANGE_SPEED,
@@ -105,10 +104,10 @@ def set_message_interval(v, link, cmd: VehicleCommand) -> Reply:
     msgid, interval_us = _msgid(cmd.params[0]), cmd.params[1]
     if msgid is None or not math.isfinite(interval_us):
         return DENIED
-    if msgid not in DEFAULT_STREAM_HZ:
+    if msgid not in v.stream_hz:
         return FAILED
     if interval_us == 0:
-        interval = 1.0 / DEFAULT_STREAM_HZ[msgid]
+        interval = 1.0 / v.stream_hz[msgid]
     elif interval_us == -1:
         interval = 0.0
     elif interval_us < 0:
@@ -123,7 +122,7 @@ def get_message_interval(v, link, cmd: VehicleCommand) -> Reply:
     msgid = _msgid(cmd.params[0])
     if msgid is None:
         return DENIED
-    if msgid not in DEFAULT_STREAM_HZ:
+    if msgid not in v.stream_hz:
         return FAILED
     interval = link.streams.interval_s(msgid)
     return Reply(

@@ -54,6 +54,7 @@ from .params import ParamStore, initial_values, param_specs
 from .peers import PeerBook, SteeringOwner
 from .safety import Failsafes
 from .serving import Link, LinkIO, Serving
+from .streams import LinkStreams
 
 log = logging.getLogger(__name__)
 
@@ -146,7 +147,7 @@ class VehicleEndpoint(Serving, LinkIO, SafetyChecks):
             )
             channel = Channel(url, codec)
             channel.fast_path = FastPath(FAST_PATH_MESSAGES)
-            self._links.append(Link(index, channel))
+            self._links.append(Link(index, channel, LinkStreams.at_rates(self.stream_hz)))
         left_deg, right_deg = (math.degrees(a) for a in backend.physical_bank_limits())
         specs = param_specs(len(urls), left_deg, right_deg, profile)
         values = initial_values(
@@ -282,7 +283,7 @@ class VehicleEndpoint(Serving, LinkIO, SafetyChecks):
 
     def encode(self, msgid: int):
         """Telemetry message ``msgid`` now; ``KeyError`` if the vehicle has none."""
-        return telemetry.encode(msgid, self.snapshot())
+        return self.encoders[msgid](self.snapshot())
 
     def set_armed(self, armed: bool) -> None:
         if armed == self._armed:

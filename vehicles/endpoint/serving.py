@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from vehicles.mavlink_io import Channel
+from vehicles.mavlink_profile import DEFAULT_STREAM_HZ
 from vehicles.mavlink_profile import mavlink as M
 
 from . import messages, modes, telemetry
@@ -164,6 +165,9 @@ class LinkIO:
 
     # message type -> handler; another autopilot's profile (vehicles.px4) has its own table
     handlers = messages.HANDLERS
+    # the streams a link starts with (msgid -> Hz) and their encoders: the profile's own
+    stream_hz: dict[int, float] = DEFAULT_STREAM_HZ
+    encoders = telemetry.ENCODERS
 
     # --- sending --------------------------------------------------------------------------
     def _send_due(self) -> None:
@@ -179,7 +183,7 @@ class LinkIO:
                 due += self._heartbeat(link, now_wall)
             for msgid in link.streams.take_due(self._sim_s, now_wall, held):
                 snap = snap or self.snapshot()
-                due.append(telemetry.encode(msgid, snap))
+                due.append(self.encoders[msgid](snap))
             link.channel.send_many(due)
 
     def _heartbeat(self, link: Link, now_wall: float) -> list:

@@ -45,6 +45,11 @@ class LinkStreams:
     last_heartbeat_wall: float = -math.inf
     held_due_wall: dict[int, float] = field(default_factory=dict)  # msgid -> wall time (while held)
 
+    @classmethod
+    def at_rates(cls, stream_hz: dict[int, float]) -> "LinkStreams":
+        """A link's schedule for a profile's own default streams (msgid -> Hz)."""
+        return cls({m: 1.0 / hz for m, hz in stream_hz.items() if hz > 0})
+
     def set_interval(self, msgid: int, interval_s: float, sim_s: float) -> None:
         """Send ``msgid`` every ``interval_s`` simulated seconds from now on (0: stop)."""
         self.intervals_s[msgid] = capped_interval_s(interval_s)

@@ -169,14 +169,22 @@ def fence_status(snap: Snapshot):
     )
 
 
+def wind_ne_mps(s: BackendState) -> tuple[float, float]:
+    """The wind (north, east, m/s, where it blows TO) an autopilot estimates from its wind
+    triangle: ground velocity minus the true airspeed along the heading (sideslip neglected).
+    This is ArduPilot DCM's straight-flight form (AP_AHRS_DCM::estimate_wind) without its ~1 s
+    low-pass; EKF3's and PX4's EKF2 wind states are smoother, so gusts show here sooner."""
+    return s.vn_mps - s.airspeed_mps * math.cos(s.yaw_rad), s.ve_mps - s.airspeed_mps * math.sin(s.yaw_rad)
+
+
 def wind(snap: Snapshot):
-    """ArduPilot's WIND (168) as its own estimator forms it: ground velocity minus the air velocity
-    (airspeed along the heading; sideslip neglected). ``direction`` is where it blows FROM, deg."""
-    s = snap.state
-    wind_n = s.vn_mps - s.airspeed_mps * math.cos(s.yaw_rad)
-    wind_e = s.ve_mps - s.airspeed_mps * math.sin(s.yaw_rad)
-    direction = math.degrees(math.atan2(-wind_e, -wind_n)) % 360.0
-    return M.MAVLink_wind_message(direction, math.hypot(wind_n, wind_e), 0.0)  # no vertical wind modelled
+    """WIND (168) as GCS_MAVLINK_Plane::send_wind forms it from ``AP::ahrs().wind_estimate()``:
+    ``direction = degrees(atan2f(-wind.y, -wind.x))``, where it blows FROM, in -180..180 (not
+    wrapped: 306.9 deg goes out as -53.1), ``speed = wind.length()``, ``speed_z = wind.z`` (NED,
+    + down; no vertical wind is modelled, so 0)."""
+    wind_n, wind_e = wind_ne_mps(snap.state)
+    direction = math.degrees(math.atan2(-wind_e, -wind_n))
+    return M.MAVLink_wind_message(direction, math.hypot(wind_n, wind_e), 0.0)
 
 
 ENCODERS = {

@@ -4,5 +4,6 @@
 - :mod:`.params` — PX4's parameter table and its INT32 wire encoding
 - :mod:`.offboard` — the SET_ATTITUDE_TARGET mask rules, proof of life, our thrust model (pure)
 - :mod:`.handlers` — PX4's message handlers and command table
+- :mod:`.streams` — what it streams: WIND_COV (PX4's wind estimate) in place of ArduPilot's WIND
 - :mod:`.endpoint` — ``Px4Endpoint``
 """

@@ -18,7 +18,7 @@ from vehicles.errors import VehicleConfigError
 from vehicles.mavlink_profile import MODE_NAMES as AP_MODE_NAMES
 from vehicles.mavlink_profile import mavlink as M
 
-from . import facts, handlers, offboard
+from . import facts, handlers, offboard, streams
 from .params import Px4ParamStore, initial_values, param_specs
 
 # HEARTBEAT base_mode flags per behaviour (src/modules/mavlink/streams/HEARTBEAT.hpp sets
@@ -43,6 +43,8 @@ class Px4Endpoint(VehicleEndpoint):
     (default STABILIZED: wings level); ``initial_params`` use PX4's names."""
 
     handlers = handlers.HANDLERS
+    stream_hz = streams.STREAM_HZ  # WIND_COV (PX4's wind) in place of ArduPilot's WIND
+    encoders = streams.ENCODERS
 
     def __init__(self, backend, *, initial_mode: str = "STABILIZED", initial_params=None, profile="px4", **kw):
         name = initial_mode.upper()
