@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
+from mission.analysis import wind_figures
 from mission.analysis.direct_labels import label_line_ends, text_colour_kwargs
 from mission.analysis.graph import graph_figure
 from mission.analysis.marks import converged_times, first_sample, orbit_label_angles, sample_at
@@ -35,21 +36,34 @@ MAX_ORBIT_LABELS = 8
 ORBIT_HALO = [pe.Stroke(linewidth=4.2, foreground="white"), pe.Normal()]
 
 
-def write_figures(plan, t, x, y, u, out_dir, title_suffix="", summary=None) -> list[Path]:
+def write_figures(plan, t, x, y, u, out_dir, title_suffix="", summary=None, airspeed=None) -> list[Path]:
     """Write the four PNGs into ``out_dir``; return their paths. ``summary``: the run's summary
-    JSON (``mission sim``/``swarm``/``report``), for the convergence markers."""
+    JSON (``mission sim``/``swarm``/``report``), for the convergence markers. In wind the ground
+    tracks carry the wind arrow, and two more: the distance per lap and, given ``airspeed``
+    ``(K, N)``, airspeed against ground speed (:mod:`mission.analysis.wind_figures`)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     name = plan.scenario.name
+    wind = plan.scenario.wind
     t, x, y, u = (np.asarray(a, dtype=float) for a in (t, x, y, u))
     t_conv = converged_times(plan, t, x, summary)
     with figure_style():
-        return [
-            save(trajectory_figure(plan, x, y, t, t_conv, title_suffix), out_dir / f"{name}_trajectories.png"),
+        tracks = trajectory_figure(plan, x, y, t, t_conv, title_suffix)
+        if wind is not None:
+            wind_figures.draw_wind_arrow(tracks.axes[0], wind)
+        paths = [
+            save(tracks, out_dir / f"{name}_trajectories.png"),
             save(distance_figure(plan, t, x, y, t_conv, title_suffix), out_dir / f"{name}_distance.png"),
             save(turn_rate_figure(plan, t, u, t_conv, title_suffix), out_dir / f"{name}_turn_rates.png"),
             save(graph_figure(plan), out_dir / f"{name}_graph.png"),
         ]
+        if wind is not None:
+            laps = wind_figures.lap_distance_figure(plan, t, x, y, title_suffix)
+            paths.append(save(laps, out_dir / f"{name}_laps.png"))
+            if airspeed is not None:
+                speeds = wind_figures.speeds_figure(plan, t, x, y, np.asarray(airspeed, dtype=float), title_suffix)
+                paths.append(save(speeds, out_dir / f"{name}_speeds.png"))
+        return paths
 
 
 def write_graph_figure(plan, path) -> Path:

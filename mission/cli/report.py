@@ -39,10 +39,11 @@ def run(args: argparse.Namespace) -> int:
     write_json(rep.summary, args.json or "-")
     if args.plot:
         from mission.analysis.plots import write_figures
-        from mission.report.summary import common_traces
+        from mission.report.summary import common_airspeed, common_traces
 
         t, x, y, u = common_traces(rep.flown_plan, rep.tracks, rep.time_scale)
-        paths = write_figures(rep.flown_plan, t, x, y, u, args.plot, " (flight logs)", rep.summary)
+        speeds = common_airspeed(rep.flown_plan, rep.tracks)
+        paths = write_figures(rep.flown_plan, t, x, y, u, args.plot, " (flight logs)", rep.summary, speeds)
         print(f"figures: {', '.join(str(p) for p in paths)}", file=sys.stderr)
     return 0
 

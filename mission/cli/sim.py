@@ -58,8 +58,9 @@ def run(args) -> int:
         from mission.analysis.plots import write_figures
 
         paths = write_figures(
-            plan, result.trace_t, result.trace_x, result.trace_y, result.trace_u, args.plot, summary=summary
-        )
+            plan, result.trace_t, result.trace_x, result.trace_y, result.trace_u, args.plot, summary=summary,
+            airspeed=result.trace_airspeed,
+        )  # fmt: skip
         print(f"figures: {', '.join(str(p) for p in paths)}", file=sys.stderr)
     print(result_line(summary), file=sys.stderr)
     return 0 if summary["converged"] else 1

@@ -144,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
     from mission.linkemu import parse_link_spec
     from mission.plan import build_plan, require_flyable
     from mission.report import summarise, write_run_record
-    from mission.report.summary import common_traces
+    from mission.report.summary import common_airspeed, common_traces
     from mission.scenario import load_scenario
     from mission.swarm.options import SwarmOptions, require_swarm_rt, vehicle_rt_priority
     from mission.swarm.run import Swarm
@@ -263,7 +263,8 @@ def run(args: argparse.Namespace) -> int:
         from mission.analysis.plots import write_figures
 
         t, x, y, u = common_traces(flown_plan, tracks, args.time_scale)
-        paths = write_figures(flown_plan, t, x, y, u, args.plot, f" (swarm, {args.backend})", summary)
+        speeds = common_airspeed(flown_plan, tracks)
+        paths = write_figures(flown_plan, t, x, y, u, args.plot, f" (swarm, {args.backend})", summary, speeds)
         print(f"figures: {', '.join(str(p) for p in paths)}", file=sys.stderr)
     print(result_line(summary), file=sys.stderr)
     if interrupted:

@@ -277,20 +277,32 @@ def _position_and_clock(tr: Track) -> tuple[np.ndarray, np.ndarray]:
 def common_traces(plan, tracks: dict[int, Track], time_scale: float, samples: int = 2000):
     """Arrays for :func:`mission.analysis.plots.write_figures`: every log resampled onto one time
     base (the shared wall clock times the time scale, so offsets between vehicle clocks vanish)."""
+    grid = _common_grid(plan, tracks, samples)
+    x, y, u = (_resampled(plan, tracks, grid, name) for name in ("x", "y", "u"))
+    return (grid - grid[0]) * time_scale, x, y, u
+
+
+def common_airspeed(plan, tracks: dict[int, Track], samples: int = 2000) -> np.ndarray:
+    """The logged airspeeds ``(samples, N)`` on :func:`common_traces`' time base (for the wind
+    figures' airspeed against ground speed)."""
+    return _resampled(plan, tracks, _common_grid(plan, tracks, samples), "airspeed")
+
+
+def _common_grid(plan, tracks: dict[int, Track], samples: int) -> np.ndarray:
     ids = [v.id for v in plan.vehicles if v.id in tracks and tracks[v.id].t.size > 1]
     w0 = min(tracks[i].wall[0] for i in ids)
     w1 = max(tracks[i].wall[-1] for i in ids)
-    grid = np.linspace(w0, w1, samples)
-    n = len(plan.vehicles)
-    x = np.full((samples, n), math.nan)
-    y = np.full((samples, n), math.nan)
-    u = np.full((samples, n), math.nan)
+    return np.linspace(w0, w1, samples)
+
+
+def _resampled(plan, tracks: dict[int, Track], grid: np.ndarray, name: str) -> np.ndarray:
+    """Track field ``name`` of every aircraft on the wall-clock ``grid`` (NaN outside its log)."""
+    out = np.full((grid.size, len(plan.vehicles)), math.nan)
     for k, v in enumerate(plan.vehicles):
         tr = tracks.get(v.id)
-        if tr is None or tr.t.size < 2:
+        values = None if tr is None else getattr(tr, name)
+        if tr is None or tr.t.size < 2 or values is None:
             continue
         inside = (grid >= tr.wall[0]) & (grid <= tr.wall[-1])
-        x[inside, k] = np.interp(grid[inside], tr.wall, tr.x)
-        y[inside, k] = np.interp(grid[inside], tr.wall, tr.y)
-        u[inside, k] = np.interp(grid[inside], tr.wall, tr.u)
-    return (grid - w0) * time_scale, x, y, u
+        out[inside, k] = np.interp(grid[inside], tr.wall, values)
+    return out

@@ -8,6 +8,7 @@ import pytest
 
 from mission.agent.flightlog import latest_log, read_flight_log
 from mission.plan import build_plan
+from mission.report import summarise
 from mission.scenario import load_scenario
 from mission.swarm.run import Swarm, SwarmOptions
 from tests.conftest import CONFIG
@@ -22,7 +23,8 @@ def test_mock_swarm_in_wind_holds_its_orbits_with_the_ground_frame_law(tmp_path)
     plan = build_plan(load_scenario(path))
     opts = SwarmOptions(scenario_path=path, time_scale=5.0, duration_s=DURATION_S, log_dir=tmp_path)
     with Swarm(plan, opts) as swarm:
-        swarm.run_for(DURATION_S)
+        flown = swarm.run_for(DURATION_S)
+        name = swarm.swarm_name
     for vp in plan.vehicles:
         spec = plan.scenario.vehicle(vp.id)
         _, rows, _ = read_flight_log(latest_log(tmp_path, vp.id))
@@ -35,3 +37,16 @@ def test_mock_swarm_in_wind_holds_its_orbits_with_the_ground_frame_law(tmp_path)
         lo, hi = spec.airspeed_bounds
         assert max(airspeed) - min(airspeed) > 8.0, (vp.id, min(airspeed), max(airspeed))
         assert lo - 0.5 <= min(airspeed) and max(airspeed) <= hi + 0.5
+    # The summary `mission swarm` prints, from the same logs: judged by the wind rule (light
+    # turbulence: the 5% band on lap means), with the batch simulator's wind keys.
+    summary = summarise(plan, [tmp_path], name, "swarm-mock", flown).summary
+    assert summary["wind"] == {**summary["wind"], "speed": 6.5, "from_deg": 250.0, "band": 0.05}
+    for row in summary["vehicles"]:
+        r = row["radius_expected"]
+        assert row["encircles"], row
+        assert row["converged"] and row["t_converged"] is not None, row
+        assert 0.9 * r < row["ground_distance_min"] < r < row["ground_distance_max"] < 1.1 * r, row
+        assert row["lap_distance_error_max"] <= 0.05 and row["ground_distance_rms_error"] < 0.05, row
+        assert row["airspeed_max"] - row["airspeed_min"] > 8.0, row  # the hold swings the airspeed
+        assert 0.0 < row["bank_peak_deg"] <= 35.0 + 1e-6, row  # within the strongest side's limit
+    assert summary["converged"] is True
