@@ -156,3 +156,14 @@ def test_a_wide_link_keeps_every_stream_and_a_too_narrow_one_says_so():
     narrow = budget(plan_streams(20.0, 9600), 20.0, 9600)
     assert narrow.worst_share > 1.0  # 20 Hz control does not fit 9600 baud whatever is slowed
     assert "% of the busier direction" in narrow.describe()
+
+
+def test_the_wind_estimate_is_planned_and_a_signed_57600_link_still_carries_everything():
+    """WIND (168) streams by default (SRn_EXTRA3, 1 Hz): it is in the agent's plan and the
+    signed 57 600 baud mix still fits half the line without slowing anything."""
+    fixed = {M.MAVLINK_MSG_ID_SYS_STATUS: 1.0}
+    rates = plan_streams(20.0, 57600, True, fixed)
+    assert rates[M.MAVLINK_MSG_ID_WIND] == DEFAULT_STREAM_HZ[M.MAVLINK_MSG_ID_WIND] == 1.0
+    assert rates == {**{m: (20.0 if m in ESSENTIAL else hz) for m, hz in DEFAULT_STREAM_HZ.items()}, **fixed}
+    assert budget(rates, 20.0, 57600).downlink_Bps <= HEADROOM * capacity_bytes_per_s(57600)
+    assert plan_streams(20.0, 38400, True, fixed)[M.MAVLINK_MSG_ID_WIND] == 0.5  # slowed, never off
