@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mission.report.autopilot_wind import estimated_wind
 from mission.report.logs import AircraftLogs, bus_counters, completeness, gather
 from mission.report.separation import min_separation
 from mission.report.wind import WindTrace, wind_judgement
@@ -236,6 +237,11 @@ def _judge_in_wind(row: dict, scenario, tr: Track, target, r_exp, omega) -> None
         row["t_converged"] = None
     elif row["t_converged"] is None and start is not None:
         row["t_converged"] = round(start, 2)
+    if start is not None and tr.logs is not None:  # what the autopilot itself estimated meanwhile
+        tlogs = [f.path.with_suffix(".tlog") for f in tr.logs.files]
+        estimate = estimated_wind(tlogs, float(tr.t[0]) + start, float(tr.t[-1]))
+        if estimate is not None:
+            row["wind_estimated"] = estimate
 
 
 def _rounded(value: float, digits: int) -> float | None:

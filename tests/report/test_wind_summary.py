@@ -7,12 +7,17 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pymavlink.dialects.v10 import ardupilotmega as M1
 
 from mission.plan import build_plan
+from mission.report.autopilot_wind import estimated_wind, wind_samples
 from mission.report.summary import Track, swarm_summary
 from mission.report.wind import WindTrace, ground_speed, settle_window, wind_judgement, winding
 from mission.scenario import load_scenario
 from tests.conftest import CONFIG
+from vehicles.mavlink_io import new_codec, signing_key
+from vehicles.mavlink_profile import mavlink as M
+from vehicles.tlog import TlogWriter, VehicleClock
 
 R, RATE = 300.0, 25.0 / 300.0  # a 300 m orbit at 25 m/s, counter-clockwise
 
@@ -101,3 +106,36 @@ def test_the_swarm_summary_in_wind_has_the_wind_keys_and_judges_by_the_band():
         assert row["ground_distance_max"] / row["radius_expected"] == pytest.approx(1.03, abs=1e-3)
         assert row["airspeed_min"] == pytest.approx(20.0, abs=0.01)
         assert row["bank_peak_deg"] == pytest.approx(math.degrees(0.3), abs=0.01)
+
+
+def test_the_autopilots_estimate_is_read_back_from_a_tlog_with_signed_and_trimmed_frames(tmp_path):
+    """A real tlog (vehicles.tlog's writer, a signed MAVLink 2 codec, an unsigned MAVLink 1
+    frame among them) with ArduPilot's WIND in its -180..180 form and PX4's WIND_COV."""
+    now = {"s": 0.0}
+    clock = VehicleClock(lambda: now["s"], epoch_s=1.7e9)
+    codec = new_codec(7, 1, signing_key("secret"))
+    v1 = M1.MAVLink(None, srcSystem=7, srcComponent=1)
+    log = TlogWriter(tmp_path / "agent-7-1.tlog", clock)
+    try:
+        for k in range(100):
+            now["s"] = float(k)
+            msgs = [M.MAVLink_system_time_message(int((1.7e9 + k) * 1e6), k * 1000)]
+            # 5 m/s from 306.87 deg (north-west), sent as ArduPlane does: -53.13
+            msgs.append(M.MAVLink_wind_message(-53.13, 5.0, 0.0) if k % 2 else M.MAVLink_wind_cov_message(
+                k * 1_000_000, -3.0, 4.0, 0.0, 0.0, 0.0, 588.0, 0.0, 0.0))  # fmt: skip
+            for m in msgs:
+                m.pack(codec)
+            log.write_many(msgs)
+        heartbeat = M1.MAVLink_heartbeat_message(1, 3, 0, 0, 4, 3)
+        heartbeat.pack(v1)
+        assert heartbeat.get_msgbuf()[0] == 0xFE  # a MAVLink 1 frame
+        log.write(heartbeat)
+    finally:
+        log.close()
+    samples = wind_samples(tmp_path / "agent-7-1.tlog")
+    assert samples.shape == (100, 3)
+    assert samples[:, 0] == pytest.approx(np.arange(100.0), abs=1e-3)  # vehicle seconds
+    assert samples[:, 1:] == pytest.approx(np.tile([-3.0, 4.0], (100, 1)), abs=1e-3)
+    est = estimated_wind([tmp_path / "agent-7-1.tlog", tmp_path / "missing.tlog"], 50.0, 99.0)
+    assert est == {"speed": pytest.approx(5.0, abs=0.01), "from_deg": pytest.approx(306.9, abs=0.1), "samples": 50}
+    assert estimated_wind([tmp_path / "agent-7-1.tlog"], 200.0, 300.0) is None

@@ -49,4 +49,9 @@ def test_mock_swarm_in_wind_holds_its_orbits_with_the_ground_frame_law(tmp_path)
         assert row["lap_distance_error_max"] <= 0.05 and row["ground_distance_rms_error"] < 0.05, row
         assert row["airspeed_max"] - row["airspeed_min"] > 8.0, row  # the hold swings the airspeed
         assert 0.0 < row["bank_peak_deg"] <= 35.0 + 1e-6, row  # within the strongest side's limit
+        # The autopilot's own estimate (WIND, streamed by default), read back from the agent's tlog:
+        # the wind the vehicle flies in, averaged over the window's gusts.
+        est = row["wind_estimated"]
+        assert est["speed"] == pytest.approx(6.5, abs=1.0) and est["samples"] >= 100, row
+        assert abs((est["from_deg"] - 250.0 + 180.0) % 360.0 - 180.0) < 10.0, row
     assert summary["converged"] is True
