@@ -29,8 +29,9 @@ def wind_label(wind) -> str:
 
 
 def draw_wind_arrow(ax, wind) -> None:
-    """An arrow in the upper-left corner pointing where the wind blows, labelled with its speed
-    and the direction it comes from (METAR convention, as the scenario gives it)."""
+    """An arrow in the upper-left corner pointing where the wind blows; the title gains its speed
+    and the direction it comes from (METAR convention, as the scenario gives it), out of the
+    tracks' way."""
     east, north = wind.velocity_enu
     speed = math.hypot(east, north)
     if speed <= 0.0:
@@ -40,8 +41,7 @@ def draw_wind_arrow(ax, wind) -> None:
     ax.annotate("", xy=(x0 + dx, y0 + dy), xytext=(x0 - dx, y0 - dy), xycoords="axes fraction",
                 arrowprops=dict(arrowstyle="-|>", lw=2.2, color=NEUTRAL, mutation_scale=18), zorder=9,
                 gid="wind-arrow")  # fmt: skip
-    ax.text(0.02, 0.985, wind_label(wind), transform=ax.transAxes, ha="left", va="top", fontsize=9,
-            color=NEUTRAL, bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="none", alpha=0.8), zorder=9)  # fmt: skip
+    ax.set_title(f"{ax.get_title()}\n{wind_label(wind)}: the arrow shows where it blows")
 
 
 def lap_means(t, d, lap_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -123,7 +123,11 @@ def result_line(summary: dict) -> str:
     """
     vehicles = summary.get("vehicles", [])
     done = [v for v in vehicles if v.get("converged")]
-    head = f"{len(done)}/{len(vehicles)} aircraft within 1% of their radius"
+    wind = summary.get("wind")
+    if wind is None:
+        head = f"{len(done)}/{len(vehicles)} aircraft within 1% of their radius"
+    else:  # judged on the settle window's lap means (docs/reference/summary.md#convergence)
+        head = f"{len(done)}/{len(vehicles)} aircraft encircling within {100 * wind['band']:g}% of their radius (lap means)"
     if summary.get("converged") and vehicles:
         last = max((v["t_converged"] or 0.0) for v in vehicles)
         return f"converged: {head} by t={last:.0f} s"
@@ -133,6 +137,11 @@ def result_line(summary: dict) -> str:
         r, e = v.get("radius_final"), v.get("radius_expected")
         if r is None or e is None:
             details.append(f"aircraft {v['id']} has no expected orbit")
+        elif wind is not None and not v.get("encircles"):
+            details.append(f"aircraft {v['id']} does not encircle the target")
+        elif wind is not None and v.get("lap_distance_error_max") is not None:
+            off = 100 * v["lap_distance_error_max"]
+            details.append(f"aircraft {v['id']}'s lap means are out of the band (distance {off:.1f}% off {e:.1f} m)")
         else:
             details.append(f"aircraft {v['id']} ends {r:.1f} m from the target, expected {e:.1f} m")
     more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""

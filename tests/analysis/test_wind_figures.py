@@ -39,7 +39,7 @@ def test_the_wind_arrow_points_where_the_wind_blows(flown):
         (x1, y1), (x0, y0) = arrow.xy, arrow.xyann
         # From 250 deg (WSW) it blows towards 070: east-north-east.
         assert math.degrees(math.atan2(x1 - x0, y1 - y0)) % 360 == pytest.approx(70.0, abs=0.5)
-        assert any("6.5 m/s from 250°" in t.get_text() for t in fig.axes[0].texts)
+        assert "wind 6.5 m/s from 250°, light turbulence" in fig.axes[0].get_title()
         plt.close(fig)
 
 

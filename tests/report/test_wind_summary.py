@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v10 import ardupilotmega as M1
 
+from mission.cli._common import result_line
 from mission.plan import build_plan
 from mission.report.autopilot_wind import estimated_wind, wind_samples
 from mission.report.summary import Track, swarm_summary
@@ -139,3 +140,17 @@ def test_the_autopilots_estimate_is_read_back_from_a_tlog_with_signed_and_trimme
     est = estimated_wind([tmp_path / "agent-7-1.tlog", tmp_path / "missing.tlog"], 50.0, 99.0)
     assert est == {"speed": pytest.approx(5.0, abs=0.01), "from_deg": pytest.approx(306.9, abs=0.1), "samples": 50}
     assert estimated_wind([tmp_path / "agent-7-1.tlog"], 200.0, 300.0) is None
+
+
+def test_the_result_line_says_the_wind_rule():
+    summary = {"converged": False, "wind": {"band": 0.05}, "vehicles": [
+        {"id": 1, "converged": True, "t_converged": 150.0, "radius_final": 301.0, "radius_expected": 300.0,
+         "encircles": True, "lap_distance_error_max": 0.01},
+        {"id": 2, "converged": False, "t_converged": None, "radius_final": 620.0, "radius_expected": 360.0,
+         "encircles": False, "lap_distance_error_max": 0.3},
+    ]}  # fmt: skip
+    line = result_line(summary)
+    assert line.startswith("NOT converged: 1/2 aircraft encircling within 5% of their radius (lap means); ")
+    assert line.endswith("aircraft 2 does not encircle the target")
+    summary["vehicles"][1].update(encircles=True)
+    assert result_line(summary).endswith("aircraft 2's lap means are out of the band (distance 30.0% off 360.0 m)")
