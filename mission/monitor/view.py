@@ -45,6 +45,7 @@ class ScenarioFacts:
     orbits: dict[int, tuple[float, int]]  # leader id -> (radius m, direction +1 CCW / -1 CW)
     fence: Fence | None = None
     min_vertical_separation_m: float | None = None  # [safety]; None: alerts.SEPARATION_V_M
+    wind: dict | None = None  # [wind]: speed_mps, from_deg (where it comes from), turbulence
 
     def leader_omega(self, leader_id: int) -> float | None:
         """The planned orbit turn rate of ``leader_id`` (rad/s, + = CCW), None if not a leader."""
@@ -75,6 +76,13 @@ def facts_from_plan(plan) -> ScenarioFacts:
         },
         fence=None if fence == Fence() else fence,
         min_vertical_separation_m=safety.min_vertical_separation,
+        wind=None
+        if scenario.wind is None
+        else {
+            "speed_mps": float(scenario.wind.speed_mps),
+            "from_deg": float(scenario.wind.from_deg),
+            "turbulence": scenario.wind.turbulence,
+        },
     )
 
 
@@ -270,6 +278,7 @@ def build_view(
         "aircraft": rows,
         "not_heard": [] if facts is None else [{"id": i, "role": facts.roles[i]} for i in missing],
         "fence_radius_m": None if facts is None or facts.fence is None else facts.fence.radius_m,
+        "wind": None if facts is None else facts.wind,
         "origin_alt_m": None if facts is None else facts.origin_alt_m,
         "vehicle_time_s": max((r["time_s"] for r in rows if not r["stale"]), default=None),
         "stale_after_s": stale_after_s,

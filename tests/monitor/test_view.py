@@ -151,3 +151,11 @@ def test_the_fence_comes_from_the_scenario_safety_table():
     fence = facts_from_plan(build_plan(scenario)).fence
     safety = scenario.safety
     assert fence == Fence(safety.fence_radius, safety.fence_alt_min, safety.fence_alt_max) != Fence()
+
+
+def test_the_wind_comes_from_the_scenario_and_reaches_the_page_model():
+    facts = facts_from_plan(build_plan(load_scenario(CONFIG / "wind.toml")))
+    assert facts.wind == {"speed_mps": 6.5, "from_deg": 250.0, "turbulence": "light"}
+    assert build_view({}, facts, 3.0)["wind"] == facts.wind
+    still = facts_from_plan(build_plan(load_scenario(CONFIG / "case1.toml")))
+    assert still.wind is None and build_view({}, still, 3.0)["wind"] is None

@@ -106,6 +106,21 @@ function drawTarget(v, P) {
     v.target.source === "scenario" ? "target" : "target (estimated)";
 }
 
+function drawWind(v, P) {
+  // The scenario's wind, in the map's lower-left corner: the arrow points where it blows, the
+  // label says where it comes from (as the scenario and METAR give it). North is up on the map.
+  const g = $("wind");
+  g.replaceChildren();
+  if (!v.wind || !(v.wind.speed_mps > 0)) return;
+  const to = ((v.wind.from_deg + 180) * Math.PI) / 180, len = 26, cx = 48, cy = P.h - 62;
+  const dx = Math.sin(to) * len, dy = -Math.cos(to) * len;
+  el("line", { class: "wind-arrow", x1: cx - dx, y1: cy - dy, x2: cx + dx, y2: cy + dy, stroke: "#9aa4b6",
+    "stroke-width": 2.5, "marker-end": "url(#arrow)" }, g);
+  const turbulence = v.wind.turbulence && v.wind.turbulence !== "none" ? `, ${v.wind.turbulence} turbulence` : "";
+  el("text", { class: "wind-label", x: 12, y: cy + len + 16, fill: "#9aa4b6" }, g).textContent =
+    `wind ${v.wind.speed_mps} m/s from ${Math.round(v.wind.from_deg)}°${turbulence}`;
+}
+
 const trailLines = new Map(); // id -> {line, label, key}: rewritten only when it changed
 
 function drawTrails(v, P) {

@@ -92,6 +92,7 @@ function render() {
   drawEdges(view, P);
   drawTarget(view, P);
   drawAircraft(view, P);
+  drawWind(view, P);
   showTooltip();
 }
 
