@@ -13,8 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
+from mission.report.autopilot_wind import estimated_wind
 from mission.report.logs import AircraftLogs, bus_counters, completeness, gather
 from mission.report.separation import min_separation
+from mission.report.wind import WindTrace, wind_judgement
+from mission.sim.problem import TURBULENCE_BAND
 from mission.sim.summary import RATE_WINDOW_S, convergence_from_log, vehicle_summary
 
 
@@ -42,6 +45,8 @@ class Track:
     clock: np.ndarray | None = None
     logs: AircraftLogs | None = None
     skips: np.ndarray | None = None  # per tick: ticks skipped before it
+    airspeed: np.ndarray | None = None  # per tick: the vehicle's airspeed (m/s, VFR_HUD)
+    bank: np.ndarray | None = None  # per tick: the bank the agent commanded (rad)
 
 
 def _as_dirs(log_dirs) -> list[Path]:
@@ -94,6 +99,8 @@ def tracks_from_logs(per: dict[int, AircraftLogs], ids) -> dict[int, Track]:
             clock=wall if np.any(np.isnan(utc)) else utc,
             logs=logs,
             skips=col("skipped"),
+            airspeed=col("speed", math.nan),
+            bank=col("bank"),
         )
     return tracks
 
@@ -121,6 +128,8 @@ def truncated(tr: Track, duration_s: float) -> Track:
         z=cut(tr.z),
         clock=cut(tr.clock),
         skips=cut(tr.skips),
+        airspeed=cut(tr.airspeed),
+        bank=cut(tr.bank),
         late=tr.late,
         out=outs[-1] if outs else tr.out,
         root=roots[-1] if roots else tr.root,
@@ -173,6 +182,8 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
         row = vehicle_summary(
             fv, float(np.mean(radius[tail])), float(np.mean(tr.u[tail])), conv, t_conv, float(np.sum(dt * (tr.sat > 0)))
         )
+        if plan.scenario.wind is not None:
+            _judge_in_wind(row, plan.scenario, tr, (tx, ty), r_exp, omega)
         row["deadlines_met"] = round(1.0 - tr.late / max(1, tr.ticks), 4)
         row["telemetry_gaps"] = int(np.sum(tr.skips)) if tr.skips is not None else tr.skipped
         row["autopilot"], row["mode"] = autopilot_and_mode(tr.events)
@@ -190,7 +201,51 @@ def swarm_summary(plan, tracks: dict[int, Track], backend: str, duration_s: floa
         "logs_complete": complete,
         "vehicles": rows,
     }
+    if plan.scenario.wind is not None:
+        summary["wind"] = wind_summary(plan.scenario)
     return summary, flown_plan
+
+
+def wind_summary(scenario) -> dict:
+    """The top-level ``wind`` object: the scenario's wind, the law's mode and the band judged by."""
+    w = scenario.wind
+    return {
+        "speed": w.speed_mps,
+        "from_deg": w.from_deg,
+        "design_speed": w.design_speed_mps,
+        "turbulence": w.turbulence,
+        "seed": w.seed,
+        "mode": scenario.guidance.wind_mode,
+        "band": TURBULENCE_BAND[w.turbulence],
+    }
+
+
+def _judge_in_wind(row: dict, scenario, tr: Track, target, r_exp, omega) -> None:
+    """A row judged by the wind rule (docs/guides/wind.md): its wind keys, and ``converged`` /
+    ``t_converged`` from the settle window instead of the still-air 1% band."""
+    t = tr.t - tr.t[0]
+    n = t.size
+    trace = WindTrace(
+        t, tr.x, tr.y, tr.u,
+        tr.airspeed if tr.airspeed is not None else np.full(n, math.nan),
+        tr.bank if tr.bank is not None else np.zeros(n),
+    )  # fmt: skip
+    judged = wind_judgement(trace, target, r_exp, omega, float(t[-1]), TURBULENCE_BAND[scenario.wind.turbulence])
+    start = judged.pop("t_window")
+    row.update({k: (_rounded(v, 5 if "error" in k else 2) if isinstance(v, float) else v) for k, v in judged.items()})
+    if not row["converged"]:
+        row["t_converged"] = None
+    elif row["t_converged"] is None and start is not None:
+        row["t_converged"] = round(start, 2)
+    if start is not None and tr.logs is not None:  # what the autopilot itself estimated meanwhile
+        tlogs = [f.path.with_suffix(".tlog") for f in tr.logs.files]
+        estimate = estimated_wind(tlogs, float(tr.t[0]) + start, float(tr.t[-1]))
+        if estimate is not None:
+            row["wind_estimated"] = estimate
+
+
+def _rounded(value: float, digits: int) -> float | None:
+    return round(value, digits) if math.isfinite(value) else None
 
 
 def separation(tracks: dict[int, Track], rate_hz: float) -> dict:
@@ -228,20 +283,32 @@ def _position_and_clock(tr: Track) -> tuple[np.ndarray, np.ndarray]:
 def common_traces(plan, tracks: dict[int, Track], time_scale: float, samples: int = 2000):
     """Arrays for :func:`mission.analysis.plots.write_figures`: every log resampled onto one time
     base (the shared wall clock times the time scale, so offsets between vehicle clocks vanish)."""
+    grid = _common_grid(plan, tracks, samples)
+    x, y, u = (_resampled(plan, tracks, grid, name) for name in ("x", "y", "u"))
+    return (grid - grid[0]) * time_scale, x, y, u
+
+
+def common_airspeed(plan, tracks: dict[int, Track], samples: int = 2000) -> np.ndarray:
+    """The logged airspeeds ``(samples, N)`` on :func:`common_traces`' time base (for the wind
+    figures' airspeed against ground speed)."""
+    return _resampled(plan, tracks, _common_grid(plan, tracks, samples), "airspeed")
+
+
+def _common_grid(plan, tracks: dict[int, Track], samples: int) -> np.ndarray:
     ids = [v.id for v in plan.vehicles if v.id in tracks and tracks[v.id].t.size > 1]
     w0 = min(tracks[i].wall[0] for i in ids)
     w1 = max(tracks[i].wall[-1] for i in ids)
-    grid = np.linspace(w0, w1, samples)
-    n = len(plan.vehicles)
-    x = np.full((samples, n), math.nan)
-    y = np.full((samples, n), math.nan)
-    u = np.full((samples, n), math.nan)
+    return np.linspace(w0, w1, samples)
+
+
+def _resampled(plan, tracks: dict[int, Track], grid: np.ndarray, name: str) -> np.ndarray:
+    """Track field ``name`` of every aircraft on the wall-clock ``grid`` (NaN outside its log)."""
+    out = np.full((grid.size, len(plan.vehicles)), math.nan)
     for k, v in enumerate(plan.vehicles):
         tr = tracks.get(v.id)
-        if tr is None or tr.t.size < 2:
+        values = None if tr is None else getattr(tr, name)
+        if tr is None or tr.t.size < 2 or values is None:
             continue
         inside = (grid >= tr.wall[0]) & (grid <= tr.wall[-1])
-        x[inside, k] = np.interp(grid[inside], tr.wall, tr.x)
-        y[inside, k] = np.interp(grid[inside], tr.wall, tr.y)
-        u[inside, k] = np.interp(grid[inside], tr.wall, tr.u)
-    return (grid - w0) * time_scale, x, y, u
+        out[inside, k] = np.interp(grid[inside], tr.wall, values)
+    return out
