@@ -24,6 +24,7 @@ from mission.analysis.style import (
     aircraft_styles,
     encoding_handles,
     figure_style,
+    judged_band,
     legend_below,
     marker_kwargs,
     save,
@@ -123,7 +124,7 @@ def trajectory_figure(plan, x, y, t, t_conv, title_suffix=""):
     legend_below(
         ax,
         aircraft_handles(styles, _converged_suffix(t_by_id, "\n", None if direct else dict(zip(t_by_id, radii)))),
-        encoding_handles(styles, True) + [target],
+        encoding_handles(styles, True, judged_band(sc)) + [target],
     )
     return fig
 
@@ -170,6 +171,9 @@ def distance_figure(plan, t, x, y, t_conv, title_suffix=""):
     t_by_id = {s.id: tc for s, tc in zip(styles, t_conv)}
     expected = Line2D([], [], color="#4D4D4D", ls="--", lw=1.2, label="dashed: its expected radius R_i")
     legend_below(
-        ax, aircraft_handles(styles, _converged_suffix(t_by_id)), encoding_handles(styles) + [expected], ncol=2
+        ax,
+        aircraft_handles(styles, _converged_suffix(t_by_id)),
+        encoding_handles(styles, band=judged_band(sc)) + [expected],
+        ncol=2,
     )
     return fig

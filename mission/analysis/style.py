@@ -98,14 +98,33 @@ def marker_kwargs(style: AircraftStyle, filled: bool, size: float = 9.0) -> dict
     return dict(marker=style.marker, ms=size, mfc="white", mec=style.colour, mew=2.0, ls="none", clip_on=False)
 
 
-def encoding_handles(styles, with_orbit: bool = False) -> list:
+def judged_band(scenario) -> float:
+    """The distance band the summary judges ``scenario`` by: 1% in still or steady air, wider with
+    turbulence (docs/guides/wind.md)."""
+    from mission.sim.problem import TURBULENCE_BAND
+
+    return TURBULENCE_BAND[scenario.wind.turbulence] if scenario.wind is not None else 0.01
+
+
+def encoding_handles(styles, with_orbit: bool = False, band: float = 0.01) -> list:
     """Legend keys for what the marks mean (not which aircraft), drawn in a neutral grey; the
-    damaged-aircraft key only when one of ``styles`` is."""
+    damaged-aircraft key only when one of ``styles`` is. ``band``: the one the summary judged by
+    (1% in still or steady air, wider with turbulence: docs/guides/wind.md)."""
     from matplotlib.lines import Line2D
 
     keys = [
         Line2D([], [], marker="o", ms=8, mfc=NEUTRAL, mec="black", mew=0.8, ls="none", label="start"),
-        Line2D([], [], marker="o", ms=8, mfc="white", mec=NEUTRAL, mew=2.0, ls="none", label="converged (1% band)"),
+        Line2D(
+            [],
+            [],
+            marker="o",
+            ms=8,
+            mfc="white",
+            mec=NEUTRAL,
+            mew=2.0,
+            ls="none",
+            label=f"converged ({100 * band:g}% band)",
+        ),
     ]
     if any(s.damaged for s in styles):
         keys.append(
