@@ -19,6 +19,7 @@ from vehicles.mavlink_profile import MODE_NAMES as AP_MODE_NAMES
 from vehicles.mavlink_profile import mavlink as M
 
 from . import facts, handlers, offboard
+from .failsafe import Px4Failsafes
 from .params import Px4ParamStore, initial_values, param_specs
 
 # HEARTBEAT base_mode flags per behaviour (src/modules/mavlink/streams/HEARTBEAT.hpp sets
@@ -53,10 +54,13 @@ class Px4Endpoint(VehicleEndpoint):
         self._thrust: float = 0.0  # the last OFFBOARD thrust
         self._attitude: tuple[float, float] | None = None  # (roll, pitch) of the last attitude setpoint
         self._gf_breached = False
+        self._links_failsafe = Px4Failsafes()
         behaviour = AP_MODE_NAMES[facts.BEHAVIOUR[self._px4_mode]]
         super().__init__(backend, initial_mode=behaviour, profile="strict", **kw)
         self.profile = "px4"
-        self.counters.update(dict.fromkeys(("offboard_losses", "setpoints_ignored_mask", "setpoints_body_rate"), 0))
+        self.counters.update(
+            dict.fromkeys(("offboard_losses", "setpoints_ignored_mask", "setpoints_body_rate", "failsafe_rc"), 0)
+        )
         left, right = (math.degrees(a) for a in backend.physical_bank_limits())
         speed = self._state.airspeed_mps
         lo_hi = kw.get("airspeed_range_mps") or (0.5 * speed, 1.5 * speed)
@@ -95,6 +99,8 @@ class Px4Endpoint(VehicleEndpoint):
 
     # --- modes ------------------------------------------------------------------------------
     def enter_px4_mode(self, custom: int, reason: str = "command") -> None:
+        if reason == "command":
+            self._links_failsafe.user_mode_change()  # the user's mode clears a failsafe action
         if custom == self._px4_mode:
             return
         behaviour = facts.BEHAVIOUR[custom]
@@ -120,7 +126,7 @@ class Px4Endpoint(VehicleEndpoint):
         if self._armed:
             base |= M.MAV_MODE_FLAG_SAFETY_ARMED
         status = M.MAV_STATE_ACTIVE if self._armed else M.MAV_STATE_STANDBY
-        if self._mode_reason == "offboard_loss" and name != "OFFBOARD":
+        if (self._mode_reason == "offboard_loss" and name != "OFFBOARD") or self._links_failsafe.any:
             status = M.MAV_STATE_CRITICAL  # a failsafe is active (commander's vehicle_status.failsafe)
         link.streams.heartbeat_sent(self._sim_s, now_wall)
         return [
@@ -229,11 +235,37 @@ class Px4Endpoint(VehicleEndpoint):
         elif action == facts.GF_HOLD:
             self.enter_px4_mode(facts.MODES["AUTO.LOITER"], "fence")
 
+    @property
+    def failsafe(self) -> str:
+        """PX4's link failsafes: "rc" or "gcs" while one's action is pending or taken, else "none"."""
+        active = self._links_failsafe.active
+        return active[0].cause if active else "none"
+
     def _check_failsafes(self) -> None:
-        """ArduPlane's RC/GCS failsafes are not PX4's (NAV_RCL_ACT, NAV_DLL_ACT: not emulated)."""
+        """NAV_RCL_ACT and NAV_DLL_ACT (:mod:`.failsafe`, failsafe.cpp ``checkStateAndMode``)."""
+        severities = {"critical": M.MAV_SEVERITY_CRITICAL, "warning": M.MAV_SEVERITY_WARNING}
+        f = self._links_failsafe
+        for d in f.update(self._sim_s, self.params, self.mode_name, self._armed):
+            self.statustext(severities.get(d.severity, M.MAV_SEVERITY_INFO), d.text)
+            if d.mode is None:
+                continue
+            if d.reason == "failsafe":
+                self.counters[f"failsafe_{d.cause}"] += 1
+                self._setpoint_active = False
+            self.enter_px4_mode(facts.MODES[d.mode], d.reason)
 
     def gcs_heartbeat(self, system: int) -> None:
-        """PX4's datalink-loss failsafe (NAV_DLL_ACT) is not emulated."""
+        """Not used on PX4: a ground station is known by its HEARTBEAT type (:meth:`heartbeat_from`)."""
+
+    def heartbeat_from(self, mav_type: int) -> None:
+        """A HEARTBEAT of ``mav_type``: a MAV_TYPE_GCS one resets the data-link timer
+        (mavlink_receiver.cpp ``handle_message_heartbeat`` -> ``heartbeat_type_gcs``)."""
+        if mav_type == M.MAV_TYPE_GCS:
+            self._links_failsafe.gcs_heartbeat(self._sim_s)
+
+    def set_rc_link(self, ok: bool) -> None:
+        """Emulate the RC receiver's link (a fault hook): lost -> PX4's NAV_RCL_ACT failsafe."""
+        self._links_failsafe.rc(bool(ok), self._sim_s)
 
     def apply_param(self, name: str) -> None:
         """What a changed parameter does now."""

@@ -103,6 +103,16 @@ DEFAULTS: dict[str, float] = {
     "FW_T_SINK_MAX": 5.0,
     "COM_OF_LOSS_T": 1.0,
     "COM_OBL_RC_ACT": float(OBL_POSCTL),
+    # commander_params.c: RC loss -> Return after COM_RC_LOSS_T 0.5 s; GCS loss off (NAV_DLL_ACT
+    # 0) with COM_DL_LOSS_T 10 s; no exceptions; RC or joystick, first kept (3); Hold 5 s first.
+    "NAV_RCL_ACT": 2.0,
+    "NAV_DLL_ACT": 0.0,
+    "COM_RC_LOSS_T": 0.5,
+    "COM_DL_LOSS_T": 10.0,
+    "COM_RCL_EXCEPT": 0.0,
+    "COM_DLL_EXCEPT": 0.0,
+    "COM_RC_IN_MODE": 3.0,
+    "COM_FAIL_ACT_T": 5.0,
     "NAV_LOITER_RAD": 80.0,
     "RTL_RETURN_ALT": 60.0,
     # src/modules/navigator/geofence_params.c: GF_ACTION 2 (Hold); no distance limits by default.

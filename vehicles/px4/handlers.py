@@ -142,7 +142,12 @@ def param_set(v, link, msg, peer) -> None:
     v.broadcast(v.params.value_message(name))
 
 
+def heartbeat(v, link, msg, peer) -> None:
+    v.heartbeat_from(msg.type)
+
+
 HANDLERS = {
+    "HEARTBEAT": heartbeat,
     "COMMAND_LONG": command_long,
     "COMMAND_INT": command_int,
     "SET_MODE": set_mode,

@@ -12,7 +12,7 @@ import struct
 from vehicles.endpoint.params import INT32, REAL32, CrossCheck, ParamSpec, ParamStore
 from vehicles.mavlink_profile import mavlink
 
-from . import facts
+from . import facts, failsafe
 
 
 def param_specs(bank_max_deg: float) -> tuple:
@@ -34,6 +34,14 @@ def param_specs(bank_max_deg: float) -> tuple:
         ParamSpec("FW_T_SINK_MAX", REAL32, 2, 15, doc="maximum sink rate (m/s): ours, the sink at zero thrust"),
         ParamSpec("COM_OF_LOSS_T", REAL32, 0, 60, doc="offboard lost after this long without setpoints (s)"),
         ParamSpec("COM_OBL_RC_ACT", INT32, 0, 7, doc="offboard loss: 0 Position, 1 Altitude, 2 Stab, 3 Return, 5 Hold"),
+        ParamSpec("NAV_RCL_ACT", INT32, 1, 6, doc="RC loss: 1 Hold, 2 Return (3 Land, 5 Terminate, 6 Disarm)"),
+        ParamSpec("NAV_DLL_ACT", INT32, 0, 6, doc="GCS link loss: 0 off, 1 Hold, 2 Return (3, 5, 6 as NAV_RCL_ACT)"),
+        ParamSpec("COM_RC_LOSS_T", REAL32, 0, 35, doc="RC lost after this long without input (s)"),
+        ParamSpec("COM_DL_LOSS_T", INT32, 5, 300, doc="GCS lost after this long without its heartbeat (s)"),
+        ParamSpec("COM_RCL_EXCEPT", INT32, 0, 7, doc="RC loss ignored in: bit 0 Mission, 1 Hold/auto, 2 Offboard"),
+        ParamSpec("COM_DLL_EXCEPT", INT32, 0, 7, doc="GCS loss ignored in: bit 0 Mission, 1 Hold/auto, 2 Offboard"),
+        ParamSpec("COM_RC_IN_MODE", INT32, 0, 4, doc="RC input: 0 RC, 1 joystick, 2 both, 3 first, 4 disabled"),
+        ParamSpec("COM_FAIL_ACT_T", REAL32, 0, 25, doc="Hold this long before a failsafe's action (s)"),
         ParamSpec("NAV_LOITER_RAD", REAL32, 25, 1000, doc="loiter radius (m) of Hold and Return"),
         # @max 150 in rtl_params.c is advisory (PX4's param_set does not enforce the metadata's
         # range; QGroundControl warns): our layers reach 180 m, so ours refuses only beyond 1000.
@@ -60,6 +68,11 @@ CROSS_CHECKS = (
         ("COM_OBL_RC_ACT",),
         lambda v: int(v["COM_OBL_RC_ACT"]) in facts.OBL_FALLBACK,
         "COM_OBL_RC_ACT 4, 6, 7 not emulated",
+    ),
+    CrossCheck(
+        ("NAV_RCL_ACT", "NAV_DLL_ACT"),
+        lambda v: int(v["NAV_RCL_ACT"]) in failsafe.FLOWN and int(v["NAV_DLL_ACT"]) in (0, *failsafe.FLOWN),
+        "NAV_RCL_ACT/NAV_DLL_ACT 3, 5, 6 (Land, Terminate, Disarm) not emulated",
     ),
 )
 
