@@ -114,7 +114,8 @@ def add_parser(subparsers) -> None:
         action="append",
         default=[],
         help="inject a fault at vehicle time T, repeatable; ACTION: kill-agent, stop-agent (needs DUR), kill-vehicle, "
-        "partition (needs DUR), restart-router (DUR = downtime, default 0), kill-router",
+        "partition (needs DUR), restart-router (DUR = downtime, default 0), kill-router, "
+        "rc-loss (needs DUR: the vehicle's RC link lost)",
     )
     parser.add_argument("--seed", type=int, help="seed of the link emulator's random draws")
     parser.add_argument(
@@ -228,7 +229,10 @@ def run(args: argparse.Namespace) -> int:
         file=sys.stderr,
         flush=True,
     )
-    previous = signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    # SIGTERM and SIGHUP (the terminal closed) stop the swarm as Ctrl-C does: its children are
+    # in their own sessions and would outlive an orchestrator ended by the default action.
+    interrupt = lambda *_: (_ for _ in ()).throw(KeyboardInterrupt())  # noqa: E731
+    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
     interrupted = False
     started = time.monotonic()
     flown = 0.0
@@ -249,7 +253,8 @@ def run(args: argparse.Namespace) -> int:
                 interrupted = True
                 flown = swarm.flown_s()
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     # The run record lets `mission report LOGDIR` reproduce this summary from the same logs.
     backend = f"swarm-{args.backend}"
     write_run_record(

@@ -65,6 +65,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "start (default ~/.local/state/circumnav/tlogs, or $XDG_STATE_HOME/circumnav/tlogs)",
     )
     parser.add_argument("--no-tlog", action="store_true", help="do not write a .tlog")
+    parser.add_argument(
+        "--control-stdin",
+        action="store_true",
+        help="read fault lines on stdin: 'rc ID lost' / 'rc ID ok' (the emulated RC receiver link)",
+    )
     parser.add_argument("--physics-hz", type=float, default=50.0, help="physics rate in simulated Hz (default 50)")
     parser.add_argument(
         "--roll-rate",
@@ -205,6 +210,10 @@ def run(args: argparse.Namespace) -> int:
     built = [build_endpoint(args, vid) for vid in args.id]
     stop = threading.Event()
     previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    if args.control_stdin:
+        from mission.faults.vehicle_control import serve
+
+        serve(sys.stdin, {endpoint.system_id: endpoint for endpoint, _ in built}, stop)
     try:
         for endpoint, scenario in built:
             signed = ", signed" if endpoint.signing_key else ""

@@ -2,7 +2,7 @@
 
 The orchestrator calls :meth:`FaultInjector.step` from its run loop with the swarm's vehicle
 time. Each fault is injected by pid (SIGKILL/SIGSTOP/SIGCONT) or through the link emulator
-(partition), and what was done, when, on which clock, goes to ``faults.jsonl`` in the log
+(partition) or the vehicle process's control lines (rc-loss), and what was done, when, on which clock, goes to ``faults.jsonl`` in the log
 directory so that the summary (and `mission report`) can measure what followed.
 """
 
@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mission.faults.schedule import PERMANENT, Fault
+from mission.faults.vehicle_control import rc_line
 from mission.faults.watch import StatusWatch
 from vehicles.signing import read_key_file
 
@@ -68,7 +69,7 @@ class FaultRecord:
 @dataclass
 class FaultInjector:
     """``swarm`` provides: agents/vehicles/routers (Child by id), restart_router(id),
-    relay_command(text), ignored (set of ids left out of the flown-time clock), vehicle_port(id),
+    relay_command(text), vehicle_control(id, line), ignored (set of ids left out of the flown-time clock), vehicle_port(id),
     hosts."""
 
     swarm: Swarm
@@ -124,6 +125,8 @@ class FaultInjector:
                 self._end(rec, s.clock_s(), restarted=True, ready_wall=ready)
         elif f.action == "partition":
             s.relay_command(f"cut {f.id}")
+        elif f.action == "rc-loss":
+            s.vehicle_control(f.id, rc_line(f.id, ok=False))
 
     def _end(self, rec: FaultRecord, now_s: float, restarted: bool = False, ready_wall: float | None = None) -> None:
         s, f = self.swarm, rec.fault
@@ -131,6 +134,8 @@ class FaultInjector:
             self._signal(s.agents.get(f.id), signal.SIGCONT)
         elif f.action == "partition":
             s.relay_command(f"heal {f.id}")
+        elif f.action == "rc-loss":
+            s.vehicle_control(f.id, rc_line(f.id, ok=True))
         elif f.action == "restart-router" and not restarted:
             ready_wall = s.restart_router(f.id)
             now_s = s.clock_s()

@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mission.faults.schedule import VEHICLE_CONTROL_FAULTS
 from mission.swarm.options import STARTUP_TIMEOUT_S, SwarmOptions, vehicle_rt_priority
 
 
@@ -81,8 +82,14 @@ def vehicle_command(opts: SwarmOptions, ids: list[int], address: str, signing_ke
             "roll_rate": float(opts.roll_rate_dps) if mock and opts.roll_rate_dps is not None else None,
             "profile": opts.vehicle_profile if opts.vehicle_profile != "arduplane" else None,
             "rt_priority": vehicle_rt_priority(opts.rt_priority) if opts.rt_priority is not None else None,
+            "control_stdin": needs_vehicle_control(opts),
         },
     )
+
+
+def needs_vehicle_control(opts: SwarmOptions) -> bool:
+    """Does the fault schedule reach into the vehicles (``rc-loss``: their RC link)?"""
+    return any(f.action in VEHICLE_CONTROL_FAULTS for f in opts.faults or ())
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,16 @@
 """Child processes of `mission swarm`: spawned (never forked after zenoh opens), each in its own
 session so a terminal Ctrl-C reaches only the orchestrator, which then stops them in order.
-Every child is ended by its own pid."""
+Every child is ended by its own pid.
+
+Each child is also registered until it is stopped, and :func:`end_leftovers` (run at interpreter
+exit, so also when a KeyboardInterrupt or a failing test ends the process before ``stop``)
+ends any still running, each by its own process group (its session: the child and what it
+started, nothing else). A SIGKILLed orchestrator runs nothing; its children then outlive it.
+"""
 
 from __future__ import annotations
 
+import atexit
 import os
 import re
 import select
@@ -62,7 +69,47 @@ def spawn(name: str, module: str, args: list[str], log_dir: Path, host=None, std
         start_new_session=True,
         env=env,
     )
-    return Child(name, proc, err_path, _stderr=err)
+    child = Child(name, proc, err_path, _stderr=err)
+    _LIVE[proc.pid] = child
+    return child
+
+
+# Children spawned and not yet stopped, by pid (see end_leftovers).
+_LIVE: dict[int, Child] = {}
+
+
+def live_children() -> list[Child]:
+    """The children spawned here that :func:`stop_children` has not ended yet."""
+    return list(_LIVE.values())
+
+
+def end_leftovers(grace_s: float = 3.0) -> list[int]:
+    """End every registered child still running: SIGTERM (and SIGCONT) to its process group, up
+    to ``grace_s`` for it to go, then SIGKILL. Returns the pids that had to be ended."""
+    left = [c for c in _LIVE.values() if c.alive()]
+    for c in left:
+        _signal_group(c.pid, signal.SIGTERM)
+        _signal_group(c.pid, signal.SIGCONT)
+    deadline = time.monotonic() + grace_s
+    for c in left:
+        try:
+            c.proc.wait(max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            _signal_group(c.pid, signal.SIGKILL)
+            c.proc.wait(2.0)
+    _LIVE.clear()
+    return [c.pid for c in left]
+
+
+def _signal_group(pid: int, sig: int) -> None:
+    """``sig`` to the process group ``pid`` leads (a spawned child leads its own session)."""
+    try:
+        os.killpg(pid, sig)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+atexit.register(end_leftovers)
 
 
 def wait_first_line(child: Child, timeout_s: float, pattern: str | None = None) -> re.Match | str:
@@ -106,6 +153,7 @@ def stop_children(children: list[Child], sig=signal.SIGTERM, grace_s: float = 5.
                 pass
             c.proc.wait(2.0)
     for c in children:
+        _LIVE.pop(c.pid, None)
         if c.proc.stdin is not None:
             c.proc.stdin.close()
         if c.proc.stdout is not None:

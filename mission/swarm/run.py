@@ -37,6 +37,7 @@ from mission.swarm.commands import (
     ChildCommand,
     agent_command,
     monitor_command,
+    needs_vehicle_control,
     relay_command,
     router_command,
     vehicle_command,
@@ -204,7 +205,8 @@ class Swarm:
         for group in groups:
             command = vehicle_command(self.opts, group, self.hosts[group[0]].address, self.signing_key_file)
             name = f"vehicle-{group[0]}" if len(group) == 1 else f"vehicles-{group[0]}-{group[-1]}"
-            child = self._spawn(name, command, group[0])
+            stdin = subprocess.PIPE if needs_vehicle_control(self.opts) else subprocess.DEVNULL
+            child = self._spawn(name, command, group[0], stdin=stdin)
             self.vehicles.update({i: child for i in group})
         return groups
 
@@ -271,6 +273,14 @@ class Swarm:
             raise SwarmError(f"link emulator not running: cannot {text}")
         self.relay.proc.stdin.write((text + "\n").encode())
         self.relay.proc.stdin.flush()
+
+    def vehicle_control(self, i: int, line: str) -> None:
+        """One control line to aircraft ``i``'s vehicle process (:mod:`mission.faults.vehicle_control`)."""
+        stdin = self.vehicles[i].proc.stdin
+        if stdin is None:
+            raise SwarmError(f"vehicle {i} takes no control lines (no vehicle fault in the schedule)")
+        stdin.write((line + "\n").encode())
+        stdin.flush()
 
     def restart_router(self, i: int) -> float:
         """Start aircraft ``i``'s router again on the same endpoints; returns once it listens, with

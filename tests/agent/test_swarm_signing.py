@@ -4,7 +4,6 @@ unsigned with --no-signing, saying which. Real processes on 127.0.0.1."""
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 
 import pytest
@@ -14,6 +13,7 @@ from mission.plan import build_plan
 from mission.scenario import load_scenario
 from mission.swarm.run import Swarm, SwarmOptions
 from tests.conftest import CONFIG, ROOT
+from tests.processes import run_cli
 from vehicles.mavlink_profile import COMPANION_COMPONENT
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -50,7 +50,7 @@ def test_default_swarm_is_signed_end_to_end_and_flies(tmp_path):
 
 
 def test_no_signing_flies_unsigned_and_says_so(tmp_path):
-    run = subprocess.run(
+    run = run_cli(
         [sys.executable, "-m", "mission.cli", "swarm", str(PAIR), "--time-scale", "10", "--duration", "10",
          "--no-signing", "--log-dir", str(tmp_path / "logs")],
         cwd=ROOT, capture_output=True, text=True, timeout=300,

@@ -19,6 +19,7 @@ from mission.agent.safehold import hold_orbit
 from mission.link.frames import EnuFrame
 from mission.plan import build_plan
 from mission.scenario import load_scenario
+from tests.processes import run_cli
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 CONFIG = Path(__file__).resolve().parents[2] / "config"
@@ -35,7 +36,7 @@ def swarm(tmp_path: Path, duration_s: float | None, *extra: str, scenario: Path 
     cmd = [sys.executable, "-m", "mission.cli", "swarm", *([str(scenario)] if scenario else []), "--time-scale", str(k)]
     cmd += [*(["--duration", str(duration_s)] if duration_s else []), "--log-dir", str(tmp_path / "logs")]
     cmd += ["--json", str(out), *extra]
-    done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, timeout=600)
+    done = run_cli(cmd, timeout=600, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     # exit 1: flown, not converged (these short faulted runs end before the followers settle)
     assert done.returncode in (0, 1) and out.exists(), done.stderr.decode()[-2000:]
     return json.loads(out.read_text())

@@ -5,6 +5,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from mission.faults import ACTIONS, Fault, FaultError, check_schedule, parse_fault
+from mission.faults.schedule import TAKES_DURATION
 
 
 def test_parses_each_form():
@@ -52,7 +53,7 @@ def test_schedule_refuses_unknown_ids_and_late_faults():
     duration=st.floats(0.01, 1e4, allow_nan=False),
 )
 def test_round_trip_through_its_text(at, action, aircraft, duration):
-    f = Fault(at, action, aircraft, duration if action in ("stop-agent", "partition", "restart-router") else None)
+    f = Fault(at, action, aircraft, duration if action in TAKES_DURATION else None)
     text = f"{f.at_s!r}:{f.action}:{f.id}" + ("" if f.duration_s is None else f":{f.duration_s!r}")
     assert parse_fault(text) == f
     assert (f.ends_s is None) == (action in ("kill-agent", "kill-vehicle", "kill-router"))

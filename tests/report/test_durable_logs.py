@@ -25,6 +25,7 @@ from mission.report import report, summarise, write_run_record
 from mission.scenario import load_scenario
 from mission.swarm.procs import spawn
 from mission.swarm.run import STARTUP_TIMEOUT_S, Swarm, SwarmOptions, stale_timeout
+from tests.processes import run_cli
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 ROOT = Path(__file__).resolve().parents[2]
@@ -116,7 +117,7 @@ def test_mission_report_on_a_swarm_log_dir_equals_the_swarm_summary(tmp_path):
     cmd = [sys.executable, "-m", "mission.cli"]
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     logs, swarm_json = tmp_path / "logs", tmp_path / "swarm.json"
-    flown = subprocess.run(
+    flown = run_cli(
         [*cmd, "swarm", str(CASE1), "--time-scale", "5", "--duration", "20", "--roll-rate", "1000",
          "--log-dir", str(logs), "--json", str(swarm_json)],
         capture_output=True, text=True, cwd=ROOT, env=env, timeout=240,

@@ -12,7 +12,6 @@ the 0.25 s hold-down, then the next tick; plus 0.2 s for ticks a starved agent s
 import json
 import os
 import re
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -21,6 +20,7 @@ import pytest
 
 from mission.agent.core import HOLDDOWN_S, STALE_TIMEOUT_S
 from mission.hosts.netns import LINK_PREFIX, NETNS_PREFIX
+from tests.processes import run_cli
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 CONFIG = Path(__file__).resolve().parents[2] / "config"
@@ -35,13 +35,8 @@ def _swarm(tmp_path, duration, *extra, timeout=420):
     cmd = [sys.executable, "-m", "mission.cli", "swarm", str(CONFIG / "case1.toml"), "--hosts"]
     cmd += ["--roll-rate", "1000", "--time-scale", str(K), "--duration", str(duration)]
     cmd += ["--log-dir", str(tmp_path / "logs"), "--json", str(out), *extra]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
-    try:
-        _, err = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGTERM)  # its own session: the orchestrator and nothing else
-        proc.communicate(timeout=30)
-        raise
+    proc = run_cli(cmd, timeout=timeout, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    err = proc.stderr
     assert proc.returncode in (0, 1), err.decode()[-2000:]
     summary = json.loads(out.read_text())
     # Exit 1 means "flew, but not every aircraft converged": the tests judge the summary themselves.
