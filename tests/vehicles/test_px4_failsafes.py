@@ -160,3 +160,15 @@ def test_land_terminate_disarm_link_loss_actions_are_refused(px4):  # noqa: F811
     for name, value in (("NAV_RCL_ACT", 3), ("NAV_RCL_ACT", 6), ("NAV_DLL_ACT", 5)):
         assert px4.params.set(name, value) is not None
     assert px4.params["NAV_RCL_ACT"] == 2 and px4.params["NAV_DLL_ACT"] == 0
+
+
+@pytest.mark.integration  # the endpoint binds a UDP socket (its link), though no test talks on it
+def test_link_loss_parameters_have_px4s_defaults(px4):  # noqa: F811
+    # commander_params.c: NAV_RCL_ACT 2, NAV_DLL_ACT 0, COM_RC_LOSS_T 0.5, COM_DL_LOSS_T 10 (INT32),
+    # COM_RCL_EXCEPT/COM_DLL_EXCEPT 0, COM_RC_IN_MODE 3, COM_FAIL_ACT_T 5.
+    p = px4.params
+    got = {n: p[n] for n in ("NAV_RCL_ACT", "NAV_DLL_ACT", "COM_RC_LOSS_T", "COM_DL_LOSS_T", "COM_RCL_EXCEPT",
+                             "COM_DLL_EXCEPT", "COM_RC_IN_MODE", "COM_FAIL_ACT_T")}  # fmt: skip
+    assert got == {"NAV_RCL_ACT": 2, "NAV_DLL_ACT": 0, "COM_RC_LOSS_T": 0.5, "COM_DL_LOSS_T": 10, "COM_RCL_EXCEPT": 0,
+                   "COM_DLL_EXCEPT": 0, "COM_RC_IN_MODE": 3, "COM_FAIL_ACT_T": 5.0}  # fmt: skip
+    assert p.value_message("COM_DL_LOSS_T").param_type == M.MAV_PARAM_TYPE_INT32

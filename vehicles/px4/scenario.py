@@ -7,8 +7,8 @@ GF_MAX_VER_DIST, fence_action rtl/report -> GF_ACTION 3 (Return) / 1 (warning). 
 no floor (fence_alt_min: not mapped, mission preflight says so). fs_long_action says what the
 aircraft does on its own when it loses its controller: on PX4 that is the offboard-loss fallback,
 COM_OBL_RC_ACT ("loiter" -> 5 Hold, "rtl" -> 3 Return, "glide" -> 2 Stabilized); fs_long_timeout
-is ArduPlane's GCS-loss delay, not COM_OF_LOSS_T (PX4's datalink failsafe NAV_DLL_ACT is not
-emulated), so it is not mapped.
+is ArduPlane's GCS-loss delay, not COM_OF_LOSS_T, so it is not mapped; PX4's own link-loss
+failsafes (NAV_RCL_ACT, NAV_DLL_ACT) keep PX4's defaults.
 """
 
 from . import facts
