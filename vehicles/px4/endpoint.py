@@ -208,6 +208,26 @@ class Px4Endpoint(VehicleEndpoint):
         self.enter_px4_mode(facts.MODES[fallback], "offboard_loss")
         self.statustext(M.MAV_SEVERITY_CRITICAL, f"Failsafe: offboard lost, {facts.OBL_WORDS[action]}")
 
+    def hold_at(self, lat_deg: float, lon_deg: float, alt_m: float) -> None:
+        """Hold (AUTO.LOITER) about ``(lat, lon)`` at ``alt_m`` AMSL (a NaN: where it is), as
+        Loiter::on_activation flies a reposition (handlers.do_reposition), unless the geofence
+        (GF_MAX_HOR_DIST / GF_MAX_VER_DIST about home) refuses the point."""
+        s = self._state
+        if not (math.isfinite(lat_deg) and math.isfinite(lon_deg)):
+            lat_deg, lon_deg = s.lat_deg, s.lon_deg
+        alt = alt_m if math.isfinite(alt_m) else s.alt_m
+        east, north, up = self._home_frame.to_enu(lat_deg, lon_deg, alt)
+        p = self.params
+        if (p["GF_MAX_HOR_DIST"] > 0 and math.hypot(east, north) > p["GF_MAX_HOR_DIST"]) or (
+            p["GF_MAX_VER_DIST"] > 0 and up > p["GF_MAX_VER_DIST"]
+        ):
+            self.statustext(M.MAV_SEVERITY_CRITICAL, "Reposition is outside geofence")
+            return
+        nav = self._nav
+        nav.centre, nav.radius_m, nav.ccw = (lat_deg, lon_deg, alt), 0.0, False  # NAV_LOITER_RAD, clockwise
+        nav.command_altitude(alt)
+        nav.next_s = self._sim_s
+
     def _check_fence(self) -> None:
         """PX4's geofence (src/modules/navigator/geofence.cpp ``Geofence::isInsidePolygonOrCircle``
         and the max distance / height checks ``GF_MAX_HOR_DIST``/``GF_MAX_VER_DIST`` about home;

@@ -72,6 +72,25 @@ def return_to_launch(v, link, cmd: VehicleCommand) -> Reply:
     return _switch(v, facts.MODES["AUTO.RTL"])
 
 
+REPOSITION_CHANGE_MODE = 1  # MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, the one bit Commander takes
+
+
+def do_reposition(v, link, cmd: VehicleCommand) -> Reply:
+    """``Commander::handle_command`` VEHICLE_CMD_DO_REPOSITION: param2 must be exactly the
+    CHANGE_MODE flag (without it, or with other bits: UNSUPPORTED), then Hold (AUTO.LOITER;
+    TEMPORARILY_REJECTED if it cannot run). ``navigator_main.cpp`` (armed only): Hold loiters about
+    param5/param6 (NaN: where it is) at param7 taken as AMSL whatever the frame (NaN: its
+    altitude), at NAV_LOITER_RAD, clockwise (a reposition sets no radius or direction); a point
+    the geofence refuses: "Reposition is outside geofence", Hold where it is."""
+    flags = cmd.params[1]
+    if not math.isfinite(flags) or int(flags) != REPOSITION_CHANGE_MODE:
+        return ap_commands.UNSUPPORTED
+    reply = _switch(v, facts.MODES["AUTO.LOITER"])
+    if reply is ACCEPTED and v.armed:
+        v.hold_at(cmd.x * 1e-7, cmd.y * 1e-7, cmd.z)
+    return reply
+
+
 # command -> (handler, indices of param1..4 that must be finite; a NaN elsewhere means "unused"):
 # every other command, 43000-43002 included, is UNSUPPORTED (Commander::handle_command's default).
 COMMANDS = {
@@ -82,6 +101,7 @@ COMMANDS = {
     M.MAV_CMD_REQUEST_MESSAGE: (ap_commands.request_message, (0,)),
     M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: (ap_commands.request_autopilot_capabilities, ()),
     M.MAV_CMD_NAV_RETURN_TO_LAUNCH: (return_to_launch, ()),
+    M.MAV_CMD_DO_REPOSITION: (do_reposition, ()),
 }
 
 

@@ -1,0 +1,39 @@
+"""A PX4 whose agent died flies its COM_OBL_RC_ACT mode; a restarted agent takes it back by the
+start sequence a fresh start runs (setpoints for 1 s, OFFBOARD, confirmed by heartbeat) and
+steers again (docs/reference/px4.md#how-the-agent-flies-px4). Real sockets, mock vehicle."""
+
+import math
+import time
+
+import pytest
+
+from vehicles.px4 import facts
+
+from .conftest import port_of
+from .test_px4_agent import fly_for, px4_vehicle  # noqa: F401 (a fixture)
+
+pytestmark = pytest.mark.integration
+
+
+def test_a_restarted_agent_takes_offboard_back_from_the_com_obl_rc_act_hold(px4_vehicle, link_factory, speed):  # noqa: F811
+    url = f"udpout:127.0.0.1:{port_of(px4_vehicle)}"
+    first = link_factory(url)
+    first.connect(5.0)
+    first.prepare_guided(speed, 100.0)
+    fly_for(first, 1.0)
+    first.close()  # the agent is killed: no more setpoints
+    deadline = time.monotonic() + 5.0
+    while px4_vehicle.mode_name != "AUTO.LOITER" and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert px4_vehicle.mode_name == "AUTO.LOITER" and px4_vehicle.counters["offboard_losses"] == 1
+
+    second = link_factory(url)
+    second.connect(5.0)
+    seen = second.wait_state(timeout_s=3.0)  # may predate the profile: the next one does not
+    assert second.wait_state(newer_than_s=seen.time_s, timeout_s=3.0).mode == "AUTO.LOITER" and px4_vehicle.armed
+    second.prepare_guided(speed, 100.0)  # what `mission start` runs: the same sequence as at a fresh start
+    assert px4_vehicle.mode_name == "OFFBOARD"
+    fly_for(second, 3.0, bank=math.radians(12))
+    st = second.wait_state(timeout_s=2.0)
+    assert st.mode == "OFFBOARD" and st.bank_rad == pytest.approx(math.radians(12), abs=math.radians(2))
+    assert px4_vehicle.mode_name == "OFFBOARD" and facts.MODES["OFFBOARD"] == px4_vehicle.px4_mode
