@@ -36,6 +36,12 @@ class PilotWatch:
         self.overridden = False
         self.mode: str | None = None
         self.overrides = 0
+        self.expected: str | None = None  # the mode the agent's own hand-over put the vehicle in
+
+    def expect(self, mode: str | None) -> None:
+        """The agent itself hands the vehicle over into ``mode`` (None: no such mode): seeing it
+        is no override; any other mode still is, and is never undone."""
+        self.expected = mode
 
     def update(self, mode: str, armed: bool, confirmed: bool = True) -> Verdict:
         if not confirmed:
@@ -44,6 +50,8 @@ class PilotWatch:
         if not armed:
             return Verdict(steer=False, stop=True, event=f"vehicle disarmed (mode {mode}): agent stops steering")
         if mode != self.steer_mode:
+            if mode == self.expected and not self.overridden:
+                return Verdict(steer=False)  # the agent's own hand-over, not a pilot
             if not self.overridden:
                 self.overridden = True
                 self.overrides += 1

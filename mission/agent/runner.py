@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 from mission.agent.clock_rate import ClockRate
 from mission.agent.core import AgentCore, Command, OwnState, PeerState
 from mission.agent.flightlog import FlightLog
+from mission.agent.handover import Handover
 from mission.agent.override import PilotWatch
 from mission.agent.ticks import next_tick
 from mission.bus import StateMessage
@@ -193,10 +194,12 @@ class AgentRunner:
         log: FlightLog,
         speed_mps: float,
         on_guided_again: Callable[[], None] | None = None,
+        handover: Handover | None = None,
     ):
         """``on_guided_again()``: called (not waited for) when the vehicle is back in GUIDED after
         a pilot override: entering GUIDED reset its GUIDED target, which the agent sets again."""
         self.on_guided_again = on_guided_again
+        self.handover = handover  # the long safe hold's hand-over and take-back (mission.agent.handover)
         self.core = core
         self.link = link
         self.bus = bus
@@ -312,6 +315,8 @@ class AgentRunner:
                 self.on_guided_again()
         if verdict.stop:
             self.stop_reason = verdict.event
+        if self.handover is not None:
+            self.handover.update(cmd.steer, self.watch)
         if verdict.steer and cmd.steer:
             self.link.send_bank(cmd.bank_rad)
             if cmd.airspeed_mps is not None:

@@ -391,6 +391,7 @@ def go_realtime(o: StartOptions, log: FlightLog) -> None:
 def run_agent(o: StartOptions, p: Prepared, stop: threading.Event, console: Console) -> None:
     """Everything after :func:`prepare`: the logs, the vehicle, the swarm, then the flight until
     ``stop`` is set (or the runner stops itself), and one summary line."""
+    from mission.agent.handover import Handover
     from mission.agent.tlog_link import TloggedVehicleLink, agent_tlog
 
     log = open_flight_log(o, p)
@@ -422,7 +423,15 @@ def run_agent(o: StartOptions, p: Prepared, stop: threading.Event, console: Cons
             again = lambda: threading.Thread(  # noqa: E731  (a command round trip, off the control loop)
                 target=set_guided_target, args=(link, info, o, p, log, console), daemon=True
             ).start()
-            runner = AgentRunner(core, link, bus, log, p.spec.speed_mps, on_guided_again=again)
+            runner = AgentRunner(
+                core,
+                link,
+                bus,
+                log,
+                p.spec.speed_mps,
+                on_guided_again=again,
+                handover=Handover.of(link, p.plan, o.aircraft_id, log),
+            )
             stats = runner.run(stop)
             bus_stats = bus.stats
         report_stop(runner, stats, bus_stats, link.counters, log, o.aircraft_id, console)  # the bus closed first

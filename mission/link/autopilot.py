@@ -39,6 +39,17 @@ class ArduPlaneProfile:
     def set_altitude(self, link, altitude_m: float, timeout_s: float = 3.0) -> None:
         link.commands.set_altitude(altitude_m, timeout_s)
 
+    # A long safe hold hands over by stopping the setpoints: 3 s later ArduPlane's GUIDED timeout
+    # flies the GUIDED target the agent set at start (mode_guided.cpp); the mode stays GUIDED, so
+    # taking back is just steering again.
+    hand_over_mode = None
+
+    def hand_over(self, link, east_m, north_m, altitude_m, radius_m, ccw, timeout_s=3.0) -> None:
+        return None
+
+    def take_back(self, link, timeout_s=3.0) -> None:
+        return None
+
     def take_control(self, link, speed_mps, altitude_m, timeout_s=3.0, *, stream_rates_hz=None, before_arm=None):
         return prepare_guided(
             link, speed_mps, altitude_m, timeout_s, stream_rates_hz=stream_rates_hz, before_arm=before_arm

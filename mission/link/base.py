@@ -93,6 +93,18 @@ class VehicleLink(Protocol):
     ) -> None:
         """DO_REPOSITION: the vehicle's GUIDED target, its loiter radius and direction (ArduPilot)."""
 
+    @property
+    def hand_over_mode(self) -> str | None:
+        """The mode the agent's own hand-over leaves the vehicle in (None: it changes no mode)."""
+
+    def hand_over(
+        self, east_m: float, north_m: float, altitude_m: float, radius_m: float, ccw: bool, timeout_s: float = 3.0
+    ) -> None:
+        """A long safe hold gives the aircraft to the autopilot about its hold orbit (per autopilot)."""
+
+    def take_back(self, timeout_s: float = 3.0) -> None:
+        """Steering again after the agent's own hand-over (per autopilot)."""
+
     def steering_owner(self, timeout_s: float = 1.0) -> int | None:
         """Who steers the vehicle (``sysid*256 + compid``, 0 nobody), None if it cannot tell."""
 

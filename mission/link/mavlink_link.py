@@ -206,6 +206,24 @@ class MavlinkVehicleLink(MavlinkConnection):
         lat, lon, _ = self.frame.to_geodetic(east_m, north_m, altitude_m)
         self.commands.reposition(float(lat), float(lon), altitude_m, radius_m, ccw, timeout_s)
 
+    @property
+    def hand_over_mode(self) -> str | None:
+        """The mode the agent's own hand-over leaves the vehicle in (None: it changes no mode)."""
+        return self.profile.hand_over_mode
+
+    def hand_over(
+        self, east_m: float, north_m: float, altitude_m: float, radius_m: float, ccw: bool, timeout_s: float = 3.0
+    ) -> None:
+        """A long safe hold gives the aircraft to the autopilot, about its hold orbit's centre at
+        its layer: ArduPilot nothing to send (its GUIDED timeout flies the GUIDED target), PX4 a
+        DO_REPOSITION into Hold (:meth:`mission.link.px4.Px4Profile.hand_over`)."""
+        self.profile.hand_over(self, east_m, north_m, altitude_m, radius_m, ccw, timeout_s)
+
+    def take_back(self, timeout_s: float = 3.0) -> None:
+        """Steering again after the agent's own hand-over: ArduPilot nothing (still GUIDED), PX4
+        setpoints first, then OFFBOARD confirmed by heartbeat."""
+        self.profile.take_back(self, timeout_s)
+
     def request_message(self, msgid: int, timeout_s: float = 3.0):
         """REQUEST_MESSAGE and return the message that follows the ACK."""
         return self.commands.request_message(msgid, timeout_s)

@@ -89,9 +89,11 @@ class Px4Steering:
         self.sent += 1
 
     def prime(self) -> None:
-        """Stream wings-level setpoints (with the hold) at PRIME_HZ until the control loop's first."""
-        if self._primer is not None:
+        """Stream wings-level setpoints (with the hold) at PRIME_HZ until the control loop's next
+        one (again after a hand-over: the primer of a take-back)."""
+        if self._primer is not None and self._primer.is_alive():
             return
+        self._taken_over.clear()
 
         def run():
             while not self._taken_over.is_set() and not self._io.closed:
@@ -138,6 +140,45 @@ class Px4Profile:
             known.get("FW_THR_TRIM", d.thr_trim),
             known.get("FW_THR_MAX", d.thr_max),
         )
+
+    # The agent's own hand-over (a long safe hold) leaves the vehicle in Hold: not an override.
+    hand_over_mode = "AUTO.LOITER"
+
+    def hand_over(
+        self,
+        link: MavlinkVehicleLink,
+        east_m: float,
+        north_m: float,
+        altitude_m: float,
+        radius_m: float,
+        ccw: bool,
+        timeout_s: float = 3.0,
+    ) -> None:
+        """DO_REPOSITION with the CHANGE_MODE flag (Commander takes no other): Hold about
+        ``(east, north)`` at ``altitude_m`` above home, sent AMSL (the navigator reads param7 so,
+        whatever the frame), at the vehicle's NAV_LOITER_RAD, clockwise: a PX4 reposition carries
+        no radius or direction, so ``radius_m`` and ``ccw`` are not PX4's to take. Without it the
+        stopped setpoints would give COM_OBL_RC_ACT's mode, a straight-on Position mode by default."""
+        del radius_m, ccw
+        lat, lon, alt = link.frame.to_geodetic(east_m, north_m, altitude_m)
+        link.commands.command_int(
+            M.MAV_CMD_DO_REPOSITION,
+            M.MAV_FRAME_GLOBAL_INT,
+            (-1.0, float(M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE), 0.0, math.nan),
+            int(round(lat * 1e7)),
+            int(round(lon * 1e7)),
+            float(alt),
+            name=f"reposition(Hold at {altitude_m:g} m)",
+            timeout_s=timeout_s,
+        )
+
+    def take_back(self, link: MavlinkVehicleLink, timeout_s: float = 3.0) -> None:
+        """After the agent's own hand-over: what a start runs before it arms, setpoints for
+        PRIME_S, OFFBOARD, confirmed by a heartbeat showing it."""
+        link.steering.prime()
+        time.sleep(PRIME_S)
+        self.set_mode(link, "OFFBOARD", timeout_s)
+        link.wait_heartbeat(lambda hb: hb.custom_mode == facts.OFFBOARD, max(timeout_s, 3.0))
 
     def take_control(
         self,

@@ -37,3 +37,20 @@ def test_a_restarted_agent_takes_offboard_back_from_the_com_obl_rc_act_hold(px4_
     st = second.wait_state(timeout_s=2.0)
     assert st.mode == "OFFBOARD" and st.bank_rad == pytest.approx(math.radians(12), abs=math.radians(2))
     assert px4_vehicle.mode_name == "OFFBOARD" and facts.MODES["OFFBOARD"] == px4_vehicle.px4_mode
+
+
+def test_a_living_agents_hand_over_is_hold_about_its_point_and_take_back_is_offboard(px4_vehicle, link_factory, speed):  # noqa: F811
+    link = link_factory(f"udpout:127.0.0.1:{port_of(px4_vehicle)}")
+    link.connect(5.0)
+    link.prepare_guided(speed, 100.0)
+    fly_for(link, 1.0)
+    link.hand_over(0.0, 600.0, 130.0, 300.0, True)  # a long safe hold: DO_REPOSITION into Hold
+    assert px4_vehicle.mode_name == "AUTO.LOITER" and link.hand_over_mode == "AUTO.LOITER"
+    lat, lon, alt = px4_vehicle._nav.centre
+    assert px4_vehicle._home_frame.to_enu(lat, lon, alt) == pytest.approx((0.0, 600.0, 130.0), abs=0.5)
+    time.sleep(2.0)  # no setpoints, beyond COM_OF_LOSS_T: Hold is no OFFBOARD, so no offboard loss
+    assert px4_vehicle.mode_name == "AUTO.LOITER" and px4_vehicle.counters["offboard_losses"] == 0
+    link.take_back()  # the hold ended: setpoints first, then OFFBOARD, confirmed by heartbeat
+    assert px4_vehicle.mode_name == "OFFBOARD"
+    fly_for(link, 3.0, bank=math.radians(-12))
+    assert link.wait_state(timeout_s=2.0).bank_rad == pytest.approx(math.radians(-12), abs=math.radians(2))
