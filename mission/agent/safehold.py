@@ -19,7 +19,9 @@ lasts ``HOLD_TIMEOUT_S`` is no longer short: the agent then hands the aircraft o
 autopilot by stopping its setpoints, which 3 s later flies the orbit about the target that the
 agent's DO_REPOSITION set, as it would for a dead agent. If a valid neighbour comes back first,
 the agent steers again at once (the vehicle is still in GUIDED); after a mode change by someone
-else it waits for the operator to put it back into GUIDED (pilot override).
+else it waits for the operator to put it back into GUIDED (pilot override). On PX4 the hand-over
+is a DO_REPOSITION into Hold and the take-back OFFBOARD again, through the link's profile
+(:mod:`mission.agent.handover`).
 
 Pure: no I/O, no clocks.
 """

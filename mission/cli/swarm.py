@@ -113,7 +113,8 @@ def add_parser(subparsers) -> None:
         metavar="T:ACTION:ID[:DUR]",
         action="append",
         default=[],
-        help="inject a fault at vehicle time T, repeatable; ACTION: kill-agent, stop-agent (needs DUR), kill-vehicle, "
+        help="inject a fault at vehicle time T, repeatable; ACTION: kill-agent, stop-agent (needs DUR), restart-agent (needs DUR: killed, started again after DUR), "
+        "kill-vehicle, "
         "partition (needs DUR), restart-router (DUR = downtime, default 0), kill-router, "
         "rc-loss (needs DUR: the vehicle's RC link lost)",
     )

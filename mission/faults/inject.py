@@ -68,7 +68,7 @@ class FaultRecord:
 
 @dataclass
 class FaultInjector:
-    """``swarm`` provides: agents/vehicles/routers (Child by id), restart_router(id),
+    """``swarm`` provides: agents/vehicles/routers (Child by id), restart_router(id), restart_agent(id),
     relay_command(text), vehicle_control(id, line), ignored (set of ids left out of the flown-time clock), vehicle_port(id),
     hosts."""
 
@@ -103,13 +103,13 @@ class FaultInjector:
         s, f = self.swarm, rec.fault
         rec.injected_at_s = now_s
         rec.injected_wall = time.monotonic()
-        if f.action in ("kill-agent", "stop-agent"):
+        if f.action in ("kill-agent", "stop-agent", "restart-agent"):
             host, port = s.vehicle_port(f.id)
             key = None if s.signing_key_file is None else read_key_file(s.signing_key_file)
             rec.watch = StatusWatch(host, port, s.hosts.ground_address, key).start()
-        if f.action in PERMANENT or f.action in ("stop-agent", "partition", "restart-router"):
+        if f.action in PERMANENT or f.action in ("stop-agent", "restart-agent", "partition", "restart-router"):
             s.ignored.add(f.id)  # its clock stops advancing for the orchestrator meanwhile
-        if f.action == "kill-agent":
+        if f.action in ("kill-agent", "restart-agent"):
             self._signal(s.agents.get(f.id), signal.SIGKILL)
         elif f.action == "stop-agent":
             self._signal(s.agents.get(f.id), signal.SIGSTOP)
@@ -132,6 +132,8 @@ class FaultInjector:
         s, f = self.swarm, rec.fault
         if f.action == "stop-agent":
             self._signal(s.agents.get(f.id), signal.SIGCONT)
+        elif f.action == "restart-agent":
+            s.restart_agent(f.id)
         elif f.action == "partition":
             s.relay_command(f"heal {f.id}")
         elif f.action == "rc-loss":

@@ -145,7 +145,7 @@ def measure_faults(
             entry["ended_at"] = round(end, 3)
         # Safe pattern of the faulted aircraft.
         loiter = None
-        if action in ("kill-agent", "stop-agent"):
+        if action in ("kill-agent", "stop-agent", "restart-agent"):
             if rec.get("vehicle_loiter_at") is not None:
                 loiter = rec["vehicle_loiter_at"] - at
         elif mine is not None and action != "kill-vehicle":

@@ -2,7 +2,8 @@
 
 T and DURATION are vehicle seconds (the aircraft's own clocks, docs/ARCHITECTURE.md#time), T counted from the
 start of the flight. DURATION is required where the fault ends by itself (``stop-agent``:
-SIGSTOP, then SIGCONT; ``partition``: cut, then heal; ``rc-loss``: the vehicle's emulated RC
+SIGSTOP, then SIGCONT; ``restart-agent``: SIGKILL, then the same agent command again;
+``partition``: cut, then heal; ``rc-loss``: the vehicle's emulated RC
 link lost, then back), optional for ``restart-router`` (the
 router's downtime, default 0), refused for the permanent ones.
 """
@@ -14,8 +15,10 @@ from dataclasses import dataclass
 
 from mission.errors import MissionError
 
-ACTIONS = ("kill-agent", "stop-agent", "kill-vehicle", "partition", "restart-router", "kill-router", "rc-loss")
-NEEDS_DURATION = ("stop-agent", "partition", "rc-loss")
+ACTIONS = (
+    "kill-agent", "stop-agent", "restart-agent", "kill-vehicle", "partition", "restart-router", "kill-router", "rc-loss",
+)  # fmt: skip
+NEEDS_DURATION = ("stop-agent", "restart-agent", "partition", "rc-loss")
 TAKES_DURATION = (*NEEDS_DURATION, "restart-router")
 PERMANENT = ("kill-agent", "kill-vehicle", "kill-router")  # the aircraft leaves the swarm
 # Faults the vehicle process carries out (`mission vehicle --control-stdin`): rc-loss, its

@@ -74,6 +74,7 @@ class Swarm:
         self.router_commands: dict[int, ChildCommand] = {}
         self.vehicles: dict[int, Child] = {}
         self.agents: dict[int, Child] = {}
+        self.agent_commands: dict[int, ChildCommand] = {}
         self.vehicle_urls: dict[int, str] = {}
         self.bus_endpoint = ""
         self.observer: SwarmBus | None = None
@@ -232,7 +233,17 @@ class Swarm:
             command = agent_command(
                 o, place, formation_timeout(o), stale_timeout(o), self.signing_key_file, self._trust_dir(i)
             )
+            self.agent_commands[i] = command
             self.agents[i] = self._spawn(f"agent-{i}", command, i)
+
+    def restart_agent(self, i: int) -> None:
+        """Start aircraft ``i``'s agent again with its first command (the ``restart-agent``
+        fault): `mission start` on a vehicle already flying skips the formation exchange and
+        runs its start sequence (docs/reference/px4.md#how-the-agent-flies-px4)."""
+        old = self.agents.get(i)
+        if old is not None:
+            stop_children([old], grace_s=1.0)
+        self.agents[i] = self._spawn(f"agent-{i}", self.agent_commands[i], i)
 
     def start_monitor(self, port: int) -> None:
         """`mission monitor` on this swarm's bus, with the scenario; ready when it prints its URL."""
