@@ -1,6 +1,7 @@
 import os
 import socket
 import subprocess
+import sys
 import threading
 from pathlib import Path
 
@@ -90,3 +91,14 @@ def pytest_runtest_teardown(item):
             "mark it @pytest.mark.integration (or the module: pytestmark = pytest.mark.integration)",
             pytrace=False,
         )
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Ctrl-C or a failing test never leaves a swarm running: any child the swarm launcher still
+    has registered is ended now by its process group (mission/swarm/procs.py ``end_leftovers``,
+    which also runs at exit), and said."""
+    from mission.swarm.procs import end_leftovers
+
+    left = end_leftovers()
+    if left:
+        print(f"\ntests/conftest.py: ended {len(left)} swarm children left running: pids {left}", file=sys.stderr)
