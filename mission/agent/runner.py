@@ -321,6 +321,8 @@ class AgentRunner:
             self.link.send_bank(cmd.bank_rad)
             if cmd.airspeed_mps is not None:
                 self._send_airspeed(st.time_s, cmd.airspeed_mps)
+        else:
+            self.link.keep_alive(cmd.bank_rad, st.time_s)  # PX4: OFFBOARD stays selectable (never flown here)
         sent = time.monotonic()
         # What the vehicle says (failsafes, fence, someone else owning the steering) goes into our
         # log too, so an incident reads from the aircraft's side and ours in one place.

@@ -50,6 +50,10 @@ class ArduPlaneProfile:
     def take_back(self, link, timeout_s=3.0) -> None:
         return None
 
+    def keep_alive(self, link, bank_rad: float, now_s: float) -> None:
+        """Nothing: out of GUIDED no setpoint goes out (the pilot wins), and ArduPlane needs none
+        to enter GUIDED."""
+
     def take_control(self, link, speed_mps, altitude_m, timeout_s=3.0, *, stream_rates_hz=None, before_arm=None):
         return prepare_guided(
             link, speed_mps, altitude_m, timeout_s, stream_rates_hz=stream_rates_hz, before_arm=before_arm

@@ -111,6 +111,9 @@ class VehicleLink(Protocol):
     def send_bank(self, bank_rad: float) -> None:
         """One bank setpoint (+ right). Call at the control rate; the vehicle loiters 3 s after the last."""
 
+    def keep_alive(self, bank_rad: float, now_s: float) -> None:
+        """Each tick the agent does not steer: what the autopilot needs to be given back (PX4: proof of life)."""
+
     def send_turn_rate(self, u_radps: float, speed_mps: float | None = None) -> None:
         """One setpoint as bank ``phi = -atan(u*V/g)`` (u + left)."""
 

@@ -292,6 +292,11 @@ class MavlinkVehicleLink(MavlinkConnection):
         """Body-rate form: attitude ignored, yaw rate = turn rate."""
         self.steering.send_yaw_rate(u_radps)
 
+    def keep_alive(self, bank_rad: float, now_s: float) -> None:
+        """Each tick the agent does not steer: PX4 a proof-of-life setpoint (at most 10 Hz, flown
+        only in OFFBOARD) so that an operator can select OFFBOARD again; ArduPilot nothing."""
+        self.profile.keep_alive(self, bank_rad, now_s)
+
     @property
     def setpoints_sent(self) -> int:
         return self.steering.sent

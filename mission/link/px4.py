@@ -54,6 +54,7 @@ class Px4Steering:
         self._lock = threading.Lock()
         self._taken_over = threading.Event()  # the control loop sends its own now
         self._primer: threading.Thread | None = None
+        self._kept_alive_s = -math.inf
 
     def send_bank(self, bank_rad: float) -> None:
         self._taken_over.set()
@@ -70,6 +71,16 @@ class Px4Steering:
     def send_yaw_rate(self, u_radps: float) -> None:
         """PX4 fixed-wing flies no yaw-rate-only setpoint (it would be ignored): the turn rate as a bank."""
         self.send_turn_rate(u_radps)
+
+    def keep_alive(self, bank_rad: float, now_s: float) -> None:
+        """While the agent does not steer (a pilot's override, its own hand-over): the setpoint
+        at most at PRIME_HZ as proof of life only. PX4 flies it in OFFBOARD alone
+        (``handle_message_set_attitude_target``), and without it OFFBOARD is refused
+        (offboardCheck.cpp): with it, an operator who selects OFFBOARD gives the agent control back."""
+        if now_s - self._kept_alive_s < 1.0 / PRIME_HZ:
+            return
+        self._kept_alive_s = now_s
+        self._send(bank_rad)
 
     def _send(self, bank_rad: float) -> None:
         state = self._telemetry.state
@@ -128,6 +139,9 @@ class Px4Profile:
 
     def set_altitude(self, link, altitude_m: float, timeout_s: float = 3.0) -> None:
         link.steering.hold.height_m = float(altitude_m)
+
+    def keep_alive(self, link, bank_rad: float, now_s: float) -> None:
+        link.steering.keep_alive(bank_rad, now_s)
 
     def hold_limits(self, link, timeout_s: float = 15.0) -> HoldLimits:
         """The pitch and thrust limits from the vehicle's own parameters (PX4's defaults if absent)."""

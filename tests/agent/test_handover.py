@@ -78,3 +78,21 @@ def test_arduplane_changes_no_mode_either_way(orbit):
     link.hand_over.assert_not_called()
     link.take_back.assert_not_called()
     assert step(h, watch, True, "GUIDED").steer
+
+
+def test_the_runner_keeps_the_offboard_signal_alive_only_while_it_does_not_steer(tmp_path):
+    import threading
+
+    from mission.agent.flightlog import FlightLog
+    from mission.agent.runner import AgentRunner
+    from tests.agent.test_runner import SPEED, FakeBus, _leader_core, _scripted_link, _state
+
+    samples = [_state(k * 0.05, mode="OFFBOARD") for k in range(10)]
+    samples += [_state(0.5 + k * 0.05, mode="POSCTL") for k in range(10)]
+    stop = threading.Event()
+    link = _scripted_link(samples, stop)
+    link.steer_mode = "OFFBOARD"
+    runner = AgentRunner(_leader_core(), link, FakeBus(), FlightLog(tmp_path / "a.jsonl", {"id": 1}), SPEED)
+    runner.run(stop, max_wall_s=30.0)
+    runner.log.close()
+    assert link.send_bank.call_count == 10 and link.keep_alive.call_count == 10

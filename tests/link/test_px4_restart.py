@@ -54,3 +54,28 @@ def test_a_living_agents_hand_over_is_hold_about_its_point_and_take_back_is_offb
     assert px4_vehicle.mode_name == "OFFBOARD"
     fly_for(link, 3.0, bank=math.radians(-12))
     assert link.wait_state(timeout_s=2.0).bank_rad == pytest.approx(math.radians(-12), abs=math.radians(2))
+
+
+def test_proof_of_life_while_overridden_lets_an_operator_give_offboard_back(px4_vehicle, link_factory, speed):  # noqa: F811
+    from vehicles.endpoint.commands import VehicleCommand
+    from vehicles.mavlink_profile import mavlink as M
+    from vehicles.px4 import handlers
+
+    link = link_factory(f"udpout:127.0.0.1:{port_of(px4_vehicle)}")
+    link.connect(5.0)
+    link.prepare_guided(speed, 100.0)
+    fly_for(link, 0.5)
+    main, sub = facts.split_custom_mode(facts.MODES["POSCTL"])
+
+    def operator(main, sub):  # a ground station's DO_SET_MODE
+        cmd = VehicleCommand(M.MAV_CMD_DO_SET_MODE, (1.0, main, sub, 0.0), 0, 0, 0, 0, 0)
+        return handlers.run(px4_vehicle, px4_vehicle.links[0], cmd).result
+
+    assert operator(main, sub) == M.MAV_RESULT_ACCEPTED  # the pilot takes over
+    end = time.monotonic() + 2.0
+    while time.monotonic() < end:  # the agent does not steer, it keeps the offboard signal alive
+        link.keep_alive(0.1, time.monotonic())
+        time.sleep(0.02)
+    assert px4_vehicle.mode_name == "POSCTL" and px4_vehicle.counters["setpoints_outside_guided"] > 5
+    main, sub = facts.split_custom_mode(facts.OFFBOARD)
+    assert operator(main, sub) == M.MAV_RESULT_ACCEPTED and px4_vehicle.mode_name == "OFFBOARD"
