@@ -112,14 +112,14 @@ class Px4Failsafes:
             self.rc_lost_at_arming = self.rc_lost  # failsafe.cpp updateArmingState
         elif not armed:
             self.rc_lost_at_arming = self.rc_lost
-            self.active.clear()
+            self.user_mode_change()  # disarming removes the actions too (OnModeChangeOrDisarm)
         self._was_armed = armed
         if not self.rc_lost:
             self.rc_lost_at_arming = False
         intended = self.user_mode or mode
         for cause, lost in ((RC, self.rc_lost), (GCS, self.gcs_lost)):
             out += self._check(cause, lost and self._acts(cause, params, intended, armed), now_s, params, mode)
-        return out + self._delays(now_s, params, mode)
+        return out + self._delays(now_s, params)
 
     # --- the links ----------------------------------------------------------------------------
     def _links(self, now_s: float, params) -> list[Decision]:
@@ -171,7 +171,7 @@ class Px4Failsafes:
                 return [Decision(back, f"Failsafe cleared: {_WORDS[cause]}", "info", "failsafe_cleared", cause)]
         return []
 
-    def _delays(self, now_s: float, params, mode: str) -> list[Decision]:
+    def _delays(self, now_s: float, params) -> list[Decision]:
         due = [a for a in self.active if not a.activated and now_s - a.since_s >= params["COM_FAIL_ACT_T"]]
         return self._take(now_s, params) if due else []
 
