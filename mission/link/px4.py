@@ -55,9 +55,15 @@ class Px4Steering:
         self._taken_over = threading.Event()  # the control loop sends its own now
         self._primer: threading.Thread | None = None
         self._kept_alive_s = -math.inf
+        self._last_bank = 0.0  # the last bank the control loop sent
+        self._last_sent_wall = -math.inf
+        self._taken_over_wall = math.inf
 
     def send_bank(self, bank_rad: float) -> None:
-        self._taken_over.set()
+        if not self._taken_over.is_set():
+            self._taken_over_wall = time.monotonic()
+            self._taken_over.set()
+        self._last_bank = float(bank_rad)
         self._send(bank_rad)
 
     def send_turn_rate(self, u_radps: float, speed_mps: float | None = None) -> None:
@@ -91,6 +97,7 @@ class Px4Steering:
                 pitch, thrust = self.hold.step(state.time_s, state.position_enu_m[2], state.airspeed_mps)
                 yaw = math.pi / 2 - state.gamma_rad  # MAVLink yaw: clockwise from north
         io = self._io
+        self._last_sent_wall = time.monotonic()
         q = quaternion(float(bank_rad), pitch, yaw)
         io.send(
             M.MAVLink_set_attitude_target_message(
@@ -100,16 +107,27 @@ class Px4Steering:
         self.sent += 1
 
     def prime(self) -> None:
-        """Stream wings-level setpoints (with the hold) at PRIME_HZ until the control loop's next
-        one (again after a hand-over: the primer of a take-back)."""
+        """Stream wings-level setpoints (with the hold) at PRIME_HZ until the control loop sends
+        its own (again after a hand-over: the primer of a take-back), and for PRIME_S after that
+        fill any gap longer than a primer period with the loop's last bank: a control loop's
+        first second (its subscriptions, its first ticks) can stall longer than COM_OF_LOSS_T of
+        a time-scaled vehicle, and PX4 would leave OFFBOARD at once. A loop that stops later is
+        lost to PX4 as it should be."""
         if self._primer is not None and self._primer.is_alive():
             return
         self._taken_over.clear()
+        self._taken_over_wall = math.inf
+        period = 1.0 / PRIME_HZ
 
         def run():
-            while not self._taken_over.is_set() and not self._io.closed:
-                self._send(0.0)
-                self._taken_over.wait(1.0 / PRIME_HZ)
+            while not self._io.closed and time.monotonic() < self._taken_over_wall + PRIME_S:
+                if not self._taken_over.is_set():
+                    self._send(0.0)
+                    self._taken_over.wait(period)
+                    continue
+                if time.monotonic() - self._last_sent_wall >= period:
+                    self._send(self._last_bank)  # a gap in the loop's first second
+                time.sleep(period / 2)
 
         self._primer = threading.Thread(target=run, name=f"px4-primer-{self._io.system_id}", daemon=True)
         self._primer.start()
