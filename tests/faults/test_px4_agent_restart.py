@@ -22,7 +22,7 @@ AT_S, DOWN_S, AFTER_S = 20.0, 15.0, 120.0  # a restart takes ~20 s wall on a loa
 
 def test_a_restarted_agent_takes_its_px4_back_into_offboard_and_steers(tmp_path):
     summary = swarm(tmp_path, AT_S + DOWN_S + AFTER_S, "--fault", f"{AT_S:g}:restart-agent:{PX4_ID}:{DOWN_S:g}",
-                    scenario=SCENARIO)  # fmt: skip
+                    scenario=SCENARIO, k=3)  # fmt: skip
     assert [f["action"] for f in summary["faults"]] == ["restart-agent"]
     logs = tmp_path / "logs"
     changes, texts = modes_after(logs, PX4_ID, AT_S - 1.0)

@@ -52,7 +52,8 @@ def test_rc_loss_px4_holds_then_returns_arduplane_goes_rtl_after_fs_long_timeout
         "--fault",
         f"{AT_S:g}:rc-loss:{ARDUPLANE_ID}:{FOR_S:g}",
     ]
-    summary = swarm(tmp_path, AT_S + FOR_S + 10.0, *faults, scenario=SCENARIO)
+    # 3x, not 4x: COM_OF_LOSS_T (1 s) is a third of a second of wall time then, room for a loaded machine
+    summary = swarm(tmp_path, AT_S + FOR_S + 10.0, *faults, scenario=SCENARIO, k=3)
     assert {f["action"] for f in summary["faults"]} == {"rc-loss"}
     logs = tmp_path / "logs"
 
