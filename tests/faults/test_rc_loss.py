@@ -53,19 +53,24 @@ def test_rc_loss_px4_holds_then_returns_arduplane_goes_rtl_after_fs_long_timeout
         f"{AT_S:g}:rc-loss:{ARDUPLANE_ID}:{FOR_S:g}",
     ]
     # 3x, not 4x: COM_OF_LOSS_T (1 s) is a third of a second of wall time then, room for a loaded machine
-    summary = swarm(tmp_path, AT_S + FOR_S + 10.0, *faults, scenario=SCENARIO, k=3)
+    summary = swarm(tmp_path, AT_S + FOR_S + 30.0, *faults, scenario=SCENARIO, k=3)
     assert {f["action"] for f in summary["faults"]} == {"rc-loss"}
+    # Judged from when each was carried out, on its own clock: a starved orchestrator can be late.
+    lost_at = {f["id"]: f["injected_at"] for f in summary["faults"]}
+    assert all(f.get("ended_at") is not None for f in summary["faults"]), summary["faults"]
     logs = tmp_path / "logs"
 
     px4, texts = modes_after(logs, PX4_ID, AT_S - 1.0)
     names = [facts.MODE_NAMES.get(m, m) for _, m in px4]
     assert names[:3] == ["OFFBOARD", "AUTO.LOITER", "AUTO.RTL"], (names, texts)
     (hold_at, _), (rtl_at, _) = px4[1], px4[2]
-    assert AT_S < hold_at < AT_S + 2.0 and rtl_at - hold_at == pytest.approx(5.0, abs=1.0), px4
+    t0 = lost_at[PX4_ID]
+    assert t0 < hold_at < t0 + 2.0 and rtl_at - hold_at == pytest.approx(5.0, abs=1.0), (t0, px4)
     assert names[-1] == "AUTO.RTL"  # kept after the RC came back at AT_S + FOR_S
     assert "Manual control lost" in texts and "Manual control regained" in texts, texts
 
     plane, texts = modes_after(logs, ARDUPLANE_ID, AT_S - 1.0)
     assert [m for _, m in plane][:2] == [GUIDED, RTL], (plane, texts)
-    assert plane[1][0] - AT_S == pytest.approx(20.0 + 1.5, abs=2.0), plane  # FS_SHORT_TIMEOUT, then 20 s
+    t0 = lost_at[ARDUPLANE_ID]
+    assert plane[1][0] - t0 == pytest.approx(20.0 + 1.5, abs=2.0), (t0, plane)  # FS_SHORT_TIMEOUT, then 20 s
     assert any("Failsafe On" in t for t in texts), texts
