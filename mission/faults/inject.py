@@ -2,7 +2,7 @@
 
 The orchestrator calls :meth:`FaultInjector.step` from its run loop with the swarm's vehicle
 time. Each fault is injected by pid (SIGKILL/SIGSTOP/SIGCONT) or through the link emulator
-(partition), and what was done, when, on which clock, goes to ``faults.jsonl`` in the log
+(partition) or the vehicle process's control lines (rc-loss), and what was done, when, on which clock, goes to ``faults.jsonl`` in the log
 directory so that the summary (and `mission report`) can measure what followed.
 """
 
@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mission.faults.schedule import PERMANENT, Fault
+from mission.faults.vehicle_control import rc_line
 from mission.faults.watch import StatusWatch
 from vehicles.signing import read_key_file
 
@@ -67,8 +68,8 @@ class FaultRecord:
 
 @dataclass
 class FaultInjector:
-    """``swarm`` provides: agents/vehicles/routers (Child by id), restart_router(id),
-    relay_command(text), ignored (set of ids left out of the flown-time clock), vehicle_port(id),
+    """``swarm`` provides: agents/vehicles/routers (Child by id), restart_router(id), restart_agent(id),
+    relay_command(text), vehicle_control(id, line), ignored (set of ids left out of the flown-time clock), vehicle_port(id),
     hosts."""
 
     swarm: Swarm
@@ -102,13 +103,13 @@ class FaultInjector:
         s, f = self.swarm, rec.fault
         rec.injected_at_s = now_s
         rec.injected_wall = time.monotonic()
-        if f.action in ("kill-agent", "stop-agent"):
+        if f.action in ("kill-agent", "stop-agent", "restart-agent"):
             host, port = s.vehicle_port(f.id)
             key = None if s.signing_key_file is None else read_key_file(s.signing_key_file)
             rec.watch = StatusWatch(host, port, s.hosts.ground_address, key).start()
-        if f.action in PERMANENT or f.action in ("stop-agent", "partition", "restart-router"):
+        if f.action in PERMANENT or f.action in ("stop-agent", "restart-agent", "partition", "restart-router"):
             s.ignored.add(f.id)  # its clock stops advancing for the orchestrator meanwhile
-        if f.action == "kill-agent":
+        if f.action in ("kill-agent", "restart-agent"):
             self._signal(s.agents.get(f.id), signal.SIGKILL)
         elif f.action == "stop-agent":
             self._signal(s.agents.get(f.id), signal.SIGSTOP)
@@ -124,13 +125,19 @@ class FaultInjector:
                 self._end(rec, s.clock_s(), restarted=True, ready_wall=ready)
         elif f.action == "partition":
             s.relay_command(f"cut {f.id}")
+        elif f.action == "rc-loss":
+            s.vehicle_control(f.id, rc_line(f.id, ok=False))
 
     def _end(self, rec: FaultRecord, now_s: float, restarted: bool = False, ready_wall: float | None = None) -> None:
         s, f = self.swarm, rec.fault
         if f.action == "stop-agent":
             self._signal(s.agents.get(f.id), signal.SIGCONT)
+        elif f.action == "restart-agent":
+            s.restart_agent(f.id)
         elif f.action == "partition":
             s.relay_command(f"heal {f.id}")
+        elif f.action == "rc-loss":
+            s.vehicle_control(f.id, rc_line(f.id, ok=True))
         elif f.action == "restart-router" and not restarted:
             ready_wall = s.restart_router(f.id)
             now_s = s.clock_s()

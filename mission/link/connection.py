@@ -32,7 +32,7 @@ from vehicles.mavlink_profile import COMPANION_COMPONENT, FAST_PATH_MESSAGES, ma
 M = mavlink
 # Streams only kept as the latest sample (read when the next GLOBAL_POSITION_INT makes a state):
 # no waiter wakes for them once connected, unless request_message() asked for one.
-QUIET_STREAMS = frozenset({"ATTITUDE", "VFR_HUD", "SYS_STATUS", "SYSTEM_TIME", "GPS_RAW_INT"})
+QUIET_STREAMS = frozenset({"ATTITUDE", "VFR_HUD", "SYS_STATUS", "SYSTEM_TIME", "GPS_RAW_INT", "WIND", "WIND_COV"})
 HEARTBEAT_PERIOD_S = 1.0  # our own HEARTBEAT (the vehicle's link-loss check counts on it)
 POLL_S = 0.1  # longest select: sockets() is asked again this often (a serial device comes back)
 STOP_RECEIVER_S = 2.0  # inline(): how long the receive thread may take to finish its select

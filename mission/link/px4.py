@@ -54,9 +54,16 @@ class Px4Steering:
         self._lock = threading.Lock()
         self._taken_over = threading.Event()  # the control loop sends its own now
         self._primer: threading.Thread | None = None
+        self._kept_alive_s = -math.inf
+        self._last_bank = 0.0  # the last bank the control loop sent
+        self._last_sent_wall = -math.inf
+        self._taken_over_wall = math.inf
 
     def send_bank(self, bank_rad: float) -> None:
-        self._taken_over.set()
+        if not self._taken_over.is_set():
+            self._taken_over_wall = time.monotonic()
+            self._taken_over.set()
+        self._last_bank = float(bank_rad)
         self._send(bank_rad)
 
     def send_turn_rate(self, u_radps: float, speed_mps: float | None = None) -> None:
@@ -71,6 +78,16 @@ class Px4Steering:
         """PX4 fixed-wing flies no yaw-rate-only setpoint (it would be ignored): the turn rate as a bank."""
         self.send_turn_rate(u_radps)
 
+    def keep_alive(self, bank_rad: float, now_s: float) -> None:
+        """While the agent does not steer (a pilot's override, its own hand-over): the setpoint
+        at most at PRIME_HZ as proof of life only. PX4 flies it in OFFBOARD alone
+        (``handle_message_set_attitude_target``), and without it OFFBOARD is refused
+        (offboardCheck.cpp): with it, an operator who selects OFFBOARD gives the agent control back."""
+        if now_s - self._kept_alive_s < 1.0 / PRIME_HZ:
+            return
+        self._kept_alive_s = now_s
+        self._send(bank_rad)
+
     def _send(self, bank_rad: float) -> None:
         state = self._telemetry.state
         with self._lock:
@@ -80,6 +97,7 @@ class Px4Steering:
                 pitch, thrust = self.hold.step(state.time_s, state.position_enu_m[2], state.airspeed_mps)
                 yaw = math.pi / 2 - state.gamma_rad  # MAVLink yaw: clockwise from north
         io = self._io
+        self._last_sent_wall = time.monotonic()
         q = quaternion(float(bank_rad), pitch, yaw)
         io.send(
             M.MAVLink_set_attitude_target_message(
@@ -89,14 +107,27 @@ class Px4Steering:
         self.sent += 1
 
     def prime(self) -> None:
-        """Stream wings-level setpoints (with the hold) at PRIME_HZ until the control loop's first."""
-        if self._primer is not None:
+        """Stream wings-level setpoints (with the hold) at PRIME_HZ until the control loop sends
+        its own (again after a hand-over: the primer of a take-back), and for PRIME_S after that
+        fill any gap longer than a primer period with the loop's last bank: a control loop's
+        first second (its subscriptions, its first ticks) can stall longer than COM_OF_LOSS_T of
+        a time-scaled vehicle, and PX4 would leave OFFBOARD at once. A loop that stops later is
+        lost to PX4 as it should be."""
+        if self._primer is not None and self._primer.is_alive():
             return
+        self._taken_over.clear()
+        self._taken_over_wall = math.inf
+        period = 1.0 / PRIME_HZ
 
         def run():
-            while not self._taken_over.is_set() and not self._io.closed:
-                self._send(0.0)
-                self._taken_over.wait(1.0 / PRIME_HZ)
+            while not self._io.closed and time.monotonic() < self._taken_over_wall + PRIME_S:
+                if not self._taken_over.is_set():
+                    self._send(0.0)
+                    self._taken_over.wait(period)
+                    continue
+                if time.monotonic() - self._last_sent_wall >= period:
+                    self._send(self._last_bank)  # a gap in the loop's first second
+                time.sleep(period / 2)
 
         self._primer = threading.Thread(target=run, name=f"px4-primer-{self._io.system_id}", daemon=True)
         self._primer.start()
@@ -127,6 +158,9 @@ class Px4Profile:
     def set_altitude(self, link, altitude_m: float, timeout_s: float = 3.0) -> None:
         link.steering.hold.height_m = float(altitude_m)
 
+    def keep_alive(self, link, bank_rad: float, now_s: float) -> None:
+        link.steering.keep_alive(bank_rad, now_s)
+
     def hold_limits(self, link, timeout_s: float = 15.0) -> HoldLimits:
         """The pitch and thrust limits from the vehicle's own parameters (PX4's defaults if absent)."""
         known = link.params.known(timeout_s)
@@ -138,6 +172,45 @@ class Px4Profile:
             known.get("FW_THR_TRIM", d.thr_trim),
             known.get("FW_THR_MAX", d.thr_max),
         )
+
+    # The agent's own hand-over (a long safe hold) leaves the vehicle in Hold: not an override.
+    hand_over_mode = "AUTO.LOITER"
+
+    def hand_over(
+        self,
+        link: MavlinkVehicleLink,
+        east_m: float,
+        north_m: float,
+        altitude_m: float,
+        radius_m: float,
+        ccw: bool,
+        timeout_s: float = 3.0,
+    ) -> None:
+        """DO_REPOSITION with the CHANGE_MODE flag (Commander takes no other): Hold about
+        ``(east, north)`` at ``altitude_m`` above home, sent AMSL (the navigator reads param7 so,
+        whatever the frame), at the vehicle's NAV_LOITER_RAD, clockwise: a PX4 reposition carries
+        no radius or direction, so ``radius_m`` and ``ccw`` are not PX4's to take. Without it the
+        stopped setpoints would give COM_OBL_RC_ACT's mode, a straight-on Position mode by default."""
+        del radius_m, ccw
+        lat, lon, alt = link.frame.to_geodetic(east_m, north_m, altitude_m)
+        link.commands.command_int(
+            M.MAV_CMD_DO_REPOSITION,
+            M.MAV_FRAME_GLOBAL_INT,
+            (-1.0, float(M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE), 0.0, math.nan),
+            int(round(lat * 1e7)),
+            int(round(lon * 1e7)),
+            float(alt),
+            name=f"reposition(Hold at {altitude_m:g} m)",
+            timeout_s=timeout_s,
+        )
+
+    def take_back(self, link: MavlinkVehicleLink, timeout_s: float = 3.0) -> None:
+        """After the agent's own hand-over: what a start runs before it arms, setpoints for
+        PRIME_S, OFFBOARD, confirmed by a heartbeat showing it."""
+        link.steering.prime()
+        time.sleep(PRIME_S)
+        self.set_mode(link, "OFFBOARD", timeout_s)
+        link.wait_heartbeat(lambda hb: hb.custom_mode == facts.OFFBOARD, max(timeout_s, 3.0))
 
     def take_control(
         self,

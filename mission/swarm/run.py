@@ -37,6 +37,7 @@ from mission.swarm.commands import (
     ChildCommand,
     agent_command,
     monitor_command,
+    needs_vehicle_control,
     relay_command,
     router_command,
     vehicle_command,
@@ -73,6 +74,7 @@ class Swarm:
         self.router_commands: dict[int, ChildCommand] = {}
         self.vehicles: dict[int, Child] = {}
         self.agents: dict[int, Child] = {}
+        self.agent_commands: dict[int, ChildCommand] = {}
         self.vehicle_urls: dict[int, str] = {}
         self.bus_endpoint = ""
         self.observer: SwarmBus | None = None
@@ -204,7 +206,8 @@ class Swarm:
         for group in groups:
             command = vehicle_command(self.opts, group, self.hosts[group[0]].address, self.signing_key_file)
             name = f"vehicle-{group[0]}" if len(group) == 1 else f"vehicles-{group[0]}-{group[-1]}"
-            child = self._spawn(name, command, group[0])
+            stdin = subprocess.PIPE if needs_vehicle_control(self.opts) else subprocess.DEVNULL
+            child = self._spawn(name, command, group[0], stdin=stdin)
             self.vehicles.update({i: child for i in group})
         return groups
 
@@ -230,7 +233,17 @@ class Swarm:
             command = agent_command(
                 o, place, formation_timeout(o), stale_timeout(o), self.signing_key_file, self._trust_dir(i)
             )
+            self.agent_commands[i] = command
             self.agents[i] = self._spawn(f"agent-{i}", command, i)
+
+    def restart_agent(self, i: int) -> None:
+        """Start aircraft ``i``'s agent again with its first command (the ``restart-agent``
+        fault): `mission start` on a vehicle already flying skips the formation exchange and
+        runs its start sequence (docs/reference/px4.md#how-the-agent-flies-px4)."""
+        old = self.agents.get(i)
+        if old is not None:
+            stop_children([old], grace_s=1.0)
+        self.agents[i] = self._spawn(f"agent-{i}", self.agent_commands[i], i)
 
     def start_monitor(self, port: int) -> None:
         """`mission monitor` on this swarm's bus, with the scenario; ready when it prints its URL."""
@@ -271,6 +284,14 @@ class Swarm:
             raise SwarmError(f"link emulator not running: cannot {text}")
         self.relay.proc.stdin.write((text + "\n").encode())
         self.relay.proc.stdin.flush()
+
+    def vehicle_control(self, i: int, line: str) -> None:
+        """One control line to aircraft ``i``'s vehicle process (:mod:`mission.faults.vehicle_control`)."""
+        stdin = self.vehicles[i].proc.stdin
+        if stdin is None:
+            raise SwarmError(f"vehicle {i} takes no control lines (no vehicle fault in the schedule)")
+        stdin.write((line + "\n").encode())
+        stdin.flush()
 
     def restart_router(self, i: int) -> float:
         """Start aircraft ``i``'s router again on the same endpoints; returns once it listens, with
