@@ -125,6 +125,12 @@ def add_parser(subparsers) -> None:
         "vehicles above them (an autopilot on its own processor never waits for its agent), routers on the "
         "normal scheduler; needs root or CAP_SYS_NICE. Default: the normal scheduler for all",
     )
+    parser.add_argument(
+        "--uniform-gains",
+        action="store_true",
+        help="when the scenario gives no gains: fly the one certified uniform pair instead of designing each "
+        "follower's gains (as `mission check --tune --refine` does; the default)",
+    )
     secure = parser.add_mutually_exclusive_group()
     secure.add_argument(
         "--secure",
@@ -147,6 +153,8 @@ def run(args: argparse.Namespace) -> int:
     from mission.report.summary import common_traces
     from mission.scenario import load_scenario
     from mission.swarm.options import SwarmOptions, require_swarm_rt, vehicle_rt_priority
+    from mission.plan.roll_lag import BACKENDS
+    from mission.swarm.design import design_for_swarm, design_lines, wants_design, write_designed_scenario
     from mission.swarm.run import Swarm
     from mission.swarm.status import status_table
 
@@ -173,12 +181,17 @@ def run(args: argparse.Namespace) -> int:
             why = refusal(v.aircraft, v.speed_mps, v.bank_limits_deg)
             if why:
                 raise MissionError(f"vehicle {v.id}: {why}")
-    if plan.gains_source == "certified":
+    design = None
+    if wants_design(plan) and not args.uniform_gains:
+        # designed for the run `mission check` judges ([sim]), whatever --duration this flight has
+        design = design_for_swarm(plan, args.backend, scenario.sim.duration_s, scenario.sim.dt_s)
+        plan = design.design.plan
+    elif plan.gains_source == "certified":
         print(
             f"mission swarm: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
             file=sys.stderr,
         )
-    if plan.vehicle_gains:
+    if plan.vehicle_gains and design is None:
         own = ", ".join(f"{vid} ({a:g}, {b:g})" for vid, a, b, _ in plan.vehicle_gains)
         print(f"mission swarm: followers' own gains (C1, C2): {own}", file=sys.stderr)
     if args.monitor is not None and not 0 <= args.monitor <= 65535:
@@ -189,6 +202,11 @@ def run(args: argparse.Namespace) -> int:
     prepare_output_dir(args.plot)
     prepare_output_dir(args.log_dir)
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=f"circumnav-{scenario.name}-"))
+    if design is not None:  # every process reads the scenario with the designed gains written in
+        for line in design_lines(design, args.backend if args.backend in BACKENDS else "mock"):
+            print(line, file=sys.stderr)
+        path, _ = write_designed_scenario(Path(path), design.design, log_dir)
+        print(f"mission swarm: the swarm flies {path}", file=sys.stderr, flush=True)
     opts = SwarmOptions(
         scenario_path=Path(path),
         backend=args.backend,
