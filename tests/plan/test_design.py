@@ -32,8 +32,11 @@ def test_designed_gains_are_certified_and_no_edge_is_slower_than_under_the_unifo
 
 
 def test_fastest_certified_graph_keeps_assumption1_and_raises_the_slowest_edge(builtin):
+    # the built-in names "fastest-certified"; the plain rule is the one it had before
+    nearest = dataclasses.replace(builtin, guidance=dataclasses.replace(builtin.guidance, graph="nearest-connected"))
     fast = dataclasses.replace(builtin, guidance=dataclasses.replace(builtin.guidance, graph="fastest-certified"))
-    plain, tree = design_plan(build_plan(builtin), "mock"), design_plan(build_plan(fast), "mock")
+    plain, tree = design_plan(build_plan(nearest), "mock"), design_plan(build_plan(fast), "mock")
+    assert {v.id: v.out_neighbour for v in tree.plan.vehicles} != {v.id: v.out_neighbour for v in plain.plan.vehicles}
     assert tree.plan.no_path == ()
     assert all(v.root_leader == 1 for v in tree.plan.vehicles)
     slowest = min(e.certificate.decay for e in tree.edges.values())
