@@ -149,12 +149,12 @@ def run(args: argparse.Namespace) -> int:
     from mission.faults import check_schedule, parse_fault
     from mission.linkemu import parse_link_spec
     from mission.plan import build_plan, require_flyable
+    from mission.plan.roll_lag import BACKENDS
     from mission.report import summarise, write_run_record
     from mission.report.summary import common_traces
     from mission.scenario import load_scenario
-    from mission.swarm.options import SwarmOptions, require_swarm_rt, vehicle_rt_priority
-    from mission.plan.roll_lag import BACKENDS
     from mission.swarm.design import design_for_swarm, design_lines, wants_design, write_designed_scenario
+    from mission.swarm.options import SwarmOptions, require_swarm_rt, vehicle_rt_priority
     from mission.swarm.run import Swarm
     from mission.swarm.status import status_table
 
