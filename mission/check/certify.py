@@ -8,6 +8,7 @@ from mission.check.flight import fly, follower_findings
 from mission.check.leader import leader_findings
 from mission.check.theory import theory_findings
 from mission.check.wind import wind_checks
+from mission.check.wind_flight import batch_converged, fly_wind_directions, wind_flight_findings
 from mission.plan import Plan
 
 
@@ -15,12 +16,14 @@ def certify(
     plan: Plan, duration_s: float | None = None, dt_s: float | None = None, airframe: str = "mock"
 ) -> list[Finding]:
     """All findings: the graph, each leader under the law it flies, Theorem 3, edge stability and
-    gains, each edge with ``airframe``'s roll lag, each follower's flight, safety and airframes.
+    gains, each edge with ``airframe``'s roll lag, each follower's flight, safety and airframes,
+    and in wind each aircraft against the design wind, flown from every direction too.
     The flight lasts ``duration_s`` at step ``dt_s`` (default: the scenario's ``[sim]``, the run
     `mission sim` judges)."""
     duration = plan.scenario.sim.duration_s if duration_s is None else duration_s
     dt = plan.scenario.sim.dt_s if dt_s is None else dt_s
     flown = fly(plan, duration, dt)
+    windy = fly_wind_directions(plan, duration, dt)  # {} without a design wind
     theory = theory_findings(plan)
     graph = [f for f in theory if f.check in ("graph", "assumption1")]
     rest = [f for f in theory if f.check not in ("graph", "assumption1")]
@@ -34,7 +37,8 @@ def certify(
         )
         + safety_checks(plan)
         + airframe_checks(plan.scenario)
-        + wind_checks(plan)
+        + wind_checks(plan, batch_converged(windy))
+        + wind_flight_findings(plan, windy, duration)
     )
 
 

@@ -36,6 +36,11 @@ def fly(plan: Plan, duration_s: float, dt_s: float) -> dict[int, Flown]:
     from mission.sim.run import simulate  # numba loads only when a check runs
 
     summary, _ = simulate(plan, duration_s, dt_s)
+    return flown_from(summary)
+
+
+def flown_from(summary: dict) -> dict[int, Flown]:
+    """{id: Flown} from a batch-kernel summary."""
     return {
         v["id"]: Flown(v["converged"], v["t_converged"], v["radius_final"], v["saturated_s"] or 0.0)
         for v in summary["vehicles"]

@@ -1,65 +1,79 @@
 """`mission check` in wind: each aircraft against the design wind, per wind mode (docs/guides/wind.md).
 
+Each aircraft on the side its orbit turns to, by :func:`mission.plan.wind_feasibility.wind_side`
+(the same numbers the plan's "auto" orbit direction is chosen by):
+
 - ground mode (the ground-frame law): the still-air limits and radii hold unchanged (the other
   checks), plus the airspeed range against ``v_i -+ design_speed`` and the airspeed rate the
-  ground-speed hold asks for on the orbit, ``V_g u sin(crab)`` at its largest over a lap: the
-  crab's sine peaks at ``w / v_i`` (course at ``acos(w / v_i)`` from the wind), so ``|omega| w``,
-  against the hold's rate limit;
-- air mode (the paper's law on air data): the smallest orbit on the side the orbit turns to,
-  ``R_min = (V + w)^2 / (g tan(bank_side))``, against each aircraft's radius.
+  ground-speed hold asks for on the orbit;
+- air mode (the paper's law on air data): ``R_min = (V + w)^2 / (g tan(bank_side))`` against
+  each aircraft's radius.
 
-The gains: in ground mode the ground track obeys the paper's model exactly, so the still-air
-certificate (the stability check) covers the wind by analysis; in air mode the lap forcing is not
-certified (the flight line flies the scenario's wind from its one direction).
+An "auto" leader whose tree can hold neither direction in the design wind gets one refusal
+naming, per direction, each aircraft that cannot, its side and the radius or airspeed it needs.
+
+The gains against the lap forcing: by analysis in air mode (the edge certificate's margin covers
+the forcing, the `aircraft` lines), exact in ground mode (the ground track is the paper's model,
+no forcing), and, whenever the design wind is not zero, by a batch of runs from
+:data:`mission.check.wind_flight.DIRECTIONS` wind directions (the `wind-flight` lines).
 """
 
-import math
-
 from mission.check.finding import FAIL, INFO, OK, Finding
-from mission.guidance.wind import AIRSPEED_RATE_MAX
 from mission.plan import Plan
-from vehicles.limits import G_MPS2
+from mission.plan.wind_feasibility import design_wind, tree_wind_sides, wind_side
 
 
-def wind_checks(plan: Plan) -> list[Finding]:
+def wind_checks(plan: Plan, batch_certified: bool | None = None) -> list[Finding]:
+    """``batch_certified``: whether the batch of runs from every wind direction converged (None:
+    not flown), for the line that says how the gains were certified against the lap forcing."""
     sc = plan.scenario
     if sc.wind is None:
         return []
-    w = sc.wind.design_speed_mps
+    w = design_wind(sc)
     mode = sc.guidance.wind_mode
-    out = []
+    out = _no_direction(plan, w, mode)
     for spec, vp in zip(sc.vehicles, plan.vehicles):
         if vp.omega_root is None or vp.radius_expected is None:
             continue
-        side = "left" if vp.omega_root > 0 else "right"
-        bank = spec.bank_limits_deg[0 if side == "left" else 1]
-        v, r = spec.speed_mps, vp.radius_expected
-        where = f"{'CCW' if side == 'left' else 'CW'} orbit of {r:.0f} m in a {w:g} m/s design wind"
-        if mode == "ground":
-            out += _ground(spec, vp.id, v, abs(vp.omega_root), w, where)
-        else:
-            r_min = (v + w) ** 2 / (G_MPS2 * math.tan(math.radians(bank)))
-            data = {"r_min": r_min, "radius": r, "side": side, "wind": w}
-            if r_min > r:
-                msg = f"{where}: needs a radius of at least {r_min:.0f} m on its {side} side ({bank:g} deg bank) in air mode"
-                out.append(Finding(FAIL, "wind", msg, vp.id, data))
-            else:
-                out.append(Finding(OK, "wind", f"{where}: smallest air-mode orbit {r_min:.0f} m", vp.id, data))
-    note = ("gains: the ground-frame law makes the ground track the paper's model, so the still-air certificate holds"
-            if mode == "ground" else "gains: not certified against the once-per-lap forcing of air mode in wind")  # fmt: skip
-    return out + [Finding(INFO, "wind", note)]
+        s = 1 if vp.omega_root > 0 else -1
+        verdict = wind_side(spec, s, abs(vp.omega_root), w, mode)
+        where = f"{'CCW' if s > 0 else 'CW'} orbit of {vp.radius_expected:.0f} m in a {w:g} m/s design wind"
+        out.append(Finding(OK if verdict.ok else FAIL, "wind", f"{where}: {verdict.why}", vp.id, verdict.data))
+    return out + [Finding(INFO, "wind", _gains_note(mode, w, batch_certified))]
 
 
-def _ground(spec, vid: int, v: float, omega: float, w: float, where: str) -> list[Finding]:
-    lo, hi = spec.airspeed_bounds
-    data = {"airspeed_needed": [v - w, v + w], "airspeed_range": [lo, hi], "wind": w}
-    if v - w <= 0 or lo > v - w + 1e-9 or hi < v + w - 1e-9:
-        msg = f"{where}: the ground-speed hold needs airspeed {max(v - w, 0):.1f}..{v + w:.1f} m/s, airspeed_range is [{lo:g}, {hi:g}]"
-        return [Finding(FAIL, "wind", msg, vid, data)]
-    rate = omega * w  # v |omega| * max sin(crab) = v |omega| * w / v
-    data["airspeed_rate"] = rate
-    if rate > AIRSPEED_RATE_MAX:
-        msg = f"{where}: the hold would ask {rate:.2f} m/s^2 of airspeed change, more than {AIRSPEED_RATE_MAX:g}"
-        return [Finding(FAIL, "wind", msg, vid, data)]
-    msg = f"{where}: airspeed {v - w:.1f}..{v + w:.1f} m/s within [{lo:g}, {hi:g}], at most {rate:.2f} m/s^2"
-    return [Finding(OK, "wind", msg, vid, data)]
+def _gains_note(mode: str, w: float, batch: bool | None) -> str:
+    if mode == "ground":
+        how = "gains: by analysis, the ground-frame law makes the ground track the paper's model (no lap forcing)"
+    else:
+        how = "gains: by analysis, the edge certificate's margin covers the once-per-lap forcing (the aircraft lines)"
+    if batch is None:
+        return how + ("" if w > 0 else "; the design wind is 0 m/s")
+    verdict = "every aircraft converged" if batch else "NOT every aircraft converged (the wind-flight lines)"
+    return f"{how}; and by a batch of runs from 8 wind directions at {w:g} m/s: {verdict}"
+
+
+def _no_direction(plan: Plan, w: float, mode: str) -> list[Finding]:
+    """A refusal per "auto" leader whose tree can hold neither orbit direction in the design wind."""
+    if w <= 0:
+        return []
+    sc = plan.scenario
+    out = []
+    for spec, vp in zip(sc.vehicles, plan.vehicles):
+        if vp.role != "leader" or vp.direction_source != "auto" or vp.omega_root is None:
+            continue
+        tree = [s for s, p in zip(sc.vehicles, plan.vehicles) if p.root_leader == vp.id]
+        tree = [spec] + [s for s in tree if s.id != spec.id]
+        bad = {d: [x for x in tree_wind_sides(tree, d, abs(vp.omega_root), w, mode) if not x.ok] for d in (1, -1)}
+        if bad[1] and bad[-1]:
+            parts = [
+                f"{'CCW' if d > 0 else 'CW'}: " + "; ".join(f"vehicle {x.vehicle} {x.why}" for x in bad[d])
+                for d in (1, -1)
+            ]
+            msg = (
+                f"orbit direction auto: neither direction can be held in the {w:g} m/s design wind "
+                f"({mode} mode): {' | '.join(parts)}"
+            )
+            data = {"wind": w, "mode": mode, "ccw": [x.data for x in bad[1]], "cw": [x.data for x in bad[-1]]}
+            out.append(Finding(FAIL, "wind", msg, vp.id, data))
+    return out

@@ -23,6 +23,7 @@ from mission.guidance.graph import (
 )
 from mission.guidance.radii import proposition1_radius
 from mission.plan.gains import Edge, suggest_gains
+from mission.plan.wind_feasibility import design_wind, tree_wind_sides
 from mission.scenario.model import Scenario
 
 
@@ -246,10 +247,13 @@ def _leader_directions(scenario, radii, root, is_leader):
     """Per index: (direction +1/-1, source, CC arc rate) for leaders, (0, None, None) otherwise.
 
     ``auto`` prefers a direction feasible for the leader *and* every follower rooted at it
-    (u_min < omega < u_max, Theorem 3), then one feasible for the leader alone, then the lowest
-    limit utilisation; ``mission check`` reports when nothing is feasible.
+    (u_min < omega < u_max, Theorem 3) *and* holdable by all of them in the design wind
+    (:mod:`mission.plan.wind_feasibility`), then one feasible in still air, then one feasible for
+    the leader alone, then the lowest limit utilisation; ``mission check`` reports when nothing
+    is feasible.
     """
     tx, ty = scenario.world.target_m
+    wind = design_wind(scenario)
     out = []
     for k, v in enumerate(scenario.vehicles):
         if not is_leader[k]:
@@ -267,7 +271,11 @@ def _leader_directions(scenario, radii, root, is_leader):
         def rank(s):
             arc, omega, leader_ok, util = feas[s]
             followers_ok = all(f.turn_rate_limits[0] < omega < f.turn_rate_limits[1] for f in followers)
-            return (not (leader_ok and followers_ok), not leader_ok, util)
+            still = leader_ok and followers_ok
+            windy = wind > 0 and not all(
+                w.ok for w in tree_wind_sides([v, *followers], s, abs(omega), wind, scenario.guidance.wind_mode)
+            )
+            return (not still or windy, not still, not leader_ok, util)
 
         s = min((1, -1), key=rank)
         out.append((s, "auto", feas[s][0]))
