@@ -13,6 +13,10 @@ import math
 from mission.plan.design import PlanDesign, certified_candidates, edge_context, redesigned
 
 CANDIDATES = 8
+# Candidates are ranked by when they settle; a 0.05 s step ranks them as a 0.01 s one does on the
+# built-in (the same pairs chosen) at a fifth of the cost: about a second at `mission swarm`'s start.
+# (`mission swarm` and the sweep's designed arm refine at this step; `mission check` at the run's.)
+REFINE_DT_S = 0.05
 
 
 def refine_by_flight(design: PlanDesign, backend: str, duration_s: float, dt_s: float) -> PlanDesign:

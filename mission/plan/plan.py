@@ -246,11 +246,11 @@ def _leader_radii(scenario, pos, is_leader, can_sense):
 def _leader_directions(scenario, radii, root, is_leader):
     """Per index: (direction +1/-1, source, CC arc rate) for leaders, (0, None, None) otherwise.
 
-    ``auto`` prefers a direction feasible for the leader *and* every follower rooted at it
-    (u_min < omega < u_max, Theorem 3) *and* holdable by all of them in the design wind
-    (:mod:`mission.plan.wind_feasibility`), then one feasible in still air, then one feasible for
-    the leader alone, then the lowest limit utilisation; ``mission check`` reports when nothing
-    is feasible.
+    ``auto`` prefers a direction whose orbit rate is inside the limits of the leader *and* every
+    follower rooted at it (u_min < omega < u_max, Theorem 3: no gains can fix it), then one the
+    whole tree can hold in the design wind (:mod:`mission.plan.wind_feasibility`), then one whose
+    CC arc fits the leader's limits (one that does not still joins, by the vector field), then the
+    lowest limit utilisation; ``mission check`` reports when nothing is feasible.
     """
     tx, ty = scenario.world.target_m
     wind = design_wind(scenario)
@@ -269,13 +269,14 @@ def _leader_directions(scenario, radii, root, is_leader):
         followers = [scenario.vehicles[j] for j in np.flatnonzero(root == k) if j != k]
 
         def rank(s):
-            arc, omega, leader_ok, util = feas[s]
-            followers_ok = all(f.turn_rate_limits[0] < omega < f.turn_rate_limits[1] for f in followers)
-            still = leader_ok and followers_ok
+            arc, omega, arc_ok, util = feas[s]
+            # Theorem 3 for the whole tree is hard (no gains fix it); the leader's CC arc is not
+            # (a leader whose arc does not fit joins by its vector field), so it ranks after
+            orbit_ok = all(f.turn_rate_limits[0] < omega < f.turn_rate_limits[1] for f in (v, *followers))
             windy = wind > 0 and not all(
                 w.ok for w in tree_wind_sides([v, *followers], s, abs(omega), wind, scenario.guidance.wind_mode)
             )
-            return (not still or windy, not still, not leader_ok, util)
+            return (not orbit_ok, windy, not arc_ok, util)
 
         s = min((1, -1), key=rank)
         out.append((s, "auto", feas[s][0]))

@@ -17,17 +17,13 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from mission.check.refine import REFINE_DT_S
 from mission.errors import MissionError
 from mission.plan import Plan, build_plan
 from mission.plan.design import PlanDesign, design_plan
 from mission.plan.roll_lag import BACKENDS
 from mission.plan.write_back import with_gains
 from mission.scenario.loader import scenario_from_toml
-
-# The refinement ranks candidates by when they settle; a 0.05 s step ranks them as the scenario's
-# step does on the built-in (the same pairs chosen at 0.01 s) at a fifth of the cost, which keeps
-# the design at swarm start to about a second.
-REFINE_DT_S = 0.05
 
 
 @dataclass(frozen=True)

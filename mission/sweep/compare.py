@@ -4,7 +4,7 @@ over the same perturbed scenes through the batch kernel (docs/guides/guidance.md
 Each scene is planned once under the scenario's graph rule and flown with the uniform pair (the
 scenario's ``[guidance]`` pair, or the one the stack certifies for the unperturbed scenario, as
 `mission swarm` would fly); the designed arm is the scene designed as `mission check --tune`
-would (under ``graph`` if given), so both arms start from identical states. Pure but for the
+would with ``--refine`` (under ``graph`` if given), so both arms start from identical states. Pure but for the
 kernel: returns a dict, prints nothing.
 """
 
@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from mission.check.refine import REFINE_DT_S, refine_by_flight
 from mission.plan import build_plan
 from mission.plan.design import design_plan
 from mission.scenario import Scenario
@@ -34,9 +35,11 @@ def compare_designed(
     airframe: str = "mock",
     graph: str | None = None,
     wind: tuple[float, int] | None = None,
+    refine: bool = True,
 ) -> dict:
     """``wind`` (m/s, N directions): scene k flies in that wind from ``360 (k mod N) / N`` degrees,
-    as in `mission sweep --wind` (the scenario's turbulence, seed and wind mode kept)."""
+    as in `mission sweep --wind` (the scenario's turbulence, seed and wind mode kept).
+    ``refine``: the designed arm's certified candidates flown, as `mission check --tune --refine`."""
     nominal = build_plan(scenario)
     c1, c2 = nominal.c1, nominal.c2
     uniform_sc = dataclasses.replace(scenario, guidance=dataclasses.replace(scenario.guidance, c1=c1, c2=c2))
@@ -58,7 +61,10 @@ def compare_designed(
             dropped.append({"scene": k, "reason": why})
             continue
         t0 = time.perf_counter()
-        d = design_plan(d_plan, airframe).plan
+        design = design_plan(d_plan, airframe)
+        if refine:  # as `mission check --tune --refine` (and `mission swarm`) would
+            design = refine_by_flight(design, airframe, duration_s, max(dt_s, REFINE_DT_S))
+        d = design.plan
         design_s.append(time.perf_counter() - t0)
         uniform.append((k, u))
         designed.append((k, d))
@@ -74,6 +80,7 @@ def compare_designed(
         "duration": duration_s,
         "seed": seed,
         "airframe": airframe,
+        "refined": refine,
         "wind": None if wind is None else {"speed": wind[0], "directions": wind[1]},
         "graph": {"uniform": scenario.guidance.graph, "designed": graph or scenario.guidance.graph},
         "scenes": {"requested": n_scenes, "flown": n, "dropped": dropped},
