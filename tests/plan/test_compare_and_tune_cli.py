@@ -48,3 +48,23 @@ def test_compare_in_wind_flies_every_scene_in_its_wind():
     r = compare_designed(load_scenario(BUILTIN), 2, 30.0, 0.05, seed=1, wind=(5.0, 2))
     assert r["wind"] == {"speed": 5.0, "directions": 2}
     assert "wind 5 m/s" in compare_table(r)
+
+
+def test_the_designed_arm_is_refined_by_flight_as_check_tune_refine_is():
+    import dataclasses
+
+    from mission.check.refine import REFINE_DT_S, refine_by_flight
+    from mission.plan import build_plan
+    from mission.plan.design import design_plan
+    from mission.sweep.scenes import perturb, scene_rng
+
+    sc = load_scenario(BUILTIN)
+    r = compare_designed(sc, 1, 200.0, 0.05, seed=3)
+    assert r["refined"] is True and r["scenes"]["flown"] == 1
+    nominal = build_plan(sc)
+    base = dataclasses.replace(sc, guidance=dataclasses.replace(sc.guidance, c1=nominal.c1, c2=nominal.c2))
+    plan = dataclasses.replace(build_plan(perturb(base, scene_rng(3, 0), 10.0, math.pi)), vehicle_gains=())
+    want = refine_by_flight(design_plan(plan, "mock"), "mock", 200.0, REFINE_DT_S).plan.gains_summary()
+    assert r["designed"]["per_scene"][0]["gains"]["per_vehicle"] == want["per_vehicle"]
+    unrefined = compare_designed(sc, 1, 200.0, 0.05, seed=3, refine=False)
+    assert unrefined["refined"] is False
