@@ -149,13 +149,11 @@ def run(args: argparse.Namespace) -> int:
     from mission.faults import check_schedule, parse_fault
     from mission.linkemu import parse_link_spec
     from mission.plan import build_plan, require_flyable
-    from mission.plan.roll_lag import BACKENDS
     from mission.report import summarise, write_run_record
     from mission.report.summary import common_traces
     from mission.scenario import load_scenario
-    from mission.swarm.design import design_for_swarm, design_lines, wants_design, write_designed_scenario
     from mission.swarm.options import SwarmOptions, require_swarm_rt, vehicle_rt_priority
-    from mission.swarm.run import Swarm
+    from mission.swarm.run import Swarm, check_layout
     from mission.swarm.status import status_table
 
     path = args.scenario or builtin_scenario_path()
@@ -181,19 +179,6 @@ def run(args: argparse.Namespace) -> int:
             why = refusal(v.aircraft, v.speed_mps, v.bank_limits_deg)
             if why:
                 raise MissionError(f"vehicle {v.id}: {why}")
-    design = None
-    if wants_design(plan) and not args.uniform_gains:
-        # designed for the run `mission check` judges ([sim]), whatever --duration this flight has
-        design = design_for_swarm(plan, args.backend, scenario.sim.duration_s, scenario.sim.dt_s)
-        plan = design.design.plan
-    elif plan.gains_source == "certified":
-        print(
-            f"mission swarm: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
-            file=sys.stderr,
-        )
-    if plan.vehicle_gains and design is None:
-        own = ", ".join(f"{vid} ({a:g}, {b:g})" for vid, a, b, _ in plan.vehicle_gains)
-        print(f"mission swarm: followers' own gains (C1, C2): {own}", file=sys.stderr)
     if args.monitor is not None and not 0 <= args.monitor <= 65535:
         raise MissionError(f"--monitor must be a port in 0..65535, got {args.monitor}")
     if args.rt_priority is not None:
@@ -202,11 +187,6 @@ def run(args: argparse.Namespace) -> int:
     prepare_output_dir(args.plot)
     prepare_output_dir(args.log_dir)
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=f"circumnav-{scenario.name}-"))
-    if design is not None:  # every process reads the scenario with the designed gains written in
-        for line in design_lines(design, args.backend if args.backend in BACKENDS else "mock"):
-            print(line, file=sys.stderr)
-        path, _ = write_designed_scenario(Path(path), design.design, log_dir)
-        print(f"mission swarm: the swarm flies {path}", file=sys.stderr, flush=True)
     opts = SwarmOptions(
         scenario_path=Path(path),
         backend=args.backend,
@@ -226,6 +206,8 @@ def run(args: argparse.Namespace) -> int:
         secure=args.secure,
         rt_priority=args.rt_priority,
     )
+    check_layout(opts)  # before the design: a refusal should not wait for it
+    plan, opts = _gains(args, plan, opts)
     status = status_table(plan) if sys.stderr.isatty() else None
     print(
         f"mission swarm: {scenario.name}: {len(scenario.vehicles)} aircraft, {args.backend} vehicles, "
@@ -287,3 +269,31 @@ def run(args: argparse.Namespace) -> int:
     if interrupted:
         return 130
     return 0 if summary["converged"] else 1
+
+
+def _gains(args: argparse.Namespace, plan, opts):
+    """The gains the swarm flies: the scenario's, or, when it gives none, each follower's designed
+    (unless --uniform-gains) and written into the scenario every process then reads."""
+    import dataclasses
+
+    from mission.plan.roll_lag import BACKENDS
+    from mission.swarm.design import design_for_swarm, design_lines, wants_design, write_designed_scenario
+
+    sc = plan.scenario
+    if wants_design(plan) and not args.uniform_gains:
+        # designed for the run `mission check` judges ([sim]), whatever --duration this flight has
+        design = design_for_swarm(plan, args.backend, sc.sim.duration_s, sc.sim.dt_s)
+        for line in design_lines(design, args.backend if args.backend in BACKENDS else "mock"):
+            print(line, file=sys.stderr)
+        path, _ = write_designed_scenario(opts.scenario_path, design.design, opts.log_dir)
+        print(f"mission swarm: the swarm flies {path}", file=sys.stderr, flush=True)
+        return design.design.plan, dataclasses.replace(opts, scenario_path=path)
+    if plan.gains_source == "certified":
+        print(
+            f"mission swarm: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
+            file=sys.stderr,
+        )
+    if plan.vehicle_gains:
+        own = ", ".join(f"{vid} ({a:g}, {b:g})" for vid, a, b, _ in plan.vehicle_gains)
+        print(f"mission swarm: followers' own gains (C1, C2): {own}", file=sys.stderr)
+    return plan, opts

@@ -138,19 +138,7 @@ class Swarm:
             self.injector = FaultInjector(self, o.faults, o.log_dir)
 
     def _check_layout(self) -> None:
-        """Refuse, before anything starts, what these options cannot run together."""
-        o = self.opts
-        if o.one_router and (o.needs_relay or any(f.action in ROUTER_FAULTS for f in o.faults)):
-            raise SwarmError(
-                "one router for the swarm: not with --hosts, --link, a partition or a router fault "
-                "(each needs a router per aircraft)"
-            )
-        if o.vehicles_per_process > 1 and o.hosts is not None:
-            raise SwarmError(
-                "--vehicles-per-process > 1 cannot go with --hosts: each aircraft's vehicle is on its own host"
-            )
-        if o.rt_priority is not None:
-            require_swarm_rt(o.rt_priority)
+        check_layout(self.opts)
 
     def _make_hosts(self) -> None:
         o = self.opts
@@ -411,3 +399,18 @@ def write_passphrase(path: Path) -> Path:
     with os.fdopen(fd, "w", encoding="ascii") as fh:
         fh.write(secrets.token_urlsafe(32) + "\n")
     return path
+
+
+def check_layout(o: SwarmOptions) -> None:
+    """Refuse, before anything starts (or is designed), what these options cannot run together."""
+    if o.one_router and (o.needs_relay or any(f.action in ROUTER_FAULTS for f in o.faults)):
+        raise SwarmError(
+            "one router for the swarm: not with --hosts, --link, a partition or a router fault "
+            "(each needs a router per aircraft)"
+        )
+    if o.vehicles_per_process > 1 and o.hosts is not None:
+        raise SwarmError(
+            "--vehicles-per-process > 1 cannot go with --hosts: each aircraft's vehicle is on its own host"
+        )
+    if o.rt_priority is not None:
+        require_swarm_rt(o.rt_priority)
