@@ -93,6 +93,7 @@ def test_auto_direction_is_feasible_whenever_either_is(x, y, g, v, R, lo, hi):
 
     class S:
         vehicles = (V,)
+        wind = None  # still air: the design wind does not weigh in
 
         class world:
             target_m = (0.0, 0.0)
