@@ -65,8 +65,11 @@ def wind_controls(mode, target_gs, ground_speed, airspeed, u, cos_crab, sin_crab
     return controls(mode, target_gs, ground_speed, airspeed, u, cos_crab, sin_crab, va_min, va_max, lat_min, lat_max)
 
 
-def wind_step(mode, target_gs, ground_speed, u, cos_chi, sin_chi, wind_x, wind_y, va_min, va_max, lat_min, lat_max):
+def wind_step(
+    mode, target_gs, ground_speed, u, course_error, cos_chi, sin_chi, wind_x, wind_y, va_min, va_max, lat_min, lat_max
+):
     """The engines' form of :func:`wind_controls`: ``(chi', V_g', V_a, lateral accel, airspeed-rate
-    clip)`` on the ground state (mission.guidance.wind.step_rates)."""
-    return step_rates(mode, target_gs, ground_speed, u, cos_chi, sin_chi, wind_x, wind_y, va_min, va_max, lat_min,
-                      lat_max)  # fmt: skip
+    clip)`` on the ground state, with the course hold on ``course_error`` (the gusts' swing of the
+    course, mission.guidance.wind.step_rates)."""
+    return step_rates(mode, target_gs, ground_speed, u, course_error, cos_chi, sin_chi, wind_x, wind_y, va_min,
+                      va_max, lat_min, lat_max)  # fmt: skip

@@ -21,6 +21,16 @@ actually got. Unsaturated: ``chi' = u`` and ``V_g' = k (v - V_g)`` exactly; on t
 the constant-airspeed case, PX4 NPFG's feed-forward: with the hold the lift does less.) When the
 airspeed saturates the course rate still holds and the ground speed gives.
 
+Gusts: the air velocity is continuous, so a gust moves the ground velocity at once. The hold
+takes the along-course part back (2 s); the **course hold** takes the course part back: the
+course error ``e`` (how far a gust has swung the course away from the one the law has been
+steering, accumulated at each gust, forgotten with the same 2 s time constant) is flown out by
+asking the course rate ``u - k_c e``. Without it a gust's course swing stays until the slow
+formation law notices the drift it causes (a cross gust of sigma for a correlation time T
+displaces the track by ~sigma T, against ~sigma / k_c with the hold). ``e`` is zero without gusts,
+so in still air and in a steady wind the law is exactly the one above. It forgets ``e`` whether
+or not the bank could fly it out, so a bank limit cannot wind it up.
+
 "air" mode is today's law for comparison: course in, ``u`` applied as an air *heading* rate,
 constant airspeed: ``V_a' = 0``, ``L = V_a u``.
 
@@ -44,6 +54,10 @@ GROUND_SPEED_GAIN = 0.5
 AIRSPEED_RATE_MAX = 1.0
 # Time constant (s) with which a bound of the airspeed range is approached instead of crossed.
 AIRSPEED_BOUND_TAU = 1.0
+# The course hold's gain (1/s): the same 2 s time constant as the ground-speed hold, so a gust's
+# swing of the ground velocity is taken back alike in both components; a 0.1 rad swing of a
+# 25 m/s aircraft asks ~1.2 m/s^2 (7 deg of bank) at first.
+COURSE_HOLD_GAIN = 0.5
 CRAB_COS_MIN = 0.2  # cos(crab) floor: beyond ~78 deg of crab the aircraft cannot make its course
 
 
@@ -109,9 +123,22 @@ def bank_from_lateral(lat):
     return -np.arctan(lat / G_MPS2)
 
 
-def step_rates(mode, target_gs, ground_speed, u, cos_chi, sin_chi, wind_x, wind_y, va_min, va_max, lat_min, lat_max):
+def course_hold(mode, u, course_error):
+    """The course rate to fly: the law's ``u`` less the course hold's ``k_c e`` (ground mode only)."""
+    return u - (1.0 - mode) * COURSE_HOLD_GAIN * course_error
+
+
+def course_error_decay(dt_s):
+    """Factor by which the course error is forgotten over ``dt_s`` (the engines hold ``e`` over a step)."""
+    return np.exp(-COURSE_HOLD_GAIN * dt_s)
+
+
+def step_rates(
+    mode, target_gs, ground_speed, u, course_error, cos_chi, sin_chi, wind_x, wind_y, va_min, va_max, lat_min, lat_max
+):
     """``(chi', V_g', V_a, lateral acceleration, airspeed-rate clip)`` of an aircraft flying the
-    saturated course-rate command ``u``: :func:`crab`, :func:`controls` and :func:`ground_rates`
+    saturated course-rate command ``u`` with course error ``course_error`` (:func:`course_hold`):
+    :func:`crab`, :func:`controls` and :func:`ground_rates`
     fused for the engines' innermost loop, with one square root and one division (the three
     reciprocals ``1/V_a``, ``1/cos c``, ``1/V_g`` from a single one). The clip is the hold's
     rate minus its demand: non-zero where the airspeed rate or range saturated it.
@@ -124,6 +151,7 @@ def step_rates(mode, target_gs, ground_speed, u, cos_chi, sin_chi, wind_x, wind_
     r = 1.0 / np.maximum(airspeed * along_g * vg_g, 1e-30)
     cos_c = along * along_g * vg_g * r
     sin_c = across * along_g * vg_g * r
+    u = course_hold(mode, u, course_error)
     rate, demand = airspeed_rate(target_gs, ground_speed, airspeed, u, cos_c, sin_c, va_min, va_max)
     want = (ground_speed * u - rate * sin_c) * (airspeed * airspeed * vg_g * r)
     ground = 1.0 - mode

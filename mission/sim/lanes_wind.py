@@ -27,7 +27,8 @@ SMALL = nw.SMALL
 
 
 @numba.njit(inline="always")
-def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, xn, yn, gn, dem, u, va, lat, rdem, dchi, dvg):
+def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, ce, xn, yn, gn, dem, u, va, lat, rdem, dchi,
+              dvg):  # fmt: skip
     """Demand, command, airspeed, controls and ground rates of every vehicle of the tile."""
     le._gather(nb, x, y, chi, xn, yn, gn)
     for a in range(m):
@@ -44,7 +45,7 @@ def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, xn, yn,
     for a in range(m):
         i = o + a
         u[a] = min(max(dem[a], v.u_min[i]), v.u_max[i])
-        dchi[a], dvg[a], va[a], lat[a], rdem[a] = _wind_step(wv.mode[i], v.speed[i], vg[a], u[a], c[a], s[a],
+        dchi[a], dvg[a], va[a], lat[a], rdem[a] = _wind_step(wv.mode[i], v.speed[i], vg[a], u[a], ce[a], c[a], s[a],
                                                              wv.wind_x[i] + gx[a], wv.wind_y[i] + gy[a],
                                                              wv.va_min[i], wv.va_max[i], wv.lat_min[i],
                                                              wv.lat_max[i])  # fmt: skip
@@ -66,7 +67,7 @@ def _turn(c, s, chi, turn, cs, ss):
 
 
 @numba.njit(inline="always")
-def _gusts(o, m, wv, normals, row, g0, g1, g2, vg, c, s, chi, gx, gy):
+def _gusts(o, m, wv, normals, row, g0, g1, g2, vg, c, s, chi, gx, gy, ce):
     """One gust update of every vehicle of the tile (as numba_wind's)."""
     for a in range(m):
         i = o + a
@@ -78,6 +79,7 @@ def _gusts(o, m, wv, normals, row, g0, g1, g2, vg, c, s, chi, gx, gy):
                                wv.wind_y[i] + gy[a])  # fmt: skip
         vg[a], c[a], s[a], dc = _gust_jump(vg[a], c[a], s[a], nx - gx[a], ny - gy[a])
         chi[a] += dc
+        ce[a] += dc
         gx[a] = nx
         gy[a] = ny
 
@@ -91,6 +93,7 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
                            st.s[o:e].copy(), st.vg[o:e].copy())  # fmt: skip
     gx, gy, phase = st.gx[o:e].copy(), st.gy[o:e].copy(), st.phase[o:e].copy()
     g0, g1, g2 = st.g0[o:e].copy(), st.g1[o:e].copy(), st.g2[o:e].copy()
+    ce, decay = st.ce[o:e].copy(), np.exp(-nw.COURSE_HOLD_GAIN * dt)
     nb = v.neighbour[o:e] - o
     lead = np.flatnonzero(v.is_leader[o:e])
     tx, ty, rexp, wexp = v.target_x[o:e], v.target_y[o:e], v.radius_expected[o:e], v.rate_expected[o:e]
@@ -104,15 +107,15 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
         t = k * dt
         again = k == k0 and not fresh
         if every > 0 and k > 0 and k % every == 0 and not again:
-            _gusts(o, m, wv, normals, k // every - 1 - base, g0, g1, g2, vg, c, s, chi, gx, gy)
+            _gusts(o, m, wv, normals, k // every - 1 - base, g0, g1, g2, vg, c, s, chi, gx, gy, ce)
         for q in range(lead.shape[0]):
             a = lead[q]
             i = o + a
             sp = wv.mode[i] * v.speed[i] + (1.0 - wv.mode[i]) * vg[a]
             phase[a] = nw._next_phase(phase[a], x[a], y[a], chi[a], c[a], s[a], sp, tx[a], ty[a], v.orbit_radius[i],
                                       v.orbit_direction[i], v.u_min[i], v.u_max[i])  # fmt: skip
-        _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, xn, yn, gn, dem, u, va, lat, rdem, dchi,
-                  dvg)  # fmt: skip
+        _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, ce, xn, yn, gn, dem, u, va, lat, rdem,
+                  dchi, dvg)  # fmt: skip
         radius, turn_rate = books.radius[o:e], books.turn_rate[o:e]
         for a in range(m):
             r = np.sqrt((x[a] - tx[a]) ** 2 + (y[a] - ty[a]) ** 2)
@@ -148,8 +151,8 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
         for stage in range(3):
             weight = 2.0 if stage < 2 else 1.0
             h = 0.5 * dt if stage == 0 else dt
-            _evaluate(o, lead, nb, v, wv, m, xs, ys, chis, cs, ss, vgs, gx, gy, phase, xn, yn, gn, dem, u, va, lat,
-                      rdem, dchi, dvg)  # fmt: skip
+            _evaluate(o, lead, nb, v, wv, m, xs, ys, chis, cs, ss, vgs, gx, gy, phase, ce, xn, yn, gn, dem, u, va,
+                      lat, rdem, dchi, dvg)  # fmt: skip
             for a in range(m):
                 vx = vgs[a] * cs[a]
                 vy = vgs[a] * ss[a]
@@ -170,9 +173,10 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
             turn[a] = dt / 6.0 * achi[a]
             chi[a] += turn[a]
             vg[a] += dt / 6.0 * avg[a]
+            ce[a] *= decay
         _turn(c, s, chi, turn, c, s)
     for arr, val in ((st.x, x), (st.y, y), (st.chi, chi), (st.c, c), (st.s, s), (st.vg, vg), (st.gx, gx),
-                     (st.gy, gy), (st.phase, phase), (st.g0, g0), (st.g1, g1), (st.g2, g2)):  # fmt: skip
+                     (st.gy, gy), (st.phase, phase), (st.g0, g0), (st.g1, g1), (st.g2, g2), (st.ce, ce)):  # fmt: skip
         arr[o:e] = val
 
 
@@ -192,7 +196,17 @@ def integrate_lanes_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progr
     x, y, chi, vg, gx, gy = wind_setup.initial_ground_state(p, noise.initial)
     g = noise.initial
     st = nw.State(
-        x, y, chi, np.cos(chi), np.sin(chi), vg, gx, gy, p.initial_phase(), *(g[:, j].copy() for j in range(3))
+        x,
+        y,
+        chi,
+        np.cos(chi),
+        np.sin(chi),
+        vg,
+        gx,
+        gy,
+        p.initial_phase(),
+        *(g[:, j].copy() for j in range(3)),
+        np.zeros(p.n),
     )
     books = ne.Books(np.full(p.n, -1.0), np.zeros(p.n), np.zeros(p.n), np.zeros(p.n))
     wb, win = wind_setup.new_books(p.n), wind_setup.settle_window(p, duration_s)

@@ -15,6 +15,7 @@ import numba
 import numpy as np
 
 from mission.guidance import demand, leader
+from mission.guidance.wind import COURSE_HOLD_GAIN
 from mission.sim import numba_engine as ne
 from mission.sim import wind_setup
 from mission.sim.numpy_engine import BAND
@@ -24,7 +25,7 @@ from vehicles import turbulence
 from vehicles.limits import G_MPS2
 
 WindV = namedtuple("WindV", "mode va_min va_max lat_min lat_max wind_x wind_y gust")
-State = namedtuple("State", "x y chi c s vg gx gy phase g0 g1 g2")
+State = namedtuple("State", "x y chi c s vg gx gy phase g0 g1 g2 ce")  # ce: the course hold's error
 Trace = namedtuple("Trace", "t x y u demand airspeed ground_speed")
 
 _turn_demand = ne._compile(demand.turn_demand)
@@ -39,7 +40,7 @@ SMALL = ne.angles.SMALL_ANGLE_RAD
 
 
 @numba.njit(inline="always")
-def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, dem, u, va, lat, rdem, dchi, dvg):
+def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, ce, dem, u, va, lat, rdem, dchi, dvg):
     """Demand, command, airspeed, controls and ground rates of every vehicle of the tile."""
     for a in range(m):
         n = nb[a]
@@ -55,7 +56,7 @@ def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, dem, u,
     for a in range(m):
         i = o + a
         u[a] = _saturate(dem[a], v.u_min[i], v.u_max[i])
-        dchi[a], dvg[a], va[a], lat[a], rdem[a] = _wind_step(wv.mode[i], v.speed[i], vg[a], u[a], c[a], s[a],
+        dchi[a], dvg[a], va[a], lat[a], rdem[a] = _wind_step(wv.mode[i], v.speed[i], vg[a], u[a], ce[a], c[a], s[a],
                                                              wv.wind_x[i] + gx[a], wv.wind_y[i] + gy[a],
                                                              wv.va_min[i], wv.va_max[i], wv.lat_min[i],
                                                              wv.lat_max[i])  # fmt: skip
@@ -120,6 +121,7 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
                            st.s[o:e].copy(), st.vg[o:e].copy())  # fmt: skip
     gx, gy, phase = st.gx[o:e].copy(), st.gy[o:e].copy(), st.phase[o:e].copy()
     g0, g1, g2 = st.g0[o:e].copy(), st.g1[o:e].copy(), st.g2[o:e].copy()
+    ce, decay = st.ce[o:e].copy(), np.exp(-COURSE_HOLD_GAIN * dt)  # as course_error_decay
     nb = v.neighbour[o:e] - o
     lead = np.flatnonzero(v.is_leader[o:e])
     xs, ys, chis, cs, ss, vgs = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
@@ -142,6 +144,7 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
                                        wv.wind_x[i] + gx[a], wv.wind_y[i] + gy[a])  # fmt: skip
                 vg[a], c[a], s[a], dc = _gust_jump(vg[a], c[a], s[a], nx - gx[a], ny - gy[a])
                 chi[a] += dc
+                ce[a] += dc
                 gx[a] = nx
                 gy[a] = ny
         for q in range(lead.shape[0]):
@@ -150,7 +153,7 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
             sp = wv.mode[i] * v.speed[i] + (1.0 - wv.mode[i]) * vg[a]
             phase[a] = _next_phase(phase[a], x[a], y[a], chi[a], c[a], s[a], sp, v.target_x[i], v.target_y[i],
                                    v.orbit_radius[i], v.orbit_direction[i], v.u_min[i], v.u_max[i])  # fmt: skip
-        _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, dem, u, va, lat, rdem, dchi, dvg)
+        _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, ce, dem, u, va, lat, rdem, dchi, dvg)
         for a in range(m):
             i = o + a
             r = np.sqrt((x[a] - v.target_x[i]) ** 2 + (y[a] - v.target_y[i]) ** 2)
@@ -191,8 +194,8 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
         for stage in range(3):
             weight = 2.0 if stage < 2 else 1.0
             h = 0.5 * dt if stage == 0 else dt
-            _evaluate(o, lead, nb, v, wv, m, xs, ys, chis, cs, ss, vgs, gx, gy, phase, dem, u, va, lat, rdem, dchi,
-                      dvg)  # fmt: skip
+            _evaluate(o, lead, nb, v, wv, m, xs, ys, chis, cs, ss, vgs, gx, gy, phase, ce, dem, u, va, lat, rdem,
+                      dchi, dvg)  # fmt: skip
             for a in range(m):
                 vx = vgs[a] * cs[a]
                 vy = vgs[a] * ss[a]
@@ -214,9 +217,10 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
             turn[a] = dt / 6.0 * achi[a]
             chi[a] += turn[a]
             vg[a] += dt / 6.0 * avg[a]
+            ce[a] *= decay
         _turn(c, s, chi, turn, c, s)
     for arr, val in ((st.x, x), (st.y, y), (st.chi, chi), (st.c, c), (st.s, s), (st.vg, vg), (st.gx, gx),
-                     (st.gy, gy), (st.phase, phase), (st.g0, g0), (st.g1, g1), (st.g2, g2)):  # fmt: skip
+                     (st.gy, gy), (st.phase, phase), (st.g0, g0), (st.g1, g1), (st.g2, g2), (st.ce, ce)):  # fmt: skip
         arr[o:e] = val
 
 
@@ -234,7 +238,8 @@ def integrate_numba_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progr
     noise = wind_setup.GustNoise(p)
     x, y, chi, vg, gx, gy = wind_setup.initial_ground_state(p, noise.initial)
     g = noise.initial
-    st = State(x, y, chi, np.cos(chi), np.sin(chi), vg, gx, gy, p.initial_phase(), *(g[:, j].copy() for j in range(3)))
+    st = State(x, y, chi, np.cos(chi), np.sin(chi), vg, gx, gy, p.initial_phase(), *(g[:, j].copy() for j in range(3)),
+               np.zeros(p.n))  # fmt: skip
     books = ne.Books(np.full(p.n, -1.0), np.zeros(p.n), np.zeros(p.n), np.zeros(p.n))
     wb, win = wind_setup.new_books(p.n), wind_setup.settle_window(p, duration_s)
     wv = WindV(w.mode, w.va_min, w.va_max, w.lat_min, w.lat_max, w.wind_x, w.wind_y, np.ascontiguousarray(w.gust))

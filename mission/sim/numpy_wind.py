@@ -4,7 +4,8 @@ The same guidance seam as in still air (:func:`mission.guidance.demand.turn_dema
 course and, in ground mode, the ground speed), then the wind controls
 (:func:`mission.guidance.demand.wind_step`: airspeed rate, lateral acceleration and the exact
 ground-frame rates). The wind is constant over a step; gusts change it every few steps
-(mission.sim.wind_setup). The numba kernel (mission.sim.numba_wind) must agree with this.
+(mission.sim.wind_setup); each gust's swing of the course adds to the course error ``ce`` the
+course hold flies out, held over a step and forgotten between steps. The numba kernel (mission.sim.numba_wind) must agree with this.
 """
 
 import numpy as np
@@ -12,6 +13,7 @@ import numpy as np
 from mission.guidance.angles import saturate
 from mission.guidance.demand import wind_step
 from mission.guidance.leader import leader_next_phase_unit
+from mission.guidance.wind import course_error_decay
 from mission.sim.numpy_engine import BAND, _Roles, demands
 from mission.sim.problem import BatchProblem
 from mission.sim.result import BatchResult
@@ -34,12 +36,14 @@ def _law_speed(p, vg):
     return p.wind.mode * p.speed + (1.0 - p.wind.mode) * vg
 
 
-def _evaluate(p, roles, phase, x, y, chi, c, s, vg, wx, wy):
+def _evaluate(p, roles, phase, x, y, chi, c, s, vg, wx, wy, ce):
     """Everything at one state: demand, command, airspeed, crab, controls, and the rates."""
     dem = demands(p, phase, x, y, chi, c, s, roles, law_speed=_law_speed(p, vg))
     u = saturate(dem, p.u_min, p.u_max)
     w = p.wind
-    dchi, dvg, va, lat, clip = wind_step(w.mode, p.speed, vg, u, c, s, wx, wy, w.va_min, w.va_max, w.lat_min, w.lat_max)
+    dchi, dvg, va, lat, clip = wind_step(
+        w.mode, p.speed, vg, u, ce, c, s, wx, wy, w.va_min, w.va_max, w.lat_min, w.lat_max
+    )
     return dem, u, va, lat, clip, (vg * c, vg * s, dchi, dvg)
 
 
@@ -82,6 +86,7 @@ def integrate_numpy_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progr
     gust = noise.initial.copy()
     x, y, chi, vg, gx, gy = initial_ground_state(p, gust)
     c, s = np.cos(chi), np.sin(chi)
+    ce, decay = np.zeros(p.n), course_error_decay(dt_s)
     phase, last_out, sat = p.initial_phase(), np.full(p.n, -1.0), np.zeros(p.n)
     books, win = new_books(p.n), settle_window(p, duration_s)
     roles = _Roles(p)
@@ -97,6 +102,7 @@ def integrate_numpy_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progr
             nx, ny = air_heading_gust(ug, vgst, vg, c, s, w.wind_x + gx, w.wind_y + gy)
             vg, c, s, dchi = gust_jump(vg, c, s, nx - gx, ny - gy)
             chi = chi + dchi
+            ce = ce + dchi
             gx, gy = nx, ny
         wx, wy = w.wind_x + gx, w.wind_y + gy
         lead = p.is_leader
@@ -105,7 +111,7 @@ def integrate_numpy_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progr
             p.u_min, p.u_max,
         )  # fmt: skip
         phase = np.where(lead, nxt, phase)
-        dem, u, va, lat, clip, k1 = _evaluate(p, roles, phase, x, y, chi, c, s, vg, wx, wy)
+        dem, u, va, lat, clip, k1 = _evaluate(p, roles, phase, x, y, chi, c, s, vg, wx, wy, ce)
         r = np.sqrt((x - p.target_x) ** 2 + (y - p.target_y) ** 2)
         inband = (np.abs(r - p.radius_expected) <= BAND * p.radius_expected) & (
             np.abs(u - p.rate_expected) <= BAND * np.abs(p.rate_expected)
@@ -124,7 +130,7 @@ def integrate_numpy_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progr
 
         def stage(h, kk):
             cs, ss = np.cos(chi + h * kk[2]), np.sin(chi + h * kk[2])
-            state = (x + h * kk[0], y + h * kk[1], chi + h * kk[2], cs, ss, vg + h * kk[3], wx, wy)
+            state = (x + h * kk[0], y + h * kk[1], chi + h * kk[2], cs, ss, vg + h * kk[3], wx, wy, ce)
             return _evaluate(p, roles, phase, *state)[-1]
 
         k2 = stage(0.5 * dt_s, k1)
@@ -134,6 +140,7 @@ def integrate_numpy_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progr
             q + dt_s / 6.0 * (a + 2 * b + 2 * cc + d) for q, a, b, cc, d in zip((x, y, chi, vg), k1, k2, k3, k4)
         )
         c, s = np.cos(chi), np.sin(chi)
+        ce = ce * decay
         if progress is not None and k % 500 == 0:
             progress(k / n_steps)
     return BatchResult(

@@ -131,6 +131,6 @@ def test_the_engines_fused_step_is_the_composition(mode, v, dv, ratio, wind_dir,
     va, cc, sc, rate, lat, demand, (dchi, dvg) = _step(mode, v, v + dv, chi, u, wx, wy, **lim)
     if cc <= 0.2:
         return  # beyond the crab floor the two guard differently
-    f = wind_step(mode, v, v + dv, u, math.cos(chi), math.sin(chi), wx, wy, *lim.values())
+    f = wind_step(mode, v, v + dv, u, 0.0, math.cos(chi), math.sin(chi), wx, wy, *lim.values())
     for got, want in zip(f, (dchi, dvg, va, lat, rate - (1.0 - mode) * demand)):
         assert math.isclose(got, want, rel_tol=1e-9, abs_tol=1e-9)
