@@ -16,7 +16,8 @@
 
 ``--json`` figures: ``chain`` {law: {ratio: [[min, max] | null per follower]}}, ``chain_kernel``
 {mode: {ratio: [[min, max]...]}}, ``leader_hold_m`` {mode: {ratio: half-width m}}, ``scenes``
-{mode: {ratio: {level: {worst, rms, rms_worst, encircle, converged, runs}}}}, ``mvs`` {case: M/s}.
+{mode: {ratio: {level: {worst, worst_in_range, at_range, rms, rms_worst, encircle, converged,
+runs}}}}, ``mvs`` {case: M/s}.
 """
 
 import argparse
@@ -39,6 +40,7 @@ CONFIG = Path(__file__).resolve().parent.parent / "config"
 RATIOS = (0.1, 0.2, 0.3)
 DIRECTIONS = tuple(45.0 * k for k in range(8))
 LEVELS = ("none", "light", "moderate")
+AT_RANGE_MPS = 0.25  # within this of a bound of its airspeed range, a vehicle-run counts as "at range"
 
 
 def chain_scenario():
@@ -106,18 +108,26 @@ def scene_figures(quick):
                         keys.append((mode, ratio, level))
                         plans.append(build_plan(sc))
     t0 = time.perf_counter()
-    res = integrate_numba(problem_from_plans(plans), duration, 0.05)
+    prob = problem_from_plans(plans)
+    res = integrate_numba(prob, duration, 0.05)
     wall = time.perf_counter() - t0
     n = len(base.vehicles)
     out = {}
     band = {"none": 0.01, "light": 0.05, "moderate": 0.10}
     for q, key in enumerate(keys):
-        cell = out.setdefault(key, {"worst": 0.0, "rms_worst": 0.0, "e2": 0.0, "encircle": 0, "converged": 0,
-                                    "runs": 0})  # fmt: skip
+        cell = out.setdefault(key, {"worst": 0.0, "worst_in_range": 0.0, "at_range": 0, "rms_worst": 0.0, "e2": 0.0,
+                                    "encircle": 0, "converged": 0, "runs": 0})  # fmt: skip
         for i in range(q * n, (q + 1) * n):
             st = wind_statistics(res, i)
             r = res.wind_window.radius[i]
-            cell["worst"] = max(cell["worst"], abs(st["d_min"] / r - 1), abs(st["d_max"] / r - 1))
+            dev = max(abs(st["d_min"] / r - 1), abs(st["d_max"] / r - 1))
+            cell["worst"] = max(cell["worst"], dev)
+            # The hold approaches a bound of the airspeed range (time constant 1 s), never crosses it.
+            at_range = (
+                st["va_max"] > prob.wind.va_max[i] - AT_RANGE_MPS or st["va_min"] < prob.wind.va_min[i] + AT_RANGE_MPS
+            )
+            cell["at_range"] += int(at_range)
+            cell["worst_in_range"] = cell["worst_in_range"] if at_range else max(cell["worst_in_range"], dev)
             cell["rms_worst"] = max(cell["rms_worst"], st["rms"])
             cell["e2"] += st["rms"] ** 2
             enc = st["winding"] >= 0.9 * st["laps"]
@@ -127,19 +137,23 @@ def scene_figures(quick):
     print(f"\n2. realistic 5 aircraft, {len(dirs)} directions, {seeds} seeds: {len(plans)} scenarios x {duration:.0f} s "
           f"in {wall:.0f} s")  # fmt: skip
     print("   worst: max |d/r - 1| over every vehicle and run; rms: over all of them, rms max: the worst vehicle's")
-    print(f"{'w/V':>4} {'turbulence':>10} | {'ground: worst':>13} {'rms':>6} {'rms max':>7} {'encircle':>8} {'conv':>6} | "
-          f"{'air: worst':>10} {'rms':>6} {'rms max':>7} {'encircle':>8} {'conv':>6}")  # fmt: skip
+    print("   in range: the worst of the vehicle-runs whose airspeed kept off its range's bounds in the window; "
+          "at range: the fraction that did not")  # fmt: skip
+    cols = f"{'in range':>8} {'at range':>8} {'rms':>6} {'rms max':>7} {'encircle':>8} {'conv':>6}"
+    print(f"{'w/V':>4} {'turbulence':>10} | {'ground: worst':>13} {cols} | {'air: worst':>10} {cols}")
     table = {"ground": {}, "air": {}}
     for ratio in RATIOS:
         for level in LEVELS:
             row = []
             for mode in ("ground", "air"):
                 c = out[(mode, ratio, level)]
-                fig = {"worst": c["worst"], "rms_worst": c["rms_worst"], "rms": (c["e2"] / c["runs"]) ** 0.5, "encircle": c["encircle"] / c["runs"],
+                fig = {"worst": c["worst"], "worst_in_range": c["worst_in_range"], "at_range": c["at_range"] / c["runs"],
+                       "rms_worst": c["rms_worst"], "rms": (c["e2"] / c["runs"]) ** 0.5, "encircle": c["encircle"] / c["runs"],
                        "converged": c["converged"] / c["runs"], "runs": c["runs"]}  # fmt: skip
                 table[mode].setdefault(str(ratio), {})[level] = fig
-                row.append(f"{fig['worst']:>13.2%} {fig['rms']:>6.2%} {fig['rms_worst']:>7.2%} {fig['encircle']:>8.0%} "
-                           f"{fig['converged']:>6.0%}")  # fmt: skip
+                row.append(f"{fig['worst']:>{13 if mode == 'ground' else 10}.2%} {fig['worst_in_range']:>8.2%} "
+                           f"{fig['at_range']:>8.1%} {fig['rms']:>6.2%} {fig['rms_worst']:>7.2%} "
+                           f"{fig['encircle']:>8.0%} {fig['converged']:>6.0%}")  # fmt: skip
             print(f"{ratio:>4} {level:>10} | {row[0]} | {row[1]}")
     return table
 

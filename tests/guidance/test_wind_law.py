@@ -134,3 +134,30 @@ def test_the_engines_fused_step_is_the_composition(mode, v, dv, ratio, wind_dir,
     f = wind_step(mode, v, v + dv, u, 0.0, math.cos(chi), math.sin(chi), wx, wy, *lim.values())
     for got, want in zip(f, (dchi, dvg, va, lat, rate - (1.0 - mode) * demand)):
         assert math.isclose(got, want, rel_tol=1e-9, abs_tol=1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    mode=st.sampled_from([MODE_GROUND, MODE_AIR]),
+    v=st.floats(12, 40),
+    ratio=st.floats(0, 0.3),
+    wind_dir=st.floats(0, 360),
+    chi=st.floats(-math.pi, math.pi),
+    u=st.floats(-0.1, 0.1),
+    error=st.floats(-0.3, 0.3),
+)
+def test_the_course_hold_flies_a_gusts_swing_out(mode, v, ratio, wind_dir, chi, u, error):
+    # A gust has swung the course by ``error`` from the one the law steered: in ground mode the
+    # aircraft turns back at k_c * error on top of u (and nothing changes with no error); air
+    # mode, today's law, has no course hold.
+    from mission.guidance.demand import wind_step
+    from mission.guidance.wind import COURSE_HOLD_GAIN
+
+    wx, wy = wind_vector_enu(ratio * v, wind_dir)
+    c, s = math.cos(chi), math.sin(chi)
+    held = wind_step(mode, v, v, u, error, c, s, wx, wy, *WIDE.values())
+    plain = wind_step(mode, v, v, u, 0.0, c, s, wx, wy, *WIDE.values())
+    want = u - COURSE_HOLD_GAIN * error if mode == MODE_GROUND else plain[0]
+    assert math.isclose(held[0], want, rel_tol=1e-9, abs_tol=1e-12)
+    if mode == MODE_GROUND:
+        assert math.isclose(plain[0], u, rel_tol=1e-9, abs_tol=1e-12)
