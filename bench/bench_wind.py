@@ -12,7 +12,7 @@
    converge (lap-mean within 1 / 5 / 10 %).
 3. Kernel throughput: vehicle-steps/s in still air, steady wind and moderate turbulence.
 
-    python bench/bench_wind.py [--quick] [--json PATH]
+    python bench/bench_wind.py [--only chain|scenes|throughput] [--airspeed-scale LO HI] [--quick] [--json PATH]
 
 ``--json`` figures: ``chain`` {law: {ratio: [[min, max] | null per follower]}}, ``chain_kernel``
 {mode: {ratio: [[min, max]...]}}, ``leader_hold_m`` {mode: {ratio: half-width m}}, ``scenes``
@@ -88,7 +88,7 @@ def chain_figures(quick):
     return chain, kernel, hold
 
 
-def scene_figures(quick):
+def scene_figures(quick, airspeed_scale=(0.6, 1.4)):
     import dataclasses
 
     base = load_scenario(CONFIG / "realistic.toml")
@@ -104,7 +104,7 @@ def scene_figures(quick):
             for level in LEVELS:
                 for seed in range(1 if level == "none" else seeds):
                     for d in dirs:
-                        sc = with_wind(base, ratio * 25.0, d, level, seed + 1, mode, airspeed_scale=(0.6, 1.4))
+                        sc = with_wind(base, ratio * 25.0, d, level, seed + 1, mode, airspeed_scale=airspeed_scale)
                         keys.append((mode, ratio, level))
                         plans.append(build_plan(sc))
     t0 = time.perf_counter()
@@ -134,8 +134,8 @@ def scene_figures(quick):
             cell["encircle"] += int(enc)
             cell["converged"] += int(enc and st["lap_dev"] <= band[key[2]] and st["rate_dev"] <= band[key[2]])
             cell["runs"] += 1
-    print(f"\n2. realistic 5 aircraft, {len(dirs)} directions, {seeds} seeds: {len(plans)} scenarios x {duration:.0f} s "
-          f"in {wall:.0f} s")  # fmt: skip
+    print(f"\n2. realistic 5 aircraft, {len(dirs)} directions, {seeds} seeds, airspeed ranges {airspeed_scale[0]}-"
+          f"{airspeed_scale[1]} x speed: {len(plans)} scenarios x {duration:.0f} s in {wall:.0f} s")  # fmt: skip
     print("   worst: max |d/r - 1| over every vehicle and run; rms: over all of them, rms max: the worst vehicle's")
     print("   in range: the worst of the vehicle-runs whose airspeed kept off its range's bounds in the window; "
           "at range: the fraction that did not")  # fmt: skip
@@ -185,6 +185,8 @@ def throughput(quick):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", choices=("chain", "scenes", "throughput"), help="run one part")
+    ap.add_argument("--airspeed-scale", nargs=2, type=float, default=(0.6, 1.4), metavar=("LO", "HI"),
+                    help="scenes: every vehicle's airspeed range as LO..HI x its speed (default 0.6 1.4)")  # fmt: skip
     add_common_args(ap)
     args = ap.parse_args()
     check_target(args.json)
@@ -192,7 +194,9 @@ def main():
     if args.only in (None, "chain"):
         figures["chain"], figures["chain_kernel"], figures["leader_hold_m"] = chain_figures(args.quick)
     if args.only in (None, "scenes"):
-        figures["scenes"] = scene_figures(args.quick)
+        if not 0.0 < args.airspeed_scale[0] <= 1.0 <= args.airspeed_scale[1]:
+            ap.error(f"--airspeed-scale: need 0 < LO <= 1 <= HI, got {args.airspeed_scale[0]} {args.airspeed_scale[1]}")
+        figures["scenes"] = scene_figures(args.quick, tuple(args.airspeed_scale))
     if args.only in (None, "throughput"):
         figures["mvs"] = throughput(args.quick)
     write_report(args.json, "bench_wind", figures, args.quick)
