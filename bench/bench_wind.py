@@ -12,11 +12,12 @@
    converge (lap-mean within 1 / 5 / 10 %).
 3. Kernel throughput: vehicle-steps/s in still air, steady wind and moderate turbulence.
 
-    python bench/bench_wind.py [--quick] [--json PATH]
+    python bench/bench_wind.py [--only chain|scenes|throughput] [--airspeed-scale LO HI] [--quick] [--json PATH]
 
 ``--json`` figures: ``chain`` {law: {ratio: [[min, max] | null per follower]}}, ``chain_kernel``
 {mode: {ratio: [[min, max]...]}}, ``leader_hold_m`` {mode: {ratio: half-width m}}, ``scenes``
-{mode: {ratio: {level: {worst, rms, rms_worst, encircle, converged, runs}}}}, ``mvs`` {case: M/s}.
+{mode: {ratio: {level: {worst, worst_in_range, at_range, rms, rms_worst, encircle, converged,
+runs}}}}, ``mvs`` {case: M/s}.
 """
 
 import argparse
@@ -39,6 +40,7 @@ CONFIG = Path(__file__).resolve().parent.parent / "config"
 RATIOS = (0.1, 0.2, 0.3)
 DIRECTIONS = tuple(45.0 * k for k in range(8))
 LEVELS = ("none", "light", "moderate")
+AT_RANGE_MPS = 0.25  # within this of a bound of its airspeed range, a vehicle-run counts as "at range"
 
 
 def chain_scenario():
@@ -86,7 +88,7 @@ def chain_figures(quick):
     return chain, kernel, hold
 
 
-def scene_figures(quick):
+def scene_figures(quick, airspeed_scale=(0.6, 1.4)):
     import dataclasses
 
     base = load_scenario(CONFIG / "realistic.toml")
@@ -102,44 +104,56 @@ def scene_figures(quick):
             for level in LEVELS:
                 for seed in range(1 if level == "none" else seeds):
                     for d in dirs:
-                        sc = with_wind(base, ratio * 25.0, d, level, seed + 1, mode, airspeed_scale=(0.6, 1.4))
+                        sc = with_wind(base, ratio * 25.0, d, level, seed + 1, mode, airspeed_scale=airspeed_scale)
                         keys.append((mode, ratio, level))
                         plans.append(build_plan(sc))
     t0 = time.perf_counter()
-    res = integrate_numba(problem_from_plans(plans), duration, 0.05)
+    prob = problem_from_plans(plans)
+    res = integrate_numba(prob, duration, 0.05)
     wall = time.perf_counter() - t0
     n = len(base.vehicles)
     out = {}
     band = {"none": 0.01, "light": 0.05, "moderate": 0.10}
     for q, key in enumerate(keys):
-        cell = out.setdefault(key, {"worst": 0.0, "rms_worst": 0.0, "e2": 0.0, "encircle": 0, "converged": 0,
-                                    "runs": 0})  # fmt: skip
+        cell = out.setdefault(key, {"worst": 0.0, "worst_in_range": 0.0, "at_range": 0, "rms_worst": 0.0, "e2": 0.0,
+                                    "encircle": 0, "converged": 0, "runs": 0})  # fmt: skip
         for i in range(q * n, (q + 1) * n):
             st = wind_statistics(res, i)
             r = res.wind_window.radius[i]
-            cell["worst"] = max(cell["worst"], abs(st["d_min"] / r - 1), abs(st["d_max"] / r - 1))
+            dev = max(abs(st["d_min"] / r - 1), abs(st["d_max"] / r - 1))
+            cell["worst"] = max(cell["worst"], dev)
+            # The hold approaches a bound of the airspeed range (time constant 1 s), never crosses it.
+            at_range = (
+                st["va_max"] > prob.wind.va_max[i] - AT_RANGE_MPS or st["va_min"] < prob.wind.va_min[i] + AT_RANGE_MPS
+            )
+            cell["at_range"] += int(at_range)
+            cell["worst_in_range"] = cell["worst_in_range"] if at_range else max(cell["worst_in_range"], dev)
             cell["rms_worst"] = max(cell["rms_worst"], st["rms"])
             cell["e2"] += st["rms"] ** 2
             enc = st["winding"] >= 0.9 * st["laps"]
             cell["encircle"] += int(enc)
             cell["converged"] += int(enc and st["lap_dev"] <= band[key[2]] and st["rate_dev"] <= band[key[2]])
             cell["runs"] += 1
-    print(f"\n2. realistic 5 aircraft, {len(dirs)} directions, {seeds} seeds: {len(plans)} scenarios x {duration:.0f} s "
-          f"in {wall:.0f} s")  # fmt: skip
+    print(f"\n2. realistic 5 aircraft, {len(dirs)} directions, {seeds} seeds, airspeed ranges {airspeed_scale[0]}-"
+          f"{airspeed_scale[1]} x speed: {len(plans)} scenarios x {duration:.0f} s in {wall:.0f} s")  # fmt: skip
     print("   worst: max |d/r - 1| over every vehicle and run; rms: over all of them, rms max: the worst vehicle's")
-    print(f"{'w/V':>4} {'turbulence':>10} | {'ground: worst':>13} {'rms':>6} {'rms max':>7} {'encircle':>8} {'conv':>6} | "
-          f"{'air: worst':>10} {'rms':>6} {'rms max':>7} {'encircle':>8} {'conv':>6}")  # fmt: skip
+    print("   in range: the worst of the vehicle-runs whose airspeed kept off its range's bounds in the window; "
+          "at range: the fraction that did not")  # fmt: skip
+    cols = f"{'in range':>8} {'at range':>8} {'rms':>6} {'rms max':>7} {'encircle':>8} {'conv':>6}"
+    print(f"{'w/V':>4} {'turbulence':>10} | {'ground: worst':>13} {cols} | {'air: worst':>10} {cols}")
     table = {"ground": {}, "air": {}}
     for ratio in RATIOS:
         for level in LEVELS:
             row = []
             for mode in ("ground", "air"):
                 c = out[(mode, ratio, level)]
-                fig = {"worst": c["worst"], "rms_worst": c["rms_worst"], "rms": (c["e2"] / c["runs"]) ** 0.5, "encircle": c["encircle"] / c["runs"],
+                fig = {"worst": c["worst"], "worst_in_range": c["worst_in_range"], "at_range": c["at_range"] / c["runs"],
+                       "rms_worst": c["rms_worst"], "rms": (c["e2"] / c["runs"]) ** 0.5, "encircle": c["encircle"] / c["runs"],
                        "converged": c["converged"] / c["runs"], "runs": c["runs"]}  # fmt: skip
                 table[mode].setdefault(str(ratio), {})[level] = fig
-                row.append(f"{fig['worst']:>13.2%} {fig['rms']:>6.2%} {fig['rms_worst']:>7.2%} {fig['encircle']:>8.0%} "
-                           f"{fig['converged']:>6.0%}")  # fmt: skip
+                row.append(f"{fig['worst']:>{13 if mode == 'ground' else 10}.2%} {fig['worst_in_range']:>8.2%} "
+                           f"{fig['at_range']:>8.1%} {fig['rms']:>6.2%} {fig['rms_worst']:>7.2%} "
+                           f"{fig['encircle']:>8.0%} {fig['converged']:>6.0%}")  # fmt: skip
             print(f"{ratio:>4} {level:>10} | {row[0]} | {row[1]}")
     return table
 
@@ -171,6 +185,8 @@ def throughput(quick):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", choices=("chain", "scenes", "throughput"), help="run one part")
+    ap.add_argument("--airspeed-scale", nargs=2, type=float, default=(0.6, 1.4), metavar=("LO", "HI"),
+                    help="scenes: every vehicle's airspeed range as LO..HI x its speed (default 0.6 1.4)")  # fmt: skip
     add_common_args(ap)
     args = ap.parse_args()
     check_target(args.json)
@@ -178,7 +194,9 @@ def main():
     if args.only in (None, "chain"):
         figures["chain"], figures["chain_kernel"], figures["leader_hold_m"] = chain_figures(args.quick)
     if args.only in (None, "scenes"):
-        figures["scenes"] = scene_figures(args.quick)
+        if not 0.0 < args.airspeed_scale[0] <= 1.0 <= args.airspeed_scale[1]:
+            ap.error(f"--airspeed-scale: need 0 < LO <= 1 <= HI, got {args.airspeed_scale[0]} {args.airspeed_scale[1]}")
+        figures["scenes"] = scene_figures(args.quick, tuple(args.airspeed_scale))
     if args.only in (None, "throughput"):
         figures["mvs"] = throughput(args.quick)
     write_report(args.json, "bench_wind", figures, args.quick)
