@@ -30,8 +30,13 @@ class LongitudinalGains:
     ki_pitch: float = 2.0
     kd_pitch: float = 1.0  # elevator per rad/s of pitch rate (damping)
     pitch_i_limit: float = 0.5
-    kp_airspeed: float = 0.08  # throttle per m/s
-    ki_airspeed: float = 0.04
+    # Throttle per m/s, and its integral. The c172x's speed mode is almost undamped on the back
+    # of the drag curve (30 m/s in a bank): 0.08 / 0.04 overshot a 3 m/s step by 85% and rang with
+    # an 18 s period, and any outer loop on airspeed (a PX4 agent's thrust hold, the ground-speed
+    # hold in wind) then drove it into a throttle limit cycle of +-2.5 m/s. 0.15 / 0.015 overshoots
+    # 20% and settles.
+    kp_airspeed: float = 0.15
+    ki_airspeed: float = 0.015
     airspeed_i_limit: float = 0.6
 
 

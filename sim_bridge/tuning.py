@@ -34,15 +34,15 @@ from .identify import Response
 
 # The c172x at 33 m/s TAS, 600 m (see the module docstring): Lp -2.06 1/s, La 2.24 rad/s² per
 # aileron, Kb 0.155 rad per rudder, Mq ~0, Me -2.78 rad/s² per elevator, Xt 0.43 m/s² per throttle;
-# with its hand-tuned gains (1.2, 2.0, 3.0/2.0/1.0, 0.08/0.04) those give:
+# with its hand-tuned gains (1.2, 2.0, 3.0/2.0/1.0, 0.15/0.015) those give:
 ROLL_LOOP = 1.3  # La*k/|Lp|
 CONTROL_PERIOD_S = 1.0 / 24.0  # the backend's default control rate
 RUDDER_LOOP = 0.31  # rad of rudder-driven sideslip per rad of sideslip error
 PITCH_STIFFNESS = 8.3  # 1/s²
 PITCH_DAMPING = 2.8  # 1/s
 PITCH_KI_RATIO = 2.0 / 3.0
-AIRSPEED_LOOP = 0.034  # 1/s
-AIRSPEED_KI_RATIO = 0.5
+AIRSPEED_LOOP = 0.0645  # 1/s (0.15 throttle per m/s; see LongitudinalGains.kp_airspeed)
+AIRSPEED_KI_RATIO = 0.1
 AILERON_KI_RATIO = 1.5 / 1.2  # bank-error integral zero at 0.5 rad/s, a fifth of the bank loop
 
 

@@ -46,7 +46,7 @@ def test_gains_come_from_the_airframe():
     assert c172x.lateral.kp_roll_rate == pytest.approx(1.2, rel=0.15)
     assert c172x.lateral.kp_rudder == pytest.approx(2.0, rel=0.15)
     assert c172x.longitudinal.kp_pitch == pytest.approx(3.0, rel=0.15)
-    assert c172x.longitudinal.kp_airspeed == pytest.approx(0.08, rel=0.15)
+    assert c172x.longitudinal.kp_airspeed == pytest.approx(0.15, rel=0.15)
     cub = identify("J3Cub", 32.0, 600.0, 500.0)
     c182 = identify("c182", 56.0, 600.0, 500.0)
     assert cub.roll_damping < 2.0 * c182.roll_damping < 0.0  # the Cub damps its roll much harder
