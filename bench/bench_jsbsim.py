@@ -11,6 +11,15 @@ Not a test. Prints medians (2 shared cores are noisy):
    aircraft (at most 8 per core) really keep up.
 
     python bench/bench_jsbsim.py [--reps 7] [--sim-s 60] [--paced-s 10] [--quick] [--json PATH]
+    python bench/bench_jsbsim.py --gains SCENARIO [--time-scale 4] [--duration S] [--json PATH]
+
+``--gains``: instead, fly SCENARIO's c172x swarm through the full stack twice in one session,
+one swarm at a time: with the uniform pair ``mission check`` certifies (written into the
+scenario as ``[guidance] c1/c2``) and with the per-follower gains ``mission check --tune
+--refine --airframe jsbsim`` designs, and print each follower's ``t_converged`` side by side
+(issue 26's JSBSim target: no follower settles later with the designed gains). Figures:
+``gains`` ``{"uniform": [c1, c2], "designed": {id: [c1, c2]}}``, ``t_converged``
+``{"uniform": {id: s}, "designed": {id: s}}`` (null: not converged) and ``converged``.
 
 ``--json`` figures: ``cpu_ratio`` and ``wall_ratio`` (our backend / bare JSBSim, medians over
 the reps; ``*_ratio_best``: each side's fastest rep, the least loaded figure), ``bare_x`` /
@@ -20,11 +29,16 @@ the reps; ``*_ratio_best``: each side's fastest rep, the least loaded figure), `
 """
 
 import argparse
+import json
 import math
 import multiprocessing as mp
 import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 from _report import add_common_args, check_target, write_report
 
@@ -162,15 +176,80 @@ def paced_keeps_up(k: int, sim_s: float, max_lag_s: float = 0.1) -> tuple[bool, 
     return worst <= max_lag_s, worst
 
 
+def _mission(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "mission.cli", *args], capture_output=True, text=True, check=False)
+
+
+def _with_uniform_pair(scenario: Path, out: Path) -> tuple[float, float]:
+    """Write ``scenario`` to ``out`` with the certified uniform pair as explicit ``[guidance]``
+    c1/c2 (so no tool picks or designs gains of its own), and return the pair."""
+    done = _mission("check", str(scenario), "--airframe", "jsbsim", "--json", "-")
+    gains = json.loads(done.stdout)["gains"]
+    pair = (float(gains["c1"]), float(gains["c2"]))
+    text = scenario.read_text()
+    if "\n[guidance]\n" not in text:
+        sys.exit(f"bench_jsbsim: {scenario}: no [guidance] table to put the uniform pair in")
+    out.write_text(text.replace("\n[guidance]\n", f"\n[guidance]\nc1 = {pair[0]!r}\nc2 = {pair[1]!r}\n", 1))
+    return pair
+
+
+def _fly(scenario: Path, k: float, duration: float | None, log_dir: Path) -> dict:
+    """``mission swarm`` on JSBSim; its summary JSON."""
+    summary = log_dir / "summary.json"
+    args = ["swarm", str(scenario), "--backend", "jsbsim", "--time-scale", f"{k:g}", "--log-dir", str(log_dir)]
+    args += ["--json", str(summary)] + ([] if duration is None else ["--duration", f"{duration:g}"])
+    done = _mission(*args)
+    if not summary.exists():
+        sys.exit(f"bench_jsbsim: mission swarm {scenario.name} failed: {done.stderr.strip()[-400:]}")
+    return json.loads(summary.read_text())
+
+
+def compare_gains(scenario: Path, k: float, duration: float | None) -> dict:
+    """Uniform pair against designed per-follower gains on one JSBSim swarm, one after the other."""
+    with tempfile.TemporaryDirectory(prefix="bench-jsbsim-gains-") as tmp:
+        root = Path(tmp)
+        uniform, designed = root / "uniform.toml", root / "designed.toml"
+        pair = _with_uniform_pair(scenario, uniform)
+        tune = _mission("check", str(scenario), "--airframe", "jsbsim", "--tune", "--refine", "--write", str(designed))
+        if not designed.exists():
+            sys.exit(f"bench_jsbsim: mission check --tune failed: {tune.stderr.strip()[-400:]}")
+        from mission.scenario import load_scenario
+
+        per = {v.id: list(v.gains) for v in load_scenario(designed).vehicles if v.gains is not None}
+        runs = {
+            arm: _fly(path, k, duration, root / arm) for arm, path in (("uniform", uniform), ("designed", designed))
+        }
+    t = {arm: {v["id"]: v["t_converged"] for v in s["vehicles"] if v["role"] == "follower"} for arm, s in runs.items()}
+    print(f"{scenario.name} on JSBSim at {k:g}x, same session; uniform (C1, C2) = {pair}")
+    print(f"  {'follower':>8}  {'gains':>16}  {'uniform t_conv':>14}  {'designed t_conv':>15}")
+    for vid in sorted(t["uniform"]):
+        g = per.get(vid)
+        gains = "-" if g is None else f"({g[0]:.3g}, {g[1]:.3g})"
+        u, d = (t[arm][vid] for arm in ("uniform", "designed"))
+        print(f"  {vid:>8}  {gains:>16}  {_s(u):>14}  {_s(d):>15}")
+    converged = {arm: s["converged"] for arm, s in runs.items()}
+    return {"gains": {"uniform": list(pair), "designed": per}, "t_converged": t, "converged": converged}
+
+
+def _s(t: float | None) -> str:
+    return "not conv." if t is None else f"{t:.1f} s"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=7)
     ap.add_argument("--sim-s", type=float, default=60.0, help="simulated seconds per single-aircraft rep")
     ap.add_argument("--paced-s", type=float, default=10.0, help="simulated (= wall) seconds of the paced check")
     ap.add_argument("--skip-paced", action="store_true")
+    ap.add_argument("--gains", metavar="SCENARIO", type=Path, help="compare uniform and designed gains instead")
+    ap.add_argument("--time-scale", type=float, default=4.0, help="with --gains: the swarms' time scale")
+    ap.add_argument("--duration", type=float, default=None, help="with --gains: vehicle seconds per swarm")
     add_common_args(ap)
     a = ap.parse_args()
     check_target(a.json)
+    if a.gains is not None:
+        write_report(a.json, "bench_jsbsim_gains", compare_gains(a.gains, a.time_scale, a.duration), False)
+        return
     if a.quick:
         a.reps, a.sim_s, a.skip_paced = 1, 3.0, True
     fig = {"bare_x": {}, "loops_x": {}, "aggregate_sim_s_per_s": {}, "paced": None}
