@@ -19,7 +19,8 @@ scenario as ``[guidance] c1/c2``) and with the per-follower gains ``mission chec
 --refine --airframe jsbsim`` designs, and print each follower's ``t_converged`` side by side
 (issue 26's JSBSim target: no follower settles later with the designed gains). Figures:
 ``gains`` ``{"uniform": [c1, c2], "designed": {id: [c1, c2]}}``, ``t_converged``
-``{"uniform": {id: s}, "designed": {id: s}}`` (null: not converged) and ``converged``.
+``{"uniform": {id: s}, "designed": {id: s}}`` (null: not converged), ``converged`` and
+``deadlines_met_min`` (per arm, the fewest agent ticks met on time).
 
 ``--json`` figures: ``cpu_ratio`` and ``wall_ratio`` (our backend / bare JSBSim, medians over
 the reps; ``*_ratio_best``: each side's fastest rep, the least loaded figure), ``bare_x`` /
@@ -195,7 +196,7 @@ def _with_uniform_pair(scenario: Path, out: Path) -> tuple[float, float]:
 
 def _fly(scenario: Path, k: float, duration: float | None, log_dir: Path) -> dict:
     """``mission swarm`` on JSBSim; its summary JSON."""
-    summary = log_dir / "summary.json"
+    summary = log_dir.with_suffix(".json")
     args = ["swarm", str(scenario), "--backend", "jsbsim", "--time-scale", f"{k:g}", "--log-dir", str(log_dir)]
     args += ["--json", str(summary)] + ([] if duration is None else ["--duration", f"{duration:g}"])
     done = _mission(*args)
@@ -228,7 +229,15 @@ def compare_gains(scenario: Path, k: float, duration: float | None) -> dict:
         u, d = (t[arm][vid] for arm in ("uniform", "designed"))
         print(f"  {vid:>8}  {gains:>16}  {_s(u):>14}  {_s(d):>15}")
     converged = {arm: s["converged"] for arm, s in runs.items()}
-    return {"gains": {"uniform": list(pair), "designed": per}, "t_converged": t, "converged": converged}
+    # a loaded machine makes agents miss ticks, which slows settling: say how many were met
+    met = {arm: min(v["deadlines_met"] for v in s["vehicles"]) for arm, s in runs.items()}
+    print(f"  converged: {converged}; fewest agent deadlines met: {met}")
+    return {
+        "gains": {"uniform": list(pair), "designed": per},
+        "t_converged": t,
+        "converged": converged,
+        "deadlines_met_min": met,
+    }
 
 
 def _s(t: float | None) -> str:
