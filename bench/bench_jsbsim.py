@@ -19,7 +19,8 @@ scenario as ``[guidance] c1/c2``) and with the per-follower gains ``mission chec
 --refine --airframe jsbsim`` designs, and print each follower's ``t_converged`` side by side
 (issue 26's JSBSim target: no follower settles later with the designed gains). Figures:
 ``gains`` ``{"uniform": [c1, c2], "designed": {id: [c1, c2]}}``, ``t_converged``
-``{"uniform": {id: s}, "designed": {id: s}}`` (null: not converged), ``converged`` and
+``{"uniform": {id: s}, "designed": {id: s}}`` (null: not converged), ``t_radius`` (the same,
+from when the distance alone stays within 1% to the end), ``converged`` and
 ``deadlines_met_min`` (per arm, the fewest agent ticks met on time).
 
 ``--json`` figures: ``cpu_ratio`` and ``wall_ratio`` (our backend / bare JSBSim, medians over
@@ -202,7 +203,25 @@ def _fly(scenario: Path, k: float, duration: float | None, log_dir: Path) -> dic
     done = _mission(*args)
     if not summary.exists():
         sys.exit(f"bench_jsbsim: mission swarm {scenario.name} failed: {done.stderr.strip()[-400:]}")
-    return json.loads(summary.read_text())
+    out = json.loads(summary.read_text())
+    for v in out["vehicles"]:
+        v["t_radius"] = _radius_settle(log_dir, v["id"], v["radius_expected"])
+    return out
+
+
+def _radius_settle(log_dir: Path, vehicle_id: int, radius: float, band: float = 0.01) -> float | None:
+    """Agent time (s) from which the logged distance to the target stays within ``band`` of
+    ``radius`` to the end; None if it ends outside. ``t_converged`` also needs the turn rate
+    within 1%, and on JSBSim a single late telemetry sample's rate resets that clock."""
+    from mission.agent.flightlog import latest_log, read_flight_log
+
+    _, rows, _ = read_flight_log(latest_log(log_dir, vehicle_id))
+    settled = None
+    for r in reversed(rows):
+        if abs(math.hypot(r["x"], r["y"]) / radius - 1.0) > band:
+            break
+        settled = r["t"]
+    return settled
 
 
 def compare_gains(scenario: Path, k: float, duration: float | None) -> dict:
@@ -220,14 +239,19 @@ def compare_gains(scenario: Path, k: float, duration: float | None) -> dict:
         runs = {
             arm: _fly(path, k, duration, root / arm) for arm, path in (("uniform", uniform), ("designed", designed))
         }
-    t = {arm: {v["id"]: v["t_converged"] for v in s["vehicles"] if v["role"] == "follower"} for arm, s in runs.items()}
+
+    def per_follower(key):
+        return {arm: {v["id"]: v[key] for v in s["vehicles"] if v["role"] == "follower"} for arm, s in runs.items()}
+
+    t, tr = per_follower("t_converged"), per_follower("t_radius")
     print(f"{scenario.name} on JSBSim at {k:g}x, same session; uniform (C1, C2) = {pair}")
-    print(f"  {'follower':>8}  {'gains':>16}  {'uniform t_conv':>14}  {'designed t_conv':>15}")
+    print(f"  {'follower':>8}  {'gains':>16}  {'t_converged uniform / designed':>31}  {'radius settled':>22}")
     for vid in sorted(t["uniform"]):
         g = per.get(vid)
         gains = "-" if g is None else f"({g[0]:.3g}, {g[1]:.3g})"
-        u, d = (t[arm][vid] for arm in ("uniform", "designed"))
-        print(f"  {vid:>8}  {gains:>16}  {_s(u):>14}  {_s(d):>15}")
+        conv = " / ".join(_s(t[arm][vid]) for arm in ("uniform", "designed"))
+        rad = " / ".join(_s(tr[arm][vid]) for arm in ("uniform", "designed"))
+        print(f"  {vid:>8}  {gains:>16}  {conv:>31}  {rad:>22}")
     converged = {arm: s["converged"] for arm, s in runs.items()}
     # a loaded machine makes agents miss ticks, which slows settling: say how many were met
     met = {arm: min(v["deadlines_met"] for v in s["vehicles"]) for arm, s in runs.items()}
@@ -235,6 +259,7 @@ def compare_gains(scenario: Path, k: float, duration: float | None) -> dict:
     return {
         "gains": {"uniform": list(pair), "designed": per},
         "t_converged": t,
+        "t_radius": tr,
         "converged": converged,
         "deadlines_met_min": met,
     }
