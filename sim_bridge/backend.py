@@ -20,20 +20,21 @@ import jsbsim  # after .quiet, which sets JSBSIM_DEBUG before the first import  
 
 from vehicles.backend import BackendState, InitialState
 from vehicles.limits import wrap_scalar
-from vehicles.turbulence import W20_FPS
 
 from . import airframes, c172x, tuning
 from .airframes import FT_M
 from .autopilot import AutopilotState, Gains, Targets
 from .errors import SimulatorError
+from .gusts import ScenarioGusts
 from .identify import identify_cached
 from .lateral import BankLimits, LateralGains, LateralState
 from .longitudinal import LongitudinalState
 from .quiet import silence_jsbsim
 from .tick import FusedTick
 
-JSBSIM_MILSPEC = 3  # atmosphere/turb-type: ttMilspec (FGWinds.h enum; settled by a null test)
-JSBSIM_SEVERITY = {"light": 3, "moderate": 4, "severe": 6}  # milspec/severity: FGWinds.h's table
+JSBSIM_MILSPEC = 3  # atmosphere/turb-type: ttMilspec (FGWinds.h enum; settled by a null test), not used:
+# FGWinds takes the altitude above sea level, so JSBSim's milspec is not the low-altitude model (sim_bridge.gusts)
+_GUST_PROPS = ("atmosphere/gust-north-fps", "atmosphere/gust-east-fps", "atmosphere/gust-down-fps")
 
 KT_MPS = 1852.0 / 3600.0
 
@@ -283,19 +284,27 @@ class JSBSimBackend:
             ) from e
 
     def _turbulence(self) -> None:
-        """The scenario's turbulence as JSBSim's own MIL-F-8785C model, after the trim (a gusty
-        trim does not converge). ``atmosphere/turb-type`` 3 is ttMilspec: a null test
-        (tests/sim_bridge/test_jsbsim_turbulence.py) shows 0 and 1 give no gusts with these
-        properties and 3 and 4 (ttTustin, the same Dryden spectrum) both do; FGWinds.h's prose
-        number is the Tustin one."""
-        level = self._initial.turbulence
-        if level == "none":
+        """The scenario's turbulence, after the trim (a gusty trim does not converge): the
+        stack's MIL-F-8785C Dryden gusts at the height above the origin, as JSBSim gusts
+        (:mod:`sim_bridge.gusts` says why not JSBSim's own milspec model)."""
+        i = self._initial
+        self._gusts: ScenarioGusts | None = None
+        if i.turbulence == "none":
             return
-        f = self._fdm
-        f["simulation/randomseed"] = 1000 * int(self._initial.turbulence_seed) + int(self._initial.vehicle_id)
-        f["atmosphere/turb-type"] = JSBSIM_MILSPEC
-        f["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = W20_FPS[level]
-        f["atmosphere/turbulence/milspec/severity"] = JSBSIM_SEVERITY[level]
+        self._gusts = ScenarioGusts(
+            i.turbulence, i.alt_m - i.origin_alt_m, i.airspeed_mps, i.turbulence_seed, i.vehicle_id
+        )
+        pm = self._fdm.get_property_manager()
+        self._gust_set = tuple(pm.get_node(name).set_double_value for name in _GUST_PROPS)
+        self._gust_psi = pm.get_node("attitude/psi-rad").get_double_value
+        self._apply_gusts(0.0)
+
+    def _apply_gusts(self, dt_s: float) -> None:
+        gusts = self._gusts
+        assert gusts is not None
+        gusts.advance(dt_s)
+        for setter, value in zip(self._gust_set, gusts.ned(self._gust_psi()), strict=True):
+            setter(value / FT_M)
 
     # -- PhysicsBackend -----------------------------------------------------------------------
 
@@ -338,6 +347,8 @@ class JSBSimBackend:
         set_elevator(elevator)
         set_rudder(rudder)
         set_throttle(throttle)
+        if self._gusts is not None:
+            self._apply_gusts(self._dt_control)
 
     def state(self) -> BackendState:
         # Read only here, when asked (10 Hz in the endpoint), never per JSBSim step; getters

@@ -1,7 +1,9 @@
-"""JSBSim's own milspec turbulence behind the scenario's [wind] turbulence (docs/guides/wind.md).
+"""The scenario's [wind] turbulence on the JSBSim backend (docs/guides/jsbsim.md#wind-and-turbulence).
 
-The null test settles FGWinds' turb-type enum: with the milspec properties set, types 0 and 1
-give no gusts at all, 3 (ttMilspec) and 4 (ttTustin) both give Dryden gusts of the level's size.
+The backend feeds the stack's MIL-F-8785C Dryden gusts to JSBSim (sim_bridge.gusts): JSBSim's own
+milspec model takes the altitude above sea level and, ~1930 ft ASL here, gives twice the
+low-altitude intensity. The null test still settles FGWinds' turb-type enum: with the milspec
+properties set, types 0 and 1 give no gusts at all, 3 (ttMilspec) and 4 (ttTustin) both do.
 """
 
 import math
@@ -10,8 +12,9 @@ import numpy as np
 import pytest
 
 from sim_bridge.backend import JSBSIM_MILSPEC, JSBSimBackend
+from sim_bridge.gusts import ScenarioGusts, vertical_parameters
 from tests.sim_bridge.conftest import ORIGIN_ALT_M, fly, initial
-from vehicles.turbulence import dryden_parameters
+from vehicles.turbulence import GUST_DT_S, DrydenGust, dryden_parameters
 
 FT = 0.3048
 
@@ -63,3 +66,54 @@ def test_jsbsim_gusts_are_seeded_by_scenario_seed_and_id():
         return [s.vn_mps for s in states[-5:]]
 
     assert tail(2) == tail(2) and tail(2) != tail(5)
+
+
+def _ned_series(gusts: ScenarioGusts, seconds: float, yaw_rad: float = 0.3) -> np.ndarray:
+    out = []
+    for _ in range(int(round(seconds / GUST_DT_S))):
+        gusts.advance(GUST_DT_S)
+        out.append(gusts.ned(yaw_rad))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("level", ["light", "moderate", "severe"])
+def test_scenario_gusts_have_the_low_altitude_milspec_intensities(level):
+    sigma_h, _ = dryden_parameters(level, 100.0)
+    sigma_w, _ = vertical_parameters(level, 100.0)
+    std = np.std(_ned_series(ScenarioGusts(level, 100.0, 33.0, seed=4, vehicle_id=2), 4000.0), axis=0)
+    assert np.all(np.abs(std[:2] / sigma_h - 1.0) < 0.1), std
+    assert abs(std[2] / sigma_w - 1.0) < 0.1, std
+
+
+def test_horizontal_gusts_are_the_mocks_for_the_same_seed():
+    """The JSBSim aircraft meets the gusts the mock vehicle and the batch engines fly."""
+    yaw = 1.1
+    ned = _ned_series(ScenarioGusts("moderate", 120.0, 30.0, seed=7, vehicle_id=3), 5.0, yaw)
+    mock = DrydenGust("moderate", 120.0, 30.0, 7, 3)
+    mock.step()  # ScenarioGusts draws its first sample at construction, as the mock vehicle does
+    uv = np.array([mock.step() for _ in range(len(ned))])
+    s, c = math.sin(yaw), math.cos(yaw)
+    assert np.allclose(ned[:, 0], uv[:, 0] * c + uv[:, 1] * s)
+    assert np.allclose(ned[:, 1], uv[:, 0] * s - uv[:, 1] * c)
+
+
+def test_no_turbulence_gives_no_gusts():
+    assert np.all(_ned_series(ScenarioGusts("none", 100.0, 33.0, 1, 1), 5.0) == 0.0)
+
+
+@pytest.mark.slow
+def test_jsbsim_total_wind_has_the_milspec_intensity_at_the_aircrafts_height():
+    """A null-style run (no steady wind): JSBSim's own total wind, read back, carries the
+    MIL-F-8785C low-altitude sigmas for light turbulence 100 m above the origin (~6 s)."""
+    b = JSBSimBackend(initial(turbulence="light", turbulence_seed=2, vehicle_id=3))
+    names = ("atmosphere/total-wind-north-fps", "atmosphere/total-wind-east-fps", "atmosphere/total-wind-down-fps")
+    wind = []
+    for _ in range(6000):
+        b.step(0.05)
+        wind.append([b._fdm[n] * FT for n in names])
+    std = np.std(np.array(wind), axis=0)
+    sigma_h, _ = dryden_parameters("light", 100.0)
+    sigma_w, _ = vertical_parameters("light", 100.0)
+    assert abs(math.sqrt(np.mean(std[:2] ** 2)) / sigma_h - 1.0) < 0.15, std
+    assert np.all(np.abs(std[:2] / sigma_h - 1.0) < 0.25), std
+    assert abs(std[2] / sigma_w - 1.0) < 0.15, std
