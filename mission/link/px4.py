@@ -162,7 +162,8 @@ class Px4Profile:
         link.steering.keep_alive(bank_rad, now_s)
 
     def hold_limits(self, link, timeout_s: float = 15.0) -> HoldLimits:
-        """The pitch and thrust limits from the vehicle's own parameters (PX4's defaults if absent)."""
+        """The pitch and thrust limits and the airspeed schedule from the vehicle's own parameters
+        (PX4's defaults if absent; without FW_AIRSPD_* the hold's thrust is linear in airspeed)."""
         known = link.params.known(timeout_s)
         d = HoldLimits()
         return HoldLimits(
@@ -171,6 +172,9 @@ class Px4Profile:
             known.get("FW_THR_MIN", d.thr_min),
             known.get("FW_THR_TRIM", d.thr_trim),
             known.get("FW_THR_MAX", d.thr_max),
+            known.get("FW_AIRSPD_MIN"),
+            known.get("FW_AIRSPD_TRIM"),
+            known.get("FW_AIRSPD_MAX"),
         )
 
     # The agent's own hand-over (a long safe hold) leaves the vehicle in Hold: not an override.
