@@ -13,10 +13,11 @@ why this and not SET_POSITION_TARGET_*). A TECS-lite, two decoupled PI loops:
 - airspeed error -> an airspeed to fly (P plus an integral for what the airframe really needs),
   on a *low-passed* airspeed: a gust moves the airspeed for the gust's seconds, and chasing it
   with thrust cuts thrust below trim on every gust that reads fast, which sinks -> thrust,
-  through PX4's own schedule: FW_THR_TRIM flies FW_AIRSPD_TRIM, FW_THR_MAX FW_AIRSPD_MAX and
-  FW_THR_MIN FW_AIRSPD_MIN, linear between (as TECS schedules its throttle about trim, each side
-  scaled by its own span: one m/s costs ~20x more thrust below trim than above for a c172x whose
-  minimum is 2 m/s under trim and maximum 25 m/s over). Without the airspeeds, THRUST_P per m/s.
+  through a schedule about trim built from the vehicle's parameters: FW_THR_TRIM flies
+  FW_AIRSPD_TRIM, FW_THR_MAX FW_AIRSPD_MAX and FW_THR_MIN FW_AIRSPD_MIN, linear between, each
+  side scaled by its own span (the steady map docs/reference/px4.md's attitude-flight model
+  assumes; one m/s costs ~20x more thrust below trim than above for a c172x whose minimum is
+  2 m/s under trim and maximum 25 m/s over). Without the airspeeds, THRUST_P per m/s.
 
 Anti-windup: each integral is frozen while its output sits on a limit (climb at CLIMB_MAX_MPS or
 the pitch at FW_P_LIM_*, thrust at FW_THR_MIN/MAX) and the error would push it further, and
@@ -54,7 +55,7 @@ class HoldLimits:
     airspd_max: float | None = None
 
     def thrust_for(self, airspeed_mps: float, trim_mps: float) -> float:
-        """The thrust that flies ``airspeed_mps`` level: PX4's schedule about trim (FW_THR_* at
+        """The thrust that flies ``airspeed_mps`` level: the schedule about trim (FW_THR_* at
         FW_AIRSPD_*), clipped to FW_THR_MIN/MAX; ``trim_mps`` stands in for FW_AIRSPD_TRIM
         when the vehicle has not said."""
         lo, trim, hi = self.airspd_min, self.airspd_trim, self.airspd_max
