@@ -9,15 +9,17 @@
    leader's 25 m/s) from 8 directions, both modes, steady and light / moderate turbulence
    (20 seeds each), airspeed ranges 0.6..1.4 x speed: the worst ground-distance band (|d/r - 1|
    over the last two laps), the worst per-vehicle RMS of it, and the fractions that encircle and
-   converge (lap-mean within 1 / 5 / 10 %).
+   converge (lap-mean within 1 / 5 / 10 %); and the same worst over the scenes `mission check`
+   accepts (its `wind` lines per scene, the gust margin included: a scene with a FAIL is refused).
 3. Kernel throughput: vehicle-steps/s in still air, steady wind and moderate turbulence.
 
     python bench/bench_wind.py [--only chain|scenes|throughput] [--airspeed-scale LO HI] [--quick] [--json PATH]
 
 ``--json`` figures: ``chain`` {law: {ratio: [[min, max] | null per follower]}}, ``chain_kernel``
 {mode: {ratio: [[min, max]...]}}, ``leader_hold_m`` {mode: {ratio: half-width m}}, ``scenes``
-{mode: {ratio: {level: {worst, worst_in_range, at_range, rms, rms_worst, encircle, converged,
-runs}}}}, ``mvs`` {case: M/s}.
+{mode: {ratio: {level: {worst, worst_in_range, worst_accepted, accepted, at_range, rms, rms_worst,
+encircle, converged, runs}}}} (``accepted``: the fraction of scenes; ``worst_accepted`` null when
+none is), ``scenes_worst`` {mode: {all, accepted}}, ``mvs`` {case: M/s}.
 """
 
 import argparse
@@ -27,6 +29,8 @@ from pathlib import Path
 import numpy as np
 from _report import add_common_args, check_target, write_report
 
+from mission.check.finding import FAIL
+from mission.check.wind import wind_checks
 from mission.plan import build_plan
 from mission.scenario import load_scenario, scenario_from_dict
 from mission.sim.montecarlo import random_plans
@@ -98,7 +102,7 @@ def scene_figures(quick, airspeed_scale=(0.6, 1.4)):
     seeds = 2 if quick else 20
     dirs = DIRECTIONS[::4] if quick else DIRECTIONS
     duration = 600.0
-    keys, plans = [], []
+    keys, plans, accepted = [], [], []
     for mode in ("ground", "air"):
         for ratio in RATIOS:
             for level in LEVELS:
@@ -107,6 +111,7 @@ def scene_figures(quick, airspeed_scale=(0.6, 1.4)):
                         sc = with_wind(base, ratio * 25.0, d, level, seed + 1, mode, airspeed_scale=airspeed_scale)
                         keys.append((mode, ratio, level))
                         plans.append(build_plan(sc))
+                        accepted.append(not any(f.status == FAIL for f in wind_checks(plans[-1])))
     t0 = time.perf_counter()
     prob = problem_from_plans(plans)
     res = integrate_numba(prob, duration, 0.05)
@@ -116,12 +121,17 @@ def scene_figures(quick, airspeed_scale=(0.6, 1.4)):
     band = {"none": 0.01, "light": 0.05, "moderate": 0.10}
     for q, key in enumerate(keys):
         cell = out.setdefault(key, {"worst": 0.0, "worst_in_range": 0.0, "at_range": 0, "rms_worst": 0.0, "e2": 0.0,
-                                    "encircle": 0, "converged": 0, "runs": 0})  # fmt: skip
+                                    "encircle": 0, "converged": 0, "runs": 0, "worst_accepted": None,
+                                    "scenes": 0, "accepted": 0})  # fmt: skip
+        cell["scenes"] += 1
+        cell["accepted"] += int(accepted[q])
         for i in range(q * n, (q + 1) * n):
             st = wind_statistics(res, i)
             r = res.wind_window.radius[i]
             dev = max(abs(st["d_min"] / r - 1), abs(st["d_max"] / r - 1))
             cell["worst"] = max(cell["worst"], dev)
+            if accepted[q]:
+                cell["worst_accepted"] = max(cell["worst_accepted"] or 0.0, dev)
             # The hold approaches a bound of the airspeed range (time constant 1 s), never crosses it.
             at_range = (
                 st["va_max"] > prob.wind.va_max[i] - AT_RANGE_MPS or st["va_min"] < prob.wind.va_min[i] + AT_RANGE_MPS
@@ -139,7 +149,8 @@ def scene_figures(quick, airspeed_scale=(0.6, 1.4)):
     print("   worst: max |d/r - 1| over every vehicle and run; rms: over all of them, rms max: the worst vehicle's")
     print("   in range: the worst of the vehicle-runs whose airspeed kept off its range's bounds in the window; "
           "at range: the fraction that did not")  # fmt: skip
-    cols = f"{'in range':>8} {'at range':>8} {'rms':>6} {'rms max':>7} {'encircle':>8} {'conv':>6}"
+    print("   accepted: the fraction of scenes `mission check` accepts (wind lines), accepted worst: theirs")
+    cols = f"{'in range':>8} {'at range':>8} {'accepted':>8} {'acc worst':>9} {'rms':>6} {'rms max':>7} {'encircle':>8} {'conv':>6}"
     print(f"{'w/V':>4} {'turbulence':>10} | {'ground: worst':>13} {cols} | {'air: worst':>10} {cols}")
     table = {"ground": {}, "air": {}}
     for ratio in RATIOS:
@@ -149,13 +160,22 @@ def scene_figures(quick, airspeed_scale=(0.6, 1.4)):
                 c = out[(mode, ratio, level)]
                 fig = {"worst": c["worst"], "worst_in_range": c["worst_in_range"], "at_range": c["at_range"] / c["runs"],
                        "rms_worst": c["rms_worst"], "rms": (c["e2"] / c["runs"]) ** 0.5, "encircle": c["encircle"] / c["runs"],
-                       "converged": c["converged"] / c["runs"], "runs": c["runs"]}  # fmt: skip
+                       "converged": c["converged"] / c["runs"], "runs": c["runs"],
+                       "worst_accepted": c["worst_accepted"], "accepted": c["accepted"] / c["scenes"]}  # fmt: skip
                 table[mode].setdefault(str(ratio), {})[level] = fig
+                acc = "-" if fig["worst_accepted"] is None else f"{fig['worst_accepted']:.2%}"
                 row.append(f"{fig['worst']:>{13 if mode == 'ground' else 10}.2%} {fig['worst_in_range']:>8.2%} "
-                           f"{fig['at_range']:>8.1%} {fig['rms']:>6.2%} {fig['rms_worst']:>7.2%} "
+                           f"{fig['at_range']:>8.1%} {fig['accepted']:>8.0%} {acc:>9} {fig['rms']:>6.2%} {fig['rms_worst']:>7.2%} "
                            f"{fig['encircle']:>8.0%} {fig['converged']:>6.0%}")  # fmt: skip
             print(f"{ratio:>4} {level:>10} | {row[0]} | {row[1]}")
-    return table
+    worst = {}
+    for mode in ("ground", "air"):
+        cells = [c for k, c in out.items() if k[0] == mode]
+        acc = [c["worst_accepted"] for c in cells if c["worst_accepted"] is not None]
+        worst[mode] = {"all": max(c["worst"] for c in cells), "accepted": max(acc) if acc else None}
+        text = "none accepted" if not acc else f"{max(acc):.2%}"
+        print(f"   {mode}: worst band over every scene {worst[mode]['all']:.2%}, over the accepted ones {text}")
+    return table, worst
 
 
 def throughput(quick):
@@ -196,7 +216,7 @@ def main():
     if args.only in (None, "scenes"):
         if not 0.0 < args.airspeed_scale[0] <= 1.0 <= args.airspeed_scale[1]:
             ap.error(f"--airspeed-scale: need 0 < LO <= 1 <= HI, got {args.airspeed_scale[0]} {args.airspeed_scale[1]}")
-        figures["scenes"] = scene_figures(args.quick, tuple(args.airspeed_scale))
+        figures["scenes"], figures["scenes_worst"] = scene_figures(args.quick, tuple(args.airspeed_scale))
     if args.only in (None, "throughput"):
         figures["mvs"] = throughput(args.quick)
     write_report(args.json, "bench_wind", figures, args.quick)

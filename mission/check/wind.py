@@ -5,7 +5,8 @@ Each aircraft on the side its orbit turns to, by :func:`mission.plan.wind_feasib
 
 - ground mode (the ground-frame law): the still-air limits and radii hold unchanged (the other
   checks), plus the airspeed range against ``v_i -+ design_speed`` and the airspeed rate the
-  ground-speed hold asks for on the orbit;
+  ground-speed hold asks for on the orbit, and, with ``[wind] turbulence``, the range's headroom
+  beyond that for the gusts (WARN under 2 sigma_u, FAIL under 1);
 - air mode (the paper's law on air data): ``R_min = (V + w)^2 / (g tan(bank_side))`` against
   each aircraft's radius.
 
@@ -18,9 +19,9 @@ no forcing), and, whenever the design wind is not zero, by a batch of runs from
 :data:`mission.check.wind_flight.DIRECTIONS` wind directions (the `wind-flight` lines).
 """
 
-from mission.check.finding import FAIL, INFO, OK, Finding
+from mission.check.finding import FAIL, INFO, OK, WARN, Finding
 from mission.plan import Plan
-from mission.plan.wind_feasibility import design_wind, tree_wind_sides, wind_side
+from mission.plan.wind_feasibility import design_turbulence, design_wind, tree_wind_sides, wind_side
 
 
 def wind_checks(plan: Plan, batch_certified: bool | None = None) -> list[Finding]:
@@ -36,9 +37,10 @@ def wind_checks(plan: Plan, batch_certified: bool | None = None) -> list[Finding
         if vp.omega_root is None or vp.radius_expected is None:
             continue
         s = 1 if vp.omega_root > 0 else -1
-        verdict = wind_side(spec, s, abs(vp.omega_root), w, mode)
+        verdict = wind_side(spec, s, abs(vp.omega_root), w, mode, design_turbulence(sc))
         where = f"{'CCW' if s > 0 else 'CW'} orbit of {vp.radius_expected:.0f} m in a {w:g} m/s design wind"
-        out.append(Finding(OK if verdict.ok else FAIL, "wind", f"{where}: {verdict.why}", vp.id, verdict.data))
+        status = FAIL if not verdict.ok else WARN if verdict.warn else OK
+        out.append(Finding(status, "wind", f"{where}: {verdict.why}", vp.id, verdict.data))
     return out + [Finding(INFO, "wind", _gains_note(mode, w, batch_certified))]
 
 

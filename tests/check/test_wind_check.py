@@ -12,11 +12,11 @@ from mission.scenario import load_scenario
 from tests.conftest import CONFIG
 
 
-def _plan(mode="ground", design=8.0, airspeed=None):
+def _plan(mode="ground", design=8.0, airspeed=None, turbulence="none"):
     sc = load_scenario(CONFIG / "wind.toml")
     sc = dataclasses.replace(
         sc,
-        wind=dataclasses.replace(sc.wind, design_speed_mps=design),
+        wind=dataclasses.replace(sc.wind, design_speed_mps=design, turbulence=turbulence),
         guidance=dataclasses.replace(sc.guidance, wind_mode=mode),
     )
     if airspeed is not None:
@@ -29,9 +29,10 @@ def _by_vehicle(findings):
     return {f.vehicle: f for f in findings if f.vehicle is not None}
 
 
-def test_wind_scenario_passes_in_ground_mode():
+def test_wind_scenario_passes_in_ground_mode_in_steady_air():
     found = _by_vehicle(wind_checks(_plan()))
     assert {f.status for f in found.values()} == {"ok"} and set(found) == {1, 2, 3, 4, 5}
+    assert all("turbulence" not in f.message and "gust_sigma" not in f.data for f in found.values())
 
 
 def test_a_narrow_airspeed_range_fails_naming_vehicle_wind_and_airspeeds():
