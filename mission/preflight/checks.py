@@ -50,6 +50,16 @@ WANTED_PARAMS = (
     *CONTINGENCY_PARAMS,
     "MAV_SYS_ID",
     *PX4_PARAMS,  # a PX4's (mission.preflight.px4); an ArduPilot ignores reads of names it lacks
+    # ... and its link-loss failsafes (mission.preflight.px4_links.LINK_LOSS_PARAMS, not imported:
+    # that module imports this one; a test pins the two equal)
+    "NAV_RCL_ACT",
+    "NAV_DLL_ACT",
+    "COM_RC_LOSS_T",
+    "COM_DL_LOSS_T",
+    "COM_RCL_EXCEPT",
+    "COM_DLL_EXCEPT",
+    "COM_RC_IN_MODE",
+    "COM_FAIL_ACT_T",
 )
 
 

@@ -8,10 +8,12 @@ that fit the scenario, GPS and home, and the contingency when the agent stops: a
 COM_OF_LOSS_T without setpoints PX4 switches to COM_OBL_RC_ACT's mode. Hold (5) circles where it
 is and Return (3) circles home at RTL_RETURN_ALT: a go when that is the aircraft's own layer.
 Position, Altitude and Stabilized fly straight on (a fly-away with no pilot), Land, Terminate and
-Disarm come down: each a no-go. PX4 sends INT32 parameters bytewise (``int_of_float_bits``).
+Disarm come down: each a no-go. Then RC lost and GCS lost: PX4's link-loss failsafes in OFFBOARD
+(:mod:`mission.preflight.px4_links`). PX4 sends INT32 parameters bytewise (``int_of_float_bits``).
 """
 
 from mission.preflight import checks as ap
+from mission.preflight.px4_links import check_gcs_lost, check_rc_lost
 from vehicles.px4 import facts
 from vehicles.px4.params import int_of_float_bits
 
@@ -32,6 +34,8 @@ def px4_checks(vehicle, bus, scenario, vehicle_id: int) -> list:
         ap.check_gps(vehicle),
         ap.check_home(vehicle, scenario.world.origin),
         check_agent_lost(vehicle, spec.altitude_m),
+        check_gcs_lost(vehicle, spec.altitude_m),
+        check_rc_lost(vehicle, spec.altitude_m),
         check_fence(vehicle, scenario.safety),
         ap.check_signing(vehicle),
     ]
