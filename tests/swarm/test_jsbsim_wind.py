@@ -1,5 +1,5 @@
-"""A JSBSim swarm in wind (config/jsbsim_wind.toml: three c172x, 9.5 m/s from 250°, w/V 0.21-0.24,
-light turbulence from JSBSim's own MIL-F-8785C model), through the full stack: router, vehicle
+"""A JSBSim swarm in wind (config/jsbsim_wind.toml: three c172x, 9.5 m/s from 250°, w/V 0.22-0.24,
+light MIL-F-8785C turbulence fed to JSBSim as gusts), through the full stack: router, vehicle
 processes, agents, real zenoh and MAVLink; readiness from the processes themselves. Every agent
 flies the ground-frame law and holds its ground speed by GUIDED_CHANGE_SPEED (docs/guides/wind.md).
 
