@@ -19,6 +19,7 @@ from collections import deque
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
+from mission.agent.course_hold import CourseErrorEstimate, steer_held
 from mission.agent.demand import follower_demand, leader_demand
 from mission.agent.model import (
     FORMATION_TIMEOUT_S,
@@ -33,7 +34,6 @@ from mission.agent.model import (
 from mission.agent.neighbours import NEAREST, Choice, Peer, choose_nearest, choose_nearest_connected
 from mission.agent.safehold import SafeHold, hold_turn_rate
 from mission.agent.snapshot_tree import snapshot_tree_edge
-from mission.agent.wind_steer import steer_in_wind
 from mission.guidance import angles
 from mission.guidance.leader import PHASE_JOIN
 from mission.guidance.rebind import scalar
@@ -129,6 +129,7 @@ class AgentCore:
         self._offset: dict[int, float] = {}  # least own - peer stamp seen (no relay times to go by)
         self._heard_lags: dict[int, deque] = {}  # own time the peer's state was relayed - its stamp
         self._hold = SafeHold(timeout_s=params.hold_timeout_s)
+        self._course = CourseErrorEstimate()  # the course hold's error, from the GPS course (ground mode)
 
     # -- bookkeeping ----------------------------------------------------------------------------
 
@@ -363,6 +364,15 @@ class AgentCore:
 
     # -- steering -------------------------------------------------------------------------------
 
+    @property
+    def course_error_rad(self) -> float:
+        """The course hold's current error estimate (rad; 0 outside ground mode in wind)."""
+        return self._course.error_rad
+
+    def not_flown(self) -> None:
+        """The last command was not sent (another flight mode, a lost link): the course hold starts again."""
+        self._course.reset()
+
     def step(
         self,
         own: OwnState,
@@ -409,8 +419,9 @@ class AgentCore:
         saturated = u != demand or (self.p.is_leader and (u <= self.p.u_min or u >= self.p.u_max))
         hops, root = self._hops_root(fresh)
         bank, airspeed = float(bank_from_turn_rate(u, own.speed_mps)), None
-        if self.p.wind is not None and own.ground_speed_mps is not None and own.heading_rad is not None:
-            w = steer_in_wind(self.p.wind, u, own.ground_speed_mps, own.speed_mps, own.heading_rad, own.gamma_rad)
+        # In a safe hold or once handed over the aircraft flies a plain orbit: no course hold.
+        w = steer_held(self.p.wind, self._course, own, u, plain=self._hold.holding or self._hold.handed_over)
+        if w is not None:
             bank, airspeed, saturated = w.bank_rad, w.airspeed_mps, saturated or w.saturated
         return Command(
             time_s=now,

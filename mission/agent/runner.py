@@ -268,6 +268,7 @@ class AgentRunner:
         a vehicle that comes back on the same address is picked up) and say so, now and then."""
         now = time.monotonic()
         if self.link_lost_since is None:
+            self.core.not_flown()
             self.link_lost_since = self._lost_reported = now
             self.log.event(self.last_time_s, f"vehicle link lost: {why}; retrying")
             _log.warning(f"mission start: aircraft {self.core.p.id}: vehicle link lost ({why}); retrying")
@@ -322,6 +323,7 @@ class AgentRunner:
             if cmd.airspeed_mps is not None:
                 self._send_airspeed(st.time_s, cmd.airspeed_mps)
         else:
+            self.core.not_flown()
             self.link.keep_alive(cmd.bank_rad, st.time_s)  # PX4: OFFBOARD stays selectable (never flown here)
         sent = time.monotonic()
         # What the vehicle says (failsafes, fence, someone else owning the steering) goes into our

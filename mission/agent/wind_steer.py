@@ -16,6 +16,7 @@ from mission.guidance.rebind import scalar
 
 controls = scalar(wind.controls)
 bank_from_lateral = scalar(wind.bank_from_lateral)
+ground_rates = scalar(wind.ground_rates)
 
 # Seconds the airspeed setpoint leads the airspeed: about a TECS speed loop's time constant
 # (ArduPlane TECS_TIME_CONST defaults to 5 s for height; its speed loop is faster, ~2 s).
@@ -37,16 +38,30 @@ class WindSteerParams:
 
 @dataclass(frozen=True)
 class WindSteer:
-    """``bank_rad`` (+ right), ``airspeed_mps`` setpoint, and whether the hold saturated."""
+    """``bank_rad`` (+ right), ``airspeed_mps`` setpoint, whether the hold saturated, and the
+    course rate (rad/s, + left) the two ask for: ``u`` unless the bank limit clipped it (the
+    course hold's reference integrates it, mission.agent.course_hold)."""
 
     bank_rad: float
     airspeed_mps: float
     saturated: bool
+    course_rate_radps: float
 
 
-def steer_in_wind(p: WindSteerParams, u: float, ground_speed: float, airspeed: float, heading: float, course: float):
+def steer_in_wind(
+    p: WindSteerParams,
+    u: float,
+    ground_speed: float,
+    airspeed: float,
+    heading: float,
+    course: float,
+    course_error: float = 0.0,
+):
     """The bank and airspeed setpoint that fly course rate ``u`` (rad/s, + left) at ground speed
-    ``p.ground_speed_mps``; ``heading``/``course`` CCW from east (rad), speeds m/s."""
+    ``p.ground_speed_mps``, with the course hold flying out ``course_error`` (rad, the gusts'
+    swing of the course: mission.agent.course_hold) as the engines do (``u - k_c e``);
+    ``heading``/``course`` CCW from east (rad), speeds m/s."""
+    u = wind.course_hold(wind.MODE_GROUND, u, course_error)
     crab = heading - course
     cos_c, sin_c = math.cos(crab), math.sin(crab)
     rate, lat, demand = controls(
@@ -56,7 +71,8 @@ def steer_in_wind(p: WindSteerParams, u: float, ground_speed: float, airspeed: f
     setpoint = min(max(airspeed + SETPOINT_LEAD_S * rate, p.airspeed_min_mps), p.airspeed_max_mps)
     want_lat = (ground_speed * u - rate * sin_c) / max(cos_c, wind.CRAB_COS_MIN)
     saturated = rate != demand or lat != want_lat
-    return WindSteer(float(bank_from_lateral(lat)), float(setpoint), bool(saturated))
+    told = float(ground_rates(ground_speed, rate, lat, cos_c, sin_c)[0])
+    return WindSteer(float(bank_from_lateral(lat)), float(setpoint), bool(saturated), told)
 
 
 def wind_steer_params(scenario, spec) -> WindSteerParams | None:
