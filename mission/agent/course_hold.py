@@ -1,4 +1,4 @@
-"""The course hold on one aircraft (docs/guides/wind.md#gusts-and-the-course-hold): the course
+"""The course hold on one aircraft (docs/guides/wind.md, "Gusts and the course hold"): the course
 error ``e`` estimated from the GPS course alone. No I/O.
 
 The batch engines know each gust update and add its swing of the course to ``e``; the agent sees
