@@ -6,6 +6,7 @@ GLOBAL_POSITION_INT velocity), so no wind estimate is needed: the hold is a loop
 speed. The airspeed setpoint leads the airspeed by what the hold wants gained over the
 autopilot's speed time constant (a first-order TECS following it then changes airspeed at the
 hold's rate), within the airspeed range; GUIDED_CHANGE_SPEED carries the rate limit as well.
+The course hold flies ``u - k_c e`` as the engines do, ``e`` estimated by mission.agent.course_hold.
 """
 
 import math

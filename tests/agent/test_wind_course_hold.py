@@ -15,6 +15,7 @@ from mission.agent.course_hold import (
     CourseErrorEstimate,
     next_course_error,
 )
+from mission.agent.wind_steer import steer_in_wind, wind_steer_params
 from mission.guidance.wind import COURSE_HOLD_GAIN, course_error_decay, wind_vector_enu
 from mission.plan import build_plan
 from mission.scenario import load_scenario
@@ -98,6 +99,16 @@ def test_a_perfect_aircraft_gives_exactly_the_engines_course_error():
         est.told(rate)
         course += rate * dt
         engine *= decay
+
+
+def test_steering_flies_the_hold_as_the_engines_and_tells_the_rate_it_can_get():
+    sc = load_scenario(CONFIG / "wind.toml")
+    p = wind_steer_params(sc, sc.vehicle(1))
+    held = steer_in_wind(p, 0.05, 24.0, 22.0, 0.9, 1.0, course_error=0.08)
+    plain = steer_in_wind(p, 0.05 - COURSE_HOLD_GAIN * 0.08, 24.0, 22.0, 0.9, 1.0)
+    assert held == plain and held.course_rate_radps == pytest.approx(0.05 - COURSE_HOLD_GAIN * 0.08, abs=1e-12)
+    clipped = steer_in_wind(p, 0.2, 24.0, 22.0, 0.9, 1.0, course_error=-0.3)  # past the bank limit
+    assert clipped.saturated and 0.0 < clipped.course_rate_radps < 0.2 + COURSE_HOLD_GAIN * 0.3 - 0.05
 
 
 def test_resets_gap_slow_course_missing_and_clock_back():
