@@ -9,7 +9,15 @@ An edge is certified when, with the follower's roll lag in the model,
   disturbance: at the orbit rate ``omega`` the headroom to the nearer limit must cover a heading
   or bearing error of ``DISTURBANCE_RAD`` (``demand_slope * DISTURBANCE_RAD``) plus the lap forcing;
 - in wind under the air-frame law, the response to the lap forcing at the design wind (the
-  neighbour's rate swing, passed on with ``forcing_gain``) also fits in that headroom.
+  neighbour's rate swing, passed on with ``forcing_gain``) also fits in that headroom;
+- the law's slope ``C1 + C2 |cos e2|`` is at most ``MAX_DEMAND_SLOPE``: the timing margin. The
+  agent steers on a state sampled a moment ago, and on a loaded host that moment changes from
+  tick to tick; the follower turns ``|omega| * age`` meanwhile, so a change of the state's age by
+  ``AGE_JITTER_S`` moves the demand by ``slope * |omega| * AGE_JITTER_S``, which should stay
+  inside ``TIMING_SHARE`` of the 1% band the summary judges the turn rate on. In the swarm the
+  commanded rate's ripple grows with the slope (follower 4 of the built-in at C2 = 1.22, slope
+  1.24 1/s, rippled 3-5 times as much as its neighbours at slopes 0.16-0.3); the noise-free batch
+  kernel alone would rank such a steep pair a second or two faster (docs/benchmarks.md, issue 26).
 """
 
 import math
@@ -24,6 +32,12 @@ from mission.plan.roll_lag import roll_lag_s
 DISTURBANCE_RAD = 0.1  # ~6 degrees of heading or bearing error absorbed without clipping
 MIN_DAMPING = 0.2  # below this an edge rings for many orbits after each disturbance
 SETTLE_DECADES = math.log(100.0)  # 1% of the initial error: the summary's convergence band
+BAND = 0.01  # the summary's convergence band on the turn rate (docs/reference/summary.md#convergence)
+# The change of the state's age (s, vehicle time) the law must absorb: 2 ms of wall time at the
+# swarm's time scale 5 (late ticks on a loaded host move the own state's age by 0.02-0.19 s).
+AGE_JITTER_S = 0.01
+TIMING_SHARE = 0.5  # of the band, for the timing; the rest for the measurement's own ripple
+MAX_DEMAND_SLOPE = TIMING_SHARE * BAND / AGE_JITTER_S  # 1/s (0.5): rad/s of demand per rad
 
 
 @dataclass(frozen=True)
@@ -64,8 +78,18 @@ class EdgeCertificate:
         return self.headroom - self.disturbance_demand - self.forcing_demand
 
     @property
+    def demand_slope(self) -> float:
+        """rad/s of demand per rad of heading or bearing error at the equilibrium."""
+        return self.disturbance_demand / DISTURBANCE_RAD
+
+    @property
+    def timing_margin(self) -> float:
+        """1/s of law slope left under ``MAX_DEMAND_SLOPE`` (< 0: state-age jitter leaves the band)."""
+        return MAX_DEMAND_SLOPE - self.demand_slope if math.isfinite(self.disturbance_demand) else -math.inf
+
+    @property
     def certified(self) -> bool:
-        return self.decay > 0 and self.damping >= MIN_DAMPING and self.margin >= 0
+        return self.decay > 0 and self.damping >= MIN_DAMPING and self.margin >= 0 and self.timing_margin >= 0
 
     @property
     def settle_s(self) -> float:
@@ -86,6 +110,11 @@ class EdgeCertificate:
                 + (" plus the lap forcing" if self.forcing_demand > 0 else "")
                 + " asks more than the limits leave"
             )
+        if math.isfinite(self.decay) and self.timing_margin < 0:
+            out.append(
+                f"law slope {self.demand_slope:.2f} 1/s > {MAX_DEMAND_SLOPE:g}: "
+                f"{AGE_JITTER_S:g} s of state-age jitter moves the turn rate out of the {BAND:.0%} band"
+            )
         return out
 
 
@@ -95,7 +124,7 @@ def certify_grid(ctx: EdgeContext, c1, c2, grid: int | None = None):
     kw = {} if grid is None else {"grid": grid}
     b = edge_batch(e.speed_follower, e.speed_neighbour, e.omega, c1, c2, ctx.tau_s, **kw)
     margin = ctx.headroom - b.demand_slope * DISTURBANCE_RAD - b.forcing_gain * ctx.forcing
-    ok = (b.decay > 0) & (b.damping >= MIN_DAMPING) & (margin >= 0)
+    ok = (b.decay > 0) & (b.damping >= MIN_DAMPING) & (margin >= 0) & (b.demand_slope <= MAX_DEMAND_SLOPE)
     return b, margin, ok
 
 

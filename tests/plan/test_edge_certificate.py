@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from mission.guidance.edge_model import edge_batch, lagged_jacobians
 from mission.guidance.stability import edge_stability
-from mission.plan.certificate import DISTURBANCE_RAD, EdgeContext, certify_edge
+from mission.plan.certificate import DISTURBANCE_RAD, MAX_DEMAND_SLOPE, EdgeContext, certify_edge, certify_grid
 from mission.plan.gains import Edge
 
 speeds = st.floats(12.0, 40.0)
@@ -79,6 +79,19 @@ def test_gains_too_large_for_the_limits_are_not_certified_and_say_why():
     c = certify_edge(_ctx(c_limits=(-0.12, 0.12)), 0.5, 0.5)
     assert c.decay > 0 and not c.certified
     assert any("saturation margin" in f for f in c.failures())
+
+
+def test_a_steep_law_fails_the_timing_margin_even_when_stable_and_unsaturated():
+    """C2 = 1.22 (the pair the refinement once gave the built-in's follower 4): stable, damped and
+    inside wide limits, but its slope turns state-age jitter into rate ripple beyond the band."""
+    ctx = _ctx(c_limits=(-1.0, 1.0))
+    steep, gentle = certify_edge(ctx, 0.0246, 1.219), certify_edge(ctx, 0.1104, 0.2013)
+    assert steep.decay > 0 and steep.damping >= 0.2 and steep.margin >= 0
+    assert steep.demand_slope > MAX_DEMAND_SLOPE and not steep.certified
+    assert any("law slope" in f for f in steep.failures())
+    assert gentle.certified and gentle.timing_margin == pytest.approx(MAX_DEMAND_SLOPE - gentle.demand_slope)
+    _, _, ok = certify_grid(ctx, [0.0246, 0.1104], [1.219, 0.2013])
+    assert list(ok) == [False, True]  # the designer's vectorised form agrees
 
 
 def test_roll_lag_comes_from_the_airframe():
