@@ -4,21 +4,22 @@ stage, every vehicle a follower in one branch-free loop and the leaders overwrit
 unit-stride per-vehicle arrays, ``error_model="numpy"``, FMA contraction only).
 
 The seam (``turn_demand``, ``wind_step``), the Dryden update and the gust jump are compiled
-from their sources as in the numba kernel. Gust noise: the same per-vehicle streams as the
-numpy reference, drawn a block per call (mission.sim.wind_setup.GustNoise), so the lanes see
-the very normals the oracle does whatever the tile size or thread count.
+from their sources as in the numba kernel. Gust noise: the reference's counter-based generator
+(vehicles.turbulence.gust_normals: SplitMix64 + Box-Muller in polynomials), made in the lane
+loop from (stream key, update number), so nothing is drawn on the host and every vehicle sees
+the same normals whatever the tile size or thread count. Setup: mission.sim.kernel_setup.
 """
 
 import numba
 import numpy as np
 
+from mission.sim import kernel_setup as ks
 from mission.sim import lanes_engine as le
 from mission.sim import numba_engine as ne
 from mission.sim import numba_wind as nw
-from mission.sim import wind_setup
+from mission.sim.gust_noise import gust_normals
 from mission.sim.numpy_engine import BAND
 from mission.sim.problem import BatchProblem
-from mission.sim.result import BatchResult
 
 FAST = le.FAST
 _turn_demand, _wind_step, _rotate = nw._turn_demand, nw._wind_step, nw._rotate
@@ -66,14 +67,14 @@ def _turn(c, s, chi, turn, cs, ss):
 
 
 @numba.njit(inline="always")
-def _gusts(o, m, wv, normals, row, g0, g1, g2, vg, c, s, chi, gx, gy):
-    """One gust update of every vehicle of the tile (as numba_wind's)."""
+def _gusts(o, m, wv, update, g0, g1, g2, vg, c, s, chi, gx, gy):
+    """Gust update ``update`` of every vehicle of the tile (as numba_wind's), its noise made here."""
     for a in range(m):
         i = o + a
         q = wv.gust[i]
-        g0[a], g1[a], g2[a] = _gust_step(g0[a], g1[a], g2[a], normals[row, i, 0], normals[row, i, 1],
-                                         normals[row, i, 2], q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7],
-                                         q[8])  # fmt: skip
+        n0, n1, n2 = gust_normals(wv.key[i], update)
+        g0[a], g1[a], g2[a] = _gust_step(g0[a], g1[a], g2[a], n0, n1, n2, q[0], q[1], q[2], q[3], q[4], q[5], q[6],
+                                         q[7], q[8])  # fmt: skip
         nx, ny = _heading_gust(g0[a], q[9] * g1[a] + q[10] * g2[a], vg[a], c[a], s[a], wv.wind_x[i] + gx[a],
                                wv.wind_y[i] + gy[a])  # fmt: skip
         vg[a], c[a], s[a], dc = _gust_jump(vg[a], c[a], s[a], nx - gx[a], ny - gy[a])
@@ -83,7 +84,7 @@ def _gusts(o, m, wv, normals, row, g0, g1, g2, vg, c, s, chi, gx, gy):
 
 
 @numba.njit(cache=True, error_model="numpy", fastmath=FAST)
-def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh, trace_every, trace):  # noqa: C901
+def _wind_tile(o, e, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, trace_every, trace):  # noqa: C901
     """Steps ``k0 .. k0 + n_steps`` of vehicles ``o .. e-1``; ``fresh``: k0 is the run's first sample.
     One body over 80 lines for the reason lanes_engine's tile gives."""
     m = e - o
@@ -99,12 +100,11 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
     dem, u, va, lat, rdem = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
     dchi, dvg, turn, xn, yn, gn = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
     ax, ay, achi, avg = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
-    base = k0 // every if every > 0 else 0
     for k in range(k0, k0 + n_steps + 1):
         t = k * dt
         again = k == k0 and not fresh
         if every > 0 and k > 0 and k % every == 0 and not again:
-            _gusts(o, m, wv, normals, k // every - 1 - base, g0, g1, g2, vg, c, s, chi, gx, gy)
+            _gusts(o, m, wv, np.uint64(k // every), g0, g1, g2, vg, c, s, chi, gx, gy)
         for q in range(lead.shape[0]):
             a = lead[q]
             i = o + a
@@ -177,38 +177,19 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
 
 
 @numba.njit(parallel=True, cache=True, error_model="numpy", fastmath=FAST)
-def _integrate(tiles, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh, trace_every, trace):
+def _integrate(tiles, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, trace_every, trace):
     for k in numba.prange(tiles.shape[0] - 1):
-        _wind_tile(tiles[k], tiles[k + 1], v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh,
-                   trace_every, trace)  # fmt: skip
+        _wind_tile(tiles[k], tiles[k + 1], v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, trace_every,
+                   trace)  # fmt: skip
 
 
 def integrate_lanes_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progress=None, tile_vehicles=None):
     """``integrate_numba_wind``'s contract and result, in lanes."""
-    n_steps = int(round(duration_s / dt_s))
-    w = p.wind
-    every = wind_setup.gust_every(p, dt_s)
-    noise = wind_setup.GustNoise(p)
-    x, y, chi, vg, gx, gy = wind_setup.initial_ground_state(p, noise.initial)
-    g = noise.initial
-    st = nw.State(
-        x, y, chi, np.cos(chi), np.sin(chi), vg, gx, gy, p.initial_phase(), *(g[:, j].copy() for j in range(3))
-    )
-    books = ne.Books(np.full(p.n, -1.0), np.zeros(p.n), np.zeros(p.n), np.zeros(p.n))
-    wb, win = wind_setup.new_books(p.n), wind_setup.settle_window(p, duration_s)
-    wv = nw.WindV(w.mode, w.va_min, w.va_max, w.lat_min, w.lat_max, w.wind_x, w.wind_y, np.ascontiguousarray(w.gust))
-    every_t = int(trace_every or 0)
-    rows = n_steps // every_t + 1 if every_t else 0
-    trace = nw.Trace(np.zeros(rows), *(np.zeros((rows, p.n if every_t else 0)) for _ in range(6)))
+    r = ks.wind_run(p, duration_s, dt_s, trace_every)
     tiles = ne.tile_bounds(p, int(tile_vehicles or le.TILE_VEHICLES))
-    chunk = 2000 if (every or progress is not None) else n_steps  # bounded noise blocks
-    bounds = list(range(0, n_steps, max(1, chunk))) + [n_steps]
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        normals = noise.block(b // every - a // every) if every else np.zeros((0, p.n, 3))
-        _integrate(tiles, ne._vehicles(p), wv, st, books, wb, win, normals, a, b - a, dt_s, every, a == 0, every_t,
-                   trace)  # fmt: skip
+    for a, b in ks.chunk_bounds(r.n_steps, r.every, progress):
+        _integrate(tiles, r.vehicles, r.wind, r.state, r.books, r.wind_books, r.window, a, b - a, dt_s, r.gust_every,
+                   a == 0, r.every, r.trace)  # fmt: skip
         if progress is not None:
-            progress(b / n_steps)
-    traces = {f"trace_{k}": getattr(trace, k) for k in nw.Trace._fields} if every_t else {}
-    return BatchResult(duration_s, dt_s, st.x, st.y, st.chi, books.turn_rate, books.radius, *books[:2], **traces,
-                       wind_books=wb, wind_window=win, ground_speed=st.vg)  # fmt: skip
+            progress(b / r.n_steps)
+    return ks.wind_result(r, duration_s, dt_s)

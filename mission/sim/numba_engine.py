@@ -324,32 +324,15 @@ def integrate_numba(
         from mission.sim.numba_wind import integrate_numba_wind
 
         return integrate_numba_wind(p, duration_s, dt_s, trace_every, progress)
-    n_steps = int(round(duration_s / dt_s))
-    x, y, g, phase, last_out, sat = p.fresh_state()
-    st = State(x, y, g, np.cos(g), np.sin(g), phase)
-    books = Books(last_out, sat, np.zeros(p.n), np.zeros(p.n))
-    every = int(trace_every or 0)
-    rows = n_steps // every + 1 if every else 0
-    cols = p.n if every else 0
-    trace = Trace(np.zeros(rows), *(np.zeros((rows, cols)) for _ in range(4)))
-    # The polynomial turn is exact only up to SMALL_ANGLE_RAD per stage; commands are saturated,
-    # so dt * max|u| bounds every stage's turn.
-    reach = np.max(np.maximum(np.abs(p.u_min), np.abs(p.u_max)), initial=0.0) * dt_s
-    small = bool(reach <= angles.SMALL_ANGLE_RAD)
+    from mission.sim import kernel_setup as ks  # it builds this module's namedtuples
+
+    r = ks.still_run(p, duration_s, dt_s, trace_every)
     tiles = tile_bounds(p)
     # Long runs go in chunks (on trace-row boundaries) so progress can be reported without a
     # callback inside numba. A chunk's last sample is the next chunk's first: harmless, the
     # leader phase update is idempotent and saturation time is only counted on steps.
-    chunks = max(1, min(50, n_steps // 2000)) if progress is not None else 1
-    q = every or 1
-    bounds = sorted({min(n_steps, int(round(b / q)) * q) for b in np.linspace(0, n_steps, chunks + 1)})
-    if bounds[-1] != n_steps:
-        bounds.append(n_steps)
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        _integrate(tiles, _vehicles(p), st, books, trace, a, b - a, dt_s, every, small)
+    for a, b in ks.chunk_bounds(r.n_steps, r.every, progress):
+        _integrate(tiles, r.vehicles, r.state, r.books, r.trace, a, b - a, dt_s, r.every, r.small)
         if progress is not None:
-            progress(b / n_steps)
-    traces = {}
-    if every:
-        traces = dict(trace_t=trace.t, trace_x=trace.x, trace_y=trace.y, trace_u=trace.u, trace_demand=trace.demand)
-    return BatchResult(duration_s, dt_s, st.x, st.y, st.gamma, books.turn_rate, books.radius, *books[:2], **traces)
+            progress(b / r.n_steps)
+    return ks.still_result(r, duration_s, dt_s)

@@ -5,27 +5,29 @@ As in still air (:mod:`mission.sim.numba_engine`), the guidance is not re-implem
 (vehicles.turbulence) and the gust jump (mission.sim.wind_setup) are compiled from their sources;
 headings' cos/sin are carried and turned by the small-angle rotation; tiles of whole scenarios
 run in parallel. ``error_model="numpy"``: a float division never raises, so the inner loops
-have no exception branch and vectorise (2x; no division here can be by zero anyway). Gust noise comes from the same per-vehicle streams as the reference, a block per
-call. The bookkeeping below mirrors ``numpy_wind._sample_books`` (tests hold them equal).
+have no exception branch and vectorise (2x; no division here can be by zero anyway). Gust noise
+is the reference's counter-based generator (vehicles.turbulence.gust_normals), evaluated in
+the loop per vehicle and update: nothing is drawn on the host. The bookkeeping below mirrors
+``numpy_wind._sample_books`` (tests hold them equal). Setup and result: mission.sim.kernel_setup.
 """
-
-from collections import namedtuple
 
 import numba
 import numpy as np
 
 from mission.guidance import demand, leader
+from mission.sim import kernel_setup as ks
 from mission.sim import numba_engine as ne
 from mission.sim import wind_setup
+from mission.sim.gust_noise import gust_normals
 from mission.sim.numpy_engine import BAND
 from mission.sim.problem import BatchProblem
 from mission.sim.result import BatchResult
 from vehicles import turbulence
 from vehicles.limits import G_MPS2
 
-WindV = namedtuple("WindV", "mode va_min va_max lat_min lat_max wind_x wind_y gust")
-State = namedtuple("State", "x y chi c s vg gx gy phase g0 g1 g2")
-Trace = namedtuple("Trace", "t x y u demand airspeed ground_speed")
+# The names the kernels' on-disk caches of earlier versions pickled their argument types under: an
+# index that names a missing class fails to load (AttributeError) instead of being recompiled.
+WindV, State, Trace = ks.WindV, ks.WindState, ks.WindTrace
 
 _turn_demand = ne._compile(demand.turn_demand)
 _wind_step = ne._compile(demand.wind_step)
@@ -108,7 +110,7 @@ def _turn(c, s, chi, turn, cs, ss):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh, trace_every, trace):
+def _wind_tile(o, e, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, trace_every, trace):
     """Steps ``k0 .. k0 + n_steps`` of vehicles ``o .. e-1``; ``fresh``: k0 is the run's first
     sample (else it was sampled at the end of the previous call and is not sampled again).
 
@@ -126,18 +128,17 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
     dem, u, va, lat, rdem = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
     dchi, dvg, turn = np.empty(m), np.empty(m), np.empty(m)
     ax, ay, achi, avg = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
-    base = k0 // every if every > 0 else 0
     for k in range(k0, k0 + n_steps + 1):
         t = k * dt
         again = k == k0 and not fresh
         if every > 0 and k > 0 and k % every == 0 and not again:
-            row = k // every - 1 - base
+            update = np.uint64(k // every)
             for a in range(m):
                 i = o + a
                 q = wv.gust[i]
-                g0[a], g1[a], g2[a] = _gust_step(g0[a], g1[a], g2[a], normals[row, i, 0], normals[row, i, 1],
-                                                 normals[row, i, 2], q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7],
-                                                 q[8])  # fmt: skip
+                n0, n1, n2 = gust_normals(wv.key[i], update)
+                g0[a], g1[a], g2[a] = _gust_step(g0[a], g1[a], g2[a], n0, n1, n2, q[0], q[1], q[2], q[3], q[4], q[5],
+                                                 q[6], q[7], q[8])  # fmt: skip
                 nx, ny = _heading_gust(g0[a], q[9] * g1[a] + q[10] * g2[a], vg[a], c[a], s[a],
                                        wv.wind_x[i] + gx[a], wv.wind_y[i] + gy[a])  # fmt: skip
                 vg[a], c[a], s[a], dc = _gust_jump(vg[a], c[a], s[a], nx - gx[a], ny - gy[a])
@@ -221,37 +222,18 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
 
 
 @numba.njit(parallel=True, cache=True, error_model="numpy")
-def _integrate(tiles, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh, trace_every, trace):
+def _integrate(tiles, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, trace_every, trace):
     for k in numba.prange(tiles.shape[0] - 1):
-        _wind_tile(tiles[k], tiles[k + 1], v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh,
-                   trace_every, trace)  # fmt: skip
+        _wind_tile(tiles[k], tiles[k + 1], v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, trace_every,
+                   trace)  # fmt: skip
 
 
 def integrate_numba_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progress=None) -> BatchResult:
-    n_steps = int(round(duration_s / dt_s))
-    w = p.wind
-    every = wind_setup.gust_every(p, dt_s)
-    noise = wind_setup.GustNoise(p)
-    x, y, chi, vg, gx, gy = wind_setup.initial_ground_state(p, noise.initial)
-    g = noise.initial
-    st = State(x, y, chi, np.cos(chi), np.sin(chi), vg, gx, gy, p.initial_phase(), *(g[:, j].copy() for j in range(3)))
-    books = ne.Books(np.full(p.n, -1.0), np.zeros(p.n), np.zeros(p.n), np.zeros(p.n))
-    wb, win = wind_setup.new_books(p.n), wind_setup.settle_window(p, duration_s)
-    wv = WindV(w.mode, w.va_min, w.va_max, w.lat_min, w.lat_max, w.wind_x, w.wind_y, np.ascontiguousarray(w.gust))
-    every_t = int(trace_every or 0)
-    rows = n_steps // every_t + 1 if every_t else 0
-    trace = Trace(np.zeros(rows), *(np.zeros((rows, p.n if every_t else 0)) for _ in range(6)))
+    r = ks.wind_run(p, duration_s, dt_s, trace_every)
     tiles = ne.tile_bounds(p)
-    chunk = 2000 if (every or progress is not None) else n_steps  # bounded noise blocks
-    bounds = list(range(0, n_steps, max(1, chunk))) + [n_steps]
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        normals = noise.block(b // every - a // every) if every else np.zeros((0, p.n, 3))
-        _integrate(tiles, ne._vehicles(p), wv, st, books, wb, win, normals, a, b - a, dt_s, every, a == 0, every_t,
-                   trace)  # fmt: skip
+    for a, b in ks.chunk_bounds(r.n_steps, r.every, progress):
+        _integrate(tiles, r.vehicles, r.wind, r.state, r.books, r.wind_books, r.window, a, b - a, dt_s, r.gust_every,
+                   a == 0, r.every, r.trace)  # fmt: skip
         if progress is not None:
-            progress(b / n_steps)
-    traces = {}
-    if every_t:
-        traces = {f"trace_{k}": getattr(trace, k) for k in Trace._fields}
-    return BatchResult(duration_s, dt_s, st.x, st.y, st.chi, books.turn_rate, books.radius, *books[:2], **traces,
-                       wind_books=wb, wind_window=win, ground_speed=st.vg)  # fmt: skip
+            progress(b / r.n_steps)
+    return ks.wind_result(r, duration_s, dt_s)

@@ -4,7 +4,8 @@ The same guidance seam as in still air (:func:`mission.guidance.demand.turn_dema
 course and, in ground mode, the ground speed), then the wind controls
 (:func:`mission.guidance.demand.wind_step`: airspeed rate, lateral acceleration and the exact
 ground-frame rates). The wind is constant over a step; gusts change it every few steps
-(mission.sim.wind_setup). The numba kernel (mission.sim.numba_wind) must agree with this.
+(mission.sim.wind_setup), with the counter-based noise of vehicles.turbulence. The kernels
+(mission.sim.numba_wind, mission.sim.lanes_wind) must agree with this.
 """
 
 import numpy as np
@@ -16,14 +17,16 @@ from mission.sim.numpy_engine import BAND, _Roles, demands
 from mission.sim.problem import BatchProblem
 from mission.sim.result import BatchResult
 from mission.sim.wind_setup import (
-    GustNoise,
     WindBooks,
     air_heading_gust,
     gust_every,
     gust_jump,
+    gust_keys,
     initial_ground_state,
+    initial_gusts,
     new_books,
     settle_window,
+    update_normals,
 )
 from vehicles.limits import G_MPS2
 from vehicles.turbulence import gust_output, gust_step
@@ -78,19 +81,18 @@ def integrate_numpy_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progr
     w = p.wind
     n_steps = int(round(duration_s / dt_s))
     every = gust_every(p, dt_s)
-    noise = GustNoise(p)
-    gust = noise.initial.copy()
+    keys = gust_keys(p)
+    gust = initial_gusts(p, keys)
     x, y, chi, vg, gx, gy = initial_ground_state(p, gust)
     c, s = np.cos(chi), np.sin(chi)
     phase, last_out, sat = p.initial_phase(), np.full(p.n, -1.0), np.zeros(p.n)
     books, win = new_books(p.n), settle_window(p, duration_s)
     roles = _Roles(p)
     traces = _traces(p.n, n_steps, trace_every)
-    normals = noise.block(n_steps // every if every else 0)
     for k in range(n_steps + 1):
         t = k * dt_s
         if every and k > 0 and k % every == 0:
-            n = normals[k // every - 1]
+            n = update_normals(keys, k // every)
             g = gust_step(gust[:, 0], gust[:, 1], gust[:, 2], n[:, 0], n[:, 1], n[:, 2], *w.gust[:, :9].T)
             gust = np.stack(g, axis=1)
             ug, vgst = gust_output(g[0], g[1], g[2], w.gust[:, 9], w.gust[:, 10])

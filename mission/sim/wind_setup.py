@@ -1,5 +1,5 @@
-"""What both engines share in wind: the initial ground state, the gust noise, the settle window,
-the gust jump, and the per-vehicle statistics of the window (docs/guides/wind.md).
+"""What the engines share in wind: the initial ground state, the gust noise keys, the settle
+window, the gust jump, and the per-vehicle statistics of the window (docs/guides/wind.md).
 
 The engines integrate the *ground* state ``(x, y, chi, V_g)`` (course and ground speed): in a
 wind that is steady over a step the ground-frame rates are exact (mission.guidance.wind). Gusts
@@ -12,7 +12,7 @@ from collections import namedtuple
 import numpy as np
 
 from mission.sim.problem import BatchProblem
-from vehicles.turbulence import gust_initial, vehicle_rng
+from vehicles.turbulence import gust_initial, gust_normals, stream_keys
 
 # Settle-window statistics (N,) filled by the engines, one sample per step inside the window.
 WIND_BOOKS = (
@@ -46,24 +46,20 @@ def gust_every(p: BatchProblem, dt_s: float) -> int:
     return max(1, int(round(p.wind.gust_dt_s / dt_s)))
 
 
-class GustNoise:
-    """Standard normals for the gust updates: one stream per turbulent vehicle, drawn in time
-    order, so a block of updates is the same whatever the engine or the chunking."""
+def gust_keys(p: BatchProblem) -> np.ndarray:
+    """(N,) uint64: each vehicle's gust noise stream, from its scenario seed and its id only
+    (vehicles.turbulence.gust_normals: counter-based, so no stream is stepped on the host)."""
+    return stream_keys(p.wind.seed, p.ids)
 
-    def __init__(self, p: BatchProblem):
-        self.turbulent = np.flatnonzero(p.wind.gust[:, 11] > 0.0)
-        self.n = p.n
-        self.rngs = [vehicle_rng(p.wind.seed[i], p.ids[i]) for i in self.turbulent]
-        self.initial = np.zeros((p.n, 3))
-        for i, rng in zip(self.turbulent, self.rngs):
-            self.initial[i] = gust_initial(p.wind.gust[i], rng.standard_normal(3))
 
-    def block(self, n_updates: int) -> np.ndarray:
-        """(n_updates, N, 3) normals for the next ``n_updates`` gust updates."""
-        out = np.zeros((max(n_updates, 0), self.n, 3))
-        for i, rng in zip(self.turbulent, self.rngs):
-            out[:, i, :] = rng.standard_normal((n_updates, 3))
-        return out
+def update_normals(keys: np.ndarray, update: int) -> np.ndarray:
+    """(N, 3) standard normals of gust update ``update`` (0: the initial state) of every stream."""
+    return np.stack(gust_normals(keys, np.full(keys.shape, update, dtype=np.uint64)), axis=1)
+
+
+def initial_gusts(p: BatchProblem, keys: np.ndarray) -> np.ndarray:
+    """(N, 3) stationary gust states at t = 0 (zeros where a vehicle has no turbulence)."""
+    return gust_initial(p.wind.gust, update_normals(keys, 0))
 
 
 def initial_ground_state(p: BatchProblem, gust_state: np.ndarray):
