@@ -26,8 +26,10 @@ import os
 import numba
 import numpy as np
 
+from mission.guidance import demand, leader
 from mission.sim import kernel_setup as ks
 from mission.sim import numba_engine as ne
+from mission.sim.lane_math import lanes_compile
 from mission.sim.numpy_engine import BAND
 from mission.sim.problem import BatchProblem
 from mission.sim.result import BatchResult
@@ -42,8 +44,10 @@ ne.KEYED_FILES.update(
     os.path.join(os.path.dirname(os.path.abspath(__file__)), f) for f in ("lanes_engine.py", "lanes_wind.py")
 )
 
-_turn_demand = ne._turn_demand
-_next_phase = ne._next_phase
+# The seam and the leader's phase logic with polynomial trig (mission.sim.lane_math), so that the
+# leaders' lanes pack too; the rotation has no trig.
+_turn_demand = lanes_compile(demand.turn_demand)
+_next_phase = lanes_compile(leader.leader_next_phase_unit)
 _rotate = ne._rotate
 
 
@@ -58,23 +62,58 @@ def _gather(nb, x, y, g, xn, yn, gn):
 
 
 @numba.njit(inline="always")
-def _lane_demands(o, lead, nb, c1, c2, v, x, y, g, c, s, phase, xn, yn, gn, out):
+def _leaders(o, lead, v):
+    """The tile's leaders' fixed parameters in contiguous arrays of their own (leader lanes):
+    speed, target, orbit radius and direction, turn-rate limits."""
+    i = o + lead
+    return v.speed[i], v.target_x[i], v.target_y[i], v.orbit_radius[i], v.orbit_direction[i], v.u_min[i], v.u_max[i]
+
+
+@numba.njit(inline="always")
+def _gather_leaders(lead, x, y, g, c, s, lb):
+    """The leaders' stage state into their lanes (``lb``: x, y, heading, cos, sin, demand)."""
+    for q in range(lead.shape[0]):
+        a = lead[q]
+        lb[0][q], lb[1][q], lb[2][q], lb[3][q], lb[4][q] = x[a], y[a], g[a], c[a], s[a]
+
+
+@numba.njit(inline="always")
+def _leader_demands(lead, lp, speed, lphase, x, y, g, c, s, lb, out):
+    """The leaders' demands through the seam's leader branch, in their own lanes (a unit-stride
+    loop with no libm call: it packs), scattered into ``out`` over the followers' law."""
+    _gather_leaders(lead, x, y, g, c, s, lb)
+    lx, ly, lg, lc, ls, ld = lb
+    _, tx, ty, rad, dirn, lo, hi = lp
+    for q in range(lead.shape[0]):
+        ld[q] = _turn_demand(True, lphase[q], lx[q], ly[q], lg[q], lc[q], ls[q], speed[q], lx[q], ly[q], lg[q], 0.0,
+                             0.0, tx[q], ty[q], rad[q], dirn[q], lo[q], hi[q])  # fmt: skip
+    for q in range(lead.shape[0]):
+        out[lead[q]] = ld[q]
+
+
+@numba.njit(inline="always")
+def _next_phases(lead, lp, speed, lphase, x, y, g, c, s, lb):
+    """Every leader's phase after this step's start (in its lanes)."""
+    _gather_leaders(lead, x, y, g, c, s, lb)
+    lx, ly, lg, lc, ls, _ = lb
+    _, tx, ty, rad, dirn, lo, hi = lp
+    for q in range(lead.shape[0]):
+        lphase[q] = _next_phase(lphase[q], lx[q], ly[q], lg[q], lc[q], ls[q], speed[q], tx[q], ty[q], rad[q], dirn[q],
+                                lo[q], hi[q])  # fmt: skip
+
+
+@numba.njit(inline="always")
+def _lane_demands(lead, lp, lphase, lb, nb, c1, c2, x, y, g, c, s, xn, yn, gn, out):
     """Unsaturated demand of every vehicle of the tile: all as followers on the gathered
     neighbour buffers (a leader's neighbour is itself: a zero bearing, harmless), then the
-    leaders overwrite theirs through the seam's leader branch."""
+    leaders overwrite theirs from their own lanes."""
     _gather(nb, x, y, g, xn, yn, gn)
     for a in range(x.shape[0]):
         out[a] = _turn_demand(
             False, 0.0, x[a], y[a], g[a], c[a], s[a], 0.0, xn[a], yn[a], gn[a], c1[a], c2[a], 0.0, 0.0, 1.0, 1.0, -1.0,
             1.0,
         )  # fmt: skip
-    for q in range(lead.shape[0]):
-        a = lead[q]
-        i = o + a
-        out[a] = _turn_demand(
-            True, phase[a], x[a], y[a], g[a], c[a], s[a], v.speed[i], x[a], y[a], g[a], 0.0, 0.0, v.target_x[i],
-            v.target_y[i], v.orbit_radius[i], v.orbit_direction[i], v.u_min[i], v.u_max[i],
-        )  # fmt: skip
+    _leader_demands(lead, lp, lp[0], lphase, x, y, g, c, s, lb, out)
 
 
 @numba.njit(inline="always")
@@ -112,6 +151,9 @@ def _lanes_tile(o, e, v, st, books, trace, k0, n_steps, dt, trace_every, small):
     c, s, phase = st.cos_gamma[o:e].copy(), st.sin_gamma[o:e].copy(), st.phase[o:e].copy()
     nb = v.neighbour[o:e] - o  # local indices
     lead = np.flatnonzero(v.is_leader[o:e])
+    lp, lphase = _leaders(o, lead, v), phase[lead]
+    nl = lead.shape[0]
+    lb = (np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl))
     speed, u_min, u_max, c1, c2 = v.speed[o:e], v.u_min[o:e], v.u_max[o:e], v.c1[o:e], v.c2[o:e]
     tx, ty, rexp, wexp = v.target_x[o:e], v.target_y[o:e], v.radius_expected[o:e], v.rate_expected[o:e]
     last_out, sat = books.last_out_s[o:e], books.saturated_s[o:e]
@@ -120,12 +162,8 @@ def _lanes_tile(o, e, v, st, books, trace, k0, n_steps, dt, trace_every, small):
     xn, yn, gn = np.empty(m), np.empty(m), np.empty(m)
     for k in range(k0, k0 + n_steps + 1):
         t = k * dt
-        for q in range(lead.shape[0]):
-            a = lead[q]
-            i = o + a
-            phase[a] = _next_phase(phase[a], x[a], y[a], g[a], c[a], s[a], speed[a], tx[a], ty[a],
-                                   v.orbit_radius[i], v.orbit_direction[i], u_min[a], u_max[a])  # fmt: skip
-        _lane_demands(o, lead, nb, c1, c2, v, x, y, g, c, s, phase, xn, yn, gn, dem)
+        _next_phases(lead, lp, lp[0], lphase, x, y, g, c, s, lb)
+        _lane_demands(lead, lp, lphase, lb, nb, c1, c2, x, y, g, c, s, xn, yn, gn, dem)
         for a in range(m):
             u[a] = min(max(dem[a], u_min[a]), u_max[a])
         _lane_books(k, t, m, x, y, u, tx, ty, rexp, wexp, last_out, books.turn_rate[o:e], books.radius[o:e])
@@ -156,7 +194,7 @@ def _lanes_tile(o, e, v, st, books, trace, k0, n_steps, dt, trace_every, small):
         for stage in range(3):
             weight = 2.0 if stage < 2 else 1.0
             h = 0.5 * dt if stage == 0 else dt
-            _lane_demands(o, lead, nb, c1, c2, v, xs, ys, gs, cs, ss, phase, xn, yn, gn, u)
+            _lane_demands(lead, lp, lphase, lb, nb, c1, c2, xs, ys, gs, cs, ss, xn, yn, gn, u)
             for a in range(m):
                 w = min(max(u[a], u_min[a]), u_max[a])
                 vx = speed[a] * cs[a]
@@ -176,6 +214,7 @@ def _lanes_tile(o, e, v, st, books, trace, k0, n_steps, dt, trace_every, small):
             turn[a] = dt / 6.0 * ag[a]
             g[a] += turn[a]
         _lane_turn(c, s, g, turn, c, s, small)
+    phase[lead] = lphase
     st.x[o:e], st.y[o:e], st.gamma[o:e] = x, y, g
     st.cos_gamma[o:e], st.sin_gamma[o:e], st.phase[o:e] = c, s, phase
 

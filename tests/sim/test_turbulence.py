@@ -1,9 +1,12 @@
-"""Dryden turbulence (vehicles.turbulence): MIL-F-8785C figures, seeded and repeatable."""
+"""Dryden turbulence (vehicles.turbulence): MIL-F-8785C figures, seeded and repeatable, from the
+counter-based noise that the engines, the kernels and the mock share."""
 
 import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vehicles.turbulence import (
     GUST_DT_S,
@@ -11,8 +14,12 @@ from vehicles.turbulence import (
     dryden_parameters,
     gust_coefficients,
     gust_initial,
+    gust_normals,
     gust_output,
     gust_step,
+    log_positive,
+    sincos_turns,
+    stream_keys,
 )
 
 # MIL-F-8785C low altitude at h = 100 m = 328 ft, worked by hand: 0.177 + 0.000823 h = 0.4470;
@@ -28,15 +35,19 @@ def test_parameters_are_the_milspec_figures(level):
     assert dryden_parameters("none", 100.0)[0] == 0.0
 
 
+def _normals(keys, update):
+    return np.array(gust_normals(keys, np.full(keys.shape, update, dtype=np.uint64)))
+
+
 def _streams(level, airspeed, n_streams=120, n_steps=30000, seed=4):
+    """Gusts of ``n_streams`` vehicles (ids 1..n of scenario ``seed``) driven by the engines' noise."""
     sigma, scale = dryden_parameters(level, 100.0)
     coef = gust_coefficients(sigma, scale, airspeed, GUST_DT_S)
-    rng = np.random.default_rng(seed)
-    state = np.array([gust_initial(coef, rng.standard_normal(3)) for _ in range(n_streams)]).T
+    keys = stream_keys(np.full(n_streams, seed), np.arange(1, n_streams + 1))
+    state = gust_initial(np.tile(coef, (n_streams, 1)), _normals(keys, 0).T).T
     out = np.empty((n_steps, 2, n_streams))
     for k in range(n_steps):
-        n = rng.standard_normal((3, n_streams))
-        state = np.array(gust_step(*state, *n, *coef[:9]))
+        state = np.array(gust_step(*state, *_normals(keys, k + 1), *coef[:9]))
         out[k] = gust_output(*state, coef[9], coef[10])
     return out, sigma, scale
 
@@ -74,3 +85,73 @@ def test_seeded_and_repeatable():
     assert s1 == s2 and s1 != s3 and a[0] == s1[0]
     still = DrydenGust("none", 100.0, 20.0, seed=3, vehicle_id=2)
     assert {still.step() for _ in range(10)} == {(0.0, 0.0)}
+
+
+def test_the_polynomial_log_and_sincos_are_libms_to_a_few_ulp():
+    rng = np.random.default_rng(1)
+    x = np.concatenate([rng.uniform(0.0, 1.0, 100_000), 2.0 ** -np.arange(0, 54), [2.0**-53 * 3]])
+    x = x[x > 0]
+    assert np.max(np.abs(log_positive(x) - np.log(x)) / np.maximum(np.abs(np.log(x)), 1e-300)) < 4e-16
+    assert log_positive(np.ones(1))[0] == 0.0
+    u = np.concatenate([rng.uniform(0.0, 1.0, 100_000), np.arange(64) / 64])
+    c, s = sincos_turns(u)
+    assert np.max(np.abs(c - np.cos(2 * np.pi * u))) < 1e-15 and np.max(np.abs(s - np.sin(2 * np.pi * u))) < 1e-15
+    assert np.all(c * c + s * s == pytest.approx(1.0, abs=4e-16))
+
+
+def _normal_cdf(x):
+    return 0.5 * (1.0 + np.vectorize(math.erf)(x / math.sqrt(2.0)))
+
+
+def test_gust_normals_are_independent_standard_normals():
+    n = 200_000
+    keys = stream_keys(np.full(n, 7), np.arange(n) % 5 + 1)
+    a = _normals(keys, 3)  # five streams at one counter: the same five rows repeated
+    assert np.array_equal(a[:, :5], a[:, 5:10])
+    draws = _normals(stream_keys(np.arange(n), np.ones(n)), 1)  # (3, n): one per scenario seed
+    later = _normals(stream_keys(np.arange(n), np.ones(n)), 2)
+    for z in (*draws, *later):
+        assert abs(z.mean()) < 5 / math.sqrt(n) and z.std() == pytest.approx(1.0, abs=0.01)
+        # Kolmogorov-Smirnov distance to the normal CDF (the 0.1% critical value is 1.95 / sqrt n).
+        zs = np.sort(z)
+        assert np.max(np.abs(np.arange(1, n + 1) / n - _normal_cdf(zs))) < 1.95 / math.sqrt(n)
+    pairs = [(draws[0], draws[1]), (draws[0], draws[2]), (draws[1], draws[2]), (draws[0], later[0])]
+    for p, q in pairs:
+        assert abs(np.corrcoef(p, q)[0, 1]) < 5 / math.sqrt(n)
+    assert np.mean(draws[0] ** 4) == pytest.approx(3.0, rel=0.05)  # the tails of a normal
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**62), vid=st.integers(0, 10_000), update=st.integers(0, 10**9))
+def test_the_kernels_compile_the_same_normals(seed, vid, update):
+    from mission.sim.gust_noise import gust_normals as compiled
+
+    key = stream_keys(seed, vid)
+    want = [float(v[0]) for v in gust_normals(key, np.full(1, update, dtype=np.uint64))]
+    assert list(_jit_normals(compiled)(key[0], np.uint64(update))) == want  # bit for bit: no FMA here
+
+
+_JITTED = {}
+
+
+def _jit_normals(compiled):
+    import numba
+
+    if "f" not in _JITTED:
+        _JITTED["f"] = numba.njit(lambda k, c: compiled(k, c))
+    return _JITTED["f"]
+
+
+def test_the_mock_meets_the_batch_engines_gusts():
+    from mission.sim.wind_setup import update_normals
+
+    sigma, scale = dryden_parameters("moderate", 100.0)
+    coef = gust_coefficients(sigma, scale, 20.0, GUST_DT_S)
+    mock = DrydenGust("moderate", 100.0, 20.0, seed=9, vehicle_id=4)
+    key = stream_keys(9, 4)
+    state = gust_initial(coef, update_normals(key, 0)[0])
+    assert np.array_equal(mock.state, state)
+    for k in range(1, 50):
+        ug, vg = mock.step()
+        state = np.array(gust_step(*state, *update_normals(key, k)[0], *coef[:9]))
+        assert (ug, vg) == tuple(float(v) for v in gust_output(*state, coef[9], coef[10]))
