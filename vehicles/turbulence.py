@@ -246,15 +246,25 @@ class DrydenGust:
     state, k the k-th update), so a scenario's vehicle meets the same gust sequence here as in
     ``mission sim``."""
 
+    BLOCK = 256  # updates whose normals are made in one array call (~1 us each, not ~100)
+
     def __init__(self, level: str, altitude_m: float, airspeed_mps: float, seed: int, vehicle_id: int):
         sigma, scale = dryden_parameters(level, altitude_m)
         self.coef = gust_coefficients(sigma, scale, airspeed_mps, GUST_DT_S)
         self.key = stream_keys(seed, vehicle_id)
         self.updates = 0
+        self._block = np.zeros((0, 3))
+        self._first = 0  # the update number of the block's first row
         self.state = gust_initial(self.coef, self._normals())
 
     def _normals(self) -> np.ndarray:
-        return np.concatenate(gust_normals(self.key, np.full(1, self.updates, dtype=np.uint64)))
+        """The three normals of update ``self.updates`` (the counter, as in the batch engines)."""
+        k = self.updates - self._first
+        if not 0 <= k < self._block.shape[0]:
+            self._first, k = self.updates, 0
+            counters = np.arange(self.updates, self.updates + self.BLOCK, dtype=np.uint64)
+            self._block = np.stack(gust_normals(np.repeat(self.key, self.BLOCK), counters), axis=1)
+        return self._block[k]
 
     def step(self) -> tuple[float, float]:
         """Advance by GUST_DT_S; return ``(u_g, v_g)`` m/s along / left of the air heading."""

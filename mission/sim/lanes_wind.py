@@ -13,35 +13,44 @@ the same normals whatever the tile size or thread count. Setup: mission.sim.kern
 import numba
 import numpy as np
 
+from mission.guidance import demand
 from mission.sim import kernel_setup as ks
 from mission.sim import lanes_engine as le
 from mission.sim import numba_engine as ne
 from mission.sim import numba_wind as nw
+from mission.sim import wind_setup
 from mission.sim.gust_noise import gust_normals
+from mission.sim.lane_math import lanes_compile
 from mission.sim.numpy_engine import BAND
 from mission.sim.problem import BatchProblem
 
 FAST = le.FAST
-_turn_demand, _wind_step, _rotate = nw._turn_demand, nw._wind_step, nw._rotate
-_gust_step, _gust_jump, _heading_gust, _sample = nw._gust_step, nw._gust_jump, nw._heading_gust, nw._sample
+# The seam, the wind law and the gust jump with the lanes' polynomial trig (mission.sim.lane_math).
+_turn_demand, _rotate, _wind_step = le._turn_demand, nw._rotate, lanes_compile(demand.wind_step)
+_gust_jump, _heading_gust = lanes_compile(wind_setup.gust_jump), lanes_compile(wind_setup.air_heading_gust)
+_gust_step, _sample = nw._gust_step, nw._sample
 SMALL = nw.SMALL
 
 
 @numba.njit(inline="always")
-def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, xn, yn, gn, dem, u, va, lat, rdem, dchi, dvg):
-    """Demand, command, airspeed, controls and ground rates of every vehicle of the tile."""
+def _leader_speed(lead, lp, lmode, vg, lsp):
+    """The speed each leader's law feeds forward, in its lane: ground speed (ground mode) or airspeed."""
+    for q in range(lead.shape[0]):
+        lsp[q] = lmode[q] * lp[0][q] + (1.0 - lmode[q]) * vg[lead[q]]
+
+
+@numba.njit(inline="always")
+def _evaluate(o, ld, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, xn, yn, gn, dem, u, va, lat, rdem, dchi, dvg):
+    """Demand, command, airspeed, controls and ground rates of every vehicle of the tile
+    (``ld``: the leaders' indices, parameters, modes, phases and lane buffers)."""
+    lead, lp, lmode, lphase, lb, lsp = ld
     le._gather(nb, x, y, chi, xn, yn, gn)
     for a in range(m):
         i = o + a
         dem[a] = _turn_demand(False, 0.0, x[a], y[a], chi[a], c[a], s[a], 0.0, xn[a], yn[a], gn[a], v.c1[i],
                               v.c2[i], 0.0, 0.0, 1.0, 1.0, -1.0, 1.0)  # fmt: skip
-    for q in range(lead.shape[0]):
-        a = lead[q]
-        i = o + a
-        sp = wv.mode[i] * v.speed[i] + (1.0 - wv.mode[i]) * vg[a]
-        dem[a] = _turn_demand(True, phase[a], x[a], y[a], chi[a], c[a], s[a], sp, x[a], y[a], chi[a], 0.0, 0.0,
-                              v.target_x[i], v.target_y[i], v.orbit_radius[i], v.orbit_direction[i],
-                              v.u_min[i], v.u_max[i])  # fmt: skip
+    _leader_speed(lead, lp, lmode, vg, lsp)
+    le._leader_demands(lead, lp, lsp, lphase, x, y, chi, c, s, lb, dem)
     for a in range(m):
         i = o + a
         u[a] = min(max(dem[a], v.u_min[i]), v.u_max[i])
@@ -94,6 +103,10 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, t
     g0, g1, g2 = st.g0[o:e].copy(), st.g1[o:e].copy(), st.g2[o:e].copy()
     nb = v.neighbour[o:e] - o
     lead = np.flatnonzero(v.is_leader[o:e])
+    nl = lead.shape[0]
+    lphase = phase[lead]
+    lb = (np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl))
+    ld = (lead, le._leaders(o, lead, v), wv.mode[o + lead], lphase, lb, np.empty(nl))
     tx, ty, rexp, wexp = v.target_x[o:e], v.target_y[o:e], v.radius_expected[o:e], v.rate_expected[o:e]
     last_out, sat, air_sat, mode = books.last_out_s[o:e], books.saturated_s[o:e], wb.airspeed_sat_s[o:e], wv.mode[o:e]
     xs, ys, chis, cs, ss, vgs = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
@@ -105,14 +118,9 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, t
         again = k == k0 and not fresh
         if every > 0 and k > 0 and k % every == 0 and not again:
             _gusts(o, m, wv, np.uint64(k // every), g0, g1, g2, vg, c, s, chi, gx, gy)
-        for q in range(lead.shape[0]):
-            a = lead[q]
-            i = o + a
-            sp = wv.mode[i] * v.speed[i] + (1.0 - wv.mode[i]) * vg[a]
-            phase[a] = nw._next_phase(phase[a], x[a], y[a], chi[a], c[a], s[a], sp, tx[a], ty[a], v.orbit_radius[i],
-                                      v.orbit_direction[i], v.u_min[i], v.u_max[i])  # fmt: skip
-        _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, xn, yn, gn, dem, u, va, lat, rdem, dchi,
-                  dvg)  # fmt: skip
+        _leader_speed(lead, ld[1], ld[2], vg, ld[5])
+        le._next_phases(lead, ld[1], ld[5], lphase, x, y, chi, c, s, lb)
+        _evaluate(o, ld, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, xn, yn, gn, dem, u, va, lat, rdem, dchi, dvg)
         radius, turn_rate = books.radius[o:e], books.turn_rate[o:e]
         for a in range(m):
             r = np.sqrt((x[a] - tx[a]) ** 2 + (y[a] - ty[a]) ** 2)
@@ -148,8 +156,8 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, t
         for stage in range(3):
             weight = 2.0 if stage < 2 else 1.0
             h = 0.5 * dt if stage == 0 else dt
-            _evaluate(o, lead, nb, v, wv, m, xs, ys, chis, cs, ss, vgs, gx, gy, phase, xn, yn, gn, dem, u, va, lat,
-                      rdem, dchi, dvg)  # fmt: skip
+            _evaluate(o, ld, nb, v, wv, m, xs, ys, chis, cs, ss, vgs, gx, gy, xn, yn, gn, dem, u, va, lat, rdem, dchi,
+                      dvg)  # fmt: skip
             for a in range(m):
                 vx = vgs[a] * cs[a]
                 vy = vgs[a] * ss[a]
@@ -171,6 +179,7 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, t
             chi[a] += turn[a]
             vg[a] += dt / 6.0 * avg[a]
         _turn(c, s, chi, turn, c, s)
+    phase[lead] = lphase
     for arr, val in ((st.x, x), (st.y, y), (st.chi, chi), (st.c, c), (st.s, s), (st.vg, vg), (st.gx, gx),
                      (st.gy, gy), (st.phase, phase), (st.g0, g0), (st.g1, g1), (st.g2, g2)):  # fmt: skip
         arr[o:e] = val
