@@ -23,12 +23,13 @@ from mission.sim.gust_noise import gust_normals
 from mission.sim.lane_math import lanes_compile
 from mission.sim.numpy_engine import BAND
 from mission.sim.problem import BatchProblem
+from vehicles.limits import G_MPS2
 
 FAST = le.FAST
 # The seam, the wind law and the gust jump with the lanes' polynomial trig (mission.sim.lane_math).
 _turn_demand, _rotate, _wind_step = le._turn_demand, nw._rotate, lanes_compile(demand.wind_step)
 _gust_jump, _heading_gust = lanes_compile(wind_setup.gust_jump), lanes_compile(wind_setup.air_heading_gust)
-_gust_step, _sample = nw._gust_step, nw._sample
+_gust_step = nw._gust_step
 SMALL = nw.SMALL
 
 
@@ -61,6 +62,40 @@ def _evaluate(o, ld, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, xn, yn, gn, dem,
 
 
 @numba.njit(inline="always")
+def _lane_samples(o, m, t, dt, x, y, vg, c, s, u, va, lat, tx, ty, win, wb):
+    """One sample of the settle-window statistics of every vehicle of the tile, branch-free:
+    numpy_wind._sample_books' arithmetic in the same order, each update selected by the window
+    mask (and a lap's close by its own), so the loop packs; numba_wind's per-vehicle version
+    branches and cost ~90 ns a vehicle-step (measured)."""
+    for a in range(m):
+        i = o + a
+        inw = t >= win.start[i]
+        dx = x[a] - tx[a]
+        dy = y[a] - ty[a]
+        d = np.sqrt(dx * dx + dy * dy)
+        rel = d / win.radius[i] - 1.0
+        wb.d_min[i] = min(wb.d_min[i], d if inw else np.inf)
+        wb.d_max[i] = max(wb.d_max[i], d if inw else -np.inf)
+        wb.e2_sum[i] += rel**2 if inw else 0.0
+        wb.n_samples[i] += 1.0 if inw else 0.0
+        wb.sweep[i] += dt * (dx * (vg[a] * s[a]) - dy * (vg[a] * c[a])) / max(d * d, 1e-12) if inw else 0.0
+        k_lap = np.floor((t - win.start[i]) / win.lap[i])
+        close = inw & (k_lap != wb.lap_k[i]) & (wb.lap_n[i] > 0)
+        n = max(wb.lap_n[i], 1.0)
+        dev = abs(wb.lap_sum[i] / n / win.radius[i] - 1.0)
+        rdev = abs(wb.lap_rate[i] / n - win.rate[i]) / abs(win.rate[i])
+        wb.lap_dev[i] = max(wb.lap_dev[i], dev) if close else wb.lap_dev[i]
+        wb.lap_rate_dev[i] = max(wb.lap_rate_dev[i], rdev) if close else wb.lap_rate_dev[i]
+        wb.lap_k[i] = k_lap if inw else wb.lap_k[i]
+        wb.lap_sum[i] = (0.0 if close else wb.lap_sum[i]) + (d if inw else 0.0)
+        wb.lap_rate[i] = (0.0 if close else wb.lap_rate[i]) + (u[a] if inw else 0.0)
+        wb.lap_n[i] = (0.0 if close else wb.lap_n[i]) + (1.0 if inw else 0.0)
+        wb.va_min[i] = min(wb.va_min[i], va[a] if inw else np.inf)
+        wb.va_max[i] = max(wb.va_max[i], va[a] if inw else -np.inf)
+        wb.bank_peak[i] = max(wb.bank_peak[i], abs(lat[a]) / G_MPS2 if inw else 0.0)
+
+
+@numba.njit(inline="always")
 def _turn(c, s, chi, turn, cs, ss):
     """cos/sin after turning ``turn``: the rotation (packed, with a running max of |turn|), then
     libm for the rare turn beyond its range (a gust can swing a slow aircraft's course)."""
@@ -76,15 +111,16 @@ def _turn(c, s, chi, turn, cs, ss):
 
 
 @numba.njit(inline="always")
-def _gusts(o, m, wv, update, g0, g1, g2, vg, c, s, chi, gx, gy):
-    """Gust update ``update`` of every vehicle of the tile (as numba_wind's), its noise made here."""
+def _gusts(o, m, wv, gq, update, g0, g1, g2, vg, c, s, chi, gx, gy):
+    """Gust update ``update`` of every vehicle of the tile (as numba_wind's), its noise made here.
+    ``gq``: the tile's (12, m) Dryden coefficients, one unit-stride row each (a row view of the
+    (N, 12) table per vehicle would cost a reference count each and keep the loop scalar)."""
     for a in range(m):
         i = o + a
-        q = wv.gust[i]
         n0, n1, n2 = gust_normals(wv.key[i], update)
-        g0[a], g1[a], g2[a] = _gust_step(g0[a], g1[a], g2[a], n0, n1, n2, q[0], q[1], q[2], q[3], q[4], q[5], q[6],
-                                         q[7], q[8])  # fmt: skip
-        nx, ny = _heading_gust(g0[a], q[9] * g1[a] + q[10] * g2[a], vg[a], c[a], s[a], wv.wind_x[i] + gx[a],
+        g0[a], g1[a], g2[a] = _gust_step(g0[a], g1[a], g2[a], n0, n1, n2, gq[0, a], gq[1, a], gq[2, a], gq[3, a],
+                                         gq[4, a], gq[5, a], gq[6, a], gq[7, a], gq[8, a])  # fmt: skip
+        nx, ny = _heading_gust(g0[a], gq[9, a] * g1[a] + gq[10, a] * g2[a], vg[a], c[a], s[a], wv.wind_x[i] + gx[a],
                                wv.wind_y[i] + gy[a])  # fmt: skip
         vg[a], c[a], s[a], dc = _gust_jump(vg[a], c[a], s[a], nx - gx[a], ny - gy[a])
         chi[a] += dc
@@ -103,6 +139,7 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, t
     g0, g1, g2 = st.g0[o:e].copy(), st.g1[o:e].copy(), st.g2[o:e].copy()
     nb = v.neighbour[o:e] - o
     lead = np.flatnonzero(v.is_leader[o:e])
+    gq = wv.gust[o:e].T.copy()
     nl = lead.shape[0]
     lphase = phase[lead]
     lb = (np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl))
@@ -117,7 +154,7 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, t
         t = k * dt
         again = k == k0 and not fresh
         if every > 0 and k > 0 and k % every == 0 and not again:
-            _gusts(o, m, wv, np.uint64(k // every), g0, g1, g2, vg, c, s, chi, gx, gy)
+            _gusts(o, m, wv, gq, np.uint64(k // every), g0, g1, g2, vg, c, s, chi, gx, gy)
         _leader_speed(lead, ld[1], ld[2], vg, ld[5])
         le._next_phases(lead, ld[1], ld[5], lphase, x, y, chi, c, s, lb)
         _evaluate(o, ld, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, xn, yn, gn, dem, u, va, lat, rdem, dchi, dvg)
@@ -129,9 +166,7 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, t
             inband = (abs(r - rexp[a]) <= BAND * rexp[a]) & (abs(u[a] - wexp[a]) <= BAND * abs(wexp[a]))
             last_out[a] = last_out[a] if inband else t
         if not again:
-            for a in range(m):
-                _sample(o + a, t, dt, x[a], y[a], vg[a] * c[a], vg[a] * s[a], u[a], va[a], lat[a], tx[a], ty[a], win,
-                        wb)  # fmt: skip
+            _lane_samples(o, m, t, dt, x, y, vg, c, s, u, va, lat, tx, ty, win, wb)
         if trace_every > 0 and k % trace_every == 0:
             row = k // trace_every
             trace.t[row] = t

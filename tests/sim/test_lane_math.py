@@ -1,0 +1,56 @@
+"""The lanes kernel's inline trig (mission.sim.lane_math) against numpy's libm, over the ranges
+the guidance feeds it, and compiled by numba to the same values."""
+
+import numba
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mission.sim import lane_math as lm
+
+
+def _ulps(got, want):
+    return np.max(np.abs(got - want) / np.spacing(np.maximum(np.abs(want), 1e-300)))
+
+
+def test_arctan_and_arctan2_within_a_few_ulp_with_numpys_quadrants():
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.normal(0, 1, 50_000), rng.normal(0, 1e3, 5_000), rng.normal(0, 1e-3, 5_000)])
+    y = np.concatenate([rng.normal(0, 1, 50_000), rng.normal(0, 1e-3, 5_000), rng.normal(0, 1e3, 5_000)])
+    assert _ulps(lm.arctan(x), np.arctan(x)) <= 6
+    assert _ulps(lm.arctan2(y, x), np.arctan2(y, x)) <= 6
+    zx = np.array([0.0, -0.0, 0.0, -0.0, 1.0, -1.0, 0.0, np.inf, -np.inf])
+    zy = np.array([0.0, 0.0, -0.0, -0.0, 0.0, 0.0, 1.0, 1.0, -1.0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        assert np.array_equal(lm.arctan2(zy, zx), np.arctan2(zy, zx))  # signed zeros and the axes
+
+
+def test_sin_cos_mod_hypot():
+    rng = np.random.default_rng(1)
+    a = rng.uniform(-2 * np.pi, 2 * np.pi, 50_000)
+    assert np.max(np.abs(lm.sin(a) - np.sin(a))) <= 2.3e-16 and np.max(np.abs(lm.cos(a) - np.cos(a))) <= 2.3e-16
+    e = rng.uniform(-np.pi, np.pi, 50_000)
+    assert np.array_equal(lm.mod(e, 2 * np.pi), np.mod(e, 2 * np.pi))  # exact where |a| < |b|
+    x, y = rng.normal(0, 300, 50_000), rng.normal(0, 300, 50_000)
+    assert _ulps(lm.hypot(x, y), np.hypot(x, y)) <= 1
+
+
+_JIT = {}
+
+
+def _compiled(name):
+    if name not in _JIT:
+        f = getattr(lm.LANE_NP, name)
+        _JIT[name] = numba.njit(lambda a, b: f(a, b)) if name in ("arctan2", "mod") else numba.njit(lambda a: f(a))
+    return _JIT[name]
+
+
+@settings(max_examples=60, deadline=None)
+@given(y=st.floats(-1e6, 1e6), x=st.floats(-1e6, 1e6))
+def test_numba_compiles_the_same_functions(y, x):
+    # No FMA contraction here: the compiled value is numpy's to the bit.
+    assert _compiled("arctan2")(y, x) == pytest.approx(float(lm.arctan2(np.array([y]), np.array([x]))[0]), abs=0)
+    assert _compiled("arctan")(x) == float(lm.arctan(np.array([x]))[0])
+    if abs(x) < 1e5:
+        assert _compiled("sin")(x) == float(lm.sin(np.array([x]))[0])
