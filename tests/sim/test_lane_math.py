@@ -42,7 +42,8 @@ _JIT = {}
 def _compiled(name):
     if name not in _JIT:
         f = getattr(lm.LANE_NP, name)
-        _JIT[name] = numba.njit(lambda a, b: f(a, b)) if name in ("arctan2", "mod") else numba.njit(lambda a: f(a))
+        jit = numba.njit(error_model="numpy")  # as the kernels: 1/0 is inf (arctan(0) takes 1/|x|)
+        _JIT[name] = jit(lambda a, b: f(a, b)) if name in ("arctan2", "mod") else jit(lambda a: f(a))
     return _JIT[name]
 
 
