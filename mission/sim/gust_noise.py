@@ -11,7 +11,6 @@ arithmetic is exact; the float steps may differ by an FMA's rounding where a ker
 import types
 
 import numba
-from llvmlite import ir
 from numba.core import types as nt
 from numba.extending import intrinsic
 
@@ -23,7 +22,7 @@ from vehicles import turbulence
 @intrinsic
 def _as_bits(typingctx, x):
     def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(64))
+        return builder.bitcast(args[0], context.get_value_type(signature.return_type))
 
     return nt.uint64(nt.float64), codegen
 
@@ -31,7 +30,7 @@ def _as_bits(typingctx, x):
 @intrinsic
 def _from_bits(typingctx, b):
     def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.DoubleType())
+        return builder.bitcast(args[0], context.get_value_type(signature.return_type))
 
     return nt.float64(nt.uint64), codegen
 
@@ -56,3 +55,6 @@ def compile_turbulence(fn):
 
 
 gust_normals = compile_turbulence(turbulence.gust_normals)
+# The bitcasts above are inlined into the kernels too: key their on-disk cache by this file as well
+# (the stamp covers the source file of every function in that table).
+ne._COMPILED.setdefault(compile_turbulence, gust_normals)

@@ -51,6 +51,8 @@ def still_result(r: StillRun, duration_s: float, dt_s: float) -> BatchResult:
 def wind_run(p: BatchProblem, duration_s: float, dt_s: float, trace_every) -> WindRun:
     n_steps = int(round(duration_s / dt_s))
     w = p.wind
+    if w is None:
+        raise ValueError("wind_run needs a batch with wind (BatchProblem.wind)")
     keys = wind_setup.gust_keys(p)
     g = wind_setup.initial_gusts(p, keys)
     x, y, chi, vg, gx, gy = wind_setup.initial_ground_state(p, g)
@@ -70,9 +72,9 @@ def wind_run(p: BatchProblem, duration_s: float, dt_s: float, trace_every) -> Wi
 
 def wind_result(r: WindRun, duration_s: float, dt_s: float) -> BatchResult:
     st, books = r.state, r.books
-    traces = {f"trace_{k}": getattr(r.trace, k) for k in WindTrace._fields} if r.every else {}
-    return BatchResult(duration_s, dt_s, st.x, st.y, st.chi, books.turn_rate, books.radius, *books[:2], **traces,
-                       wind_books=r.wind_books, wind_window=r.window, ground_speed=st.vg)  # fmt: skip
+    extra: dict = {f"trace_{k}": getattr(r.trace, k) for k in WindTrace._fields} if r.every else {}
+    extra.update(wind_books=r.wind_books, wind_window=r.window, ground_speed=st.vg)
+    return BatchResult(duration_s, dt_s, st.x, st.y, st.chi, books.turn_rate, books.radius, *books[:2], **extra)
 
 
 def chunk_bounds(n_steps: int, every: int, progress) -> list[tuple[int, int]]:

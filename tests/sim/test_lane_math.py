@@ -47,6 +47,7 @@ def _compiled(name):
     return _JIT[name]
 
 
+@pytest.mark.filterwarnings("ignore:divide by zero:RuntimeWarning", "ignore:overflow:RuntimeWarning")  # arctan(0)
 @settings(max_examples=60, deadline=None)
 @given(y=st.floats(-1e6, 1e6), x=st.floats(-1e6, 1e6))
 def test_numba_compiles_the_same_functions(y, x):
