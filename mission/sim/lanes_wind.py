@@ -4,44 +4,55 @@ stage, every vehicle a follower in one branch-free loop and the leaders overwrit
 unit-stride per-vehicle arrays, ``error_model="numpy"``, FMA contraction only).
 
 The seam (``turn_demand``, ``wind_step``), the Dryden update and the gust jump are compiled
-from their sources as in the numba kernel. Gust noise: the same per-vehicle streams as the
-numpy reference, drawn a block per call (mission.sim.wind_setup.GustNoise), so the lanes see
-the very normals the oracle does whatever the tile size or thread count.
+from their sources as in the numba kernel. Gust noise: the reference's counter-based generator
+(vehicles.turbulence.gust_normals: SplitMix64 + Box-Muller in polynomials), made in the lane
+loop from (stream key, update number), so nothing is drawn on the host and every vehicle sees
+the same normals whatever the tile size or thread count. Setup: mission.sim.kernel_setup.
 """
 
 import numba
 import numpy as np
 
+from mission.guidance import demand
+from mission.sim import kernel_setup as ks
 from mission.sim import lanes_engine as le
 from mission.sim import numba_engine as ne
 from mission.sim import numba_wind as nw
 from mission.sim import wind_setup
+from mission.sim.gust_noise import gust_normals
+from mission.sim.lane_math import lanes_compile
 from mission.sim.numpy_engine import BAND
 from mission.sim.problem import BatchProblem
-from mission.sim.result import BatchResult
+from vehicles.limits import G_MPS2
 
 FAST = le.FAST
-_turn_demand, _wind_step, _rotate = nw._turn_demand, nw._wind_step, nw._rotate
-_gust_step, _gust_jump, _heading_gust, _sample = nw._gust_step, nw._gust_jump, nw._heading_gust, nw._sample
+# The seam, the wind law and the gust jump with the lanes' polynomial trig (mission.sim.lane_math).
+_turn_demand, _rotate, _wind_step = le._turn_demand, nw._rotate, lanes_compile(demand.wind_step)
+_gust_jump, _heading_gust = lanes_compile(wind_setup.gust_jump), lanes_compile(wind_setup.air_heading_gust)
+_gust_step = nw._gust_step
 SMALL = nw.SMALL
 
 
 @numba.njit(inline="always")
-def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, ce, xn, yn, gn, dem, u, va, lat, rdem, dchi,
-              dvg):  # fmt: skip
-    """Demand, command, airspeed, controls and ground rates of every vehicle of the tile."""
+def _leader_speed(lead, lp, lmode, vg, lsp):
+    """The speed each leader's law feeds forward, in its lane: ground speed (ground mode) or airspeed."""
+    for q in range(lead.shape[0]):
+        lsp[q] = lmode[q] * lp[0][q] + (1.0 - lmode[q]) * vg[lead[q]]
+
+
+@numba.njit(inline="always")
+def _evaluate(o, ld, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, ce, xn, yn, gn, dem, u, va, lat, rdem, dchi, dvg):
+    """Demand, command, airspeed, controls and ground rates of every vehicle of the tile
+    (``ld``: the leaders' indices, parameters, modes, phases and lane buffers). The course hold
+    (``ce``) acts in the wind step, the same loop for leaders and followers, as in numpy_wind."""
+    lead, lp, lmode, lphase, lb, lsp = ld
     le._gather(nb, x, y, chi, xn, yn, gn)
     for a in range(m):
         i = o + a
         dem[a] = _turn_demand(False, 0.0, x[a], y[a], chi[a], c[a], s[a], 0.0, xn[a], yn[a], gn[a], v.c1[i],
                               v.c2[i], 0.0, 0.0, 1.0, 1.0, -1.0, 1.0)  # fmt: skip
-    for q in range(lead.shape[0]):
-        a = lead[q]
-        i = o + a
-        sp = wv.mode[i] * v.speed[i] + (1.0 - wv.mode[i]) * vg[a]
-        dem[a] = _turn_demand(True, phase[a], x[a], y[a], chi[a], c[a], s[a], sp, x[a], y[a], chi[a], 0.0, 0.0,
-                              v.target_x[i], v.target_y[i], v.orbit_radius[i], v.orbit_direction[i],
-                              v.u_min[i], v.u_max[i])  # fmt: skip
+    _leader_speed(lead, lp, lmode, vg, lsp)
+    le._leader_demands(lead, lp, lsp, lphase, x, y, chi, c, s, lb, dem)
     for a in range(m):
         i = o + a
         u[a] = min(max(dem[a], v.u_min[i]), v.u_max[i])
@@ -49,6 +60,40 @@ def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, ce, xn,
                                                              wv.wind_x[i] + gx[a], wv.wind_y[i] + gy[a],
                                                              wv.va_min[i], wv.va_max[i], wv.lat_min[i],
                                                              wv.lat_max[i])  # fmt: skip
+
+
+@numba.njit(inline="always")
+def _lane_samples(o, m, t, dt, x, y, vg, c, s, u, va, lat, tx, ty, win, wb):
+    """One sample of the settle-window statistics of every vehicle of the tile, branch-free:
+    numpy_wind._sample_books' arithmetic in the same order, each update selected by the window
+    mask (and a lap's close by its own), so the loop packs; numba_wind's per-vehicle version
+    branches and cost ~90 ns a vehicle-step (measured)."""
+    for a in range(m):
+        i = o + a
+        inw = t >= win.start[i]
+        dx = x[a] - tx[a]
+        dy = y[a] - ty[a]
+        d = np.sqrt(dx * dx + dy * dy)
+        rel = d / win.radius[i] - 1.0
+        wb.d_min[i] = min(wb.d_min[i], d if inw else np.inf)
+        wb.d_max[i] = max(wb.d_max[i], d if inw else -np.inf)
+        wb.e2_sum[i] += rel**2 if inw else 0.0
+        wb.n_samples[i] += 1.0 if inw else 0.0
+        wb.sweep[i] += dt * (dx * (vg[a] * s[a]) - dy * (vg[a] * c[a])) / max(d * d, 1e-12) if inw else 0.0
+        k_lap = np.floor((t - win.start[i]) / win.lap[i])
+        close = inw & (k_lap != wb.lap_k[i]) & (wb.lap_n[i] > 0)
+        n = max(wb.lap_n[i], 1.0)
+        dev = abs(wb.lap_sum[i] / n / win.radius[i] - 1.0)
+        rdev = abs(wb.lap_rate[i] / n - win.rate[i]) / abs(win.rate[i])
+        wb.lap_dev[i] = max(wb.lap_dev[i], dev) if close else wb.lap_dev[i]
+        wb.lap_rate_dev[i] = max(wb.lap_rate_dev[i], rdev) if close else wb.lap_rate_dev[i]
+        wb.lap_k[i] = k_lap if inw else wb.lap_k[i]
+        wb.lap_sum[i] = (0.0 if close else wb.lap_sum[i]) + (d if inw else 0.0)
+        wb.lap_rate[i] = (0.0 if close else wb.lap_rate[i]) + (u[a] if inw else 0.0)
+        wb.lap_n[i] = (0.0 if close else wb.lap_n[i]) + (1.0 if inw else 0.0)
+        wb.va_min[i] = min(wb.va_min[i], va[a] if inw else np.inf)
+        wb.va_max[i] = max(wb.va_max[i], va[a] if inw else -np.inf)
+        wb.bank_peak[i] = max(wb.bank_peak[i], abs(lat[a]) / G_MPS2 if inw else 0.0)
 
 
 @numba.njit(inline="always")
@@ -67,15 +112,17 @@ def _turn(c, s, chi, turn, cs, ss):
 
 
 @numba.njit(inline="always")
-def _gusts(o, m, wv, normals, row, g0, g1, g2, vg, c, s, chi, gx, gy, ce):
-    """One gust update of every vehicle of the tile (as numba_wind's)."""
+def _gusts(o, m, wv, gq, update, g0, g1, g2, vg, c, s, chi, gx, gy, ce):
+    """Gust update ``update`` of every vehicle of the tile (as numba_wind's), its noise made here;
+    each vehicle's swing of the course adds to its course error ``ce``.
+    ``gq``: the tile's (12, m) Dryden coefficients, one unit-stride row each (a row view of the
+    (N, 12) table per vehicle would cost a reference count each and keep the loop scalar)."""
     for a in range(m):
         i = o + a
-        q = wv.gust[i]
-        g0[a], g1[a], g2[a] = _gust_step(g0[a], g1[a], g2[a], normals[row, i, 0], normals[row, i, 1],
-                                         normals[row, i, 2], q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7],
-                                         q[8])  # fmt: skip
-        nx, ny = _heading_gust(g0[a], q[9] * g1[a] + q[10] * g2[a], vg[a], c[a], s[a], wv.wind_x[i] + gx[a],
+        n0, n1, n2 = gust_normals(wv.key[i], update)
+        g0[a], g1[a], g2[a] = _gust_step(g0[a], g1[a], g2[a], n0, n1, n2, gq[0, a], gq[1, a], gq[2, a], gq[3, a],
+                                         gq[4, a], gq[5, a], gq[6, a], gq[7, a], gq[8, a])  # fmt: skip
+        nx, ny = _heading_gust(g0[a], gq[9, a] * g1[a] + gq[10, a] * g2[a], vg[a], c[a], s[a], wv.wind_x[i] + gx[a],
                                wv.wind_y[i] + gy[a])  # fmt: skip
         vg[a], c[a], s[a], dc = _gust_jump(vg[a], c[a], s[a], nx - gx[a], ny - gy[a])
         chi[a] += dc
@@ -85,7 +132,7 @@ def _gusts(o, m, wv, normals, row, g0, g1, g2, vg, c, s, chi, gx, gy, ce):
 
 
 @numba.njit(cache=True, error_model="numpy", fastmath=FAST)
-def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh, trace_every, trace):  # noqa: C901
+def _wind_tile(o, e, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, trace_every, trace):  # noqa: C901
     """Steps ``k0 .. k0 + n_steps`` of vehicles ``o .. e-1``; ``fresh``: k0 is the run's first sample.
     One body over 80 lines for the reason lanes_engine's tile gives."""
     m = e - o
@@ -93,29 +140,28 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
                            st.s[o:e].copy(), st.vg[o:e].copy())  # fmt: skip
     gx, gy, phase = st.gx[o:e].copy(), st.gy[o:e].copy(), st.phase[o:e].copy()
     g0, g1, g2 = st.g0[o:e].copy(), st.g1[o:e].copy(), st.g2[o:e].copy()
-    ce, decay = st.ce[o:e].copy(), np.exp(-nw.COURSE_HOLD_GAIN * dt)
+    ce, decay = st.ce[o:e].copy(), np.exp(-nw.COURSE_HOLD_GAIN * dt)  # as course_error_decay
     nb = v.neighbour[o:e] - o
     lead = np.flatnonzero(v.is_leader[o:e])
+    gq = wv.gust[o:e].T.copy()
+    nl = lead.shape[0]
+    lphase = phase[lead]
+    lb = (np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl))
+    ld = (lead, le._leaders(o, lead, v), wv.mode[o + lead], lphase, lb, np.empty(nl))
     tx, ty, rexp, wexp = v.target_x[o:e], v.target_y[o:e], v.radius_expected[o:e], v.rate_expected[o:e]
     last_out, sat, air_sat, mode = books.last_out_s[o:e], books.saturated_s[o:e], wb.airspeed_sat_s[o:e], wv.mode[o:e]
     xs, ys, chis, cs, ss, vgs = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
     dem, u, va, lat, rdem = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
     dchi, dvg, turn, xn, yn, gn = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
     ax, ay, achi, avg = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
-    base = k0 // every if every > 0 else 0
     for k in range(k0, k0 + n_steps + 1):
         t = k * dt
         again = k == k0 and not fresh
         if every > 0 and k > 0 and k % every == 0 and not again:
-            _gusts(o, m, wv, normals, k // every - 1 - base, g0, g1, g2, vg, c, s, chi, gx, gy, ce)
-        for q in range(lead.shape[0]):
-            a = lead[q]
-            i = o + a
-            sp = wv.mode[i] * v.speed[i] + (1.0 - wv.mode[i]) * vg[a]
-            phase[a] = nw._next_phase(phase[a], x[a], y[a], chi[a], c[a], s[a], sp, tx[a], ty[a], v.orbit_radius[i],
-                                      v.orbit_direction[i], v.u_min[i], v.u_max[i])  # fmt: skip
-        _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, ce, xn, yn, gn, dem, u, va, lat, rdem,
-                  dchi, dvg)  # fmt: skip
+            _gusts(o, m, wv, gq, np.uint64(k // every), g0, g1, g2, vg, c, s, chi, gx, gy, ce)
+        _leader_speed(lead, ld[1], ld[2], vg, ld[5])
+        le._next_phases(lead, ld[1], ld[5], lphase, x, y, chi, c, s, lb)
+        _evaluate(o, ld, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, ce, xn, yn, gn, dem, u, va, lat, rdem, dchi, dvg)
         radius, turn_rate = books.radius[o:e], books.turn_rate[o:e]
         for a in range(m):
             r = np.sqrt((x[a] - tx[a]) ** 2 + (y[a] - ty[a]) ** 2)
@@ -124,9 +170,7 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
             inband = (abs(r - rexp[a]) <= BAND * rexp[a]) & (abs(u[a] - wexp[a]) <= BAND * abs(wexp[a]))
             last_out[a] = last_out[a] if inband else t
         if not again:
-            for a in range(m):
-                _sample(o + a, t, dt, x[a], y[a], vg[a] * c[a], vg[a] * s[a], u[a], va[a], lat[a], tx[a], ty[a], win,
-                        wb)  # fmt: skip
+            _lane_samples(o, m, t, dt, x, y, vg, c, s, u, va, lat, tx, ty, win, wb)
         if trace_every > 0 and k % trace_every == 0:
             row = k // trace_every
             trace.t[row] = t
@@ -151,8 +195,8 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
         for stage in range(3):
             weight = 2.0 if stage < 2 else 1.0
             h = 0.5 * dt if stage == 0 else dt
-            _evaluate(o, lead, nb, v, wv, m, xs, ys, chis, cs, ss, vgs, gx, gy, phase, ce, xn, yn, gn, dem, u, va,
-                      lat, rdem, dchi, dvg)  # fmt: skip
+            _evaluate(o, ld, nb, v, wv, m, xs, ys, chis, cs, ss, vgs, gx, gy, ce, xn, yn, gn, dem, u, va, lat, rdem,
+                      dchi, dvg)  # fmt: skip
             for a in range(m):
                 vx = vgs[a] * cs[a]
                 vy = vgs[a] * ss[a]
@@ -175,54 +219,26 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every,
             vg[a] += dt / 6.0 * avg[a]
             ce[a] *= decay
         _turn(c, s, chi, turn, c, s)
+    phase[lead] = lphase
     for arr, val in ((st.x, x), (st.y, y), (st.chi, chi), (st.c, c), (st.s, s), (st.vg, vg), (st.gx, gx),
                      (st.gy, gy), (st.phase, phase), (st.g0, g0), (st.g1, g1), (st.g2, g2), (st.ce, ce)):  # fmt: skip
         arr[o:e] = val
 
 
 @numba.njit(parallel=True, cache=True, error_model="numpy", fastmath=FAST)
-def _integrate(tiles, v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh, trace_every, trace):
+def _integrate(tiles, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, trace_every, trace):
     for k in numba.prange(tiles.shape[0] - 1):
-        _wind_tile(tiles[k], tiles[k + 1], v, wv, st, books, wb, win, normals, k0, n_steps, dt, every, fresh,
-                   trace_every, trace)  # fmt: skip
+        _wind_tile(tiles[k], tiles[k + 1], v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, trace_every,
+                   trace)  # fmt: skip
 
 
 def integrate_lanes_wind(p: BatchProblem, duration_s, dt_s, trace_every=0, progress=None, tile_vehicles=None):
     """``integrate_numba_wind``'s contract and result, in lanes."""
-    n_steps = int(round(duration_s / dt_s))
-    w = p.wind
-    every = wind_setup.gust_every(p, dt_s)
-    noise = wind_setup.GustNoise(p)
-    x, y, chi, vg, gx, gy = wind_setup.initial_ground_state(p, noise.initial)
-    g = noise.initial
-    st = nw.State(
-        x,
-        y,
-        chi,
-        np.cos(chi),
-        np.sin(chi),
-        vg,
-        gx,
-        gy,
-        p.initial_phase(),
-        *(g[:, j].copy() for j in range(3)),
-        np.zeros(p.n),
-    )
-    books = ne.Books(np.full(p.n, -1.0), np.zeros(p.n), np.zeros(p.n), np.zeros(p.n))
-    wb, win = wind_setup.new_books(p.n), wind_setup.settle_window(p, duration_s)
-    wv = nw.WindV(w.mode, w.va_min, w.va_max, w.lat_min, w.lat_max, w.wind_x, w.wind_y, np.ascontiguousarray(w.gust))
-    every_t = int(trace_every or 0)
-    rows = n_steps // every_t + 1 if every_t else 0
-    trace = nw.Trace(np.zeros(rows), *(np.zeros((rows, p.n if every_t else 0)) for _ in range(6)))
+    r = ks.wind_run(p, duration_s, dt_s, trace_every)
     tiles = ne.tile_bounds(p, int(tile_vehicles or le.TILE_VEHICLES))
-    chunk = 2000 if (every or progress is not None) else n_steps  # bounded noise blocks
-    bounds = list(range(0, n_steps, max(1, chunk))) + [n_steps]
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        normals = noise.block(b // every - a // every) if every else np.zeros((0, p.n, 3))
-        _integrate(tiles, ne._vehicles(p), wv, st, books, wb, win, normals, a, b - a, dt_s, every, a == 0, every_t,
-                   trace)  # fmt: skip
+    for a, b in ks.chunk_bounds(r.n_steps, r.every, progress):
+        _integrate(tiles, r.vehicles, r.wind, r.state, r.books, r.wind_books, r.window, a, b - a, dt_s, r.gust_every,
+                   a == 0, r.every, r.trace)  # fmt: skip
         if progress is not None:
-            progress(b / n_steps)
-    traces = {f"trace_{k}": getattr(trace, k) for k in nw.Trace._fields} if every_t else {}
-    return BatchResult(duration_s, dt_s, st.x, st.y, st.chi, books.turn_rate, books.radius, *books[:2], **traces,
-                       wind_books=wb, wind_window=win, ground_speed=st.vg)  # fmt: skip
+            progress(b / r.n_steps)
+    return ks.wind_result(r, duration_s, dt_s)
