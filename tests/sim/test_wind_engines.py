@@ -85,10 +85,13 @@ def test_summary_in_wind_reports_ground_distance_encircling_airspeed_and_bank():
     from mission.sim.run import simulate
     from tests.conftest import CONFIG
 
-    summary, _ = simulate(build_plan(load_scenario(CONFIG / "wind.toml")), 900.0, 0.05)
+    scenario = load_scenario(CONFIG / "wind.toml")
+    ranges = {vs.id: vs.airspeed_bounds for vs in scenario.vehicles}  # aircraft 3 flies [12, 40]
+    summary, _ = simulate(build_plan(scenario), 900.0, 0.05)
     assert summary["wind"]["turbulence"] == "light" and summary["wind"]["band"] == 0.05
     for v in summary["vehicles"]:
         assert v["encircles"] and v["converged"], v
         assert v["ground_distance_min"] < v["radius_expected"] < v["ground_distance_max"]
-        assert 14.0 <= v["airspeed_min"] < v["airspeed_max"] <= 45.0
+        lo, hi = ranges[v["id"]]
+        assert lo <= v["airspeed_min"] < v["airspeed_max"] <= hi
         assert 0.0 < v["bank_peak_deg"] <= 35.0
