@@ -4,15 +4,11 @@ own model at start-up. Router, vehicle processes, agents, real zenoh; readiness 
 announcements and liveliness. The swarm must converge (the summary's own judgement) and every
 follower end on its v_i/|omega| orbit behind the right leader."""
 
-import os
-
 import pytest
 
-from mission.plan import build_plan
-from mission.report.summary import load_tracks, swarm_summary
 from mission.scenario import load_scenario
-from mission.swarm.run import Swarm, SwarmOptions
 from tests.conftest import CONFIG
+from tests.swarm.shared import fly_jsbsim_swarm
 
 pytest.importorskip("jsbsim")
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -31,19 +27,9 @@ FOLLOWER_TOL = 0.03
 
 def test_mixed_airframes_converge_through_the_full_stack(tmp_path):
     # Arrange
-    path = CONFIG / "jsbsim_mixed.toml"
-    scenario = load_scenario(path)
-    assert len({v.aircraft for v in scenario.vehicles}) >= 4
-    plan = build_plan(scenario)
-    opts = SwarmOptions(scenario_path=path, backend="jsbsim", time_scale=K, duration_s=DURATION_S, log_dir=tmp_path)
+    assert len({v.aircraft for v in load_scenario(CONFIG / "jsbsim_mixed.toml").vehicles}) >= 4
     # Act
-    with Swarm(plan, opts) as swarm:
-        pids = swarm.pids()
-        flown = swarm.run_for(DURATION_S)
-    for pid in pids:
-        with pytest.raises(ProcessLookupError):
-            os.kill(pid, 0)
-    summary, _ = swarm_summary(plan, load_tracks(tmp_path, swarm.ids), "swarm-jsbsim", flown)
+    plan, summary, _, _ = fly_jsbsim_swarm("jsbsim_mixed", K, DURATION_S, tmp_path)
     # Assert
     rows = {v["id"]: v for v in summary["vehicles"]}
     assert set(rows) == {1, 2, 3, 4, 5}

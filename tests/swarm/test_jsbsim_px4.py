@@ -4,17 +4,11 @@ ArduPlanes in GUIDED. Router, three JSBSim vehicle processes, their agents, real
 from announcements and liveliness. Aircraft 3 starts 30° off its phase, so the swarm converges in
 flight. Judged by the summary and the PX4 vehicle's own .tlog (docs/reference/px4.md)."""
 
-import os
-
 import pytest
 from pymavlink import mavutil
 
 from mission.agent.flightlog import latest_log, read_flight_log
-from mission.plan import build_plan
-from mission.report.summary import load_tracks, swarm_summary
-from mission.scenario import load_scenario
-from mission.swarm.run import Swarm, SwarmOptions
-from tests.conftest import CONFIG
+from tests.swarm.shared import fly_jsbsim_swarm
 from tests.swarm.test_px4_swarm import heartbeats
 from vehicles.px4 import facts
 
@@ -29,18 +23,8 @@ PX4_ID = 2
 
 
 def test_a_px4_c172x_flies_offboard_and_the_mixed_jsbsim_swarm_converges(tmp_path):
-    # Arrange
-    path = CONFIG / "jsbsim_px4.toml"
-    plan = build_plan(load_scenario(path))
-    opts = SwarmOptions(scenario_path=path, backend="jsbsim", time_scale=K, duration_s=DURATION_S, log_dir=tmp_path)
-    # Act
-    with Swarm(plan, opts) as swarm:
-        pids = swarm.pids()
-        flown = swarm.run_for(DURATION_S)
-    for pid in pids:
-        with pytest.raises(ProcessLookupError):
-            os.kill(pid, 0)
-    summary, _ = swarm_summary(plan, load_tracks(tmp_path, swarm.ids), "swarm-jsbsim", flown)
+    # Arrange, Act
+    plan, summary, _, _ = fly_jsbsim_swarm("jsbsim_px4", K, DURATION_S, tmp_path)
     # Assert: the summary's own judgement, and who flew what
     rows = {v["id"]: v for v in summary["vehicles"]}
     why = {i: (r["radius_final"], r["radius_expected"], r["mode"], r["deadlines_met"]) for i, r in rows.items()}

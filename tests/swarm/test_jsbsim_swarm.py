@@ -6,16 +6,10 @@ real dynamics (roll lag, speed and altitude loops, the turn-rate trim) *hold* th
 guidance law asks for. Readiness comes from announcements and liveliness, never a sleep.
 """
 
-import os
-
 import numpy as np
 import pytest
 
-from mission.plan import build_plan
-from mission.report.summary import load_tracks, swarm_summary
-from mission.scenario import load_scenario
-from mission.swarm.run import Swarm, SwarmOptions
-from tests.conftest import CONFIG
+from tests.swarm.shared import fly_jsbsim_swarm
 
 pytest.importorskip("jsbsim")
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -27,19 +21,8 @@ FOLLOWER_TOL = 0.03  # "a few percent" of v_i/|omega| and omega
 
 
 def test_jsbsim_swarm_holds_the_leader_orbit_and_the_followers_approach_their_radii(tmp_path):
-    # Arrange
-    path = CONFIG / "jsbsim_pair.toml"
-    plan = build_plan(load_scenario(path))
-    opts = SwarmOptions(scenario_path=path, backend="jsbsim", time_scale=K, duration_s=DURATION_S, log_dir=tmp_path)
-    # Act
-    with Swarm(plan, opts) as swarm:
-        pids = swarm.pids()
-        flown = swarm.run_for(DURATION_S)
-    for pid in pids:  # nothing left behind
-        with pytest.raises(ProcessLookupError):
-            os.kill(pid, 0)
-    tracks = load_tracks(tmp_path, swarm.ids)
-    summary, _ = swarm_summary(plan, tracks, "swarm-jsbsim", flown)
+    # Arrange, Act
+    plan, summary, tracks, _ = fly_jsbsim_swarm("jsbsim_pair", K, DURATION_S, tmp_path)
     # Assert
     rows = {v["id"]: v for v in summary["vehicles"]}
     assert set(rows) == {1, 2, 3}
