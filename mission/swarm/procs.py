@@ -79,7 +79,14 @@ _LIVE: dict[int, Child] = {}
 
 
 def live_children() -> list[Child]:
-    """The children spawned here that :func:`stop_children` has not ended yet."""
+    """The children spawned here that are still running and :func:`stop_children` has not ended.
+
+    One that exited on its own (a killed agent a fault replaced, a child that failed) is dropped
+    from the register here (its owner still holds it and closes its pipes), so the register only
+    ever names running processes."""
+    for pid, c in list(_LIVE.items()):
+        if not c.alive():
+            del _LIVE[pid]
     return list(_LIVE.values())
 
 
