@@ -66,6 +66,19 @@ def run_length(scenario, duration: float | None, dt: float | None) -> tuple[floa
     return duration, dt
 
 
+def announce_gains(plan, command: str) -> None:
+    """Say on stderr which gains ``plan`` flies when the scenario did not give them all:
+    the certified uniform pair the stack picked, and each follower's own pair."""
+    if plan.gains_source == "certified":
+        print(
+            f"mission {command}: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
+            file=sys.stderr,
+        )
+    if plan.vehicle_gains:
+        own = ", ".join(f"{vid} ({a:g}, {b:g})" for vid, a, b, _ in plan.vehicle_gains)
+        print(f"mission {command}: followers' own gains (C1, C2): {own}", file=sys.stderr)
+
+
 def check_output_file(target: str | None, flag: str = "--json") -> None:
     """Refuse an unwritable --json PATH before any work is done ('-' is stdout)."""
     if not target or target == "-":

@@ -2,7 +2,15 @@
 
 import sys
 
-from mission.cli._common import Progress, check_output_file, prepare_output_dir, result_line, run_length, write_json
+from mission.cli._common import (
+    Progress,
+    announce_gains,
+    check_output_file,
+    prepare_output_dir,
+    result_line,
+    run_length,
+    write_json,
+)
 from mission.plan import build_plan, require_flyable
 from mission.scenario import load_scenario
 from mission.sim.run import DEFAULT_ENGINE, ENGINES, simulate
@@ -39,14 +47,7 @@ def run(args) -> int:
     prepare_output_dir(args.plot)
     plan = build_plan(scenario)
     require_flyable(plan)
-    if plan.gains_source == "certified":
-        print(
-            f"mission sim: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
-            file=sys.stderr,
-        )
-    if plan.vehicle_gains:
-        own = ", ".join(f"{vid} ({a:g}, {b:g})" for vid, a, b, _ in plan.vehicle_gains)
-        print(f"mission sim: followers' own gains (C1, C2): {own}", file=sys.stderr)
+    announce_gains(plan, "sim")
     progress = Progress(f"sim {scenario.name}")
     summary, result = simulate(plan, duration, dt, engine=args.engine, traces=bool(args.plot), progress=progress)
     progress.done()

@@ -295,12 +295,7 @@ def _gains(args: argparse.Namespace, plan, opts):
         path, _ = write_designed_scenario(opts.scenario_path, design.design, opts.log_dir)
         print(f"mission swarm: the swarm flies {path}", file=sys.stderr, flush=True)
         return design.design.plan, dataclasses.replace(opts, scenario_path=path)
-    if plan.gains_source == "certified":
-        print(
-            f"mission swarm: gains not in the scenario: using certified C1 = {plan.c1:g}, C2 = {plan.c2:g}",
-            file=sys.stderr,
-        )
-    if plan.vehicle_gains:
-        own = ", ".join(f"{vid} ({a:g}, {b:g})" for vid, a, b, _ in plan.vehicle_gains)
-        print(f"mission swarm: followers' own gains (C1, C2): {own}", file=sys.stderr)
+    from mission.cli._common import announce_gains
+
+    announce_gains(plan, "swarm")
     return plan, opts
