@@ -19,20 +19,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
+from vehicles.turbulence import FT, GUST_DT_S, W20_FPS, DrydenGust
 
-from vehicles.turbulence import (
-    FT,
-    GUST_DT_S,
-    W20_FPS,
-    DrydenGust,
-    gust_coefficients,
-    gust_initial,
-    gust_output,
-    gust_step,
-)
-
-VERTICAL_STREAM = 1  # the vertical gust's noise: its own stream, so the horizontal one stays the mock's
+# The vertical gust's noise channel (vehicles.turbulence.stream_keys): the same counter-based
+# generator as the horizontal gusts on a stream of its own, so the horizontal ones stay the mock's.
+VERTICAL_STREAM = 1
 
 
 def vertical_parameters(level: str, height_m: float) -> tuple[float, float]:
@@ -46,30 +37,30 @@ class ScenarioGusts:
 
     def __init__(self, level: str, height_m: float, airspeed_mps: float, seed: int, vehicle_id: int):
         self._horizontal = DrydenGust(level, height_m, airspeed_mps, seed, vehicle_id)
-        sigma_w, scale_w = vertical_parameters(level, height_m)
-        # The vertical Dryden form is the lateral one with L_w: take the lateral channel.
-        self._coef_w = gust_coefficients(sigma_w, scale_w, airspeed_mps, GUST_DT_S)
-        self._rng_w = np.random.default_rng([int(seed), int(vehicle_id), VERTICAL_STREAM])
-        self._state_w = gust_initial(self._coef_w, self._rng_w.standard_normal(3))
+        # The vertical Dryden form is the lateral one with L_w: the lateral output of a gust made
+        # with (sigma_w, L_w) on the vertical channel.
+        self._vertical = DrydenGust(
+            level,
+            height_m,
+            airspeed_mps,
+            seed,
+            vehicle_id,
+            channel=VERTICAL_STREAM,
+            parameters=vertical_parameters(level, height_m),
+        )
         self._uv = self._horizontal.step()
+        self._w = self._vertical.step()[1]
         self._clock = 0.0
-
-    def _vertical_step(self) -> None:
-        if self._coef_w[11] > 0.0:
-            n = self._rng_w.standard_normal(3)
-            self._state_w = np.array(gust_step(*self._state_w, *n, *self._coef_w[:9]))
 
     def advance(self, dt_s: float) -> None:
         self._clock += dt_s
         while self._clock >= GUST_DT_S - 1e-12:
             self._clock -= GUST_DT_S
             self._uv = self._horizontal.step()
-            self._vertical_step()
+            self._w = self._vertical.step()[1]
 
     def ned(self, yaw_rad: float) -> tuple[float, float, float]:
         """The gust now, north / east / down; ``u`` along and ``v`` left of the air heading."""
         ug, vg = self._uv
         s, c = math.sin(yaw_rad), math.cos(yaw_rad)
-        u, z1, z2 = self._state_w
-        _, wg = gust_output(u, z1, z2, self._coef_w[9], self._coef_w[10])
-        return ug * c + vg * s, ug * s - vg * c, float(wg)
+        return ug * c + vg * s, ug * s - vg * c, self._w

@@ -17,7 +17,8 @@ Longitudinal gust: first-order, ``Phi_u ~ 1 / (1 + (L_u Omega)^2)``, autocorrela
 the update interval (state transition ``Phi = e^(A dt)``, noise covariance ``P - Phi P Phi^T``
 from the stationary covariance ``P``), so the statistics do not depend on the step.
 The gusts are along (``u``) and to the left of (``v``) the air heading, frozen field passed at
-the airspeed ``V``; vertical gusts are not modelled (altitude is held by the autopilot).
+the airspeed ``V``; vertical gusts are not modelled here (altitude is held by the autopilot);
+the JSBSim backend makes one from :class:`DrydenGust` on a channel of its own (sim_bridge.gusts).
 """
 
 import math
@@ -170,11 +171,19 @@ def mix64(z):
     return z ^ (z >> _S31)
 
 
-def stream_keys(seed, vehicle_id) -> np.ndarray:
-    """The noise key (uint64, shape of the inputs, at least 1-d) of each (scenario seed, vehicle id)."""
+def stream_keys(seed, vehicle_id, channel: int = 0) -> np.ndarray:
+    """The noise key (uint64, shape of the inputs, at least 1-d) of each (scenario seed, vehicle id).
+
+    ``channel`` 0 is the horizontal gusts' stream, the one every engine and the mock fly. Another
+    channel (the JSBSim backend's vertical gust) hashes its number into that key the way the id is
+    hashed into the seed's, so its normals are a stream of their own from the same generator and
+    channel 0 is left as it was."""
+    if channel < 0:
+        raise ValueError(f"gust noise channel must be >= 0, got {channel}")
     s = np.atleast_1d(np.asarray(seed, dtype=np.int64)).astype(np.uint64)
     i = np.atleast_1d(np.asarray(vehicle_id, dtype=np.int64)).astype(np.uint64)
-    return mix64(mix64(s + _GAMMA) ^ i)
+    key = mix64(mix64(s + _GAMMA) ^ i)
+    return key if channel == 0 else mix64(key ^ np.uint64(channel))
 
 
 # Series coefficients (exact reciprocals, so no table to get wrong): 1/(2k+1) for the log,
@@ -244,14 +253,26 @@ class DrydenGust:
 
     The noise is :func:`gust_normals` of the batch engines at the same counters (0 the initial
     state, k the k-th update), so a scenario's vehicle meets the same gust sequence here as in
-    ``mission sim``."""
+    ``mission sim``. ``channel`` and ``parameters`` (``(sigma, L)``, default
+    :func:`dryden_parameters`) make another gust of the same form on its own noise stream (the
+    JSBSim backend's vertical gust is the lateral form with ``sigma_w``, ``L_w``)."""
 
     BLOCK = 256  # updates whose normals are made in one array call (~1 us each, not ~100)
 
-    def __init__(self, level: str, altitude_m: float, airspeed_mps: float, seed: int, vehicle_id: int):
-        sigma, scale = dryden_parameters(level, altitude_m)
+    def __init__(
+        self,
+        level: str,
+        altitude_m: float,
+        airspeed_mps: float,
+        seed: int,
+        vehicle_id: int,
+        *,
+        channel: int = 0,
+        parameters: tuple[float, float] | None = None,
+    ):
+        sigma, scale = dryden_parameters(level, altitude_m) if parameters is None else parameters
         self.coef = gust_coefficients(sigma, scale, airspeed_mps, GUST_DT_S)
-        self.key = stream_keys(seed, vehicle_id)
+        self.key = stream_keys(seed, vehicle_id, channel)
         self.updates = 0
         self._block = np.zeros((0, 3))
         self._first = 0  # the update number of the block's first row

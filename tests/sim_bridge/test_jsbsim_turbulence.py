@@ -12,9 +12,19 @@ import numpy as np
 import pytest
 
 from sim_bridge.backend import JSBSIM_MILSPEC, JSBSimBackend
-from sim_bridge.gusts import ScenarioGusts, vertical_parameters
+from sim_bridge.gusts import VERTICAL_STREAM, ScenarioGusts, vertical_parameters
 from tests.sim_bridge.conftest import ORIGIN_ALT_M, fly, initial
-from vehicles.turbulence import GUST_DT_S, DrydenGust, dryden_parameters
+from vehicles.turbulence import (
+    GUST_DT_S,
+    DrydenGust,
+    dryden_parameters,
+    gust_coefficients,
+    gust_initial,
+    gust_normals,
+    gust_output,
+    gust_step,
+    stream_keys,
+)
 
 FT = 0.3048
 
@@ -95,6 +105,72 @@ def test_horizontal_gusts_are_the_mocks_for_the_same_seed():
     s, c = math.sin(yaw), math.cos(yaw)
     assert np.allclose(ned[:, 0], uv[:, 0] * c + uv[:, 1] * s)
     assert np.allclose(ned[:, 1], uv[:, 0] * s - uv[:, 1] * c)
+
+
+def _vertical_streams(level, airspeed, seed, ids, n_steps):
+    """The vertical gusts of vehicles ``ids`` of scenario ``seed``, as arrays: the lateral Dryden
+    form with (sigma_w, L_w), driven by the counter-based normals of the vertical channel."""
+    coef = gust_coefficients(*vertical_parameters(level, 100.0), airspeed, GUST_DT_S)
+    keys = stream_keys(np.full(len(ids), seed), ids, VERTICAL_STREAM)
+
+    def normals(k):
+        return np.array(gust_normals(keys, np.full(keys.shape, k, dtype=np.uint64)))
+
+    state = gust_initial(np.tile(coef, (len(ids), 1)), normals(0).T).T
+    out = np.empty((n_steps, len(ids)))
+    for k in range(n_steps):
+        state = np.array(gust_step(*state, *normals(k + 1), *coef[:9]))
+        out[k] = gust_output(*state, coef[9], coef[10])[1]
+    return out
+
+
+def test_the_vertical_gust_is_the_counter_based_stream_of_its_own_channel():
+    """Bit for bit the arrays' stream on the vertical key: the one generator, not a second."""
+    down = _ned_series(ScenarioGusts("moderate", 100.0, 30.0, seed=5, vehicle_id=4), 20.0)[:, 2]
+    # ScenarioGusts makes update 1 at construction (as the mock does): its series starts at update 2.
+    assert np.array_equal(down, _vertical_streams("moderate", 30.0, 5, np.array([4]), len(down) + 1)[1:, 0])
+
+
+@pytest.mark.parametrize("level", ["light", "moderate", "severe"])
+def test_vertical_gust_has_the_milspec_sigma_w_and_l_w_within_ten_percent(level):
+    airspeed = 33.0
+    sigma_w, scale_w = vertical_parameters(level, 100.0)
+    w = _vertical_streams(level, airspeed, 4, np.arange(1, 41), 6000)  # 1-2% off in trials
+    assert w.std() == pytest.approx(sigma_w, rel=0.10)
+    lag = int(round(scale_w / (airspeed * GUST_DT_S)))  # frozen field: lag k is k dt V metres
+    xi = lag * GUST_DT_S * airspeed
+    rho = float(np.mean(w[:-lag] * w[lag:]) / np.mean(w * w))
+    lo, hi = 0.3 * scale_w, 3.0 * scale_w  # rho = exp(-xi / L)(1 - xi / 2L), increasing in L
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if math.exp(-xi / mid) * (1 - xi / (2 * mid)) < rho else (lo, mid)
+    assert 0.5 * (lo + hi) == pytest.approx(scale_w, rel=0.10)
+
+
+def test_vertical_gust_is_seeded_and_repeatable():
+    def down(seed, vehicle_id):
+        return _ned_series(ScenarioGusts("light", 100.0, 33.0, seed, vehicle_id), 10.0)[:, 2].tolist()
+
+    assert down(3, 2) == down(3, 2)
+    assert down(3, 2) != down(4, 2) and down(3, 2) != down(3, 1)
+
+
+def test_vertical_noise_is_independent_of_the_horizontal_stream():
+    n = 200_000
+    seeds, ids = np.arange(n) // 7, np.arange(n) % 7 + 1
+    counters = np.full(n, 5, dtype=np.uint64)
+    horizontal = gust_normals(stream_keys(seeds, ids), counters)
+    vertical = gust_normals(stream_keys(seeds, ids, VERTICAL_STREAM), counters)
+    for h in horizontal:
+        for v in vertical:
+            assert abs(np.corrcoef(h, v)[0, 1]) < 5 / math.sqrt(n)
+    for v in vertical:
+        assert abs(v.mean()) < 5 / math.sqrt(n) and v.std() == pytest.approx(1.0, abs=0.01)
+    # And in the gusts themselves: one aircraft's down gust against its north and east ones.
+    ned = _ned_series(ScenarioGusts("moderate", 100.0, 33.0, seed=4, vehicle_id=2), 4000.0)
+    n_independent = len(ned) * GUST_DT_S * 33.0 / (2 * 100.0)  # ~one sample per two scale lengths
+    for axis in (0, 1):
+        assert abs(np.corrcoef(ned[:, axis], ned[:, 2])[0, 1]) < 4 / math.sqrt(n_independent)
 
 
 def test_no_turbulence_gives_no_gusts():
