@@ -418,17 +418,19 @@ class AgentCore:
         u = float(saturate(demand, self.p.u_min, self.p.u_max))
         saturated = u != demand or (self.p.is_leader and (u <= self.p.u_min or u >= self.p.u_max))
         hops, root = self._hops_root(fresh)
-        bank, airspeed = float(bank_from_turn_rate(u, own.speed_mps)), None
+        bank, airspeed, course_error = float(bank_from_turn_rate(u, own.speed_mps)), None, None
         # In a safe hold or once handed over the aircraft flies a plain orbit: no course hold.
         w = steer_held(self.p.wind, self._course, own, u, plain=self._hold.holding or self._hold.handed_over)
         if w is not None:
             bank, airspeed, saturated = w.bank_rad, w.airspeed_mps, saturated or w.saturated
+            course_error = w.course_error_rad
         return Command(
             time_s=now,
             u_cmd=u,
             u_demand=demand,
             bank_rad=bank,
             airspeed_mps=airspeed,
+            course_error_rad=course_error,
             saturated=saturated,
             out_neighbour=self._sel.neighbour,
             hops=hops,

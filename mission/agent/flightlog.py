@@ -44,9 +44,11 @@ import msgspec
 from vehicles.logwrite import GuardedWriter
 from vehicles.tlog import TlogWriter, VehicleClock, tlog_name
 
+# Every field of a tick record, as written (mission.agent.runner.tick_record, plus the line number
+# "n"); docs/guides/monitor-and-reports.md#tick-records lists the same (tests/docs/).
 TICK_FIELDS = (
-    "t", "n", "wall", "x", "y", "gamma", "speed", "u", "u_cmd", "u_dem", "bank", "sat", "out", "hops", "root",
-    "nbr_t", "nbr_seq", "phase", "late", "skipped",
+    "t", "n", "wall", "sent", "utc", "x", "y", "z", "gamma", "speed", "u", "u_cmd", "u_dem", "bank", "sat",
+    "out", "hops", "root", "nbr_t", "nbr_seq", "phase", "ce", "late", "skipped", "override",
 )  # fmt: skip
 FSYNC_PERIOD_S = 1.0  # wall seconds between fsyncs of a log being written
 BUS_RECORD_PERIOD_S = 1.0  # vehicle seconds between bus-counter lines (when they changed)

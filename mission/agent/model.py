@@ -169,3 +169,6 @@ class Command:
     events: tuple[str, ...] = ()
     steer: bool = True  # False: send no setpoint (a long safe hold handed over to the vehicle's failsafe)
     airspeed_mps: float | None = None  # in wind (ground mode): the ground-speed hold's airspeed setpoint
+    # In wind (ground mode): the course error (rad) the course hold flew out this tick (0 in a
+    # safe hold's plain orbit); None without the ground-frame law (still air, air mode, no course).
+    course_error_rad: float | None = None

@@ -176,6 +176,7 @@ def tick_record(
         "nbr_t": cmd.neighbour_time_s,
         "nbr_seq": cmd.neighbour_seq,
         "phase": cmd.phase,
+        "ce": cmd.course_error_rad,
         "late": late,
         "skipped": skipped,
         "override": override,

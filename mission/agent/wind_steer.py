@@ -39,14 +39,16 @@ class WindSteerParams:
 
 @dataclass(frozen=True)
 class WindSteer:
-    """``bank_rad`` (+ right), ``airspeed_mps`` setpoint, whether the hold saturated, and the
+    """``bank_rad`` (+ right), ``airspeed_mps`` setpoint, whether the hold saturated, the
     course rate (rad/s, + left) the two ask for: ``u`` unless the bank limit clipped it (the
-    course hold's reference integrates it, mission.agent.course_hold)."""
+    course hold's reference integrates it, mission.agent.course_hold), and the course error
+    (rad) the hold flew out for it (the flight log's ``ce``)."""
 
     bank_rad: float
     airspeed_mps: float
     saturated: bool
     course_rate_radps: float
+    course_error_rad: float = 0.0
 
 
 def steer_in_wind(
@@ -73,7 +75,7 @@ def steer_in_wind(
     want_lat = (ground_speed * u - rate * sin_c) / max(cos_c, wind.CRAB_COS_MIN)
     saturated = rate != demand or lat != want_lat
     told = float(ground_rates(ground_speed, rate, lat, cos_c, sin_c)[0])
-    return WindSteer(float(bank_from_lateral(lat)), float(setpoint), bool(saturated), told)
+    return WindSteer(float(bank_from_lateral(lat)), float(setpoint), bool(saturated), told, float(course_error))
 
 
 def wind_steer_params(scenario, spec) -> WindSteerParams | None:

@@ -5,20 +5,27 @@ set of peers and records what is published; the runner must turn each due sample
 one tick (setpoint, state message, log line) and count skipped and late ticks (docs/ARCHITECTURE.md#time).
 """
 
+import dataclasses
 import json
+import math
 import threading
 from unittest.mock import create_autospec
 
 import pytest
 
-from mission.agent.core import AgentCore
+from mission.agent.core import AgentCore, params_from_plan
+from mission.agent.course_hold import MAX_COURSE_ERROR_RAD
 from mission.agent.flightlog import FlightLog, read_flight_log
 from mission.agent.runner import AgentRunner
 from mission.bus import StateMessage, SwarmBus
 from mission.bus.inbox import BusStats, Heard
 from mission.errors import LinkLost, LinkTimeout
+from mission.guidance.wind import wind_vector_enu
 from mission.link.base import VehicleLink, VehicleState
+from mission.plan import build_plan
+from mission.scenario import load_scenario
 from tests.agent.params import agent_params, leader_params
+from tests.conftest import CONFIG
 from vehicles.limits import bank_from_turn_rate
 
 RATE_HZ = 20.0
@@ -305,3 +312,55 @@ def test_a_follower_waiting_on_its_tree_edge_hears_it_alone_until_the_wait_is_ov
     assert bus.followed[4:] == [1] * 4 and wide[4:] == [False] * 4
     _, events = _records(tmp_path / "f.jsonl")
     assert any("out-neighbour 1" in e["event"] and "order wait timed out" in e["event"] for e in events)
+
+
+def _on_orbit_in_wind(core, seconds=3.0, swing_at_s=1.5, swing_rad=0.1):
+    """Leader 1 of config/wind.toml on its orbit at its ground speed in the 6.5 m/s wind, its GPS
+    course turning at the orbit rate, plus a gust's swing of the course at ``swing_at_s``."""
+    plan = build_plan(load_scenario(CONFIG / "wind.toml"))
+    r = plan.vehicle(1).orbit_radius
+    v = core.p.wind.ground_speed_mps
+    we, wn = wind_vector_enu(6.5, 250.0)
+    out = []
+    for k in range(int(round(seconds * RATE_HZ))):
+        t = k / RATE_HZ
+        th = v * t / r  # counter-clockwise (orbit direction +1)
+        course = th + math.pi / 2 + (swing_rad if t >= swing_at_s - 1e-9 else 0.0)
+        ge, gn = v * math.cos(course), v * math.sin(course)
+        ae, an = ge - we, gn - wn
+        out.append(
+            dataclasses.replace(
+                _state(t, x=r * math.cos(th), y=r * math.sin(th), gamma=math.atan2(an, ae)),
+                course_rad=course, velocity_enu_mps=(ge, gn, 0.0), airspeed_mps=math.hypot(ae, an),
+                groundspeed_mps=v, turn_rate_radps=v / r,
+            )
+        )  # fmt: skip
+    return out
+
+
+def test_the_log_records_the_course_hold_error_in_wind_and_null_in_still_air(tmp_path):
+    plan = build_plan(load_scenario(CONFIG / "wind.toml"))
+    assert plan.vehicle(1).orbit_direction == 1
+    core = AgentCore(params_from_plan(plan, 1))
+    samples = _on_orbit_in_wind(core)
+    stop = threading.Event()
+    runner = AgentRunner(core, _scripted_link(samples, stop), FakeBus(), FlightLog(tmp_path / "w.jsonl", {}), SPEED)
+    runner.run(stop, max_wall_s=30.0)
+    runner.log.close()
+    ticks, _ = _records(tmp_path / "w.jsonl")
+    assert len(ticks) == len(samples)
+    before = [r["ce"] for r in ticks if r["t"] < 1.5 - 1e-9]
+    after = [r["ce"] for r in ticks if r["t"] >= 1.5 - 1e-9]
+    # Flying what it is told (the orbit rate): no error; the gust's swing: the swing, at once. The
+    # scripted course then ignores the hold's correction, which the estimate counts as more error.
+    assert max(abs(e) for e in before) < 1e-6
+    assert after[0] == pytest.approx(0.1, abs=1e-3)
+    assert all(0.1 - 1e-3 <= e <= MAX_COURSE_ERROR_RAD for e in after)
+
+    stop = threading.Event()
+    link = _scripted_link([_state(k * 0.05, x=0.5 * k) for k in range(10)], stop)
+    runner = AgentRunner(_leader_core(), link, FakeBus(), FlightLog(tmp_path / "s.jsonl", {}), SPEED)
+    runner.run(stop, max_wall_s=30.0)
+    runner.log.close()
+    ticks, _ = _records(tmp_path / "s.jsonl")
+    assert len(ticks) == 10 and all("ce" in r and r["ce"] is None for r in ticks)  # no [wind]: null

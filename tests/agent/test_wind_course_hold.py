@@ -1,5 +1,6 @@
 """The agent's course hold: the course error estimated from the GPS course (mission.agent.course_hold)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -51,6 +52,7 @@ def _fly(wind_mps: float, roll_tau_s: float, gust_at_s: float | None = None, gus
         course = math.atan2(vn, ve)
         own = OwnState(t, state[0], state[1], course, state[5], 0.0, math.hypot(ve, vn), math.pi / 2 - state[3])
         cmd = core.step(own, {})
+        assert cmd.course_error_rad == core.course_error_rad  # what the flight log records as "ce"
         rows.append((t, core.course_error_rad, course, on))
         h = dt / sub
         for _ in range(sub):
@@ -106,7 +108,8 @@ def test_steering_flies_the_hold_as_the_engines_and_tells_the_rate_it_can_get():
     p = wind_steer_params(sc, sc.vehicle(1))
     held = steer_in_wind(p, 0.05, 24.0, 22.0, 0.9, 1.0, course_error=0.08)
     plain = steer_in_wind(p, 0.05 - COURSE_HOLD_GAIN * 0.08, 24.0, 22.0, 0.9, 1.0)
-    assert held == plain and held.course_rate_radps == pytest.approx(0.05 - COURSE_HOLD_GAIN * 0.08, abs=1e-12)
+    assert dataclasses.replace(held, course_error_rad=0.0) == plain and held.course_error_rad == 0.08
+    assert held.course_rate_radps == pytest.approx(0.05 - COURSE_HOLD_GAIN * 0.08, abs=1e-12)
     clipped = steer_in_wind(p, 0.2, 24.0, 22.0, 0.9, 1.0, course_error=-0.3)  # past the bank limit
     assert clipped.saturated and 0.0 < clipped.course_rate_radps < 0.2 + COURSE_HOLD_GAIN * 0.3 - 0.05
 
@@ -149,8 +152,8 @@ def test_still_air_scenario_has_no_course_hold():
     plan = build_plan(load_scenario(CONFIG / "realistic.toml"))
     core = AgentCore(params_from_plan(plan, 2))
     for k, course in enumerate((0.0, 0.2, 0.4)):
-        core.step(OwnState(k * 0.05, 0.0, 0.0, course, 30.0, 0.0, 30.0, course), {})
-        assert core.course_error_rad == 0.0
+        cmd = core.step(OwnState(k * 0.05, 0.0, 0.0, course, 30.0, 0.0, 30.0, course), {})
+        assert core.course_error_rad == 0.0 and cmd.course_error_rad is None  # the log's "ce": null
 
 
 angles = st.floats(-1e3, 1e3)

@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from mission.agent.course_hold import MAX_COURSE_ERROR_RAD
 from mission.agent.flightlog import latest_log, read_flight_log
 from mission.plan import build_plan
 from mission.report import summarise
@@ -37,6 +38,11 @@ def test_mock_swarm_in_wind_holds_its_orbits_with_the_ground_frame_law(tmp_path)
         lo, hi = spec.airspeed_bounds
         assert max(airspeed) - min(airspeed) > 8.0, (vp.id, min(airspeed), max(airspeed))
         assert lo - 0.5 <= min(airspeed) and max(airspeed) <= hi + 0.5
+        # The course hold's error, logged per tick ("ce"): the light gusts' swings of the course
+        # (a few hundredths of a radian), within the hold's clamp.
+        ce = [r["ce"] for r in window]
+        assert all(isinstance(e, float) and abs(e) <= MAX_COURSE_ERROR_RAD for e in ce), vp.id
+        assert 0.005 < max(abs(e) for e in ce), (vp.id, max(abs(e) for e in ce))
     # The summary `mission swarm` prints, from the same logs: judged by the wind rule (light
     # turbulence: the 5% band on lap means), with the batch simulator's wind keys.
     summary = summarise(plan, [tmp_path], name, "swarm-mock", flown).summary
