@@ -17,10 +17,11 @@ and judges every aircraft by the same rule: within 1% of its expected radius and
 last 10% of the run. The certificates stay in the answer: they say *why* a flight fails.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from mission.check.finding import FAIL, OK, Finding
-from mission.plan import Plan
+from mission.plan import Plan, VehiclePlan
 
 
 @dataclass(frozen=True)
@@ -31,12 +32,34 @@ class Flown:
     saturated_s: float  # s with the command clipped
 
 
+# A flight line's verdict on one aircraft: (passed, message, data), or None for no line.
+Verdict = tuple[bool, str, dict] | None
+
+
+def fly_many(plans: list[Plan], duration_s: float, dt_s: float) -> list[dict[int, Flown]]:
+    """Every aircraft of each of ``plans`` flown by the batch kernel, all in one call: one
+    {id: Flown} per plan, in order."""
+    from mission.sim.run import simulate_many  # numba loads only when a check runs
+
+    return [flown_from(s) for s in simulate_many(plans, duration_s, dt_s)]
+
+
 def fly(plan: Plan, duration_s: float, dt_s: float) -> dict[int, Flown]:
     """Every aircraft of ``plan`` flown by the batch kernel: {id: Flown}."""
-    from mission.sim.run import simulate  # numba loads only when a check runs
+    (flown,) = fly_many([plan], duration_s, dt_s)
+    return flown
 
-    summary, _ = simulate(plan, duration_s, dt_s)
-    return flown_from(summary)
+
+def flight_lines(plan: Plan, check: str, judge: Callable[[VehiclePlan], Verdict]) -> list[Finding]:
+    """The ``check`` line of every aircraft ``judge`` has a verdict on, OK or FAIL, in plan order
+    (the flight line here, the wind-flight line in mission.check.wind_flight)."""
+    out = []
+    for vp in plan.vehicles:
+        verdict = judge(vp)
+        if verdict is not None:
+            passed, msg, data = verdict
+            out.append(Finding(OK if passed else FAIL, check, msg, vp.id, data))
+    return out
 
 
 def flown_from(summary: dict) -> dict[int, Flown]:
@@ -52,24 +75,28 @@ def follower_findings(
 ) -> list[Finding]:
     """One line per follower that has a leader to follow: did it reach its orbit in the run?
     ``theory_failed``: followers a theory line already fails (the flight line then points there)."""
-    out = []
-    for vp in plan.vehicles:
+
+    def judge(vp: VehiclePlan) -> Verdict:
         if vp.role != "follower" or vp.omega_root is None:
-            continue
+            return None
         f = flown[vp.id]
         data = {"converged": f.converged, "t_converged": f.t_converged, "radius_final": f.radius_final}
         if f.converged:
-            msg = f"flown, within 1% of its orbit ({vp.radius_expected:.1f} m) from t = {f.t_converged:.1f} s of {duration_s:g} s"
-            out.append(Finding(OK, "flight", msg, vp.id, data))
-            continue
-        end = "-" if f.radius_final is None else f"{f.radius_final:.1f}"
-        msg = (
-            f"flown from its start, it is not within 1% of its orbit over the last 10% of the {duration_s:g} s run "
-            f"(ends {end} m from the target, expected {vp.radius_expected:.1f} m; command clipped "
-            f"{f.saturated_s:.0f} s){_why(plan, vp, vp.id in theory_failed)}"
-        )
-        out.append(Finding(FAIL, "flight", msg, vp.id, data))
-    return out
+            orbit = f"within 1% of its orbit ({vp.radius_expected:.1f} m)"
+            return True, f"flown, {orbit} from t = {f.t_converged:.1f} s of {duration_s:g} s", data
+        return False, _not_converged(vp, f, duration_s) + _why(plan, vp, vp.id in theory_failed), data
+
+    return flight_lines(plan, "flight", judge)
+
+
+def _not_converged(vp: VehiclePlan, f: Flown, duration_s: float) -> str:
+    """The flight line of a follower not in the band at the end of the run (its hint follows)."""
+    end = "-" if f.radius_final is None else f"{f.radius_final:.1f}"
+    return (
+        f"flown from its start, it is not within 1% of its orbit over the last 10% of the {duration_s:g} s run "
+        f"(ends {end} m from the target, expected {vp.radius_expected:.1f} m; command clipped "
+        f"{f.saturated_s:.0f} s)"
+    )
 
 
 def _why(plan: Plan, vp, theory_says: bool) -> str:

@@ -13,9 +13,9 @@ certified by flight; one that does not fails, naming the directions.
 
 import dataclasses
 
-from mission.check.finding import FAIL, OK, Finding
-from mission.check.flight import Flown, flown_from
-from mission.plan import Plan
+from mission.check.finding import Finding
+from mission.check.flight import Flown, Verdict, flight_lines, fly_many
+from mission.plan import Plan, VehiclePlan
 from mission.plan.wind_feasibility import design_wind
 
 DIRECTIONS = 8
@@ -29,8 +29,6 @@ def wind_directions(plan: Plan) -> list[float]:
 
 def fly_wind_directions(plan: Plan, duration_s: float, dt_s: float) -> dict[float, dict[int, Flown]]:
     """{from_deg: {id: Flown}} for the plan in the design wind from every direction ({} in still air)."""
-    from mission.sim.run import simulate_many  # numba loads only when a check runs
-
     sc = plan.scenario
     w = design_wind(sc)
     if sc.wind is None or w <= 0:
@@ -42,8 +40,7 @@ def fly_wind_directions(plan: Plan, duration_s: float, dt_s: float) -> dict[floa
         dataclasses.replace(plan, scenario=dataclasses.replace(sc, wind=dataclasses.replace(sc.wind, speed_mps=w, from_deg=d, turbulence="none")))
         for d in dirs
     ]  # fmt: skip
-    summaries = simulate_many(plans, duration_s, dt_s)
-    return {d: flown_from(s) for d, s in zip(dirs, summaries)}
+    return dict(zip(dirs, fly_many(plans, duration_s, dt_s), strict=True))
 
 
 def wind_flight_findings(plan: Plan, flown: dict[float, dict[int, Flown]], duration_s: float) -> list[Finding]:
@@ -51,10 +48,10 @@ def wind_flight_findings(plan: Plan, flown: dict[float, dict[int, Flown]], durat
     if not flown:
         return []
     w = design_wind(plan.scenario)
-    out = []
-    for vp in plan.vehicles:
+
+    def judge(vp: VehiclePlan) -> Verdict:
         if vp.omega_root is None:
-            continue
+            return None
         runs = {d: f[vp.id] for d, f in flown.items()}
         missed = [d for d, f in runs.items() if not f.converged]
         data = {
@@ -69,8 +66,7 @@ def wind_flight_findings(plan: Plan, flown: dict[float, dict[int, Flown]], durat
                 f"flown in the {w:g} m/s design wind from {len(runs)} directions: converged in every one, "
                 f"the slowest at t = {runs[slow_dir].t_converged:.1f} s (from {slow_dir:.0f} deg)"
             )
-            out.append(Finding(OK, "wind-flight", msg, vp.id, data))
-            continue
+            return True, msg, data
         where = ", ".join(f"{d:.0f}" for d in missed)
         ends = ", ".join("-" if runs[d].radius_final is None else f"{runs[d].radius_final:.0f} m" for d in missed)
         msg = (
@@ -78,8 +74,9 @@ def wind_flight_findings(plan: Plan, flown: dict[float, dict[int, Flown]], durat
             f"{duration_s:g} s run with the wind from {where} deg (ends {ends} from the target, expected "
             f"{vp.radius_expected:.0f} m): its gains are not certified against this wind by flight"
         )
-        out.append(Finding(FAIL, "wind-flight", msg, vp.id, data))
-    return out
+        return False, msg, data
+
+    return flight_lines(plan, "wind-flight", judge)
 
 
 def batch_converged(flown: dict[float, dict[int, Flown]]) -> bool | None:
