@@ -8,6 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests.sim.gust_streams import gust_streams
+from tests.sim.gust_streams import update_normals as _normals
 from vehicles.turbulence import (
     GUST_DT_S,
     DrydenGust,
@@ -35,21 +37,12 @@ def test_parameters_are_the_milspec_figures(level):
     assert dryden_parameters("none", 100.0)[0] == 0.0
 
 
-def _normals(keys, update):
-    return np.array(gust_normals(keys, np.full(keys.shape, update, dtype=np.uint64)))
-
-
 def _streams(level, airspeed, n_streams=120, n_steps=30000, seed=4):
     """Gusts of ``n_streams`` vehicles (ids 1..n of scenario ``seed``) driven by the engines' noise."""
     sigma, scale = dryden_parameters(level, 100.0)
     coef = gust_coefficients(sigma, scale, airspeed, GUST_DT_S)
     keys = stream_keys(np.full(n_streams, seed), np.arange(1, n_streams + 1))
-    state = gust_initial(np.tile(coef, (n_streams, 1)), _normals(keys, 0).T).T
-    out = np.empty((n_steps, 2, n_streams))
-    for k in range(n_steps):
-        state = np.array(gust_step(*state, *_normals(keys, k + 1), *coef[:9]))
-        out[k] = gust_output(*state, coef[9], coef[10])
-    return out, sigma, scale
+    return gust_streams(coef, keys, n_steps), sigma, scale
 
 
 def _autocorrelation(series, lag):

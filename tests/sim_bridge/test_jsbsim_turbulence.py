@@ -13,18 +13,9 @@ import pytest
 
 from sim_bridge.backend import JSBSIM_MILSPEC, JSBSimBackend
 from sim_bridge.gusts import VERTICAL_STREAM, ScenarioGusts, vertical_parameters
+from tests.sim.gust_streams import gust_streams, update_normals
 from tests.sim_bridge.conftest import ORIGIN_ALT_M, fly, initial
-from vehicles.turbulence import (
-    GUST_DT_S,
-    DrydenGust,
-    dryden_parameters,
-    gust_coefficients,
-    gust_initial,
-    gust_normals,
-    gust_output,
-    gust_step,
-    stream_keys,
-)
+from vehicles.turbulence import GUST_DT_S, DrydenGust, dryden_parameters, gust_coefficients, stream_keys
 
 FT = 0.3048
 
@@ -112,16 +103,7 @@ def _vertical_streams(level, airspeed, seed, ids, n_steps):
     form with (sigma_w, L_w), driven by the counter-based normals of the vertical channel."""
     coef = gust_coefficients(*vertical_parameters(level, 100.0), airspeed, GUST_DT_S)
     keys = stream_keys(np.full(len(ids), seed), ids, VERTICAL_STREAM)
-
-    def normals(k):
-        return np.array(gust_normals(keys, np.full(keys.shape, k, dtype=np.uint64)))
-
-    state = gust_initial(np.tile(coef, (len(ids), 1)), normals(0).T).T
-    out = np.empty((n_steps, len(ids)))
-    for k in range(n_steps):
-        state = np.array(gust_step(*state, *normals(k + 1), *coef[:9]))
-        out[k] = gust_output(*state, coef[9], coef[10])[1]
-    return out
+    return gust_streams(coef, keys, n_steps)[:, 1, :]
 
 
 def test_the_vertical_gust_is_the_counter_based_stream_of_its_own_channel():
@@ -158,9 +140,8 @@ def test_vertical_gust_is_seeded_and_repeatable():
 def test_vertical_noise_is_independent_of_the_horizontal_stream():
     n = 200_000
     seeds, ids = np.arange(n) // 7, np.arange(n) % 7 + 1
-    counters = np.full(n, 5, dtype=np.uint64)
-    horizontal = gust_normals(stream_keys(seeds, ids), counters)
-    vertical = gust_normals(stream_keys(seeds, ids, VERTICAL_STREAM), counters)
+    horizontal = update_normals(stream_keys(seeds, ids), 5)
+    vertical = update_normals(stream_keys(seeds, ids, VERTICAL_STREAM), 5)
     for h in horizontal:
         for v in vertical:
             assert abs(np.corrcoef(h, v)[0, 1]) < 5 / math.sqrt(n)
