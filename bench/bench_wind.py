@@ -13,7 +13,12 @@
    accepts (its `wind` lines per scene, the gust margin included: a scene with a FAIL is refused).
 3. Kernel throughput: vehicle-steps/s in still air, steady wind and moderate turbulence.
 
-    python bench/bench_wind.py [--only chain|scenes|throughput] [--airspeed-scale LO HI] [--quick] [--json PATH]
+    python bench/bench_wind.py [--only chain|scenes|throughput] [--airspeed-scale LO HI]
+                               [--ratio R ...] [--level L ...] [--mode M ...] [--quick] [--json PATH]
+
+``--ratio`` / ``--level`` / ``--mode`` run the scenes of those w/V ratios (0.1 0.2 0.3), turbulence
+levels (none light moderate) and modes (ground air) only (default all; a cheap subset to iterate on,
+e.g. ``--only scenes --ratio 0.3 --level moderate --mode ground``, ~8 s).
 
 ``--json`` figures: ``chain`` {law: {ratio: [[min, max] | null per follower]}}, ``chain_kernel``
 {mode: {ratio: [[min, max]...]}}, ``leader_hold_m`` {mode: {ratio: half-width m}}, ``scenes``
@@ -92,7 +97,7 @@ def chain_figures(quick):
     return chain, kernel, hold
 
 
-def scene_figures(quick, airspeed_scale=(0.6, 1.4)):
+def scene_figures(quick, airspeed_scale=(0.6, 1.4), ratios=RATIOS, levels=LEVELS, modes=("ground", "air")):
     import dataclasses
 
     base = load_scenario(CONFIG / "realistic.toml")
@@ -103,9 +108,9 @@ def scene_figures(quick, airspeed_scale=(0.6, 1.4)):
     dirs = DIRECTIONS[::4] if quick else DIRECTIONS
     duration = 600.0
     keys, plans, accepted = [], [], []
-    for mode in ("ground", "air"):
-        for ratio in RATIOS:
-            for level in LEVELS:
+    for mode in modes:
+        for ratio in ratios:
+            for level in levels:
                 for seed in range(1 if level == "none" else seeds):
                     for d in dirs:
                         sc = with_wind(base, ratio * 25.0, d, level, seed + 1, mode, airspeed_scale=airspeed_scale)
@@ -151,12 +156,13 @@ def scene_figures(quick, airspeed_scale=(0.6, 1.4)):
           "at range: the fraction that did not")  # fmt: skip
     print("   accepted: the fraction of scenes `mission check` accepts (wind lines), accepted worst: theirs")
     cols = f"{'in range':>8} {'at range':>8} {'accepted':>8} {'acc worst':>9} {'rms':>6} {'rms max':>7} {'encircle':>8} {'conv':>6}"
-    print(f"{'w/V':>4} {'turbulence':>10} | {'ground: worst':>13} {cols} | {'air: worst':>10} {cols}")
-    table = {"ground": {}, "air": {}}
-    for ratio in RATIOS:
-        for level in LEVELS:
+    heads = {"ground": f"{'ground: worst':>13} {cols}", "air": f"{'air: worst':>10} {cols}"}
+    print(f"{'w/V':>4} {'turbulence':>10} | " + " | ".join(heads[m] for m in modes))
+    table = {m: {} for m in modes}
+    for ratio in ratios:
+        for level in levels:
             row = []
-            for mode in ("ground", "air"):
+            for mode in modes:
                 c = out[(mode, ratio, level)]
                 fig = {"worst": c["worst"], "worst_in_range": c["worst_in_range"], "at_range": c["at_range"] / c["runs"],
                        "rms_worst": c["rms_worst"], "rms": (c["e2"] / c["runs"]) ** 0.5, "encircle": c["encircle"] / c["runs"],
@@ -167,9 +173,9 @@ def scene_figures(quick, airspeed_scale=(0.6, 1.4)):
                 row.append(f"{fig['worst']:>{13 if mode == 'ground' else 10}.2%} {fig['worst_in_range']:>8.2%} "
                            f"{fig['at_range']:>8.1%} {fig['accepted']:>8.0%} {acc:>9} {fig['rms']:>6.2%} {fig['rms_worst']:>7.2%} "
                            f"{fig['encircle']:>8.0%} {fig['converged']:>6.0%}")  # fmt: skip
-            print(f"{ratio:>4} {level:>10} | {row[0]} | {row[1]}")
+            print(f"{ratio:>4} {level:>10} | " + " | ".join(row))
     worst = {}
-    for mode in ("ground", "air"):
+    for mode in modes:
         cells = [c for k, c in out.items() if k[0] == mode]
         acc = [c["worst_accepted"] for c in cells if c["worst_accepted"] is not None]
         worst[mode] = {"all": max(c["worst"] for c in cells), "accepted": max(acc) if acc else None}
@@ -207,6 +213,10 @@ def main():
     ap.add_argument("--only", choices=("chain", "scenes", "throughput"), help="run one part")
     ap.add_argument("--airspeed-scale", nargs=2, type=float, default=(0.6, 1.4), metavar=("LO", "HI"),
                     help="scenes: every vehicle's airspeed range as LO..HI x its speed (default 0.6 1.4)")  # fmt: skip
+    ap.add_argument("--ratio", nargs="+", type=float, choices=RATIOS, default=RATIOS, help="scenes: w/V ratios to run")
+    ap.add_argument("--level", nargs="+", choices=LEVELS, default=LEVELS, help="scenes: turbulence levels to run")
+    ap.add_argument("--mode", nargs="+", choices=("ground", "air"), default=("ground", "air"),
+                    help="scenes: wind modes to run")  # fmt: skip
     add_common_args(ap)
     args = ap.parse_args()
     check_target(args.json)
@@ -216,7 +226,9 @@ def main():
     if args.only in (None, "scenes"):
         if not 0.0 < args.airspeed_scale[0] <= 1.0 <= args.airspeed_scale[1]:
             ap.error(f"--airspeed-scale: need 0 < LO <= 1 <= HI, got {args.airspeed_scale[0]} {args.airspeed_scale[1]}")
-        figures["scenes"], figures["scenes_worst"] = scene_figures(args.quick, tuple(args.airspeed_scale))
+        figures["scenes"], figures["scenes_worst"] = scene_figures(
+            args.quick, tuple(args.airspeed_scale), tuple(args.ratio), tuple(args.level), tuple(args.mode)
+        )
     if args.only in (None, "throughput"):
         figures["mvs"] = throughput(args.quick)
     write_report(args.json, "bench_wind", figures, args.quick)

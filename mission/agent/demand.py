@@ -20,9 +20,11 @@ leader_next_phase_unit = scalar(leader.leader_next_phase_unit)
 
 
 def law_speed(p: AgentParams, own: OwnState) -> float:
-    """The leader's feed-forward speed: ground speed under the ground-frame law, else airspeed."""
+    """The leader's feed-forward speed: its scenario speed under the ground-frame law (the wind
+    steer flies the law's course rate at the ground speed it gets, mission.guidance.wind.path_rate),
+    else airspeed."""
     if p.wind is not None and own.ground_speed_mps is not None:
-        return own.ground_speed_mps
+        return p.wind.ground_speed_mps
     return own.speed_mps
 
 

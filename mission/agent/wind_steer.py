@@ -58,10 +58,13 @@ def steer_in_wind(
     course: float,
     course_error: float = 0.0,
 ):
-    """The bank and airspeed setpoint that fly course rate ``u`` (rad/s, + left) at ground speed
-    ``p.ground_speed_mps``, with the course hold flying out ``course_error`` (rad, the gusts'
-    swing of the course: mission.agent.course_hold) as the engines do (``u - k_c e``);
-    ``heading``/``course`` CCW from east (rad), speeds m/s."""
+    """The bank and airspeed setpoint that fly the law's command ``u`` (rad/s, + left) at ground
+    speed ``p.ground_speed_mps`` (as ``u V_g / v``, its path, where the airspeed is pinned on its
+    range: mission.guidance.wind.path_rate), with the course hold flying out ``course_error``
+    (rad, the gusts' swing of the course: mission.agent.course_hold) as the engines do
+    (``u - k_c e``); ``heading``/``course`` CCW from east (rad), speeds m/s."""
+    lo, hi = p.airspeed_min_mps, p.airspeed_max_mps
+    u = wind.path_rate(wind.MODE_GROUND, p.ground_speed_mps, ground_speed, airspeed, u, lo, hi)
     u = wind.course_hold(wind.MODE_GROUND, u, course_error)
     crab = heading - course
     cos_c, sin_c = math.cos(crab), math.sin(crab)

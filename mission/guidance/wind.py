@@ -18,8 +18,18 @@ the course rate needs, about ``v u sin c``), clipped to the airframe's airspeed 
 the lateral channel then banks for ``L = (V_g u - V_a' sin c) / cos c`` with the rate it
 actually got. Unsaturated: ``chi' = u`` and ``V_g' = k (v - V_g)`` exactly; on the orbit
 ``L = v u cos c``, never more than the still-air ``v u``. (The formula ``L = V_g u / cos c`` is
-the constant-airspeed case, PX4 NPFG's feed-forward: with the hold the lift does less.) When the
-airspeed saturates the course rate still holds and the ground speed gives.
+the constant-airspeed case, PX4 NPFG's feed-forward: with the hold the lift does less.)
+
+When the airspeed saturates (upwind on the top of its range, downwind on the bottom) the ground
+speed gives and the hold cannot restore it; the law's ``u`` is then flown as the course rate
+``u V_g / v`` (:func:`path_rate`), so the path keeps the curvature ``u / v`` the law asks for and
+the aircraft only falls behind (or runs ahead) along it. Turning at ``u`` whatever ``V_g``
+shrank the ground circle to ``V_g / u`` upwind. With headroom the law flies ``u`` itself (the
+hold restores ``V_g = v`` in 2 s, and turning at ``u`` keeps the phase); the two blend over the
+last PATH_RATE_BAND of the range. Pinned on the bottom (``V_g > v``) the bank,
+``V_g^2 u / (v cos c)``, is more than the still-air ``v u`` (the bank limits still clip). The
+leaders' law feeds forward the scenario speed ``v``: its orbit rate ``v / R`` flown as
+``V_g / R`` on a bound is the same ground circle; feeding ``V_g`` too would count it twice.
 
 Gusts: the air velocity is continuous, so a gust moves the ground velocity at once. The hold
 takes the along-course part back (2 s); the **course hold** takes the course part back: the
@@ -58,6 +68,9 @@ AIRSPEED_BOUND_TAU = 1.0
 # swing of the ground velocity is taken back alike in both components; a 0.1 rad swing of a
 # 25 m/s aircraft asks ~1.2 m/s^2 (7 deg of bank) at first.
 COURSE_HOLD_GAIN = 0.5
+# Airspeed (m/s) within which of a bound of its range the hold counts as saturated for
+# path_rate (fully at the bound): about what the hold covers in the last second of its approach.
+PATH_RATE_BAND = 1.0
 CRAB_COS_MIN = 0.2  # cos(crab) floor: beyond ~78 deg of crab the aircraft cannot make its course
 
 
@@ -128,6 +141,17 @@ def course_hold(mode, u, course_error):
     return u - (1.0 - mode) * COURSE_HOLD_GAIN * course_error
 
 
+def path_rate(mode, target_gs, ground_speed, airspeed, u, va_min, va_max):
+    """The course rate that flies the law's command ``u`` (ground mode): ``u`` while the airspeed
+    has headroom (the hold restores ``V_g = v`` within 2 s), ``u V_g / v`` with the airspeed on a
+    bound of ``[va_min, va_max]`` (the path curvature ``u / v`` the law asks for, at the ground
+    speed the hold cannot restore), linear in between over the last PATH_RATE_BAND of the range
+    so the law stays continuous. Exactly ``u`` in air mode, at ``V_g = v`` and off the band."""
+    headroom = np.minimum(va_max - airspeed, airspeed - va_min)
+    pinned = np.minimum(np.maximum(1.0 - headroom / PATH_RATE_BAND, 0.0), 1.0)
+    return u + (1.0 - mode) * pinned * u * (ground_speed / target_gs - 1.0)
+
+
 def course_error_decay(dt_s):
     """Factor by which the course error is forgotten over ``dt_s`` (the engines hold ``e`` over a step)."""
     return np.exp(-COURSE_HOLD_GAIN * dt_s)
@@ -151,7 +175,7 @@ def step_rates(
     r = 1.0 / np.maximum(airspeed * along_g * vg_g, 1e-30)
     cos_c = along * along_g * vg_g * r
     sin_c = across * along_g * vg_g * r
-    u = course_hold(mode, u, course_error)
+    u = course_hold(mode, path_rate(mode, target_gs, ground_speed, airspeed, u, va_min, va_max), course_error)
     rate, demand = airspeed_rate(target_gs, ground_speed, airspeed, u, cos_c, sin_c, va_min, va_max)
     want = (ground_speed * u - rate * sin_c) * (airspeed * airspeed * vg_g * r)
     ground = 1.0 - mode

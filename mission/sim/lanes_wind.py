@@ -35,9 +35,10 @@ SMALL = nw.SMALL
 
 @numba.njit(inline="always")
 def _leader_speed(lead, lp, lmode, vg, lsp):
-    """The speed each leader's law feeds forward, in its lane: ground speed (ground mode) or airspeed."""
+    """The speed each leader's law feeds forward, in its lane: its scenario speed in both modes (in
+    ground mode the wind step flies the law's course rate at the ground speed it gets)."""
     for q in range(lead.shape[0]):
-        lsp[q] = lmode[q] * lp[0][q] + (1.0 - lmode[q]) * vg[lead[q]]
+        lsp[q] = lp[0][q]
 
 
 @numba.njit(inline="always")

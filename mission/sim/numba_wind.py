@@ -51,7 +51,7 @@ def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, ce, dem
     for q in range(lead.shape[0]):
         a = lead[q]
         i = o + a
-        sp = wv.mode[i] * v.speed[i] + (1.0 - wv.mode[i]) * vg[a]
+        sp = v.speed[i]  # the scenario speed in both modes (wind_step flies u V_g / v in ground mode)
         dem[a] = _turn_demand(True, phase[a], x[a], y[a], chi[a], c[a], s[a], sp, x[a], y[a], chi[a], 0.0, 0.0,
                               v.target_x[i], v.target_y[i], v.orbit_radius[i], v.orbit_direction[i],
                               v.u_min[i], v.u_max[i])  # fmt: skip
@@ -151,7 +151,7 @@ def _wind_tile(o, e, v, wv, st, books, wb, win, k0, n_steps, dt, every, fresh, t
         for q in range(lead.shape[0]):
             a = lead[q]
             i = o + a
-            sp = wv.mode[i] * v.speed[i] + (1.0 - wv.mode[i]) * vg[a]
+            sp = v.speed[i]
             phase[a] = _next_phase(phase[a], x[a], y[a], chi[a], c[a], s[a], sp, v.target_x[i], v.target_y[i],
                                    v.orbit_radius[i], v.orbit_direction[i], v.u_min[i], v.u_max[i])  # fmt: skip
         _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, ce, dem, u, va, lat, rdem, dchi, dvg)

@@ -36,8 +36,10 @@ from vehicles.turbulence import gust_output, gust_step
 
 
 def _law_speed(p, vg):
-    """The speed the leader's law feeds forward: ground speed (ground mode), airspeed (air mode)."""
-    return p.wind.mode * p.speed + (1.0 - p.wind.mode) * vg
+    """The speed the leader's law feeds forward: its scenario speed in both modes (in ground mode
+    wind_step flies the law's course rate ``u`` as ``u V_g / v``, the law's path at the ground
+    speed the hold gets: feeding ``V_g`` here as well would count it twice)."""
+    return p.speed
 
 
 def _evaluate(p, roles, phase, x, y, chi, c, s, vg, wx, wy, ce):

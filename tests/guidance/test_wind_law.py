@@ -11,9 +11,12 @@ from mission.guidance.wind import (
     AIRSPEED_RATE_MAX,
     MODE_AIR,
     MODE_GROUND,
+    PATH_RATE_BAND,
     bank_from_lateral,
     crab,
     ground_rates,
+    path_rate,
+    step_rates,
     wind_vector_enu,
 )
 from vehicles.limits import G_MPS2
@@ -128,7 +131,9 @@ def test_the_engines_fused_step_is_the_composition(mode, v, dv, ratio, wind_dir,
 
     wx, wy = wind_vector_enu(ratio * v, wind_dir)
     lim = dict(va_min=0.6 * v, va_max=va_max, lat_min=-6.0, lat_max=5.0)
-    va, cc, sc, rate, lat, demand, (dchi, dvg) = _step(mode, v, v + dv, chi, u, wx, wy, **lim)
+    va = crab(v + dv, math.cos(chi), math.sin(chi), wx, wy)[0]
+    flown = path_rate(mode, v, v + dv, va, u, lim["va_min"], lim["va_max"])  # u V_g / v on a bound
+    va, cc, sc, rate, lat, demand, (dchi, dvg) = _step(mode, v, v + dv, chi, flown, wx, wy, **lim)
     if cc <= 0.2:
         return  # beyond the crab floor the two guard differently
     f = wind_step(mode, v, v + dv, u, 0.0, math.cos(chi), math.sin(chi), wx, wy, *lim.values())
@@ -161,3 +166,105 @@ def test_the_course_hold_flies_a_gusts_swing_out(mode, v, ratio, wind_dir, chi, 
     assert math.isclose(held[0], want, rel_tol=1e-9, abs_tol=1e-12)
     if mode == MODE_GROUND:
         assert math.isclose(plain[0], u, rel_tol=1e-9, abs_tol=1e-12)
+
+
+def _pinned(v, ratio, wind_dir, chi, short, top, headroom=0.0):
+    """An aircraft ``short`` m/s below (top) or above (bottom) its ground speed ``v``, its airspeed
+    ``headroom`` m/s off that bound of its range: (ground speed, cos chi, sin chi, wind, bounds)."""
+    wx, wy = wind_vector_enu(ratio * v, wind_dir)
+    c, s = math.cos(chi), math.sin(chi)
+    vg = v - short if top else v + short
+    va = math.hypot(vg * c - wx, vg * s - wy)
+    bounds = (1.0, va + headroom) if top else (va - headroom, 200.0)
+    return vg, c, s, wx, wy, bounds
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    v=st.floats(12, 40),
+    ratio=st.floats(0.05, 0.4),
+    wind_dir=st.floats(0, 360),
+    chi=st.floats(-math.pi, math.pi),
+    u=st.floats(-0.15, 0.15),
+    short=st.floats(0.5, 4.0),
+    top=st.booleans(),
+)
+def test_on_a_bound_of_the_airspeed_range_the_path_keeps_its_curvature(v, ratio, wind_dir, chi, u, short, top):
+    """The airspeed on the top of its range with the ground speed ``short`` below v (upwind in a
+    gust), or on the bottom with it above (downwind): the course turns at u V_g / v, so the ground
+    path keeps the law's curvature u / v and the aircraft falls behind (runs ahead) along it; the
+    old law turned at u and shrank (widened) the circle to V_g / u. On the top the hold gets no
+    airspeed rate and the bank turns it alone: V_g^2 u / (v cos c), the constant-airspeed bank of
+    that path; on the bottom (V_g > v) that is more than the still-air bank v |u|."""
+    vg, c, s, wx, wy, bounds = _pinned(v, ratio, wind_dir, chi, short, top)
+    lat_max = 50.0
+    dchi, _, _, lat, clip = step_rates(MODE_GROUND, v, vg, u, 0.0, c, s, wx, wy, *bounds, -lat_max, lat_max)
+    _, cos_c, _ = crab(vg, c, s, wx, wy)
+    if abs(lat) >= lat_max or cos_c <= 0.2:
+        return  # the bank limit clipped, or beyond the crab floor
+    assert math.isclose(dchi / vg, u / v, rel_tol=1e-9, abs_tol=1e-12)
+    if clip != 0.0:  # the hold asked for airspeed beyond the bound and got none
+        assert math.isclose(lat, vg * vg * u / (v * cos_c), rel_tol=1e-9, abs_tol=1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    v=st.floats(12, 40),
+    ratio=st.floats(0.05, 0.4),
+    wind_dir=st.floats(0, 360),
+    chi=st.floats(-math.pi, math.pi),
+    u=st.floats(-0.15, 0.15),
+    short=st.floats(0.5, 4.0),
+    top=st.booleans(),
+    frac=st.floats(0.0, 1.0),
+)
+def test_the_path_rate_blends_over_the_band_continuously(v, ratio, wind_dir, chi, u, short, top, frac):
+    # ``frac`` of PATH_RATE_BAND off the bound: u + (1 - frac) u (V_g / v - 1), from u V_g / v on
+    # the bound to u at the band's edge (and beyond it).
+    vg, c, s, wx, wy, (lo, hi) = _pinned(v, ratio, wind_dir, chi, short, top, frac * PATH_RATE_BAND)
+    va = math.hypot(vg * c - wx, vg * s - wy)
+    if va < 1.0 + 3 * PATH_RATE_BAND:
+        return  # the top case's floor of 1 m/s would be on the band as well
+    got = path_rate(MODE_GROUND, v, vg, va, u, lo, hi)
+    assert math.isclose(got, u * (1.0 + (1.0 - frac) * (vg / v - 1.0)), rel_tol=1e-6, abs_tol=1e-9)
+    far = path_rate(MODE_GROUND, v, vg, va, u, lo - 2 * PATH_RATE_BAND * (not top), hi + 2 * PATH_RATE_BAND * top)
+    assert far == u
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    mode=st.sampled_from([MODE_GROUND, MODE_AIR]),
+    v=st.floats(12, 40),
+    dv=st.floats(-5, 5),
+    ratio=st.floats(0, 0.4),
+    wind_dir=st.floats(0, 360),
+    chi=st.floats(-math.pi, math.pi),
+    u=st.floats(-0.2, 0.2),
+    error=st.floats(-0.3, 0.3),
+    low=st.floats(0.3, 1.0),
+    high=st.floats(1.0, 2.0),
+)
+def test_off_the_band_at_v_or_in_air_mode_it_is_the_old_law_bit_for_bit(
+    mode, v, dv, ratio, wind_dir, chi, u, error, low, high
+):
+    # While the airspeed has headroom (the hold unsaturated), at V_g = v (still air, a steady
+    # wind) and in air mode, every output is the law without path_rate (u flown as it is).
+    import mission.guidance.wind as law
+
+    wx, wy = wind_vector_enu(ratio * v, wind_dir)
+    c, s = math.cos(chi), math.sin(chi)
+    vg = v + dv
+    va = math.hypot(vg * c - wx, vg * s - wy)
+    lo, hi = low * va, high * va
+    if min(hi - va, va - lo) < PATH_RATE_BAND and mode == MODE_GROUND and dv != 0.0:
+        vg, dv = v, 0.0  # on the band: only V_g = v is the old law
+        va = math.hypot(vg * c - wx, vg * s - wy)
+    assert path_rate(mode, v, vg, va, u, lo, hi) == u
+    args = (mode, v, vg, u, error, c, s, wx, wy, lo, hi, -6.0, 5.0)
+    got = step_rates(*args)
+    saved = law.path_rate
+    law.path_rate = lambda mode, target_gs, ground_speed, airspeed, u, va_min, va_max: u
+    try:
+        assert got == law.step_rates(*args)
+    finally:
+        law.path_rate = saved
