@@ -31,8 +31,9 @@ from vehicles.turbulence import dryden_parameters
 # The gust headroom, in sigma_u, beyond the steady v -+ w. The gust is Gaussian, so on the leg
 # where the steady need sits nearest a bound the hold is pinned there a fraction P(u > k sigma) of
 # the time: 2.3 % at k = 2 (a warning: the ground speed gives now and then), 16 % at k = 1 (a
-# refusal: a sixth of that leg, long enough for the band to grow past the turbulence target; the
-# benchmark's 16.9 % case had 0.66 sigma, docs/guides/wind.md#benchmark).
+# refusal: a sixth of that leg, falling behind its neighbour all along it; the benchmark's case at
+# 0.66 sigma flies 14.2 % of its radius at worst, only just inside the 15 % turbulence target with
+# the path kept on the bound, 17.5 % without: docs/guides/wind.md#benchmark).
 GUST_WARN_SIGMAS = 2.0
 GUST_FAIL_SIGMAS = 1.0
 

@@ -35,6 +35,26 @@ def test_numba_kernel_equals_numpy_reference_in_wind(mode, turbulence):
         assert np.allclose(getattr(a.wind_books, name), getattr(b.wind_books, name), rtol=1e-9, atol=1e-9), name
 
 
+def test_all_three_engines_agree_with_the_airspeed_on_its_bounds():
+    # Ranges of 0.85..1.15 x speed cannot hold v -+ 6 m/s: the hold sits on its bounds, where the
+    # law flies u V_g / v (mission.guidance.wind.path_rate) and blends over the band; the engines
+    # must agree there too, not only where the hold holds.
+    from mission.sim.lanes_wind import integrate_lanes_wind
+
+    plans = [
+        build_plan(with_wind(p.scenario, 6.0, 45.0 * k, "moderate", seed=k + 1, airspeed_scale=(0.85, 1.15)))
+        for k, p in enumerate(random_plans(3, 5, seed=7))
+    ]
+    problem = problem_from_plans(plans)
+    b = integrate_numpy(problem, 30.0, 0.01, trace_every=50)
+    assert np.all(b.wind_books.airspeed_sat_s > 0.0)  # every vehicle was on a bound
+    for a in (integrate_numba(problem, 30.0, 0.01, trace_every=50), integrate_lanes_wind(problem, 30.0, 0.01, 50)):
+        for name in ("x", "y", "radius", "trace_x", "trace_y", "trace_airspeed"):
+            assert np.allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-6), name
+        for name in ("gamma", "turn_rate", "trace_u", "ground_speed"):
+            assert np.allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-9), name
+
+
 def test_a_calm_wind_table_flies_the_still_air_trajectories():
     plans = random_plans(2, 5, seed=11)
     still = integrate_numba(problem_from_plans(plans), 10.0, 0.01)
