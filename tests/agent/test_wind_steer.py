@@ -55,3 +55,25 @@ def test_airspeed_setpoint_stays_in_range_and_saturation_is_reported():
     w = steer_in_wind(p, 0.0, 40.0, lo, 0.5, 0.5)
     assert w.airspeed_mps == lo and w.saturated
     assert AIRSPEED_RATE_MAX <= 1.5  # what the mock's (and a small airframe's) airspeed slew follows
+
+
+def test_on_its_airspeed_bound_the_agent_keeps_the_path_as_the_engines_do():
+    # 3 m/s short over ground with the airspeed on its maximum: the agent flies the law's u as
+    # u V_g / v (mission.guidance.wind.path_rate), the path's curvature u / v, as the engines'
+    # wind_step does; with 5 m/s of headroom it flies u itself (the hold restores V_g).
+    from mission.guidance.demand import wind_step
+    from mission.guidance.wind import MODE_GROUND
+
+    sc = load_scenario(CONFIG / "wind.toml")
+    p = wind_steer_params(sc, sc.vehicle(3))
+    v, u, vg, course = p.ground_speed_mps, 0.05, p.ground_speed_mps - 3.0, 0.5
+    hi = p.airspeed_max_mps
+    wx, wy = vg * math.cos(course) - hi, vg * math.sin(course)  # leaves the air velocity (hi, 0)
+    heading = 0.0  # the air velocity points along +x
+    pinned = steer_in_wind(p, u, vg, hi, heading, course)
+    assert pinned.course_rate_radps == pytest.approx(u * vg / v, rel=1e-9)
+    lo, lat_lo, lat_hi = p.airspeed_min_mps, p.lat_min_mps2, p.lat_max_mps2
+    rates = wind_step(MODE_GROUND, v, vg, u, 0.0, math.cos(course), math.sin(course), wx, wy, lo, hi, lat_lo, lat_hi)
+    assert rates[2] == pytest.approx(hi, rel=1e-12) and rates[0] == pytest.approx(pinned.course_rate_radps, rel=1e-9)
+    free = steer_in_wind(p, u, vg, hi - 5.0, heading, course)
+    assert free.course_rate_radps == pytest.approx(u, rel=1e-9)
