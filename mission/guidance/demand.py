@@ -47,8 +47,10 @@ def turn_demand(
     ``cos_gamma``/``sin_gamma`` are the own heading's cos/sin. Elementwise in everything else.
 
     In wind (docs/guides/wind.md) every heading here is a course over ground (own and j's), and
-    the leader's ``speed`` is its ground speed in ground mode, its airspeed in air mode; the
-    demand is then a course rate that :func:`wind_controls` turns into airspeed and bank.
+    the leader's ``speed`` is its scenario speed in both modes (the engines) or its airspeed (the
+    agent in air mode); the demand is then a course rate that :func:`wind_step` flies as
+    ``u V_g / v`` on a bound of the airspeed range (mission.guidance.wind.path_rate) and turns
+    into airspeed and bank.
     """
     if is_leader:
         return leader_demand(

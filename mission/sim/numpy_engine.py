@@ -34,8 +34,8 @@ class _Roles:
 def demands(p: BatchProblem, phase, x, y, g, cg=None, sg=None, roles: _Roles | None = None, law_speed=None):
     """Unsaturated turn-rate demand of every vehicle (rad/s). ``cg``/``sg``: cos/sin of g.
 
-    ``law_speed`` (N,): what the leaders' law feeds forward instead of the scenario speed (in wind:
-    the ground speed in ground mode); followers' law does not use a speed."""
+    ``law_speed`` (N,): what the leaders' law feeds forward instead of the scenario speed (in wind
+    the scenario speed too: mission.sim.numpy_wind._law_speed); followers' law does not use a speed."""
     cg = np.cos(g) if cg is None else cg
     sg = np.sin(g) if sg is None else sg
     r = _Roles(p) if roles is None else roles
