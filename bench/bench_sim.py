@@ -16,6 +16,9 @@ Medians over --reps; the machine is shared and noisy, so read the ratios. ``--js
 ``montecarlo_s`` (wall s, incl. summaries), ``montecarlo_scenarios``, ``montecarlo_converged``,
 ``montecarlo_python_ratio``; with the lanes kernel also ``mvs.lanes``, ``mvs.lanes_wind``,
 ``mvs.numba_wind`` (all N), ``montecarlo_lanes_s`` and ``ratios`` (lanes / numba, per N).
+``sweep_pairs_per_s`` ``{"numba", "lanes"}``: the Monte Carlo read as ``mission sweep``
+throughput, cell x scene pairs per second (one pair is one five-aircraft 120 s scenario through
+``simulate_many``, as mission/sweep/evaluate.py flies them; summaries included).
 """
 
 import argparse
@@ -188,6 +191,8 @@ def main():
         simulate_many(plans, 120.0, dt, engine="lanes")
         mc_lanes = time.perf_counter() - t0
         print(f"Monte Carlo through the lanes kernel: {mc_lanes:.2f} s wall ({mc_s / mc_lanes:.2f}x faster)")
+    pairs = {"numba": n_sc / mc_s, **({"lanes": n_sc / mc_lanes} if mc_lanes else {})}
+    print("sweep throughput (cell x scene pairs/s): " + ", ".join(f"{k} {v:.0f}" for k, v in pairs.items()))
     conv = sum(s["converged"] for s in summaries)
     p = problem_from_plans(plans[:20])
     py_rate = rate(lambda: python_loop(p, 20, dt), p.n, 20, 1)
@@ -206,6 +211,7 @@ def main():
             "montecarlo_scenarios": n_sc,
             "montecarlo_converged": conv,
             "montecarlo_python_ratio": vs / py_rate / mc_s,
+            "sweep_pairs_per_s": pairs,
             **({"montecarlo_lanes_s": mc_lanes, "ratios": ratios} if mc_lanes else {}),
         },
         args.quick,
