@@ -36,6 +36,18 @@ def check_sim(r):
         assert all(positive(v) for v in r["mvs"][engine].values())
     assert positive(r["montecarlo_s"]) and r["montecarlo_scenarios"] > 0
     assert 0 <= r["montecarlo_converged"] <= r["montecarlo_scenarios"]
+    assert positive(r["sweep_pairs_per_s"]["numba"]) and positive(r["sweep_pairs_per_s"]["lanes"])
+
+
+def check_kernel(r):
+    assert set(r["cpu_ns"]) == {"numba", "lanes", "numba_wind", "lanes_wind"}
+    assert all(positive(v) for v in r["cpu_ns"].values())
+    assert r["build"] == "host" and r["cpu"]
+    tiles = {"_integrate_tile", "_lanes_tile", "numba_wind._wind_tile", "lanes_wind._wind_tile"}
+    assert set(r["asm"]) == tiles, "a kernel's tile function is missing from the asm dump"
+    for lanes in ("_lanes_tile", "lanes_wind._wind_tile"):  # the lanes divide in packed registers
+        c = r["asm"][lanes]
+        assert c["div"] > 0 and c["zmm"] + c["ymm"] + c["xmm"] > 0
 
 
 def check_swarm(r):
@@ -85,6 +97,7 @@ def check_mavlink(r):
     "script, check",
     [
         ("bench_sim.py", check_sim),
+        ("bench_kernel.py", check_kernel),
         ("bench_swarm.py", check_swarm),
         ("bench_agent.py", check_agent),
         ("bench_jsbsim.py", check_jsbsim),
@@ -107,6 +120,7 @@ def test_quick_run_writes_the_documented_figures(script, check, tmp_path):
     "script",
     [
         "bench_sim.py",
+        "bench_kernel.py",
         "bench_swarm.py",
         "bench_agent.py",
         "bench_jsbsim.py",
