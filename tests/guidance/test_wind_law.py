@@ -168,6 +168,19 @@ def test_the_course_hold_flies_a_gusts_swing_out(mode, v, ratio, wind_dir, chi, 
         assert math.isclose(plain[0], u, rel_tol=1e-9, abs_tol=1e-12)
 
 
+# The cases _pinned builds: an aircraft, a wind, a course, a command, and how far its ground speed
+# is from v on the top or the bottom of its airspeed range.
+PINNED_CASES = dict(
+    v=st.floats(12, 40),
+    ratio=st.floats(0.05, 0.4),
+    wind_dir=st.floats(0, 360),
+    chi=st.floats(-math.pi, math.pi),
+    u=st.floats(-0.15, 0.15),
+    short=st.floats(0.5, 4.0),
+    top=st.booleans(),
+)
+
+
 def _pinned(v, ratio, wind_dir, chi, short, top, headroom=0.0):
     """An aircraft ``short`` m/s below (top) or above (bottom) its ground speed ``v``, its airspeed
     ``headroom`` m/s off that bound of its range: (ground speed, cos chi, sin chi, wind, bounds)."""
@@ -180,15 +193,7 @@ def _pinned(v, ratio, wind_dir, chi, short, top, headroom=0.0):
 
 
 @settings(max_examples=300, deadline=None)
-@given(
-    v=st.floats(12, 40),
-    ratio=st.floats(0.05, 0.4),
-    wind_dir=st.floats(0, 360),
-    chi=st.floats(-math.pi, math.pi),
-    u=st.floats(-0.15, 0.15),
-    short=st.floats(0.5, 4.0),
-    top=st.booleans(),
-)
+@given(**PINNED_CASES)
 def test_on_a_bound_of_the_airspeed_range_the_path_keeps_its_curvature(v, ratio, wind_dir, chi, u, short, top):
     """The airspeed on the top of its range with the ground speed ``short`` below v (upwind in a
     gust), or on the bottom with it above (downwind): the course turns at u V_g / v, so the ground
@@ -203,21 +208,16 @@ def test_on_a_bound_of_the_airspeed_range_the_path_keeps_its_curvature(v, ratio,
     if abs(lat) >= lat_max or cos_c <= 0.2:
         return  # the bank limit clipped, or beyond the crab floor
     assert math.isclose(dchi / vg, u / v, rel_tol=1e-9, abs_tol=1e-12)
-    if clip != 0.0:  # the hold asked for airspeed beyond the bound and got none
+    # The bound clipped the hold (it asked for airspeed beyond the bound and got none): on the top
+    # a demand to speed up (clip < 0), on the bottom one to slow down. A clip of the other sign is
+    # the airspeed-rate limit (the hold got +-AIRSPEED_RATE_MAX, not zero), e.g. v 30, w/V 0.375
+    # from 174 deg, chi 0, u 0.125, 0.5 m/s short on the top: the turn's crab asks -1.008 m/s^2.
+    if clip != 0.0 and (clip < 0.0) == top:
         assert math.isclose(lat, vg * vg * u / (v * cos_c), rel_tol=1e-9, abs_tol=1e-9)
 
 
 @settings(max_examples=200, deadline=None)
-@given(
-    v=st.floats(12, 40),
-    ratio=st.floats(0.05, 0.4),
-    wind_dir=st.floats(0, 360),
-    chi=st.floats(-math.pi, math.pi),
-    u=st.floats(-0.15, 0.15),
-    short=st.floats(0.5, 4.0),
-    top=st.booleans(),
-    frac=st.floats(0.0, 1.0),
-)
+@given(**PINNED_CASES, frac=st.floats(0.0, 1.0))
 def test_the_path_rate_blends_over_the_band_continuously(v, ratio, wind_dir, chi, u, short, top, frac):
     # ``frac`` of PATH_RATE_BAND off the bound: u + (1 - frac) u (V_g / v - 1), from u V_g / v on
     # the bound to u at the band's edge (and beyond it).
