@@ -115,8 +115,22 @@ def _lane_samples(m, t, dt, x, y, vg, c, s, u, va, lat, tx, ty, win, wb, dist):
         wb.va_max[a] = max(wb.va_max[a], va[a] if inw else -np.inf)
         wb.bank_peak[a] = max(wb.bank_peak[a], abs(lat[a]) / G_MPS2 if inw else 0.0)
     for a in range(m):
+        # numba_wind._sample's lap books, written out again: shared as an inline function over the
+        # books' namedtuples, this loop cost 2.7x instead of 4.8x numba's wind kernel (measured
+        # with bench/bench_kernel.py, 2026-12-25; its asm lost 43 packed ops and 5 divisions).
         if t >= win.start[a]:
-            nw.book_lap(a, t, dist[a], u[a], win, wb)
+            k_lap = np.floor((t - win.start[a]) / win.lap[a])
+            if k_lap != wb.lap_k[a] and wb.lap_n[a] > 0:
+                n = max(wb.lap_n[a], 1.0)
+                wb.lap_dev[a] = max(wb.lap_dev[a], abs(wb.lap_sum[a] / n / win.radius[a] - 1.0))
+                wb.lap_rate_dev[a] = max(wb.lap_rate_dev[a], abs(wb.lap_rate[a] / n - win.rate[a]) / abs(win.rate[a]))
+                wb.lap_sum[a] = 0.0
+                wb.lap_rate[a] = 0.0
+                wb.lap_n[a] = 0.0
+            wb.lap_k[a] = k_lap
+            wb.lap_sum[a] += dist[a]
+            wb.lap_rate[a] += u[a]
+            wb.lap_n[a] += 1.0
 
 
 @numba.njit(inline="always")

@@ -65,25 +65,6 @@ def _evaluate(o, lead, nb, v, wv, m, x, y, chi, c, s, vg, gx, gy, phase, ce, dem
 
 
 @numba.njit(inline="always")
-def book_lap(i, t, d, u, win, wb):
-    """Vehicle ``i``'s lap books at time ``t`` inside its window (distance ``d``, command ``u``):
-    a lap that has ended closes (its mean distance's and rate's deviations kept, as numpy_wind's
-    _sample_books), then the sample joins the current lap. Shared with lanes_wind."""
-    k_lap = np.floor((t - win.start[i]) / win.lap[i])
-    if k_lap != wb.lap_k[i] and wb.lap_n[i] > 0:
-        n = max(wb.lap_n[i], 1.0)
-        wb.lap_dev[i] = max(wb.lap_dev[i], abs(wb.lap_sum[i] / n / win.radius[i] - 1.0))
-        wb.lap_rate_dev[i] = max(wb.lap_rate_dev[i], abs(wb.lap_rate[i] / n - win.rate[i]) / abs(win.rate[i]))
-        wb.lap_sum[i] = 0.0
-        wb.lap_rate[i] = 0.0
-        wb.lap_n[i] = 0.0
-    wb.lap_k[i] = k_lap
-    wb.lap_sum[i] += d
-    wb.lap_rate[i] += u
-    wb.lap_n[i] += 1.0
-
-
-@numba.njit(inline="always")
 def _sample(i, t, dt, x, y, vx, vy, u, va, lat, tx, ty, win, wb):
     """One sample of the settle-window statistics for vehicle ``i`` (as numpy_wind's)."""
     if not t >= win.start[i]:
@@ -97,7 +78,18 @@ def _sample(i, t, dt, x, y, vx, vy, u, va, lat, tx, ty, win, wb):
     wb.e2_sum[i] += rel**2
     wb.n_samples[i] += 1.0
     wb.sweep[i] += dt * (dx * vy - dy * vx) / max(d * d, 1e-12)
-    book_lap(i, t, d, u, win, wb)
+    k_lap = np.floor((t - win.start[i]) / win.lap[i])
+    if k_lap != wb.lap_k[i] and wb.lap_n[i] > 0:
+        n = max(wb.lap_n[i], 1.0)
+        wb.lap_dev[i] = max(wb.lap_dev[i], abs(wb.lap_sum[i] / n / win.radius[i] - 1.0))
+        wb.lap_rate_dev[i] = max(wb.lap_rate_dev[i], abs(wb.lap_rate[i] / n - win.rate[i]) / abs(win.rate[i]))
+        wb.lap_sum[i] = 0.0
+        wb.lap_rate[i] = 0.0
+        wb.lap_n[i] = 0.0
+    wb.lap_k[i] = k_lap
+    wb.lap_sum[i] += d
+    wb.lap_rate[i] += u
+    wb.lap_n[i] += 1.0
     wb.va_min[i] = min(wb.va_min[i], va)
     wb.va_max[i] = max(wb.va_max[i], va)
     wb.bank_peak[i] = max(wb.bank_peak[i], abs(lat) / G_MPS2)
