@@ -78,6 +78,9 @@ class Telemetry:
         self.state: VehicleState | None = None
         self.statustexts: collections.deque[str] = collections.deque(maxlen=STATUSTEXTS_KEPT)
         self.statustext_count = 0  # ever received (the deque keeps the last 100)
+        # ATTITUDE / VFR_HUD frames refused for a non-finite float (their CRC passed): the last good
+        # one stays in use, so a NaN never reaches the guidance's bank, course hold or airspeed.
+        self.rejected = 0
         io.on("HEARTBEAT", self._on_heartbeat)
         io.on("GLOBAL_POSITION_INT", self._on_position)
         io.on("ATTITUDE", self._on_attitude)
@@ -98,9 +101,15 @@ class Telemetry:
 
     def _on_attitude(self, msg) -> None:
         self.samples += 1
+        if not all(map(math.isfinite, (msg.roll, msg.pitch, msg.yaw, msg.rollspeed, msg.pitchspeed, msg.yawspeed))):
+            self.rejected += 1
+            return
         self.attitude = msg
 
     def _on_vfr(self, msg) -> None:
+        if not (math.isfinite(msg.airspeed) and msg.airspeed >= 0.0):
+            self.rejected += 1
+            return
         self.vfr = msg
 
     def _on_statustext(self, msg) -> None:
